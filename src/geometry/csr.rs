@@ -1,0 +1,64 @@
+//! Compressed sparse rows: a flat adjacency list.
+
+/// A list of lists stored as two flat arrays: row `i` is `items[offsets[i]..offsets[i + 1]]`.
+///
+/// Used for every per-vertex adjacency (incident faces, one-ring neighbours) so that a mesh of a
+/// million vertices costs two allocations, not a million.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct Csr {
+    offsets: Vec<usize>,
+    items: Vec<u32>,
+}
+
+impl Csr {
+    /// Builds rows from `(row, item)` pairs in two counting passes; items keep their order of
+    /// appearance within a row.
+    pub fn from_pairs(rows: usize, pairs: impl Iterator<Item = (u32, u32)> + Clone) -> Self {
+        let mut offsets = vec![0usize; rows + 1];
+        for (r, _) in pairs.clone() {
+            offsets[r as usize + 1] += 1;
+        }
+        for i in 0..rows {
+            offsets[i + 1] += offsets[i];
+        }
+        let mut fill = offsets.clone();
+        let mut items = vec![0u32; offsets[rows]];
+        for (r, it) in pairs {
+            let slot = &mut fill[r as usize];
+            items[*slot] = it;
+            *slot += 1;
+        }
+        Self { offsets, items }
+    }
+
+    /// Builds from explicit rows.
+    pub fn from_rows<I, R>(rows: I) -> Self
+    where
+        I: IntoIterator<Item = R>,
+        R: IntoIterator<Item = u32>,
+    {
+        let mut offsets = vec![0usize];
+        let mut items = Vec::new();
+        for r in rows {
+            items.extend(r);
+            offsets.push(items.len());
+        }
+        Self { offsets, items }
+    }
+
+    /// Number of rows.
+    pub fn rows(&self) -> usize {
+        self.offsets.len() - 1
+    }
+
+    /// Row `i`.
+    #[inline]
+    pub fn row(&self, i: usize) -> &[u32] {
+        &self.items[self.offsets[i]..self.offsets[i + 1]]
+    }
+
+    /// Total number of items over all rows.
+    pub fn total(&self) -> usize {
+        self.items.len()
+    }
+}

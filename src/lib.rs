@@ -1,0 +1,21 @@
+//! # curvest
+//!
+//! Robust estimation of curvature (principal curvatures and directions, mean and Gaussian
+//! curvature, curvature derivatives) on triangle meshes and point clouds, after E. Kalogerakis,
+//! "A robust statistical approach for curvature estimation in discretized surfaces" (thesis).
+//!
+//! Data flows one way: geometry -> neighbourhoods -> samples -> fit -> curvature. Each stage is
+//! a module:
+//! * [`geometry`]: [`geometry::TriMesh`], [`geometry::PointCloud`], topology, normals, areas;
+//! * [`curvature`]: the shape operator, the estimator trait and the estimators.
+//!
+//! Conventions (DESIGN.md §1): a sphere of radius `R` with outward normals has
+//! `k1 = k2 = +1/R`; `k1 >= k2`; `H = (k1 + k2) / 2`; `K = k1 k2`; `d1 x d2 = n`.
+
+#![warn(missing_docs)]
+
+pub mod curvature;
+pub mod error;
+pub mod geometry;
+
+pub use error::{Error, Result};
