@@ -1,9 +1,12 @@
 //! Curvature: the shape operator, the estimator interface, and the estimators.
 
+pub mod derivative;
 mod estimator;
+pub mod one_ring;
 mod shape_operator;
 
 pub use estimator::{
     CloudGeometry, Column, CurvatureDerivative, CurvatureEstimator, CurvatureField, Status, Surface,
 };
+pub use one_ring::OneRing;
 pub use shape_operator::{rotate_tangents_onto, PrincipalCurvatures, ShapeOperator};
