@@ -24,7 +24,7 @@ pub(crate) fn solve_spd<const N: usize>(
     b: SVector<f64, N>,
 ) -> Option<SVector<f64, N>> {
     let diag: [f64; N] = std::array::from_fn(|j| m[(j, j)]);
-    if diag.iter().any(|d| !(d.is_finite() && *d > 0.0)) {
+    if diag.iter().any(|d| !d.is_finite() || *d <= 0.0) {
         return None;
     }
     let chol = m.cholesky()?;
@@ -167,7 +167,7 @@ pub fn accumulate_one_ring(
         let t = geom.mesh.triangles[f];
         let k = t.iter().position(|&x| x as usize == v).unwrap_or(0);
         let va = geom.corner_areas[f][k];
-        if !(va > 0.0) {
+        if va.is_nan() || va <= 0.0 {
             continue;
         }
         let (j, l) = (t[(k + 1) % 3] as usize, t[(k + 2) % 3] as usize);
@@ -178,7 +178,7 @@ pub fn accumulate_one_ring(
             }
             let e = pos[q] - pos[p];
             let l2 = e.norm_squared();
-            if !(l2 > 0.0) {
+            if l2.is_nan() || l2 <= 0.0 {
                 continue;
             }
             let dn = nq - np;
