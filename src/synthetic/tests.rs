@@ -1,0 +1,589 @@
+//! Tests of the synthetic surfaces, meshes, noise and similarity transforms.
+
+use super::*;
+use crate::geometry::{normals::face_normals, Point3, Topology, Vec3};
+use proptest::prelude::*;
+use std::f64::consts::{PI, TAU};
+
+fn all_surfaces() -> Vec<Box<dyn AnalyticSurface>> {
+    SurfaceKind::ALL.iter().map(|k| k.surface()).collect()
+}
+
+/// Interior sample points of a surface's domain, away from poles and the apex (fractions
+/// 0.1 .. 0.9 of each range, 7 x 7).
+fn samples(s: &dyn AnalyticSurface) -> Vec<[f64; 2]> {
+    let d = s.domain();
+    let mut out = Vec::new();
+    for i in 0..7 {
+        for j in 0..7 {
+            out.push(d.at(0.1 + 0.8 * i as f64 / 6.0, 0.1 + 0.8 * j as f64 / 6.0));
+        }
+    }
+    out
+}
+
+/// Central differences of the position only. With step `h`, the first derivatives carry a
+/// truncation error `h^2 |x'''| / 6` and the second `h^2 |x''''| / 12` (mixed: `h^2 / 6`
+/// times fourth derivatives); rounding adds about `4 eps |x| / h^2`. With `h = 2e-4` and
+/// derivatives of the default surfaces below ~30, both are below ~3e-7.
+fn fd_derivatives(s: &dyn AnalyticSurface, u: f64, v: f64) -> Derivatives {
+    let h = 2e-4;
+    let x = |a: f64, b: f64| s.position(a, b).coords;
+    let c = x(u, v);
+    Derivatives {
+        xu: (x(u + h, v) - x(u - h, v)) / (2.0 * h),
+        xv: (x(u, v + h) - x(u, v - h)) / (2.0 * h),
+        xuu: (x(u + h, v) - c * 2.0 + x(u - h, v)) / (h * h),
+        xvv: (x(u, v + h) - c * 2.0 + x(u, v - h)) / (h * h),
+        xuv: (x(u + h, v + h) - x(u + h, v - h) - x(u - h, v + h) + x(u - h, v - h))
+            / (4.0 * h * h),
+    }
+}
+
+/// `(k1, k2, d1)` from derivatives by the classical route, independent of the crate's
+/// shape-operator code: the eigen-decomposition of the Weingarten matrix `W = I^{-1} II` in
+/// the parameter basis (DESIGN.md sign: `L = -n . x_uu`).
+fn classical(d: &Derivatives) -> (f64, f64, Vec3, Vec3) {
+    let n = d.xu.cross(&d.xv).normalize();
+    let (e, f, g) = (d.xu.dot(&d.xu), d.xu.dot(&d.xv), d.xv.dot(&d.xv));
+    let (l, m, nn) = (-n.dot(&d.xuu), -n.dot(&d.xuv), -n.dot(&d.xvv));
+    let det = e * g - f * f;
+    // W = I^{-1} II
+    let w = nalgebra::Matrix2::new(
+        (g * l - f * m) / det,
+        (g * m - f * nn) / det,
+        (e * m - f * l) / det,
+        (e * nn - f * m) / det,
+    );
+    let h = 0.5 * w.trace();
+    let k = w.determinant();
+    let r = (h * h - k).max(0.0).sqrt();
+    let (k1, k2) = (h + r, h - r);
+    // eigenvector of W for k1: (W - k1) c = 0
+    let c1 = nalgebra::Vector2::new(w[(0, 1)], k1 - w[(0, 0)]);
+    let c2 = nalgebra::Vector2::new(k1 - w[(1, 1)], w[(1, 0)]);
+    let c = if c1.norm() > c2.norm() { c1 } else { c2 };
+    let d1 = (d.xu * c[0] + d.xv * c[1]).normalize();
+    (k1, k2, d1, n)
+}
+
+#[test]
+fn analytic_derivatives_match_finite_differences() {
+    // Tolerance: the second derivatives err by < 3e-7 (see fd_derivatives), and the curvature
+    // is a ratio of them to |x_u|^2 ~ 1, so 1e-5 leaves a margin of 30.
+    for s in all_surfaces() {
+        for [u, v] in samples(s.as_ref()) {
+            let a = s.derivatives(u, v);
+            let f = fd_derivatives(s.as_ref(), u, v);
+            for (x, y) in [
+                (a.xu, f.xu),
+                (a.xv, f.xv),
+                (a.xuu, f.xuu),
+                (a.xuv, f.xuv),
+                (a.xvv, f.xvv),
+            ] {
+                assert!((x - y).norm() < 1e-5, "{} at ({u}, {v})", s.name());
+            }
+        }
+    }
+}
+
+#[test]
+fn principal_curvatures_match_finite_difference_fundamental_forms() {
+    // k from finite differences errs by < ~3e-7 / |x_u|^2 (see above): tolerance 1e-5.
+    // Directions err by about dk / |k1 - k2|: compared where |k1 - k2| > 0.1, tolerance 1e-4.
+    for s in all_surfaces() {
+        for [u, v] in samples(s.as_ref()) {
+            let p = s.principal(u, v).unwrap();
+            let n = s.normal(u, v).unwrap();
+            let (k1, k2, d1, nf) = classical(&fd_derivatives(s.as_ref(), u, v));
+            let tag = format!("{} at ({u:.3}, {v:.3})", s.name());
+            assert!((p.k1 - k1).abs() < 1e-5, "{tag}: k1 {} vs {k1}", p.k1);
+            assert!((p.k2 - k2).abs() < 1e-5, "{tag}: k2 {} vs {k2}", p.k2);
+            assert!((p.mean() - 0.5 * (k1 + k2)).abs() < 1e-5, "{tag}");
+            assert!(
+                (p.gauss() - k1 * k2).abs() < 1e-5 * (1.0 + k1.abs()),
+                "{tag}"
+            );
+            assert!((n - nf).norm() < 1e-6, "{tag}");
+            if k1 - k2 > 0.1 {
+                assert!(p.d1.cross(&d1).norm() < 1e-4, "{tag}: d1");
+            }
+            // frame laws
+            assert!(p.k1 >= p.k2);
+            assert!((p.d1.norm() - 1.0).abs() < 1e-14 && (p.d2.norm() - 1.0).abs() < 1e-14);
+            assert!(p.d1.dot(&p.d2).abs() < 1e-14);
+            assert!((p.d1.cross(&p.d2) - n).norm() < 1e-14, "{tag}: d1 x d2 = n");
+        }
+    }
+}
+
+#[test]
+fn closed_forms_of_thesis_chapter_6() {
+    // Analytic vs closed form: both exact, tolerance is rounding (1e-12).
+    let tol = 1e-12;
+    let sphere = Sphere { radius: 2.5 };
+    for [u, v] in samples(&sphere)
+        .into_iter()
+        .chain([[0.3, PI / 2.0], [1.0, -PI / 2.0]])
+    {
+        let p = sphere.principal(u, v).unwrap();
+        assert!((p.k1 - 0.4).abs() < tol && (p.k2 - 0.4).abs() < tol);
+        let x = sphere.position(u, v).coords / 2.5;
+        assert!((sphere.normal(u, v).unwrap() - x).norm() < tol);
+    }
+
+    let t = Torus::default();
+    let (c, a) = (t.ring_radius, t.tube_radius);
+    for [u, v] in samples(&t) {
+        let p = t.principal(u, v).unwrap();
+        let cv = v.cos();
+        assert!((p.k1 - 1.0 / a).abs() < tol);
+        assert!((p.k2 - cv / (c + a * cv)).abs() < tol);
+        // DESIGN.md §1: H = (c + 2a cos v) / (2a (c + a cos v)), K = cos v / (a (c + a cos v))
+        assert!((p.mean() - (c + 2.0 * a * cv) / (2.0 * a * (c + a * cv))).abs() < tol);
+        assert!((p.gauss() - cv / (a * (c + a * cv))).abs() < tol);
+        let xv = t.derivatives(u, v).xv.normalize();
+        assert!(p.d1.cross(&xv).norm() < 1e-12, "torus d1 along the tube");
+    }
+
+    let cyl = Cylinder::default();
+    for [u, v] in samples(&cyl) {
+        let p = cyl.principal(u, v).unwrap();
+        assert!((p.k1 - 1.0).abs() < tol && p.k2.abs() < tol);
+        assert!(
+            p.d2.cross(&Vec3::z()).norm() < tol,
+            "cylinder d2 along the axis"
+        );
+    }
+
+    let ms = MonkeySaddle::default();
+    for [u, v] in samples(&ms) {
+        let p = ms.principal(u, v).unwrap();
+        let r2 = u * u + v * v;
+        let w2 = 1.0 + 9.0 * r2 * r2;
+        let k = -36.0 * r2 / (w2 * w2);
+        // DESIGN.md §1 sign with the upward normal: minus the thesis's (textbook) H.
+        let h = -27.0 * u * (-u.powi(4) + 2.0 * u * u * v * v + 3.0 * v.powi(4)) / w2.powf(1.5);
+        assert!((p.gauss() - k).abs() < tol, "saddle K at ({u}, {v})");
+        assert!(
+            (p.mean() - h).abs() < tol,
+            "saddle H at ({u}, {v}): {} vs {h}",
+            p.mean()
+        );
+        assert!(r2 < 1e-12 || (p.k1 > 0.0 && p.k2 < 0.0));
+    }
+    let cone = EllipticCone::default();
+    let (ca, cb, ch) = (cone.a, cone.b, cone.height);
+    for [u, v] in samples(&cone) {
+        let p = cone.principal(u, v).unwrap();
+        let (c2, s2) = (u.cos().powi(2), u.sin().powi(2));
+        let den = 2.0 * ca * ca * cb * cb
+            + (ca * ca + cb * cb) * ch * ch
+            + (cb * cb - ca * ca) * ch * ch * (2.0 * u).cos();
+        let h = 2f64.sqrt() * ca * cb * ch * ch * (ch * ch + ca * ca * c2 + cb * cb * s2)
+            / ((ch - v) * den.powf(1.5));
+        assert!(p.gauss().abs() < tol, "cone K");
+        assert!(
+            (p.mean() - h).abs() < 1e-11 * h.abs().max(1.0),
+            "cone H at ({u}, {v})"
+        );
+        assert!(
+            p.k2.abs() < tol,
+            "cone k2 = 0 (developable, k1 > 0 outward)"
+        );
+    }
+    assert!(cone.principal(1.0, ch).is_none() && cone.normal(1.0, ch).is_none());
+
+    let hel = Helicoid::default();
+    let hc = hel.pitch;
+    for [u, v] in samples(&hel) {
+        let p = hel.principal(u, v).unwrap();
+        assert!(p.mean().abs() < tol, "helicoid H");
+        assert!(
+            (p.gauss() + hc * hc / (hc * hc + u * u).powi(2)).abs() < tol,
+            "helicoid K"
+        );
+    }
+}
+
+#[test]
+fn normals_are_unit_and_outward() {
+    for s in all_surfaces() {
+        for [u, v] in samples(s.as_ref()) {
+            let n = s.normal(u, v).unwrap();
+            let x = s.position(u, v).coords;
+            assert!((n.norm() - 1.0).abs() < 1e-14);
+            let out = match s.name() {
+                "sphere" => n.dot(&x),
+                "torus" => n.dot(&(x - Vec3::new(u.cos(), u.sin(), 0.0) * 2.0)),
+                "cylinder" | "elliptic-cone" => n.dot(&Vec3::new(x.x, x.y, 0.0)),
+                "monkey-saddle" => n.z,
+                // no inside: the documented orientation x_u x x_v = (c sin v, -c cos v, u)
+                "helicoid" => n.dot(&Vec3::new(0.5 * v.sin(), -0.5 * v.cos(), u)),
+                other => panic!("unknown {other}"),
+            };
+            assert!(out > 0.0, "{} at ({u}, {v})", s.name());
+        }
+    }
+}
+
+#[test]
+fn curvature_derivatives_match_finite_differences_of_k() {
+    // Independent check: in a principal frame C111 = d1(k1), C112 = d2(k1), C122 = d1(k2)
+    // (Codazzi), C222 = d2(k2). k_i along d_j is differenced at step eps = 1e-4 in arc length
+    // (parameters moved by the coefficients of d_j); truncation eps^2 |k'''| / 6 < 1e-7 for
+    // the default surfaces, rounding 1e-16 / 1e-4 = 1e-12, and the parameter step follows the
+    // direction to first order only, which changes the difference by O(eps^2) as well.
+    // Compared where |k1 - k2| > 0.1 (k_i is smooth there). Tolerance 1e-5 (1e-5 relative for
+    // the cone, whose derivatives grow like 1/(h - v)^2).
+    for s in all_surfaces() {
+        for [u, v] in samples(s.as_ref()) {
+            let p = s.principal(u, v).unwrap();
+            if p.k1 - p.k2 < 0.1 {
+                continue;
+            }
+            let d = s.derivatives(u, v);
+            let forms = s.fundamental_forms(u, v).unwrap();
+            let eps = 1e-4;
+            let along = |dir: &Vec3, which: usize| {
+                let [a, b] = forms.coefficients(&d, dir);
+                let k = |t: f64| {
+                    let q = s.principal(u + a * t, v + b * t).unwrap();
+                    if which == 1 {
+                        q.k1
+                    } else {
+                        q.k2
+                    }
+                };
+                (k(eps) - k(-eps)) / (2.0 * eps)
+            };
+            let want = [
+                along(&p.d1, 1),
+                along(&p.d2, 1),
+                along(&p.d1, 2),
+                along(&p.d2, 2),
+            ];
+            let got = s.curvature_derivative(u, v).unwrap().c;
+            for i in 0..4 {
+                let tol = 1e-5 * want[i].abs().max(1.0);
+                // sign: C_ijk flips with each index on a flipped direction; the differences
+                // above use the same d1, d2 as the tensor, so signs must agree exactly.
+                assert!(
+                    (got[i] - want[i]).abs() < tol,
+                    "{} at ({u:.3}, {v:.3}) C[{i}] = {} vs {}",
+                    s.name(),
+                    got[i],
+                    want[i]
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn torus_closed_form_derivative_matches_numerical() {
+    let t = Torus::default();
+    for [u, v] in samples(&t) {
+        let a = t.curvature_derivative(u, v).unwrap().c;
+        let n = numerical_curvature_derivative(&t, u, v).unwrap().c;
+        for i in 0..4 {
+            // numerical error ~1e-9 (see the trait docs)
+            assert!((a[i] - n[i]).abs() < 1e-7, "C[{i}] {} vs {}", a[i], n[i]);
+        }
+        assert!(
+            v.sin().abs() < 0.05 || a[2].abs() > 1e-3,
+            "C122 is not trivially 0"
+        );
+    }
+    for s in [
+        &Sphere::default() as &dyn AnalyticSurface,
+        &Cylinder::default(),
+    ] {
+        for [u, v] in samples(s) {
+            let n = numerical_curvature_derivative(s, u, v).unwrap().c;
+            assert!(n.iter().all(|x| x.abs() < 1e-8), "{}: {n:?}", s.name());
+        }
+    }
+}
+
+fn euler(m: &SyntheticMesh, topo: &Topology) -> i64 {
+    m.vertex_count() as i64 - topo.edges.len() as i64 + m.mesh.face_count() as i64
+}
+
+/// Face normals vs analytic vertex normals. A triangle inscribed in a surface with edges up to
+/// `L`, where the normal curvature is at most `kappa`, has its normal within about
+/// `kappa L` of each corner's normal (the normal turns by `kappa` per unit length); we allow
+/// twice that.
+fn assert_face_normals_agree(m: &SyntheticMesh, name: &str) {
+    let fnormals = face_normals(&m.mesh);
+    for (f, t) in m.mesh.triangles.iter().enumerate() {
+        let [a, b, c] = m.mesh.corners(f);
+        let l = (b - a).norm().max((c - b).norm()).max((a - c).norm());
+        let kappa = t
+            .iter()
+            .filter_map(|&i| m.curvature[i as usize])
+            .map(|k| k.k1.abs().max(k.k2.abs()))
+            .fold(0.0, f64::max);
+        for &i in t {
+            let n = m.normals[i as usize];
+            if n == Vec3::zeros() {
+                continue;
+            }
+            let bound = (2.0 * kappa * l).min(PI / 2.0);
+            assert!(
+                fnormals[f].dot(&n) >= bound.cos() - 1e-12,
+                "{name}: face {f} vertex {i}: {} < cos {bound}",
+                fnormals[f].dot(&n)
+            );
+        }
+    }
+}
+
+#[test]
+fn regular_grids_are_closed_oriented_and_agree_with_normals() {
+    for kind in SurfaceKind::ALL {
+        let s = kind.surface();
+        let (nu, nv) = (32, 16);
+        let m = regular_grid(s.as_ref(), nu, nv).unwrap();
+        let topo = Topology::new(&m.mesh);
+        assert_eq!(topo.inconsistent_edges, 0, "{kind}");
+        assert_eq!(topo.non_manifold_edge_count(), 0, "{kind}");
+        assert_eq!(topo.component_count, 1, "{kind}");
+        let boundary = topo.boundary_vertex.iter().filter(|&&b| b).count();
+        let (chi, bnd, faces) = match kind {
+            SurfaceKind::Torus => (0, 0, 2 * nu * nv),
+            SurfaceKind::Sphere => (2, 0, 2 * nu * nv - 2 * nu),
+            SurfaceKind::Cylinder => (0, 2 * nu, 2 * nu * nv),
+            SurfaceKind::EllipticCone => (1, nu, 2 * nu * nv - nu),
+            _ => (1, 2 * (nu + nv), 2 * nu * nv),
+        };
+        assert_eq!(euler(&m, &topo), chi, "{kind}");
+        assert_eq!(boundary, bnd, "{kind}");
+        assert_eq!(m.mesh.face_count(), faces, "{kind}");
+        assert_face_normals_agree(&m, kind.name());
+        // no duplicate positions (seams are glued)
+        let mut keys: Vec<[i64; 3]> = m
+            .mesh
+            .positions
+            .iter()
+            .map(|p| p.coords.map(|x| (x * 1e9).round() as i64).into())
+            .collect();
+        keys.sort();
+        keys.dedup();
+        assert_eq!(keys.len(), m.vertex_count(), "{kind}: duplicate vertices");
+    }
+}
+
+#[test]
+fn icosphere_is_closed_oriented_and_exact() {
+    for level in 0..4 {
+        let m = icosphere(level, 2.0).unwrap();
+        let topo = Topology::new(&m.mesh);
+        assert_eq!(m.mesh.face_count(), 20 << (2 * level));
+        assert_eq!(euler(&m, &topo), 2);
+        assert!(topo.boundary_vertex.iter().all(|&b| !b));
+        assert_eq!(topo.inconsistent_edges, 0);
+        for (p, n) in m.mesh.positions.iter().zip(&m.normals) {
+            assert!((p.coords.norm() - 2.0).abs() < 1e-14);
+            assert!((p.coords / 2.0 - n).norm() < 1e-15);
+        }
+        for k in &m.curvature {
+            let k = k.unwrap();
+            assert!((k.k1 - 0.5).abs() < 1e-15 && (k.k2 - 0.5).abs() < 1e-15);
+        }
+        assert_face_normals_agree(&m, "icosphere");
+        assert!(m.exclusion_mask().iter().all(|&e| !e));
+    }
+    assert!(icosphere(1, 0.0).is_err() && icosphere(10, 1.0).is_err());
+}
+
+#[test]
+fn exclusion_mask_is_the_two_ring_of_the_boundary_and_apex() {
+    // On the regular grid every edge changes i and j by at most one, and moving along a row
+    // or column reaches the boundary, so the graph distance to the boundary is
+    // min(i, n - i, j, n - j).
+    let n = 12;
+    let m = regular_grid(&MonkeySaddle::default(), n, n).unwrap();
+    let mask = m.exclusion_mask();
+    for j in 0..=n {
+        for i in 0..=n {
+            let id = j * (n + 1) + i;
+            let dist = i.min(n - i).min(j).min(n - j);
+            assert_eq!(mask[id], dist <= 2, "({i}, {j})");
+        }
+    }
+    // Cone: base boundary rows 0..=2 and the apex (row nv) with rows nv-2, nv-1.
+    let (nu, nv) = (16, 10);
+    let m = regular_grid(&EllipticCone::default(), nu, nv).unwrap();
+    let mask = m.exclusion_mask();
+    assert!(m.curvature.last().unwrap().is_none(), "apex has no truth");
+    for (id, &[_, t]) in Grid::new(EllipticCone::default().domain(), nu, nv)
+        .unwrap()
+        .st
+        .iter()
+        .enumerate()
+    {
+        let j = (t * nv as f64).round() as usize;
+        assert_eq!(mask[id], j <= 2 || j >= nv - 2, "row {j}");
+    }
+}
+
+#[test]
+fn grid_rejects_bad_sizes() {
+    assert!(regular_grid(&Torus::default(), 2, 8).is_err());
+    assert!(regular_grid(&Torus::default(), 8, 2).is_err());
+    assert!(regular_grid(&MonkeySaddle::default(), 0, 3).is_err());
+    assert!(regular_grid(&Sphere::default(), 8, 1).is_err());
+    assert!(regular_grid(&MonkeySaddle::default(), 1, 1).is_ok());
+}
+
+#[test]
+fn noise_has_the_requested_standard_deviation() {
+    // icosphere level 4: N = 2562 vertices, 3N = 7686 local components g ~ N(0, sigma^2).
+    // The sample standard deviation has relative standard error 1 / sqrt(2 * 3N) = 0.0081;
+    // allow 5 standard errors (4.0%); the mean has standard error sigma / sqrt(3N), allow 5.
+    let m = icosphere(4, 1.0).unwrap();
+    let p = 0.03;
+    let (noisy, sigma) = m.with_noise(&Noise::new(p, 42).unwrap()).unwrap();
+    assert!((sigma - p * m.mesh.median_edge_length()).abs() < 1e-15);
+    let mut comps = Vec::new();
+    for i in 0..m.vertex_count() {
+        let f = crate::geometry::Frame::from_normal(m.normals[i]);
+        let d = noisy.mesh.positions[i] - m.mesh.positions[i];
+        comps.extend([d.dot(&f.n), d.dot(&f.u), d.dot(&f.v)]);
+    }
+    let n = comps.len() as f64;
+    let mean = comps.iter().sum::<f64>() / n;
+    let sd = (comps.iter().map(|x| x * x).sum::<f64>() / n).sqrt();
+    assert!(mean.abs() < 5.0 * sigma / n.sqrt(), "mean {mean}");
+    assert!(
+        (sd / sigma - 1.0).abs() < 5.0 / (2.0 * n).sqrt(),
+        "sd {sd} vs {sigma}"
+    );
+
+    // Normal-only: the tangent components vanish (up to rounding, |d| ~ 1e-2 times 1e-16) and
+    // the normal component equals that of the full noise with the same seed.
+    let (normal, _) = m
+        .with_noise(
+            &Noise::new(p, 42)
+                .unwrap()
+                .with_direction(NoiseDirection::Normal),
+        )
+        .unwrap();
+    let mut sn = 0.0;
+    for i in 0..m.vertex_count() {
+        let f = crate::geometry::Frame::from_normal(m.normals[i]);
+        let d = normal.mesh.positions[i] - m.mesh.positions[i];
+        let full = noisy.mesh.positions[i] - m.mesh.positions[i];
+        assert!(d.dot(&f.u).abs() < 1e-15 && d.dot(&f.v).abs() < 1e-15);
+        assert!((d.dot(&f.n) - full.dot(&f.n)).abs() < 1e-15);
+        sn += d.dot(&f.n).powi(2);
+    }
+    // N = 2562 samples: standard error 1 / sqrt(2N) = 0.014, allow 5 (7.0%).
+    let nn = m.vertex_count() as f64;
+    let sdn = (sn / nn).sqrt();
+    assert!((sdn / sigma - 1.0).abs() < 5.0 / (2.0 * nn).sqrt(), "{sdn}");
+
+    // Reproducible, seed-dependent, and the truth is unchanged.
+    let (again, _) = m.with_noise(&Noise::new(p, 42).unwrap()).unwrap();
+    assert_eq!(again.mesh.positions, noisy.mesh.positions);
+    let (other, _) = m.with_noise(&Noise::new(p, 43).unwrap()).unwrap();
+    assert_ne!(other.mesh.positions, noisy.mesh.positions);
+    assert_eq!(noisy.curvature, m.curvature);
+    assert!(Noise::new(-0.1, 0).is_err() && Noise::new(f64::NAN, 0).is_err());
+    assert!(m
+        .with_noise(&Noise {
+            level: f64::INFINITY,
+            ..Noise::default()
+        })
+        .is_err());
+}
+
+#[test]
+fn noise_at_the_cone_apex_is_finite() {
+    let m = regular_grid(&EllipticCone::default(), 16, 8).unwrap();
+    for dir in [
+        NoiseDirection::Full,
+        NoiseDirection::Normal,
+        NoiseDirection::Tangent,
+    ] {
+        let (noisy, _) = m
+            .with_noise(&Noise::new(0.05, 1).unwrap().with_direction(dir))
+            .unwrap();
+        assert!(noisy
+            .mesh
+            .positions
+            .iter()
+            .all(|p| p.iter().all(|x| x.is_finite())));
+        assert_ne!(noisy.mesh.positions.last(), m.mesh.positions.last());
+    }
+}
+
+#[test]
+fn surface_kind_names_roundtrip() {
+    for k in SurfaceKind::ALL {
+        assert_eq!(k.name().parse::<SurfaceKind>().unwrap(), k);
+        assert_eq!(k.surface().name(), k.name());
+    }
+    assert_eq!(
+        "cone".parse::<SurfaceKind>().unwrap(),
+        SurfaceKind::EllipticCone
+    );
+    assert!("klein-bottle".parse::<SurfaceKind>().is_err());
+}
+
+#[test]
+fn random_similarity_is_reproducible_and_valid() {
+    let a = Similarity::random(5);
+    assert_eq!(a, Similarity::random(5));
+    assert_ne!(a, Similarity::random(6));
+    assert!(a.scale >= 0.1 && a.scale <= 10.0);
+    assert!(Similarity::new(a.rotation, a.translation, 0.0).is_err());
+    assert!(Similarity::new(a.rotation, a.translation, f64::NAN).is_err());
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(24))]
+
+    /// The transformed ground truth equals the ground truth of the transformed surface: a torus
+    /// with radii scaled by s, then rotated and translated. Both are exact, so the tolerance is
+    /// rounding, relative to the magnitudes (1e-9 relative, the scale spans 1e-2 .. 1e2).
+    #[test]
+    fn similarity_transforms_truth_like_the_surface(t in testing::similarity3()) {
+        let base = Torus::default();
+        let m = regular_grid(&base, 12, 6).unwrap();
+        let moved = t.apply_mesh(&m);
+        let scaled = Torus { ring_radius: base.ring_radius * t.scale, tube_radius: base.tube_radius * t.scale };
+        let reference = regular_grid(&scaled, 12, 6).unwrap();
+        let s = t.scale;
+        for i in 0..m.vertex_count() {
+            let p = Point3::from(t.rotation * reference.mesh.positions[i].coords + t.translation);
+            prop_assert!((moved.mesh.positions[i] - p).norm() < 1e-9 * (1.0 + s + t.translation.norm()));
+            prop_assert!((moved.normals[i] - t.rotation * reference.normals[i]).norm() < 1e-12);
+            let (a, b) = (moved.curvature[i].unwrap(), reference.curvature[i].unwrap());
+            prop_assert!((a.k1 - b.k1).abs() < 1e-9 / s && (a.k2 - b.k2).abs() < 1e-9 / s);
+            prop_assert!(a.d1.cross(&(t.rotation * b.d1)).norm() < 1e-9);
+            prop_assert!((a.d1.cross(&a.d2) - moved.normals[i]).norm() < 1e-12);
+            let (ca, cb) = (moved.derivatives[i].unwrap().c, reference.derivatives[i].unwrap().c);
+            // same d1 up to sign: C122 flips with d1, the rest are zero
+            prop_assert!((ca[2].abs() - cb[2].abs()).abs() < 1e-9 / (s * s));
+        }
+        // orientation is preserved: face normals still agree with the transformed normals
+        let topo = Topology::new(&moved.mesh);
+        prop_assert_eq!(topo.inconsistent_edges, 0);
+        let fnormals = face_normals(&moved.mesh);
+        for (f, tri) in moved.mesh.triangles.iter().enumerate() {
+            prop_assert!(fnormals[f].dot(&moved.normals[tri[0] as usize]) > 0.0);
+        }
+    }
+}
+
+#[test]
+fn parameter_ranges_cover_the_thesis_domains() {
+    let d = Torus::default().domain();
+    assert_eq!(d.u, [0.0, TAU]);
+    assert!(d.closed_u && d.closed_v);
+    let d = EllipticCone::default().domain();
+    assert!(d.pole_v_max && !d.pole_v_min && d.closed_u);
+}
