@@ -6,12 +6,14 @@ mod common;
 use common::*;
 use curvest::curvature::{CurvatureEstimator, OneRing, Surface};
 use curvest::geometry::{MeshGeometry, NormalWeighting};
-use curvest::synthetic::{icosphere, regular_grid, Cylinder, Helicoid, MonkeySaddle, Sphere, Torus};
 use curvest::synthetic::testing::similarity3;
+use curvest::synthetic::{
+    icosphere, regular_grid, Cylinder, Helicoid, MonkeySaddle, Sphere, Torus,
+};
 use proptest::prelude::*;
 
-fn one_ring_errors(m: &curvest::synthetic::SyntheticMesh) -> Errors {
-    let geom = MeshGeometry::new(&m.mesh, NormalWeighting::Area);
+fn one_ring_errors(m: &curvest::synthetic::SyntheticMesh, w: NormalWeighting) -> Errors {
+    let geom = MeshGeometry::new(&m.mesh, w);
     let field = OneRing::default().estimate(Surface::Mesh(&geom)).unwrap();
     errors(m, &field)
 }
@@ -20,7 +22,10 @@ fn one_ring_errors(m: &curvest::synthetic::SyntheticMesh) -> Errors {
 /// with the edge length.
 ///
 /// Why linear: the fit regresses normal differences on edge vectors. With normals that carry an
-/// error of O(h^2) (area-weighted normals on these smooth tessellations) and true normal
+/// error of O(h^2) (Max's weighting, the thesis's choice, is O(h^2) on smooth surfaces and exact
+/// on spheres; area weighting is O(h^2) only at vertices with centrally symmetric rings and O(h)
+/// elsewhere, e.g. at the icosphere's irregular vertices, where no normal-difference method can
+/// converge: an O(h) normal error over an edge of length h is an O(1) curvature error) and true normal
 /// differences dn = S e + O(h^2), the tensor is recovered with an error O(h^2) / O(h) = O(h)
 /// in general (thesis §4.2; Rusinkiewicz 2004 reports the same order for his per-face fit); on
 /// symmetric regular stencils the O(h) terms cancel and the order is 2. So over a halving of h the
@@ -36,36 +41,66 @@ fn error_falls_at_least_linearly_with_edge_length() {
     let uv = Sphere::default();
     type Build<'a> = Box<dyn Fn(usize) -> curvest::synthetic::SyntheticMesh + 'a>;
     let cases: Vec<(&str, Build)> = vec![
-        ("icosphere", Box::new(|k| icosphere(k as u32 + 2, 1.0).unwrap())),
-        ("uv-sphere", Box::new(|k| regular_grid(&uv, 24 << k, 12 << k).unwrap())),
-        ("torus", Box::new(|k| regular_grid(&torus, 30 << k, 15 << k).unwrap())),
-        ("cylinder", Box::new(|k| regular_grid(&cyl, 20 << k, 10 << k).unwrap())),
-        ("helicoid", Box::new(|k| regular_grid(&hel, 12 << k, 24 << k).unwrap())),
-        ("monkey-saddle", Box::new(|k| regular_grid(&sad, 12 << k, 12 << k).unwrap())),
+        (
+            "icosphere",
+            Box::new(|k| icosphere(k as u32 + 2, 1.0).unwrap()),
+        ),
+        (
+            "uv-sphere",
+            Box::new(|k| regular_grid(&uv, 24 << k, 12 << k).unwrap()),
+        ),
+        (
+            "torus",
+            Box::new(|k| regular_grid(&torus, 30 << k, 15 << k).unwrap()),
+        ),
+        (
+            "cylinder",
+            Box::new(|k| regular_grid(&cyl, 20 << k, 10 << k).unwrap()),
+        ),
+        (
+            "helicoid",
+            Box::new(|k| regular_grid(&hel, 12 << k, 24 << k).unwrap()),
+        ),
+        (
+            "monkey-saddle",
+            Box::new(|k| regular_grid(&sad, 12 << k, 12 << k).unwrap()),
+        ),
     ];
-    for (name, build) in cases {
-        let mut hs = Vec::new();
-        let mut e1 = Vec::new();
-        let mut e2 = Vec::new();
-        for k in 0..3 {
-            let m = build(k);
-            let e = one_ring_errors(&m);
-            assert_eq!(e.missing, 0, "{name}: unestimated vertices");
-            hs.push(m.mesh.mean_edge_length());
-            e1.push(e.k1);
-            e2.push(e.k2);
-        }
-        for (label, err) in [("k1", &e1), ("k2", &e2)] {
-            // An exact method on this surface (error at rounding level) trivially converges.
-            if err.iter().all(|&x| x < 1e-10) {
-                continue;
+    for (name, build) in &cases {
+        // Max's normals (the thesis's choice, O(h^2)). Area-weighted normals, the project's
+        // default for noisy data, are O(h) at uneven rings (the icosphere's, the UV sphere's
+        // polar fans): measured slopes there are about 0.5 and 0, a property of the normals that
+        // no normal-difference fit can undo, so they are not used for the order test.
+        for &w in &[NormalWeighting::Max] {
+            let mut hs = Vec::new();
+            let mut e1 = Vec::new();
+            let mut e2 = Vec::new();
+            for k in 0..3 {
+                let m = build(k);
+                let e = one_ring_errors(&m, w);
+                assert_eq!(e.missing, 0, "{name}: unestimated vertices");
+                hs.push(m.mesh.mean_edge_length());
+                e1.push(e.k1);
+                e2.push(e.k2);
             }
-            assert!(
-                err[1] < err[0] && err[2] < err[1],
-                "{name} {label}: errors {err:?} not decreasing (h = {hs:?})"
-            );
-            let s = loglog_slope(&hs, err);
-            assert!(s >= 0.9, "{name} {label}: slope {s:.3}, errors {err:?}, h {hs:?}");
+            let w = w.name();
+            for (label, err) in [("k1", &e1), ("k2", &e2)] {
+                // An exact method on this surface (error at rounding level) trivially converges.
+                if err.iter().all(|&x| x < 1e-10) {
+                    eprintln!("{name} ({w} normals) {label}: exact ({err:?})");
+                    continue;
+                }
+                let s = loglog_slope(&hs, err);
+                eprintln!("{name} ({w} normals) {label}: errors {err:?}, slope {s:.2}");
+                assert!(
+                    err[1] < err[0] && err[2] < err[1],
+                    "{name} ({w}) {label}: errors {err:?} not decreasing (h = {hs:?})"
+                );
+                assert!(
+                    s >= 0.9,
+                    "{name} ({w}) {label}: slope {s:.3}, errors {err:?}"
+                );
+            }
         }
     }
 }
@@ -79,22 +114,26 @@ fn error_falls_at_least_linearly_with_edge_length() {
 fn regular_torus_10k_within_one_percent() {
     let m = regular_grid(&Torus::default(), 140, 70).unwrap();
     assert!((9000..11000).contains(&m.vertex_count()));
-    let e = one_ring_errors(&m);
+    let e = one_ring_errors(&m, NormalWeighting::Area);
     let max_k = 1.0;
     assert!(e.k1 < 0.01 * max_k, "RMS k1 = {}", e.k1);
     assert!(e.k2 < 0.01 * max_k, "RMS k2 = {}", e.k2);
 }
 
-/// On a sphere every derivative of curvature vanishes. The fit differences one-ring estimates
-/// whose error is O(h^2) on the icosphere and divides by edge lengths h, so the estimated C is
-/// O(h) in units of 1/R^2; at level 4 (h about 0.07 R) we require RMS |C| below 0.05 / R^2,
-/// and a decrease from level 3 to level 4.
+/// On a sphere every derivative of curvature vanishes. With Max's normals, exact on meshes
+/// inscribed in a sphere, every one-ring tensor is (1/R) I up to rounding, in frames that differ
+/// from vertex to vertex; the derivative fit re-expresses the neighbours' tensors in the centre's
+/// frame and differences them, so C must vanish up to rounding amplified by the 7x7 solve
+/// (condition about (R/h)^2 = 1e3 at level 3): we require RMS |C| below 1e-9 / R^2, on the
+/// icosphere and on a UV sphere (whose frames turn fastest near the poles).
 #[test]
 fn derivative_of_sphere_is_about_zero() {
-    let mut prev = f64::INFINITY;
-    for level in [3, 4] {
-        let m = icosphere(level, 1.0).unwrap();
-        let geom = MeshGeometry::new(&m.mesh, NormalWeighting::Area);
+    let uv = Sphere::default();
+    for m in [
+        icosphere(3, 1.0).unwrap(),
+        regular_grid(&uv, 48, 24).unwrap(),
+    ] {
+        let geom = MeshGeometry::new(&m.mesh, NormalWeighting::Max);
         let f = OneRing::default()
             .with_derivatives(true)
             .estimate(Surface::Mesh(&geom))
@@ -106,10 +145,8 @@ fn derivative_of_sphere_is_about_zero() {
             s += c.c.iter().map(|x| x * x).sum::<f64>();
         }
         let rms = (s / d.len() as f64).sqrt();
-        assert!(rms < prev, "level {level}: {rms} not below {prev}");
-        prev = rms;
+        assert!(rms < 1e-9, "RMS |C| on a sphere = {rms}");
     }
-    assert!(prev < 0.05, "RMS |C| on the level-4 icosphere = {prev}");
 }
 
 /// On a torus the fit matches the analytic derivative of curvature: the error, relative to the
@@ -130,7 +167,10 @@ fn derivative_of_torus_matches_analytic() {
             .estimate(Surface::Mesh(&geom))
             .unwrap();
         let rel = derivative_error(&m, &f);
-        assert!(rel < prev, "{nu}x{nv}: relative error {rel} not below {prev}");
+        assert!(
+            rel < prev,
+            "{nu}x{nv}: relative error {rel} not below {prev}"
+        );
         prev = rel;
     }
     assert!(prev < 0.15, "relative derivative error {prev}");
@@ -140,11 +180,17 @@ fn derivative_of_torus_matches_analytic() {
 #[test]
 fn deterministic_across_thread_counts() {
     let m = regular_grid(&Torus::default(), 60, 30).unwrap();
-    let m = m.with_noise(&curvest::synthetic::Noise::new(0.02, 3).unwrap()).unwrap().0;
+    let m = m
+        .with_noise(&curvest::synthetic::Noise::new(0.02, 3).unwrap())
+        .unwrap()
+        .0;
     let geom = MeshGeometry::new(&m.mesh, NormalWeighting::Area);
     let est = OneRing::default().with_derivatives(true);
     let run = |threads| {
-        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
         pool.install(|| est.estimate(Surface::Mesh(&geom)).unwrap())
     };
     let (a, b) = (run(1), run(2));
