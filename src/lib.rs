@@ -7,6 +7,7 @@
 //! Data flows one way: geometry -> neighbourhoods -> samples -> fit -> curvature. Each stage is
 //! a module:
 //! * [`geometry`]: [`geometry::TriMesh`], [`geometry::PointCloud`], topology, normals, areas;
+//! * [`neighborhood`]: support regions around each vertex or point, local geodesics, pruning;
 //! * [`curvature`]: the shape operator, the estimator trait and the estimators.
 //!
 //! Conventions (DESIGN.md §1): a sphere of radius `R` with outward normals has
@@ -17,5 +18,7 @@
 pub mod curvature;
 pub mod error;
 pub mod geometry;
+/// Support regions (neighbourhoods) of vertices and points, geodesic distances, pruning.
+pub mod neighborhood;
 
 pub use error::{Error, Result};

@@ -1,0 +1,145 @@
+//! The support region of a point in a point cloud (thesis §5.1.3), from a spatial index.
+
+use super::{Hit, Neighborhood, SpatialIndex, SupportOptions, SupportRegion};
+use crate::error::{Error, Result};
+use crate::geometry::{Point3, Vec3};
+
+/// Support regions on a point cloud (thesis §5.1.3, §5.1.4; DESIGN.md §4), built from the two
+/// queries of a [`SpatialIndex`].
+///
+/// For a centre `c`: its `K` nearest other points ([`SupportOptions::knn`], from
+/// [`SpatialIndex::k_nearest`] with `K + 1` to account for `c` itself) form the core and give
+/// `h`, their mean distance; the region is the core plus every point within `r = factor x h`
+/// ([`SpatialIndex::within_radius`]). Distances are Euclidean. There are no edges
+/// (`has_edges = false`), so the edge sampler falls back to the pairs `(c, j)`.
+///
+/// Points are ordered: the centre, the core by increasing distance, the rest by increasing
+/// distance (ties by index), whatever order the index returns its hits in.
+///
+/// ```
+/// use curvest::geometry::{Point3, Vec3};
+/// use curvest::neighborhood::{BruteForceIndex, CloudSupport, Neighborhood, SupportOptions, SupportRegion};
+/// let p: Vec<Point3> = (0..10).map(|i| Point3::new(i as f64, 0., 0.)).collect();
+/// let n = vec![Vec3::z(); 10];
+/// let index = BruteForceIndex::new(&p);
+/// let opts = SupportOptions::default().with_knn(2)?;
+/// let support = CloudSupport::new(&p, &n, &index, opts)?;
+/// let (mut scratch, mut nb) = (support.scratch(), Neighborhood::new());
+/// support.gather(0, &mut scratch, &mut nb);
+/// // h = (1 + 2) / 2 = 1.5, r = 4.5: points 0..=4, of which 1 and 2 are the core
+/// assert_eq!(nb.points, vec![0, 1, 2, 3, 4]);
+/// assert_eq!(nb.core, vec![true, true, true, false, false]);
+/// # Ok::<(), curvest::Error>(())
+/// ```
+#[derive(Clone, Copy, Debug)]
+pub struct CloudSupport<'a, I: SpatialIndex> {
+    positions: &'a [Point3],
+    normals: &'a [Vec3],
+    index: &'a I,
+    options: SupportOptions,
+}
+
+/// Per-thread working memory of [`CloudSupport`]: the query results.
+#[derive(Clone, Debug, Default)]
+pub struct CloudScratch {
+    nearest: Vec<Hit>,
+    ball: Vec<Hit>,
+}
+
+impl<'a, I: SpatialIndex> CloudSupport<'a, I> {
+    /// A provider over `positions` with unit `normals` (zero where a point has none), using
+    /// `index`, which must index exactly `positions` (same order).
+    pub fn new(
+        positions: &'a [Point3],
+        normals: &'a [Vec3],
+        index: &'a I,
+        options: SupportOptions,
+    ) -> Result<Self> {
+        if normals.len() != positions.len() {
+            return Err(Error::InvalidMesh(format!(
+                "{} normals given for {} points",
+                normals.len(),
+                positions.len()
+            )));
+        }
+        if positions.len() >= u32::MAX as usize {
+            return Err(Error::InvalidMesh(format!(
+                "{} points exceed the limit of {}",
+                positions.len(),
+                u32::MAX - 1
+            )));
+        }
+        Ok(Self {
+            positions,
+            normals,
+            index,
+            options,
+        })
+    }
+
+    /// The options.
+    pub fn options(&self) -> &SupportOptions {
+        &self.options
+    }
+}
+
+impl<I: SpatialIndex> SupportRegion for CloudSupport<'_, I> {
+    type Scratch = CloudScratch;
+
+    fn scratch(&self) -> CloudScratch {
+        CloudScratch::default()
+    }
+
+    fn len(&self) -> usize {
+        self.positions.len()
+    }
+
+    fn gather(&self, centre: usize, s: &mut CloudScratch, out: &mut Neighborhood) {
+        let pc = self.positions[centre];
+        let nc = self.normals[centre];
+        let k = self.options.knn;
+        out.clear();
+        out.centre = centre as u32;
+        out.has_edges = false;
+
+        self.index.k_nearest(&pc, k + 1, &mut s.nearest);
+        s.nearest.retain(|h| h.index as usize != centre);
+        s.nearest.sort_unstable_by(Hit::cmp_by_distance);
+        s.nearest.truncate(k);
+        let h = if s.nearest.is_empty() {
+            0.0
+        } else {
+            s.nearest
+                .iter()
+                .map(|x| (self.positions[x.index as usize] - pc).norm())
+                .sum::<f64>()
+                / s.nearest.len() as f64
+        };
+        let r = self.options.factor * h;
+        out.mean_knn_distance = h;
+        out.radius = r;
+        self.index.within_radius(&pc, r, &mut s.ball);
+        s.ball.sort_unstable_by(Hit::cmp_by_distance);
+
+        let cos = |n: Vec3| {
+            if n == Vec3::zeros() {
+                f64::NEG_INFINITY
+            } else {
+                n.dot(&nc)
+            }
+        };
+        out.push(centre as u32, Vec3::zeros(), nc, true);
+        out.min_cos.push(cos(nc));
+        for (list, core) in [(&s.nearest, true), (&s.ball, false)] {
+            for hit in list.iter() {
+                let j = hit.index as usize;
+                if j == centre || (!core && s.nearest.iter().any(|x| x.index == hit.index)) {
+                    continue;
+                }
+                out.push(hit.index, self.positions[j] - pc, self.normals[j], core);
+                out.min_cos.push(cos(self.normals[j]));
+            }
+        }
+        out.distances.extend(out.offsets.iter().map(|o| o.norm()));
+    }
+}

@@ -1,0 +1,252 @@
+//! The support region of a mesh vertex, grown over mesh edges (thesis §5.1.3).
+
+use super::{LocalDijkstra, Neighborhood, StampSet, SupportOptions, SupportRegion};
+use crate::geometry::{MeshGeometry, Vec3};
+
+/// Support regions on a triangle mesh (thesis §5.1.3, DESIGN.md §4).
+///
+/// For a centre vertex `c` at `p_c`:
+/// 1. **Scale.** `h` is the mean Euclidean distance from `c` to its `K` nearest vertices
+///    ([`SupportOptions::knn`]) among the *grown candidates*: the rings of `c` (breadth-first
+///    over mesh edges) up to the first ring by which at least `K` vertices besides `c` have been
+///    reached, plus one more ring, so that a vertex two edges away but close in space (common
+///    on anisotropic meshes) can count. Ties are broken by vertex index.
+/// 2. **Ball.** With `r = factor x h`, the region holds every vertex `x` with
+///    `|p_x - p_c| <= r` that is reachable from `c` by a path of mesh edges whose vertices all lie
+///    in that ball, plus the whole one-ring of `c` and the `K` nearest vertices of step 1, wherever
+///    they lie (those outside the ball are kept but not grown from).
+///
+///    Growing over edges, instead of taking every vertex in the ball, is a deliberate choice:
+///    another sheet of the surface that comes close in space (the far side of a thin plate, the
+///    other jaw of a narrow slot, a separate component) is not mixed into the fit, because
+///    reaching it along the surface means leaving the ball. On a single smooth sheet the two
+///    definitions agree (tested on a grid against a brute-force ball).
+/// 3. **Distances.** Geodesic distances to `c` are approximated by Dijkstra's algorithm along
+///    the mesh edges inside the region ([`LocalDijkstra`]); a region point that cannot be
+///    reached inside the region (possible only for one of the `K` nearest of step 1) gets its
+///    Euclidean distance, a lower bound.
+/// 4. **Core.** `c` and its one-ring.
+///
+/// Points are ordered: the centre, then breadth-first discovery order, then any `K`-nearest
+/// vertex not reached by the growth. `min_cos` combines the vertex normal and the normals of
+/// its non-degenerate incident faces. `edges` holds every mesh edge between region points.
+///
+/// ```
+/// use curvest::geometry::{MeshGeometry, NormalWeighting, Point3, TriMesh};
+/// use curvest::neighborhood::{MeshSupport, Neighborhood, SupportOptions, SupportRegion};
+/// // a unit square split in two triangles
+/// let m = TriMesh::new(
+///     vec![Point3::new(0., 0., 0.), Point3::new(1., 0., 0.), Point3::new(0., 1., 0.), Point3::new(1., 1., 0.)],
+///     vec![[0, 1, 2], [1, 3, 2]],
+/// ).unwrap();
+/// let g = MeshGeometry::new(&m, NormalWeighting::Area);
+/// let support = MeshSupport::new(&g, SupportOptions::default());
+/// let (mut scratch, mut nb) = (support.scratch(), Neighborhood::new());
+/// support.gather(0, &mut scratch, &mut nb);
+/// assert_eq!(nb.len(), 4); // everything is within 3 h
+/// assert_eq!(nb.core_count(), 3); // the centre and its one-ring
+/// assert!((nb.distances[3] - 2.0).abs() < 1e-15); // vertex 3 is two unit edges away
+/// ```
+#[derive(Clone, Copy, Debug)]
+pub struct MeshSupport<'g> {
+    geometry: &'g MeshGeometry<'g>,
+    options: SupportOptions,
+}
+
+/// Per-thread working memory of [`MeshSupport`]: two `#V`-long arrays (stamp marks and the
+/// vertex-to-entry map) and small buffers sized by the region.
+#[derive(Clone, Debug)]
+pub struct MeshScratch {
+    seen: StampSet,
+    local: Vec<u32>,
+    queue: Vec<u32>,
+    candidates: Vec<(f64, u32)>,
+    nearest: Vec<u32>,
+    dijkstra: LocalDijkstra,
+    geodesic: Vec<f64>,
+}
+
+impl<'g> MeshSupport<'g> {
+    /// A provider over `geometry` (its vertex normals, face normals and topology are used).
+    pub fn new(geometry: &'g MeshGeometry<'g>, options: SupportOptions) -> Self {
+        Self { geometry, options }
+    }
+
+    /// The options.
+    pub fn options(&self) -> &SupportOptions {
+        &self.options
+    }
+
+    /// The mesh geometry.
+    pub fn geometry(&self) -> &'g MeshGeometry<'g> {
+        self.geometry
+    }
+
+    /// Step 1: fills `s.nearest` with the `K` nearest grown candidates and returns `h`.
+    fn nearest(&self, c: usize, s: &mut MeshScratch) -> f64 {
+        let topo = &self.geometry.topology;
+        let pos = &self.geometry.mesh.positions;
+        let k = self.options.knn;
+        s.seen.clear();
+        s.queue.clear();
+        s.queue.push(c as u32);
+        s.seen.insert(c);
+        let mut ring_start = 0;
+        loop {
+            let ring_end = s.queue.len();
+            if ring_start == ring_end {
+                break; // the component is exhausted
+            }
+            // whether K vertices besides the centre were reached before this ring: then this
+            // ring is the extra one
+            let had_enough = ring_end > k; // ring_end - 1 vertices besides the centre
+            for i in ring_start..ring_end {
+                let x = s.queue[i] as usize;
+                for &y in topo.one_ring.row(x) {
+                    if s.seen.insert(y as usize) {
+                        s.queue.push(y);
+                    }
+                }
+            }
+            ring_start = ring_end;
+            if had_enough {
+                break;
+            }
+        }
+        s.candidates.clear();
+        s.candidates.extend(
+            s.queue[1..]
+                .iter()
+                .map(|&y| ((pos[y as usize] - pos[c]).norm(), y)),
+        );
+        let by = |a: &(f64, u32), b: &(f64, u32)| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1));
+        if k < s.candidates.len() {
+            s.candidates.select_nth_unstable_by(k, by);
+            s.candidates.truncate(k);
+        }
+        s.nearest.clear();
+        s.nearest.extend(s.candidates.iter().map(|x| x.1));
+        if s.candidates.is_empty() {
+            0.0
+        } else {
+            s.candidates.iter().map(|x| x.0).sum::<f64>() / s.candidates.len() as f64
+        }
+    }
+}
+
+impl SupportRegion for MeshSupport<'_> {
+    type Scratch = MeshScratch;
+
+    fn scratch(&self) -> MeshScratch {
+        let n = self.geometry.vertex_count();
+        MeshScratch {
+            seen: StampSet::new(n),
+            local: vec![u32::MAX; n],
+            queue: Vec::new(),
+            candidates: Vec::new(),
+            nearest: Vec::new(),
+            dijkstra: LocalDijkstra::new(),
+            geodesic: Vec::new(),
+        }
+    }
+
+    fn len(&self) -> usize {
+        self.geometry.vertex_count()
+    }
+
+    fn gather(&self, centre: usize, s: &mut MeshScratch, out: &mut Neighborhood) {
+        let g = self.geometry;
+        let topo = &g.topology;
+        let pos = &g.mesh.positions;
+        let normals = &g.vertex_normals;
+        assert!(
+            s.seen.capacity() == pos.len(),
+            "scratch from another provider"
+        );
+        out.clear();
+        out.centre = centre as u32;
+        out.has_edges = true;
+        let h = self.nearest(centre, s);
+        let r = self.options.factor * h;
+        out.mean_knn_distance = h;
+        out.radius = r;
+        let r2 = r * r;
+        let pc = pos[centre];
+
+        // Step 2: grow over edges through vertices inside the ball.
+        s.seen.clear();
+        s.seen.insert(centre);
+        s.local[centre] = 0;
+        out.push(centre as u32, Vec3::zeros(), normals[centre], true);
+        let mut next = 0;
+        while next < out.points.len() {
+            let x = out.points[next] as usize;
+            let is_centre = next == 0;
+            next += 1;
+            if !is_centre && out.offsets[next - 1].norm_squared() > r2 {
+                continue; // kept (one-ring or nearest) but outside the ball: not grown from
+            }
+            for &y in topo.one_ring.row(x) {
+                let yu = y as usize;
+                if !s.seen.insert(yu) {
+                    continue;
+                }
+                let off = pos[yu] - pc;
+                if is_centre || off.norm_squared() <= r2 {
+                    s.local[yu] = out.points.len() as u32;
+                    out.push(y, off, normals[yu], is_centre);
+                } else {
+                    s.local[yu] = u32::MAX;
+                }
+            }
+        }
+        for i in 0..s.nearest.len() {
+            let y = s.nearest[i] as usize;
+            if !s.seen.contains(y) || s.local[y] == u32::MAX {
+                s.seen.insert(y);
+                s.local[y] = out.points.len() as u32;
+                out.push(y as u32, pos[y] - pc, normals[y], false);
+            }
+        }
+
+        // Edges between region points, and the normal cosines.
+        let nc = normals[centre];
+        for a in 0..out.points.len() {
+            let x = out.points[a] as usize;
+            for &y in topo.one_ring.row(x) {
+                let yu = y as usize;
+                if s.seen.contains(yu) {
+                    let b = s.local[yu];
+                    if b != u32::MAX && b as usize > a {
+                        out.edges.push([a as u32, b]);
+                    }
+                }
+            }
+            let nx = out.normals[a];
+            let mut mc = if nx == Vec3::zeros() {
+                f64::NEG_INFINITY
+            } else {
+                nx.dot(&nc)
+            };
+            for &f in topo.vertex_faces.row(x) {
+                if g.face_ok(f as usize) {
+                    mc = mc.min(g.face_normals[f as usize].dot(&nc));
+                }
+            }
+            out.min_cos.push(mc);
+        }
+        out.edges.sort_unstable();
+
+        // Step 3: local geodesic distances.
+        s.dijkstra
+            .distances_from_first(&out.offsets, &out.edges, &mut s.geodesic);
+        out.distances
+            .extend(s.geodesic.iter().zip(&out.offsets).map(|(&d, o)| {
+                if d.is_finite() {
+                    d
+                } else {
+                    o.norm()
+                }
+            }));
+    }
+}

@@ -1,0 +1,69 @@
+//! Options of the support region (thesis §5.1.3).
+
+use crate::error::{Error, Result};
+
+/// How large a support region is: all points within `factor x h` of the centre, where `h` is
+/// the mean Euclidean distance from the centre to its `knn` nearest points (thesis §5.1.3:
+/// factor 3.0, `K = 6`; the thesis found the `K` nearest a better yardstick than the one-ring
+/// even on meshes). On meshes the whole one-ring is always included as well.
+///
+/// ```
+/// use curvest::neighborhood::SupportOptions;
+/// let o = SupportOptions::default().with_factor(2.5)?.with_knn(8)?;
+/// assert_eq!((o.factor, o.knn), (2.5, 8));
+/// assert!(SupportOptions::default().with_factor(-1.0).is_err());
+/// # Ok::<(), curvest::Error>(())
+/// ```
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SupportOptions {
+    /// Radius of the support ball in units of `h` (thesis: 3.0; CLI `--support-factor`).
+    pub factor: f64,
+    /// Number of nearest points whose mean distance is `h` (thesis: 6; CLI `--knn`). On point
+    /// clouds these points also form the core (DESIGN.md §4, leverage rule).
+    pub knn: usize,
+}
+
+impl SupportOptions {
+    /// The thesis's support factor.
+    pub const DEFAULT_FACTOR: f64 = 3.0;
+    /// The thesis's number of nearest points.
+    pub const DEFAULT_KNN: usize = 6;
+
+    /// The defaults (factor 3.0, `K = 6`).
+    pub fn new() -> Self {
+        Self {
+            factor: Self::DEFAULT_FACTOR,
+            knn: Self::DEFAULT_KNN,
+        }
+    }
+
+    /// Sets the support factor; it must be positive and finite.
+    pub fn with_factor(mut self, factor: f64) -> Result<Self> {
+        if !(factor > 0.0 && factor.is_finite()) {
+            return Err(Error::InvalidParameter {
+                name: "support-factor",
+                reason: format!("must be a positive finite number, got {factor}"),
+            });
+        }
+        self.factor = factor;
+        Ok(self)
+    }
+
+    /// Sets `K`; it must be at least 1.
+    pub fn with_knn(mut self, knn: usize) -> Result<Self> {
+        if knn == 0 {
+            return Err(Error::InvalidParameter {
+                name: "knn",
+                reason: "must be at least 1".into(),
+            });
+        }
+        self.knn = knn;
+        Ok(self)
+    }
+}
+
+impl Default for SupportOptions {
+    fn default() -> Self {
+        Self::new()
+    }
+}

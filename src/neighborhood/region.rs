@@ -1,0 +1,189 @@
+//! The neighbourhood of one centre point, and the trait of its providers.
+
+use crate::geometry::{Frame, Vec3};
+
+/// The support region of one centre vertex or point, as plain parallel arrays.
+///
+/// Entry `0` is always the centre itself; entries are in a deterministic order fixed by the
+/// provider. For every entry `k`:
+/// * `points[k]`: the index of the point in the mesh or cloud;
+/// * `offsets[k] = p_k - p_centre` (world axes; `offsets[0] = 0`);
+/// * `normals[k]`: its unit normal (zero if it has none);
+/// * `distances[k]`: its distance to the centre, geodesic (Dijkstra along mesh edges, limited
+///   to the support) on meshes, Euclidean on clouds; `distances[0] = 0`;
+/// * `core[k]`: whether it belongs to the trusted core, the one-ring on meshes or the `K`
+///   nearest on clouds (the centre is core); a sample with a non-core point is a leverage
+///   candidate (DESIGN.md §4);
+/// * `min_cos[k]`: the smallest cosine between the centre normal and a normal attached to the
+///   point: its own normal and, on meshes, the normals of its non-degenerate incident faces.
+///   `-inf` if the point has no normal (such a point is always pruned). Used by [`Pruning`].
+///
+/// `edges` lists the mesh edges with both ends in the region, as pairs of entry indices
+/// `[a, b]` with `a < b`, sorted; it is meaningful only when `has_edges` is true (meshes).
+///
+/// [`Pruning`]: super::Pruning
+#[derive(Clone, Debug, Default)]
+pub struct Neighborhood {
+    /// Index of the centre in the mesh or cloud.
+    pub centre: u32,
+    /// Indices of the region's points, centre first.
+    pub points: Vec<u32>,
+    /// `p_k - p_centre` for each point.
+    pub offsets: Vec<Vec3>,
+    /// Unit normal of each point (zero if none).
+    pub normals: Vec<Vec3>,
+    /// Distance of each point to the centre (geodesic on meshes, Euclidean on clouds).
+    pub distances: Vec<f64>,
+    /// Whether each point is in the core (one-ring / `K` nearest, and the centre).
+    pub core: Vec<bool>,
+    /// Smallest cosine between the centre normal and the normals attached to each point.
+    pub min_cos: Vec<f64>,
+    /// Mesh edges inside the region, as sorted pairs `[a, b]`, `a < b`, of entry indices.
+    pub edges: Vec<[u32; 2]>,
+    /// Whether the provider knows edges (meshes) or not (clouds).
+    pub has_edges: bool,
+    /// `h`, the mean Euclidean distance from the centre to its `K` nearest points (0 if it has
+    /// none).
+    pub mean_knn_distance: f64,
+    /// The radius `factor x h` of the support ball.
+    pub radius: f64,
+    pub(super) remap: Vec<u32>,
+}
+
+impl Neighborhood {
+    /// An empty neighbourhood, to be filled by [`SupportRegion::gather`] and reused.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Number of points, the centre included.
+    #[inline]
+    pub fn len(&self) -> usize {
+        self.points.len()
+    }
+
+    /// Whether the region holds no point at all (not even a centre: a fresh value).
+    #[inline]
+    pub fn is_empty(&self) -> bool {
+        self.points.is_empty()
+    }
+
+    /// Number of points in the core, the centre included.
+    pub fn core_count(&self) -> usize {
+        self.core.iter().filter(|&&c| c).count()
+    }
+
+    /// The centre's normal (zero if it has none or the region is empty).
+    pub fn centre_normal(&self) -> Vec3 {
+        self.normals.first().copied().unwrap_or_else(Vec3::zeros)
+    }
+
+    /// The frame [`Frame::from_normal`] of the centre's normal, or `None` if it has none.
+    pub fn centre_frame(&self) -> Option<Frame> {
+        let n = self.centre_normal();
+        (n != Vec3::zeros()).then(|| Frame::from_normal(n))
+    }
+
+    /// Empties every array and resets the scalars, keeping the allocations.
+    pub fn clear(&mut self) {
+        self.points.clear();
+        self.offsets.clear();
+        self.normals.clear();
+        self.distances.clear();
+        self.core.clear();
+        self.min_cos.clear();
+        self.edges.clear();
+        self.has_edges = false;
+        self.mean_knn_distance = 0.0;
+        self.radius = 0.0;
+    }
+
+    /// Appends a point (distance and `min_cos` to be filled by the provider).
+    #[inline]
+    pub(super) fn push(&mut self, index: u32, offset: Vec3, normal: Vec3, core: bool) {
+        self.points.push(index);
+        self.offsets.push(offset);
+        self.normals.push(normal);
+        self.core.push(core);
+    }
+
+    /// Keeps the entries `k` for which `keep(self, k)` is true (the centre, entry 0, is always
+    /// kept), compacting every array in place, in order, and renumbering `edges` (edges with a
+    /// removed end are dropped). Returns the number of entries removed. Allocation-free once
+    /// warm.
+    pub fn retain_points(&mut self, keep: impl Fn(&Neighborhood, usize) -> bool) -> usize {
+        let n = self.len();
+        let mut remap = std::mem::take(&mut self.remap);
+        remap.clear();
+        let mut next = 0u32;
+        for k in 0..n {
+            if k == 0 || keep(self, k) {
+                remap.push(next);
+                next += 1;
+            } else {
+                remap.push(u32::MAX);
+            }
+        }
+        self.remap = remap;
+        let kept = next as usize;
+        if kept == n {
+            return 0;
+        }
+        for k in 0..n {
+            let t = self.remap[k];
+            if t != u32::MAX {
+                let t = t as usize;
+                self.points[t] = self.points[k];
+                self.offsets[t] = self.offsets[k];
+                self.normals[t] = self.normals[k];
+                if k < self.distances.len() {
+                    self.distances[t] = self.distances[k];
+                }
+                if k < self.min_cos.len() {
+                    self.min_cos[t] = self.min_cos[k];
+                }
+                self.core[t] = self.core[k];
+            }
+        }
+        self.points.truncate(kept);
+        self.offsets.truncate(kept);
+        self.normals.truncate(kept);
+        self.distances.truncate(kept);
+        self.min_cos.truncate(kept);
+        self.core.truncate(kept);
+        let remap = &self.remap;
+        self.edges.retain_mut(|e| {
+            let (a, b) = (remap[e[0] as usize], remap[e[1] as usize]);
+            *e = [a, b];
+            a != u32::MAX && b != u32::MAX
+        });
+        n - kept
+    }
+}
+
+/// A provider of support regions: fills a [`Neighborhood`] for any centre.
+///
+/// Providers are shared by reference between threads; each thread asks for its own
+/// [`SupportRegion::Scratch`] once (for example in rayon's `map_init`) and reuses it, so that
+/// [`SupportRegion::gather`] does not allocate once the buffers have grown.
+pub trait SupportRegion: Sync {
+    /// Per-thread working memory.
+    type Scratch: Send;
+
+    /// Fresh working memory for one thread.
+    fn scratch(&self) -> Self::Scratch;
+
+    /// Number of points (valid centres are `0..len()`).
+    fn len(&self) -> usize;
+
+    /// Whether there are no points.
+    fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// Replaces the content of `out` with the support region of `centre`.
+    ///
+    /// # Panics
+    /// If `centre >= self.len()`, or if `scratch` comes from a different provider.
+    fn gather(&self, centre: usize, scratch: &mut Self::Scratch, out: &mut Neighborhood);
+}
