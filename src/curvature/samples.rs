@@ -481,3 +481,7 @@ impl<'g> OneRingSampler<'g> {
         }
     }
 }
+
+#[cfg(test)]
+#[path = "samples_tests.rs"]
+mod tests;

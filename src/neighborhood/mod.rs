@@ -27,6 +27,8 @@ mod region;
 mod stamp;
 #[cfg(test)]
 pub(crate) mod test_meshes;
+#[cfg(test)]
+mod tests;
 
 pub use cloud::{CloudScratch, CloudSupport};
 pub use geodesic::LocalDijkstra;
