@@ -18,7 +18,6 @@
 pub mod curvature;
 pub mod error;
 pub mod geometry;
-/// Support regions (neighbourhoods) of vertices and points, geodesic distances, pruning.
 pub mod neighborhood;
 
 pub use error::{Error, Result};

@@ -109,7 +109,7 @@ impl SampleBuffer {
     }
 
     /// Emits the sample of entries `(i, j)` of `nb` (after [`SampleBuffer::prepare`]).
-    #[inline]
+    #[inline(always)]
     fn push_pair<W: GeometricWeight + ?Sized>(
         &mut self,
         nb: &Neighborhood,
@@ -133,7 +133,7 @@ impl SampleBuffer {
         );
     }
 
-    #[inline]
+    #[inline(always)]
     fn push_checked<W: GeometricWeight + ?Sized>(
         &mut self,
         a: Vec3,

@@ -351,37 +351,44 @@ proptest! {
 }
 
 /// Throughput on a regular grid of ~100K vertices (run with
-/// `cargo test --release --lib sampling_throughput -- --ignored --nocapture`).
+/// `cargo test --release --lib sampling_throughput -- --ignored --nocapture`). The environment
+/// variable `CURVEST_PHASE` (`setup`, `gather`, `dense`, `edge`; default all) restricts it to one
+/// phase, so that `perf stat` can measure the CPU time of each on a loaded machine.
 #[test]
 #[ignore]
 fn sampling_throughput_100k() {
     use rayon::prelude::*;
     use std::time::Instant;
+    let phase = std::env::var("CURVEST_PHASE").unwrap_or_default();
     let n = 317;
     let m = hex_grid(n, n, 1.0);
     let g = MeshGeometry::new(&m, NormalWeighting::Area);
     let support = MeshSupport::new(&g, SupportOptions::default());
     let nv = m.vertex_count();
-    let t0 = Instant::now();
-    let sizes: usize = (0..nv)
-        .into_par_iter()
-        .map_init(
-            || (support.scratch(), Neighborhood::new()),
-            |(s, nb), v| {
-                support.gather(v, s, nb);
-                Pruning::default().apply(nb);
-                nb.len()
-            },
-        )
-        .sum();
-    let t_gather = t0.elapsed();
-    println!(
-        "{nv} vertices, {} threads: gather + prune {:.3} s, mean support {:.1} points",
-        rayon::current_num_threads(),
-        t_gather.as_secs_f64(),
-        sizes as f64 / nv as f64
-    );
+    let threads = rayon::current_num_threads();
+    if phase.is_empty() || phase == "gather" {
+        let t0 = Instant::now();
+        let sizes: usize = (0..nv)
+            .into_par_iter()
+            .map_init(
+                || (support.scratch(), Neighborhood::new()),
+                |(s, nb), v| {
+                    support.gather(v, s, nb);
+                    Pruning::default().apply(nb);
+                    nb.len()
+                },
+            )
+            .sum();
+        println!(
+            "{nv} vertices, {threads} threads: gather + prune {:.3} s, mean support {:.1} points",
+            t0.elapsed().as_secs_f64(),
+            sizes as f64 / nv as f64
+        );
+    }
     for kind in SamplerKind::ALL {
+        if !(phase.is_empty() || phase == kind.name()) {
+            continue;
+        }
         let t0 = Instant::now();
         let (count, check): (usize, f64) = (0..nv)
             .into_par_iter()
@@ -396,13 +403,12 @@ fn sampling_throughput_100k() {
                 },
             )
             .reduce(|| (0, 0.0), |a, b| (a.0 + b.0, a.1 + b.1));
-        let t = t0.elapsed().as_secs_f64();
         println!(
-            "{}: {count} samples ({:.1} per vertex), gather + prune + sample {t:.3} s, \
-             sampling alone ~{:.3} s (checksum {check:.3e})",
+            "{}: {count} samples ({:.1} per vertex), gather + prune + sample {:.3} s \
+             (checksum {check:.3e})",
             kind.name(),
             count as f64 / nv as f64,
-            t - t_gather.as_secs_f64()
+            t0.elapsed().as_secs_f64()
         );
     }
 }

@@ -235,7 +235,6 @@ impl SupportRegion for MeshSupport<'_> {
             }
             out.min_cos.push(mc);
         }
-        out.edges.sort_unstable();
 
         // Step 3: local geodesic distances.
         s.dijkstra

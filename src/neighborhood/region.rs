@@ -18,8 +18,9 @@ use crate::geometry::{Frame, Vec3};
 ///   point: its own normal and, on meshes, the normals of its non-degenerate incident faces.
 ///   `-inf` if the point has no normal (such a point is always pruned). Used by [`Pruning`].
 ///
-/// `edges` lists the mesh edges with both ends in the region, as pairs of entry indices
-/// `[a, b]` with `a < b`, sorted; it is meaningful only when `has_edges` is true (meshes).
+/// `edges` lists the mesh edges with both ends in the region, each once, as pairs of entry
+/// indices `[a, b]` with `a < b`, grouped by `a` in increasing order (within a group in the
+/// provider's deterministic order); it is meaningful only when `has_edges` is true (meshes).
 ///
 /// [`Pruning`]: super::Pruning
 #[derive(Clone, Debug, Default)]
@@ -38,7 +39,7 @@ pub struct Neighborhood {
     pub core: Vec<bool>,
     /// Smallest cosine between the centre normal and the normals attached to each point.
     pub min_cos: Vec<f64>,
-    /// Mesh edges inside the region, as sorted pairs `[a, b]`, `a < b`, of entry indices.
+    /// Mesh edges inside the region, as pairs `[a, b]`, `a < b`, of entry indices.
     pub edges: Vec<[u32; 2]>,
     /// Whether the provider knows edges (meshes) or not (clouds).
     pub has_edges: bool,
