@@ -5,6 +5,35 @@
 //! part of the normal difference `dn = n_j - n_i`, `B = (dn.u, dn.v)` (thesis eq. 4.5). The
 //! curvature model `X = [[a, b, c], [b, d, e]]` predicts `X A = B`; its first two columns are
 //! the shape operator (DESIGN.md §1), the third absorbs the normal component of `e`.
+//!
+//! The stages before a robust fit, on a mesh (a point cloud differs only in the provider,
+//! [`CloudSupport`](crate::neighborhood::CloudSupport)):
+//!
+//! ```
+//! use curvest::curvature::{EdgeSampler, InverseSquaredDistance, SampleBuffer, Sampler};
+//! use curvest::geometry::{MeshGeometry, NormalWeighting, Point3, TriMesh};
+//! use curvest::neighborhood::{MeshSupport, Neighborhood, Pruning, SupportOptions, SupportRegion};
+//! // a bent strip: two triangles flat, two folded up by 60 degrees
+//! let p = vec![
+//!     Point3::new(0., 0., 0.), Point3::new(1., 0., 0.), Point3::new(0., 1., 0.),
+//!     Point3::new(1., 1., 0.), Point3::new(0., 1.5, 0.866), Point3::new(1., 1.5, 0.866),
+//! ];
+//! let m = TriMesh::new(p, vec![[0, 1, 2], [1, 3, 2], [2, 3, 4], [3, 5, 4]])?;
+//! let g = MeshGeometry::new(&m, NormalWeighting::Area);
+//! let support = MeshSupport::new(&g, SupportOptions::default());
+//! // per thread: scratch, neighbourhood and sample buffer, reused for every vertex
+//! let (mut scratch, mut nb, mut out) = (support.scratch(), Neighborhood::new(), SampleBuffer::new());
+//! support.gather(0, &mut scratch, &mut nb);
+//! let removed = Pruning::default().apply(&mut nb);
+//! assert_eq!((nb.len(), removed), (6, 0));
+//! let frame = nb.centre_frame().expect("vertex 0 has a normal");
+//! EdgeSampler.check_weight(&InverseSquaredDistance)?; // once, when configuring
+//! EdgeSampler.sample(&nb, &frame, &InverseSquaredDistance, &mut out);
+//! assert_eq!(out.len(), 9); // the strip's 9 edges
+//! // samples with a point outside the one-ring of vertex 0 are leverage candidates
+//! assert_eq!(out.samples.iter().filter(|s| s.leverage_candidate).count(), 6);
+//! # Ok::<(), curvest::Error>(())
+//! ```
 
 use nalgebra::Vector2;
 
@@ -400,6 +429,22 @@ impl Sampler for SamplerKind {
 /// degenerate gives no sample. Incident edges come first, in one-ring order, then opposite edges
 /// in the order of the incident faces. `points` holds mesh vertex indices; no sample is a
 /// leverage candidate; the distances given to the weight are Euclidean distances to `c`.
+///
+/// ```
+/// use curvest::curvature::{OneRingSampler, SampleBuffer, VoronoiOverLengthSquared};
+/// use curvest::geometry::{MeshGeometry, NormalWeighting, Point3, TriMesh};
+/// // one right isosceles triangle with the right angle at vertex 0 (Voronoi area 1/4 there)
+/// let m = TriMesh::new(
+///     vec![Point3::new(0., 0., 0.), Point3::new(1., 0., 0.), Point3::new(0., 1., 0.)],
+///     vec![[0, 1, 2]],
+/// ).unwrap();
+/// let g = MeshGeometry::new(&m, NormalWeighting::Area);
+/// let mut out = SampleBuffer::new();
+/// OneRingSampler::new(&g).sample(0, &g.frame(0).unwrap(), &VoronoiOverLengthSquared, &mut out);
+/// let w: Vec<f64> = out.samples.iter().map(|s| s.weight).collect();
+/// // edges 0-1 and 0-2: (1/4) / 1; the opposite edge 1-2: (1/4) / 2
+/// assert_eq!(w, vec![0.25, 0.25, 0.125]);
+/// ```
 #[derive(Clone, Copy, Debug)]
 pub struct OneRingSampler<'g> {
     geometry: &'g MeshGeometry<'g>,

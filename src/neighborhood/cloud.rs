@@ -1,6 +1,7 @@
 //! The support region of a point in a point cloud (thesis §5.1.3), from a spatial index.
 
 use super::{Hit, Neighborhood, SpatialIndex, SupportOptions, SupportRegion};
+use crate::curvature::CloudGeometry;
 use crate::error::{Error, Result};
 use crate::geometry::{Point3, Vec3};
 
@@ -75,6 +76,15 @@ impl<'a, I: SpatialIndex> CloudSupport<'a, I> {
             index,
             options,
         })
+    }
+
+    /// A provider over a [`CloudGeometry`]'s points and normals.
+    pub fn from_geometry(
+        geometry: &'a CloudGeometry<'a>,
+        index: &'a I,
+        options: SupportOptions,
+    ) -> Result<Self> {
+        Self::new(&geometry.cloud.positions, &geometry.normals, index, options)
     }
 
     /// The options.
