@@ -9,6 +9,8 @@
 //! * [`geometry`]: [`geometry::TriMesh`], [`geometry::PointCloud`], topology, normals, areas;
 //! * [`curvature`]: the shape operator, the estimator trait and the estimators;
 //! * [`synthetic`]: test surfaces with analytic curvature, meshes of them, noise.
+//! * [`neighborhood`]: support regions around each vertex or point, local geodesics, pruning;
+//! * [`curvature`]: the shape operator, the estimator trait and the estimators.
 //!
 //! Conventions (DESIGN.md §1): a sphere of radius `R` with outward normals has
 //! `k1 = k2 = +1/R`; `k1 >= k2`; `H = (k1 + k2) / 2`; `K = k1 k2`; `d1 x d2 = n`.
@@ -18,6 +20,7 @@
 pub mod curvature;
 pub mod error;
 pub mod geometry;
+pub mod neighborhood;
 pub mod synthetic;
 
 pub use error::{Error, Result};
