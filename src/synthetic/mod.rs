@@ -8,6 +8,8 @@
 //! * [`mesh`]: [`SyntheticMesh`] (a mesh with per-vertex ground truth), [`regular_grid`],
 //!   [`icosphere`], and the exclusion mask of the accuracy protocol.
 //! * [`noise`]: the Gaussian noise model, seeded and reproducible.
+//! * [`tessellation`]: [`Tessellation`] patterns and [`tessellate`] for the accuracy suites
+//!   (regular, half 3-12, aspect ratio 3, polar distortion, mixed, decimated).
 //! * [`similarity`]: similarity transforms with the matching transform of the ground truth.
 //! * `testing` (with the `proptest-support` feature): the `similarity3()` proptest strategy.
 //!
@@ -26,6 +28,7 @@ pub mod mesh;
 pub mod noise;
 pub mod similarity;
 pub mod surface;
+pub mod tessellation;
 #[cfg(any(test, feature = "proptest-support"))]
 pub mod testing;
 
@@ -39,3 +42,4 @@ pub use surface::{
     ambient_tensor, numerical_curvature_derivative, AnalyticSurface, Cylinder, Derivatives, Domain,
     EllipticCone, FundamentalForms, Helicoid, MonkeySaddle, Sphere, SurfaceKind, Torus,
 };
+pub use tessellation::{decimate, tessellate, Tessellation};

@@ -311,15 +311,18 @@ fn euler(m: &SyntheticMesh, topo: &Topology) -> i64 {
     m.vertex_count() as i64 - topo.edges.len() as i64 + m.mesh.face_count() as i64
 }
 
-/// Face normals vs analytic vertex normals. A triangle inscribed in a surface with edges up to
-/// `L`, where the normal curvature is at most `kappa`, has its normal within about
-/// `kappa L` of each corner's normal (the normal turns by `kappa` per unit length); we allow
-/// twice that.
+/// Face normals vs analytic vertex normals. On a sphere of curvature `kappa` the face normal of
+/// an inscribed triangle points at the centre of its circumcircle, so it is at angle
+/// `asin(kappa rho)` from each corner's normal, `rho` the circumradius `abc / (4 area)` (which
+/// exceeds the longest edge for obtuse triangles). On a general surface with curvatures up to
+/// `kappa` the same holds to first order in `kappa rho`; we allow twice `kappa max(rho, L)`.
 fn assert_face_normals_agree(m: &SyntheticMesh, name: &str) {
     let fnormals = face_normals(&m.mesh);
     for (f, t) in m.mesh.triangles.iter().enumerate() {
         let [a, b, c] = m.mesh.corners(f);
-        let l = (b - a).norm().max((c - b).norm()).max((a - c).norm());
+        let (ea, eb, ec) = ((b - a).norm(), (c - b).norm(), (a - c).norm());
+        let rho = ea * eb * ec / (2.0 * m.mesh.face_cross(f).norm());
+        let l = ea.max(eb).max(ec).max(rho);
         let kappa = t
             .iter()
             .filter_map(|&i| m.curvature[i as usize])
@@ -586,4 +589,220 @@ fn parameter_ranges_cover_the_thesis_domains() {
     assert!(d.closed_u && d.closed_v);
     let d = EllipticCone::default().domain();
     assert!(d.pole_v_max && !d.pole_v_min && d.closed_u);
+}
+
+// ------------------------------------------------------------------------------ tessellations
+
+fn all_tessellations() -> Vec<Tessellation> {
+    vec![
+        Tessellation::Regular,
+        Tessellation::NonUniform,
+        Tessellation::AspectRatio3,
+        Tessellation::PolarDistortion,
+        Tessellation::Mixed,
+        Tessellation::Reduced(0.3),
+        Tessellation::Reduced(0.9),
+    ]
+}
+
+/// Per-triangle "leg ratio": the middle edge length over the shortest. For the right
+/// triangles of a grid cell with sides `a >= b` it is `a / b`; 1 for equilateral triangles.
+fn leg_ratio(m: &SyntheticMesh, f: usize) -> f64 {
+    let [a, b, c] = m.mesh.corners(f);
+    let mut l = [(b - a).norm(), (c - b).norm(), (a - c).norm()];
+    l.sort_by(f64::total_cmp);
+    l[1] / l[0]
+}
+
+#[test]
+fn tessellations_are_valid_meshes_with_ground_truth() {
+    // Face count: grid counts are rounded (relative error up to 1/(2 nu) + 1/(2 nv), a few % at
+    // 2000 faces), spoke counts to multiples of 8 (up to 4/M, M >= 24: 17% at worst, 5% here),
+    // and poles drop nu faces each (1/nv): allow 20%. Meshopt reaches its target exactly
+    // unless the error limit stops it, which a limit of 1 (the mesh extent) does not.
+    let request = 2000;
+    for kind in SurfaceKind::ALL {
+        let s = kind.surface();
+        let reference = regular_grid(s.as_ref(), 16, 8).unwrap();
+        let ref_topo = Topology::new(&reference.mesh);
+        for tess in all_tessellations() {
+            let tag = format!("{kind} / {tess}");
+            let m = tessellate(s.as_ref(), tess, request, 7).unwrap();
+            let topo = Topology::new(&m.mesh);
+            let nf = m.mesh.face_count();
+            assert!(
+                (nf as f64 / request as f64 - 1.0).abs() < 0.2,
+                "{tag}: {nf} faces"
+            );
+            assert_eq!(topo.inconsistent_edges, 0, "{tag}: orientation");
+            assert_eq!(
+                topo.non_manifold_edge_count(),
+                0,
+                "{tag}: non-manifold edges"
+            );
+            assert!(
+                topo.manifold_vertex.iter().all(|&x| x),
+                "{tag}: non-manifold vertex"
+            );
+            assert_eq!(topo.component_count, 1, "{tag}: components");
+            assert_eq!(
+                euler(&m, &topo),
+                euler(&reference, &ref_topo),
+                "{tag}: topology"
+            );
+            let closed = !topo.boundary_vertex.iter().any(|&b| b);
+            assert_eq!(
+                closed,
+                !ref_topo.boundary_vertex.iter().any(|&b| b),
+                "{tag}"
+            );
+            // no degenerate faces: distinct indices and positive area
+            for (f, t) in m.mesh.triangles.iter().enumerate() {
+                assert!(t[0] != t[1] && t[1] != t[2] && t[0] != t[2], "{tag}");
+                assert!(
+                    m.mesh.face_cross(f).norm() > 0.0,
+                    "{tag}: face {f} has zero area"
+                );
+            }
+            // every vertex is on the surface at its parameters, with its analytic truth
+            for i in 0..m.vertex_count() {
+                let [u, v] = m.params[i];
+                assert!(
+                    (m.mesh.positions[i] - s.position(u, v)).norm() < 1e-12,
+                    "{tag}"
+                );
+                assert_eq!(m.curvature[i], s.principal(u, v).filter(|k| k.is_finite()));
+            }
+            assert_face_normals_agree(&m, &tag);
+            // the mask excludes what the protocol says and nothing on a closed surface
+            let mask = m.exclusion_mask();
+            assert_eq!(
+                mask.iter().any(|&x| x),
+                !closed || kind == SurfaceKind::EllipticCone
+            );
+            for (i, &excluded) in mask.iter().enumerate() {
+                if topo.boundary_vertex[i] || m.curvature[i].is_none() {
+                    assert!(excluded);
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn tessellations_differ_as_described() {
+    let torus = Torus::default();
+    // half 3-12: valences 3 and 12 appear (the split half) beside 6 (the regular half)
+    let m = tessellate(&torus, Tessellation::NonUniform, 2000, 0).unwrap();
+    let topo = Topology::new(&m.mesh);
+    let val: Vec<usize> = (0..m.vertex_count())
+        .map(|i| topo.one_ring.row(i).len())
+        .collect();
+    for k in [3, 6, 12] {
+        let share = val.iter().filter(|&&x| x == k).count() as f64 / val.len() as f64;
+        assert!(share > 0.1, "valence {k}: {share}");
+    }
+    // polar: one vertex of valence M = 8K, K = round(sqrt(2000/16)) = 11, M = 88
+    let m = tessellate(
+        &MonkeySaddle::default(),
+        Tessellation::PolarDistortion,
+        2000,
+        0,
+    )
+    .unwrap();
+    let topo = Topology::new(&m.mesh);
+    let max = (0..m.vertex_count())
+        .map(|i| topo.one_ring.row(i).len())
+        .max()
+        .unwrap();
+    assert_eq!(max, 88);
+    // mixed: reproducible from the seed, different for another seed
+    let a = tessellate(&torus, Tessellation::Mixed, 1500, 3).unwrap();
+    let b = tessellate(&torus, Tessellation::Mixed, 1500, 3).unwrap();
+    let c = tessellate(&torus, Tessellation::Mixed, 1500, 4).unwrap();
+    assert_eq!(a.mesh, b.mesh);
+    assert_ne!(a.mesh.positions, c.mesh.positions);
+    // reduced: a subset of the dense mesh's vertices, fewer of them as the reduction grows
+    let r3 = tessellate(&torus, Tessellation::Reduced(0.3), 1000, 0).unwrap();
+    let r9 = tessellate(&torus, Tessellation::Reduced(0.9), 1000, 0).unwrap();
+    assert!(r9.mesh.face_count() <= 1100 && r3.mesh.face_count() <= 1100);
+    let dense9 = tessellate(&torus, Tessellation::Regular, 10000, 0).unwrap();
+    let dense_params: std::collections::HashSet<[u64; 2]> =
+        dense9.params.iter().map(|p| p.map(f64::to_bits)).collect();
+    assert!(r9
+        .params
+        .iter()
+        .all(|p| dense_params.contains(&p.map(f64::to_bits))));
+    // the reduced mesh is irregular: valences other than 6 are common
+    let topo = Topology::new(&r9.mesh);
+    let irregular = (0..r9.vertex_count())
+        .filter(|&i| topo.one_ring.row(i).len() != 6)
+        .count();
+    assert!(
+        irregular as f64 > 0.3 * r9.vertex_count() as f64,
+        "{irregular}"
+    );
+}
+
+#[test]
+fn aspect_ratio_3_is_measured() {
+    // Cylinder: the metric is uniform, so every triangle is a right triangle with legs
+    // (chord 2 r sin(pi / nu), h / nv). With Lu = 2 pi r = 6.283, Lv = 2, 1000 faces:
+    // nu = round(sqrt(500 * 6.283 / (3 * 2))) = 23, nv = round(500 / 23) = 22, so the ratio is
+    // (2 sin(pi / 23)) / (2 / 22) = 2.995, and integer rounding alone may move it by
+    // 1/(2 nu) + 1/(2 nv) = 4.5%: allow 5%.
+    let m = tessellate(&Cylinder::default(), Tessellation::AspectRatio3, 1000, 0).unwrap();
+    for f in 0..m.mesh.face_count() {
+        let r = leg_ratio(&m, f);
+        assert!((r / 3.0 - 1.0).abs() < 0.05, "face {f}: {r}");
+    }
+    let m = tessellate(&Cylinder::default(), Tessellation::Regular, 1000, 0).unwrap();
+    for f in 0..m.mesh.face_count() {
+        assert!((leg_ratio(&m, f) - 1.0).abs() < 0.1);
+    }
+    // Torus: |x_u| = c + a cos v varies from 1 to 3, so the local ratio is
+    // 3 (c + a cos v) / mean(c + a cos v) = 1.5 .. 4.5 around 3; per triangle the measured
+    // ratio must equal the local prediction (|x_u| du) / (|x_v| dv) within the chord-vs-arc
+    // and within-cell variation of |x_u| (relative (a / (c - a)) dv = 2 pi / nv: ~20% at
+    // nv = 32) -- and the median over triangles is 3 within that.
+    let t = Torus::default();
+    let m = tessellate(&t, Tessellation::AspectRatio3, 2000, 0).unwrap();
+    let mut ratios: Vec<f64> = (0..m.mesh.face_count()).map(|f| leg_ratio(&m, f)).collect();
+    let med = crate::geometry::median_in_place(&mut ratios).unwrap();
+    assert!((med / 3.0 - 1.0).abs() < 0.2, "torus median aspect {med}");
+}
+
+#[test]
+fn tessellate_rejects_bad_requests() {
+    let t = Torus::default();
+    assert!(tessellate(&t, Tessellation::Regular, 4, 0).is_err());
+    assert!(tessellate(&t, Tessellation::Reduced(1.0), 1000, 0).is_err());
+    assert!(tessellate(&t, Tessellation::Reduced(-0.1), 1000, 0).is_err());
+    assert!(tessellate(&t, Tessellation::Reduced(f64::NAN), 1000, 0).is_err());
+    for tess in all_tessellations() {
+        assert_eq!(tess.name().parse::<Tessellation>().unwrap(), tess);
+    }
+    assert_eq!(
+        "reduced-0.5".parse::<Tessellation>().unwrap(),
+        Tessellation::Reduced(0.5)
+    );
+    assert!("hexagonal".parse::<Tessellation>().is_err());
+    assert!("reduced-150".parse::<Tessellation>().is_err());
+}
+#[test]
+#[ignore]
+fn print_tessellation_figures() {
+    for kind in SurfaceKind::ALL {
+        let s = kind.surface();
+        for tess in all_tessellations() {
+            let m = tessellate(s.as_ref(), tess, 2000, 7).unwrap();
+            let mut r: Vec<f64> = (0..m.mesh.face_count()).map(|f| leg_ratio(&m, f)).collect();
+            let med = crate::geometry::median_in_place(&mut r).unwrap();
+            println!(
+                "{kind} {tess}: V {} F {} median leg ratio {med:.2}",
+                m.vertex_count(),
+                m.mesh.face_count()
+            );
+        }
+    }
 }
