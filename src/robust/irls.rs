@@ -1,0 +1,668 @@
+//! Iteratively reweighted least squares (IRLS) for M-estimation of any [`LinearModel`]
+//! (thesis §5.2-5.3.1; DESIGN.md §4).
+//!
+//! # The algorithm
+//! Given an initial estimate `x_0` (iterate 0; for the curvature fit, the one-ring fit), with
+//! `r_i(x)` the residual of sample `i`, `p_i` its prior weight, `rho` and `w` the loss and its
+//! IRLS weight, `S` the scale estimator:
+//!
+//! 1. `sigma_0 = S(r(x_0))`. When [`Irls::floor_at_initial`] is on (the default, thesis §5.2),
+//!    `sigma_0` is a floor for every later scale.
+//! 2. For iterate `k = 0, 1, ...` with residuals `r_i = r_i(x_k)` and scale `sigma_k`
+//!    (`sigma_k = max(S(r(x_k)), sigma_0)` for `k >= 1`):
+//!    * its cost is `C_k = sum_i p_i rho(r_i / sigma_k)` over **all** samples (leverage-cut
+//!      ones included), and the iterate with the lowest cost so far is kept (ties keep the
+//!      earlier one, so `x_0` is returned if no IRLS iterate beats it);
+//!    * for `k >= 1`, convergence is tested (below); on convergence, stop;
+//!    * if `k` equals [`Irls::max_iter`], stop;
+//!    * the weights are `W_i = p_i w(r_i / sigma_k)`, except that with a [`LeverageCut`] a
+//!      sample for which [`LinearModel::leverage_candidate`] holds and `r_i > multiple * sigma_k`
+//!      gets `W_i = 0` for this step;
+//!    * `x_{k+1}` solves the weighted normal equations `sum_i W_i A_i^T A_i x = sum_i W_i
+//!      A_i^T b_i` ([`LinearSolver`](crate::robust::LinearSolver)).
+//! 3. The lowest-cost iterate is written back into `x`.
+//!
+//! The thesis's step list (§5.3.1) recomputes sigma after computing the weights, so its weights
+//! lag the residuals by one scale update; here each iterate's weights, cost and scale come from
+//! the same residuals, as DESIGN.md §4 states for the cost ("with that iterate's sigma").
+//!
+//! **Convergence** (thesis §5.3: "the relative difference of the Frobenius norm of x"): the
+//! parameters are a vector, whose Frobenius norm is its Euclidean norm `|x|`. With
+//! [`Convergence::StepNorm`] (the default) the test is `|x_k - x_{k-1}| <= tol |x_{k-1}|`; with
+//! [`Convergence::NormChange`] (the literal reading) `| |x_k| - |x_{k-1}| | <= tol |x_{k-1}|`.
+//! The first implies the second (triangle inequality); the second alone can stop on an iterate
+//! that merely rotates (a turning principal direction keeps the norm). For `x_{k-1} = 0` both
+//! hold only when `x_k = 0` too.
+//!
+//! # Terminations
+//! [`Termination`] says why the loop stopped; every termination still returns the lowest-cost
+//! iterate found so far (at worst `x_0`):
+//! * `Converged`, `MaxIterations`: the normal ends;
+//! * `DegenerateSystem`: a weighted system was singular (for instance every weight zero, or too
+//!   few samples with non-zero weight to fix `p` parameters);
+//! * `ZeroScale`: a scale of exactly 0 (see [`crate::robust::scale`]): the iterate that produced
+//!   it fits at least half the samples exactly (for MAD), and it is returned, with `cost = None`;
+//! * `NonFinite`: an iterate's residuals, scale or cost were not finite.
+//!
+//! Bad input (wrong length of `x`, a non-finite `x_0` or residual at `x_0`, a negative or
+//! non-finite prior weight, an invalid option) is an [`Error::InvalidParameter`].
+
+use super::defaults;
+use super::linalg::{Backend, LinearSolver, NormalEquations, SolveMethod};
+use super::loss::{GemanMcClure, Loss};
+use super::model::LinearModel;
+use super::scale::{Mad, ScaleEstimator};
+use crate::error::{Error, Result};
+
+/// The leverage cut (thesis §5.2): a sample for which [`LinearModel::leverage_candidate`] holds
+/// and whose residual exceeds `multiple * sigma` gets weight 0 for that iteration.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LeverageCut {
+    /// The multiple of sigma (finite, positive).
+    pub multiple: f64,
+}
+
+impl LeverageCut {
+    /// `multiple = 2.0` (thesis §5.2; [`defaults::LEVERAGE_MULTIPLE`]).
+    pub const DEFAULT: Self = Self {
+        multiple: defaults::LEVERAGE_MULTIPLE,
+    };
+
+    /// A cut at `multiple * sigma` (finite, positive), else [`Error::InvalidParameter`].
+    pub fn new(multiple: f64) -> Result<Self> {
+        let c = Self { multiple };
+        c.validate()?;
+        Ok(c)
+    }
+
+    fn validate(&self) -> Result<()> {
+        if self.multiple.is_finite() && self.multiple > 0.0 {
+            Ok(())
+        } else {
+            Err(Error::InvalidParameter {
+                name: "leverage multiple",
+                reason: format!("must be finite and positive, got {}", self.multiple),
+            })
+        }
+    }
+}
+
+impl Default for LeverageCut {
+    fn default() -> Self {
+        Self::DEFAULT
+    }
+}
+
+/// The convergence test (see the module docs).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Convergence {
+    /// `|x_k - x_{k-1}| <= tol |x_{k-1}|`.
+    #[default]
+    StepNorm,
+    /// `| |x_k| - |x_{k-1}| | <= tol |x_{k-1}|` (the thesis's literal wording).
+    NormChange,
+}
+
+/// Why IRLS stopped (see the module docs).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Termination {
+    /// The relative change of the parameters fell to the tolerance.
+    Converged,
+    /// The iteration cap was reached.
+    MaxIterations,
+    /// A weighted system was singular or too ill-conditioned.
+    DegenerateSystem,
+    /// The scale estimate was exactly 0.
+    ZeroScale,
+    /// An iterate's residuals, scale or cost were not finite.
+    NonFinite,
+}
+
+impl Termination {
+    /// A short name for reports and CSV columns (`"converged"`, `"max-iterations"`,
+    /// `"degenerate-system"`, `"zero-scale"`, `"non-finite"`).
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            Termination::Converged => "converged",
+            Termination::MaxIterations => "max-iterations",
+            Termination::DegenerateSystem => "degenerate-system",
+            Termination::ZeroScale => "zero-scale",
+            Termination::NonFinite => "non-finite",
+        }
+    }
+}
+
+impl std::fmt::Display for Termination {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
+/// One iterate's scale and cost, recorded when [`Irls::record_history`] is on.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct IterateRecord {
+    /// The iterate's scale `sigma_k`.
+    pub sigma: f64,
+    /// Its cost `C_k`; `None` when `sigma_k = 0`.
+    pub cost: Option<f64>,
+}
+
+/// The outcome of [`Irls::solve`]; the estimate itself is written into the caller's `x`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct IrlsReport {
+    /// Why the loop stopped.
+    pub termination: Termination,
+    /// The number of weighted solves that succeeded (0: only `x_0` was evaluated).
+    pub iterations: usize,
+    /// The index of the returned (lowest-cost) iterate; 0 means `x_0`.
+    pub best_iteration: usize,
+    /// The scale of the returned iterate (finite, `>= 0`).
+    pub sigma: f64,
+    /// The scale at `x_0`, `sigma_0` (the floor when [`Irls::floor_at_initial`] is on).
+    pub initial_sigma: f64,
+    /// The cost of the returned iterate; `None` when its scale is 0.
+    pub cost: Option<f64>,
+    /// How many solves used the pivoted-LU fallback.
+    pub fallback_solves: usize,
+}
+
+/// Reusable scratch for [`Irls::solve`], one per thread: after the first few calls (once its
+/// buffers have grown to the largest problem), a solve allocates nothing. It also holds the
+/// optional outputs of the last solve ([`IrlsWorkspace::history`],
+/// [`IrlsWorkspace::final_weights`]).
+#[derive(Clone, Debug, Default)]
+pub struct IrlsWorkspace {
+    residuals: Vec<f64>,
+    prior: Vec<f64>,
+    candidate: Vec<bool>,
+    scratch: Vec<f64>,
+    x_prev: Vec<f64>,
+    x_new: Vec<f64>,
+    x_best: Vec<f64>,
+    ne: NormalEquations,
+    solver: LinearSolver,
+    history: Vec<IterateRecord>,
+    weights: Vec<f64>,
+}
+
+impl IrlsWorkspace {
+    /// An empty workspace.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Scale and cost of every iterate of the last solve (index = iterate, 0 = `x_0`), when
+    /// [`Irls::record_history`] was on; empty otherwise.
+    pub fn history(&self) -> &[IterateRecord] {
+        &self.history
+    }
+
+    /// The final weight of every sample of the last solve, when [`Irls::record_weights`] was
+    /// on (empty otherwise): `p_i w(r_i / sigma)` at the returned iterate with its scale, with
+    /// the leverage cut applied (for a zero scale, `t = 0` for `r_i = 0` and `t = inf` otherwise).
+    pub fn final_weights(&self) -> &[f64] {
+        &self.weights
+    }
+
+    /// The share (in `[0, 1]`) of samples whose final weight exceeds `fraction` times the
+    /// largest final weight; `None` without recorded weights or when every weight is 0.
+    pub fn weight_share_above(&self, fraction: f64) -> Option<f64> {
+        let max = self.weights.iter().copied().fold(0.0f64, f64::max);
+        if self.weights.is_empty() || max <= 0.0 {
+            return None;
+        }
+        let above = self.weights.iter().filter(|&&w| w > fraction * max).count();
+        Some(above as f64 / self.weights.len() as f64)
+    }
+}
+
+/// IRLS M-estimation of a [`LinearModel`] (see the module docs for the algorithm).
+///
+/// Configuration is a plain struct with public fields and thesis defaults (`Default`:
+/// Geman-McClure, MAD, 50 iterations, tolerance 1e-10, the `sigma_0` floor, the 2-sigma leverage
+/// cut); the builder setters validate. Swapping the loss is one line:
+///
+/// ```
+/// use curvest::robust::{GemanMcClure, Huber, Irls, IrlsWorkspace, LinearSample, Mad, SampleSlice};
+///
+/// struct P { t: f64, y: f64 }
+/// impl LinearSample<2, 1> for P {
+///     fn rows(&self) -> ([[f64; 2]; 1], [f64; 1]) { ([[1.0, self.t]], [self.y]) }
+/// }
+/// // y = 1 + 2 t plus small deterministic noise (|noise| <= 0.005); every fifth y is off by +40.
+/// let pts: Vec<P> = (0..50)
+///     .map(|k| {
+///         let t = k as f64 / 5.0;
+///         let noise = 0.01 * ((k * 7919) % 13) as f64 / 13.0 - 0.005;
+///         P { t, y: 1.0 + 2.0 * t + noise + if k % 5 == 0 { 40.0 } else { 0.0 } }
+///     })
+///     .collect();
+/// let model = SampleSlice::new(&pts);
+/// let mut ws = IrlsWorkspace::new();
+/// let x0 = [1.2, 1.9]; // a rough initial estimate (iterate 0)
+///
+/// let gm = Irls::<GemanMcClure, Mad>::default();
+/// let mut x = x0;
+/// let report = gm.solve(&model, &mut x, &mut ws)?;
+/// assert!((x[0] - 1.0).abs() < 0.02 && (x[1] - 2.0).abs() < 0.005, "{x:?} {report:?}");
+///
+/// // The swap, in one line:
+/// let huber = Irls { loss: Huber::DEFAULT, ..Default::default() };
+/// let mut x = x0;
+/// huber.solve(&model, &mut x, &mut ws)?;
+/// // Huber's bounded but non-redescending psi lets the outliers pull the intercept up a little.
+/// assert!((x[0] - 1.0).abs() < 0.5, "{x:?}");
+/// # Ok::<(), curvest::Error>(())
+/// ```
+#[derive(Clone, Debug)]
+pub struct Irls<L = GemanMcClure, S = Mad> {
+    /// The loss rho.
+    pub loss: L,
+    /// The scale estimator.
+    pub scale: S,
+    /// The cap on weighted solves (thesis: 50). 0 evaluates `x_0` only.
+    pub max_iter: usize,
+    /// The convergence tolerance (thesis: 1e-10; finite, `>= 0`).
+    pub tol: f64,
+    /// The convergence test.
+    pub convergence: Convergence,
+    /// Never let sigma fall below `sigma_0`, its value at `x_0` (thesis §5.2). Default on.
+    pub floor_at_initial: bool,
+    /// The leverage cut (default `Some(LeverageCut::DEFAULT)`, 2 sigma; it only acts on samples
+    /// the model marks with [`LinearModel::leverage_candidate`]).
+    pub leverage: Option<LeverageCut>,
+    /// The linear-algebra backend.
+    pub backend: Backend,
+    /// The pivot threshold of the solves ([`defaults::RCOND_MIN`]).
+    pub rcond_min: f64,
+    /// Record every iterate's scale and cost ([`IrlsWorkspace::history`]). Default off.
+    pub record_history: bool,
+    /// Record the final weights ([`IrlsWorkspace::final_weights`]). Default off.
+    pub record_weights: bool,
+}
+
+impl<L: Loss + Default, S: ScaleEstimator + Default> Default for Irls<L, S> {
+    fn default() -> Self {
+        Self::new(L::default(), S::default())
+    }
+}
+
+impl<L: Loss, S: ScaleEstimator> Irls<L, S> {
+    /// A solver with `loss` and `scale` and the thesis's defaults for everything else.
+    pub fn new(loss: L, scale: S) -> Self {
+        Self {
+            loss,
+            scale,
+            max_iter: defaults::MAX_ITER,
+            tol: defaults::TOL,
+            convergence: Convergence::StepNorm,
+            floor_at_initial: true,
+            leverage: Some(LeverageCut::DEFAULT),
+            backend: Backend::Auto,
+            rcond_min: defaults::RCOND_MIN,
+            record_history: false,
+            record_weights: false,
+        }
+    }
+
+    /// Replace the loss.
+    pub fn with_loss<L2: Loss>(self, loss: L2) -> Irls<L2, S> {
+        Irls {
+            loss,
+            scale: self.scale,
+            max_iter: self.max_iter,
+            tol: self.tol,
+            convergence: self.convergence,
+            floor_at_initial: self.floor_at_initial,
+            leverage: self.leverage,
+            backend: self.backend,
+            rcond_min: self.rcond_min,
+            record_history: self.record_history,
+            record_weights: self.record_weights,
+        }
+    }
+
+    /// Replace the scale estimator.
+    pub fn with_scale<S2: ScaleEstimator>(self, scale: S2) -> Irls<L, S2> {
+        Irls {
+            loss: self.loss,
+            scale,
+            max_iter: self.max_iter,
+            tol: self.tol,
+            convergence: self.convergence,
+            floor_at_initial: self.floor_at_initial,
+            leverage: self.leverage,
+            backend: self.backend,
+            rcond_min: self.rcond_min,
+            record_history: self.record_history,
+            record_weights: self.record_weights,
+        }
+    }
+
+    /// Set the iteration cap.
+    pub fn with_max_iter(mut self, max_iter: usize) -> Self {
+        self.max_iter = max_iter;
+        self
+    }
+
+    /// Set the tolerance (finite, `>= 0`), else [`Error::InvalidParameter`].
+    pub fn with_tol(mut self, tol: f64) -> Result<Self> {
+        self.tol = tol;
+        self.validate()?;
+        Ok(self)
+    }
+
+    /// Set the convergence test.
+    pub fn with_convergence(mut self, convergence: Convergence) -> Self {
+        self.convergence = convergence;
+        self
+    }
+
+    /// Turn the `sigma_0` floor on or off.
+    pub fn with_floor_at_initial(mut self, on: bool) -> Self {
+        self.floor_at_initial = on;
+        self
+    }
+
+    /// Set (or remove, with `None`) the leverage cut; validates its multiple.
+    pub fn with_leverage(mut self, leverage: Option<LeverageCut>) -> Result<Self> {
+        self.leverage = leverage;
+        self.validate()?;
+        Ok(self)
+    }
+
+    /// Set the linear-algebra backend.
+    pub fn with_backend(mut self, backend: Backend) -> Self {
+        self.backend = backend;
+        self
+    }
+
+    /// Record (or not) the history of scales and costs.
+    pub fn with_history(mut self, on: bool) -> Self {
+        self.record_history = on;
+        self
+    }
+
+    /// Record (or not) the final weights.
+    pub fn with_final_weights(mut self, on: bool) -> Self {
+        self.record_weights = on;
+        self
+    }
+
+    /// Check the options (called by [`Irls::solve`]).
+    pub fn validate(&self) -> Result<()> {
+        if !(self.tol.is_finite() && self.tol >= 0.0) {
+            return Err(Error::InvalidParameter {
+                name: "tol",
+                reason: format!("must be finite and non-negative, got {}", self.tol),
+            });
+        }
+        if !(self.rcond_min.is_finite() && self.rcond_min > 0.0 && self.rcond_min < 1.0) {
+            return Err(Error::InvalidParameter {
+                name: "rcond_min",
+                reason: format!("must be in (0, 1), got {}", self.rcond_min),
+            });
+        }
+        if let Some(l) = &self.leverage {
+            l.validate()?;
+        }
+        Ok(())
+    }
+
+    /// Run IRLS on `model` from the initial estimate in `x` (length `model.parameters()`),
+    /// writing the lowest-cost iterate back into `x`. `ws` is reusable scratch (one per thread).
+    ///
+    /// Errors ([`Error::InvalidParameter`]) on bad input: see the module docs. Every other
+    /// outcome is an `Ok` report whose [`IrlsReport::termination`] says how it ended.
+    pub fn solve<M: LinearModel + ?Sized>(
+        &self,
+        model: &M,
+        x: &mut [f64],
+        ws: &mut IrlsWorkspace,
+    ) -> Result<IrlsReport> {
+        self.validate()?;
+        let p = model.parameters();
+        let n = model.samples();
+        if x.len() != p {
+            return Err(Error::InvalidParameter {
+                name: "x0",
+                reason: format!("has {} entries, the model has {p} parameters", x.len()),
+            });
+        }
+        if x.iter().any(|v| !v.is_finite()) {
+            return Err(Error::InvalidParameter {
+                name: "x0",
+                reason: "the initial estimate is not finite".into(),
+            });
+        }
+        if ws.solver.backend() != self.backend {
+            ws.solver = LinearSolver::new(self.backend);
+        }
+        ws.solver.set_rcond_min(self.rcond_min);
+        ws.prior.clear();
+        ws.candidate.clear();
+        for i in 0..n {
+            let w = model.prior_weight(i);
+            if !(w.is_finite() && w >= 0.0) {
+                return Err(Error::InvalidParameter {
+                    name: "prior weight",
+                    reason: format!("sample {i} has prior weight {w}; must be finite, >= 0"),
+                });
+            }
+            ws.prior.push(w);
+            ws.candidate
+                .push(self.leverage.is_some() && model.leverage_candidate(i));
+        }
+        ws.history.clear();
+        ws.weights.clear();
+        ws.x_prev.clear();
+        ws.x_prev.extend_from_slice(x);
+        ws.x_best.clear();
+        ws.x_best.extend_from_slice(x);
+        ws.x_new.clear();
+        ws.x_new.resize(p, 0.0);
+
+        // Iterate 0.
+        if !residuals_into(model, x, &mut ws.residuals) {
+            return Err(Error::InvalidParameter {
+                name: "x0",
+                reason: "a residual at the initial estimate is not finite".into(),
+            });
+        }
+        let sigma0 = self.scale.scale(&ws.residuals, &mut ws.scratch);
+        let floor = if self.floor_at_initial { sigma0 } else { 0.0 };
+        let mut report = IrlsReport {
+            termination: Termination::MaxIterations,
+            iterations: 0,
+            best_iteration: 0,
+            sigma: 0.0,
+            initial_sigma: 0.0,
+            cost: None,
+            fallback_solves: 0,
+        };
+        if !(sigma0.is_finite() && sigma0 >= 0.0) {
+            report.termination = Termination::NonFinite;
+            return Ok(report);
+        }
+        report.initial_sigma = sigma0;
+        report.sigma = sigma0;
+        if sigma0 == 0.0 {
+            report.termination = Termination::ZeroScale;
+            if self.record_history {
+                ws.history.push(IterateRecord {
+                    sigma: 0.0,
+                    cost: None,
+                });
+            }
+            self.final_weights(model, 0.0, ws);
+            return Ok(report);
+        }
+        let cost0 = self.cost(&ws.residuals, &ws.prior, sigma0);
+        if !cost0.is_finite() {
+            report.termination = Termination::NonFinite;
+            return Ok(report);
+        }
+        report.cost = Some(cost0);
+        if self.record_history {
+            ws.history.push(IterateRecord {
+                sigma: sigma0,
+                cost: Some(cost0),
+            });
+        }
+        let mut sigma = sigma0;
+        let mut best_cost = cost0;
+
+        loop {
+            if report.iterations >= self.max_iter {
+                report.termination = Termination::MaxIterations;
+                break;
+            }
+            // Weighted normal equations at the current iterate.
+            ws.ne.reset(p);
+            let cut = self.leverage.map_or(f64::INFINITY, |l| l.multiple * sigma);
+            for i in 0..n {
+                let r = ws.residuals[i];
+                if ws.candidate[i] && r > cut {
+                    continue;
+                }
+                let w = ws.prior[i] * self.loss.weight(r / sigma);
+                if w > 0.0 {
+                    model.accumulate(i, w, &mut ws.ne);
+                }
+            }
+            match ws.solver.solve(&ws.ne, &mut ws.x_new) {
+                Err(_) => {
+                    report.termination = Termination::DegenerateSystem;
+                    break;
+                }
+                Ok(SolveMethod::PivotedLu) => report.fallback_solves += 1,
+                Ok(SolveMethod::Cholesky) => {}
+            }
+            report.iterations += 1;
+            let k = report.iterations;
+
+            if !residuals_into(model, &ws.x_new, &mut ws.residuals) {
+                report.termination = Termination::NonFinite;
+                break;
+            }
+            let s = self.scale.scale(&ws.residuals, &mut ws.scratch).max(floor);
+            if !s.is_finite() {
+                report.termination = Termination::NonFinite;
+                break;
+            }
+            if s == 0.0 {
+                if self.record_history {
+                    ws.history.push(IterateRecord {
+                        sigma: 0.0,
+                        cost: None,
+                    });
+                }
+                ws.x_best.copy_from_slice(&ws.x_new);
+                report.best_iteration = k;
+                report.sigma = 0.0;
+                report.cost = None;
+                report.termination = Termination::ZeroScale;
+                break;
+            }
+            let cost = self.cost(&ws.residuals, &ws.prior, s);
+            if !cost.is_finite() {
+                report.termination = Termination::NonFinite;
+                break;
+            }
+            if self.record_history {
+                ws.history.push(IterateRecord {
+                    sigma: s,
+                    cost: Some(cost),
+                });
+            }
+            if cost < best_cost {
+                best_cost = cost;
+                ws.x_best.copy_from_slice(&ws.x_new);
+                report.best_iteration = k;
+                report.sigma = s;
+                report.cost = Some(cost);
+            }
+            let converged = converged(self.convergence, self.tol, &ws.x_new, &ws.x_prev);
+            std::mem::swap(&mut ws.x_prev, &mut ws.x_new);
+            sigma = s;
+            if converged {
+                report.termination = Termination::Converged;
+                break;
+            }
+        }
+        x.copy_from_slice(&ws.x_best);
+        if self.record_weights {
+            // Residuals at the returned iterate (finite: it passed the checks above).
+            residuals_into(model, x, &mut ws.residuals);
+            self.final_weights(model, report.sigma, ws);
+        }
+        Ok(report)
+    }
+
+    /// `C = sum_i p_i rho(r_i / sigma)`, `sigma > 0`; samples with `p_i = 0` contribute 0.
+    fn cost(&self, r: &[f64], prior: &[f64], sigma: f64) -> f64 {
+        r.iter()
+            .zip(prior)
+            .filter(|(_, &p)| p > 0.0)
+            .map(|(&r, &p)| p * self.loss.rho(r / sigma))
+            .sum()
+    }
+
+    /// Fill `ws.weights` from `ws.residuals` at scale `sigma` (when recording).
+    fn final_weights<M: LinearModel + ?Sized>(
+        &self,
+        model: &M,
+        sigma: f64,
+        ws: &mut IrlsWorkspace,
+    ) {
+        let _ = model;
+        ws.weights.clear();
+        if !self.record_weights {
+            return;
+        }
+        let cut = self.leverage.map_or(f64::INFINITY, |l| l.multiple * sigma);
+        for i in 0..ws.residuals.len() {
+            let r = ws.residuals[i];
+            let w = if ws.candidate[i] && r > cut {
+                0.0
+            } else {
+                let t = if sigma > 0.0 {
+                    r / sigma
+                } else if r == 0.0 {
+                    0.0
+                } else {
+                    f64::INFINITY
+                };
+                ws.prior[i] * self.loss.weight(t)
+            };
+            ws.weights.push(w);
+        }
+    }
+}
+
+/// Residuals of every sample at `x` into `out`; `false` if one is not finite.
+fn residuals_into<M: LinearModel + ?Sized>(model: &M, x: &[f64], out: &mut Vec<f64>) -> bool {
+    out.clear();
+    let mut finite = true;
+    out.extend((0..model.samples()).map(|i| {
+        let r = model.residual(i, x);
+        finite &= r.is_finite();
+        r
+    }));
+    finite
+}
+
+fn converged(test: Convergence, tol: f64, x: &[f64], prev: &[f64]) -> bool {
+    let norm = |v: &[f64]| v.iter().map(|a| a * a).sum::<f64>().sqrt();
+    let n_prev = norm(prev);
+    let change = match test {
+        Convergence::StepNorm => x
+            .iter()
+            .zip(prev)
+            .map(|(a, b)| (a - b) * (a - b))
+            .sum::<f64>()
+            .sqrt(),
+        Convergence::NormChange => (norm(x) - n_prev).abs(),
+    };
+    change <= tol * n_prev
+}

@@ -1,0 +1,172 @@
+//! Scale estimators: the sigma that standardises residuals, `t = r / sigma`.
+//!
+//! Every estimator has the same call signature, [`ScaleEstimator::scale`], taking the residuals
+//! and a scratch vector (no allocation when the scratch has the capacity).
+//!
+//! **Zero scale.** A scale of exactly `0` means the residuals carry no spread (at least half of
+//! them are exactly zero for [`Mad`]); `t = r / 0` is then undefined. The estimators return
+//! `0.0` in that case rather than inventing a value, and the IRLS solver stops with
+//! [`Termination::ZeroScale`](crate::robust::Termination::ZeroScale), keeping the iterate that
+//! produced it (it fits at least half the samples exactly). A [`Mad::floor`] avoids this when a
+//! natural noise level is known.
+
+use super::defaults;
+use crate::error::{Error, Result};
+
+/// An estimator of the residuals' scale sigma.
+pub trait ScaleEstimator: Send + Sync {
+    /// The scale of `residuals` (finite, non-negative; `0.0` for no spread, see the module
+    /// docs). `scratch` is working memory: its contents on entry are ignored and on exit
+    /// unspecified; it is not reallocated when its capacity is at least `residuals.len()`.
+    /// Non-finite residuals give a non-finite result, which the solver reports.
+    fn scale(&self, residuals: &[f64], scratch: &mut Vec<f64>) -> f64;
+    /// A short name, as the command line spells it (`"mad"`).
+    fn name(&self) -> &'static str;
+}
+
+/// The median absolute deviation about zero: `sigma = 1.4826 * median_i |r_i|`, never below
+/// `floor` (thesis §5.2; Hampel 1974). Centred at 0, not at the residuals' median, because the
+/// residuals of a correct model are centred at 0 (and the curvature model's residuals are
+/// norms, all non-negative). With fewer than half the residuals contaminated, the estimate stays
+/// within the range of the clean residuals: its breakdown point is 50%.
+///
+/// For an even count the median is the mean of the two middle values. No residuals give `0`
+/// (or the floor).
+///
+/// ```
+/// use curvest::robust::{Mad, ScaleEstimator};
+/// let mut scratch = Vec::new();
+/// let s = Mad::DEFAULT.scale(&[0.5, -1.0, 2.0, 1e9, -1e9], &mut scratch);
+/// assert!((s - 1.4826 * 1.0).abs() < 1e-15); // median of |r| = 1.0
+/// # Ok::<(), curvest::Error>(())
+/// ```
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Mad {
+    /// A lower bound on the estimate (`None`: no bound).
+    pub floor: Option<f64>,
+}
+
+impl Mad {
+    /// No floor.
+    pub const DEFAULT: Self = Self { floor: None };
+
+    /// A MAD never below `floor` (finite, non-negative), else [`Error::InvalidParameter`].
+    pub fn with_floor(floor: f64) -> Result<Self> {
+        if floor.is_finite() && floor >= 0.0 {
+            Ok(Self { floor: Some(floor) })
+        } else {
+            Err(Error::InvalidParameter {
+                name: "scale floor",
+                reason: format!("must be finite and non-negative, got {floor}"),
+            })
+        }
+    }
+}
+
+impl Default for Mad {
+    fn default() -> Self {
+        Self::DEFAULT
+    }
+}
+
+/// The median of `x` (the mean of the two middle values for an even count), reordering `x`;
+/// `None` when empty. Non-finite values order by `f64::total_cmp`.
+pub fn median_in_place(x: &mut [f64]) -> Option<f64> {
+    if x.is_empty() {
+        return None;
+    }
+    let mid = x.len() / 2;
+    let odd = x.len() % 2 == 1;
+    let (lower, m, _) = x.select_nth_unstable_by(mid, f64::total_cmp);
+    let m = *m;
+    if odd {
+        Some(m)
+    } else {
+        let below = lower.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        Some(0.5 * (below + m))
+    }
+}
+
+impl ScaleEstimator for Mad {
+    fn scale(&self, residuals: &[f64], scratch: &mut Vec<f64>) -> f64 {
+        scratch.clear();
+        scratch.extend(residuals.iter().map(|r| r.abs()));
+        let s = median_in_place(scratch).map_or(0.0, |m| defaults::MAD_CONSISTENCY * m);
+        match self.floor {
+            Some(f) if s < f => f,
+            _ => s,
+        }
+    }
+    fn name(&self) -> &'static str {
+        "mad"
+    }
+}
+
+/// A fixed, known scale: `sigma = s` whatever the residuals.
+///
+/// The field is public for convenience; [`FixedScale::new`] validates it. A `FixedScale(0.0)`
+/// makes the solver stop with [`Termination::ZeroScale`](crate::robust::Termination::ZeroScale).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FixedScale(pub f64);
+
+impl FixedScale {
+    /// A fixed scale `s` (finite, positive), else [`Error::InvalidParameter`].
+    pub fn new(s: f64) -> Result<Self> {
+        if s.is_finite() && s > 0.0 {
+            Ok(Self(s))
+        } else {
+            Err(Error::InvalidParameter {
+                name: "scale",
+                reason: format!("a fixed scale must be finite and positive, got {s}"),
+            })
+        }
+    }
+}
+
+impl ScaleEstimator for FixedScale {
+    fn scale(&self, _residuals: &[f64], _scratch: &mut Vec<f64>) -> f64 {
+        self.0
+    }
+    fn name(&self) -> &'static str {
+        "fixed"
+    }
+}
+
+/// A scale estimator chosen at run time (`--scale mad|fixed`): [`Mad`] or [`FixedScale`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum ScaleKind {
+    /// [`Mad`].
+    Mad(Mad),
+    /// [`FixedScale`].
+    Fixed(FixedScale),
+}
+
+impl Default for ScaleKind {
+    fn default() -> Self {
+        ScaleKind::Mad(Mad::DEFAULT)
+    }
+}
+
+impl ScaleEstimator for ScaleKind {
+    fn scale(&self, residuals: &[f64], scratch: &mut Vec<f64>) -> f64 {
+        match self {
+            ScaleKind::Mad(s) => s.scale(residuals, scratch),
+            ScaleKind::Fixed(s) => s.scale(residuals, scratch),
+        }
+    }
+    fn name(&self) -> &'static str {
+        match self {
+            ScaleKind::Mad(s) => s.name(),
+            ScaleKind::Fixed(s) => s.name(),
+        }
+    }
+}
+
+impl<S: ScaleEstimator + ?Sized> ScaleEstimator for &S {
+    fn scale(&self, residuals: &[f64], scratch: &mut Vec<f64>) -> f64 {
+        (**self).scale(residuals, scratch)
+    }
+    fn name(&self) -> &'static str {
+        (**self).name()
+    }
+}
