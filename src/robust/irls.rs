@@ -220,7 +220,10 @@ impl IrlsWorkspace {
 ///
 /// Configuration is a plain struct with public fields and thesis defaults (`Default`:
 /// Geman-McClure, MAD, 50 iterations, tolerance 1e-10, the `sigma_0` floor, the 2-sigma leverage
-/// cut); the builder setters validate. Swapping the loss is one line:
+/// cut); the builder setters validate. Swapping the loss is one line: `.with_loss(..)`
+/// changes the loss's type and keeps every other option. (Struct-update syntax
+/// `Irls { loss: Huber::DEFAULT, ..Default::default() }` works too when the type is named,
+/// `Irls<Huber>`, since Rust does not infer a default type parameter.)
 ///
 /// ```
 /// use curvest::robust::{GemanMcClure, Huber, Irls, IrlsWorkspace, LinearSample, Mad, SampleSlice};
@@ -246,8 +249,9 @@ impl IrlsWorkspace {
 /// let report = gm.solve(&model, &mut x, &mut ws)?;
 /// assert!((x[0] - 1.0).abs() < 0.02 && (x[1] - 2.0).abs() < 0.005, "{x:?} {report:?}");
 ///
-/// // The swap, in one line:
-/// let huber = Irls { loss: Huber::DEFAULT, ..Default::default() };
+/// // The swap, in one line (equivalently `Irls::<Huber>::default()`, or
+/// // `let huber: Irls<Huber> = Irls { loss: Huber::DEFAULT, ..Default::default() };`):
+/// let huber = gm.clone().with_loss(Huber::DEFAULT);
 /// let mut x = x0;
 /// huber.solve(&model, &mut x, &mut ws)?;
 /// // Huber's bounded but non-redescending psi lets the outliers pull the intercept up a little.

@@ -481,13 +481,15 @@ mod tests {
 
     #[test]
     fn backends_agree_on_badly_scaled_spd_systems() {
-        // Rows with columns of very different units (1, 1e3, 1e-3, ...): equilibration makes the
-        // scaled matrix well conditioned, so both backends solve it to ~1e-12 relative.
+        // Columns in very different units (scales 1e-3, 1, 1e3) and a consistent right-hand
+        // side with the exact solution x_j = (j + 1) / scale_j, so every term a_j x_j is O(1)
+        // and b carries no cancellation. After equilibration the matrix is that of 4p + 3
+        // random O(1) rows (condition number O(10..100)), so the solution's relative error is
+        // O(cond * p * eps) < 1e-12; 1e-10 leaves a margin and still fails on any unscaled
+        // pivot test or a wrong back-substitution.
         for p in [1usize, 3, 5, 7, 9, 12] {
-            let mut ne = NormalEquations::new(p);
-            let truth: Vec<f64> = (0..p)
-                .map(|j| (j as f64 + 1.0) * 10f64.powi(j as i32 % 3 - 1))
-                .collect();
+            let scale = |j: usize| 10f64.powi(3 * (j as i32 % 3) - 3);
+            let truth: Vec<f64> = (0..p).map(|j| (j as f64 + 1.0) / scale(j)).collect();
             let mut state = 12345u64;
             let mut rnd = || {
                 state = state
@@ -495,10 +497,9 @@ mod tests {
                     .wrapping_add(1442695040888963407);
                 ((state >> 11) as f64 / (1u64 << 53) as f64) - 0.5
             };
+            let mut ne = NormalEquations::new(p);
             for _ in 0..(4 * p + 3) {
-                let a: Vec<f64> = (0..p)
-                    .map(|j| rnd() * 10f64.powi(3 * (j as i32 % 3) - 3))
-                    .collect();
+                let a: Vec<f64> = (0..p).map(|j| rnd() * scale(j)).collect();
                 let b: f64 = a.iter().zip(&truth).map(|(a, x)| a * x).sum();
                 ne.add_row(1.0 + rnd(), &a, b);
             }
@@ -508,7 +509,7 @@ mod tests {
                 assert_eq!(m, SolveMethod::Cholesky);
                 for (xj, tj) in x.iter().zip(&truth) {
                     assert!(
-                        (xj - tj).abs() <= 1e-9 * tj.abs(),
+                        (xj - tj).abs() <= 1e-10 * tj.abs(),
                         "p={p} {back:?}: {xj} vs {tj}"
                     );
                 }

@@ -36,8 +36,9 @@ pub trait ScaleEstimator: Send + Sync {
 /// ```
 /// use curvest::robust::{Mad, ScaleEstimator};
 /// let mut scratch = Vec::new();
-/// let s = Mad::DEFAULT.scale(&[0.5, -1.0, 2.0, 1e9, -1e9], &mut scratch);
-/// assert!((s - 1.4826 * 1.0).abs() < 1e-15); // median of |r| = 1.0
+/// // Two of five residuals are gross outliers; the median of |r| is 1.5.
+/// let s = Mad::DEFAULT.scale(&[0.5, -1.0, 1.5, 1e9, -1e9], &mut scratch);
+/// assert_eq!(s, 1.4826 * 1.5);
 /// # Ok::<(), curvest::Error>(())
 /// ```
 #[derive(Clone, Copy, Debug, PartialEq)]
