@@ -11,8 +11,9 @@
 //! 2. For iterate `k = 0, 1, ...` with residuals `r_i = r_i(x_k)` and scale `sigma_k`
 //!    (`sigma_k = max(S(r(x_k)), sigma_0)` for `k >= 1`):
 //!    * its cost is `C_k = sum_i p_i rho(r_i / sigma_k)` over **all** samples (leverage-cut
-//!      ones included), and the iterate with the lowest cost so far is kept (ties keep the
-//!      earlier one, so `x_0` is returned if no IRLS iterate beats it);
+//!      ones included; [`CostScale::Initial`] uses `sigma_0` instead of `sigma_k`), and the
+//!      iterate with the lowest cost so far is kept (ties keep the earlier one, so `x_0` is
+//!      returned if no IRLS iterate beats it);
 //!    * for `k >= 1`, convergence is tested (below); on convergence, stop;
 //!    * if `k` equals [`Irls::max_iter`], stop;
 //!    * the weights are `W_i = p_i w(r_i / sigma_k)`, except that with a [`LeverageCut`] a
@@ -25,6 +26,15 @@
 //! The thesis's step list (§5.3.1) recomputes sigma after computing the weights, so its weights
 //! lag the residuals by one scale update; here each iterate's weights, cost and scale come from
 //! the same residuals, as DESIGN.md §4 states for the cost ("with that iterate's sigma").
+//!
+//! **The cost.** `sum_i p_i rho(r_i / sigma)` is non-increasing in sigma for every loss (rho
+//! is non-decreasing in `|t|`), so with each iterate costed at its own scale
+//! ([`CostScale::Iterate`], DESIGN.md §4) an iterate with a larger sigma is favoured. With the
+//! `sigma_0` floor and a good initial estimate (the thesis's setting) the MAD of later iterates
+//! usually falls below `sigma_0`, every `sigma_k` equals `sigma_0`, and the comparison is fair.
+//! Without the floor, or from a poor initial estimate whose MAD is large, the rule can return
+//! `x_0` although IRLS found a far better fit (`tests/robust_irls.rs` shows such a case);
+//! [`CostScale::Initial`] compares all iterates at `sigma_0` and avoids this.
 //!
 //! **Convergence** (thesis §5.3: "the relative difference of the Frobenius norm of x"): the
 //! parameters are a vector, whose Frobenius norm is its Euclidean norm `|x|`. With
@@ -93,6 +103,17 @@ impl Default for LeverageCut {
     }
 }
 
+/// Which scale the cost of an iterate is computed with (see the module docs, "The cost").
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum CostScale {
+    /// `C_k = sum_i p_i rho(r_i / sigma_k)`, each iterate with its own scale (DESIGN.md §4).
+    #[default]
+    Iterate,
+    /// `C_k = sum_i p_i rho(r_i / sigma_0)`: every iterate at the initial scale, a common
+    /// yardstick.
+    Initial,
+}
+
 /// The convergence test (see the module docs).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum Convergence {
@@ -143,7 +164,7 @@ impl std::fmt::Display for Termination {
 pub struct IterateRecord {
     /// The iterate's scale `sigma_k`.
     pub sigma: f64,
-    /// Its cost `C_k`; `None` when `sigma_k = 0`.
+    /// Its cost `C_k` (at the scale [`Irls::cost_scale`] says); `None` when `sigma_k = 0`.
     pub cost: Option<f64>,
 }
 
@@ -270,6 +291,8 @@ pub struct Irls<L = GemanMcClure, S = Mad> {
     pub tol: f64,
     /// The convergence test.
     pub convergence: Convergence,
+    /// The scale the cost is computed with (default [`CostScale::Iterate`], DESIGN.md §4).
+    pub cost_scale: CostScale,
     /// Never let sigma fall below `sigma_0`, its value at `x_0` (thesis §5.2). Default on.
     pub floor_at_initial: bool,
     /// The leverage cut (default `Some(LeverageCut::DEFAULT)`, 2 sigma; it only acts on samples
@@ -300,6 +323,7 @@ impl<L: Loss, S: ScaleEstimator> Irls<L, S> {
             max_iter: defaults::MAX_ITER,
             tol: defaults::TOL,
             convergence: Convergence::StepNorm,
+            cost_scale: CostScale::Iterate,
             floor_at_initial: true,
             leverage: Some(LeverageCut::DEFAULT),
             backend: Backend::Auto,
@@ -317,6 +341,7 @@ impl<L: Loss, S: ScaleEstimator> Irls<L, S> {
             max_iter: self.max_iter,
             tol: self.tol,
             convergence: self.convergence,
+            cost_scale: self.cost_scale,
             floor_at_initial: self.floor_at_initial,
             leverage: self.leverage,
             backend: self.backend,
@@ -334,6 +359,7 @@ impl<L: Loss, S: ScaleEstimator> Irls<L, S> {
             max_iter: self.max_iter,
             tol: self.tol,
             convergence: self.convergence,
+            cost_scale: self.cost_scale,
             floor_at_initial: self.floor_at_initial,
             leverage: self.leverage,
             backend: self.backend,
@@ -359,6 +385,12 @@ impl<L: Loss, S: ScaleEstimator> Irls<L, S> {
     /// Set the convergence test.
     pub fn with_convergence(mut self, convergence: Convergence) -> Self {
         self.convergence = convergence;
+        self
+    }
+
+    /// Set the scale the cost is computed with.
+    pub fn with_cost_scale(mut self, cost_scale: CostScale) -> Self {
+        self.cost_scale = cost_scale;
         self
     }
 
@@ -568,7 +600,11 @@ impl<L: Loss, S: ScaleEstimator> Irls<L, S> {
                 report.termination = Termination::ZeroScale;
                 break;
             }
-            let cost = self.cost(&ws.residuals, &ws.prior, s);
+            let cost_sigma = match self.cost_scale {
+                CostScale::Iterate => s,
+                CostScale::Initial => sigma0,
+            };
+            let cost = self.cost(&ws.residuals, &ws.prior, cost_sigma);
             if !cost.is_finite() {
                 report.termination = Termination::NonFinite;
                 break;

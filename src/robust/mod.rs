@@ -24,7 +24,8 @@ pub mod model;
 pub mod scale;
 
 pub use irls::{
-    Convergence, Irls, IrlsReport, IrlsWorkspace, IterateRecord, LeverageCut, Termination,
+    Convergence, CostScale, Irls, IrlsReport, IrlsWorkspace, IterateRecord, LeverageCut,
+    Termination,
 };
 pub use linalg::{Backend, LinearSolver, NormalEquations, Singular, SolveMethod, FIXED_MAX};
 pub use loss::{Cauchy, GemanMcClure, Huber, LeastSquares, Loss, LossKind, Tukey, Welsch};
