@@ -205,11 +205,24 @@ proptest! {
         let mut chosen = 0;
         // Random positions first, then the first clean ones, until m are replaced.
         for ix in &pick {
-            if chosen == m { break; }
+            if chosen == m {
+                break;
+            }
             let i = ix.index(n);
-            if dirty[i] != 1e12 { dirty[i] = 1e12; chosen += 1; }
+            if dirty[i] != 1e12 {
+                dirty[i] = 1e12;
+                chosen += 1;
+            }
         }
-        for v in dirty.iter_mut() { if chosen == m { break; } if *v != 1e12 { *v = 1e12; chosen += 1; } }
+        for v in dirty.iter_mut() {
+            if chosen == m {
+                break;
+            }
+            if *v != 1e12 {
+                *v = 1e12;
+                chosen += 1;
+            }
+        }
         prop_assert_eq!(chosen, m);
         let max_clean = clean.iter().fold(0.0f64, |a, b| a.max(b.abs()));
         let (sc, sd) = (mad(&clean), mad(&dirty));

@@ -490,6 +490,11 @@ impl<L: Loss, S: ScaleEstimator> Irls<L, S> {
                 .push(self.leverage.is_some() && model.leverage_candidate(i));
         }
         ws.history.clear();
+        if self.record_history {
+            // Grow once to the cap, so later solves never reallocate the history.
+            ws.history
+                .reserve(self.max_iter.saturating_add(1).min(4096));
+        }
         ws.weights.clear();
         ws.x_prev.clear();
         ws.x_prev.extend_from_slice(x);
@@ -705,4 +710,44 @@ fn converged(test: Convergence, tol: f64, x: &[f64], prev: &[f64]) -> bool {
         Convergence::NormChange => (norm(x) - n_prev).abs(),
     };
     change <= tol * n_prev
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn convergence_tests_handle_zero_and_rotation() {
+        for c in [Convergence::StepNorm, Convergence::NormChange] {
+            assert!(
+                converged(c, 1e-10, &[0.0, 0.0], &[0.0, 0.0]),
+                "0 -> 0 has converged"
+            );
+            assert!(
+                !converged(c, 1e-10, &[1e-300, 0.0], &[0.0, 0.0]),
+                "0 -> non-zero has not"
+            );
+            assert!(converged(c, 1e-10, &[1.0, 2.0], &[1.0, 2.0]));
+            assert!(
+                converged(c, 0.0, &[1.0, 2.0], &[1.0, 2.0]),
+                "tol 0: only exact repeats"
+            );
+            // Relative change 1e-11 < 1e-10 of the norm sqrt(5).
+            assert!(converged(c, 1e-10, &[1.0 + 1e-11, 2.0], &[1.0, 2.0]));
+            assert!(!converged(c, 1e-10, &[1.0 + 1e-9, 2.0], &[1.0, 2.0]));
+        }
+        // A rotation keeps the norm: only the step-norm test sees it move.
+        assert!(converged(
+            Convergence::NormChange,
+            1e-10,
+            &[0.0, 1.0],
+            &[1.0, 0.0]
+        ));
+        assert!(!converged(
+            Convergence::StepNorm,
+            1e-10,
+            &[0.0, 1.0],
+            &[1.0, 0.0]
+        ));
+    }
 }

@@ -339,7 +339,7 @@ impl LinearSolver {
                     lo = lo.min(u[(j, j)].abs());
                     hi = hi.max(u[(j, j)].abs());
                 }
-                if !(hi > 0.0 && lo >= self.rcond_min * hi) || !lu.solve_mut(&mut y) {
+                if !(hi > 0.0 && lo >= self.rcond_min * hi && lu.solve_mut(&mut y)) {
                     return Err(Singular);
                 }
                 SolveMethod::PivotedLu
