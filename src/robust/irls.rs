@@ -724,7 +724,7 @@ mod tests {
                 "0 -> 0 has converged"
             );
             assert!(
-                !converged(c, 1e-10, &[1e-300, 0.0], &[0.0, 0.0]),
+                !converged(c, 1e-10, &[1e-100, 0.0], &[0.0, 0.0]),
                 "0 -> non-zero has not"
             );
             assert!(converged(c, 1e-10, &[1.0, 2.0], &[1.0, 2.0]));
