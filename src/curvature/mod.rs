@@ -2,6 +2,7 @@
 
 pub mod derivative;
 mod estimator;
+pub mod m_estimation;
 pub mod one_ring;
 mod samples;
 mod shape_operator;
@@ -10,6 +11,7 @@ mod weights;
 pub use estimator::{
     CloudGeometry, Column, CurvatureDerivative, CurvatureEstimator, CurvatureField, Status, Surface,
 };
+pub use m_estimation::MEstimation;
 pub use one_ring::OneRing;
 pub use samples::{
     CentrePairSampler, DenseSampler, EdgeSampler, NormalVariationSample, OneRingSampler,
