@@ -19,6 +19,21 @@ pub enum Error {
     /// a mesh-only method).
     #[error("unsupported: {0}")]
     Unsupported(String),
+    /// A mesh or point cloud file could not be read (the message names the file, the line or
+    /// element, and the problem).
+    /// Boxed: a read error carries the path and location and would make every `Result` of the
+    /// library large.
+    #[error(transparent)]
+    Read(#[from] Box<crate::io::ReadError>),
+    /// An output file could not be written.
+    #[error(transparent)]
+    Write(#[from] crate::io::WriteError),
+}
+
+impl From<crate::io::ReadError> for Error {
+    fn from(e: crate::io::ReadError) -> Self {
+        Error::Read(Box::new(e))
+    }
 }
 
 /// `Result` with [`Error`].

@@ -11,6 +11,7 @@ mod frame;
 mod mesh;
 pub mod normals;
 mod topology;
+pub mod validate;
 
 pub use cloud::PointCloud;
 pub use csr::Csr;
