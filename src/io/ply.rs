@@ -377,9 +377,16 @@ fn read_ascii(
             };
             for (pi, p) in e.props.iter().enumerate() {
                 match p.ty {
-                    PropType::Scalar(_) => {
+                    PropType::Scalar(ty) => {
                         let t = tokens.next().ok_or_else(short)?;
-                        vals[pi] = parse_f64(t).map_err(at)?;
+                        let x = parse_f64(t).map_err(at)?;
+                        // A `float` property holds an f32, whatever the text's precision: round
+                        // so that ASCII and binary files of the same data read the same.
+                        vals[pi] = if ty == Scalar::F32 {
+                            x as f32 as f64
+                        } else {
+                            x
+                        };
                     }
                     PropType::List { .. } => {
                         let n = parse_count(tokens.next().ok_or_else(short)?).map_err(at)?;
