@@ -1,1 +1,529 @@
-fn main() {}
+//! The `curvest` command line: `info`, `estimate`, `demo`.
+//!
+//! Exit codes: 0 success, 1 bad input (the message names the file, the line or element, and the
+//! problem) or another runtime failure, 2 bad usage (clap's own errors, unsupported option
+//! combinations, no estimator available for the chosen method).
+
+use anyhow::{Context, Result};
+use clap::{Args, Parser, Subcommand, ValueEnum};
+use curvest::curvature::{CloudGeometry, Column, CurvatureEstimator, CurvatureField, Surface};
+use curvest::geometry::validate::{validate_cloud, validate_mesh};
+use curvest::geometry::{MeshGeometry, NormalWeighting, Topology, Vec3};
+use curvest::io::{self, LoadOptions, Loaded, PlyEncoding, PlyGeometry, Shape};
+use indicatif::ProgressBar;
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::time::{Duration, Instant};
+
+#[derive(Parser, Debug)]
+#[command(
+    name = "curvest",
+    version,
+    about = "Robust curvature estimation on triangle meshes and point clouds"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand, Debug)]
+enum Command {
+    /// Read a mesh or point cloud and print its validation report and timings.
+    Info(InfoArgs),
+    /// Estimate curvature per vertex and write it as CSV or PLY.
+    Estimate(EstimateArgs),
+    /// Run the built-in demonstration (no input file needed).
+    Demo,
+}
+
+#[derive(Args, Debug)]
+struct InfoArgs {
+    /// Input file (.obj, .ply, .off, .xyz).
+    file: PathBuf,
+    /// Skip vertices with NaN or infinite coordinates (and their faces) instead of failing.
+    #[arg(long)]
+    drop_non_finite: bool,
+    /// No progress display.
+    #[arg(long, short)]
+    quiet: bool,
+}
+
+/// Curvature estimation methods (DESIGN.md §2).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum Method {
+    /// Robust M-estimation (thesis ch. 5), the default.
+    MEstimation,
+    /// Least-squares fit over the one-ring (thesis ch. 4).
+    OneRing,
+    /// Rusinkiewicz 2004, per-face fit.
+    Rusinkiewicz,
+    /// Meyer et al. 2003, discrete operators.
+    Meyer,
+    /// Normal cycle (Cohen-Steiner and Morvan 2003).
+    NormalCycle,
+    /// Cubic fit of the height function.
+    CubicFit,
+    /// Integral invariants.
+    IntegralInvariant,
+    /// Normal sections.
+    NormalSections,
+}
+
+/// How normal-variation samples are formed (thesis §5.1).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum SamplerKind {
+    /// All pairs of points in the support region.
+    Dense,
+    /// Mesh edges inside the support region.
+    Edge,
+}
+
+/// Robust loss functions.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum LossName {
+    /// Geman-McClure (thesis default).
+    GemanMcclure,
+    /// Huber.
+    Huber,
+    /// Tukey's biweight.
+    Tukey,
+    /// Cauchy (Lorentzian).
+    Cauchy,
+    /// Welsch.
+    Welsch,
+    /// Ordinary least squares (no robustness).
+    LeastSquares,
+}
+
+/// How the residual scale sigma is chosen.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum ScaleName {
+    /// 1.4826 x median absolute residual, re-estimated every iteration (thesis §5.2).
+    Mad,
+    /// A fixed sigma given by `--sigma`.
+    Fixed,
+}
+
+/// Vertex-normal weightings (DESIGN.md §1).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum NormalsName {
+    /// Area-weighted (default).
+    Area,
+    /// Max 1999.
+    Max,
+    /// Incident angle.
+    Angle,
+    /// Uniform.
+    Uniform,
+}
+
+impl From<NormalsName> for NormalWeighting {
+    fn from(n: NormalsName) -> Self {
+        match n {
+            NormalsName::Area => NormalWeighting::Area,
+            NormalsName::Max => NormalWeighting::Max,
+            NormalsName::Angle => NormalWeighting::Angle,
+            NormalsName::Uniform => NormalWeighting::Uniform,
+        }
+    }
+}
+
+fn positive_f64(s: &str) -> std::result::Result<f64, String> {
+    let x: f64 = s.parse().map_err(|_| format!("`{s}` is not a number"))?;
+    if x.is_finite() && x > 0.0 {
+        Ok(x)
+    } else {
+        Err(format!("`{s}` must be a positive finite number"))
+    }
+}
+
+/// Options of `curvest estimate` (DESIGN.md §2); defaults are the thesis's.
+#[derive(Args, Debug)]
+pub struct EstimateArgs {
+    /// Input file (.obj, .ply, .off, .xyz).
+    pub input: PathBuf,
+    /// Output file: .csv (the CSV contract) or .ply (mesh or cloud with per-vertex values and
+    /// colours).
+    #[arg(short, long)]
+    pub output: PathBuf,
+    /// Estimation method.
+    #[arg(long, value_enum, default_value_t = Method::MEstimation)]
+    pub method: Method,
+    /// Sample formation for the robust fit.
+    #[arg(long, value_enum, default_value_t = SamplerKind::Dense)]
+    pub sampler: SamplerKind,
+    /// Robust loss.
+    #[arg(long, value_enum, default_value_t = LossName::GemanMcclure)]
+    pub loss: LossName,
+    /// The loss's tuning constant (in units of sigma); the loss's own default when absent.
+    #[arg(long, value_parser = positive_f64)]
+    pub loss_param: Option<f64>,
+    /// Residual scale estimator.
+    #[arg(long, value_enum, default_value_t = ScaleName::Mad)]
+    pub scale: ScaleName,
+    /// The fixed sigma for `--scale fixed`.
+    #[arg(long, value_parser = positive_f64)]
+    pub sigma: Option<f64>,
+    /// Support radius as a multiple of the mean distance to the K nearest points.
+    #[arg(long, value_parser = positive_f64, default_value_t = 3.0)]
+    pub support_factor: f64,
+    /// K, the number of nearest points defining the local spacing.
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..), default_value_t = 6)]
+    pub knn: u32,
+    /// Maximum IRLS iterations.
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..), default_value_t = 50)]
+    pub max_iter: u32,
+    /// Convergence tolerance on the relative change of the parameters.
+    #[arg(long, value_parser = positive_f64, default_value_t = 1e-10)]
+    pub tol: f64,
+    /// Worker threads (a local pool; results are identical for any count). Default: all cores.
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..))]
+    pub threads: Option<u32>,
+    /// Vertex-normal weighting.
+    #[arg(long, value_enum, default_value_t = NormalsName::Area)]
+    pub normals: NormalsName,
+    /// Also estimate the derivatives of curvature (columns dk_111 ... dk_222).
+    #[arg(long)]
+    pub derivatives: bool,
+    /// Skip vertices with NaN or infinite coordinates (and their faces) instead of failing.
+    #[arg(long)]
+    pub drop_non_finite: bool,
+    /// Write PLY output as ASCII instead of binary little endian.
+    #[arg(long)]
+    pub ascii: bool,
+    /// No progress display and no notes (warnings and errors are still printed).
+    #[arg(long, short)]
+    pub quiet: bool,
+}
+
+/// Bad usage: exit code 2.
+#[derive(Debug)]
+struct Usage(String);
+
+impl std::fmt::Display for Usage {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl std::error::Error for Usage {}
+
+fn usage(msg: impl Into<String>) -> anyhow::Error {
+    Usage(msg.into()).into()
+}
+
+/// The one place that maps the command line to an estimator. `None` while no estimator for
+/// the method is available.
+fn make_estimator(args: &EstimateArgs) -> Option<Box<dyn CurvatureEstimator>> {
+    let _ = args;
+    None
+}
+
+/// A spinner on stderr with `msg`, hidden when `quiet` or when stderr is not a terminal.
+fn spinner(quiet: bool, msg: String) -> ProgressBar {
+    if quiet || !std::io::stderr().is_terminal() {
+        return ProgressBar::hidden();
+    }
+    let pb = ProgressBar::new_spinner();
+    pb.set_message(msg);
+    pb.enable_steady_tick(Duration::from_millis(100));
+    pb
+}
+
+fn load_with_progress(
+    path: &Path,
+    drop_non_finite: bool,
+    quiet: bool,
+) -> Result<(Loaded, Duration)> {
+    let pb = spinner(quiet, format!("reading {}", path.display()));
+    let t = Instant::now();
+    let r = io::load(
+        path,
+        &LoadOptions::default().with_drop_non_finite(drop_non_finite),
+    );
+    pb.finish_and_clear();
+    Ok((r?, t.elapsed()))
+}
+
+fn info(args: &InfoArgs) -> Result<()> {
+    let (loaded, load_time) = load_with_progress(&args.file, args.drop_non_finite, args.quiet)?;
+    println!("file {} ({})", args.file.display(), loaded.format.name());
+    print!("{}", loaded.notes);
+    let pb = spinner(args.quiet, "validating".into());
+    let t = Instant::now();
+    match &loaded.shape {
+        Shape::Mesh(m) => {
+            let topo = Topology::new(m);
+            let report = validate_mesh(m, &topo);
+            pb.finish_and_clear();
+            print!("{report}");
+        }
+        Shape::Cloud(c) => {
+            let report = validate_cloud(c);
+            pb.finish_and_clear();
+            print!("{report}");
+        }
+    }
+    let validate_time = t.elapsed();
+    println!("timings");
+    println!("  load                   {:.3} s", load_time.as_secs_f64());
+    println!(
+        "  validate               {:.3} s",
+        validate_time.as_secs_f64()
+    );
+    Ok(())
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum OutputKind {
+    Csv,
+    Ply,
+}
+
+fn estimate(args: &EstimateArgs) -> Result<()> {
+    let kind = match args
+        .output
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase)
+        .as_deref()
+    {
+        Some("csv") => OutputKind::Csv,
+        Some("ply") => OutputKind::Ply,
+        _ => {
+            return Err(usage(format!(
+                "output {}: the extension must be .csv or .ply",
+                args.output.display()
+            )))
+        }
+    };
+    if args.scale == ScaleName::Fixed && args.sigma.is_none() {
+        return Err(usage("--scale fixed needs --sigma VALUE"));
+    }
+    if io::Format::from_path(&args.input).is_none() {
+        return Err(usage(format!(
+            "input {}: the extension must be .obj, .ply, .off or .xyz",
+            args.input.display()
+        )));
+    }
+    let Some(estimator) = make_estimator(args) else {
+        return Err(usage(format!(
+            "no estimator is available for method `{}` yet",
+            args.method
+                .to_possible_value()
+                .map(|v| v.get_name().to_string())
+                .unwrap_or_default()
+        )));
+    };
+    run_estimate(args, kind, estimator.as_ref())
+}
+
+/// Everything `estimate` does once the options are checked and the estimator chosen: load,
+/// compute normals, estimate in a local thread pool, warn about missing estimates, write.
+fn run_estimate(
+    args: &EstimateArgs,
+    kind: OutputKind,
+    estimator: &dyn CurvatureEstimator,
+) -> Result<()> {
+    let (loaded, _) = load_with_progress(&args.input, args.drop_non_finite, args.quiet)?;
+    if !args.quiet {
+        eprint!("{}", loaded.notes);
+    }
+    if matches!(loaded.shape, Shape::Cloud(_)) && !estimator.supports_clouds() {
+        return Err(usage(format!(
+            "{}: the file is a point cloud, and method `{}` runs on meshes only",
+            args.input.display(),
+            estimator.name()
+        )));
+    }
+    let mut pool = rayon::ThreadPoolBuilder::new();
+    if let Some(n) = args.threads {
+        pool = pool.num_threads(n as usize);
+    }
+    let pool = pool.build().context("cannot start the worker threads")?;
+    let pb = spinner(
+        args.quiet,
+        format!("estimating curvature ({})", estimator.name()),
+    );
+    let field = pool.install(|| -> Result<CurvatureField> {
+        let field = match &loaded.shape {
+            Shape::Mesh(m) => {
+                let g = MeshGeometry::new(m, args.normals.into());
+                estimator.estimate(Surface::Mesh(&g))?
+            }
+            Shape::Cloud(c) => {
+                let normals = c
+                    .normals
+                    .clone()
+                    .unwrap_or_else(|| vec![Vec3::zeros(); c.len()]);
+                let g = CloudGeometry { cloud: c, normals };
+                estimator.estimate(Surface::Cloud(&g))?
+            }
+        };
+        Ok(field)
+    });
+    pb.finish_and_clear();
+    let mut field = field?;
+    let n = loaded.shape.vertex_count();
+    anyhow::ensure!(
+        field.len() == n,
+        "the estimator returned {} rows for {n} vertices",
+        field.len()
+    );
+    let missing = field.missing_counts();
+    if !missing.is_empty() {
+        let total: usize = missing.iter().map(|(_, c)| c).sum();
+        let parts: Vec<String> = missing
+            .iter()
+            .map(|(s, c)| format!("{c} {}", s.name()))
+            .collect();
+        eprintln!(
+            "warning: {total} of {n} vertices have no estimate ({}); their fields are empty",
+            parts.join(", ")
+        );
+    }
+    if let Some(kept) = &loaded.notes.kept_vertices {
+        field.diagnostics.push(Column {
+            name: "file_vertex".into(),
+            values: kept.iter().map(|&i| Some(i as f64)).collect(),
+        });
+    }
+    let pb = spinner(args.quiet, format!("writing {}", args.output.display()));
+    match kind {
+        OutputKind::Csv => io::write_csv_path(&args.output, &field)?,
+        OutputKind::Ply => {
+            let geometry = match &loaded.shape {
+                Shape::Mesh(m) => PlyGeometry::mesh(m),
+                Shape::Cloud(c) => PlyGeometry::cloud(c),
+            };
+            let enc = if args.ascii {
+                PlyEncoding::Ascii
+            } else {
+                PlyEncoding::BinaryLittleEndian
+            };
+            io::write_ply_path(&args.output, &geometry, Some(&field), enc)?
+        }
+    }
+    pb.finish_and_clear();
+    Ok(())
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let r = match &cli.command {
+        Command::Info(a) => info(a),
+        Command::Estimate(a) => estimate(a),
+        Command::Demo => {
+            println!("demo: not yet wired");
+            Ok(())
+        }
+    };
+    match r {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("curvest: error: {e:#}");
+            let usage_error = e.downcast_ref::<Usage>().is_some()
+                || matches!(
+                    e.downcast_ref::<curvest::Error>(),
+                    Some(curvest::Error::InvalidParameter { .. } | curvest::Error::Unsupported(_))
+                );
+            ExitCode::from(if usage_error { 2 } else { 1 })
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use curvest::curvature::{PrincipalCurvatures, Status};
+
+    /// A stand-in estimator: k1 = vertex index, k2 = 0, no estimate at the last vertex; it
+    /// records the number of threads it ran on.
+    struct Fake(std::sync::atomic::AtomicUsize);
+
+    impl CurvatureEstimator for Fake {
+        fn name(&self) -> &str {
+            "fake"
+        }
+        fn supports_clouds(&self) -> bool {
+            true
+        }
+        fn estimate(&self, s: Surface<'_>) -> curvest::Result<CurvatureField> {
+            self.0.store(
+                rayon::current_num_threads(),
+                std::sync::atomic::Ordering::SeqCst,
+            );
+            let n = s.len();
+            Ok(CurvatureField::from_results(
+                (0..n)
+                    .map(|i| {
+                        if i + 1 == n {
+                            Err(Status::NoNormal)
+                        } else {
+                            Ok(PrincipalCurvatures {
+                                k1: i as f64,
+                                k2: 0.0,
+                                d1: Vec3::x(),
+                                d2: Vec3::y(),
+                            })
+                        }
+                    })
+                    .collect(),
+            ))
+        }
+    }
+
+    fn args(input: &Path, output: &Path, extra: &[&str]) -> EstimateArgs {
+        let mut v = vec![
+            "curvest",
+            "estimate",
+            input.to_str().unwrap(),
+            "-o",
+            output.to_str().unwrap(),
+            "-q",
+        ];
+        v.extend(extra);
+        match Cli::try_parse_from(v).unwrap().command {
+            Command::Estimate(a) => a,
+            _ => unreachable!(),
+        }
+    }
+
+    #[test]
+    fn estimate_pipeline_writes_csv_and_ply_in_a_local_pool() {
+        let dir = std::env::temp_dir().join(format!("curvest-main-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let input = dir.join("m.obj");
+        std::fs::write(
+            &input,
+            "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 nan\nv 0 1 0\nf 1 2 3\nf 1 3 5\n",
+        )
+        .unwrap();
+        let csv = dir.join("out.csv");
+        let fake = Fake(Default::default());
+        let a = args(&input, &csv, &["--threads", "3", "--drop-non-finite"]);
+        run_estimate(&a, OutputKind::Csv, &fake).unwrap();
+        assert_eq!(fake.0.load(std::sync::atomic::Ordering::SeqCst), 3);
+        let text = std::fs::read_to_string(&csv).unwrap();
+        let rows: Vec<&str> = text.lines().collect();
+        assert_eq!(
+            rows[0],
+            "k1,k2,mean,gauss,d1x,d1y,d1z,d2x,d2y,d2z,file_vertex"
+        );
+        assert_eq!(rows.len(), 5, "4 kept vertices");
+        assert!(rows[3].starts_with("2,0,1,0,1,0,0,0,1,0,2"));
+        assert_eq!(rows[4], ",,,,,,,,,,4", "the last kept row is file vertex 4");
+
+        let ply = dir.join("out.ply");
+        run_estimate(
+            &args(&input, &ply, &["--drop-non-finite"]),
+            OutputKind::Ply,
+            &fake,
+        )
+        .unwrap();
+        let back = io::load(&ply, &LoadOptions::default()).unwrap();
+        assert_eq!(back.shape.vertex_count(), 4);
+        std::fs::remove_dir_all(&dir).ok();
+    }
+}

@@ -1,0 +1,166 @@
+//! The built binary: exit codes 0 / 1 / 2 and messages naming the file, line and problem.
+
+use std::path::PathBuf;
+use std::process::{Command, Output};
+
+fn curvest(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_curvest"))
+        .args(args)
+        .output()
+        .expect("run curvest")
+}
+
+fn dir() -> PathBuf {
+    let d = std::env::temp_dir().join(format!("curvest-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn write(name: &str, content: &[u8]) -> String {
+    let p = dir().join(name);
+    std::fs::write(&p, content).unwrap();
+    p.to_string_lossy().into_owned()
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+const CUBE_OBJ: &str = "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nv 0 0 1\nv 1 0 1\nv 1 1 1\nv 0 1 1\n\
+f 1 4 3 2\nf 5 6 7 8\nf 1 2 6 5\nf 2 3 7 6\nf 3 4 8 7\nf 4 1 5 8\n";
+
+#[test]
+fn info_on_a_valid_mesh_exits_0_with_the_report() {
+    let f = write("cube.obj", CUBE_OBJ.as_bytes());
+    let o = curvest(&["info", &f, "--quiet"]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let out = String::from_utf8(o.stdout).unwrap();
+    for key in [
+        "vertices               8",
+        "faces                  12",
+        "6 polygons triangulated",
+        "inconsistently oriented edges  0",
+        "load ",
+        "validate ",
+    ] {
+        assert!(out.contains(key), "missing `{key}` in\n{out}");
+    }
+}
+
+#[test]
+fn info_on_a_cloud_exits_0() {
+    let f = write("pts.xyz", b"0 0 0\n1 0 0\n0 1 0 \n");
+    let o = curvest(&["info", &f]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert!(String::from_utf8(o.stdout)
+        .unwrap()
+        .contains("points                 3"));
+}
+
+#[test]
+fn bad_input_exits_1_naming_file_line_and_problem() {
+    let f = write("bad.obj", b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 0\n");
+    let o = curvest(&["info", &f]);
+    assert_eq!(o.status.code(), Some(1));
+    let e = stderr(&o);
+    assert!(
+        e.contains("bad.obj") && e.contains("line 4") && e.contains("vertex index 0"),
+        "{e}"
+    );
+
+    let f = write("nan.off", b"OFF\n3 1 0\n0 0 0\n1 nan 0\n0 1 0\n3 0 1 2\n");
+    let o = curvest(&["info", &f]);
+    assert_eq!(o.status.code(), Some(1));
+    let e = stderr(&o);
+    assert!(
+        e.contains("nan.off") && e.contains("line 4") && e.contains("non-finite"),
+        "{e}"
+    );
+    // ... and the opt-in flag drops the vertex and its face instead.
+    let o = curvest(&["info", &f, "--drop-non-finite"]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert!(String::from_utf8(o.stdout)
+        .unwrap()
+        .contains("dropped 1 vertices"));
+
+    let o = curvest(&["info", "/nonexistent/none.ply"]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(stderr(&o).contains("/nonexistent/none.ply"));
+}
+
+#[test]
+fn bad_usage_exits_2() {
+    let f = write("ok.obj", CUBE_OBJ.as_bytes());
+    for args in [
+        vec![],
+        vec!["frobnicate"],
+        vec!["info"],
+        vec!["estimate", f.as_str()],
+        vec!["estimate", f.as_str(), "-o", "out.txt"],
+        vec!["estimate", f.as_str(), "-o", "out.csv", "--knn", "0"],
+        vec!["estimate", f.as_str(), "-o", "out.csv", "--tol", "-1"],
+        vec!["estimate", f.as_str(), "-o", "out.csv", "--method", "magic"],
+        vec!["estimate", f.as_str(), "-o", "out.csv", "--normals", "best"],
+        vec!["estimate", f.as_str(), "-o", "out.csv", "--threads", "0"],
+        vec!["estimate", f.as_str(), "-o", "out.csv", "--scale", "fixed"],
+    ] {
+        let o = curvest(&args);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {}", stderr(&o));
+    }
+}
+
+#[test]
+fn estimate_without_an_estimator_says_so_and_exits_2() {
+    let f = write("e.obj", CUBE_OBJ.as_bytes());
+    let out = dir().join("e.csv");
+    let o = curvest(&[
+        "estimate",
+        &f,
+        "-o",
+        out.to_str().unwrap(),
+        "--method",
+        "one-ring",
+        "--threads",
+        "2",
+        "--derivatives",
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        stderr(&o).contains("no estimator is available for method `one-ring`"),
+        "{}",
+        stderr(&o)
+    );
+}
+
+#[test]
+fn help_version_and_demo_exit_0() {
+    for args in [
+        vec!["--help"],
+        vec!["--version"],
+        vec!["estimate", "--help"],
+        vec!["demo"],
+    ] {
+        let o = curvest(&args);
+        assert_eq!(o.status.code(), Some(0), "{args:?}");
+    }
+    let o = curvest(&["estimate", "--help"]);
+    let help = String::from_utf8(o.stdout).unwrap();
+    for opt in [
+        "--method",
+        "--sampler",
+        "--loss",
+        "--loss-param",
+        "--scale",
+        "--support-factor",
+        "--knn",
+        "--max-iter",
+        "--tol",
+        "--threads",
+        "--normals",
+        "--derivatives",
+        "--drop-non-finite",
+        "--quiet",
+    ] {
+        assert!(help.contains(opt), "{opt} missing from estimate --help");
+    }
+}
