@@ -251,10 +251,12 @@ fn info(args: &InfoArgs) -> Result<()> {
     println!("file {} ({})", args.file.display(), loaded.format.name());
     print!("{}", loaded.notes);
     let pb = spinner(args.quiet, "validating".into());
+    let mut topology_time = None;
     let t = Instant::now();
     match &loaded.shape {
         Shape::Mesh(m) => {
             let topo = Topology::new(m);
+            topology_time = Some(t.elapsed());
             let report = validate_mesh(m, &topo);
             pb.finish_and_clear();
             print!("{report}");
@@ -265,13 +267,18 @@ fn info(args: &InfoArgs) -> Result<()> {
             print!("{report}");
         }
     }
-    let validate_time = t.elapsed();
+    let total = t.elapsed();
     println!("timings");
     println!("  load                   {:.3} s", load_time.as_secs_f64());
-    println!(
-        "  validate               {:.3} s",
-        validate_time.as_secs_f64()
-    );
+    if let Some(tt) = topology_time {
+        println!("  topology               {:.3} s", tt.as_secs_f64());
+        println!(
+            "  validate               {:.3} s",
+            (total - tt).as_secs_f64()
+        );
+    } else {
+        println!("  validate               {:.3} s", total.as_secs_f64());
+    }
     Ok(())
 }
 
