@@ -6,6 +6,7 @@
 //!
 //! Data flows one way: geometry -> neighbourhoods -> samples -> fit -> curvature. Each stage is
 //! a module:
+//! * [`io`]: OBJ, PLY, OFF and XYZ readers with located errors; CSV and PLY writers;
 //! * [`geometry`]: [`geometry::TriMesh`], [`geometry::PointCloud`], topology, normals, areas;
 //! * [`neighborhood`]: support regions around each vertex or point, local geodesics, pruning;
 //! * [`robust`]: the geometry-free M-estimation framework (losses, scales, IRLS);
@@ -21,6 +22,7 @@
 pub mod curvature;
 pub mod error;
 pub mod geometry;
+pub mod io;
 pub mod neighborhood;
 pub mod robust;
 pub mod synthetic;
