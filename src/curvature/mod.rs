@@ -4,6 +4,7 @@ pub mod derivative;
 mod estimator;
 pub mod m_estimation;
 pub mod one_ring;
+pub mod registry;
 mod samples;
 mod shape_operator;
 mod weights;
