@@ -486,3 +486,40 @@ fn non_finite_iterates_and_bad_input() {
         .is_err());
     assert!(LeverageCut::new(2.0).is_ok());
 }
+
+#[test]
+fn separate_prior_slice_and_plain_least_squares() {
+    // Priors from a separate slice act exactly as priors stored in the samples.
+    let (mut samples, _) = line_with_outliers(21);
+    let priors: Vec<f64> = (0..samples.len()).map(|k| 0.5 + (k % 3) as f64).collect();
+    let from_slice = SampleSlice::new(&samples).with_priors(&priors).unwrap();
+    let mut ws = IrlsWorkspace::new();
+    let irls = Irls::<GemanMcClure, Mad>::default();
+    let mut xa = [0.9, 2.1];
+    let ra = irls.solve(&from_slice, &mut xa, &mut ws).unwrap();
+    for (s, &p) in samples.iter_mut().zip(&priors) {
+        s.prior = p;
+    }
+    let mut xb = [0.9, 2.1];
+    let rb = irls
+        .solve(&SampleSlice::new(&samples), &mut xb, &mut ws)
+        .unwrap();
+    assert_eq!((xa, ra), (xb, rb));
+    assert!(SampleSlice::new(&samples)
+        .with_priors(&priors[1..])
+        .is_err());
+    // The plain weighted fit equals the normal equations built by hand (same operations in the
+    // same order, so bit for bit).
+    let mut x = [0.0; 2];
+    ws.least_squares(&SampleSlice::new(&samples), &mut x)
+        .unwrap();
+    let mut ne = NormalEquations::new(2);
+    for s in &samples {
+        ne.add_row(s.prior, &[1.0, s.t], s.y);
+    }
+    let mut y = [0.0; 2];
+    curvest::robust::LinearSolver::default()
+        .solve(&ne, &mut y)
+        .unwrap();
+    assert_eq!(x, y);
+}

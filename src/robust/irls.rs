@@ -20,7 +20,7 @@
 //!      sample for which [`LinearModel::leverage_candidate`] holds and `r_i > multiple * sigma_k`
 //!      gets `W_i = 0` for this step;
 //!    * `x_{k+1}` solves the weighted normal equations `sum_i W_i A_i^T A_i x = sum_i W_i
-//!      A_i^T b_i` ([`LinearSolver`](crate::robust::LinearSolver)).
+//!      A_i^T b_i` ([`LinearSolver`]).
 //! 3. The lowest-cost iterate is written back into `x`.
 //!
 //! The thesis's step list (§5.3.1) recomputes sigma after computing the weights, so its weights
@@ -58,7 +58,7 @@
 //! non-finite prior weight, an invalid option) is an [`Error::InvalidParameter`].
 
 use super::defaults;
-use super::linalg::{Backend, LinearSolver, NormalEquations, SolveMethod};
+use super::linalg::{Backend, LinearSolver, NormalEquations, Singular, SolveMethod};
 use super::loss::{GemanMcClure, Loss};
 use super::model::LinearModel;
 use super::scale::{Mad, ScaleEstimator};
@@ -223,6 +223,41 @@ impl IrlsWorkspace {
     /// the leverage cut applied (for a zero scale, `t = 0` for `r_i = 0` and `t = inf` otherwise).
     pub fn final_weights(&self) -> &[f64] {
         &self.weights
+    }
+
+    /// The weighted least-squares fit with the model's prior weights only (no loss, no
+    /// scale): `x` solves `sum_i p_i A_i^T A_i x = sum_i p_i A_i^T b_i`, with the solver and
+    /// normal equations of this workspace (no allocation once warmed up). For an initial
+    /// estimate such as the one-ring fit. On `Err`, `x` is unchanged. Panics if `x.len()` is
+    /// not `model.parameters()`.
+    ///
+    /// ```
+    /// use curvest::robust::{IrlsWorkspace, LinearSample, SampleSlice};
+    /// struct P(f64, f64);
+    /// impl LinearSample<2, 1> for P {
+    ///     fn rows(&self) -> ([[f64; 2]; 1], [f64; 1]) { ([[1.0, self.0]], [self.1]) }
+    /// }
+    /// let pts = [P(0.0, 1.0), P(1.0, 3.0), P(2.0, 5.0)];
+    /// let mut x = [0.0; 2];
+    /// IrlsWorkspace::new().least_squares(&SampleSlice::new(&pts), &mut x).unwrap();
+    /// assert!((x[0] - 1.0).abs() < 1e-12 && (x[1] - 2.0).abs() < 1e-12);
+    /// ```
+    pub fn least_squares<M: LinearModel + ?Sized>(
+        &mut self,
+        model: &M,
+        x: &mut [f64],
+    ) -> std::result::Result<SolveMethod, Singular> {
+        self.ne.reset(model.parameters());
+        for i in 0..model.samples() {
+            let w = model.prior_weight(i);
+            if !(w.is_finite() && w >= 0.0) {
+                return Err(Singular);
+            }
+            if w > 0.0 {
+                model.accumulate(i, w, &mut self.ne);
+            }
+        }
+        self.solver.solve(&self.ne, x)
     }
 
     /// The share (in `[0, 1]`) of samples whose final weight exceeds `fraction` times the
@@ -535,7 +570,7 @@ impl<L: Loss, S: ScaleEstimator> Irls<L, S> {
                     cost: None,
                 });
             }
-            self.final_weights(model, 0.0, ws);
+            self.final_weights(0.0, ws);
             return Ok(report);
         }
         let cost0 = self.cost(&ws.residuals, &ws.prior, sigma0);
@@ -639,7 +674,7 @@ impl<L: Loss, S: ScaleEstimator> Irls<L, S> {
         if self.record_weights {
             // Residuals at the returned iterate (finite: it passed the checks above).
             residuals_into(model, x, &mut ws.residuals);
-            self.final_weights(model, report.sigma, ws);
+            self.final_weights(report.sigma, ws);
         }
         Ok(report)
     }
@@ -654,13 +689,7 @@ impl<L: Loss, S: ScaleEstimator> Irls<L, S> {
     }
 
     /// Fill `ws.weights` from `ws.residuals` at scale `sigma` (when recording).
-    fn final_weights<M: LinearModel + ?Sized>(
-        &self,
-        model: &M,
-        sigma: f64,
-        ws: &mut IrlsWorkspace,
-    ) {
-        let _ = model;
+    fn final_weights(&self, sigma: f64, ws: &mut IrlsWorkspace) {
         ws.weights.clear();
         if !self.record_weights {
             return;

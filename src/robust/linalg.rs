@@ -8,9 +8,12 @@
 //! * [`Backend::Fixed`]: nalgebra's fixed-size `SMatrix<f64, N, N>` on the stack, for
 //!   `p <= `[`FIXED_MAX`]; the per-vertex curvature systems (5 and 7 unknowns) use it.
 //!
-//! [`Backend::Auto`] (the default) picks the fixed-size path whenever `p <= FIXED_MAX`: on this
-//! machine it is several times faster than faer for 5 x 5 and 7 x 7 systems (see
-//! `benches/solve.rs`; faer's documentation says it is not built for tiny matrices).
+//! [`Backend::Auto`] (the default) picks the fixed-size path whenever `p <= FIXED_MAX`. It avoids
+//! heap scratch and measured slightly faster here (`benches/solve.rs`, criterion medians on a
+//! shared 2-core machine, whole `solve` call including equilibration: 5 x 5: 477 ns fixed vs
+//! 631 ns faer, 1.3x; 7 x 7: 620 ns vs 681 ns, 1.1x). In a full IRLS run (5 parameters, 200
+//! two-row samples, 5 iterations: ~62-67 us either way) the solves are under 5% of the time;
+//! the per-sample residual, weight and accumulation dominate.
 //!
 //! Both backends run the same algorithm, so they agree to rounding:
 //! 1. **Equilibrate** (Jacobi scaling): `D = diag(N)`, `N' = D^-1/2 N D^-1/2` (unit diagonal),

@@ -85,6 +85,7 @@ pub trait LinearSample<const P: usize, const R: usize> {
 #[derive(Debug)]
 pub struct SampleSlice<'a, T, const P: usize, const R: usize> {
     samples: &'a [T],
+    priors: Option<&'a [f64]>,
 }
 
 impl<T, const P: usize, const R: usize> Clone for SampleSlice<'_, T, P, R> {
@@ -97,7 +98,30 @@ impl<T, const P: usize, const R: usize> Copy for SampleSlice<'_, T, P, R> {}
 impl<'a, T: LinearSample<P, R>, const P: usize, const R: usize> SampleSlice<'a, T, P, R> {
     /// The model whose samples are `samples`.
     pub fn new(samples: &'a [T]) -> Self {
-        Self { samples }
+        Self {
+            samples,
+            priors: None,
+        }
+    }
+
+    /// Take the prior weights from `priors` (one per sample, finite, non-negative) instead of
+    /// [`LinearSample::prior_weight`], so that one slice of samples can be fitted under several
+    /// weightings (the one-ring fit's area / length^2, the robust fit's 2 / (d_i^2 + d_j^2)).
+    /// Errors with [`Error::InvalidParameter`](crate::Error::InvalidParameter) if the lengths
+    /// differ; the values are checked by the solver.
+    pub fn with_priors(mut self, priors: &'a [f64]) -> crate::Result<Self> {
+        if priors.len() != self.samples.len() {
+            return Err(crate::Error::InvalidParameter {
+                name: "priors",
+                reason: format!(
+                    "{} prior weights for {} samples",
+                    priors.len(),
+                    self.samples.len()
+                ),
+            });
+        }
+        self.priors = Some(priors);
+        Ok(self)
     }
     /// The samples.
     pub fn samples(&self) -> &'a [T] {
@@ -139,7 +163,10 @@ impl<T: LinearSample<P, R>, const P: usize, const R: usize> LinearModel
         }
     }
     fn prior_weight(&self, i: usize) -> f64 {
-        self.samples[i].prior_weight()
+        match self.priors {
+            Some(p) => p[i],
+            None => self.samples[i].prior_weight(),
+        }
     }
     fn leverage_candidate(&self, i: usize) -> bool {
         self.samples[i].leverage_candidate()
