@@ -6,7 +6,9 @@
 
 use anyhow::{Context, Result};
 use clap::{Args, Parser, Subcommand, ValueEnum};
-use curvest::curvature::{CloudGeometry, Column, CurvatureEstimator, CurvatureField, Surface};
+use curvest::curvature::{
+    derivative, CloudGeometry, Column, CurvatureEstimator, CurvatureField, Surface,
+};
 use curvest::geometry::validate::{validate_cloud, validate_mesh};
 use curvest::geometry::{MeshGeometry, NormalWeighting, Topology, Vec3};
 use curvest::io::{self, LoadOptions, Loaded, PlyEncoding, PlyGeometry, Shape};
@@ -213,11 +215,46 @@ fn usage(msg: impl Into<String>) -> anyhow::Error {
     Usage(msg.into()).into()
 }
 
-/// The one place that maps the command line to an estimator. `None` while no estimator for
-/// the method is available.
-fn make_estimator(args: &EstimateArgs) -> Option<Box<dyn CurvatureEstimator>> {
-    let _ = args;
-    None
+/// The one place that maps the command line to an estimator, through the library's registry
+/// (`curvest::curvature::registry`). `None` while no estimator for the method is available.
+fn make_estimator(args: &EstimateArgs) -> Result<Option<Box<dyn CurvatureEstimator>>> {
+    use curvest::curvature::registry::{self, MethodOptions};
+    use curvest::neighborhood::SupportOptions;
+    use curvest::robust::{FixedScale, LossKind, Mad, ScaleKind};
+    let name = value_name(args.method);
+    if !registry::METHODS.iter().any(|m| m.name == name) {
+        return Ok(None);
+    }
+    let bad = |e: curvest::Error| usage(e.to_string());
+    let opts = MethodOptions {
+        sampler: match args.sampler {
+            SamplerKind::Dense => curvest::curvature::SamplerKind::Dense,
+            SamplerKind::Edge => curvest::curvature::SamplerKind::Edge,
+        },
+        loss: LossKind::from_name(&value_name(args.loss), args.loss_param).map_err(bad)?,
+        scale: match args.scale {
+            ScaleName::Mad => ScaleKind::Mad(Mad::DEFAULT),
+            ScaleName::Fixed => {
+                ScaleKind::Fixed(FixedScale::new(args.sigma.unwrap_or(0.0)).map_err(bad)?)
+            }
+        },
+        support: SupportOptions::default()
+            .with_factor(args.support_factor)
+            .and_then(|s| s.with_knn(args.knn as usize))
+            .map_err(bad)?,
+        max_iter: args.max_iter as usize,
+        tol: args.tol,
+        derivatives: args.derivatives,
+        radius: None,
+    };
+    Ok(Some(registry::create(&name, &opts).map_err(bad)?))
+}
+
+/// The command-line name of a clap value.
+fn value_name<T: ValueEnum>(v: T) -> String {
+    v.to_possible_value()
+        .map(|p| p.get_name().to_string())
+        .unwrap_or_default()
 }
 
 /// A spinner on stderr with `msg`, hidden when `quiet` or when stderr is not a terminal.
@@ -314,7 +351,7 @@ fn estimate(args: &EstimateArgs) -> Result<()> {
             args.input.display()
         )));
     }
-    let Some(estimator) = make_estimator(args) else {
+    let Some(estimator) = make_estimator(args)? else {
         return Err(usage(format!(
             "no estimator is available for method `{}` yet",
             args.method
@@ -357,7 +394,11 @@ fn run_estimate(
         let field = match &loaded.shape {
             Shape::Mesh(m) => {
                 let g = MeshGeometry::new(m, args.normals.into());
-                estimator.estimate(Surface::Mesh(&g))?
+                let mut field = estimator.estimate(Surface::Mesh(&g))?;
+                if args.derivatives && field.derivatives.is_none() {
+                    field.derivatives = Some(derivative::fit_derivatives_from_field(&g, &field));
+                }
+                field
             }
             Shape::Cloud(c) => {
                 let normals = c

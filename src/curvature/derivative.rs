@@ -173,3 +173,19 @@ mod tests {
         assert!((a - trilinear(&c, y, z, x)).abs() < 1e-15);
     }
 }
+
+/// [`fit_derivatives`] on the output of any estimator: each vertex's principal curvatures are
+/// turned back into a shape operator in the vertex's frame ([`ShapeOperator::from_principal`]);
+/// vertices without an estimate or a normal take no part.
+pub fn fit_derivatives_from_field(
+    geom: &MeshGeometry<'_>,
+    field: &super::CurvatureField,
+) -> Vec<Option<CurvatureDerivative>> {
+    let ops: Vec<Option<ShapeOperator>> = field
+        .values
+        .iter()
+        .enumerate()
+        .map(|(v, p)| Some(ShapeOperator::from_principal(geom.frame(v)?, p.as_ref()?)))
+        .collect();
+    fit_derivatives(geom, &ops)
+}

@@ -19,11 +19,13 @@ pub struct MethodInfo {
 pub const METHODS: &[MethodInfo] = &[
     MethodInfo {
         name: "m-estimation",
-        description: "robust M-estimation over an adaptive support (Kalogerakis thesis ch. 5; the default)",
+        description:
+            "robust M-estimation over an adaptive support (Kalogerakis thesis ch. 5; the default)",
     },
     MethodInfo {
         name: "one-ring",
-        description: "least-squares fit of normal variations over the one-ring (Kalogerakis thesis ch. 4)",
+        description:
+            "least-squares fit of normal variations over the one-ring (Kalogerakis thesis ch. 4)",
     },
 ];
 
@@ -90,7 +92,11 @@ pub fn create(name: &str, opts: &MethodOptions) -> Result<Box<dyn CurvatureEstim
                 name: "method",
                 reason: format!(
                     "unknown method `{name}` (known: {})",
-                    METHODS.iter().map(|m| m.name).collect::<Vec<_>>().join(", ")
+                    METHODS
+                        .iter()
+                        .map(|m| m.name)
+                        .collect::<Vec<_>>()
+                        .join(", ")
                 ),
             })
         }
