@@ -1,5 +1,8 @@
 //! Curvature: the shape operator, the estimator interface, and the estimators.
+//!
+//! [`baselines`]: the six comparison methods of the thesis (ch. 3, 6).
 
+pub mod baselines;
 mod estimator;
 mod shape_operator;
 
