@@ -11,7 +11,9 @@ use crate::{Error, Result};
 /// Hameiri and Shimshoni 2003 and Simari et al. 2006), step by step:
 ///
 /// 1. **Directions** (§3.2.3). `directions` (default 8) tangent directions
-///    `t_j = cos(theta_j) u + sin(theta_j) v`, `theta_j = j pi / directions`, in the vertex frame.
+///    `t_j = cos(theta_j) u + sin(theta_j) v`, `theta_j = j pi / directions`, in the vertex
+///    frame whose `u` is the tangent projection of the edge to the one-ring neighbour of
+///    smallest index (so that the sampling follows the mesh under rotations and face flips).
 /// 2. **Normal section** (§3.2.1). The plane `Q_j` through the vertex `p` spanned by `t_j` and
 ///    `n` (normal `n x t_j`) is intersected with the edges of the one-ring that are not incident
 ///    on the vertex (eq. 3.2: `t = -(m . (P_k - p)) / (m . (P_l - P_k))`, `m = n x t_j`), giving
@@ -155,17 +157,20 @@ impl Plane {
     /// The crossing of the plane with edge `(a, b)`, if any (a vertex where `g` vanishes).
     fn cross(&self, g: &MeshGeometry<'_>, a: u32, b: u32) -> Option<Pt> {
         let (ga, gb) = (self.g(g, a), self.g(g, b));
-        if ga == 0.0 {
+        let (pa, pb) = (g.mesh.positions[a as usize], g.mesh.positions[b as usize]);
+        // a vertex within 1e-9 edge lengths of the plane is on it (regular grids put vertices
+        // exactly on some sections; the snap keeps the walk the same under rounding)
+        let snap = 1e-9 * (pb - pa).norm();
+        if ga.abs() <= snap {
             return Some(self.vertex(g, a));
         }
-        if gb == 0.0 {
+        if gb.abs() <= snap {
             return Some(self.vertex(g, b));
         }
         if ga * gb > 0.0 {
             return None;
         }
         let s = ga / (ga - gb);
-        let (pa, pb) = (g.mesh.positions[a as usize], g.mesh.positions[b as usize]);
         let x = pa + (pb - pa) * s;
         let nrm = g.vertex_normals[a as usize] * (1.0 - s) + g.vertex_normals[b as usize] * s;
         let l = nrm.norm();
@@ -358,7 +363,18 @@ fn vertex(
     v: usize,
     s: &mut Scratch,
 ) -> Result<crate::curvature::PrincipalCurvatures, Status> {
-    let fr: Frame = g.frame(v).ok_or(Status::NoNormal)?;
+    let n = g.frame(v).ok_or(Status::NoNormal)?.n;
+    // the directions start at the neighbour of smallest index, so that they follow the mesh
+    // under rotations (a frame from the normal alone would not) and under flipping the faces
+    let first = *g
+        .topology
+        .one_ring
+        .row(v)
+        .iter()
+        .min()
+        .ok_or(Status::InsufficientNeighbours)?;
+    let fr =
+        Frame::from_normal_and_tangent(n, g.mesh.positions[first as usize] - g.mesh.positions[v]);
     s.sections.clear();
     for j in 0..cfg.directions {
         let th = std::f64::consts::PI * j as f64 / cfg.directions as f64;
