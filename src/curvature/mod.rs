@@ -3,10 +3,13 @@
 //! [`baselines`]: the six comparison methods of the thesis (ch. 3, 6).
 
 pub mod baselines;
+pub mod derivative;
 mod estimator;
+pub mod one_ring;
 mod shape_operator;
 
 pub use estimator::{
     CloudGeometry, Column, CurvatureDerivative, CurvatureEstimator, CurvatureField, Status, Surface,
 };
+pub use one_ring::OneRing;
 pub use shape_operator::{rotate_tangents_onto, PrincipalCurvatures, ShapeOperator};
