@@ -161,7 +161,11 @@ fn clouds_are_rejected_with_a_typed_error() {
     };
     for e in baselines::all() {
         let r = e.estimate(Surface::Cloud(&cg));
-        assert!(matches!(r, Err(curvest::Error::Unsupported(_))), "{}", e.name());
+        assert!(
+            matches!(r, Err(curvest::Error::Unsupported(_))),
+            "{}",
+            e.name()
+        );
     }
 }
 
@@ -175,7 +179,9 @@ fn deterministic_across_thread_counts() {
         .unwrap();
     let g = MeshGeometry::new(&m.mesh, NormalWeighting::Area);
     let mut all = baselines::all();
-    all.push(Box::new(baselines::Rusinkiewicz::default().with_derivatives(true)));
+    all.push(Box::new(
+        baselines::Rusinkiewicz::default().with_derivatives(true),
+    ));
     for e in all {
         let run = |threads| {
             let pool = rayon::ThreadPoolBuilder::new()

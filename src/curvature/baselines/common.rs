@@ -52,15 +52,27 @@ pub(crate) fn mesh_of<'a>(surface: &Surface<'a>, method: &str) -> Result<&'a Mes
     }
 }
 
-/// Runs `f` for every vertex in parallel with a per-thread scratch made by `init`, collecting in
-/// vertex order (gathering: each vertex computes only its own result).
+/// Runs `f` for every vertex in parallel, collecting in vertex order (gathering: each vertex
+/// computes only its own result). The vertices are cut into about eight chunks per thread and
+/// each chunk makes one scratch with `init` (so per-vertex work allocates nothing, and an
+/// O(#V) scratch is made a bounded number of times, unlike `map_init`, which may call `init`
+/// once per work split). The results do not depend on the chunking.
 pub(crate) fn gather<S, T, I, F>(n: usize, init: I, f: F) -> Vec<T>
 where
     T: Send,
     I: Fn() -> S + Sync + Send,
     F: Fn(&mut S, usize) -> T + Sync + Send,
 {
-    (0..n).into_par_iter().map_init(init, f).collect()
+    let chunk = (n / (8 * rayon::current_num_threads()).max(1)).max(64);
+    let chunks = n.div_ceil(chunk);
+    let (init, f) = (&init, &f);
+    (0..chunks)
+        .into_par_iter()
+        .flat_map_iter(|c| {
+            let mut s = init();
+            (c * chunk..((c + 1) * chunk).min(n)).map(move |v| f(&mut s, v))
+        })
+        .collect()
 }
 
 /// A field from per-vertex results (see [`CurvatureField::from_results`]).

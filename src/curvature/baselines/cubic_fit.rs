@@ -17,7 +17,7 @@ use crate::{Error, Result};
 ///   z = A/2 x^2 + B x y + C/2 y^2 + D x^3 + E x^2 y + F x y^2 + G y^3
 /// ```
 ///
-/// is fitted by linear least squares to three equations per neighbour (their eq. 5–7): the
+/// is fitted by linear least squares to three equations per neighbour (their §3): the
 /// position `z`, and the two slopes the normal gives, `z_x = -a/c`, `z_y = -b/c` (a surface
 /// `z = f(x, y)` has normal `(-f_x, -f_y, 1)` up to length). Neighbours whose normal faces away
 /// (`c <= 0`) give their position equation only. Coordinates are divided by the mean neighbour

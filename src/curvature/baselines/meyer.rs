@@ -12,16 +12,16 @@ use crate::Result;
 /// M. Meyer, M. Desbrun, P. Schröder, A. H. Barr, "Discrete differential-geometry operators for
 /// triangulated 2-manifolds", VisMath 2003.
 ///
-/// At vertex `i` with mixed Voronoi area `A` (the sum of its corner areas, their §3.3):
+/// At vertex `i` with mixed Voronoi area `A` (the sum of its corner areas, their Fig. 4):
 ///
-/// * mean-curvature normal (their eq. 8): `K = (1 / (2A)) sum_j (cot a_ij + cot b_ij) (x_i - x_j)`,
+/// * mean-curvature normal (the cotangent formula): `K = (1 / (2A)) sum_j (cot a_ij + cot b_ij) (x_i - x_j)`,
 ///   over the one-ring neighbours `j`, with `a_ij`, `b_ij` the angles opposite the edge `ij`;
 ///   `|H| = |K| / 2`, and the sign of `H` is that of `K . n` (for a sphere with outward
 ///   normals `K` points outward, so `H = +1/R`, DESIGN.md §1);
-/// * Gaussian curvature by the angle defect (their eq. 9): `K_G = (2 pi - sum_f theta_f) / A`
+/// * Gaussian curvature by the angle defect: `K_G = (2 pi - sum_f theta_f) / A`
 ///   with `theta_f` the angle of face `f` at `i`; on a boundary vertex `pi` replaces `2 pi`
 ///   (the paper covers interior vertices only; both formulas are biased on the boundary);
-/// * `k1,2 = H +- sqrt(max(H^2 - K_G, 0))` (their eq. 10–11);
+/// * `k1,2 = H +- sqrt(max(H^2 - K_G, 0))` (with the clamp for `H^2 < K_G`);
 /// * principal directions (their §5): with the edge normal curvatures
 ///   `kn_j = 2 (x_i - x_j) . n / |x_i - x_j|^2` and `d_j` the unit projection of `x_j - x_i` on
 ///   the tangent plane at angle `phi_j` in the vertex frame, the symmetric
