@@ -429,3 +429,25 @@ fn cubic_fit_falls_back_on_tiny_rings() {
         assert!(v.k1.abs() < 1e-12 && v.k2.abs() < 1e-12);
     }
 }
+
+/// With Max's vertex normals, which are exact on meshes inscribed in a sphere (N. Max 1999;
+/// the thesis's setting, ch. 6), Rusinkiewicz's fit is exact on the icosphere (every face sees
+/// `dn = e / R`), so every vertex tensor is `I / R`, every tensor difference vanishes and so do
+/// the derivatives: rounding only (1e-12 of 1/R, resp. 1e-10 of 1/R^2 for the derivatives,
+/// which divide differences of tensors by edge lengths h ~ R / 20).
+#[test]
+fn rusinkiewicz_exact_on_icosphere_with_max_normals() {
+    let r = 0.7;
+    let m = icosphere(3, r).unwrap();
+    let g = MeshGeometry::new(&m.mesh, NormalWeighting::Max);
+    let f = Rusinkiewicz::default()
+        .with_derivatives(true)
+        .estimate(Surface::Mesh(&g))
+        .unwrap();
+    for p in f.values.iter().map(|v| v.unwrap()) {
+        assert!((p.k1 * r - 1.0).abs() < 1e-12 && (p.k2 * r - 1.0).abs() < 1e-12);
+    }
+    for c in f.derivatives.unwrap().iter().map(|c| c.unwrap()) {
+        assert!(c.c.iter().all(|x| (x * r * r).abs() < 1e-10), "{:?}", c.c);
+    }
+}

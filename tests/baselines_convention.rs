@@ -6,7 +6,7 @@ mod common;
 
 use common::*;
 use curvest::curvature::baselines;
-use curvest::curvature::{CloudGeometry, CurvatureEstimator, Status, Surface};
+use curvest::curvature::{CloudGeometry, Status, Surface};
 use curvest::geometry::{MeshGeometry, NormalWeighting, Point3, PointCloud, TriMesh};
 use curvest::synthetic::testing::similarity3;
 use curvest::synthetic::{icosphere, regular_grid, MonkeySaddle, Torus};
@@ -219,5 +219,33 @@ proptest! {
             check_similarity(&a, &b, &t, 1e-8)
                 .map_err(|err| TestCaseError::fail(format!("{}: {err}", e.name())))?;
         }
+    }
+}
+
+/// `d1` is the direction of the larger curvature, for every method (the normal cycle's and
+/// the integral invariant's eigenvectors swap, so this is where a wrong mapping would show).
+/// On the torus (c = 2, a = 1, 48 x 24, analytic normals) k1 = 1 along the tube and
+/// k2 = cos v / (2 + cos v) <= 1/3, a gap of at least 2/3. A tensor error e turns the
+/// eigenvectors by about e / gap; every baseline's tensor error here is below about 0.1 (their
+/// accuracy tests), so the angle error is below 0.15 rad: we require it below 0.25 rad at 90% of
+/// the vertices (a swapped mapping gives pi/2 everywhere).
+#[test]
+fn d1_is_the_direction_of_the_larger_curvature() {
+    let m = regular_grid(&Torus::default(), 48, 24).unwrap();
+    let g = MeshGeometry::with_normals(&m.mesh, m.normals.clone()).unwrap();
+    for e in baselines::all() {
+        let f = e.estimate(Surface::Mesh(&g)).unwrap();
+        let angles: Vec<f64> = f
+            .values
+            .iter()
+            .zip(&m.curvature)
+            .map(|(p, t)| p.unwrap().d1.dot(&t.unwrap().d1).abs().min(1.0).acos())
+            .collect();
+        let q90 = quantile(angles, 0.9);
+        assert!(
+            q90 < 0.25,
+            "{}: 90% quantile of the d1 angle error {q90}",
+            e.name()
+        );
     }
 }
