@@ -96,10 +96,12 @@ fn saddle_keeps_its_sign_pattern_when_flipped() {
         let g = MeshGeometry::new(mesh, NormalWeighting::Area);
         for e in baselines::all() {
             let f = e.estimate(Surface::Mesh(&g)).unwrap();
-            for v in 0..m.vertex_count() {
-                let p = m.mesh.positions[v];
-                // |K| = 36 rho^2 / (1 + 9 rho^4)^2 is >= 1.3 at rho >= 0.2 inside the domain
-                if ex[v] || (p.x * p.x + p.y * p.y).sqrt() < 0.3 {
+            for (v, p) in m.mesh.positions.iter().enumerate() {
+                // in 0.3 <= rho <= 0.9, |K| = 36 rho^2 / (1 + 9 rho^4)^2 >= 0.6 and
+                // max |k_i| <= 3.1, so min |k_i| = |K| / max |k_i| >= 0.19, above every
+                // baseline's error at this resolution (their accuracy tests)
+                let rho = (p.x * p.x + p.y * p.y).sqrt();
+                if ex[v] || !(0.3..=0.9).contains(&rho) {
                     continue;
                 }
                 let q = f.values[v].unwrap();
