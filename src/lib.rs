@@ -7,7 +7,10 @@
 //! Data flows one way: geometry -> neighbourhoods -> samples -> fit -> curvature. Each stage is
 //! a module:
 //! * [`geometry`]: [`geometry::TriMesh`], [`geometry::PointCloud`], topology, normals, areas;
-//! * [`curvature`]: the shape operator, the estimator trait and the estimators;
+//! * [`neighborhood`]: support regions around each vertex or point, local geodesics, pruning;
+//! * [`robust`]: the geometry-free M-estimation framework (losses, scales, IRLS);
+//! * [`curvature`]: the shape operator, samples and samplers, geometric weights, the estimator
+//!   trait and the estimators;
 //! * [`synthetic`]: test surfaces with analytic curvature, meshes of them, noise.
 //!
 //! Conventions (DESIGN.md §1): a sphere of radius `R` with outward normals has
@@ -18,6 +21,8 @@
 pub mod curvature;
 pub mod error;
 pub mod geometry;
+pub mod neighborhood;
+pub mod robust;
 pub mod synthetic;
 
 pub use error::{Error, Result};

@@ -1,6 +1,6 @@
 //! Helpers shared by the integration tests: error statistics against the analytic ground truth,
 //! and checks of the invariances.
-#![allow(dead_code)]
+#![allow(dead_code, clippy::needless_range_loop)]
 
 use curvest::curvature::CurvatureField;
 use curvest::geometry::{TriMesh, Vec3};
