@@ -5,7 +5,6 @@
 //! the method's own discretisation error and not the normals' (the normals are shared by every
 //! method in a comparison, thesis ch. 6).
 
-#[allow(clippy::needless_range_loop)] // in the shared helpers (not owned here)
 mod common;
 
 use common::*;

@@ -1,7 +1,6 @@
 //! The shared output convention (DESIGN.md §1, §2) and the invariances, checked for every
 //! baseline of `curvest::curvature::baselines::all()`.
 
-#[allow(clippy::needless_range_loop)] // in the shared helpers (not owned here)
 mod common;
 
 use common::*;
