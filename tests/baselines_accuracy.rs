@@ -214,11 +214,20 @@ fn rusinkiewicz_derivatives_converge_on_torus() {
 /// `sum (cot + cot)(x_i - x_j) = (2h / c)(c^2 / r) = 2 h c / r` radially, and the mixed area is
 /// the Voronoi cell h c: |K| = 1 / r = 2H exactly. The angle defect is 0 (the six angles of a
 /// developable grid sum to 2 pi). Hence k1 = 1/r and k2 = 0 up to rounding.
+/// (Directions: see below.)
 #[test]
 fn meyer_regular_cylinder_is_exact() {
     let m = regular_grid(&Cylinder::default(), 48, 16).unwrap();
-    let err = errors(&m, &estimate(&Meyer::default(), &m));
+    let f = estimate(&Meyer::default(), &m);
+    let err = errors(&m, &f);
     assert!(err.k1 < 1e-12 && err.k2 < 1e-12, "{err:?}");
+    // directions: the diagonals have zero weight, the chords (normal curvature > 0) and the
+    // vertical edges (0) project exactly onto the circumferential and axis directions, so the
+    // (rank-deficient, minimum-norm) direction fit puts d2 on the axis exactly
+    for (p, s) in f.values.iter().zip(&f.status) {
+        assert_eq!(*s, Status::Ok);
+        assert!(p.unwrap().d2.z.abs() > 1.0 - 1e-12, "{p:?}");
+    }
 }
 
 /// Meyer et al.'s direction fit (their §5) on the torus: where |k1 - k2| is large (everywhere

@@ -2,7 +2,7 @@
 
 use nalgebra::{Matrix2, Vector2};
 
-use super::common::{field, gather, mesh_of, pos, solve_spd};
+use super::common::{field, gather, mesh_of, pos};
 use crate::curvature::{
     CurvatureEstimator, CurvatureField, PrincipalCurvatures, ShapeOperator, Status, Surface,
 };
@@ -31,8 +31,12 @@ use crate::Result;
 ///   zero where an obtuse pair makes them negative); `d1` is the eigenvector of `B`'s larger
 ///   eigenvalue and `d2 = n x d1`.
 ///
-/// Where the direction fit is singular (fewer than two distinct edge directions), `d1` is the
-/// frame's first tangent and the status is [`Status::Fallback`]. A vertex without normal, faces
+/// The direction fit is solved in the minimum-norm least-squares sense (pseudo-inverse), so that
+/// a rank-deficient system still gives the directions its edges determine: on a grid of right
+/// triangles the diagonals' weights vanish (their opposite angles are right) and the remaining
+/// edges sample only two orthogonal directions, which then are the principal directions. Where
+/// no edge has a positive weight, `d1` is the frame's first tangent and the status is
+/// [`Status::Fallback`]. A vertex without normal, faces
 /// or area has no estimate.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct Meyer {}
@@ -49,6 +53,29 @@ impl Meyer {
 fn cot(o: &Vec3, a: &Vec3, b: &Vec3) -> f64 {
     let (e1, e2) = (a - o, b - o);
     e1.dot(&e2) / e1.cross(&e2).norm()
+}
+
+/// The minimum-norm least-squares solution of the 2x2 symmetric positive semi-definite system
+/// `m x = r` (the pseudo-inverse: eigenvalues below `1e-12` of the largest are dropped); `None`
+/// if `m` vanishes.
+fn min_norm_solve(m: &Matrix2<f64>, r: &Vector2<f64>) -> Option<Vector2<f64>> {
+    if !(m.iter().all(|x| x.is_finite()) && r.iter().all(|x| x.is_finite())) {
+        return None;
+    }
+    let eig = nalgebra::SymmetricEigen::new(*m);
+    let top = eig.eigenvalues.iter().fold(0.0f64, |a, &l| a.max(l));
+    if !pos(top) {
+        return None;
+    }
+    let mut x = Vector2::zeros();
+    for k in 0..2 {
+        let l = eig.eigenvalues[k];
+        if l > 1e-12 * top {
+            let e = eig.eigenvectors.column(k);
+            x += e * (e.dot(r) / l);
+        }
+    }
+    Some(x)
 }
 
 /// Per-vertex result with its status.
@@ -115,7 +142,7 @@ fn vertex(g: &MeshGeometry<'_>, v: usize, nbr: &mut Vec<(Vec3, f64)>) -> Estimat
         m += row * row.transpose() * w;
         r += row * (w * (kn - h));
     }
-    let (d1, ok) = match solve_spd(&m, &r, 1e-12) {
+    let (d1, ok) = match min_norm_solve(&m, &r) {
         Some(x) => (
             ShapeOperator::new(fr, h + x[0], x[1], h - x[0])
                 .principal()
