@@ -250,3 +250,35 @@ fn d1_is_the_direction_of_the_larger_curvature() {
         );
     }
 }
+
+/// Every baseline on every test surface and every irregular tessellation of the accuracy
+/// protocol (thesis §6.2–6.3; about 1000 faces each): no panic, every evaluated vertex (outside
+/// the exclusion mask) estimated, every value finite.
+#[test]
+fn every_tessellation_is_estimated() {
+    use curvest::synthetic::{tessellate, SurfaceKind, Tessellation};
+    let mut kinds = Tessellation::IRREGULAR.to_vec();
+    kinds.push(Tessellation::Reduced(0.7));
+    for s in SurfaceKind::ALL {
+        let surface = s.surface();
+        for t in &kinds {
+            let m = tessellate(surface.as_ref(), *t, 1000, 3).unwrap();
+            let g = MeshGeometry::new(&m.mesh, NormalWeighting::Area);
+            let ex = m.exclusion_mask();
+            for e in baselines::all() {
+                let f = e.estimate(Surface::Mesh(&g)).unwrap();
+                for v in (0..m.vertex_count()).filter(|&v| !ex[v]) {
+                    let p = f.values[v];
+                    assert!(
+                        p.is_some_and(|p| p.is_finite()),
+                        "{} on {} {}: vertex {v} {:?}",
+                        e.name(),
+                        s.name(),
+                        t.name(),
+                        f.status[v]
+                    );
+                }
+            }
+        }
+    }
+}
