@@ -7,6 +7,7 @@
 //! Data flows one way: geometry -> neighbourhoods -> samples -> fit -> curvature. Each stage is
 //! a module:
 //! * [`geometry`]: [`geometry::TriMesh`], [`geometry::PointCloud`], topology, normals, areas;
+//! * [`cloud`]: the kd-tree of a point cloud and its oriented normals;
 //! * [`curvature`]: the shape operator, the estimator trait and the estimators.
 //!
 //! Conventions (DESIGN.md §1): a sphere of radius `R` with outward normals has
@@ -14,6 +15,7 @@
 
 #![warn(missing_docs)]
 
+pub mod cloud;
 pub mod curvature;
 pub mod error;
 pub mod geometry;
