@@ -84,7 +84,7 @@ impl KdTree {
         }
         if let Some(i) = points
             .iter()
-            .position(|p| p.iter().any(|c| !(c.abs() <= MAX_COORDINATE)))
+            .position(|p| p.iter().any(|c| !c.is_finite() || c.abs() > MAX_COORDINATE))
         {
             let p = points[i];
             return Err(Error::InvalidMesh(format!(
@@ -144,7 +144,7 @@ impl KdTree {
     /// if `r` is negative or NaN. No allocation beyond the growth of `out`.
     pub fn within_radius_into(&self, query: &Point3, r: f64, out: &mut Vec<(u32, f64)>) {
         out.clear();
-        if !(r >= 0.0) {
+        if r.is_nan() || r < 0.0 {
             return;
         }
         let q = [query.x, query.y, query.z];
