@@ -1,0 +1,456 @@
+//! Normals of point clouds: PCA of the k nearest points, consistent orientation by propagation
+//! over a minimum spanning tree (Hoppe et al. 1992), and a per-component outward or
+//! towards-the-viewpoint flip.
+//!
+//! # Method
+//! 1. **PCA** (Hoppe, DeRose, Duchamp, McDonald, Stuetzle, "Surface reconstruction from
+//!    unorganized points", SIGGRAPH 1992, §3.2 "tangent plane estimation"): for point `i` with
+//!    k nearest points `N(i)` (itself included), centroid `m = (1/k) sum_j p_j` and covariance
+//!    `C = sum_j (p_j - m)(p_j - m)^T`, the normal is the unit eigenvector of the smallest
+//!    eigenvalue of `C` (the direction of least spread, the normal of the least-squares
+//!    plane). With eigenvalues `l0 <= l1 <= l2`, a neighbourhood is *degenerate* when
+//!    `l2 <= 0` (all points coincide) or `l1 <= DEGENERATE_RATIO * l2` (all on a line): its
+//!    normal is the zero vector and it is counted.
+//! 2. **Propagation** (Hoppe et al. 1992, §3.3 "consistent tangent plane orientation"): on the
+//!    symmetrised k-nearest graph over the points with a normal, edge weights
+//!    `w_ij = 1 - |n_i . n_j|` (small between nearly parallel planes), a minimum spanning tree
+//!    is grown by Prim's algorithm from the lowest-index point of each connected component;
+//!    each point reached from its tree parent `q` is flipped if `n_i . n_q < 0`. Walking the
+//!    tree of the most parallel pairs first avoids crossing sharp bends where the sign test
+//!    is unreliable.
+//! 3. **Per-component flip**. Each connected component now has one of two consistent
+//!    orientations; the component's normals are all negated when its score is negative:
+//!    * without a viewpoint, the score is the *signed volume*: by the divergence theorem a
+//!      closed surface `S` bounding a volume `V` with outward normals has
+//!      `V = (1/3) \oint_S (p - c) . n dA > 0` for any point `c`, whatever its shape or
+//!      genus (a torus, a non-convex shape). The integral is estimated as
+//!      `sum_i a_i (p_i - c) . n_i` with `c` the component's centroid and
+//!      `a_i = pi r_i^2 / k` the area per point of a disc holding the k nearest
+//!      (`r_i` the distance to the farthest of them). Unlike a majority vote on the sign of
+//!      `(p - c) . n`, which can fail on shapes that are not star-shaped about `c` (a torus
+//!      has `(p - c) . n < 0` on its inner side; a thick U-shape can have more area with the
+//!      "wrong" sign than the right one), this rule has the right sign for every closed
+//!      surface, and noise averages out in the sum. For
+//!      an open surface the volume is not defined: the rule then makes the normals point to
+//!      the convex side of a cap-like patch, and is arbitrary for a flat one, so scans should
+//!      give a viewpoint;
+//!    * with a viewpoint `v` (a scanner's position), the score is
+//!      `sum_i n_i . (v - p_i) / |v - p_i|`: the component's normals face the viewpoint on the
+//!      whole (a per-point flip, as PCL does, would break the consistency at grazing angles).
+//!
+//! Everything is deterministic: PCA runs in parallel by gathering, propagation and scores are
+//! serial in index order, so the normals are bitwise identical for any thread count.
+
+use std::cmp::Reverse;
+use std::collections::BinaryHeap;
+
+use nalgebra::{Matrix3, SymmetricEigen};
+use rayon::prelude::*;
+
+use super::kdtree::{KdTree, KnnTable};
+use crate::curvature::CloudGeometry;
+use crate::error::{Error, Result};
+use crate::geometry::{Csr, Point3, PointCloud, Vec3};
+
+/// Relative size of the middle covariance eigenvalue below which a neighbourhood counts as
+/// collinear (`l1 <= 1e-10 * l2`). Collinear points give `l1 = 0` exactly; in floating point
+/// the computed `l1` is of the order of `k * eps * l2 ~ 1e-14 l2`, so 1e-10 separates them from
+/// any genuinely two-dimensional neighbourhood with four orders of magnitude to spare.
+pub const DEGENERATE_RATIO: f64 = 1e-10;
+
+/// Default number of nearest points (the point itself included) for the PCA normal and the
+/// orientation graph: 12.
+///
+/// Why 12: on a uniform sampling of spacing `h` the 12 nearest points reach
+/// `r ~ h sqrt(12 / pi) ~ 2h`: the first ring (about 6 points) and half the second. The PCA
+/// normal has two errors (Mitra and Nguyen, "Estimating surface normals in noisy point cloud
+/// data", SoCG 2003): noise of deviation `sigma` tilts it by about `sigma / (r sqrt(k))`, which
+/// falls as the neighbourhood grows, and curvature `kappa` with irregular sampling biases it by
+/// up to about `kappa r`, which grows with it. Fewer than about 8 points leave the 3x3
+/// covariance ill-conditioned on irregular samplings (a neighbourhood that is nearly a line);
+/// beyond about 16 the curvature bias and the blurring of sharp features dominate. 12 is in
+/// the middle of that range, and its graph is well connected for the propagation.
+pub const DEFAULT_NORMAL_K: usize = 12;
+
+/// Options for [`estimate_normals`] and [`prepare_cloud`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct CloudNormalOptions {
+    /// Number of nearest points (the point itself included) for PCA and for the orientation
+    /// graph; at least 3. Default [`DEFAULT_NORMAL_K`].
+    pub k: usize,
+    /// Scanner position: when set, each component's normals are flipped to face it (on the
+    /// whole); when `None`, to point outward by the signed-volume rule.
+    pub viewpoint: Option<Point3>,
+    /// Recompute normals even if the cloud has some (command line: `--recompute-normals`).
+    pub recompute: bool,
+}
+
+impl Default for CloudNormalOptions {
+    fn default() -> Self {
+        Self {
+            k: DEFAULT_NORMAL_K,
+            viewpoint: None,
+            recompute: false,
+        }
+    }
+}
+
+impl CloudNormalOptions {
+    /// The defaults.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Sets `k`.
+    ///
+    /// # Errors
+    /// [`Error::InvalidParameter`] if `k < 3` (a plane needs three points).
+    pub fn with_k(mut self, k: usize) -> Result<Self> {
+        check_k(k)?;
+        self.k = k;
+        Ok(self)
+    }
+
+    /// Sets the viewpoint.
+    ///
+    /// # Errors
+    /// [`Error::InvalidParameter`] if a coordinate is not finite.
+    pub fn with_viewpoint(mut self, viewpoint: Option<Point3>) -> Result<Self> {
+        if let Some(v) = viewpoint {
+            if !v.iter().all(|c| c.is_finite()) {
+                return Err(Error::InvalidParameter {
+                    name: "viewpoint",
+                    reason: format!("must be finite, got ({}, {}, {})", v.x, v.y, v.z),
+                });
+            }
+        }
+        self.viewpoint = viewpoint;
+        Ok(self)
+    }
+
+    /// Sets the recompute flag.
+    pub fn with_recompute(mut self, recompute: bool) -> Self {
+        self.recompute = recompute;
+        self
+    }
+}
+
+fn check_k(k: usize) -> Result<()> {
+    if k < 3 {
+        return Err(Error::InvalidParameter {
+            name: "k",
+            reason: format!("at least 3 points are needed for a normal, got {k}"),
+        });
+    }
+    Ok(())
+}
+
+/// Where the normals came from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum NormalSource {
+    /// Read with the cloud, used as given (normalised).
+    Given,
+    /// Computed by PCA and oriented.
+    Computed,
+}
+
+/// What [`estimate_normals`] or [`prepare_cloud`] did.
+#[derive(Clone, Debug, PartialEq)]
+pub struct NormalReport {
+    /// Given or computed.
+    pub source: NormalSource,
+    /// Points left with a zero normal: degenerate PCA neighbourhoods (all coincident or
+    /// collinear), or given normals that were zero or not finite.
+    pub degenerate: usize,
+    /// Connected components of the k-nearest graph over the points with a normal (0 for given
+    /// normals).
+    pub components: usize,
+    /// Components whose normals were all negated by the outward or viewpoint rule.
+    pub flipped_components: usize,
+}
+
+/// PCA normals (unoriented) from a k-nearest table: row `i` of `knn` is the neighbourhood of
+/// point `i`. Returns the unit normals (zero for degenerate neighbourhoods, see
+/// [`DEGENERATE_RATIO`]) and the number of degenerate ones. Parallel, gathering.
+pub fn pca_normals(points: &[Point3], knn: &KnnTable) -> (Vec<Vec3>, usize) {
+    let normals: Vec<Vec3> = (0..knn.len())
+        .into_par_iter()
+        .map(|i| pca_normal(points, knn.indices(i)).unwrap_or_else(Vec3::zeros))
+        .collect();
+    let degenerate = normals.iter().filter(|n| **n == Vec3::zeros()).count();
+    (normals, degenerate)
+}
+
+/// The PCA normal of a neighbourhood, `None` if degenerate. Coordinates are taken relative to
+/// the first point, so the result does not lose digits to a large translation.
+fn pca_normal(points: &[Point3], nbrs: &[u32]) -> Option<Vec3> {
+    let origin = points[nbrs[0] as usize];
+    let inv = 1.0 / nbrs.len() as f64;
+    let mean = nbrs
+        .iter()
+        .fold(Vec3::zeros(), |s, &j| s + (points[j as usize] - origin))
+        * inv;
+    let mut c = Matrix3::zeros();
+    for &j in nbrs {
+        let d = points[j as usize] - origin - mean;
+        c += d * d.transpose();
+    }
+    if !c.iter().all(|x| x.is_finite()) {
+        return None;
+    }
+    let eig = SymmetricEigen::new(c);
+    let mut order = [0usize, 1, 2];
+    order.sort_by(|&a, &b| eig.eigenvalues[a].total_cmp(&eig.eigenvalues[b]));
+    let (l1, l2) = (eig.eigenvalues[order[1]], eig.eigenvalues[order[2]]);
+    if l2 <= 0.0 || l1 <= DEGENERATE_RATIO * l2 {
+        return None;
+    }
+    let n: Vec3 = eig.eigenvectors.column(order[0]).into_owned();
+    let len = n.norm();
+    (len > 0.0 && len.is_finite()).then(|| n / len)
+}
+
+/// Orients `normals` consistently (minimum spanning tree propagation, Hoppe et al. 1992 §3.3)
+/// over the symmetrised graph of `knn`, then flips each connected component outward (signed
+/// volume) or towards `viewpoint`; see the [module documentation](self). Zero normals are left
+/// alone and take no part. Returns `(components, flipped_components)`.
+pub fn orient_normals(
+    points: &[Point3],
+    knn: &KnnTable,
+    normals: &mut [Vec3],
+    viewpoint: Option<Point3>,
+) -> (usize, usize) {
+    let n = normals.len();
+    let has: Vec<bool> = normals.iter().map(|v| *v != Vec3::zeros()).collect();
+    // Symmetrised k-nearest graph over points with a normal (mutual pairs appear twice,
+    // which is harmless for Prim).
+    let has = &has;
+    let pairs = (0..n).filter(|&i| has[i]).flat_map(move |i| {
+        knn.indices(i)[1..]
+            .iter()
+            .filter(move |&&j| has[j as usize] && j as usize != i)
+            .flat_map(move |&j| [(i as u32, j), (j, i as u32)])
+    });
+    let graph = Csr::from_pairs(n, pairs);
+
+    // Prim's algorithm, lazily: `best[u]` is the lightest known edge into u from the tree;
+    // the heap holds (weight bits, vertex, parent), weights in [0, 1] so their bit patterns
+    // order like the values; ties go to the lower vertex index.
+    const NONE: u32 = u32::MAX;
+    let mut comp = vec![NONE; n];
+    let mut best = vec![f64::INFINITY; n];
+    let mut heap: BinaryHeap<Reverse<(u64, u32, u32)>> = BinaryHeap::new();
+    let mut members: Vec<u32> = Vec::new();
+    let mut components = 0usize;
+    let mut flipped = 0usize;
+    for root in 0..n {
+        if comp[root] != NONE || !has[root] {
+            continue;
+        }
+        let c = components as u32;
+        components += 1;
+        members.clear();
+        heap.push(Reverse((0, root as u32, root as u32)));
+        while let Some(Reverse((_, v, parent))) = heap.pop() {
+            let v = v as usize;
+            if comp[v] != NONE {
+                continue;
+            }
+            comp[v] = c;
+            members.push(v as u32);
+            let np = normals[parent as usize];
+            if normals[v].dot(&np) < 0.0 {
+                normals[v] = -normals[v];
+            }
+            let nv = normals[v];
+            for &u in graph.row(v) {
+                let u = u as usize;
+                if comp[u] != NONE {
+                    continue;
+                }
+                // `1 - |cos|`, clamped to +0 (rounding can make |cos| exceed 1).
+                let w = 1.0 - nv.dot(&normals[u]).abs();
+                let w = if w > 0.0 { w } else { 0.0 };
+                if w < best[u] {
+                    best[u] = w;
+                    heap.push(Reverse((w.to_bits(), u as u32, v as u32)));
+                }
+            }
+        }
+        if component_score(points, knn, normals, &members, viewpoint) < 0.0 {
+            flipped += 1;
+            for &m in &members {
+                normals[m as usize] = -normals[m as usize];
+            }
+        }
+    }
+    (components, flipped)
+}
+
+/// The orientation score of a component (positive: keep): signed volume without a viewpoint,
+/// the summed cosine towards the viewpoint with one.
+fn component_score(
+    points: &[Point3],
+    knn: &KnnTable,
+    normals: &[Vec3],
+    members: &[u32],
+    viewpoint: Option<Point3>,
+) -> f64 {
+    match viewpoint {
+        Some(v) => members
+            .iter()
+            .map(|&m| {
+                let d = v - points[m as usize];
+                let len = d.norm();
+                if len > 0.0 {
+                    normals[m as usize].dot(&d) / len
+                } else {
+                    0.0
+                }
+            })
+            .sum(),
+        None => {
+            let inv = 1.0 / members.len() as f64;
+            let origin = points[members[0] as usize];
+            let centroid = origin
+                + members
+                    .iter()
+                    .fold(Vec3::zeros(), |s, &m| s + (points[m as usize] - origin))
+                    * inv;
+            let k = knn.k() as f64;
+            members
+                .iter()
+                .map(|&m| {
+                    let m = m as usize;
+                    let r = knn.distances(m)[knn.k() - 1];
+                    let area = std::f64::consts::PI * r * r / k;
+                    area * (points[m] - centroid).dot(&normals[m])
+                })
+                .sum()
+        }
+    }
+}
+
+/// Unit normals for the points of `tree` (a cloud without normals): PCA of the `options.k` nearest points, oriented by
+/// propagation and flipped per component (see the [module documentation](self)). Ignores
+/// `options.recompute` and any normals the cloud has. Returns the normals (zero where the
+/// neighbourhood is degenerate), the k-nearest table used, and the report.
+///
+/// # Errors
+/// [`Error::InvalidParameter`] if `options.k < 3` or `options.k > #P` (the tree's size).
+pub fn estimate_normals(
+    tree: &KdTree,
+    options: &CloudNormalOptions,
+) -> Result<(Vec<Vec3>, KnnTable, NormalReport)> {
+    check_k(options.k)?;
+    let knn = tree.all_k_nearest(options.k)?;
+    let points: Vec<Point3> = (0..tree.len()).map(|i| tree.point(i)).collect();
+    let (mut normals, degenerate) = pca_normals(&points, &knn);
+    let (components, flipped_components) =
+        orient_normals(&points, &knn, &mut normals, options.viewpoint);
+    Ok((
+        normals,
+        knn,
+        NormalReport {
+            source: NormalSource::Computed,
+            degenerate,
+            components,
+            flipped_components,
+        },
+    ))
+}
+
+/// A cloud ready for the estimators: its [`CloudGeometry`] (the cloud and unit normals), the
+/// kd-tree over its points, the k-nearest table when normals were computed, and the report.
+#[derive(Debug)]
+pub struct PreparedCloud<'a> {
+    /// The cloud and its normals.
+    pub geometry: CloudGeometry<'a>,
+    /// The spatial index over the cloud's positions (item `i` is point `i`).
+    pub tree: KdTree,
+    /// The k-nearest table (row `i`: point `i`, then its `k - 1` nearest), when normals were
+    /// computed.
+    pub knn: Option<KnnTable>,
+    /// What was done.
+    pub report: NormalReport,
+}
+
+/// Builds the kd-tree of `cloud` and gives it unit normals: the cloud's own normals when it
+/// has some and `options.recompute` is false (normalised; zero or non-finite ones become zero
+/// and are counted as degenerate), otherwise [`estimate_normals`].
+///
+/// ```
+/// use curvest::cloud::{prepare_cloud, CloudNormalOptions};
+/// use curvest::geometry::{Point3, PointCloud};
+///
+/// // 200 points on the unit sphere (a Fibonacci spiral).
+/// let n = 200;
+/// let positions = (0..n)
+///     .map(|i| {
+///         let z = 1.0 - (2 * i + 1) as f64 / n as f64;
+///         let t = i as f64 * 2.399963229728653;
+///         let r = (1.0 - z * z).sqrt();
+///         Point3::new(r * t.cos(), r * t.sin(), z)
+///     })
+///     .collect();
+/// let cloud = PointCloud::new(positions, None).unwrap();
+/// let prepared = prepare_cloud(&cloud, &CloudNormalOptions::default()).unwrap();
+/// // Outward: the normal at p is close to p itself.
+/// for (p, n) in cloud.positions.iter().zip(&prepared.geometry.normals) {
+///     assert!(n.dot(&p.coords) > 0.95);
+/// }
+/// ```
+///
+/// # Errors
+/// [`Error::InvalidMesh`] for an empty cloud or a non-finite or huge coordinate;
+/// [`Error::InvalidParameter`] if normals are computed and `options.k` is below 3 or above the
+/// number of points.
+pub fn prepare_cloud<'a>(
+    cloud: &'a PointCloud,
+    options: &CloudNormalOptions,
+) -> Result<PreparedCloud<'a>> {
+    let tree = KdTree::new(&cloud.positions)?;
+    match (&cloud.normals, options.recompute) {
+        (Some(given), false) => {
+            if given.len() != cloud.len() {
+                return Err(Error::InvalidMesh(format!(
+                    "{} normals given for {} points",
+                    given.len(),
+                    cloud.len()
+                )));
+            }
+            let normals: Vec<Vec3> = given
+                .iter()
+                .map(|n| {
+                    let len = n.norm();
+                    if len > 0.0 && len.is_finite() {
+                        n / len
+                    } else {
+                        Vec3::zeros()
+                    }
+                })
+                .collect();
+            let degenerate = normals.iter().filter(|n| **n == Vec3::zeros()).count();
+            Ok(PreparedCloud {
+                geometry: CloudGeometry { cloud, normals },
+                tree,
+                knn: None,
+                report: NormalReport {
+                    source: NormalSource::Given,
+                    degenerate,
+                    components: 0,
+                    flipped_components: 0,
+                },
+            })
+        }
+        _ => {
+            let (normals, knn, report) = estimate_normals(&tree, options)?;
+            Ok(PreparedCloud {
+                geometry: CloudGeometry { cloud, normals },
+                tree,
+                knn: Some(knn),
+                report,
+            })
+        }
+    }
+}
