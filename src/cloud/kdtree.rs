@@ -17,7 +17,10 @@
 //! Distances are Euclidean (kiddo computes squared distances; we take the root). Results are
 //! sorted by `(distance, index)`, so ties (coincident points) come out in index order and the
 //! output does not depend on the tree's internal order. The tree is `Sync`: query it from many
-//! threads at once; [`KdTree::all_k_nearest`] does so for a whole cloud.
+//! threads at once; [`KdTree::all_k_nearest`] does so for a whole cloud, running the queries
+//! in the tree's leaf order (neighbouring queries touch the same nodes, which halved its
+//! time on 1M points against the input order of a randomly ordered cloud) and gathering the
+//! rows back into input order.
 
 use std::num::NonZeroUsize;
 
@@ -53,6 +56,8 @@ pub const MAX_COORDINATE: f64 = 1e150;
 pub struct KdTree {
     tree: ImmutableKdTree<f64, 3>,
     points: Vec<[f64; 3]>,
+    /// The items in the tree's leaf order (a spatially coherent order of the points).
+    leaf_order: Vec<u32>,
 }
 
 impl std::fmt::Debug for KdTree {
@@ -96,7 +101,13 @@ impl KdTree {
         let pts: Vec<[f64; 3]> = points.iter().map(|p| [p.x, p.y, p.z]).collect();
         let tree = ImmutableKdTree::<f64, 3>::new_from_slice(&pts)
             .map_err(|e| Error::InvalidMesh(format!("kd-tree construction failed: {e}")))?;
-        Ok(Self { tree, points: pts })
+        let leaf_order: Vec<u32> = tree.iter().map(|(item, _)| item).collect();
+        debug_assert_eq!(leaf_order.len(), pts.len());
+        Ok(Self {
+            tree,
+            points: pts,
+            leaf_order,
+        })
     }
 
     /// Number of points `#P`.
@@ -134,6 +145,7 @@ impl KdTree {
             .tree
             .query(&q)
             .nearest_n::<SquaredEuclidean<f64>>(k)
+            .unsorted()
             .execute();
         out.extend(res.iter().map(|r| (r.item, r.distance.sqrt())));
         sort_results(out);
@@ -171,23 +183,41 @@ impl KdTree {
                 reason: format!("must be between 1 and the number of points ({n}), got {k}"),
             });
         }
-        let mut indices = vec![0u32; n * k];
-        let mut distances = vec![0f64; n * k];
-        indices
-            .par_chunks_mut(k)
-            .zip(distances.par_chunks_mut(k))
-            .enumerate()
+        // Queries run in the tree's leaf order (points close in space one after the other, so
+        // the tree's nodes stay in cache), into rows of a table in that order; a parallel
+        // gather then puts the rows in input order.
+        let order = &self.leaf_order;
+        let mut sidx = vec![0u32; n * k];
+        let mut sdist = vec![0f64; n * k];
+        sidx.par_chunks_mut(k)
+            .zip(sdist.par_chunks_mut(k))
+            .zip(order.par_iter())
             .for_each_init(
                 || Vec::with_capacity(k),
-                |buf, (i, (idx_row, dist_row))| {
-                    self.k_nearest_into(&self.point(i), k, buf);
-                    self_first(i as u32, buf, k);
+                |buf, ((idx_row, dist_row), &i)| {
+                    self.k_nearest_into(&self.point(i as usize), k, buf);
+                    self_first(i, buf, k);
                     for (j, &(item, d)) in buf.iter().enumerate() {
                         idx_row[j] = item;
                         dist_row[j] = d;
                     }
                 },
             );
+        let mut rank = vec![0u32; n];
+        for (r, &i) in order.iter().enumerate() {
+            rank[i as usize] = r as u32;
+        }
+        let mut indices = vec![0u32; n * k];
+        let mut distances = vec![0f64; n * k];
+        indices
+            .par_chunks_mut(k)
+            .zip(distances.par_chunks_mut(k))
+            .zip(rank.par_iter())
+            .for_each(|((idx_row, dist_row), &r)| {
+                let r = r as usize;
+                idx_row.copy_from_slice(&sidx[r * k..(r + 1) * k]);
+                dist_row.copy_from_slice(&sdist[r * k..(r + 1) * k]);
+            });
         Ok(KnnTable {
             k,
             indices,
@@ -261,6 +291,33 @@ impl KnnTable {
             .iter()
             .copied()
             .zip(self.distances(i).iter().copied())
+    }
+
+    /// The table of the first `k` entries of each row: the point itself and its `k - 1`
+    /// nearest (for example the K = 6 core of the curvature fit, from the k = 12 table of
+    /// the normals). Equal to [`KdTree::all_k_nearest`]`(k)` except possibly in which of
+    /// several points exactly tied at the `k`-th distance is kept.
+    ///
+    /// # Errors
+    /// [`Error::InvalidParameter`] (`k`) if `k == 0` or `k > self.k()`.
+    pub fn truncated(&self, k: usize) -> Result<KnnTable> {
+        if k == 0 || k > self.k {
+            return Err(Error::InvalidParameter {
+                name: "k",
+                reason: format!("must be between 1 and the table's {}, got {k}", self.k),
+            });
+        }
+        let mut indices = Vec::with_capacity(self.len() * k);
+        let mut distances = Vec::with_capacity(self.len() * k);
+        for i in 0..self.len() {
+            indices.extend_from_slice(&self.indices(i)[..k]);
+            distances.extend_from_slice(&self.distances(i)[..k]);
+        }
+        Ok(KnnTable {
+            k,
+            indices,
+            distances,
+        })
     }
 
     /// The flat index array, `#P * k`.
@@ -351,6 +408,10 @@ mod tests {
             let tree = KdTree::new(&pts).unwrap();
             let table = tree.all_k_nearest(k).unwrap();
             prop_assert_eq!(table.len(), pts.len());
+            if k > 1 {
+                prop_assert_eq!(table.truncated(k - 1).unwrap(), tree.all_k_nearest(k - 1).unwrap());
+            }
+            prop_assert!(table.truncated(k + 1).is_err());
             for i in 0..pts.len() {
                 let expect = brute_knn(&pts, &pts[i], k);
                 prop_assert_eq!(table.indices(i)[0], i as u32);

@@ -172,13 +172,31 @@ pub struct NormalReport {
 /// PCA normals (unoriented) from a k-nearest table: row `i` of `knn` is the neighbourhood of
 /// point `i`. Returns the unit normals (zero for degenerate neighbourhoods, see
 /// [`DEGENERATE_RATIO`]) and the number of degenerate ones. Parallel, gathering.
-pub fn pca_normals(points: &[Point3], knn: &KnnTable) -> (Vec<Vec3>, usize) {
+///
+/// # Errors
+/// [`Error::InvalidParameter`] (`knn`) if the table does not have one row per point.
+pub fn pca_normals(points: &[Point3], knn: &KnnTable) -> Result<(Vec<Vec3>, usize)> {
+    check_sizes(points.len(), knn.len(), points.len())?;
     let normals: Vec<Vec3> = (0..knn.len())
         .into_par_iter()
         .map(|i| pca_normal(points, knn.indices(i)).unwrap_or_else(Vec3::zeros))
         .collect();
     let degenerate = normals.iter().filter(|n| **n == Vec3::zeros()).count();
-    (normals, degenerate)
+    Ok((normals, degenerate))
+}
+
+/// Checks that a k-nearest table and a normal array match the number of points (a table's
+/// indices are below its row count, so equal sizes keep every index in range).
+fn check_sizes(points: usize, rows: usize, normals: usize) -> Result<()> {
+    if rows != points || normals != points {
+        return Err(Error::InvalidParameter {
+            name: "knn",
+            reason: format!(
+                "{points} points, {rows} k-nearest rows and {normals} normals: they must agree"
+            ),
+        });
+    }
+    Ok(())
 }
 
 /// The PCA normal of a neighbourhood, `None` if degenerate. Coordinates are taken relative to
@@ -214,12 +232,16 @@ fn pca_normal(points: &[Point3], nbrs: &[u32]) -> Option<Vec3> {
 /// over the symmetrised graph of `knn`, then flips each connected component outward (signed
 /// volume) or towards `viewpoint`; see the [module documentation](self). Zero normals are left
 /// alone and take no part. Returns `(components, flipped_components)`.
+///
+/// # Errors
+/// [`Error::InvalidParameter`] (`knn`) if `points`, `knn` and `normals` differ in length.
 pub fn orient_normals(
     points: &[Point3],
     knn: &KnnTable,
     normals: &mut [Vec3],
     viewpoint: Option<Point3>,
-) -> (usize, usize) {
+) -> Result<(usize, usize)> {
+    check_sizes(points.len(), knn.len(), normals.len())?;
     let n = normals.len();
     let has: Vec<bool> = normals.iter().map(|v| *v != Vec3::zeros()).collect();
     // Symmetrised k-nearest graph over points with a normal (mutual pairs appear twice,
@@ -284,7 +306,7 @@ pub fn orient_normals(
             }
         }
     }
-    (components, flipped)
+    Ok((components, flipped))
 }
 
 /// The orientation score of a component (positive: keep): signed volume without a viewpoint,
@@ -336,6 +358,24 @@ fn component_score(
 /// `options.recompute` and any normals the cloud has. Returns the normals (zero where the
 /// neighbourhood is degenerate), the k-nearest table used, and the report.
 ///
+/// ```
+/// use curvest::cloud::{estimate_normals, CloudNormalOptions, KdTree};
+/// use curvest::geometry::Point3;
+///
+/// // A 10 x 10 grid in the plane z = 0, scanned from above.
+/// let pts: Vec<Point3> = (0..100)
+///     .map(|i| Point3::new((i % 10) as f64, (i / 10) as f64, 0.0))
+///     .collect();
+/// let tree = KdTree::new(&pts).unwrap();
+/// let opts = CloudNormalOptions::default()
+///     .with_viewpoint(Some(Point3::new(3.0, 4.0, 10.0)))
+///     .unwrap();
+/// let (normals, knn, report) = estimate_normals(&tree, &opts).unwrap();
+/// assert_eq!((report.degenerate, report.components), (0, 1));
+/// assert!(normals.iter().all(|n| (n.z - 1.0).abs() < 1e-12));
+/// assert_eq!(knn.k(), 12);
+/// ```
+///
 /// # Errors
 /// [`Error::InvalidParameter`] if `options.k < 3` or `options.k > #P` (the tree's size).
 pub fn estimate_normals(
@@ -345,9 +385,9 @@ pub fn estimate_normals(
     check_k(options.k)?;
     let knn = tree.all_k_nearest(options.k)?;
     let points: Vec<Point3> = (0..tree.len()).map(|i| tree.point(i)).collect();
-    let (mut normals, degenerate) = pca_normals(&points, &knn);
+    let (mut normals, degenerate) = pca_normals(&points, &knn)?;
     let (components, flipped_components) =
-        orient_normals(&points, &knn, &mut normals, options.viewpoint);
+        orient_normals(&points, &knn, &mut normals, options.viewpoint)?;
     Ok((
         normals,
         knn,
