@@ -12,6 +12,7 @@
 //! * [`robust`]: the geometry-free M-estimation framework (losses, scales, IRLS);
 //! * [`curvature`]: the shape operator, samples and samplers, geometric weights, the estimator
 //!   trait and the estimators;
+//! * [`cloud`]: the kd-tree of a point cloud and its oriented normals;
 //! * [`synthetic`]: test surfaces with analytic curvature, meshes of them, noise.
 //!
 //! Conventions (DESIGN.md §1): a sphere of radius `R` with outward normals has
@@ -19,6 +20,7 @@
 
 #![warn(missing_docs)]
 
+pub mod cloud;
 pub mod curvature;
 pub mod error;
 pub mod geometry;
