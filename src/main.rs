@@ -4,6 +4,8 @@
 //! problem) or another runtime failure, 2 bad usage (clap's own errors, unsupported option
 //! combinations, no estimator available for the chosen method).
 
+mod demo;
+
 use anyhow::{Context, Result};
 use clap::{Args, Parser, Subcommand, ValueEnum};
 use curvest::curvature::{
@@ -462,10 +464,7 @@ fn main() -> ExitCode {
     let r = match &cli.command {
         Command::Info(a) => info(a),
         Command::Estimate(a) => estimate(a),
-        Command::Demo => {
-            println!("demo: not yet wired");
-            Ok(())
-        }
+        Command::Demo => demo::run(),
     };
     match r {
         Ok(()) => ExitCode::SUCCESS,

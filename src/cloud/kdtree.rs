@@ -331,6 +331,47 @@ impl KnnTable {
     }
 }
 
+/// The kd-tree serves the point-cloud support regions ([`crate::neighborhood::CloudSupport`]):
+/// the two queries write kiddo's squared distances straight into the caller's hit buffer (the
+/// support sorts them itself).
+impl crate::neighborhood::SpatialIndex for KdTree {
+    fn k_nearest(&self, query: &Point3, k: usize, out: &mut Vec<crate::neighborhood::Hit>) {
+        out.clear();
+        let Some(k) = NonZeroUsize::new(k.min(self.len())) else {
+            return;
+        };
+        let q = [query.x, query.y, query.z];
+        let res = self
+            .tree
+            .query(&q)
+            .nearest_n::<SquaredEuclidean<f64>>(k)
+            .unsorted()
+            .execute();
+        out.extend(res.iter().map(|r| crate::neighborhood::Hit {
+            index: r.item,
+            distance_squared: r.distance,
+        }));
+    }
+
+    fn within_radius(&self, query: &Point3, radius: f64, out: &mut Vec<crate::neighborhood::Hit>) {
+        out.clear();
+        if radius.is_nan() || radius < 0.0 {
+            return;
+        }
+        let q = [query.x, query.y, query.z];
+        self.tree
+            .query(&q)
+            .within::<SquaredEuclidean<f64>>(radius * radius)
+            .unsorted()
+            .visit(|item| {
+                out.push(crate::neighborhood::Hit {
+                    index: item.item,
+                    distance_squared: item.distance,
+                })
+            });
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -154,6 +154,22 @@ fn fit_vertex_derivative(
     sys.solve()
 }
 
+/// [`fit_derivatives`] on the output of any estimator: each vertex's principal curvatures are
+/// turned back into a shape operator in the vertex's frame ([`ShapeOperator::from_principal`]);
+/// vertices without an estimate or a normal take no part.
+pub fn fit_derivatives_from_field(
+    geom: &MeshGeometry<'_>,
+    field: &super::CurvatureField,
+) -> Vec<Option<CurvatureDerivative>> {
+    let ops: Vec<Option<ShapeOperator>> = field
+        .values
+        .iter()
+        .enumerate()
+        .map(|(v, p)| Some(ShapeOperator::from_principal(geom.frame(v)?, p.as_ref()?)))
+        .collect();
+    fit_derivatives(geom, &ops)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -172,20 +188,4 @@ mod tests {
         assert!((a - trilinear(&c, z, x, y)).abs() < 1e-15);
         assert!((a - trilinear(&c, y, z, x)).abs() < 1e-15);
     }
-}
-
-/// [`fit_derivatives`] on the output of any estimator: each vertex's principal curvatures are
-/// turned back into a shape operator in the vertex's frame ([`ShapeOperator::from_principal`]);
-/// vertices without an estimate or a normal take no part.
-pub fn fit_derivatives_from_field(
-    geom: &MeshGeometry<'_>,
-    field: &super::CurvatureField,
-) -> Vec<Option<CurvatureDerivative>> {
-    let ops: Vec<Option<ShapeOperator>> = field
-        .values
-        .iter()
-        .enumerate()
-        .map(|(v, p)| Some(ShapeOperator::from_principal(geom.frame(v)?, p.as_ref()?)))
-        .collect();
-    fit_derivatives(geom, &ops)
 }

@@ -244,7 +244,6 @@ struct Scratch<T> {
 
 /// How the initial estimate of a vertex is made.
 #[derive(Clone, Copy)]
-#[allow(dead_code)] // KNearest is used by the point-cloud path (being wired)
 enum Initial<'a> {
     OneRing(&'a crate::geometry::MeshGeometry<'a>),
     KNearest,
@@ -382,6 +381,30 @@ where
     }
 }
 
+impl<L, S, Sm, W> MEstimation<L, S, Sm, W>
+where
+    L: Loss + Clone,
+    S: ScaleEstimator + Clone,
+    Sm: Sampler,
+    W: GeometricWeight,
+{
+    /// The per-point robust fits on a point cloud (thesis §5.1): core = the `K` nearest, support
+    /// by a kd-tree ([`crate::cloud::KdTree`]) with Euclidean distances, initial estimate from the
+    /// `K` nearest.
+    pub fn fits_cloud(
+        &self,
+        cloud: &super::CloudGeometry<'_>,
+    ) -> Result<Vec<std::result::Result<(RobustFit, Status), Status>>> {
+        self.sampler.check_weight(&self.weight)?;
+        if cloud.cloud.is_empty() {
+            return Ok(Vec::new());
+        }
+        let tree = crate::cloud::KdTree::new(&cloud.cloud.positions)?;
+        let support = crate::neighborhood::CloudSupport::from_geometry(cloud, &tree, self.support)?;
+        Ok(self.fit_all(&support, Initial::KNearest))
+    }
+}
+
 fn termination_code(t: Termination) -> f64 {
     match t {
         Termination::Converged => 0.0,
@@ -446,11 +469,7 @@ where
     fn estimate(&self, surface: Surface<'_>) -> Result<CurvatureField> {
         let fits = match surface {
             Surface::Mesh(geom) => self.fits_mesh(geom)?,
-            Surface::Cloud(_) => {
-                return Err(Error::Unsupported(
-                    "m-estimation on point clouds needs the cloud support (not yet wired)".into(),
-                ))
-            }
+            Surface::Cloud(cloud) => self.fits_cloud(cloud)?,
         };
         Ok(field_from_robust(&fits))
     }

@@ -1,6 +1,9 @@
 //! Every estimator by name, so that the CLI, the benches and the accuracy suite build methods
 //! the same way.
 
+use super::baselines::{
+    CubicFit, IntegralInvariant, Meyer, NormalCycle, NormalSections, Radius, Rusinkiewicz,
+};
 use super::{CurvatureEstimator, MEstimation, OneRing, SamplerKind};
 use crate::neighborhood::SupportOptions;
 use crate::robust::{LossKind, ScaleKind};
@@ -87,6 +90,18 @@ pub fn create(name: &str, opts: &MethodOptions) -> Result<Box<dyn CurvatureEstim
                 .with_tol(opts.tol)?,
         ),
         "one-ring" => Box::new(OneRing::default().with_derivatives(opts.derivatives)),
+        "rusinkiewicz" => Box::new(Rusinkiewicz::default().with_derivatives(opts.derivatives)),
+        "meyer" => Box::new(Meyer::default()),
+        "normal-cycle" => match opts.radius {
+            None => Box::new(NormalCycle::default()),
+            Some(r) => Box::new(NormalCycle::default().with_radius(Radius::MeanEdge(r))?),
+        },
+        "cubic-fit" => Box::new(CubicFit::default()),
+        "integral-invariant" => match opts.radius {
+            None => Box::new(IntegralInvariant::default()),
+            Some(r) => Box::new(IntegralInvariant::default().with_radius(Radius::MeanEdge(r))?),
+        },
+        "normal-sections" => Box::new(NormalSections::default()),
         _ => {
             return Err(Error::InvalidParameter {
                 name: "method",
@@ -101,4 +116,36 @@ pub fn create(name: &str, opts: &MethodOptions) -> Result<Box<dyn CurvatureEstim
             })
         }
     })
+}
+
+/// Builds a method from a specification `name` or `name@R`, where `R` is a ball radius in mean
+/// edge lengths for the ball-based baselines (`normal-cycle@2`, `integral-invariant@5`); the
+/// other options come from `opts`.
+///
+/// ```
+/// use curvest::curvature::registry::{create_spec, MethodOptions};
+/// assert!(create_spec("normal-cycle@2", &MethodOptions::default()).is_ok());
+/// assert!(create_spec("normal-cycle@x", &MethodOptions::default()).is_err());
+/// ```
+pub fn create_spec(spec: &str, opts: &MethodOptions) -> Result<Box<dyn CurvatureEstimator>> {
+    match spec.split_once('@') {
+        None => create(spec, opts),
+        Some((name, r)) => {
+            let r: f64 = r.parse().map_err(|_| Error::InvalidParameter {
+                name: "method",
+                reason: format!("`{spec}`: the radius after `@` must be a number"),
+            })?;
+            if !matches!(name, "normal-cycle" | "integral-invariant") {
+                return Err(Error::InvalidParameter {
+                    name: "method",
+                    reason: format!(
+                        "`{spec}`: only normal-cycle and integral-invariant take a radius"
+                    ),
+                });
+            }
+            let mut o = opts.clone();
+            o.radius = Some(r);
+            create(name, &o)
+        }
+    }
 }

@@ -1,0 +1,115 @@
+//! `curvest demo`: the main job on a built-in default, with no input file.
+//!
+//! A torus (ring radius 2, tube radius 1, 120 x 60 regular grid, 14,400 faces) gets Gaussian
+//! noise of 1% of its median edge length along the normal and in the tangent plane (seed 1); it
+//! is written to a binary PLY in the system's temporary folder and read back (checking the
+//! round trip), validated, given area-weighted normals and mixed Voronoi areas, and then every
+//! mesh method estimates its curvature. For each, the RMS error of k1, k2, H and K against the
+//! analytic values (over all vertices: the torus is closed) and the time are printed.
+
+use anyhow::{ensure, Context, Result};
+use curvest::curvature::registry::{self, MethodOptions};
+use curvest::curvature::{CurvatureField, Surface};
+use curvest::geometry::validate::validate_mesh;
+use curvest::geometry::{areas, MeshGeometry, NormalWeighting, Topology};
+use curvest::io::{self, LoadOptions, PlyEncoding, PlyGeometry, Shape};
+use curvest::synthetic::{regular_grid, Noise, SyntheticMesh, Torus};
+use std::time::Instant;
+
+/// RMS errors of k1, k2, H, K and the number of vertices without an estimate.
+fn rms(truth: &SyntheticMesh, f: &CurvatureField) -> ([f64; 4], usize) {
+    let mut s = [0.0; 4];
+    let (mut n, mut missing) = (0usize, 0usize);
+    for (t, e) in truth.curvature.iter().zip(&f.values) {
+        let Some(t) = t else { continue };
+        let Some(e) = e else {
+            missing += 1;
+            continue;
+        };
+        let d = [
+            e.k1 - t.k1,
+            e.k2 - t.k2,
+            e.mean() - t.mean(),
+            e.gauss() - t.gauss(),
+        ];
+        for k in 0..4 {
+            s[k] += d[k] * d[k];
+        }
+        n += 1;
+    }
+    (s.map(|x| (x / n.max(1) as f64).sqrt()), missing)
+}
+
+/// Runs the demo, printing to stdout.
+pub fn run() -> Result<()> {
+    let t0 = Instant::now();
+    let clean = regular_grid(&Torus::default(), 120, 60)?;
+    let (noisy, sigma) = clean.with_noise(&Noise::new(0.01, 1)?)?;
+    println!(
+        "demo: torus c = 2, a = 1, {} vertices, {} faces, noise 1% of the median edge (sigma = {sigma:.2e})",
+        noisy.vertex_count(),
+        noisy.mesh.face_count()
+    );
+    println!("  generated in {:.3} s", t0.elapsed().as_secs_f64());
+
+    let path = std::env::temp_dir().join(format!("curvest-demo-{}.ply", std::process::id()));
+    let t = Instant::now();
+    io::write_ply_path(
+        &path,
+        &PlyGeometry::mesh(&noisy.mesh),
+        None,
+        PlyEncoding::BinaryLittleEndian,
+    )?;
+    let loaded = io::load(&path, &LoadOptions::default())?;
+    let _ = std::fs::remove_file(&path);
+    let Shape::Mesh(mesh) = loaded.shape else {
+        anyhow::bail!("the demo mesh read back as a point cloud");
+    };
+    ensure!(
+        mesh == noisy.mesh,
+        "the PLY round trip changed the mesh (written {}, read back differently)",
+        path.display()
+    );
+    println!(
+        "  written to {} and read back identical in {:.3} s",
+        path.display(),
+        t.elapsed().as_secs_f64()
+    );
+
+    let t = Instant::now();
+    let topo = Topology::new(&mesh);
+    let report = validate_mesh(&mesh, &topo);
+    println!("  validated in {:.3} s:", t.elapsed().as_secs_f64());
+    for line in report.to_string().lines() {
+        println!("    {line}");
+    }
+    let t = Instant::now();
+    let geom = MeshGeometry::new(&mesh, NormalWeighting::Area);
+    let total_area: f64 = areas::vertex_areas(&mesh, &geom.corner_areas).iter().sum();
+    println!(
+        "  normals (area-weighted) and mixed Voronoi areas in {:.3} s; total area {total_area:.4} \
+         (analytic 4 pi^2 c a = {:.4})",
+        t.elapsed().as_secs_f64(),
+        4.0 * std::f64::consts::PI.powi(2) * 2.0
+    );
+
+    println!("\n  curvature against the analytic values (RMS over all vertices; max|k| = 1):");
+    println!(
+        "  {:<20} {:>10} {:>10} {:>10} {:>10} {:>9} {:>9}",
+        "method", "k1", "k2", "H", "K", "missing", "time (s)"
+    );
+    for m in registry::METHODS {
+        let est = registry::create(m.name, &MethodOptions::default())
+            .with_context(|| format!("building {}", m.name))?;
+        let t = Instant::now();
+        let field = est.estimate(Surface::Mesh(&geom))?;
+        let secs = t.elapsed().as_secs_f64();
+        let ([e1, e2, eh, ek], missing) = rms(&noisy, &field);
+        println!(
+            "  {:<20} {e1:>10.5} {e2:>10.5} {eh:>10.5} {ek:>10.5} {missing:>9} {secs:>9.3}",
+            m.name
+        );
+    }
+    println!("\n  total {:.2} s", t0.elapsed().as_secs_f64());
+    Ok(())
+}
