@@ -1,39 +1,19 @@
 //! The robust M-estimation of the shape operator (thesis ch. 5).
 
+use super::model::CurvatureModel;
 use super::one_ring::{accumulate_one_ring, TensorSystem};
 use super::{
     CentrePairSampler, Column, CurvatureEstimator, CurvatureField, GeometricWeight,
-    InverseSquaredDistance, NormalVariationSample, SampleBuffer, Sampler, SamplerKind,
-    ShapeOperator, Status, Surface, WeightKind,
+    InverseSquaredDistance, SampleBuffer, Sampler, SamplerKind, ShapeOperator, Status, Surface,
+    WeightKind,
 };
 use crate::neighborhood::{Neighborhood, Pruning, SupportOptions, SupportRegion};
 use crate::robust::{
-    GemanMcClure, Irls, IrlsReport, IrlsWorkspace, LeverageCut, LinearSample, Loss, Mad,
-    SampleSlice, ScaleEstimator, Termination,
+    GemanMcClure, Irls, IrlsReport, IrlsWorkspace, LeverageCut, Loss, Mad, ScaleEstimator,
+    Termination,
 };
 use crate::{Error, Result};
 use rayon::prelude::*;
-
-impl LinearSample<5, 2> for NormalVariationSample {
-    /// The two rows of thesis eq. 4.5 for `x = (a, b, c, d, e)`:
-    /// `[e.u, e.v, e.n, 0, 0] . x = dn.u` and `[0, e.u, 0, e.v, e.n] . x = dn.v`.
-    #[inline]
-    fn rows(&self) -> ([[f64; 5]; 2], [f64; 2]) {
-        let a = &self.a;
-        (
-            [[a.x, a.y, a.z, 0.0, 0.0], [0.0, a.x, 0.0, a.y, a.z]],
-            [self.b.x, self.b.y],
-        )
-    }
-    #[inline]
-    fn prior_weight(&self) -> f64 {
-        self.weight
-    }
-    #[inline]
-    fn leverage_candidate(&self) -> bool {
-        self.leverage_candidate
-    }
-}
 
 /// Per-vertex outcome of the robust fit, kept for the diagnostics columns.
 #[derive(Clone, Copy, Debug)]
@@ -343,7 +323,7 @@ where
         if n < 3 {
             return initial_only(&x);
         }
-        let model = SampleSlice::new(&s.samples.samples);
+        let model = CurvatureModel(&s.samples.samples);
         let report = match irls.solve(&model, &mut x, &mut s.irls) {
             Ok(r) => r,
             // invalid input to the solver (a non-finite initial residual): keep x_0

@@ -6,6 +6,7 @@ pub mod baselines;
 pub mod derivative;
 mod estimator;
 pub mod m_estimation;
+pub mod model;
 pub mod one_ring;
 pub mod registry;
 mod samples;

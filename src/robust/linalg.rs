@@ -124,6 +124,29 @@ impl NormalEquations {
         }
     }
 
+    /// Adds `w a a^T` and `w b a` for a sparse row `a` with `K` non-zero entries `vals` at the
+    /// strictly increasing column indices `idx` (all below the parameter count): `K (K + 1) / 2`
+    /// updates instead of `P (P + 1) / 2`, for models whose rows are mostly zeros (the curvature
+    /// model's two rows have 3 non-zeros of 5).
+    #[inline(always)]
+    pub fn add_sparse_row<const K: usize>(
+        &mut self,
+        w: f64,
+        idx: [usize; K],
+        vals: [f64; K],
+        b: f64,
+    ) {
+        let p = self.p;
+        debug_assert!(idx.windows(2).all(|x| x[0] < x[1]) && idx.iter().all(|&i| i < p));
+        for jj in 0..K {
+            let (j, waj) = (idx[jj], w * vals[jj]);
+            for ii in 0..=jj {
+                self.n[idx[ii] + j * p] += waj * vals[ii];
+            }
+            self.c[j] += waj * b;
+        }
+    }
+
     /// Entry `(i, j)` of `N` (symmetric: either order).
     pub fn matrix(&self, i: usize, j: usize) -> f64 {
         let (i, j) = if i <= j { (i, j) } else { (j, i) };
@@ -518,6 +541,16 @@ mod tests {
                 }
             }
         }
+    }
+
+    #[test]
+    fn add_sparse_row_matches_add_row() {
+        let mut a = NormalEquations::new(5);
+        let mut b = NormalEquations::new(5);
+        a.add_row(0.7, &[0.0, 1.5, 0.0, -2.0, 0.25], 1.5);
+        b.add_sparse_row(0.7, [1, 3, 4], [1.5, -2.0, 0.25], 1.5);
+        assert_eq!(a.n, b.n);
+        assert_eq!(a.c, b.c);
     }
 
     #[test]
