@@ -7,7 +7,8 @@
 //! Data flows one way: geometry -> neighbourhoods -> samples -> fit -> curvature. Each stage is
 //! a module:
 //! * [`geometry`]: [`geometry::TriMesh`], [`geometry::PointCloud`], topology, normals, areas;
-//! * [`curvature`]: the shape operator, the estimator trait and the estimators.
+//! * [`curvature`]: the shape operator, the estimator trait and the estimators;
+//! * [`eval`]: the accuracy bench (thesis ch. 6).
 //!
 //! Conventions (DESIGN.md §1): a sphere of radius `R` with outward normals has
 //! `k1 = k2 = +1/R`; `k1 >= k2`; `H = (k1 + k2) / 2`; `K = k1 k2`; `d1 x d2 = n`.
@@ -16,6 +17,8 @@
 
 pub mod curvature;
 pub mod error;
+/// The accuracy bench: metrics against analytic truth, the suites of thesis ch. 6, reports.
+pub mod eval;
 pub mod geometry;
 
 pub use error::{Error, Result};

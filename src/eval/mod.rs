@@ -1,0 +1,43 @@
+//! The accuracy bench (issue 5; DESIGN.md §5; thesis ch. 6): the six analytic surfaces of
+//! [`crate::synthetic`], every method on the same meshes with the same normals, errors against
+//! the analytic values, aggregated over seeds, written as CSV, a markdown summary and plots.
+//!
+//! * [`metrics`]: per (mesh, method) errors ([`MeshMetrics`]: RMS of `k1`, `k2`, `H`, `K`, the
+//!   angular error of `d1`, quantiles of `|dH|`, unestimated counts);
+//! * [`config`]: the suites and their levels ([`BenchConfig`]), parsed from the CLI's strings;
+//! * [`runner`]: [`run`] builds the meshes and runs the methods;
+//! * [`results`], [`report`], [`plot`]: aggregation over seeds, CSV, markdown, SVG/PNG plots;
+//! * [`Oracle`]: an estimator that returns the analytic values (a test of the bench).
+//!
+//! The protocol and its differences from the thesis are described in docs/accuracy-bench.md.
+
+pub mod config;
+pub mod metrics;
+mod oracle;
+pub mod plot;
+pub mod report;
+pub mod results;
+pub mod runner;
+
+pub use config::{parse_method_list, parse_suites, BenchConfig, MethodList, SuiteKind};
+pub use metrics::{
+    axis_angle_deg, mesh_metrics, mesh_metrics_with, quantile_sorted, MeshMetrics, Metric,
+    MetricsScratch, DIRECTION_GAP,
+};
+pub use oracle::Oracle;
+pub use report::{markdown_summary, write_all, WrittenFiles};
+pub use results::{BenchResults, Condition, Record, Summary};
+pub use runner::{evaluate_mesh, run_plans, BenchMesh, MethodOutcome, Plan};
+
+/// The six test surfaces of thesis ch. 6, by name.
+pub const SURFACES: [&str; 6] = [
+    "sphere",
+    "torus",
+    "cylinder",
+    "monkey-saddle",
+    "elliptic-cone",
+    "helicoid",
+];
+
+/// The tessellation types of the tessellation suite (thesis §6.2, Fig. 6.9).
+pub const TESSELLATIONS: [&str; 4] = ["half-3-12", "aspect-3", "polar", "mixed"];
