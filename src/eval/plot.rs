@@ -272,6 +272,19 @@ pub fn draw_figure<DB: DrawingBackend>(
     Ok(())
 }
 
+/// A compact tick label: plain decimals between 0.01 and 1000, scientific otherwise.
+fn tick_label(v: f64) -> String {
+    let a = v.abs();
+    if a == 0.0 {
+        "0".into()
+    } else if (0.01..1000.0).contains(&a) {
+        let s = format!("{v:.3}");
+        s.trim_end_matches('0').trim_end_matches('.').to_string()
+    } else {
+        format!("{v:.2e}")
+    }
+}
+
 /// The data range of a panel, padded so that flat lines stay visible.
 fn ranges(panel: &Panel, log_x: bool) -> ((f64, f64), (f64, f64)) {
     let pts = || panel.series.iter().flat_map(|s| s.points.iter());
@@ -329,7 +342,7 @@ fn draw_panel<DB: DrawingBackend>(
                     mesh.x_desc(x_label)
                         .y_desc(&panel.title)
                         .label_style((FAMILY, 13))
-                        .y_label_formatter(&|v: &f64| format!("{v:.3e}"));
+                        .y_label_formatter(&|v: &f64| tick_label(*v));
                 } else {
                     mesh.disable_x_axis().disable_y_axis();
                 }

@@ -215,3 +215,109 @@ pub fn write_all(results: &BenchResults, dir: &Path) -> io::Result<WrittenFiles>
         plots,
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::eval::{Condition, MeshMetrics, Record, SuiteKind};
+
+    /// Two methods on two noise levels, two seeds: method `b` has twice `a`'s RMS H.
+    fn fake() -> BenchResults {
+        let mut r = BenchResults {
+            methods: vec!["a".into(), "b".into(), Oracle::NAME.into()],
+            seeds: 2,
+            exclusion_rings: 2,
+            ..Default::default()
+        };
+        for (c, noise) in [0.0, 0.01].into_iter().enumerate() {
+            r.conditions.push(Condition {
+                suite: SuiteKind::Noise,
+                surface: "sphere".into(),
+                tessellation: "regular".into(),
+                target_faces: 100,
+                noise,
+                reduction: 0.0,
+            });
+            for seed in 0..2u64 {
+                for m in 0..3 {
+                    let h = [1.0, 2.0, 0.0][m] * (1.0 + c as f64) * (1.0 + seed as f64);
+                    r.records.push(Record {
+                        condition: c,
+                        seed,
+                        method: m,
+                        faces: 100,
+                        metrics: MeshMetrics {
+                            vertices: 60,
+                            evaluated: 50,
+                            unestimated: m,
+                            rms_h: Some(h),
+                            rms_k1: Some(h),
+                            rms_k2: Some(h),
+                            rms_k: Some(h),
+                            ..Default::default()
+                        },
+                        seconds: 0.0,
+                    });
+                }
+            }
+        }
+        r
+    }
+
+    #[test]
+    fn markdown_names_the_best_and_the_ratios() {
+        let md = markdown_summary(&fake(), None);
+        // condition 0: a has mean RMS H (1 + 2) / 2 = 1.5, b 3.0: best a, ratio 2.00
+        assert!(
+            md.contains("| 0% | 100 | a | 1.5000e0 | 1.00 | 2.00 | 0.0e0 |"),
+            "{md}"
+        );
+        assert!(
+            md.contains("| 1% | 100 | a | 3.0000e0 | 1.00 | 2.00 | 0.0e0 |"),
+            "{md}"
+        );
+        // unestimated: method b has 1 per record, 4 records of 50 evaluated vertices
+        assert!(md.contains("| b | 4 | 200 | 2% |"), "{md}");
+        assert!(md.contains("excluded from the RMS errors"));
+    }
+
+    #[test]
+    fn csv_has_a_row_per_condition_method_and_metric() {
+        let r = fake();
+        let mut buf = Vec::new();
+        r.write_csv(&mut buf).unwrap();
+        let text = String::from_utf8(buf).unwrap();
+        let lines: Vec<&str> = text.lines().collect();
+        assert_eq!(lines[0], BenchResults::CSV_HEADER);
+        assert_eq!(lines.len(), 1 + 2 * 3 * Metric::ALL.len());
+        // a's RMS H at 1% noise: values 2 and 4: mean 3, sample std sqrt(2)
+        let row = lines
+            .iter()
+            .find(|l| l.contains(",0.01,0,a,rms_H,"))
+            .unwrap();
+        let f: Vec<&str> = row.split(',').collect();
+        assert_eq!(f[9], "2");
+        assert_eq!(f[10].parse::<f64>().unwrap(), 3.0);
+        assert!((f[11].parse::<f64>().unwrap() - 2f64.sqrt()).abs() < 1e-15);
+        assert!(!text.contains("NaN") && !text.contains("inf"));
+    }
+
+    #[test]
+    fn write_all_writes_every_file() {
+        let dir = std::env::temp_dir().join(format!("curvest-eval-{}", std::process::id()));
+        let w = write_all(&fake(), &dir).unwrap();
+        assert!(w.summary_csv.exists() && w.records_csv.exists() && w.markdown.exists());
+        let svg = w
+            .plots
+            .files
+            .iter()
+            .filter(|f| f.extension().unwrap() == "svg");
+        assert_eq!(svg.count(), 1); // one surface in one suite
+        if w.plots.font.is_some() {
+            assert!(dir.join("plots/noise_sphere.png").exists());
+        }
+        if std::env::var_os("CURVEST_KEEP").is_none() {
+            std::fs::remove_dir_all(&dir).unwrap();
+        }
+    }
+}
