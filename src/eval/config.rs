@@ -2,6 +2,7 @@
 //! strings.
 
 use crate::geometry::NormalWeighting;
+use crate::synthetic::SurfaceKind;
 use crate::{Error, Result};
 
 /// The three suites of the protocol (DESIGN.md §5, thesis §6.1-6.3).
@@ -125,8 +126,8 @@ pub fn parse_method_list(s: &str) -> Result<MethodList> {
 pub struct BenchConfig {
     /// Suites to run, in order.
     pub suites: Vec<SuiteKind>,
-    /// Surfaces by name (see [`crate::eval::SURFACES`]).
-    pub surfaces: Vec<String>,
+    /// Surfaces (default: the six of [`SurfaceKind::ALL`]).
+    pub surfaces: Vec<SurfaceKind>,
     /// Seeds per condition (the thesis used 100; default 10). Conditions whose meshes do not
     /// depend on the seed (the noise-free tessellation suite) run once.
     pub seeds: usize,
@@ -138,7 +139,8 @@ pub struct BenchConfig {
     pub noise_levels: Vec<f64>,
     /// Approximate face count of the regular meshes of the noise suite.
     pub noise_faces: usize,
-    /// Tessellation types of the tessellation suite, by name.
+    /// Tessellation types of the tessellation suite, by name (see
+    /// [`crate::eval::suites::TESSELLATIONS`]).
     pub tessellations: Vec<String>,
     /// Approximate face counts of the tessellation suite.
     pub tessellation_faces: Vec<usize>,
@@ -177,13 +179,16 @@ impl BenchConfig {
         noise_levels.extend([0.10, 0.20]);
         Self {
             suites: SuiteKind::ALL.to_vec(),
-            surfaces: super::SURFACES.iter().map(|s| s.to_string()).collect(),
+            surfaces: SurfaceKind::ALL.to_vec(),
             seeds: 10,
             base_seed: 1,
             quick: false,
             noise_levels,
             noise_faces: 3200,
-            tessellations: super::TESSELLATIONS.iter().map(|s| s.to_string()).collect(),
+            tessellations: super::suites::TESSELLATIONS
+                .iter()
+                .map(|s| s.to_string())
+                .collect(),
             tessellation_faces: vec![200, 450, 1000, 2300, 5000, 11000, 25000],
             reduced_faces: 12800,
             reductions: vec![0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9],
@@ -262,30 +267,33 @@ impl BenchConfig {
         Ok(self)
     }
 
-    /// Restricts the surfaces (names of [`crate::eval::SURFACES`], at least one).
-    pub fn with_surfaces<S: AsRef<str>>(mut self, names: &[S]) -> Result<Self> {
-        if names.is_empty() {
+    /// Restricts the surfaces (at least one).
+    pub fn with_surfaces(mut self, surfaces: &[SurfaceKind]) -> Result<Self> {
+        if surfaces.is_empty() {
             return Err(Error::InvalidParameter {
                 name: "surfaces",
                 reason: "no surface selected".into(),
             });
         }
-        let mut out = Vec::new();
-        for n in names {
-            let n = n.as_ref().trim();
-            if !super::SURFACES.contains(&n) {
-                return Err(Error::InvalidParameter {
-                    name: "surfaces",
-                    reason: format!(
-                        "unknown surface `{n}` (expected one of {})",
-                        super::SURFACES.join(", ")
-                    ),
-                });
-            }
-            out.push(n.to_string());
-        }
-        self.surfaces = out;
+        self.surfaces = surfaces.to_vec();
         Ok(self)
+    }
+
+    /// Restricts the surfaces by a comma-separated list of names (`sphere,torus`; the names of
+    /// [`SurfaceKind::name`]).
+    ///
+    /// ```
+    /// use curvest::eval::BenchConfig;
+    /// let c = BenchConfig::quick().with_surface_list("sphere, monkey-saddle").unwrap();
+    /// assert_eq!(c.surfaces.len(), 2);
+    /// assert!(BenchConfig::quick().with_surface_list("blob").is_err());
+    /// ```
+    pub fn with_surface_list(self, list: &str) -> Result<Self> {
+        let kinds = list
+            .split(',')
+            .map(str::parse)
+            .collect::<Result<Vec<SurfaceKind>>>()?;
+        self.with_surfaces(&kinds)
     }
 
     /// Sets the normal weighting.
@@ -355,7 +363,7 @@ mod tests {
     fn bad_values_are_rejected() {
         assert!(BenchConfig::full().with_seeds(0).is_err());
         assert!(BenchConfig::full().with_suites(vec![]).is_err());
-        assert!(BenchConfig::full().with_surfaces(&["blob"]).is_err());
+        assert!(BenchConfig::full().with_surfaces(&[]).is_err());
         let mut c = BenchConfig::quick();
         c.noise_levels.push(f64::NAN);
         assert!(c.validate().is_err());

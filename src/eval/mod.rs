@@ -18,6 +18,7 @@ pub mod plot;
 pub mod report;
 pub mod results;
 pub mod runner;
+pub mod suites;
 
 pub use config::{parse_method_list, parse_suites, BenchConfig, MethodList, SuiteKind};
 pub use metrics::{
@@ -27,17 +28,5 @@ pub use metrics::{
 pub use oracle::Oracle;
 pub use report::{markdown_summary, write_all, WrittenFiles};
 pub use results::{BenchResults, Condition, Record, Summary};
-pub use runner::{evaluate_mesh, run_plans, BenchMesh, MethodOutcome, Plan};
-
-/// The six test surfaces of thesis ch. 6, by name.
-pub const SURFACES: [&str; 6] = [
-    "sphere",
-    "torus",
-    "cylinder",
-    "monkey-saddle",
-    "elliptic-cone",
-    "helicoid",
-];
-
-/// The tessellation types of the tessellation suite (thesis §6.2, Fig. 6.9).
-pub const TESSELLATIONS: [&str; 4] = ["half-3-12", "aspect-3", "polar", "mixed"];
+pub use runner::{evaluate_mesh, run, run_plans, BenchMesh, MethodOutcome, Plan};
+pub use suites::{bench_mesh, clean_mesh, grid_cells, plans};

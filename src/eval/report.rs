@@ -44,6 +44,9 @@ pub fn markdown_summary(results: &BenchResults, plots: Option<&PlotReport>) -> S
          is the mean over seeds; the CSV also has the standard deviation over seeds.\n",
         results.exclusion_rings, DIRECTION_GAP
     );
+    for n in &results.notes {
+        let _ = writeln!(s, "Note: {n}.\n");
+    }
     if !results.failures.is_empty() {
         let _ = writeln!(s, "**{} failure(s)**:\n", results.failures.len());
         for f in &results.failures {

@@ -83,6 +83,8 @@ pub struct BenchResults {
     pub elapsed_seconds: f64,
     /// Meshes that could not be built or estimated, with the reason (counted, never silent).
     pub failures: Vec<String>,
+    /// Remarks on the run (for example a suite skipped because its meshes are not available).
+    pub notes: Vec<String>,
 }
 
 /// Statistics of one metric of one method under one condition, over the seeds.

@@ -7,6 +7,7 @@ use super::results::{BenchResults, Condition, Record};
 use super::Oracle;
 use crate::curvature::{CurvatureEstimator, PrincipalCurvatures, Surface};
 use crate::geometry::{MeshGeometry, NormalWeighting, TriMesh};
+use crate::synthetic::SyntheticMesh;
 use crate::{Error, Result};
 use std::time::Instant;
 
@@ -98,6 +99,37 @@ fn evaluate_mesh_with(
         after_each();
     }
     Ok(out)
+}
+
+/// Runs the bench: the suites of `config` ([`crate::eval::plans`]) with `methods` (and the
+/// [`Oracle`] if [`BenchConfig::oracle`]), every method on the same mesh with the same normals
+/// (computed once per mesh with [`BenchConfig::normal_weighting`]). `progress(done, total)` is
+/// called after each (mesh, method) pair. Conditions run one after another; the estimators
+/// parallelise over vertices.
+///
+/// Errors: an invalid configuration, no method, duplicate method names. A mesh that cannot be
+/// built or a method that fails on a mesh is recorded in [`BenchResults::failures`].
+pub fn run<P: FnMut(usize, usize)>(
+    config: &BenchConfig,
+    methods: &[Box<dyn CurvatureEstimator>],
+    progress: P,
+) -> Result<BenchResults> {
+    let (plans, notes) = super::suites::plans(config)?;
+    // the clean mesh of the current condition, reused across its seeds
+    let mut cache: Option<(Condition, SyntheticMesh)> = None;
+    let build = |c: &Condition, seed: u64| -> Result<BenchMesh> {
+        if cache.as_ref().is_some_and(|(cc, _)| cc != c) {
+            cache = None;
+        }
+        let (_, clean) = match cache {
+            Some(ref entry) => entry,
+            None => cache.insert((c.clone(), super::suites::clean_mesh(c)?)),
+        };
+        super::suites::noisy_bench_mesh(clean, c.noise, seed, config.exclusion_rings)
+    };
+    let mut results = run_plans(config, &plans, methods, build, progress)?;
+    results.notes = notes;
+    Ok(results)
 }
 
 /// One mesh-building plan: a condition and the seeds it runs with.
