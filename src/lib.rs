@@ -8,6 +8,7 @@
 //! a module:
 //! * [`geometry`]: [`geometry::TriMesh`], [`geometry::PointCloud`], topology, normals, areas;
 //! * [`curvature`]: the shape operator, the estimator trait and the estimators;
+//! * [`synthetic`]: test surfaces with analytic curvature, meshes of them, noise;
 //! * [`eval`]: the accuracy bench (thesis ch. 6).
 //!
 //! Conventions (DESIGN.md §1): a sphere of radius `R` with outward normals has
@@ -20,5 +21,6 @@ pub mod error;
 /// The accuracy bench: metrics against analytic truth, the suites of thesis ch. 6, reports.
 pub mod eval;
 pub mod geometry;
+pub mod synthetic;
 
 pub use error::{Error, Result};
