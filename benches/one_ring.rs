@@ -19,12 +19,16 @@ fn bench(c: &mut Criterion) {
         g.bench_with_input(BenchmarkId::new("fit", faces), &geom, |b, geom| {
             b.iter(|| OneRing::default().estimate(Surface::Mesh(geom)).unwrap())
         });
-        g.bench_with_input(BenchmarkId::new("geometry+fit", faces), &m.mesh, |b, mesh| {
-            b.iter(|| {
-                let geom = MeshGeometry::new(mesh, NormalWeighting::Area);
-                OneRing::default().estimate(Surface::Mesh(&geom)).unwrap()
-            })
-        });
+        g.bench_with_input(
+            BenchmarkId::new("geometry+fit", faces),
+            &m.mesh,
+            |b, mesh| {
+                b.iter(|| {
+                    let geom = MeshGeometry::new(mesh, NormalWeighting::Area);
+                    OneRing::default().estimate(Surface::Mesh(&geom)).unwrap()
+                })
+            },
+        );
     }
     g.finish();
 }

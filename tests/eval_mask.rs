@@ -2,7 +2,9 @@
 //! small regular grids, through the bench's own path (`BenchMesh`, `evaluate_mesh`,
 //! `bench_mesh`).
 
-use curvest::eval::{bench_mesh, evaluate_mesh, grid_cells, BenchConfig, BenchMesh, Condition, SuiteKind};
+use curvest::eval::{
+    bench_mesh, evaluate_mesh, grid_cells, BenchConfig, BenchMesh, Condition, SuiteKind,
+};
 use curvest::geometry::NormalWeighting;
 use curvest::synthetic::{regular_grid, SurfaceKind};
 
@@ -37,7 +39,10 @@ fn cylinder_keeps_the_middle_row() {
 fn cone_excludes_base_and_apex_rings() {
     // closed in u (16 columns), rows 0..=8 with row 8 the apex (one vertex, no truth): rows 0,
     // 1, 2 (base) and 6, 7, 8 (apex) excluded, rows 3, 4, 5 kept: 48 of 8 * 16 + 1
-    assert_eq!(evaluated(SurfaceKind::EllipticCone, 16, 8), (48, 8 * 16 + 1));
+    assert_eq!(
+        evaluated(SurfaceKind::EllipticCone, 16, 8),
+        (48, 8 * 16 + 1)
+    );
 }
 
 #[test]
@@ -48,10 +53,13 @@ fn closed_surfaces_keep_everything() {
 
 #[test]
 fn runner_path_builds_the_same_patch() {
-    // the saddle's domain is the square [-1, 1]^2: grid_cells gives square cells, 128 faces ->
-    // 8 x 8
+    // the saddle's parameter square is stretched unevenly (|x_u| grows with |u^2 - v^2|), so
+    // the grid is not square; whatever (nu, nv) it is, the hand rule of the tests above
+    // keeps (nu + 1 - 6) x (nv + 1 - 6) nodes
     let saddle = SurfaceKind::MonkeySaddle.surface();
-    assert_eq!(grid_cells(saddle.as_ref(), 128), (8, 8));
+    let (nu, nv) = grid_cells(saddle.as_ref(), 128);
+    // 2 nu nv = 128 up to the rounding of nu and nv (each off by at most 1/2)
+    assert!((2 * nu * nv).abs_diff(128) <= nu + nv + 1, "{nu} x {nv}");
     let c = Condition {
         suite: SuiteKind::Noise,
         surface: "monkey-saddle".into(),
@@ -61,5 +69,9 @@ fn runner_path_builds_the_same_patch() {
         reduction: 0.0,
     };
     let bm = bench_mesh(&BenchConfig::quick(), &c, 9).unwrap();
-    assert_eq!(bm.exclude.iter().filter(|&&x| !x).count(), 9);
+    assert_eq!(bm.mesh.vertex_count(), (nu + 1) * (nv + 1));
+    assert_eq!(
+        bm.exclude.iter().filter(|&&x| !x).count(),
+        (nu - 5) * (nv - 5)
+    );
 }

@@ -48,11 +48,17 @@ fn displacement_has_the_requested_sigma() {
         let s_all = (ss / (3 * n) as f64).sqrt();
         let tol_all = 5.0 * (1.0 / (6.0 * n as f64)).sqrt();
         assert!(n >= 1500, "{kind}: {n}");
-        assert!((s_all / sigma - 1.0).abs() < tol_all, "{kind}: {s_all} vs {sigma}");
+        assert!(
+            (s_all / sigma - 1.0).abs() < tol_all,
+            "{kind}: {s_all} vs {sigma}"
+        );
         // the normal component alone: n samples, relative sd of s about sqrt(1 / 2n)
         let s_n = (sn / count_n as f64).sqrt();
         let tol_n = 5.0 * (1.0 / (2.0 * count_n as f64)).sqrt();
-        assert!((s_n / sigma - 1.0).abs() < tol_n, "{kind}: {s_n} vs {sigma}");
+        assert!(
+            (s_n / sigma - 1.0).abs() < tol_n,
+            "{kind}: {s_n} vs {sigma}"
+        );
         // the truth and the mask do not move with the noise
         assert_eq!(clean.truth, noisy.truth);
         assert_eq!(clean.exclude, noisy.exclude);

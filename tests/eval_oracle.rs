@@ -65,7 +65,11 @@ fn oracle_scores_zero_on_every_surface() {
 #[test]
 fn a_constant_bias_on_k1_scores_exactly_that_rms() {
     let bias = 0.125;
-    for kind in [SurfaceKind::Torus, SurfaceKind::MonkeySaddle, SurfaceKind::EllipticCone] {
+    for kind in [
+        SurfaceKind::Torus,
+        SurfaceKind::MonkeySaddle,
+        SurfaceKind::EllipticCone,
+    ] {
         let bm = noisy(kind, 5);
         let method = BiasedK1 {
             oracle: Oracle::new(bm.truth.clone()),
@@ -81,7 +85,10 @@ fn a_constant_bias_on_k1_scores_exactly_that_rms() {
         assert_eq!(m.rms_k2, Some(0.0), "{kind}");
         // dH = b / 2 up to the same rounding
         assert!((m.rms_h.unwrap() - bias / 2.0).abs() < 1e-13, "{kind}");
-        assert!((m.median_abs_dh.unwrap() - bias / 2.0).abs() < 1e-13, "{kind}");
+        assert!(
+            (m.median_abs_dh.unwrap() - bias / 2.0).abs() < 1e-13,
+            "{kind}"
+        );
         assert!((m.p99_abs_dh.unwrap() - bias / 2.0).abs() < 1e-13, "{kind}");
         // dK = b k2: the RMS of b k2 over the evaluated vertices, computed independently
         let k2: Vec<f64> = bm
@@ -93,7 +100,10 @@ fn a_constant_bias_on_k1_scores_exactly_that_rms() {
             .collect();
         let expect = (k2.iter().map(|k| (bias * k).powi(2)).sum::<f64>() / k2.len() as f64).sqrt();
         assert_eq!(k2.len(), m.evaluated);
-        assert!((m.rms_k.unwrap() - expect).abs() < 1e-12 * (1.0 + expect), "{kind}");
+        assert!(
+            (m.rms_k.unwrap() - expect).abs() < 1e-12 * (1.0 + expect),
+            "{kind}"
+        );
         // directions are untouched
         assert_eq!(m.angle_d1_deg, Some(0.0));
         // and the bench must not score it as zero

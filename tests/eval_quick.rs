@@ -17,7 +17,10 @@ fn quick_suite_on_two_surfaces() {
     let mut calls = Vec::new();
     let results = run(&config, &methods, |done, total| calls.push((done, total))).unwrap();
     assert!(results.failures.is_empty(), "{:?}", results.failures);
-    assert_eq!(results.methods, vec!["one-ring".to_string(), Oracle::NAME.to_string()]);
+    assert_eq!(
+        results.methods,
+        vec!["one-ring".to_string(), Oracle::NAME.to_string()]
+    );
     assert_eq!(results.records.len(), 2 * meshes);
     // progress: starts at 0, ends at total = meshes x methods, never decreases
     assert_eq!(calls.first(), Some(&(0, 2 * meshes)));
@@ -69,4 +72,33 @@ fn quick_suite_on_two_surfaces() {
     if std::env::var_os("CURVEST_KEEP").is_none() {
         std::fs::remove_dir_all(&dir).unwrap();
     }
+}
+
+/// The whole quick configuration (six surfaces) with the one-ring estimator, for timing:
+/// `cargo test --release --test eval_quick -- --ignored --nocapture`; writes into
+/// `$CURVEST_BENCH_OUT` (default: a temporary directory). With `CURVEST_BENCH_FULL=1` it runs
+/// the full configuration instead.
+#[test]
+#[ignore = "timing run, not a test"]
+fn quick_suite_all_surfaces_timing() {
+    let full = std::env::var_os("CURVEST_BENCH_FULL").is_some();
+    let config = BenchConfig::new(!full).with_oracle(true);
+    let methods: Vec<Box<dyn CurvatureEstimator>> = vec![Box::new(OneRing::default())];
+    let start = std::time::Instant::now();
+    let results = run(&config, &methods, |_, _| {}).unwrap();
+    let run_s = start.elapsed().as_secs_f64();
+    let dir = std::env::var_os("CURVEST_BENCH_OUT")
+        .map(std::path::PathBuf::from)
+        .unwrap_or_else(|| std::env::temp_dir().join("curvest-bench-timing"));
+    write_all(&results, &dir).unwrap();
+    let total_s = start.elapsed().as_secs_f64();
+    let meshes = results.records.len() / results.methods.len();
+    let estimate_s: f64 = results.records.iter().map(|r| r.seconds).sum();
+    println!(
+        "{} configuration: {meshes} meshes, run {run_s:.1} s (estimation {estimate_s:.1} s), \
+         with outputs {total_s:.1} s, into {}",
+        if full { "full" } else { "quick" },
+        dir.display()
+    );
+    assert!(results.failures.is_empty(), "{:?}", results.failures);
 }

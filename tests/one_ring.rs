@@ -6,8 +6,10 @@ mod common;
 use common::*;
 use curvest::curvature::{CurvatureEstimator, OneRing, Surface};
 use curvest::geometry::{MeshGeometry, NormalWeighting};
-use curvest::synthetic::{icosphere, regular_grid, Cylinder, Helicoid, MonkeySaddle, Sphere, Torus};
 use curvest::synthetic::testing::similarity3;
+use curvest::synthetic::{
+    icosphere, regular_grid, Cylinder, Helicoid, MonkeySaddle, Sphere, Torus,
+};
 use proptest::prelude::*;
 
 fn one_ring_errors(m: &curvest::synthetic::SyntheticMesh) -> Errors {
@@ -36,12 +38,30 @@ fn error_falls_at_least_linearly_with_edge_length() {
     let uv = Sphere::default();
     type Build<'a> = Box<dyn Fn(usize) -> curvest::synthetic::SyntheticMesh + 'a>;
     let cases: Vec<(&str, Build)> = vec![
-        ("icosphere", Box::new(|k| icosphere(k as u32 + 2, 1.0).unwrap())),
-        ("uv-sphere", Box::new(|k| regular_grid(&uv, 24 << k, 12 << k).unwrap())),
-        ("torus", Box::new(|k| regular_grid(&torus, 30 << k, 15 << k).unwrap())),
-        ("cylinder", Box::new(|k| regular_grid(&cyl, 20 << k, 10 << k).unwrap())),
-        ("helicoid", Box::new(|k| regular_grid(&hel, 12 << k, 24 << k).unwrap())),
-        ("monkey-saddle", Box::new(|k| regular_grid(&sad, 12 << k, 12 << k).unwrap())),
+        (
+            "icosphere",
+            Box::new(|k| icosphere(k as u32 + 2, 1.0).unwrap()),
+        ),
+        (
+            "uv-sphere",
+            Box::new(|k| regular_grid(&uv, 24 << k, 12 << k).unwrap()),
+        ),
+        (
+            "torus",
+            Box::new(|k| regular_grid(&torus, 30 << k, 15 << k).unwrap()),
+        ),
+        (
+            "cylinder",
+            Box::new(|k| regular_grid(&cyl, 20 << k, 10 << k).unwrap()),
+        ),
+        (
+            "helicoid",
+            Box::new(|k| regular_grid(&hel, 12 << k, 24 << k).unwrap()),
+        ),
+        (
+            "monkey-saddle",
+            Box::new(|k| regular_grid(&sad, 12 << k, 12 << k).unwrap()),
+        ),
     ];
     for (name, build) in cases {
         let mut hs = Vec::new();
@@ -65,7 +85,10 @@ fn error_falls_at_least_linearly_with_edge_length() {
                 "{name} {label}: errors {err:?} not decreasing (h = {hs:?})"
             );
             let s = loglog_slope(&hs, err);
-            assert!(s >= 0.9, "{name} {label}: slope {s:.3}, errors {err:?}, h {hs:?}");
+            assert!(
+                s >= 0.9,
+                "{name} {label}: slope {s:.3}, errors {err:?}, h {hs:?}"
+            );
         }
     }
 }
@@ -130,7 +153,10 @@ fn derivative_of_torus_matches_analytic() {
             .estimate(Surface::Mesh(&geom))
             .unwrap();
         let rel = derivative_error(&m, &f);
-        assert!(rel < prev, "{nu}x{nv}: relative error {rel} not below {prev}");
+        assert!(
+            rel < prev,
+            "{nu}x{nv}: relative error {rel} not below {prev}"
+        );
         prev = rel;
     }
     assert!(prev < 0.15, "relative derivative error {prev}");
@@ -140,11 +166,17 @@ fn derivative_of_torus_matches_analytic() {
 #[test]
 fn deterministic_across_thread_counts() {
     let m = regular_grid(&Torus::default(), 60, 30).unwrap();
-    let m = m.with_noise(&curvest::synthetic::Noise::new(0.02, 3).unwrap()).unwrap().0;
+    let m = m
+        .with_noise(&curvest::synthetic::Noise::new(0.02, 3).unwrap())
+        .unwrap()
+        .0;
     let geom = MeshGeometry::new(&m.mesh, NormalWeighting::Area);
     let est = OneRing::default().with_derivatives(true);
     let run = |threads| {
-        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
         pool.install(|| est.estimate(Surface::Mesh(&geom)).unwrap())
     };
     let (a, b) = (run(1), run(2));

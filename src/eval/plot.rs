@@ -342,6 +342,13 @@ fn draw_panel<DB: DrawingBackend>(
                     mesh.x_desc(x_label)
                         .y_desc(&panel.title)
                         .label_style((FAMILY, 13))
+                        .x_label_formatter(&|v: &f64| {
+                            if log_x {
+                                format!("{v:.0}")
+                            } else {
+                                tick_label(*v)
+                            }
+                        })
                         .y_label_formatter(&|v: &f64| tick_label(*v));
                 } else {
                     mesh.disable_x_axis().disable_y_axis();
@@ -374,7 +381,13 @@ fn draw_panel<DB: DrawingBackend>(
                     .background_style(WHITE.mix(0.8))
                     .border_style(BLACK)
                     .label_font((FAMILY, 13))
-                    .position(SeriesLabelPosition::UpperLeft)
+                    // errors grow with noise (upper left free) and fall with resolution (upper
+                    // right free)
+                    .position(if log_x {
+                        SeriesLabelPosition::UpperRight
+                    } else {
+                        SeriesLabelPosition::UpperLeft
+                    })
                     .draw()
                     .map_err(to_io)?;
             }

@@ -153,7 +153,9 @@ pub fn check_similarity(
     for (i, (pa, pb)) in a.values.iter().zip(&b.values).enumerate() {
         let (Some(pa), Some(pb)) = (pa, pb) else {
             if pa.is_some() != pb.is_some() {
-                return Err(TestCaseError::fail(format!("vertex {i}: estimated in one only")));
+                return Err(TestCaseError::fail(format!(
+                    "vertex {i}: estimated in one only"
+                )));
             }
             continue;
         };
@@ -173,7 +175,10 @@ pub fn check_similarity(
             let dot = r1.dot(&pb.d1).abs();
             // direction error ~ rounding / gap
             if 1.0 - dot > rel / gap {
-                return Err(TestCaseError::fail(format!("vertex {i}: d1 rotated off by {}", 1.0 - dot)));
+                return Err(TestCaseError::fail(format!(
+                    "vertex {i}: d1 rotated off by {}",
+                    1.0 - dot
+                )));
             }
             if let (Some(da), Some(db)) = (&a.derivatives, &b.derivatives) {
                 if let (Some(ca), Some(cb)) = (da[i], db[i]) {
@@ -253,7 +258,11 @@ pub fn check_permutation(
                 }
             }
             (None, None) => {}
-            _ => return Err(TestCaseError::fail(format!("vertex {i}: estimated in one only"))),
+            _ => {
+                return Err(TestCaseError::fail(format!(
+                    "vertex {i}: estimated in one only"
+                )))
+            }
         }
     }
     Ok(())
