@@ -336,20 +336,22 @@ fn draw_panel<DB: DrawingBackend>(
     macro_rules! body {
         ($chart:expr) => {{
             let mut chart = $chart;
+            let x_fmt = |v: &f64| {
+                if log_x {
+                    format!("{v:.0}")
+                } else {
+                    tick_label(*v)
+                }
+            };
+            let y_fmt = |v: &f64| tick_label(*v);
             {
                 let mut mesh = chart.configure_mesh();
                 if text {
                     mesh.x_desc(x_label)
                         .y_desc(&panel.title)
                         .label_style((FAMILY, 13))
-                        .x_label_formatter(&|v: &f64| {
-                            if log_x {
-                                format!("{v:.0}")
-                            } else {
-                                tick_label(*v)
-                            }
-                        })
-                        .y_label_formatter(&|v: &f64| tick_label(*v));
+                        .x_label_formatter(&x_fmt)
+                        .y_label_formatter(&y_fmt);
                 } else {
                     mesh.disable_x_axis().disable_y_axis();
                 }
