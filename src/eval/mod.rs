@@ -7,10 +7,13 @@
 //! * [`config`]: the suites and their levels ([`BenchConfig`]), parsed from the CLI's strings;
 //! * [`runner`]: [`run`] builds the meshes and runs the methods;
 //! * [`results`], [`report`], [`plot`]: aggregation over seeds, CSV, markdown, SVG/PNG plots;
-//! * [`Oracle`]: an estimator that returns the analytic values (a test of the bench).
+//! * [`Oracle`]: an estimator that returns the analytic values (a test of the bench);
+//! * [`cli`]: [`cli::bench_accuracy`], the whole `curvest bench accuracy` command but the
+//!   argument parser, the method registry and the progress bar.
 //!
 //! The protocol and its differences from the thesis are described in docs/accuracy-bench.md.
 
+pub mod cli;
 pub mod config;
 pub mod metrics;
 mod oracle;
