@@ -40,15 +40,34 @@ fn bad_arguments_are_typed_errors() {
 }
 
 #[test]
-fn tessellation_suite_runs_and_writes() {
-    let a = args("tessellation", "one-ring,oracle", Some(3));
+fn reduced_suite_runs_and_writes() {
+    let a = args("reduced", "one-ring,oracle", Some(2));
     let mut last = (0, 0);
     let out = bench_accuracy(&a, registry, |d, t| last = (d, t)).unwrap();
-    assert_eq!(out.config.suites, vec![SuiteKind::Tessellation]);
+    assert_eq!(out.config.suites, vec![SuiteKind::Reduced]);
     assert_eq!(out.results.methods, vec!["one-ring", "oracle"]);
-    // 6 surfaces x 3 resolutions x 1 seed (noise-free) x 2 methods
-    assert_eq!(out.results.records.len(), 6 * 3 * 2);
-    assert_eq!(last, (36, 36));
+    // 6 surfaces x 2 reductions (quick) x 2 seeds (2% noise) x 2 methods
+    let n = 6 * 2 * 2 * 2;
+    assert_eq!(out.results.records.len(), n);
+    assert_eq!(last, (n, n));
     assert!(out.files.summary_csv.exists() && out.files.markdown.exists());
+    assert!(
+        out.results.failures.is_empty(),
+        "{:?}",
+        out.results.failures
+    );
+    // the oracle scores zero on the decimated meshes too, wherever a vertex is evaluated (the
+    // cylinder decimated by 90% keeps its boundary dense and spans the height with slivers, so
+    // every vertex is within 2 rings of the boundary: nothing to evaluate, and no value)
+    use curvest::eval::Metric;
+    for c in 0..out.results.conditions.len() {
+        let s = out.results.summary(c, 1, Metric::RmsH);
+        let evaluated = out.results.summary(c, 1, Metric::Evaluated).mean.unwrap();
+        if evaluated > 0.0 {
+            assert_eq!(s.mean, Some(0.0));
+        } else {
+            assert_eq!((s.mean, s.seeds), (None, 0));
+        }
+    }
     std::fs::remove_dir_all(&a.out).unwrap();
 }

@@ -2,9 +2,7 @@
 //! small regular grids, through the bench's own path (`BenchMesh`, `evaluate_mesh`,
 //! `bench_mesh`).
 
-use curvest::eval::{
-    bench_mesh, evaluate_mesh, grid_cells, BenchConfig, BenchMesh, Condition, SuiteKind,
-};
+use curvest::eval::{bench_mesh, evaluate_mesh, BenchConfig, BenchMesh, Condition, SuiteKind};
 use curvest::geometry::NormalWeighting;
 use curvest::synthetic::{regular_grid, SurfaceKind};
 
@@ -53,25 +51,32 @@ fn closed_surfaces_keep_everything() {
 
 #[test]
 fn runner_path_builds_the_same_patch() {
-    // the saddle's parameter square is stretched unevenly (|x_u| grows with |u^2 - v^2|), so
-    // the grid is not square; whatever (nu, nv) it is, the hand rule of the tests above
-    // keeps (nu + 1 - 6) x (nv + 1 - 6) nodes
-    let saddle = SurfaceKind::MonkeySaddle.surface();
-    let (nu, nv) = grid_cells(saddle.as_ref(), 128);
-    // 2 nu nv = 128 up to the rounding of nu and nv (each off by at most 1/2)
-    assert!((2 * nu * nv).abs_diff(128) <= nu + nv + 1, "{nu} x {nv}");
+    // The runner's regular saddle mesh: its vertices are the grid nodes (x, y) = (u, v), so the
+    // grid's columns and rows are the distinct x and y values; by the rule above,
+    // (columns - 6) x (rows - 6) nodes are evaluated.
     let c = Condition {
         suite: SuiteKind::Noise,
         surface: "monkey-saddle".into(),
         tessellation: "regular".into(),
         target_faces: 128,
-        noise: 0.03,
+        noise: 0.0,
         reduction: 0.0,
     };
     let bm = bench_mesh(&BenchConfig::quick(), &c, 9).unwrap();
-    assert_eq!(bm.mesh.vertex_count(), (nu + 1) * (nv + 1));
+    let distinct = |f: fn(&curvest::geometry::Point3) -> f64| {
+        let mut v: Vec<f64> = bm.mesh.positions.iter().map(f).collect();
+        v.sort_by(f64::total_cmp);
+        v.dedup();
+        v.len()
+    };
+    let (cols, rows) = (distinct(|p| p.x), distinct(|p| p.y));
+    assert_eq!(cols * rows, bm.mesh.vertex_count());
+    assert!(cols >= 7 && rows >= 7, "{cols} x {rows}");
     assert_eq!(
         bm.exclude.iter().filter(|&&x| !x).count(),
-        (nu - 5) * (nv - 5)
+        (cols - 6) * (rows - 6)
     );
+    // and with noise the mask is the same (it depends on the connectivity only)
+    let noisy = bench_mesh(&BenchConfig::quick(), &Condition { noise: 0.03, ..c }, 9).unwrap();
+    assert_eq!(noisy.exclude, bm.exclude);
 }

@@ -2,7 +2,7 @@
 //! `p x median edge length`), through the bench's own mesh-building path.
 
 use curvest::eval::{bench_mesh, BenchConfig, Condition, SuiteKind};
-use curvest::synthetic::{regular_grid, SurfaceKind};
+use curvest::synthetic::{tessellate, SurfaceKind, Tessellation};
 
 fn condition(surface: SurfaceKind, noise: f64) -> Condition {
     Condition {
@@ -29,8 +29,7 @@ fn displacement_has_the_requested_sigma() {
         let n = clean.mesh.vertex_count();
         // the analytic normals, for the normal component
         let s = kind.surface();
-        let (nu, nv) = curvest::eval::grid_cells(s.as_ref(), 3200);
-        let synth = regular_grid(s.as_ref(), nu, nv).unwrap();
+        let synth = tessellate(s.as_ref(), Tessellation::Regular, 3200, 0).unwrap();
         assert_eq!(synth.mesh.positions, clean.mesh.positions);
         let (mut ss, mut sn, mut count_n) = (0.0, 0.0, 0usize);
         for i in 0..n {

@@ -29,9 +29,24 @@ fn quick_suite_on_two_surfaces() {
 
     for (c, cond) in results.conditions.iter().enumerate() {
         let oracle = results.summary(c, 1, Metric::RmsH);
-        assert_eq!(oracle.mean, Some(0.0), "{cond:?}");
         let one = results.summary(c, 0, Metric::RmsH);
-        let expected_seeds = if cond.noise > 0.0 { config.seeds } else { 1 };
+        let expected_seeds = if cond.noise > 0.0 || cond.tessellation == "mixed" {
+            config.seeds
+        } else {
+            1
+        };
+        // coarse open meshes can lie entirely within 2 rings of their boundary (the saddle's
+        // aspect-3 grid at 200 faces has about 4 columns): then nothing is evaluated and no
+        // error is defined
+        if results.summary(c, 1, Metric::Evaluated).mean == Some(0.0) {
+            assert_eq!(
+                (oracle.mean, one.mean, one.seeds),
+                (None, None, 0),
+                "{cond:?}"
+            );
+            continue;
+        }
+        assert_eq!(oracle.mean, Some(0.0), "{cond:?}");
         assert_eq!(one.seeds, expected_seeds, "{cond:?}");
         assert!(one.mean.unwrap().is_finite());
     }
@@ -61,14 +76,15 @@ fn quick_suite_on_two_surfaces() {
     assert!(!csv.contains("NaN") && !csv.contains("inf"));
     let md = std::fs::read_to_string(&written.markdown).unwrap();
     assert!(md.contains("area") && md.contains("sphere"));
-    // noise: one figure per surface; tessellation: one per type and surface
+    // noise: one figure per surface; tessellation: one per type and surface; reduced: one per
+    // surface
     let svgs = written
         .plots
         .files
         .iter()
         .filter(|f| f.extension().is_some_and(|e| e == "svg"))
         .count();
-    assert_eq!(svgs, 2 + config.tessellations.len() * 2);
+    assert_eq!(svgs, 2 + config.tessellations.len() * 2 + 2);
     if std::env::var_os("CURVEST_KEEP").is_none() {
         std::fs::remove_dir_all(&dir).unwrap();
     }

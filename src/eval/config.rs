@@ -2,7 +2,7 @@
 //! strings.
 
 use crate::geometry::NormalWeighting;
-use crate::synthetic::SurfaceKind;
+use crate::synthetic::{SurfaceKind, Tessellation};
 use crate::{Error, Result};
 
 /// The three suites of the protocol (DESIGN.md §5, thesis §6.1-6.3).
@@ -139,14 +139,15 @@ pub struct BenchConfig {
     pub noise_levels: Vec<f64>,
     /// Approximate face count of the regular meshes of the noise suite.
     pub noise_faces: usize,
-    /// Tessellation types of the tessellation suite, by name (see
-    /// [`crate::eval::suites::TESSELLATIONS`]).
-    pub tessellations: Vec<String>,
+    /// Tessellation types of the tessellation suite (default: the four irregular types of
+    /// thesis §6.2, [`Tessellation::IRREGULAR`]).
+    pub tessellations: Vec<Tessellation>,
     /// Approximate face counts of the tessellation suite.
     pub tessellation_faces: Vec<usize>,
-    /// Approximate face count of the dense regular mesh that the reduced suite decimates.
+    /// Approximate face count of the dense regular mesh that the reduced suite decimates (a
+    /// reduction `r` leaves about `reduced_faces (1 - r)` faces).
     pub reduced_faces: usize,
-    /// Shares of faces removed in the reduced suite (`0.3` removes 30%).
+    /// Shares of faces removed in the reduced suite (`0.3` removes 30%), in `[0, 0.99]`.
     pub reductions: Vec<f64>,
     /// Noise level of the reduced suite (thesis §6.3: 2%).
     pub reduced_noise: f64,
@@ -185,10 +186,7 @@ impl BenchConfig {
             quick: false,
             noise_levels,
             noise_faces: 3200,
-            tessellations: super::suites::TESSELLATIONS
-                .iter()
-                .map(|s| s.to_string())
-                .collect(),
+            tessellations: Tessellation::IRREGULAR.to_vec(),
             tessellation_faces: vec![200, 450, 1000, 2300, 5000, 11000, 25000],
             reduced_faces: 12800,
             reductions: vec![0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9],
@@ -328,8 +326,16 @@ impl BenchConfig {
             }
         }
         for &r in &self.reductions {
-            if !(r.is_finite() && (0.0..1.0).contains(&r)) {
-                return bad("reduction", format!("{r} is not in [0, 1)"));
+            if !(r.is_finite() && (0.0..=0.99).contains(&r)) {
+                return bad("reduction", format!("{r} is not in [0, 0.99]"));
+            }
+        }
+        for t in &self.tessellations {
+            if matches!(t, Tessellation::Reduced(_)) {
+                return bad(
+                    "tessellation",
+                    "decimated meshes belong to the reduced suite (set `reductions`)".into(),
+                );
             }
         }
         if self.noise_faces < 8 || self.reduced_faces < 8 {

@@ -115,15 +115,28 @@ pub fn run<P: FnMut(usize, usize)>(
     progress: P,
 ) -> Result<BenchResults> {
     let (plans, notes) = super::suites::plans(config)?;
-    // the clean mesh of the current condition, reused across its seeds
-    let mut cache: Option<(Condition, SyntheticMesh)> = None;
+    // the clean mesh of the current condition, reused across its seeds (unless the
+    // tessellation itself is seeded)
+    let mut cache: Option<(Condition, u64, SyntheticMesh)> = None;
     let build = |c: &Condition, seed: u64| -> Result<BenchMesh> {
-        if cache.as_ref().is_some_and(|(cc, _)| cc != c) {
+        let mesh_seed = if super::suites::tessellation_is_seeded(c) {
+            seed
+        } else {
+            0
+        };
+        if cache
+            .as_ref()
+            .is_some_and(|(cc, s, _)| cc != c || *s != mesh_seed)
+        {
             cache = None;
         }
-        let (_, clean) = match cache {
+        let (_, _, clean) = match cache {
             Some(ref entry) => entry,
-            None => cache.insert((c.clone(), super::suites::clean_mesh(c)?)),
+            None => cache.insert((
+                c.clone(),
+                mesh_seed,
+                super::suites::clean_mesh(c, mesh_seed)?,
+            )),
         };
         super::suites::noisy_bench_mesh(clean, c.noise, seed, config.exclusion_rings)
     };
