@@ -76,15 +76,15 @@ fn quick_suite_on_two_surfaces() {
     assert!(!csv.contains("NaN") && !csv.contains("inf"));
     let md = std::fs::read_to_string(&written.markdown).unwrap();
     assert!(md.contains("area") && md.contains("sphere"));
-    // noise: one figure per surface; tessellation: one per type and surface; reduced: one per
-    // surface
+    // noise: two figures per surface (0-5%, and the extended range with 20%); tessellation: one
+    // per type and surface; reduced: one per surface
     let svgs = written
         .plots
         .files
         .iter()
         .filter(|f| f.extension().is_some_and(|e| e == "svg"))
         .count();
-    assert_eq!(svgs, 2 + config.tessellations.len() * 2 + 2);
+    assert_eq!(svgs, 2 * 2 + config.tessellations.len() * 2 + 2);
     if std::env::var_os("CURVEST_KEEP").is_none() {
         std::fs::remove_dir_all(&dir).unwrap();
     }

@@ -142,7 +142,9 @@ fn x_of(results: &BenchResults, suite: SuiteKind, c: usize) -> f64 {
 
 /// The thesis-style figures of a result set: for the noise and reduced suites one figure per
 /// surface; for the tessellation suite one per tessellation type and surface. Each has the
-/// four RMS panels with a line per method (mean over seeds).
+/// four RMS panels with a line per method (mean over seeds). The noise figures span the
+/// thesis's 0-5%; when there are higher levels, a second figure per surface
+/// (`noise_SURFACE_extended`) spans them all.
 pub fn figures(results: &BenchResults) -> Vec<Figure> {
     let mut out = Vec::new();
     for suite in results.suites() {
@@ -155,64 +157,97 @@ pub fn figures(results: &BenchResults) -> Vec<Figure> {
             }
         }
         for (surface, tess) in groups {
-            let conds: Vec<usize> = (0..results.conditions.len())
+            let all: Vec<usize> = (0..results.conditions.len())
                 .filter(|&i| {
                     let c = &results.conditions[i];
                     c.suite == suite && c.surface == surface && c.tessellation == tess
                 })
                 .collect();
-            let panels = Metric::RMS
+            // the noise figures keep the thesis's 0-5% range; the extra levels (10%, 20%) get
+            // a second figure over the whole range
+            let thesis: Vec<usize> = all
                 .iter()
-                .map(|&metric| Panel {
-                    title: metric.label().to_string(),
-                    series: (0..results.methods.len())
-                        .map(|m| {
-                            let mut points: Vec<(f64, f64)> = conds
-                                .iter()
-                                .filter_map(|&c| {
-                                    let y = results.summary(c, m, metric).mean?;
-                                    Some((x_of(results, suite, c), y))
-                                })
-                                .collect();
-                            points.sort_by(|a, b| a.0.total_cmp(&b.0));
-                            Series {
-                                name: results.methods[m].clone(),
-                                points,
-                            }
-                        })
-                        .collect(),
-                })
+                .copied()
+                .filter(|&c| results.conditions[c].noise <= THESIS_MAX_NOISE + 1e-12)
                 .collect();
-            let (stem, title, x_label, log_x) = match suite {
-                SuiteKind::Noise => (
-                    format!("noise_{surface}"),
-                    format!("{surface}: RMS error against noise ({tess} tessellation)"),
-                    "noise (% of median edge length)".to_string(),
-                    false,
-                ),
-                SuiteKind::Tessellation => (
-                    format!("tessellation_{tess}_{surface}"),
-                    format!("{surface}: RMS error against resolution ({tess} tessellation)"),
-                    "faces".to_string(),
-                    true,
-                ),
-                SuiteKind::Reduced => (
-                    format!("reduced_{surface}"),
-                    format!("{surface}: RMS error of decimated meshes with 2% noise"),
-                    "reduction (% of faces removed)".to_string(),
-                    false,
-                ),
-            };
-            out.push(Figure {
-                stem,
-                title,
-                x_label,
-                log_x,
-                panels,
-            });
+            let mut sets = vec![(all.clone(), "")];
+            if suite == SuiteKind::Noise && thesis.len() < all.len() && !thesis.is_empty() {
+                sets = vec![(thesis, ""), (all, "_extended")];
+            }
+            for (conds, suffix) in sets {
+                out.push(figure(results, suite, &surface, &tess, &conds, suffix));
+            }
         }
     }
     out
+}
+
+/// The largest noise level of the thesis's plots (5%).
+const THESIS_MAX_NOISE: f64 = 0.05;
+
+/// One figure of `conds` (conditions of one suite, surface and tessellation).
+fn figure(
+    results: &BenchResults,
+    suite: SuiteKind,
+    surface: &str,
+    tess: &str,
+    conds: &[usize],
+    suffix: &str,
+) -> Figure {
+    let panels = Metric::RMS
+        .iter()
+        .map(|&metric| Panel {
+            title: metric.label().to_string(),
+            series: (0..results.methods.len())
+                .map(|m| {
+                    let mut points: Vec<(f64, f64)> = conds
+                        .iter()
+                        .filter_map(|&c| {
+                            let y = results.summary(c, m, metric).mean?;
+                            Some((x_of(results, suite, c), y))
+                        })
+                        .collect();
+                    points.sort_by(|a, b| a.0.total_cmp(&b.0));
+                    Series {
+                        name: results.methods[m].clone(),
+                        points,
+                    }
+                })
+                .collect(),
+        })
+        .collect();
+    let (stem, title, x_label, log_x) = match suite {
+        SuiteKind::Noise => (
+            format!("noise_{surface}{suffix}"),
+            format!("{surface}: RMS error against noise ({tess} tessellation)"),
+            "noise (% of median edge length)".to_string(),
+            false,
+        ),
+        SuiteKind::Tessellation => (
+            format!("tessellation_{tess}_{surface}{suffix}"),
+            format!("{surface}: RMS error against resolution ({tess} tessellation)"),
+            "faces".to_string(),
+            true,
+        ),
+        SuiteKind::Reduced => (
+            format!("reduced_{surface}{suffix}"),
+            format!(
+                "{surface}: RMS error of decimated meshes with {}% noise",
+                super::results::fmt_trim(
+                    conds.first().map_or(0.0, |&c| results.conditions[c].noise) * 100.0
+                )
+            ),
+            "reduction (% of faces removed)".to_string(),
+            false,
+        ),
+    };
+    Figure {
+        stem,
+        title,
+        x_label,
+        log_x,
+        panels,
+    }
 }
 
 /// Writes every figure of `results` into `dir` as `STEM.svg` and (with a font) `STEM.png`.
