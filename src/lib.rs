@@ -21,7 +21,6 @@
 
 pub mod curvature;
 pub mod error;
-/// The accuracy bench: metrics against analytic truth, the suites of thesis ch. 6, reports.
 pub mod eval;
 pub mod geometry;
 pub mod neighborhood;

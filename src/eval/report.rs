@@ -13,7 +13,8 @@ use std::path::{Path, PathBuf};
 /// A header states the protocol (seeds, normal weighting, exclusions, how unestimated vertices
 /// are treated, the direction threshold); then, per suite and per surface (and tessellation
 /// type), a table with a row per condition: the method with the lowest mean RMS error of `H`,
-/// that error, and each method's mean RMS `H` divided by the best one (1.00 for the best). The
+/// that error, and each method's mean RMS `H` divided by the best one (1.00 for the best), with
+/// the mean face and evaluated-vertex counts (a `-` where no vertex could be evaluated). The
 /// oracle, if present, is a check of the bench, not a competitor: it is left out of the "best"
 /// and listed in its own column. Then the unestimated-vertex counts and the time per method.
 pub fn markdown_summary(results: &BenchResults, plots: Option<&PlotReport>) -> String {
@@ -75,7 +76,10 @@ pub fn markdown_summary(results: &BenchResults, plots: Option<&PlotReport>) -> S
         }
         for (surface, tess) in groups {
             let _ = writeln!(s, "### {surface}, {tess} tessellation\n");
-            let _ = write!(s, "| condition | faces | best (RMS H) | RMS H of best |");
+            let _ = write!(
+                s,
+                "| condition | faces | evaluated | best (RMS H) | RMS H of best |"
+            );
             for &m in &competitors {
                 let _ = write!(s, " {} / best |", results.methods[m]);
             }
@@ -83,7 +87,7 @@ pub fn markdown_summary(results: &BenchResults, plots: Option<&PlotReport>) -> S
                 let _ = write!(s, " oracle RMS H |");
             }
             let _ = writeln!(s);
-            let _ = write!(s, "|---|---:|---|---:|");
+            let _ = write!(s, "|---|---:|---:|---|---:|");
             for _ in &competitors {
                 let _ = write!(s, "---:|");
             }
@@ -109,7 +113,8 @@ pub fn markdown_summary(results: &BenchResults, plots: Option<&PlotReport>) -> S
                     .iter()
                     .filter_map(|&m| rms[m].map(|v| (m, v)))
                     .min_by(|a, b| a.1.total_cmp(&b.1));
-                let _ = write!(s, "| {} | {:.0} |", cond.label(), faces);
+                let evaluated = results.summary(c, 0, Metric::Evaluated).mean.unwrap_or(0.0);
+                let _ = write!(s, "| {} | {:.0} | {:.0} |", cond.label(), faces, evaluated);
                 match best {
                     Some((bm, bv)) => {
                         let _ = write!(s, " {} | {:.4e} |", results.methods[bm], bv);
@@ -272,11 +277,11 @@ mod tests {
         let md = markdown_summary(&fake(), None);
         // condition 0: a has mean RMS H (1 + 2) / 2 = 1.5, b 3.0: best a, ratio 2.00
         assert!(
-            md.contains("| 0% | 100 | a | 1.5000e0 | 1.00 | 2.00 | 0.0e0 |"),
+            md.contains("| 0% | 100 | 50 | a | 1.5000e0 | 1.00 | 2.00 | 0.0e0 |"),
             "{md}"
         );
         assert!(
-            md.contains("| 1% | 100 | a | 3.0000e0 | 1.00 | 2.00 | 0.0e0 |"),
+            md.contains("| 1% | 100 | 50 | a | 3.0000e0 | 1.00 | 2.00 | 0.0e0 |"),
             "{md}"
         );
         // unestimated: method b has 1 per record, 4 records of 50 evaluated vertices
