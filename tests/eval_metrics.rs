@@ -10,14 +10,18 @@ fn pc(k1: f64, k2: f64, angle: f64) -> PrincipalCurvatures {
     PrincipalCurvatures::from_values(k1, k2, Vec3::new(angle.cos(), angle.sin(), 0.0), Vec3::z())
 }
 
+/// `(k1, k2, angle of d1)` of one vertex.
+type Values = (f64, f64, f64);
 /// (truth, estimate, excluded) per vertex.
-fn case() -> impl Strategy<Value = Vec<((f64, f64, f64), (f64, f64, f64), bool)>> {
-    let v = (-5.0..5.0f64, -5.0..5.0f64, 0.0..3.14f64);
+type Case = Vec<(Values, Values, bool)>;
+
+fn case() -> impl Strategy<Value = Case> {
+    let v = (-5.0..5.0f64, -5.0..5.0f64, 0.0..std::f64::consts::PI);
     proptest::collection::vec((v.clone(), v, proptest::bool::weighted(0.2)), 5..60)
 }
 
 fn build(
-    data: &[((f64, f64, f64), (f64, f64, f64), bool)],
+    data: &[(Values, Values, bool)],
     scale: f64,
 ) -> (Vec<Option<PrincipalCurvatures>>, CurvatureField, Vec<bool>) {
     let truth = data
