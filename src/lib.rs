@@ -6,11 +6,13 @@
 //!
 //! Data flows one way: geometry -> neighbourhoods -> samples -> fit -> curvature. Each stage is
 //! a module:
+//! * [`io`]: OBJ, PLY, OFF and XYZ readers with located errors; CSV and PLY writers;
 //! * [`geometry`]: [`geometry::TriMesh`], [`geometry::PointCloud`], topology, normals, areas;
 //! * [`neighborhood`]: support regions around each vertex or point, local geodesics, pruning;
 //! * [`robust`]: the geometry-free M-estimation framework (losses, scales, IRLS);
 //! * [`curvature`]: the shape operator, samples and samplers, geometric weights, the estimator
 //!   trait and the estimators;
+//! * [`cloud`]: the kd-tree of a point cloud and its oriented normals;
 //! * [`synthetic`]: test surfaces with analytic curvature, meshes of them, noise;
 //! * [`eval`]: the accuracy bench (thesis ch. 6).
 //!
@@ -19,10 +21,12 @@
 
 #![warn(missing_docs)]
 
+pub mod cloud;
 pub mod curvature;
 pub mod error;
 pub mod eval;
 pub mod geometry;
+pub mod io;
 pub mod neighborhood;
 pub mod robust;
 pub mod synthetic;

@@ -1,8 +1,13 @@
 //! Curvature: the shape operator, the estimator interface, and the estimators.
+//!
+//! [`baselines`]: the six comparison methods of the thesis (ch. 3, 6).
 
+pub mod baselines;
 pub mod derivative;
 mod estimator;
+pub mod m_estimation;
 pub mod one_ring;
+pub mod registry;
 mod samples;
 mod shape_operator;
 mod weights;
@@ -10,6 +15,7 @@ mod weights;
 pub use estimator::{
     CloudGeometry, Column, CurvatureDerivative, CurvatureEstimator, CurvatureField, Status, Surface,
 };
+pub use m_estimation::MEstimation;
 pub use one_ring::OneRing;
 pub use samples::{
     CentrePairSampler, DenseSampler, EdgeSampler, NormalVariationSample, OneRingSampler,
