@@ -90,7 +90,8 @@ fn quick_suite_on_two_surfaces() {
     }
 }
 
-/// The whole quick configuration (six surfaces) with the one-ring estimator, for timing:
+/// The whole quick configuration (six surfaces) with every method curvest has (the registry's
+/// `m-estimation` and `one-ring`, and the six baselines at their defaults), for timing:
 /// `cargo test --release --test eval_quick -- --ignored --nocapture`; writes into
 /// `$CURVEST_BENCH_OUT` (default: a temporary directory). With `CURVEST_BENCH_FULL=1` it runs
 /// the full configuration instead.
@@ -99,7 +100,12 @@ fn quick_suite_on_two_surfaces() {
 fn quick_suite_all_surfaces_timing() {
     let full = std::env::var_os("CURVEST_BENCH_FULL").is_some();
     let config = BenchConfig::new(!full).with_oracle(true);
-    let methods: Vec<Box<dyn CurvatureEstimator>> = vec![Box::new(OneRing::default())];
+    let opts = curvest::curvature::registry::MethodOptions::default();
+    let mut methods: Vec<Box<dyn CurvatureEstimator>> = ["m-estimation", "one-ring"]
+        .iter()
+        .map(|n| curvest::curvature::registry::create(n, &opts).unwrap())
+        .collect();
+    methods.extend(curvest::curvature::baselines::all());
     let start = std::time::Instant::now();
     let results = run(&config, &methods, |_, _| {}).unwrap();
     let run_s = start.elapsed().as_secs_f64();
@@ -110,6 +116,15 @@ fn quick_suite_all_surfaces_timing() {
     let total_s = start.elapsed().as_secs_f64();
     let meshes = results.records.len() / results.methods.len();
     let estimate_s: f64 = results.records.iter().map(|r| r.seconds).sum();
+    for (m, name) in results.methods.iter().enumerate() {
+        let t: f64 = results
+            .records
+            .iter()
+            .filter(|r| r.method == m)
+            .map(|r| r.seconds)
+            .sum();
+        println!("  {name}: {t:.1} s");
+    }
     println!(
         "{} configuration: {meshes} meshes, run {run_s:.1} s (estimation {estimate_s:.1} s), \
          with outputs {total_s:.1} s, into {}",
