@@ -30,11 +30,7 @@ fn quick_suite_on_two_surfaces() {
     for (c, cond) in results.conditions.iter().enumerate() {
         let oracle = results.summary(c, 1, Metric::RmsH);
         let one = results.summary(c, 0, Metric::RmsH);
-        let expected_seeds = if cond.noise > 0.0 || cond.tessellation == "mixed" {
-            config.seeds
-        } else {
-            1
-        };
+        let expected_seeds = if cond.noise > 0.0 { config.seeds } else { 1 };
         // coarse open meshes can lie entirely within 2 rings of their boundary (the saddle's
         // aspect-3 grid at 200 faces has about 4 columns): then nothing is evaluated and no
         // error is defined

@@ -173,8 +173,11 @@ fn thesis_noise_levels() -> Vec<f64> {
 
 impl BenchConfig {
     /// The protocol of DESIGN.md §5: every suite on the six surfaces; noise 0 to 5% in 0.25%
-    /// steps plus 10% and 20%, 10 seeds; tessellations from 200 to 25,000 faces; the reduced
-    /// suite at 30% to 90% reduction with 2% noise; area-weighted normals; 2 exclusion rings.
+    /// steps plus 10% and 20% on regular meshes of about 2,000 faces, 10 seeds; the four
+    /// irregular tessellations from 200 to 25,000 faces; the reduced suite at 30% to 90%
+    /// reduction of about 8,000 faces with 2% noise; area-weighted normals; 2 exclusion rings.
+    /// The sizes keep the full run with every method near 25 minutes on 2 cores
+    /// (docs/accuracy-bench.md).
     pub fn full() -> Self {
         let mut noise_levels = thesis_noise_levels();
         noise_levels.extend([0.10, 0.20]);
@@ -185,10 +188,10 @@ impl BenchConfig {
             base_seed: 1,
             quick: false,
             noise_levels,
-            noise_faces: 3200,
+            noise_faces: 2000,
             tessellations: Tessellation::IRREGULAR.to_vec(),
             tessellation_faces: vec![200, 450, 1000, 2300, 5000, 11000, 25000],
-            reduced_faces: 12800,
+            reduced_faces: 8000,
             reductions: vec![0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9],
             reduced_noise: 0.02,
             normal_weighting: NormalWeighting::Area,

@@ -15,8 +15,10 @@ pub fn tessellation_is_seeded(condition: &Condition) -> bool {
 }
 
 /// The plans of `config`: per suite, surface, tessellation and level, the seeds to run.
-/// Seeds are `base_seed + s` for `s < seeds`; a condition whose mesh does not depend on the
-/// seed (no noise on a deterministic tessellation) gets the first seed only.
+/// Seeds are `base_seed + s` for `s < seeds` for the noisy conditions; a noise-free condition
+/// runs once, with `base_seed`. That includes the jittered [`Tessellation::Mixed`]: the thesis
+/// measured one mesh per tessellation type and resolution (§6.2), and the full run's budget
+/// has no room for ten (they would double the tessellation suite's cost).
 ///
 /// Also returns notes on the run (none at present; kept for suites that cannot be built).
 pub fn plans(config: &BenchConfig) -> Result<(Vec<Plan>, Vec<String>)> {
@@ -25,7 +27,7 @@ pub fn plans(config: &BenchConfig) -> Result<(Vec<Plan>, Vec<String>)> {
         .map(|s| config.base_seed + s)
         .collect();
     let seeds_for = |c: &Condition| {
-        if c.noise > 0.0 || tessellation_is_seeded(c) {
+        if c.noise > 0.0 {
             seeds_all.clone()
         } else {
             vec![config.base_seed]
