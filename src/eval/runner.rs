@@ -109,6 +109,24 @@ fn evaluate_mesh_with(
 ///
 /// Errors: an invalid configuration, no method, duplicate method names. A mesh that cannot be
 /// built or a method that fails on a mesh is recorded in [`BenchResults::failures`].
+///
+/// ```
+/// use curvest::curvature::{CurvatureEstimator, OneRing};
+/// use curvest::eval::{run, BenchConfig, Metric, SuiteKind};
+/// use curvest::synthetic::SurfaceKind;
+/// let mut config = BenchConfig::quick()
+///     .with_suites(vec![SuiteKind::Noise]).unwrap()
+///     .with_surfaces(&[SurfaceKind::Torus]).unwrap()
+///     .with_oracle(true);
+/// config.noise_levels = vec![0.0, 0.01];
+/// config.noise_faces = 400;
+/// let methods: Vec<Box<dyn CurvatureEstimator>> = vec![Box::new(OneRing::default())];
+/// let results = run(&config, &methods, |_, _| {}).unwrap();
+/// // 1 noise-free mesh + 2 seeds at 1%, two methods each
+/// assert_eq!(results.records.len(), 6);
+/// let oracle = results.summary(1, 1, Metric::RmsH);
+/// assert_eq!((oracle.seeds, oracle.mean), (2, Some(0.0)));
+/// ```
 pub fn run<P: FnMut(usize, usize)>(
     config: &BenchConfig,
     methods: &[Box<dyn CurvatureEstimator>],
