@@ -13,7 +13,8 @@
 //! * [`curvature`]: the shape operator, samples and samplers, geometric weights, the estimator
 //!   trait and the estimators;
 //! * [`cloud`]: the kd-tree of a point cloud and its oriented normals;
-//! * [`synthetic`]: test surfaces with analytic curvature, meshes of them, noise.
+//! * [`synthetic`]: test surfaces with analytic curvature, meshes of them, noise;
+//! * [`eval`]: the accuracy bench (thesis ch. 6).
 //!
 //! Conventions (DESIGN.md §1): a sphere of radius `R` with outward normals has
 //! `k1 = k2 = +1/R`; `k1 >= k2`; `H = (k1 + k2) / 2`; `K = k1 k2`; `d1 x d2 = n`.
@@ -23,6 +24,7 @@
 pub mod cloud;
 pub mod curvature;
 pub mod error;
+pub mod eval;
 pub mod geometry;
 pub mod io;
 pub mod neighborhood;
