@@ -39,6 +39,81 @@ enum Command {
     Estimate(EstimateArgs),
     /// Run the built-in demonstration (no input file needed).
     Demo,
+    /// Benchmarks of the project.
+    #[command(subcommand)]
+    Bench(BenchCommand),
+}
+
+#[derive(Subcommand, Debug)]
+enum BenchCommand {
+    /// The accuracy bench of thesis ch. 6: analytic surfaces, noise and tessellation suites,
+    /// every method, CSV + markdown + plots in --out.
+    Accuracy(AccuracyCliArgs),
+}
+
+#[derive(Args, Debug)]
+struct AccuracyCliArgs {
+    /// Suite: noise, tessellation, reduced, all (or a comma list).
+    #[arg(long, default_value = "all")]
+    suite: String,
+    /// Comma-separated methods (registry names, `name@R` for a ball radius of R mean edge
+    /// lengths, `oracle` for the analytic reference).
+    #[arg(
+        long,
+        default_value = "m-estimation,one-ring,rusinkiewicz,meyer,normal-cycle,cubic-fit,integral-invariant,normal-sections"
+    )]
+    methods: String,
+    /// Seeds per noisy condition (default 10; 2 with --quick).
+    #[arg(long)]
+    seeds: Option<usize>,
+    /// Fewer levels, seeds and smaller meshes (under 2 minutes).
+    #[arg(long)]
+    quick: bool,
+    /// Output folder.
+    #[arg(long)]
+    out: PathBuf,
+    /// No progress bar.
+    #[arg(long, short)]
+    quiet: bool,
+}
+
+fn bench_accuracy(a: &AccuracyCliArgs) -> Result<()> {
+    use curvest::curvature::registry::{create_spec, MethodOptions};
+    use curvest::eval::cli::{bench_accuracy, AccuracyArgs, BenchError};
+    let args = AccuracyArgs {
+        suite: Some(a.suite.clone()),
+        methods: a.methods.clone(),
+        seeds: a.seeds,
+        quick: a.quick,
+        out: a.out.clone(),
+    };
+    let pb = if a.quiet || !std::io::stderr().is_terminal() {
+        ProgressBar::hidden()
+    } else {
+        ProgressBar::new(0)
+    };
+    let opts = MethodOptions::default();
+    let outcome = bench_accuracy(
+        &args,
+        |name| create_spec(name, &opts),
+        |done, total| {
+            pb.set_length(total as u64);
+            pb.set_position(done as u64);
+        },
+    );
+    pb.finish_and_clear();
+    let outcome = match outcome {
+        Ok(o) => o,
+        Err(BenchError::Config(e)) => return Err(usage(e.to_string())),
+        Err(e) => return Err(e.into()),
+    };
+    println!(
+        "bench accuracy: {} meshes in {:.1} s; wrote {}",
+        outcome.results.conditions.len(),
+        outcome.results.elapsed_seconds,
+        outcome.files.markdown.display()
+    );
+    Ok(())
 }
 
 #[derive(Args, Debug)]
@@ -465,6 +540,7 @@ fn main() -> ExitCode {
         Command::Info(a) => info(a),
         Command::Estimate(a) => estimate(a),
         Command::Demo => demo::run(),
+        Command::Bench(BenchCommand::Accuracy(a)) => bench_accuracy(a),
     };
     match r {
         Ok(()) => ExitCode::SUCCESS,

@@ -145,7 +145,29 @@ pub fn create_spec(spec: &str, opts: &MethodOptions) -> Result<Box<dyn Curvature
             }
             let mut o = opts.clone();
             o.radius = Some(r);
-            create(name, &o)
+            Ok(Box::new(Labelled {
+                label: spec.to_string(),
+                inner: create(name, &o)?,
+            }))
         }
+    }
+}
+
+/// An estimator reported under another name (the `name@R` specification), so that a method at
+/// two radii shows as two methods in reports.
+struct Labelled {
+    label: String,
+    inner: Box<dyn CurvatureEstimator>,
+}
+
+impl CurvatureEstimator for Labelled {
+    fn name(&self) -> &str {
+        &self.label
+    }
+    fn supports_clouds(&self) -> bool {
+        self.inner.supports_clouds()
+    }
+    fn estimate(&self, surface: super::Surface<'_>) -> Result<super::CurvatureField> {
+        self.inner.estimate(surface)
     }
 }
