@@ -23,7 +23,7 @@ pub const METHODS: &[MethodInfo] = &[
     MethodInfo {
         name: "m-estimation",
         description:
-            "robust M-estimation over an adaptive support (Kalogerakis thesis ch. 5; the default)",
+            "robust IRLS fit (Geman-McClure, MAD scale, leverage cut) over a support of 3x the local spacing (Kalogerakis thesis ch. 5; the default)",
     },
     MethodInfo {
         name: "one-ring",
