@@ -110,26 +110,52 @@ fn bad_usage_exits_2() {
 }
 
 #[test]
-fn estimate_without_an_estimator_says_so_and_exits_2() {
+fn estimate_writes_the_contract_for_every_method() {
     let f = write("e.obj", CUBE_OBJ.as_bytes());
-    let out = dir().join("e.csv");
-    let o = curvest(&[
-        "estimate",
-        &f,
-        "-o",
-        out.to_str().unwrap(),
-        "--method",
+    for method in [
+        "m-estimation",
         "one-ring",
-        "--threads",
-        "2",
-        "--derivatives",
-    ]);
-    assert_eq!(o.status.code(), Some(2));
-    assert!(
-        stderr(&o).contains("no estimator is available for method `one-ring`"),
-        "{}",
-        stderr(&o)
-    );
+        "rusinkiewicz",
+        "meyer",
+        "normal-cycle",
+        "cubic-fit",
+        "integral-invariant",
+        "normal-sections",
+    ] {
+        let out = dir().join(format!("e-{method}.csv"));
+        let o = curvest(&[
+            "estimate",
+            &f,
+            "-o",
+            out.to_str().unwrap(),
+            "--method",
+            method,
+            "--threads",
+            "2",
+            "--derivatives",
+            "--quiet",
+        ]);
+        assert_eq!(o.status.code(), Some(0), "{method}: {}", stderr(&o));
+        let csv = std::fs::read_to_string(&out).unwrap();
+        let mut lines = csv.lines();
+        let header = lines.next().unwrap();
+        assert!(
+            header.starts_with(
+                "k1,k2,mean,gauss,d1x,d1y,d1z,d2x,d2y,d2z,dk_111,dk_112,dk_122,dk_222"
+            ),
+            "{method}: {header}"
+        );
+        let rows: Vec<&str> = lines.collect();
+        assert_eq!(rows.len(), 8, "{method}: one row per cube vertex");
+        let cols = header.split(',').count();
+        for r in &rows {
+            assert_eq!(r.split(',').count(), cols, "{method}: {r}");
+            assert!(
+                !r.to_ascii_lowercase().contains("nan") && !r.contains("inf"),
+                "{method}: {r}"
+            );
+        }
+    }
 }
 
 #[test]

@@ -30,6 +30,30 @@ pub const METHODS: &[MethodInfo] = &[
         description:
             "least-squares fit of normal variations over the one-ring (Kalogerakis thesis ch. 4)",
     },
+    MethodInfo {
+        name: "rusinkiewicz",
+        description: "per-face fit of the second fundamental form, averaged at vertices (Rusinkiewicz, 3DPVT 2004)",
+    },
+    MethodInfo {
+        name: "meyer",
+        description: "cotangent mean curvature and angle defect over mixed areas (Meyer, Desbrun, Schroeder, Barr 2003)",
+    },
+    MethodInfo {
+        name: "normal-cycle",
+        description: "edge dihedral-angle tensor over the one-ring or a ball (Cohen-Steiner and Morvan, SoCG 2003)",
+    },
+    MethodInfo {
+        name: "cubic-fit",
+        description: "cubic height-field fit of positions and normals over the 2-ring (Goldfeather and Interrante, TOG 2004)",
+    },
+    MethodInfo {
+        name: "integral-invariant",
+        description: "PCA of the surface patch inside a ball (Pottmann, Wallner, Huang, Yang, CAGD 2007/2009)",
+    },
+    MethodInfo {
+        name: "normal-sections",
+        description: "eight grown normal sections and a weighted Euler fit (Kalogerakis thesis 3.2)",
+    },
 ];
 
 /// Options shared by the methods; each method reads the ones it has.
@@ -69,7 +93,7 @@ impl Default for MethodOptions {
     }
 }
 
-/// Builds the method `name` with `opts`. Unknown names are an [`Error::InvalidParameter`] that
+/// Builds the method `name` (one of [`METHODS`]) with `opts`. Unknown names are an [`Error::InvalidParameter`] that
 /// lists the known ones.
 ///
 /// ```
@@ -169,5 +193,22 @@ impl CurvatureEstimator for Labelled {
     }
     fn estimate(&self, surface: super::Surface<'_>) -> Result<super::CurvatureField> {
         self.inner.estimate(surface)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Every listed method can be built, reports its own name, and nothing unlisted is built.
+    #[test]
+    fn listed_methods_and_create_agree() {
+        for m in METHODS {
+            let e = create(m.name, &MethodOptions::default()).unwrap();
+            assert_eq!(e.name(), m.name);
+        }
+        let e = create_spec("integral-invariant@5", &MethodOptions::default()).unwrap();
+        assert_eq!(e.name(), "integral-invariant@5");
+        assert!(create_spec("meyer@2", &MethodOptions::default()).is_err());
     }
 }
