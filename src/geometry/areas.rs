@@ -117,6 +117,34 @@ mod tests {
         assert!((a[0] - shoelace.abs() / 2.0).abs() < 1e-14);
     }
 
+    /// On closed meshes (an icosphere, a noisy torus with many obtuse triangles) the per-vertex
+    /// mixed areas sum to the total area: each face's three corners sum to its area, whatever
+    /// rule (Voronoi or obtuse split) applied. Tolerance: relative 1e-12, the rounding of summing
+    /// O(10^4) positive terms.
+    #[test]
+    fn mixed_areas_of_closed_meshes_sum_to_total_area() {
+        use crate::synthetic::{icosphere, regular_grid, Noise, Torus};
+        let ico = icosphere(3, 1.5).unwrap().mesh;
+        let torus = regular_grid(&Torus::default(), 40, 20).unwrap();
+        let torus = torus.with_noise(&Noise::new(0.3, 2).unwrap()).unwrap().0.mesh;
+        for m in [ico, torus] {
+            let corner = mixed_voronoi_areas(&m);
+            let total: f64 = crate::geometry::normals::face_areas(&m).iter().sum();
+            let sum: f64 = vertex_areas(&m, &corner).iter().sum();
+            assert!((sum - total).abs() <= 1e-12 * total, "{sum} vs {total}");
+            let obtuse = (0..m.face_count())
+                .filter(|&f| {
+                    let p = m.corners(f);
+                    (0..3).any(|k| (p[(k + 1) % 3] - p[k]).dot(&(p[(k + 2) % 3] - p[k])) < 0.0)
+                })
+                .count();
+            // the noisy torus must exercise the obtuse rule for the test to mean something
+            if m.vertex_count() == 800 {
+                assert!(obtuse > 100, "only {obtuse} obtuse faces");
+            }
+        }
+    }
+
     #[test]
     fn obtuse_triangle_follows_meyers_rule() {
         let p = [
