@@ -324,13 +324,19 @@ fn tick_label(v: f64) -> String {
 fn ranges(panel: &Panel, log_x: bool) -> ((f64, f64), (f64, f64)) {
     let pts = || panel.series.iter().flat_map(|s| s.points.iter());
     let (mut x0, mut x1, mut y1) = (f64::INFINITY, f64::NEG_INFINITY, 0.0f64);
+    let mut ymin = f64::INFINITY;
     for &(x, y) in pts() {
         if log_x && x <= 0.0 {
             continue;
         }
         x0 = x0.min(x);
         x1 = x1.max(x);
-        y1 = y1.max(y);
+        if y.is_finite() {
+            y1 = y1.max(y);
+            if y > 0.0 {
+                ymin = ymin.min(y);
+            }
+        }
     }
     if !(x0.is_finite() && x1.is_finite()) {
         (x0, x1) = if log_x { (1.0, 10.0) } else { (0.0, 1.0) };
@@ -342,12 +348,16 @@ fn ranges(panel: &Panel, log_x: bool) -> ((f64, f64), (f64, f64)) {
             (x0, x1) = (x0 - 0.5, x1 + 0.5);
         }
     }
-    let y1 = if y1 > 0.0 && y1.is_finite() {
-        y1 * 1.05
+    // The y axis is logarithmic (errors span many decades between methods; a linear axis is
+    // decided by the worst method alone). Six decades below the largest value are shown; smaller
+    // values (exact methods, at rounding level) are drawn on the floor.
+    let y1 = if y1 > 0.0 && y1.is_finite() { y1 } else { 1.0 };
+    let y0 = if ymin.is_finite() {
+        ymin.max(y1 * 1e-6)
     } else {
-        1.0
+        y1 * 1e-6
     };
-    ((x0, x1), (0.0, y1))
+    ((x0, x1), (y0 / 1.5, y1 * 1.5))
 }
 
 fn draw_panel<DB: DrawingBackend>(
@@ -398,7 +408,8 @@ fn draw_panel<DB: DrawingBackend>(
                     .points
                     .iter()
                     .copied()
-                    .filter(|&(x, _)| !log_x || x > 0.0)
+                    .filter(|&(x, y)| (!log_x || x > 0.0) && y.is_finite())
+                    .map(|(x, y)| (x, y.max(y0)))
                     .collect();
                 let line = chart
                     .draw_series(LineSeries::new(pts.clone(), colour.stroke_width(2)))
@@ -432,10 +443,12 @@ fn draw_panel<DB: DrawingBackend>(
     }
     if log_x {
         body!(builder
-            .build_cartesian_2d((x0..x1).log_scale(), y0..y1)
+            .build_cartesian_2d((x0..x1).log_scale(), (y0..y1).log_scale())
             .map_err(to_io)?);
     } else {
-        body!(builder.build_cartesian_2d(x0..x1, y0..y1).map_err(to_io)?);
+        body!(builder
+            .build_cartesian_2d(x0..x1, (y0..y1).log_scale())
+            .map_err(to_io)?);
     }
     Ok(())
 }
@@ -502,6 +515,6 @@ mod tests {
             points: vec![(1.0, 0.0)],
         }];
         let ((x0, x1), (y0, y1)) = ranges(&f.panels[0], false);
-        assert!(x0 < 1.0 && x1 > 1.0 && y0 == 0.0 && y1 > 0.0);
+        assert!(x0 < 1.0 && x1 > 1.0 && y0 > 0.0 && y1 > y0);
     }
 }

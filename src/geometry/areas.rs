@@ -126,7 +126,11 @@ mod tests {
         use crate::synthetic::{icosphere, regular_grid, Noise, Torus};
         let ico = icosphere(3, 1.5).unwrap().mesh;
         let torus = regular_grid(&Torus::default(), 40, 20).unwrap();
-        let torus = torus.with_noise(&Noise::new(0.3, 2).unwrap()).unwrap().0.mesh;
+        let torus = torus
+            .with_noise(&Noise::new(0.3, 2).unwrap())
+            .unwrap()
+            .0
+            .mesh;
         for m in [ico, torus] {
             let corner = mixed_voronoi_areas(&m);
             let total: f64 = crate::geometry::normals::face_areas(&m).iter().sum();
