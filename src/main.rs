@@ -8,11 +8,12 @@ mod demo;
 
 use anyhow::{Context, Result};
 use clap::{Args, Parser, Subcommand, ValueEnum};
-use curvest::curvature::{
-    derivative, CloudGeometry, Column, CurvatureEstimator, CurvatureField, Surface,
+use curvest::cloud::{
+    prepare_cloud, CloudNormalOptions, NormalReport, NormalSource, DEFAULT_NORMAL_K,
 };
+use curvest::curvature::{derivative, Column, CurvatureEstimator, CurvatureField, Surface};
 use curvest::geometry::validate::{validate_cloud, validate_mesh};
-use curvest::geometry::{MeshGeometry, NormalWeighting, Topology, Vec3};
+use curvest::geometry::{MeshGeometry, NormalWeighting, Point3, PointCloud, Topology, Vec3};
 use curvest::io::{self, LoadOptions, Loaded, PlyEncoding, PlyGeometry, Shape};
 use indicatif::ProgressBar;
 use std::io::IsTerminal;
@@ -208,6 +209,25 @@ impl From<NormalsName> for NormalWeighting {
     }
 }
 
+/// Parses `x,y,z` (three finite numbers, commas, optional spaces) into a point.
+fn point3(s: &str) -> std::result::Result<Point3, String> {
+    let parts: Vec<&str> = s.split(',').map(str::trim).collect();
+    if parts.len() != 3 {
+        return Err(format!("`{s}` is not three comma-separated numbers x,y,z"));
+    }
+    let mut c = [0.0; 3];
+    for (ci, part) in c.iter_mut().zip(&parts) {
+        let x: f64 = part
+            .parse()
+            .map_err(|_| format!("`{part}` in `{s}` is not a number"))?;
+        if !x.is_finite() {
+            return Err(format!("`{part}` in `{s}` is not finite"));
+        }
+        *ci = x;
+    }
+    Ok(Point3::new(c[0], c[1], c[2]))
+}
+
 fn positive_f64(s: &str) -> std::result::Result<f64, String> {
     let x: f64 = s.parse().map_err(|_| format!("`{s}` is not a number"))?;
     if x.is_finite() && x > 0.0 {
@@ -259,9 +279,28 @@ pub struct EstimateArgs {
     /// Worker threads (a local pool; results are identical for any count). Default: all cores.
     #[arg(long, value_parser = clap::value_parser!(u32).range(1..))]
     pub threads: Option<u32>,
-    /// Vertex-normal weighting.
+    /// Vertex-normal weighting (meshes).
     #[arg(long, value_enum, default_value_t = NormalsName::Area)]
     pub normals: NormalsName,
+    /// Treat a mesh file as a point cloud: its faces are ignored and its vertices take the
+    /// point-cloud path (normals by PCA, kd-tree support), so that mesh and cloud results can
+    /// be compared on the same vertices. XYZ files and PLY files without faces take that path
+    /// anyway.
+    #[arg(long)]
+    pub as_cloud: bool,
+    /// Point clouds: compute normals (PCA of the --normal-k nearest points, oriented by
+    /// propagation) even when the file gives some (PLY nx ny nz, XYZ with 6 columns), which
+    /// are otherwise used as they are.
+    #[arg(long)]
+    pub recompute_normals: bool,
+    /// Point clouds: the scanner position x,y,z; computed normals then face it (per connected
+    /// component) instead of pointing outward.
+    #[arg(long, value_parser = point3, value_name = "X,Y,Z", allow_hyphen_values = true)]
+    pub viewpoint: Option<Point3>,
+    /// Point clouds: the number of nearest points (the point itself included) for computed
+    /// normals; at least 3. Default 12 (see `curvest::cloud::DEFAULT_NORMAL_K`).
+    #[arg(long, value_parser = clap::value_parser!(u32).range(3..), value_name = "K")]
+    pub normal_k: Option<u32>,
     /// Also estimate the derivatives of curvature (columns dk_111 ... dk_222).
     #[arg(long)]
     pub derivatives: bool,
@@ -440,8 +479,136 @@ fn estimate(args: &EstimateArgs) -> Result<()> {
     run_estimate(args, kind, estimator.as_ref())
 }
 
+/// The normal options of the cloud path, from the command line.
+fn cloud_normal_options(args: &EstimateArgs) -> Result<CloudNormalOptions> {
+    let bad = |e: curvest::Error| usage(e.to_string());
+    CloudNormalOptions::default()
+        .with_k(args.normal_k.map_or(DEFAULT_NORMAL_K, |k| k as usize))
+        .and_then(|o| o.with_viewpoint(args.viewpoint))
+        .map(|o| o.with_recompute(args.recompute_normals))
+        .map_err(bad)
+}
+
+/// The options that only the cloud path reads, by their command-line names, when given.
+fn cloud_only_options(args: &EstimateArgs) -> Vec<&'static str> {
+    let mut v = Vec::new();
+    if args.recompute_normals {
+        v.push("--recompute-normals");
+    }
+    if args.viewpoint.is_some() {
+        v.push("--viewpoint");
+    }
+    if args.normal_k.is_some() {
+        v.push("--normal-k");
+    }
+    v
+}
+
+/// The note printed for the normals of the cloud path.
+fn normal_note(report: &NormalReport, options: &CloudNormalOptions, points: usize) -> String {
+    match report.source {
+        NormalSource::Given => format!(
+            "note: normals: the {points} given in the file, used as they are (normalised; \
+             --recompute-normals to compute them); {} zero or not finite\n",
+            report.degenerate
+        ),
+        NormalSource::Computed => format!(
+            "note: normals: computed by PCA of the {} nearest points and oriented by propagation \
+             over {} connected component{}, {} flipped to {}; {} degenerate (coincident or \
+             collinear neighbours)\n",
+            options.k,
+            report.components,
+            if report.components == 1 { "" } else { "s" },
+            report.flipped_components,
+            if options.viewpoint.is_some() {
+                "face the viewpoint"
+            } else {
+                "point outward"
+            },
+            report.degenerate
+        ),
+    }
+}
+
+/// What the cloud path gives: the curvature field (with nx, ny, nz columns) and the unit
+/// normals it refers to.
+struct CloudRun {
+    field: CurvatureField,
+    normals: Vec<Vec3>,
+}
+
+/// The cloud path: unit normals by [`prepare_cloud`] (given ones kept unless
+/// `--recompute-normals`), then the estimator on [`Surface::Cloud`]. Prints the normal report
+/// as a note (unless `--quiet`) and warns about points left without a normal.
+fn estimate_cloud(
+    args: &EstimateArgs,
+    cloud: &PointCloud,
+    estimator: &dyn CurvatureEstimator,
+    pool: &rayon::ThreadPool,
+) -> Result<CloudRun> {
+    let options = cloud_normal_options(args)?;
+    if (cloud.normals.is_none() || options.recompute) && cloud.len() < options.k {
+        return Err(usage(format!(
+            "{}: {} points, fewer than the {} nearest points that computed normals need \
+             (lower --normal-k)",
+            args.input.display(),
+            cloud.len(),
+            options.k
+        )));
+    }
+    let pb = spinner(args.quiet, "estimating normals".into());
+    let prepared = pool.install(|| prepare_cloud(cloud, &options));
+    pb.finish_and_clear();
+    let prepared =
+        prepared.with_context(|| format!("{}: cannot prepare the cloud", args.input.display()))?;
+    let n = cloud.len();
+    if !args.quiet {
+        eprint!("{}", normal_note(&prepared.report, &options, n));
+    }
+    if prepared.report.degenerate > 0 {
+        eprintln!(
+            "warning: {} of {n} points have no usable normal ({}); they get no estimate",
+            prepared.report.degenerate,
+            match prepared.report.source {
+                NormalSource::Given => "the given normal is zero or not finite",
+                NormalSource::Computed => "their nearest points are coincident or collinear",
+            }
+        );
+    }
+    let pb = spinner(
+        args.quiet,
+        format!("estimating curvature ({})", estimator.name()),
+    );
+    let field = pool.install(|| estimator.estimate(Surface::Cloud(&prepared.geometry)));
+    pb.finish_and_clear();
+    let mut field = field?;
+    if args.derivatives && field.derivatives.is_none() {
+        eprintln!(
+            "warning: method `{}` gives no curvature derivatives on point clouds; \
+             the dk columns are not written",
+            estimator.name()
+        );
+    }
+    let normals = prepared.geometry.normals;
+    // The normals the curvature refers to (its sign follows them): nx, ny, nz columns, empty
+    // where the point has none.
+    for (axis, name) in ["nx", "ny", "nz"].iter().enumerate() {
+        field.diagnostics.push(Column {
+            name: (*name).into(),
+            values: normals
+                .iter()
+                .map(|v| (*v != Vec3::zeros()).then_some(v[axis]))
+                .collect(),
+        });
+    }
+    Ok(CloudRun { field, normals })
+}
+
 /// Everything `estimate` does once the options are checked and the estimator chosen: load,
 /// compute normals, estimate in a local thread pool, warn about missing estimates, write.
+///
+/// Point clouds (XYZ, PLY without faces) and meshes under `--as-cloud` take the cloud path
+/// ([`estimate_cloud`]); meshes the mesh path (vertex normals by `--normals`).
 fn run_estimate(
     args: &EstimateArgs,
     kind: OutputKind,
@@ -451,10 +618,44 @@ fn run_estimate(
     if !args.quiet {
         eprint!("{}", loaded.notes);
     }
-    if matches!(loaded.shape, Shape::Cloud(_)) && !estimator.supports_clouds() {
+    let as_cloud;
+    let cloud: Option<&PointCloud> = match &loaded.shape {
+        Shape::Cloud(c) => Some(c),
+        Shape::Mesh(m) if args.as_cloud => {
+            if !args.quiet {
+                eprintln!(
+                    "note: --as-cloud: the {} faces are ignored; the {} vertices are estimated \
+                     as a point cloud",
+                    m.triangles.len(),
+                    m.positions.len()
+                );
+            }
+            as_cloud = PointCloud::new(m.positions.clone(), None)?;
+            Some(&as_cloud)
+        }
+        Shape::Mesh(_) => {
+            let given = cloud_only_options(args);
+            if !given.is_empty() {
+                return Err(usage(format!(
+                    "{}: {} appl{} to point clouds, and the file is a mesh (add --as-cloud to \
+                     ignore its faces)",
+                    args.input.display(),
+                    given.join(", "),
+                    if given.len() == 1 { "ies" } else { "y" }
+                )));
+            }
+            None
+        }
+    };
+    if cloud.is_some() && !estimator.supports_clouds() {
         return Err(usage(format!(
-            "{}: the file is a point cloud, and method `{}` runs on meshes only",
+            "{}: {}, and method `{}` runs on meshes only",
             args.input.display(),
+            if matches!(loaded.shape, Shape::Cloud(_)) {
+                "the file is a point cloud"
+            } else {
+                "--as-cloud asks for the point-cloud path"
+            },
             estimator.name()
         )));
     }
@@ -463,33 +664,30 @@ fn run_estimate(
         pool = pool.num_threads(n as usize);
     }
     let pool = pool.build().context("cannot start the worker threads")?;
-    let pb = spinner(
-        args.quiet,
-        format!("estimating curvature ({})", estimator.name()),
-    );
-    let field = pool.install(|| -> Result<CurvatureField> {
-        let field = match &loaded.shape {
-            Shape::Mesh(m) => {
+    let (field, cloud_normals) = match (&loaded.shape, cloud) {
+        (_, Some(c)) => {
+            let run = estimate_cloud(args, c, estimator, &pool)?;
+            (run.field, Some(run.normals))
+        }
+        (Shape::Mesh(m), None) => {
+            let pb = spinner(
+                args.quiet,
+                format!("estimating curvature ({})", estimator.name()),
+            );
+            let field = pool.install(|| -> Result<CurvatureField> {
                 let g = MeshGeometry::new(m, args.normals.into());
                 let mut field = estimator.estimate(Surface::Mesh(&g))?;
                 if args.derivatives && field.derivatives.is_none() {
                     field.derivatives = Some(derivative::fit_derivatives_from_field(&g, &field));
                 }
-                field
-            }
-            Shape::Cloud(c) => {
-                let normals = c
-                    .normals
-                    .clone()
-                    .unwrap_or_else(|| vec![Vec3::zeros(); c.len()]);
-                let g = CloudGeometry { cloud: c, normals };
-                estimator.estimate(Surface::Cloud(&g))?
-            }
-        };
-        Ok(field)
-    });
-    pb.finish_and_clear();
-    let mut field = field?;
+                Ok(field)
+            });
+            pb.finish_and_clear();
+            (field?, None)
+        }
+        (Shape::Cloud(_), None) => unreachable!("a cloud always takes the cloud path"),
+    };
+    let mut field = field;
     let n = loaded.shape.vertex_count();
     anyhow::ensure!(
         field.len() == n,
@@ -504,7 +702,12 @@ fn run_estimate(
             .map(|(s, c)| format!("{c} {}", s.name()))
             .collect();
         eprintln!(
-            "warning: {total} of {n} vertices have no estimate ({}); their fields are empty",
+            "warning: {total} of {n} {} have no estimate ({}); their fields are empty",
+            if cloud.is_some() {
+                "points"
+            } else {
+                "vertices"
+            },
             parts.join(", ")
         );
     }
@@ -518,9 +721,14 @@ fn run_estimate(
     match kind {
         OutputKind::Csv => io::write_csv_path(&args.output, &field)?,
         OutputKind::Ply => {
-            let geometry = match &loaded.shape {
-                Shape::Mesh(m) => PlyGeometry::mesh(m),
-                Shape::Cloud(c) => PlyGeometry::cloud(c),
+            let geometry = match (&loaded.shape, cloud, &cloud_normals) {
+                (_, Some(c), Some(normals)) => PlyGeometry {
+                    positions: &c.positions,
+                    triangles: &[],
+                    normals: Some(normals),
+                },
+                (Shape::Mesh(m), _, _) => PlyGeometry::mesh(m),
+                (Shape::Cloud(c), _, _) => PlyGeometry::cloud(c),
             };
             let enc = if args.ascii {
                 PlyEncoding::Ascii
