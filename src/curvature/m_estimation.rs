@@ -1,5 +1,9 @@
 //! The robust M-estimation of the shape operator (thesis ch. 5).
 
+use super::adaptive::{
+    fit_standard_errors, thin_samples, Decision, RadiusFit, StatsScratch, SupportKind,
+    SupportSelector,
+};
 use super::model::CurvatureModel;
 use super::one_ring::{accumulate_one_ring, TensorSystem};
 use super::{
@@ -69,9 +73,21 @@ pub struct RobustFit {
 /// Diagnostics columns (after the contract's ten): `iterations` (weighted solves), `termination`
 /// (0 converged, 1 max-iterations, 2 degenerate-system, 3 zero-scale, 4 non-finite; empty when
 /// IRLS did not run), `sigma` (the returned iterate's scale), `inlier_share` (share of samples
-/// whose final weight exceeds half the largest), `samples`, `support_radius`.
+/// whose final weight exceeds half the largest), `samples`, `support_radius` (the radius of the
+/// returned fit: with [`super::Adaptive`] the radius it chose).
+///
+/// The support selector ([`MEstimation::with_support_selector`], [`super::adaptive`]): the
+/// default [`SupportKind::Fixed`] is the thesis's single `factor x h` support;
+/// `MEstimation::default().with_support_selector(SupportKind::Adaptive)` fits 4 radii from
+/// `1.5 h` to `5.06 h` and picks one per vertex by the ICI rule.
 #[derive(Clone, Debug)]
-pub struct MEstimation<L = GemanMcClure, S = Mad, Sm = SamplerKind, W = WeightKind> {
+pub struct MEstimation<
+    L = GemanMcClure,
+    S = Mad,
+    Sm = SamplerKind,
+    W = WeightKind,
+    Sel = SupportKind,
+> {
     /// The robust loss.
     pub loss: L,
     /// The scale estimator.
@@ -92,6 +108,9 @@ pub struct MEstimation<L = GemanMcClure, S = Mad, Sm = SamplerKind, W = WeightKi
     pub leverage: Option<LeverageCut>,
     /// Floor sigma at its initial value (thesis §5.2).
     pub floor_at_initial: bool,
+    /// Which support radii are fitted and which fit is returned (default [`SupportKind::Fixed`],
+    /// the thesis; [`super::adaptive`]).
+    pub selector: Sel,
 }
 
 impl Default for MEstimation {
@@ -107,13 +126,14 @@ impl Default for MEstimation {
             tol: 1e-10,
             leverage: Some(LeverageCut::DEFAULT),
             floor_at_initial: true,
+            selector: SupportKind::Fixed,
         }
     }
 }
 
-impl<L, S, Sm, W> MEstimation<L, S, Sm, W> {
+impl<L, S, Sm, W, Sel> MEstimation<L, S, Sm, W, Sel> {
     /// Replaces the loss (e.g. `Huber::DEFAULT`, `LossKind::parse("tukey")?`).
-    pub fn with_loss<L2: Loss>(self, loss: L2) -> MEstimation<L2, S, Sm, W> {
+    pub fn with_loss<L2: Loss>(self, loss: L2) -> MEstimation<L2, S, Sm, W, Sel> {
         MEstimation {
             loss,
             scale: self.scale,
@@ -125,11 +145,12 @@ impl<L, S, Sm, W> MEstimation<L, S, Sm, W> {
             tol: self.tol,
             leverage: self.leverage,
             floor_at_initial: self.floor_at_initial,
+            selector: self.selector,
         }
     }
 
     /// Replaces the scale estimator.
-    pub fn with_scale<S2: ScaleEstimator>(self, scale: S2) -> MEstimation<L, S2, Sm, W> {
+    pub fn with_scale<S2: ScaleEstimator>(self, scale: S2) -> MEstimation<L, S2, Sm, W, Sel> {
         MEstimation {
             loss: self.loss,
             scale,
@@ -141,11 +162,12 @@ impl<L, S, Sm, W> MEstimation<L, S, Sm, W> {
             tol: self.tol,
             leverage: self.leverage,
             floor_at_initial: self.floor_at_initial,
+            selector: self.selector,
         }
     }
 
     /// Replaces the sampler (dense or edge).
-    pub fn with_sampler<Sm2: Sampler>(self, sampler: Sm2) -> MEstimation<L, S, Sm2, W> {
+    pub fn with_sampler<Sm2: Sampler>(self, sampler: Sm2) -> MEstimation<L, S, Sm2, W, Sel> {
         MEstimation {
             loss: self.loss,
             scale: self.scale,
@@ -157,11 +179,12 @@ impl<L, S, Sm, W> MEstimation<L, S, Sm, W> {
             tol: self.tol,
             leverage: self.leverage,
             floor_at_initial: self.floor_at_initial,
+            selector: self.selector,
         }
     }
 
     /// Replaces the geometric weight.
-    pub fn with_weight<W2: GeometricWeight>(self, weight: W2) -> MEstimation<L, S, Sm, W2> {
+    pub fn with_weight<W2: GeometricWeight>(self, weight: W2) -> MEstimation<L, S, Sm, W2, Sel> {
         MEstimation {
             loss: self.loss,
             scale: self.scale,
@@ -173,6 +196,28 @@ impl<L, S, Sm, W> MEstimation<L, S, Sm, W> {
             tol: self.tol,
             leverage: self.leverage,
             floor_at_initial: self.floor_at_initial,
+            selector: self.selector,
+        }
+    }
+
+    /// Replaces the support selector ([`super::adaptive::Fixed`], [`super::Adaptive`], or the runtime
+    /// [`SupportKind`]).
+    pub fn with_support_selector<Sel2: SupportSelector>(
+        self,
+        selector: Sel2,
+    ) -> MEstimation<L, S, Sm, W, Sel2> {
+        MEstimation {
+            loss: self.loss,
+            scale: self.scale,
+            sampler: self.sampler,
+            weight: self.weight,
+            support: self.support,
+            pruning: self.pruning,
+            max_iter: self.max_iter,
+            tol: self.tol,
+            leverage: self.leverage,
+            floor_at_initial: self.floor_at_initial,
+            selector,
         }
     }
 
@@ -217,9 +262,14 @@ impl<L, S, Sm, W> MEstimation<L, S, Sm, W> {
 struct Scratch<T> {
     region: T,
     nb: Neighborhood,
+    sub: Neighborhood,
     samples: SampleBuffer,
     init: SampleBuffer,
     irls: IrlsWorkspace,
+    stats: StatsScratch,
+    fits: Vec<RadiusFit>,
+    shares: Vec<Option<f64>>,
+    reports: Vec<IrlsReport>,
 }
 
 /// How the initial estimate of a vertex is made.
@@ -229,12 +279,13 @@ enum Initial<'a> {
     KNearest,
 }
 
-impl<L, S, Sm, W> MEstimation<L, S, Sm, W>
+impl<L, S, Sm, W, Sel> MEstimation<L, S, Sm, W, Sel>
 where
     L: Loss + Clone,
     S: ScaleEstimator + Clone,
     Sm: Sampler,
     W: GeometricWeight,
+    Sel: SupportSelector,
 {
     fn irls(&self) -> Irls<L, S> {
         let mut irls = Irls::new(self.loss.clone(), self.scale.clone());
@@ -244,6 +295,23 @@ where
         irls.floor_at_initial = self.floor_at_initial;
         irls.record_weights = true;
         irls
+    }
+
+    /// The support options the neighbourhoods are gathered with: the largest factor the
+    /// selector asks for.
+    fn gather_options(&self) -> Result<SupportOptions> {
+        let steps = self.selector.steps();
+        if steps == 0 {
+            return Err(Error::InvalidParameter {
+                name: "support",
+                reason: "the support selector has no radius".into(),
+            });
+        }
+        let base = self.support.factor;
+        let max = (0..steps)
+            .map(|k| self.selector.factor(k, base))
+            .fold(0.0f64, f64::max);
+        self.support.with_factor(max)
     }
 
     /// The robust fit at every vertex of a region provider, in parallel.
@@ -260,9 +328,14 @@ where
                 || Scratch {
                     region: region.scratch(),
                     nb: Neighborhood::new(),
+                    sub: Neighborhood::new(),
                     samples: SampleBuffer::new(),
                     init: SampleBuffer::new(),
                     irls: IrlsWorkspace::new(),
+                    stats: StatsScratch::default(),
+                    fits: Vec::new(),
+                    shares: Vec::new(),
+                    reports: Vec::new(),
                 },
                 |s, v| self.fit_one(region, initial, &irls, v, s),
             )
@@ -300,40 +373,100 @@ where
             }
         };
         let (x0, reduced) = x0.ok_or(Status::InsufficientNeighbours)?;
-        let mut x: [f64; 5] = x0.into();
-        let radius = s.nb.radius;
+        let x0: [f64; 5] = x0.into();
         self.pruning.apply(&mut s.nb);
-        self.sampler
-            .sample(&s.nb, &frame, &self.weight, &mut s.samples);
-        let n = s.samples.samples.len();
-        let initial_only = |x: &[f64; 5]| {
-            let shape = ShapeOperator::new(frame, x[0], x[1], x[3]);
-            Ok((
-                RobustFit {
-                    shape,
-                    report: None,
-                    samples: n,
-                    inlier_share: None,
-                    radius,
-                },
-                Status::Fallback,
-            ))
-        };
-        // With fewer than 3 samples (6 equations) the 5 unknowns are not determined.
-        if n < 3 {
-            return initial_only(&x);
+        let steps = self.selector.steps();
+        let h = s.nb.mean_knn_distance;
+        let base = self.support.factor;
+        let stats = self.selector.needs_statistics();
+        s.fits.clear();
+        s.shares.clear();
+        s.reports.clear();
+        let mut start = x0;
+        let mut decision = Decision::Continue;
+        let mut last_samples = 0;
+        for k in 0..steps {
+            let factor = self.selector.factor(k, base);
+            let nb = if steps == 1 {
+                &s.nb
+            } else {
+                let r = factor * h;
+                subset_within(&s.nb, r, &mut s.sub);
+                &s.sub
+            };
+            let radius = if steps == 1 { nb.radius } else { factor * h };
+            self.sampler
+                .sample(nb, &frame, &self.weight, &mut s.samples);
+            if let Some(budget) = self.selector.sample_budget() {
+                thin_samples(&mut s.samples.samples, budget);
+            }
+            let n = s.samples.samples.len();
+            last_samples = n;
+            // With fewer than 3 samples (6 equations) the 5 unknowns are not determined.
+            if n >= 3 {
+                let model = CurvatureModel(&s.samples.samples);
+                let mut x = start;
+                if let Ok(report) = irls.solve(&model, &mut x, &mut s.irls) {
+                    if x.iter().all(|c| c.is_finite()) {
+                        let std_err = if stats {
+                            fit_standard_errors(
+                                &s.samples.samples,
+                                s.irls.final_weights(),
+                                nb.len(),
+                                report.sigma,
+                                &mut s.stats,
+                            )
+                        } else {
+                            None
+                        };
+                        s.fits.push(RadiusFit {
+                            factor,
+                            radius,
+                            x,
+                            std_err,
+                            sigma: report.sigma,
+                            samples: n,
+                        });
+                        s.shares.push(s.irls.weight_share_above(0.5));
+                        s.reports.push(report);
+                        start = x;
+                    } else if steps == 1 {
+                        return Err(Status::NotFinite);
+                    }
+                }
+            }
+            let last = k + 1 == steps;
+            if !s.fits.is_empty() {
+                decision = self.selector.decide(&s.fits, last);
+                if decision != Decision::Continue {
+                    break;
+                }
+            }
         }
-        let model = CurvatureModel(&s.samples.samples);
-        let report = match irls.solve(&model, &mut x, &mut s.irls) {
-            Ok(r) => r,
-            // invalid input to the solver (a non-finite initial residual): keep x_0
-            Err(_) => return initial_only(&x0.into()),
+        let (index, guarded) = match decision {
+            Decision::Select(i) => (i, false),
+            Decision::Fallback(i) => (i, true),
+            Decision::Continue if !s.fits.is_empty() => (s.fits.len() - 1, false),
+            Decision::Continue => {
+                // no radius could be fitted: keep the initial estimate
+                let shape = ShapeOperator::new(frame, x0[0], x0[1], x0[3]);
+                return Ok((
+                    RobustFit {
+                        shape,
+                        report: None,
+                        samples: last_samples,
+                        inlier_share: None,
+                        radius: s.nb.radius,
+                    },
+                    Status::Fallback,
+                ));
+            }
         };
-        if !x.iter().all(|c| c.is_finite()) {
-            return Err(Status::NotFinite);
-        }
-        let shape = ShapeOperator::new(frame, x[0], x[1], x[3]);
-        let status = if reduced && report.best_iteration == 0 {
+        let index = index.min(s.fits.len() - 1);
+        let fit = s.fits[index];
+        let report = s.reports[index];
+        let shape = ShapeOperator::new(frame, fit.x[0], fit.x[1], fit.x[3]);
+        let status = if guarded || (reduced && index == 0 && report.best_iteration == 0) {
             Status::Fallback
         } else {
             Status::Ok
@@ -342,9 +475,9 @@ where
             RobustFit {
                 shape,
                 report: Some(report),
-                samples: n,
-                inlier_share: s.irls.weight_share_above(0.5),
-                radius,
+                samples: fit.samples,
+                inlier_share: s.shares[index],
+                radius: fit.radius,
             },
             status,
         ))
@@ -356,18 +489,10 @@ where
         geom: &crate::geometry::MeshGeometry<'_>,
     ) -> Result<Vec<std::result::Result<(RobustFit, Status), Status>>> {
         self.sampler.check_weight(&self.weight)?;
-        let support = crate::neighborhood::MeshSupport::new(geom, self.support);
+        let support = crate::neighborhood::MeshSupport::new(geom, self.gather_options()?);
         Ok(self.fit_all(&support, Initial::OneRing(geom)))
     }
-}
 
-impl<L, S, Sm, W> MEstimation<L, S, Sm, W>
-where
-    L: Loss + Clone,
-    S: ScaleEstimator + Clone,
-    Sm: Sampler,
-    W: GeometricWeight,
-{
     /// The per-point robust fits on a point cloud (thesis §5.1): core = the `K` nearest, support
     /// by a kd-tree ([`crate::cloud::KdTree`]) with Euclidean distances, initial estimate from the
     /// `K` nearest.
@@ -380,9 +505,25 @@ where
             return Ok(Vec::new());
         }
         let tree = crate::cloud::KdTree::new(&cloud.cloud.positions)?;
-        let support = crate::neighborhood::CloudSupport::from_geometry(cloud, &tree, self.support)?;
+        let support =
+            crate::neighborhood::CloudSupport::from_geometry(cloud, &tree, self.gather_options()?)?;
         Ok(self.fit_all(&support, Initial::KNearest))
     }
+}
+
+/// The part of `nb` (gathered at a larger radius) within radius `r`: the core (the one-ring /
+/// the `K` nearest, always kept, as in the gathered support) and every point `p` with
+/// `|p - p_centre| <= r` (the ball of the support definition) whose distance along the support
+/// (geodesic on meshes) is at most `2 r`, which keeps out points that are close in space but
+/// reached only around the far side of the larger region. Written into `out`, reusing its
+/// allocations.
+fn subset_within(nb: &Neighborhood, r: f64, out: &mut Neighborhood) {
+    out.clone_from(nb);
+    let r2 = r * r;
+    out.retain_points(|n, k| {
+        n.core[k] || (n.offsets[k].norm_squared() <= r2 && n.distances[k] <= 2.0 * r)
+    });
+    out.radius = r;
 }
 
 fn termination_code(t: Termination) -> f64 {
@@ -431,12 +572,13 @@ pub(crate) fn field_from_robust(
     field
 }
 
-impl<L, S, Sm, W> CurvatureEstimator for MEstimation<L, S, Sm, W>
+impl<L, S, Sm, W, Sel> CurvatureEstimator for MEstimation<L, S, Sm, W, Sel>
 where
     L: Loss + Clone,
     S: ScaleEstimator + Clone,
     Sm: Sampler,
     W: GeometricWeight,
+    Sel: SupportSelector,
 {
     fn name(&self) -> &str {
         "m-estimation"

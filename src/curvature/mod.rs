@@ -2,6 +2,7 @@
 //!
 //! [`baselines`]: the six comparison methods of the thesis (ch. 3, 6).
 
+pub mod adaptive;
 pub mod baselines;
 pub mod derivative;
 mod estimator;
@@ -13,6 +14,7 @@ mod samples;
 mod shape_operator;
 mod weights;
 
+pub use adaptive::{Adaptive, Fixed, SupportKind, SupportSelector};
 pub use estimator::{
     CloudGeometry, Column, CurvatureDerivative, CurvatureEstimator, CurvatureField, Status, Surface,
 };

@@ -1,0 +1,237 @@
+//! The adaptive support against the fixed one and every other method curvest carries.
+//!
+//! Run: `cargo run --release --example adaptive_compare -- tail [FACES]` for the 20%-noise
+//! table of the 99th percentile of `|dH|` (and RMS of H) on regular meshes of the six surfaces;
+//! `cargo run --release --example adaptive_compare -- bench [quick|full] OUT_DIR` for the
+//! accuracy bench's noise and tessellation suites with `m-estimation` (fixed, the thesis),
+//! `m-estimation-adaptive` ([`MEstimation::default().with_support_selector(SupportKind::Adaptive)`])
+//! and the other methods, written as the bench's CSV and markdown files.
+
+use curvest::curvature::registry::{create_spec, MethodOptions};
+
+/// The methods curvest carries besides the M-estimation (DESIGN.md §2).
+const OTHERS: &[&str] = &[
+    "one-ring",
+    "rusinkiewicz",
+    "meyer",
+    "normal-cycle",
+    "cubic-fit",
+    "integral-invariant",
+    "normal-sections",
+];
+use curvest::curvature::{Adaptive, CurvatureEstimator, CurvatureField, MEstimation, Surface};
+use curvest::eval::{self, evaluate_mesh, BenchConfig, BenchMesh, SuiteKind};
+use curvest::geometry::NormalWeighting;
+use curvest::synthetic::{tessellate, Noise, SurfaceKind, Tessellation};
+
+/// An estimator under another name (the bench keys its results by name).
+struct Named<E: ?Sized>(&'static str, Box<E>);
+
+impl<E: CurvatureEstimator + ?Sized> CurvatureEstimator for Named<E> {
+    fn name(&self) -> &str {
+        self.0
+    }
+    fn supports_clouds(&self) -> bool {
+        self.1.supports_clouds()
+    }
+    fn estimate(&self, s: Surface<'_>) -> curvest::Result<CurvatureField> {
+        self.1.estimate(s)
+    }
+}
+
+/// The adaptive selector: [`Adaptive::DEFAULT`], with `Γ` from `AD_GAMMA`, the number of radii
+/// from `AD_STEPS` and the guard off if `AD_NOGUARD` is set (for measurements).
+fn adaptive() -> Adaptive {
+    let mut a = Adaptive::DEFAULT;
+    if let Some(g) = std::env::var("AD_GAMMA").ok().and_then(|g| g.parse().ok()) {
+        a = a.with_gamma(g).unwrap();
+    }
+    if let Some(n) = std::env::var("AD_STEPS").ok().and_then(|g| g.parse().ok()) {
+        a.steps = n;
+    }
+    if let Some(n) = std::env::var("AD_BUDGET").ok().and_then(|g| g.parse().ok()) {
+        a.budget = Some(n);
+    }
+    a.with_guard(std::env::var("AD_NOGUARD").is_err())
+}
+
+fn methods() -> Vec<Box<dyn CurvatureEstimator>> {
+    if std::env::var("AD_ONLY").is_ok() {
+        return vec![
+            Box::new(Named(
+                "m-est-adaptive",
+                Box::new(MEstimation::default().with_support_selector(adaptive())),
+            )),
+            Box::new(Named("m-est-fixed", Box::new(MEstimation::default()))),
+        ];
+    }
+    let mut v: Vec<Box<dyn CurvatureEstimator>> = vec![
+        Box::new(Named(
+            "m-est-adaptive",
+            Box::new(MEstimation::default().with_support_selector(adaptive())),
+        )),
+        Box::new(Named("m-est-fixed", Box::new(MEstimation::default()))),
+    ];
+    let opts = MethodOptions::default();
+    for name in OTHERS {
+        v.push(create_spec(name, &opts).unwrap());
+        if matches!(*name, "normal-cycle" | "integral-invariant") {
+            for r in [2, 5] {
+                v.push(Box::new(Named(
+                    if *name == "normal-cycle" {
+                        if r == 2 {
+                            "normal-cycle@2"
+                        } else {
+                            "normal-cycle@5"
+                        }
+                    } else if r == 2 {
+                        "integral-invariant@2"
+                    } else {
+                        "integral-invariant@5"
+                    },
+                    create_spec(&format!("{name}@{r}"), &opts).unwrap(),
+                )));
+            }
+        }
+    }
+    v
+}
+
+fn tail(faces: usize, level: f64) -> curvest::Result<()> {
+    let methods = methods();
+    let refs: Vec<&dyn CurvatureEstimator> = methods.iter().map(|m| m.as_ref()).collect();
+    println!("noise {level}, regular meshes of about {faces} faces; p99 |dH| (RMS H)");
+    let only = std::env::var("AD_SURF").ok();
+    for kind in SurfaceKind::ALL {
+        if only
+            .as_ref()
+            .is_some_and(|o| !o.split(',').any(|x| x == kind.name()))
+        {
+            continue;
+        }
+        let clean = tessellate(kind.surface().as_ref(), Tessellation::Regular, faces, 0)?;
+        let m = if level > 0.0 {
+            clean.with_noise(&Noise::new(level, 1)?)?.0
+        } else {
+            clean
+        };
+        let bm = BenchMesh {
+            exclude: m.exclusion_mask(),
+            truth: m.curvature.clone(),
+            mesh: m.mesh.clone(),
+        };
+        let out = evaluate_mesh(&bm, &refs, NormalWeighting::Area, false)?;
+        println!("{} ({} vertices)", kind.name(), m.vertex_count());
+        if std::env::var("AD_DEBUG").is_ok() {
+            debug(&m, refs[0]);
+        }
+        for (e, o) in refs.iter().zip(out) {
+            let o = o?;
+            println!(
+                "  {:<22} p99 {:>9.4}  rms {:>9.4}  med {:>8.4}  {:.2}s",
+                e.name(),
+                o.metrics.p99_abs_dh.unwrap_or(f64::NAN),
+                o.metrics.rms_h.unwrap_or(f64::NAN),
+                o.metrics.median_abs_dh.unwrap_or(f64::NAN),
+                o.seconds
+            );
+        }
+    }
+    Ok(())
+}
+
+fn bench(quick: bool, out: &str) -> curvest::Result<()> {
+    let mut config =
+        BenchConfig::new(quick).with_suites(vec![SuiteKind::Noise, SuiteKind::Tessellation])?;
+    if quick {
+        config.noise_levels = vec![0.0, 0.01, 0.02, 0.05, 0.10, 0.20];
+    }
+    let methods = methods();
+    let results = eval::run(&config, &methods, |_, _| {})?;
+    eval::write_all(&results, std::path::Path::new(out)).map_err(|e| {
+        curvest::Error::InvalidParameter {
+            name: "out",
+            reason: e.to_string(),
+        }
+    })?;
+    println!("{}", eval::markdown_summary(&results, None));
+    Ok(())
+}
+
+fn main() -> curvest::Result<()> {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    match args.first().map(String::as_str) {
+        Some("speed") => speed(args.get(1).and_then(|s| s.parse().ok()).unwrap_or(100_000)),
+        Some("bench") => bench(
+            args.get(1).is_none_or(|q| q == "quick"),
+            args.get(2).map_or("/tmp/adaptive-bench", String::as_str),
+        ),
+        _ => tail(
+            args.get(1).and_then(|s| s.parse().ok()).unwrap_or(5000),
+            args.get(2).and_then(|s| s.parse().ok()).unwrap_or(0.2),
+        ),
+    }
+}
+
+/// Histogram of the chosen radius (in median edge lengths) and the mean and max |dH| per bin.
+#[allow(clippy::needless_range_loop)]
+fn debug(m: &curvest::synthetic::SyntheticMesh, est: &dyn CurvatureEstimator) {
+    let g = curvest::geometry::MeshGeometry::new(&m.mesh, NormalWeighting::Area);
+    let f = est.estimate(Surface::Mesh(&g)).unwrap();
+    let el = m.mesh.median_edge_length();
+    let col = f
+        .diagnostics
+        .iter()
+        .find(|c| c.name == "support_radius")
+        .unwrap();
+    let ex = m.exclusion_mask();
+    let mut bins = std::collections::BTreeMap::<i64, (usize, f64, f64, usize)>::new();
+    for i in 0..m.vertex_count() {
+        let (Some(t), Some(e), Some(r)) = (m.curvature[i], f.values[i], col.values[i]) else {
+            continue;
+        };
+        if ex[i] {
+            continue;
+        }
+        let d = (e.mean() - t.mean()).abs();
+        let b = bins.entry((r / el * 4.0).round() as i64).or_default();
+        b.0 += 1;
+        b.1 += d;
+        b.2 = b.2.max(d);
+        b.3 += (f.status[i] == curvest::curvature::Status::Fallback) as usize;
+    }
+    for (k, (n, s, mx, fb)) in bins {
+        println!(
+            "    r/l ~ {:5.2}: {n:5} vertices, mean |dH| {:.4}, max {:.3}, fallback {fb}",
+            k as f64 / 4.0,
+            s / n as f64,
+            mx
+        );
+    }
+}
+
+/// Wall-clock time of the fixed and the adaptive M-estimation on a regular torus with 2% noise.
+fn speed(faces: usize) -> curvest::Result<()> {
+    let clean = tessellate(
+        SurfaceKind::Torus.surface().as_ref(),
+        Tessellation::Regular,
+        faces,
+        0,
+    )?;
+    let m = clean.with_noise(&Noise::new(0.02, 1)?)?.0;
+    let g = curvest::geometry::MeshGeometry::new(&m.mesh, NormalWeighting::Area);
+    let fixed = MEstimation::default();
+    let adaptive = MEstimation::default().with_support_selector(adaptive());
+    let t = std::time::Instant::now();
+    fixed.estimate(Surface::Mesh(&g))?;
+    let tf = t.elapsed().as_secs_f64();
+    let t = std::time::Instant::now();
+    adaptive.estimate(Surface::Mesh(&g))?;
+    let ta = t.elapsed().as_secs_f64();
+    println!(
+        "{} faces: fixed {tf:.2} s, adaptive {ta:.2} s, ratio {:.2}",
+        m.mesh.triangles.len(),
+        ta / tf
+    );
+    Ok(())
+}

@@ -1,0 +1,495 @@
+//! Support selection for the robust fit: which support radius (or radii) the M-estimation fits
+//! at each vertex, and which of those fits it returns.
+//!
+//! The thesis (ch. 5) fits one support of `3.0 x h` (`h` the mean distance to the `K = 6`
+//! nearest points): [`Fixed`]. A fixed radius is a fixed trade between bias (curvature varies
+//! across the support; the normals' discretisation error grows with distance) and variance
+//! (noise averages down with the number of points). [`Adaptive`] makes that trade per vertex
+//! from the fit's own statistics, with the intersection of confidence intervals (ICI) rule of
+//! Katkovnik (a form of Lepski's method):
+//!
+//! * fit robustly on a geometric sequence of radii `r_k = f_0 q^k h`, `k = 0..m` (defaults
+//!   `f_0 = 1.5`, about the one-ring on regular meshes; `q = 1.5`; `m + 1 = 4` radii, cap
+//!   `5.06 h`), each radius starting IRLS from the previous radius's solution;
+//! * for each fit, a confidence interval `[θ_k - Γ s_k(θ), θ_k + Γ s_k(θ)]` for each entry `θ`
+//!   of the shape operator `(a, b, d)`, with `s_k` the standard error of the fit
+//!   ([`fit_standard_errors`]);
+//! * keep the largest `k` for which the intervals of radii `0..=k` still have a common point for
+//!   every entry; stop fitting at the first radius where they do not.
+//!
+//! Why it works: while the bias is below the standard error the estimates of successive radii
+//! agree within their (shrinking) intervals; when the bias of a larger radius exceeds its
+//! interval, the intersection empties. Katkovnik, "A new method for varying adaptive bandwidth
+//! selection", IEEE Trans. Signal Processing 47(9), 1999, and Katkovnik, Egiazarian, Astola,
+//! "Local Approximation Techniques in Signal and Image Processing", SPIE 2006, ch. 6; Lepski,
+//! Mammen, Spokoiny, Ann. Statist. 25(3), 1997.
+//!
+//! **Γ.** The ICI literature takes `Γ` as a normal-quantile-like threshold between about 1 and 3
+//! (larger `Γ` smooths more) when the standard errors are exact. Ours are a model (per-point
+//! Gaussian normal noise, [`fit_standard_errors`]) that underestimates the spread at high noise,
+//! where position noise also moves the distance vectors and neighbouring normals share faces.
+//! [`Adaptive::DEFAULT_GAMMA`] = 4.0 was chosen by measurement (examples/adaptive_compare.rs, regular
+//! meshes of the six surfaces with about 5,000 faces at 20% noise): with `Γ = 2` and 3 too many
+//! vertices stop at the small radii and the 99th percentile of `|dH|` exceeds the thesis's fixed
+//! support on four of six surfaces (torus 0.63 / 0.26 against 0.37 at `Γ = 2` / 3); at `Γ = 4` it is below the
+//! fixed support on all six (torus 0.18, cylinder 0.42, saddle 0.67, helicoid 0.42). The price
+//! is on clean meshes, where the residual scale is the model's misfit (bias, not noise) and a
+//! large `Γ` admits too large a radius: there the adaptive fit is 2-25x worse than the one-ring
+//! fit, which is why [`SupportKind::Fixed`] stays the estimator's default.
+//!
+//! **The gross-error guard** (issue 8 item 2), part of [`Adaptive`]: see [`Adaptive::guard`].
+
+use crate::error::{Error, Result};
+
+/// One robust fit at one support radius, as a [`SupportSelector`] sees it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RadiusFit {
+    /// The support factor (radius in units of `h`).
+    pub factor: f64,
+    /// The support radius.
+    pub radius: f64,
+    /// The fitted parameters `(a, b, c, d, e)` in the vertex's frame.
+    pub x: [f64; 5],
+    /// Standard errors of `(a, b, d)` ([`fit_standard_errors`]); `None` when they were not
+    /// computed ([`SupportSelector::needs_statistics`] is false) or are undefined.
+    pub std_err: Option<[f64; 3]>,
+    /// The final IRLS scale.
+    pub sigma: f64,
+    /// Number of samples of the fit.
+    pub samples: usize,
+}
+
+impl RadiusFit {
+    /// The shape-operator entries `(a, b, d)`.
+    #[inline]
+    pub fn shape_entries(&self) -> [f64; 3] {
+        [self.x[0], self.x[1], self.x[3]]
+    }
+}
+
+/// What a [`SupportSelector`] decides after a radius has been fitted.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Decision {
+    /// Fit the next radius.
+    Continue,
+    /// Return fit `index` (an index into the fits seen so far).
+    Select(usize),
+    /// Return fit `index`, flagged as a fallback ([`super::Status::Fallback`]): the guard
+    /// rejected the estimate the rule would have chosen.
+    Fallback(usize),
+}
+
+/// Which support radii the robust fit uses and which fit it returns (see the module docs).
+///
+/// The M-estimation gathers one neighbourhood at the largest factor, takes the subset for each
+/// smaller radius, fits the radii in increasing order (each starting from the previous
+/// solution), and calls [`SupportSelector::decide`] after each fit.
+pub trait SupportSelector: Send + Sync {
+    /// The number of radii (at least 1).
+    fn steps(&self) -> usize;
+
+    /// The support factor (radius / `h`) of step `k < steps()`, increasing in `k`; `base` is the
+    /// estimator's own factor ([`crate::neighborhood::SupportOptions::factor`]).
+    fn factor(&self, k: usize, base: f64) -> f64;
+
+    /// Whether [`RadiusFit::std_err`] is needed (costs one pass over the samples per radius).
+    fn needs_statistics(&self) -> bool {
+        false
+    }
+
+    /// The most samples a fit may use: when a radius's sampler gives more, they are thinned
+    /// deterministically to about this many ([`thin_samples`]). Default `None` (no limit).
+    fn sample_budget(&self) -> Option<usize> {
+        None
+    }
+
+    /// Given the fits so far (`fits`, at least one; radii whose fit failed are left out) and
+    /// whether the last radius has been fitted, decides. Default: continue, and select the
+    /// largest radius at the end. A `Continue` after the last radius counts as selecting it.
+    fn decide(&self, fits: &[RadiusFit], last: bool) -> Decision {
+        if last {
+            Decision::Select(fits.len() - 1)
+        } else {
+            Decision::Continue
+        }
+    }
+}
+
+/// The thesis's support: one radius, `base x h` (the estimator's factor, default 3.0).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Fixed;
+
+impl SupportSelector for Fixed {
+    fn steps(&self) -> usize {
+        1
+    }
+    fn factor(&self, _k: usize, base: f64) -> f64 {
+        base
+    }
+}
+
+/// Adaptive support by the intersection of confidence intervals (see the module docs), with a
+/// gross-error guard.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Adaptive {
+    /// The smallest factor `f_0` (radius / `h`).
+    pub min_factor: f64,
+    /// The ratio `q > 1` between successive radii.
+    pub ratio: f64,
+    /// The number of radii.
+    pub steps: usize,
+    /// The ICI threshold `Γ`.
+    pub gamma: f64,
+    /// Whether the gross-error guard is on ([`Adaptive::guard`]).
+    pub guard: bool,
+    /// The sample budget per radius ([`SupportSelector::sample_budget`]).
+    pub budget: Option<usize>,
+}
+
+impl Adaptive {
+    /// `f_0 = 1.5`: on a regular mesh with spacing `h` the ball of `1.5 h` holds the one-ring.
+    pub const DEFAULT_MIN_FACTOR: f64 = 1.5;
+    /// `q = 1.5` (issue 8).
+    pub const DEFAULT_RATIO: f64 = 1.5;
+    /// 4 radii: 1.5, 2.25, 3.375 and 5.06 `h`.
+    pub const DEFAULT_STEPS: usize = 4;
+    /// `Γ = 4.0` (module docs: measured).
+    pub const DEFAULT_GAMMA: f64 = 4.0;
+    /// 600 samples per radius: about 1.5 times the dense sampler's pairs at the thesis's
+    /// `3.0 h` on a regular mesh (about 28 points, 400 pairs), so that the largest radii cost
+    /// about as much as the thesis's fit (issue 8 item 4: within 3x its time).
+    pub const DEFAULT_BUDGET: usize = 600;
+    /// The defaults above, guard on.
+    pub const DEFAULT: Self = Self {
+        min_factor: Self::DEFAULT_MIN_FACTOR,
+        ratio: Self::DEFAULT_RATIO,
+        steps: Self::DEFAULT_STEPS,
+        gamma: Self::DEFAULT_GAMMA,
+        guard: true,
+        budget: Some(Self::DEFAULT_BUDGET),
+    };
+
+    /// Validated constructor: `min_factor > 0`, `ratio > 1`, `steps >= 1`, `gamma > 0`, all
+    /// finite, and the largest factor `min_factor ratio^(steps - 1)` at most 50.
+    pub fn new(min_factor: f64, ratio: f64, steps: usize, gamma: f64) -> Result<Self> {
+        let bad =
+            |name: &'static str, reason: String| Err(Error::InvalidParameter { name, reason });
+        if !(min_factor.is_finite() && min_factor > 0.0) {
+            return bad(
+                "min_factor",
+                format!("must be finite and > 0, got {min_factor}"),
+            );
+        }
+        if !(ratio.is_finite() && ratio > 1.0) {
+            return bad("ratio", format!("must be finite and > 1, got {ratio}"));
+        }
+        if steps == 0 {
+            return bad("steps", "must be at least 1".into());
+        }
+        if !(gamma.is_finite() && gamma > 0.0) {
+            return bad("gamma", format!("must be finite and > 0, got {gamma}"));
+        }
+        let cap = min_factor * ratio.powi(steps as i32 - 1);
+        if cap.is_nan() || cap > 50.0 {
+            return bad(
+                "steps",
+                format!("the largest factor {cap} exceeds 50 mean spacings"),
+            );
+        }
+        Ok(Self {
+            min_factor,
+            ratio,
+            steps,
+            gamma,
+            guard: true,
+            budget: Some(Self::DEFAULT_BUDGET),
+        })
+    }
+
+    /// Sets `Γ` (finite, `> 0`).
+    pub fn with_gamma(mut self, gamma: f64) -> Result<Self> {
+        if !(gamma.is_finite() && gamma > 0.0) {
+            return Err(Error::InvalidParameter {
+                name: "gamma",
+                reason: format!("must be finite and > 0, got {gamma}"),
+            });
+        }
+        self.gamma = gamma;
+        Ok(self)
+    }
+
+    /// Sets the sample budget per radius (`None`: no limit; `Some(0)` is taken as 1).
+    pub fn with_budget(mut self, budget: Option<usize>) -> Self {
+        self.budget = budget;
+        self
+    }
+
+    /// Turns the gross-error guard on or off.
+    pub fn with_guard(mut self, on: bool) -> Self {
+        self.guard = on;
+        self
+    }
+
+    /// The ICI rule: the largest `k` such that the intervals `θ_j ± Γ s_j` of the fits
+    /// `0..=k` intersect for every entry `θ` of `(a, b, d)`. Fits without standard errors are
+    /// treated as intervals of infinite width.
+    pub fn ici(&self, fits: &[RadiusFit]) -> usize {
+        let mut lo = [f64::NEG_INFINITY; 3];
+        let mut hi = [f64::INFINITY; 3];
+        let mut chosen = 0;
+        for (k, f) in fits.iter().enumerate() {
+            if let Some(se) = f.std_err {
+                let t = f.shape_entries();
+                for c in 0..3 {
+                    lo[c] = lo[c].max(t[c] - self.gamma * se[c]);
+                    hi[c] = hi[c].min(t[c] + self.gamma * se[c]);
+                }
+                if (0..3).any(|c| lo[c] > hi[c]) {
+                    break;
+                }
+            }
+            chosen = k;
+        }
+        chosen
+    }
+
+    /// The gross-error guard: whether fit `chosen` is acceptable.
+    ///
+    /// Rule: fits `i` and `j` *agree* when `|θ_i - θ_j| <= 2 Γ (s_i + s_j)` for every entry `θ`
+    /// of `(a, b, d)` (twice the ICI threshold of their combined intervals). Fit `chosen` is
+    /// rejected when at least one other radius was fitted with standard errors and it agrees
+    /// with none of them: an IRLS run that ended far from every other radius's answer. (The
+    /// ICI choice always agrees with the smaller radii it intersected, so in practice the guard
+    /// acts when the ICI stops at the smallest radius.) On rejection the selector falls back
+    /// (with [`super::Status::Fallback`]) to the other fit with the smallest largest standard
+    /// error.
+    pub fn guard(&self, fits: &[RadiusFit], chosen: usize) -> bool {
+        let Some(sk) = fits[chosen].std_err else {
+            return true;
+        };
+        let tk = fits[chosen].shape_entries();
+        let mut others = false;
+        for (j, f) in fits.iter().enumerate() {
+            let (true, Some(sj)) = (j != chosen, f.std_err) else {
+                continue;
+            };
+            others = true;
+            let tj = f.shape_entries();
+            if (0..3).all(|c| (tk[c] - tj[c]).abs() <= 2.0 * self.gamma * (sk[c] + sj[c])) {
+                return true;
+            }
+        }
+        !others
+    }
+}
+
+impl Default for Adaptive {
+    fn default() -> Self {
+        Self::DEFAULT
+    }
+}
+
+impl SupportSelector for Adaptive {
+    fn steps(&self) -> usize {
+        self.steps
+    }
+    fn factor(&self, k: usize, _base: f64) -> f64 {
+        self.min_factor * self.ratio.powi(k as i32)
+    }
+    fn needs_statistics(&self) -> bool {
+        true
+    }
+    fn sample_budget(&self) -> Option<usize> {
+        self.budget
+    }
+    fn decide(&self, fits: &[RadiusFit], last: bool) -> Decision {
+        let k = fits.len() - 1;
+        let chosen = self.ici(fits);
+        if chosen == k && !last {
+            return Decision::Continue;
+        }
+        if !self.guard || self.guard(fits, chosen) {
+            return Decision::Select(chosen);
+        }
+        let mut best: Option<(usize, f64)> = None;
+        for (j, f) in fits.iter().enumerate() {
+            if let (true, Some(se)) = (j != chosen, f.std_err) {
+                let w = se[0].max(se[1]).max(se[2]);
+                if best.is_none_or(|(_, b)| w < b) {
+                    best = Some((j, w));
+                }
+            }
+        }
+        Decision::Fallback(best.map_or(k, |(j, _)| j))
+    }
+}
+
+/// The runtime choice of a support selector, for the command line (`--support fixed|adaptive`)
+/// and config files; dispatches to [`Fixed`] and [`Adaptive::DEFAULT`].
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum SupportKind {
+    /// [`Fixed`], the thesis.
+    #[default]
+    Fixed,
+    /// [`Adaptive::DEFAULT`].
+    Adaptive,
+}
+
+impl SupportKind {
+    /// Parses `fixed` or `adaptive`.
+    pub fn from_name(name: &str) -> Result<Self> {
+        match name {
+            "fixed" => Ok(Self::Fixed),
+            "adaptive" => Ok(Self::Adaptive),
+            _ => Err(Error::InvalidParameter {
+                name: "support",
+                reason: format!("unknown support selector `{name}` (known: fixed, adaptive)"),
+            }),
+        }
+    }
+
+    /// The name (`fixed`, `adaptive`).
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Fixed => "fixed",
+            Self::Adaptive => "adaptive",
+        }
+    }
+}
+
+impl std::str::FromStr for SupportKind {
+    type Err = Error;
+    fn from_str(s: &str) -> Result<Self> {
+        Self::from_name(s)
+    }
+}
+
+impl SupportSelector for SupportKind {
+    fn steps(&self) -> usize {
+        match self {
+            Self::Fixed => Fixed.steps(),
+            Self::Adaptive => Adaptive::DEFAULT.steps(),
+        }
+    }
+    fn factor(&self, k: usize, base: f64) -> f64 {
+        match self {
+            Self::Fixed => Fixed.factor(k, base),
+            Self::Adaptive => Adaptive::DEFAULT.factor(k, base),
+        }
+    }
+    fn needs_statistics(&self) -> bool {
+        match self {
+            Self::Fixed => Fixed.needs_statistics(),
+            Self::Adaptive => Adaptive::DEFAULT.needs_statistics(),
+        }
+    }
+    fn sample_budget(&self) -> Option<usize> {
+        match self {
+            Self::Fixed => Fixed.sample_budget(),
+            Self::Adaptive => Adaptive::DEFAULT.sample_budget(),
+        }
+    }
+    fn decide(&self, fits: &[RadiusFit], last: bool) -> Decision {
+        match self {
+            Self::Fixed => Fixed.decide(fits, last),
+            Self::Adaptive => Adaptive::DEFAULT.decide(fits, last),
+        }
+    }
+}
+
+/// Thins `samples` to about `budget` when there are more: with `s = ceil(len / budget)`, keeps
+/// the samples whose two entry indices `[i, j]` differ by a multiple of `s`. For the dense
+/// sampler's pairs of `n` points (about `n^2 / 2`) that keeps about `n^2 / (2 s)` pairs, every
+/// point paired with about `n / s` partners spread over the whole support (entries are in
+/// breadth-first order, near to far), so the long baselines that carry the curvature stay and
+/// every point's noise still enters. Deterministic; in place, order kept. Returns `s`.
+pub fn thin_samples(samples: &mut Vec<super::NormalVariationSample>, budget: usize) -> usize {
+    let budget = budget.max(1);
+    if samples.len() <= budget {
+        return 1;
+    }
+    let stride = samples.len().div_ceil(budget) as u32;
+    samples.retain(|s| s.points[1].abs_diff(s.points[0]) % stride == 0);
+    stride as usize
+}
+
+/// Per-thread scratch of [`fit_standard_errors`].
+#[derive(Clone, Debug, Default)]
+pub struct StatsScratch {
+    g: Vec<[f64; 10]>,
+}
+
+/// The MAD scale of the residual norm `|r|` of a 2-vector with i.i.d. Gaussian components of
+/// standard deviation `s` is `1.4826 median |r| = 1.4826 s sqrt(2 ln 2) = 1.7456 s`.
+const MAD_OF_NORM_PER_COMPONENT: f64 = 1.745_6;
+
+/// Standard errors of the shape-operator entries `(a, b, d)` of a robust fit, from its final
+/// weights: a sandwich (linearisation) estimate that treats the noise as belonging to the
+/// *points*, not to the pairs.
+///
+/// With `A_i` the 2x5 design of sample `i` (rows of thesis eq. 4.5), `w_i` its final IRLS
+/// weight and `M = sum_i w_i A_i^T A_i`, the estimating equation `sum_i w_i A_i^T r_i(x) = 0`
+/// gives, for a perturbation `eps_p` of the (tangential) normal of point `p`, which enters the
+/// sample `(i, j)` as `r -= eps_j`, `r += eps_i`:
+/// `dx = M^-1 sum_p G_p eps_p`, `G_p = sum_{samples (p, j)} w A^T - sum_{samples (i, p)} w A^T`.
+/// With `eps_p` i.i.d. of variance `tau^2` per component,
+/// `Cov(x) = tau^2 M^-1 (sum_p G_p G_p^T) M^-1`. A pair's residual carries two points' noise, so
+/// its per-component variance is `2 tau^2`; the MAD scale `sigma` of `|r|` estimates
+/// `1.7456 sqrt(2) tau` for Gaussian noise, hence `tau = sigma / (1.7456 sqrt 2)`.
+///
+/// Treating the noise per point matters: the dense sampler's `n (n - 1) / 2` pairs of `n`
+/// points carry only `n` points' worth of noise, and a per-pair count would make large supports
+/// look `n / 2` times more certain than they are. Position noise and the dependence of the
+/// weights on the residuals are ignored (absorbed in `Γ`).
+///
+/// `samples[i].points` must index `0..points` (a [`crate::neighborhood::Neighborhood`]'s entry
+/// indices); `weights` are the final weights ([`crate::robust::IrlsWorkspace::final_weights`]).
+/// Returns `None` when `M` is singular or a result is not finite.
+pub fn fit_standard_errors(
+    samples: &[super::NormalVariationSample],
+    weights: &[f64],
+    points: usize,
+    sigma: f64,
+    scratch: &mut StatsScratch,
+) -> Option<[f64; 3]> {
+    use nalgebra::{Matrix5, SMatrix};
+    if samples.len() != weights.len() {
+        return None;
+    }
+    scratch.g.clear();
+    scratch.g.resize(points, [0.0; 10]);
+    let mut m = Matrix5::<f64>::zeros();
+    for (s, &w) in samples.iter().zip(weights) {
+        if w == 0.0 {
+            continue;
+        }
+        let a = [s.a.x, s.a.y, s.a.z];
+        // A^T A for rows [a0 a1 a2 0 0] and [0 a0 0 a1 a2]
+        let r0 = [a[0], a[1], a[2], 0.0, 0.0];
+        let r1 = [0.0, a[0], 0.0, a[1], a[2]];
+        for p in 0..5 {
+            for q in 0..5 {
+                m[(p, q)] += w * (r0[p] * r0[q] + r1[p] * r1[q]);
+            }
+        }
+        // w A^T is 5x2: column 0 = w r0, column 1 = w r1; stored row-major as [p][c]
+        let [i, j] = s.points;
+        for p in 0..5 {
+            for (c, row) in [r0, r1].iter().enumerate() {
+                let v = w * row[p];
+                scratch.g[i as usize][2 * p + c] += v;
+                scratch.g[j as usize][2 * p + c] -= v;
+            }
+        }
+    }
+    let minv = m.try_inverse()?;
+    let mut meat = Matrix5::<f64>::zeros();
+    for g in &scratch.g {
+        let gp = SMatrix::<f64, 5, 2>::from_row_slice(g);
+        meat += gp * gp.transpose();
+    }
+    let tau = sigma / (MAD_OF_NORM_PER_COMPONENT * std::f64::consts::SQRT_2);
+    let cov = minv * meat * minv * (tau * tau);
+    let se = [cov[(0, 0)], cov[(1, 1)], cov[(3, 3)]].map(|v| v.max(0.0).sqrt());
+    se.iter().all(|v| v.is_finite()).then_some(se)
+}
