@@ -267,6 +267,10 @@ pub struct EstimateArgs {
     /// Support radius as a multiple of the mean distance to the K nearest points.
     #[arg(long, value_parser = positive_f64, default_value_t = 3.0)]
     pub support_factor: f64,
+    /// Support region of the robust fit: `fixed` (the thesis: one radius) or `adaptive` (a
+    /// sequence of radii chosen per vertex by intersecting confidence intervals; experimental).
+    #[arg(long, default_value = "fixed", value_parser = ["fixed", "adaptive"])]
+    pub support: String,
     /// K, the number of nearest points defining the local spacing.
     #[arg(long, value_parser = clap::value_parser!(u32).range(1..), default_value_t = 6)]
     pub knn: u32,
@@ -358,6 +362,7 @@ fn make_estimator(args: &EstimateArgs) -> Result<Option<Box<dyn CurvatureEstimat
             .with_factor(args.support_factor)
             .and_then(|s| s.with_knn(args.knn as usize))
             .map_err(bad)?,
+        support_kind: curvest::curvature::SupportKind::from_name(&args.support).map_err(bad)?,
         max_iter: args.max_iter as usize,
         tol: args.tol,
         derivatives: args.derivatives,

@@ -4,7 +4,7 @@
 use super::baselines::{
     CubicFit, IntegralInvariant, Meyer, NormalCycle, NormalSections, Radius, Rusinkiewicz,
 };
-use super::{CurvatureEstimator, MEstimation, OneRing, SamplerKind};
+use super::{CurvatureEstimator, MEstimation, OneRing, SamplerKind, SupportKind};
 use crate::neighborhood::SupportOptions;
 use crate::robust::{LossKind, ScaleKind};
 use crate::{Error, Result};
@@ -67,6 +67,8 @@ pub struct MethodOptions {
     pub scale: ScaleKind,
     /// Support factor and K.
     pub support: SupportOptions,
+    /// Fixed (thesis) or adaptive support radius for the robust fit.
+    pub support_kind: SupportKind,
     /// IRLS iteration cap.
     pub max_iter: usize,
     /// IRLS tolerance.
@@ -85,6 +87,7 @@ impl Default for MethodOptions {
             loss: LossKind::default(),
             scale: ScaleKind::default(),
             support: SupportOptions::default(),
+            support_kind: SupportKind::Fixed,
             max_iter: 50,
             tol: 1e-10,
             derivatives: false,
@@ -110,6 +113,7 @@ pub fn create(name: &str, opts: &MethodOptions) -> Result<Box<dyn CurvatureEstim
                 .with_scale(opts.scale)
                 .with_sampler(opts.sampler)
                 .with_support(opts.support)
+                .with_support_selector(opts.support_kind)
                 .with_max_iter(opts.max_iter)
                 .with_tol(opts.tol)?,
         ),
