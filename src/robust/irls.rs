@@ -204,6 +204,10 @@ pub struct IrlsWorkspace {
     solver: LinearSolver,
     history: Vec<IterateRecord>,
     weights: Vec<f64>,
+    /// The weights of the next weighted solve, from the current iterate's residuals.
+    step_weights: Vec<f64>,
+    /// `p_i rho(r_i / sigma)` of the current iterate (0 where `p_i = 0`).
+    cost_terms: Vec<f64>,
 }
 
 impl IrlsWorkspace {
@@ -573,7 +577,7 @@ impl<L: Loss, S: ScaleEstimator> Irls<L, S> {
             self.final_weights(0.0, ws);
             return Ok(report);
         }
-        let cost0 = self.cost(&ws.residuals, &ws.prior, sigma0);
+        let cost0 = self.cost_and_weights(sigma0, sigma0, ws);
         if !cost0.is_finite() {
             report.termination = Termination::NonFinite;
             return Ok(report);
@@ -585,7 +589,6 @@ impl<L: Loss, S: ScaleEstimator> Irls<L, S> {
                 cost: Some(cost0),
             });
         }
-        let mut sigma = sigma0;
         let mut best_cost = cost0;
 
         loop {
@@ -593,19 +596,10 @@ impl<L: Loss, S: ScaleEstimator> Irls<L, S> {
                 report.termination = Termination::MaxIterations;
                 break;
             }
-            // Weighted normal equations at the current iterate.
+            // Weighted normal equations at the current iterate, whose weights (at its scale,
+            // with the leverage cut) were computed in the same pass as its cost.
             ws.ne.reset(p);
-            let cut = self.leverage.map_or(f64::INFINITY, |l| l.multiple * sigma);
-            for i in 0..n {
-                let r = ws.residuals[i];
-                if ws.candidate[i] && r > cut {
-                    continue;
-                }
-                let w = ws.prior[i] * self.loss.weight(r / sigma);
-                if w > 0.0 {
-                    model.accumulate(i, w, &mut ws.ne);
-                }
-            }
+            model.accumulate_weighted(&ws.step_weights, &mut ws.ne);
             match ws.solver.solve(&ws.ne, &mut ws.x_new) {
                 Err(_) => {
                     report.termination = Termination::DegenerateSystem;
@@ -644,7 +638,7 @@ impl<L: Loss, S: ScaleEstimator> Irls<L, S> {
                 CostScale::Iterate => s,
                 CostScale::Initial => sigma0,
             };
-            let cost = self.cost(&ws.residuals, &ws.prior, cost_sigma);
+            let cost = self.cost_and_weights(cost_sigma, s, ws);
             if !cost.is_finite() {
                 report.termination = Termination::NonFinite;
                 break;
@@ -664,7 +658,6 @@ impl<L: Loss, S: ScaleEstimator> Irls<L, S> {
             }
             let converged = converged(self.convergence, self.tol, &ws.x_new, &ws.x_prev);
             std::mem::swap(&mut ws.x_prev, &mut ws.x_new);
-            sigma = s;
             if converged {
                 report.termination = Termination::Converged;
                 break;
@@ -679,13 +672,29 @@ impl<L: Loss, S: ScaleEstimator> Irls<L, S> {
         Ok(report)
     }
 
-    /// `C = sum_i p_i rho(r_i / sigma)`, `sigma > 0`; samples with `p_i = 0` contribute 0.
-    fn cost(&self, r: &[f64], prior: &[f64], sigma: f64) -> f64 {
-        r.iter()
-            .zip(prior)
-            .filter(|(_, &p)| p > 0.0)
-            .map(|(&r, &p)| p * self.loss.rho(r / sigma))
-            .sum()
+    /// One pass over the current residuals `ws.residuals`: returns the cost
+    /// `C = sum_i p_i rho(r_i / cost_sigma)` (`cost_sigma > 0`; samples with `p_i = 0`
+    /// contribute 0) and fills `ws.step_weights` with the weights of the next solve at scale
+    /// `sigma > 0`, `W_i = p_i w(r_i / sigma)`, or 0 for a leverage-cut sample.
+    ///
+    /// The element-wise part (standardised residuals, rho, weights) runs as one loop without a
+    /// carried dependency, which the compiler vectorises (with AVX2 where the CPU has it: the
+    /// same IEEE operations, so the same values); the cost is then summed in sample order, as
+    /// a sequential sum over the samples with `p_i > 0` would.
+    fn cost_and_weights(&self, cost_sigma: f64, sigma: f64, ws: &mut IrlsWorkspace) -> f64 {
+        let n = ws.residuals.len();
+        ws.step_weights.resize(n, 0.0);
+        ws.cost_terms.resize(n, 0.0);
+        let cut = self.leverage.map_or(f64::INFINITY, |l| l.multiple * sigma);
+        let pass = Pass {
+            r: &ws.residuals,
+            prior: &ws.prior,
+            candidate: &ws.candidate,
+            weights: &mut ws.step_weights,
+            terms: &mut ws.cost_terms,
+        };
+        pass.run(&self.loss, cost_sigma, sigma, cut);
+        ws.cost_terms.iter().fold(-0.0, |acc, &t| acc + t)
     }
 
     /// Fill `ws.weights` from `ws.residuals` at scale `sigma` (when recording).
@@ -714,16 +723,69 @@ impl<L: Loss, S: ScaleEstimator> Irls<L, S> {
     }
 }
 
-/// Residuals of every sample at `x` into `out`; `false` if one is not finite.
+/// Residuals of every sample at `x` into `out` ([`LinearModel::residuals_into`]); `false` if
+/// one is not finite.
 fn residuals_into<M: LinearModel + ?Sized>(model: &M, x: &[f64], out: &mut Vec<f64>) -> bool {
-    out.clear();
-    let mut finite = true;
-    out.extend((0..model.samples()).map(|i| {
-        let r = model.residual(i, x);
-        finite &= r.is_finite();
-        r
-    }));
-    finite
+    out.resize(model.samples(), 0.0);
+    model.residuals_into(x, out)
+}
+
+/// The element-wise part of [`Irls::cost_and_weights`] over parallel slices.
+struct Pass<'a> {
+    r: &'a [f64],
+    prior: &'a [f64],
+    candidate: &'a [bool],
+    weights: &'a mut [f64],
+    terms: &'a mut [f64],
+}
+
+impl Pass<'_> {
+    /// `terms[i] = p_i rho(r_i / cost_sigma)` (0 where `p_i` is not positive) and
+    /// `weights[i] = p_i w(r_i / sigma)` (0 for a leverage-cut sample, `r_i > cut`).
+    #[inline(always)]
+    fn body<L: Loss>(self, loss: &L, cost_sigma: f64, sigma: f64, cut: f64) {
+        let n = self.r.len();
+        let (r, prior, cand) = (&self.r[..n], &self.prior[..n], &self.candidate[..n]);
+        let (weights, terms) = (&mut self.weights[..n], &mut self.terms[..n]);
+        if cost_sigma == sigma {
+            for i in 0..n {
+                let (ri, p) = (r[i], prior[i]);
+                let t = ri / sigma;
+                terms[i] = if p > 0.0 { p * loss.rho(t) } else { 0.0 };
+                weights[i] = if cand[i] && ri > cut {
+                    0.0
+                } else {
+                    p * loss.weight(t)
+                };
+            }
+        } else {
+            for i in 0..n {
+                let (ri, p) = (r[i], prior[i]);
+                let tc = ri / cost_sigma;
+                terms[i] = if p > 0.0 { p * loss.rho(tc) } else { 0.0 };
+                weights[i] = if cand[i] && ri > cut {
+                    0.0
+                } else {
+                    p * loss.weight(ri / sigma)
+                };
+            }
+        }
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn body_avx2<L: Loss>(self, loss: &L, cost_sigma: f64, sigma: f64, cut: f64) {
+        self.body(loss, cost_sigma, sigma, cut)
+    }
+
+    fn run<L: Loss>(self, loss: &L, cost_sigma: f64, sigma: f64, cut: f64) {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU supports AVX2 (checked just above).
+            return unsafe { self.body_avx2(loss, cost_sigma, sigma, cut) };
+        }
+        self.body(loss, cost_sigma, sigma, cut)
+    }
 }
 
 fn converged(test: Convergence, tol: f64, x: &[f64], prev: &[f64]) -> bool {

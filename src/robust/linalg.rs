@@ -147,6 +147,25 @@ impl NormalEquations {
         }
     }
 
+    /// A mutable reference to entry `(i, j)`, `i <= j`, of the accumulated upper triangle of
+    /// `N`, for models that accumulate a batch of samples in registers and add the sums at the
+    /// end ([`LinearModel::accumulate_weighted`](crate::robust::LinearModel::accumulate_weighted)).
+    /// Panics if `i > j` or `j >= p`.
+    #[inline]
+    pub fn upper_mut(&mut self, i: usize, j: usize) -> &mut f64 {
+        assert!(
+            i <= j && j < self.p,
+            "({i}, {j}) is not in the upper triangle"
+        );
+        &mut self.n[i + j * self.p]
+    }
+
+    /// The right-hand side `c`, mutable (see [`NormalEquations::upper_mut`]).
+    #[inline]
+    pub fn rhs_mut(&mut self) -> &mut [f64] {
+        &mut self.c
+    }
+
     /// Entry `(i, j)` of `N` (symmetric: either order).
     pub fn matrix(&self, i: usize, j: usize) -> f64 {
         let (i, j) = if i <= j { (i, j) } else { (j, i) };

@@ -45,6 +45,31 @@ pub trait LinearModel {
         let _ = i;
         false
     }
+    /// Batched [`LinearModel::residual`]: `out[i] = r_i(x)` for every sample (`out.len()` must
+    /// be [`LinearModel::samples`]); returns whether every residual is finite. The default
+    /// loops over `residual`; a model overrides it when a whole pass is cheaper (the values must
+    /// be those `residual` gives).
+    fn residuals_into(&self, x: &[f64], out: &mut [f64]) -> bool {
+        let mut finite = true;
+        for (i, o) in out.iter_mut().enumerate() {
+            let r = self.residual(i, x);
+            finite &= r.is_finite();
+            *o = r;
+        }
+        finite
+    }
+    /// Batched [`LinearModel::accumulate`]: for every sample `i` with `weights[i] > 0`, in
+    /// increasing `i`, add `weights[i] A_i^T A_i` and `weights[i] A_i^T b_i` to `ne`; samples
+    /// with a weight that is not positive (0, negative, NaN) are skipped. `weights.len()` must
+    /// be [`LinearModel::samples`]. The default loops over `accumulate`; an override must give
+    /// the same normal equations up to rounding.
+    fn accumulate_weighted(&self, weights: &[f64], ne: &mut NormalEquations) {
+        for (i, &w) in weights.iter().enumerate() {
+            if w > 0.0 {
+                self.accumulate(i, w, ne);
+            }
+        }
+    }
 }
 
 /// One sample of `R` rows with `P` coefficients each: `A x ~ b`, `A` an `R x P` matrix (as `R`
@@ -191,5 +216,11 @@ impl<M: LinearModel + ?Sized> LinearModel for &M {
     }
     fn leverage_candidate(&self, i: usize) -> bool {
         (**self).leverage_candidate(i)
+    }
+    fn residuals_into(&self, x: &[f64], out: &mut [f64]) -> bool {
+        (**self).residuals_into(x, out)
+    }
+    fn accumulate_weighted(&self, weights: &[f64], ne: &mut NormalEquations) {
+        (**self).accumulate_weighted(weights, ne)
     }
 }
