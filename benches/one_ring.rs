@@ -9,7 +9,12 @@ use curvest::geometry::{MeshGeometry, NormalWeighting};
 use curvest::synthetic::{regular_grid, Torus};
 
 fn bench(c: &mut Criterion) {
-    let mut g = c.benchmark_group("one_ring");
+    // The target (issue 2) is for 2 threads.
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(2)
+        .build()
+        .unwrap();
+    let mut g = c.benchmark_group("one_ring_2threads");
     g.sample_size(10);
     for &(nu, nv) in &[(100usize, 50usize), (316, 158), (1000, 500)] {
         let m = regular_grid(&Torus::default(), nu, nv).unwrap();
@@ -17,15 +22,17 @@ fn bench(c: &mut Criterion) {
         let geom = MeshGeometry::new(&m.mesh, NormalWeighting::Area);
         g.throughput(Throughput::Elements(faces as u64));
         g.bench_with_input(BenchmarkId::new("fit", faces), &geom, |b, geom| {
-            b.iter(|| OneRing::default().estimate(Surface::Mesh(geom)).unwrap())
+            b.iter(|| pool.install(|| OneRing::default().estimate(Surface::Mesh(geom)).unwrap()))
         });
         g.bench_with_input(
             BenchmarkId::new("geometry+fit", faces),
             &m.mesh,
             |b, mesh| {
                 b.iter(|| {
-                    let geom = MeshGeometry::new(mesh, NormalWeighting::Area);
-                    OneRing::default().estimate(Surface::Mesh(&geom)).unwrap()
+                    pool.install(|| {
+                        let geom = MeshGeometry::new(mesh, NormalWeighting::Area);
+                        OneRing::default().estimate(Surface::Mesh(&geom)).unwrap()
+                    })
                 })
             },
         );

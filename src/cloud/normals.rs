@@ -13,7 +13,7 @@ use rayon::prelude::*;
 use super::kdtree::{KdTree, KnnTable};
 use crate::curvature::CloudGeometry;
 use crate::error::{Error, Result};
-use crate::geometry::{Csr, Point3, PointCloud, Vec3};
+use crate::geometry::{Point3, PointCloud, Vec3};
 
 /// Relative size of the middle covariance eigenvalue below which a neighbourhood counts as
 /// collinear (`l1 <= 1e-10 * l2`). Collinear points give `l1 = 0` exactly; in floating point
@@ -209,15 +209,36 @@ pub fn orient_normals(
     let n = normals.len();
     let has: Vec<bool> = normals.iter().map(|v| *v != Vec3::zeros()).collect();
     // Symmetrised k-nearest graph over points with a normal (mutual pairs appear twice,
-    // which is harmless for Prim).
-    let has = &has;
-    let pairs = (0..n).filter(|&i| has[i]).flat_map(move |i| {
-        knn.indices(i)[1..]
-            .iter()
-            .filter(move |&&j| has[j as usize] && j as usize != i)
-            .flat_map(move |&j| [(i as u32, j), (j, i as u32)])
-    });
-    let graph = Csr::from_pairs(n, pairs);
+    // which is harmless for Prim), in CSR form: for i in increasing order and j in its row,
+    // the pairs (i, j) and (j, i), each row keeping its pairs in order of appearance. Two
+    // counting passes with plain loops (no iterator adaptors in the hot path).
+    let edge_ok = |i: usize, j: u32| has[j as usize] && j as usize != i;
+    let mut offsets = vec![0usize; n + 1];
+    for i in (0..n).filter(|&i| has[i]) {
+        for &j in &knn.indices(i)[1..] {
+            if edge_ok(i, j) {
+                offsets[i + 1] += 1;
+                offsets[j as usize + 1] += 1;
+            }
+        }
+    }
+    for i in 0..n {
+        offsets[i + 1] += offsets[i];
+    }
+    let mut fill = offsets[..n].to_vec();
+    let mut items = vec![0u32; offsets[n]];
+    for i in (0..n).filter(|&i| has[i]) {
+        for &j in &knn.indices(i)[1..] {
+            if edge_ok(i, j) {
+                items[fill[i]] = j;
+                fill[i] += 1;
+                items[fill[j as usize]] = i as u32;
+                fill[j as usize] += 1;
+            }
+        }
+    }
+    drop(fill);
+    let row = |v: usize| &items[offsets[v]..offsets[v + 1]];
 
     // Prim's algorithm, lazily: `best[u]` is the lightest known edge into u from the tree;
     // the heap holds (weight bits, vertex, parent), weights in [0, 1] so their bit patterns
@@ -249,7 +270,7 @@ pub fn orient_normals(
                 normals[v] = -normals[v];
             }
             let nv = normals[v];
-            for &u in graph.row(v) {
+            for &u in row(v) {
                 let u = u as usize;
                 if comp[u] != NONE {
                     continue;

@@ -70,46 +70,59 @@ impl Topology {
                 .flat_map(move |f| tris[f].iter().map(move |&v| (v, f as u32))),
         );
 
-        // Edges: (lo, hi, face, forward) sorted.
-        let mut half: Vec<(u32, u32, u32, bool)> = Vec::with_capacity(3 * tris.len());
-        for (f, t) in tris.iter().enumerate() {
-            if !is_proper(t) {
-                continue;
-            }
-            for k in 0..3 {
-                let (a, b) = (t[k], t[(k + 1) % 3]);
-                half.push((a.min(b), a.max(b), f as u32, a < b));
-            }
-        }
-        half.sort_unstable();
-        let mut edges = Vec::new();
+        // Edges, sorted by (lo, hi), straight from the vertex -> face table: for each vertex
+        // `lo`, the edges (lo, hi), hi > lo, of its faces, sorted by (hi, face) (the faces of a
+        // row are in increasing order already), then grouped. The same edges and face order as
+        // sorting all half-edges (lo, hi, face) globally, in O(#F) with small local sorts.
+        let mut edges = Vec::with_capacity(3 * tris.len() / 2 + 16);
         let mut inconsistent_edges = 0;
         let mut bad_edge_vertex = vec![false; nv];
-        let mut i = 0;
-        while i < half.len() {
-            let mut j = i;
-            while j < half.len() && half[j].0 == half[i].0 && half[j].1 == half[i].1 {
-                j += 1;
+        let mut local: Vec<(u32, u32, bool)> = Vec::new();
+        for lo in 0..nv {
+            local.clear();
+            for &f in vertex_faces.row(lo) {
+                let t = tris[f as usize];
+                let k = t.iter().position(|&x| x as usize == lo).unwrap_or(0);
+                // Half-edges of the face touching `lo`: lo -> next (forward, lo < next) and
+                // prev -> lo (forward when prev < lo, so never here since hi = prev > lo).
+                let (next, prev) = (t[(k + 1) % 3], t[(k + 2) % 3]);
+                if next as usize > lo {
+                    local.push((next, f, true));
+                }
+                if prev as usize > lo {
+                    local.push((prev, f, false));
+                }
             }
-            let count = (j - i) as u32;
-            let mut faces = [u32::MAX; 2];
-            for (s, h) in half[i..j].iter().take(2).enumerate() {
-                faces[s] = h.2;
+            if local.len() > 1 {
+                local.sort_unstable();
             }
-            if count == 2 && half[i].3 == half[i + 1].3 {
-                inconsistent_edges += 1;
+            let mut i = 0;
+            while i < local.len() {
+                let hi = local[i].0;
+                let mut j = i + 1;
+                while j < local.len() && local[j].0 == hi {
+                    j += 1;
+                }
+                let count = (j - i) as u32;
+                let mut faces = [u32::MAX; 2];
+                for (s, h) in local[i..j].iter().take(2).enumerate() {
+                    faces[s] = h.1;
+                }
+                if count == 2 && local[i].2 == local[i + 1].2 {
+                    inconsistent_edges += 1;
+                }
+                if count > 2 {
+                    bad_edge_vertex[lo] = true;
+                    bad_edge_vertex[hi as usize] = true;
+                }
+                edges.push(Edge {
+                    lo: lo as u32,
+                    hi,
+                    face_count: count,
+                    faces,
+                });
+                i = j;
             }
-            if count > 2 {
-                bad_edge_vertex[half[i].0 as usize] = true;
-                bad_edge_vertex[half[i].1 as usize] = true;
-            }
-            edges.push(Edge {
-                lo: half[i].0,
-                hi: half[i].1,
-                face_count: count,
-                faces,
-            });
-            i = j;
         }
         let mut boundary_vertex = vec![false; nv];
         for e in &edges {
@@ -119,10 +132,14 @@ impl Topology {
             }
         }
 
-        // Ordered one-rings from the wedges (from -> to) of each incident face.
+        // Ordered one-rings from the wedges (from -> to) of each incident face, written
+        // straight into one flat array (no per-vertex allocation).
         let mut manifold_vertex = vec![true; nv];
-        let mut rows: Vec<Vec<u32>> = Vec::with_capacity(nv);
+        let mut ring_offsets = Vec::with_capacity(nv + 1);
+        ring_offsets.push(0usize);
+        let mut ring_items: Vec<u32> = Vec::with_capacity(vertex_faces.total() + nv);
         let mut wedges: Vec<(u32, u32)> = Vec::new();
+        let mut fan = FanScratch::default();
         for v in 0..nv {
             wedges.clear();
             for &f in vertex_faces.row(v) {
@@ -130,18 +147,28 @@ impl Topology {
                 let k = t.iter().position(|&x| x as usize == v).unwrap_or(0);
                 wedges.push((t[(k + 1) % 3], t[(k + 2) % 3]));
             }
-            match order_fan(&wedges) {
-                Some(ring) if !bad_edge_vertex[v] => rows.push(ring),
-                _ => {
-                    manifold_vertex[v] = wedges.is_empty();
-                    let mut ring: Vec<u32> = wedges.iter().flat_map(|&(a, b)| [a, b]).collect();
-                    ring.sort_unstable();
-                    ring.dedup();
-                    rows.push(ring);
+            let at = ring_items.len();
+            if bad_edge_vertex[v] || !order_fan_into(&wedges, &mut fan, &mut ring_items) {
+                ring_items.truncate(at);
+                manifold_vertex[v] = wedges.is_empty();
+                ring_items.extend(wedges.iter().flat_map(|&(a, b)| [a, b]));
+                ring_items[at..].sort_unstable();
+                let mut len = at;
+                for k in at..ring_items.len() {
+                    if k == at || ring_items[k] != ring_items[len - 1] {
+                        ring_items[len] = ring_items[k];
+                        len += 1;
+                    }
                 }
+                ring_items.truncate(len);
             }
+            ring_offsets.push(ring_items.len());
         }
-        let one_ring = Csr::from_rows(rows);
+        let one_ring = Csr::from_rows(
+            ring_offsets
+                .windows(2)
+                .map(|w| ring_items[w[0]..w[1]].iter().copied()),
+        );
 
         // Components by union-find over edges.
         let mut parent: Vec<u32> = (0..nv as u32).collect();
@@ -246,45 +273,63 @@ impl Topology {
     }
 }
 
-/// Chains wedges `(from, to)` (counter-clockwise around the centre) into one fan. Returns the
-/// neighbours in order, or `None` if they do not form a single fan.
-fn order_fan(wedges: &[(u32, u32)]) -> Option<Vec<u32>> {
-    if wedges.is_empty() {
-        return Some(Vec::new());
-    }
+/// Scratch of [`order_fan_into`].
+#[derive(Default)]
+struct FanScratch {
+    by_from: Vec<(u32, u32)>,
+    tos: Vec<u32>,
+}
+
+/// Chains wedges `(from, to)` (counter-clockwise around the centre) into one fan, appending
+/// the neighbours in order to `out`. Returns `false` (with `out` possibly extended, for the
+/// caller to truncate) if they do not form a single fan.
+///
+/// The fan starts at the `from` that is no wedge's `to` (a boundary fan opens there), or, for a
+/// closed fan, at the first wedge's `from`. Lookups go through the wedges sorted by `from`
+/// (binary search), `O(n log n)` for `n` wedges.
+fn order_fan_into(wedges: &[(u32, u32)], s: &mut FanScratch, out: &mut Vec<u32>) -> bool {
     let n = wedges.len();
-    // Each vertex may appear at most once as `from` and once as `to`.
-    let find_from = |x: u32| wedges.iter().position(|w| w.0 == x);
-    for (i, w) in wedges.iter().enumerate() {
-        if wedges[i + 1..].iter().any(|o| o.0 == w.0 || o.1 == w.1) {
-            return None;
-        }
+    if n == 0 {
+        return true;
     }
-    // A boundary fan starts at a `from` that is no wedge's `to`.
-    let start = (0..n)
-        .find(|&i| !wedges.iter().any(|w| w.1 == wedges[i].0))
-        .unwrap_or(0);
-    let open = wedges.iter().all(|w| w.1 != wedges[start].0);
-    let mut ring = Vec::with_capacity(n + 1);
-    let mut cur = start;
+    s.by_from.clear();
+    s.by_from.extend_from_slice(wedges);
+    s.by_from.sort_unstable();
+    s.tos.clear();
+    s.tos.extend(wedges.iter().map(|w| w.1));
+    s.tos.sort_unstable();
+    // Each vertex may appear at most once as `from` and once as `to`.
+    if s.by_from.windows(2).any(|w| w[0].0 == w[1].0) || s.tos.windows(2).any(|w| w[0] == w[1]) {
+        return false;
+    }
+    let is_to = |x: u32| s.tos.binary_search(&x).is_ok();
+    // A boundary fan starts at a `from` that is no wedge's `to` (the first such in wedge order).
+    let start = wedges.iter().position(|w| !is_to(w.0)).unwrap_or(0);
+    let first = wedges[start].0;
+    let open = !is_to(first);
+    let find_from = |x: u32| s.by_from.binary_search_by_key(&x, |w| w.0).ok();
+    let mut cur = s.by_from[find_from(first).expect("the start is a from")];
     for step in 0..n {
-        ring.push(wedges[cur].0);
-        let to = wedges[cur].1;
+        out.push(cur.0);
+        let to = cur.1;
         if step + 1 == n {
             if open {
-                ring.push(to);
-            } else if to != wedges[start].0 {
-                return None;
+                out.push(to);
+            } else if to != first {
+                return false;
             }
             break;
         }
-        cur = find_from(to)?;
-        if cur == start {
+        let Some(k) = find_from(to) else {
+            return false;
+        };
+        cur = s.by_from[k];
+        if cur.0 == first {
             // closed a loop before using every wedge: several fans meet here
-            return None;
+            return false;
         }
     }
-    Some(ring)
+    true
 }
 
 #[cfg(test)]
@@ -327,6 +372,48 @@ mod tests {
         // face [0, 3, 4] removed: the fan opens at 4 and closes at 3
         assert_eq!(ring, &[4, 5, 6, 1, 2, 3]);
         assert!(t.boundary_vertex[0]);
+    }
+
+    /// A fan of `n` triangles around vertex 0 whose faces are listed in a scrambled order
+    /// (so the wedges reach `order_fan_into` unsorted); with `open`, face 0 is left out.
+    fn big_fan(n: u32, open: bool) -> TriMesh {
+        let mut p = vec![Point3::origin()];
+        for k in 0..n {
+            let a = k as f64 * std::f64::consts::TAU / n as f64;
+            p.push(Point3::new(a.cos(), a.sin(), 0.0));
+        }
+        let mut t: Vec<[u32; 3]> = (0..n)
+            .map(|k| (k * 17) % n) // 17 is prime to n below: a permutation
+            .filter(|&k| !(open && k == 0))
+            .map(|k| [0, 1 + k, 1 + (k + 1) % n])
+            .collect();
+        t.rotate_left(3);
+        TriMesh::new(p, t).unwrap()
+    }
+
+    #[test]
+    fn large_scrambled_fans_are_ordered() {
+        let n = 40;
+        let t = Topology::new(&big_fan(n, false));
+        let ring = t.one_ring.row(0);
+        assert_eq!(ring.len(), n as usize);
+        assert!(t.is_manifold_vertex(0) && !t.boundary_vertex[0]);
+        for k in 0..n as usize {
+            // each neighbour is followed by the next one counter-clockwise
+            assert_eq!(ring[(k + 1) % n as usize] - 1, ring[k] % n, "{ring:?}");
+        }
+        // Open: face [0, 1, 2] missing, so the fan opens at 2 and closes at 1.
+        let t = Topology::new(&big_fan(n, true));
+        let ring = t.one_ring.row(0);
+        let expected: Vec<u32> = (2..=n).chain([1]).collect();
+        assert_eq!(ring, &expected[..]);
+        assert!(t.boundary_vertex[0] && t.is_manifold_vertex(0));
+        assert_eq!(t.edges.len(), 2 * n as usize - 1);
+        // Edges come sorted by (lo, hi).
+        assert!(t
+            .edges
+            .windows(2)
+            .all(|w| (w[0].lo, w[0].hi) < (w[1].lo, w[1].hi)));
     }
 
     #[test]

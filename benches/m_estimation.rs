@@ -1,0 +1,81 @@
+//! Dense and edge M-estimation (thesis ch. 5) on regular tori of 10K and 100K faces, and the
+//! point-cloud path (dense, thesis §5.1) on 10K and 100K points, on a 2-thread rayon pool.
+//!
+//! Run: `cargo bench --bench m_estimation`. Criterion reports time per mesh and, through the
+//! throughput, faces (or points) per second. The measured 1M-face and 1M-point runs, with the
+//! time split into neighbourhoods, sampling and IRLS, are `examples/timing.rs` (a criterion
+//! sample of them would take minutes).
+
+use std::f64::consts::PI;
+use std::hint::black_box;
+
+use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
+use curvest::curvature::{
+    CloudGeometry, CurvatureEstimator, MEstimation, Sampler, SamplerKind, Surface,
+};
+use curvest::geometry::{MeshGeometry, NormalWeighting, Point3, PointCloud, Vec3};
+use curvest::synthetic::{regular_grid, Torus};
+use rand::rngs::StdRng;
+use rand::{RngExt, SeedableRng};
+
+const THREADS: usize = 2;
+
+/// `n` points uniform by area on the torus (c = 2, a = 1) with their outward normals.
+fn torus_cloud(n: usize) -> PointCloud {
+    let (c, a) = (2.0f64, 1.0f64);
+    let mut rng = StdRng::seed_from_u64(42);
+    let (mut pts, mut nrm) = (Vec::with_capacity(n), Vec::with_capacity(n));
+    while pts.len() < n {
+        let u = rng.random::<f64>() * 2.0 * PI;
+        let v = rng.random::<f64>() * 2.0 * PI;
+        if rng.random::<f64>() * (c + a) > c + a * v.cos() {
+            continue;
+        }
+        let rho = c + a * v.cos();
+        pts.push(Point3::new(rho * u.cos(), rho * u.sin(), a * v.sin()));
+        nrm.push(Vec3::new(v.cos() * u.cos(), v.cos() * u.sin(), v.sin()));
+    }
+    PointCloud::new(pts, Some(nrm)).unwrap()
+}
+
+fn bench(c: &mut Criterion) {
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(THREADS)
+        .build()
+        .unwrap();
+    let mut g = c.benchmark_group("m_estimation_mesh_2threads");
+    // One 100K-face dense run takes ~10 s: the minimum sample count criterion accepts.
+    g.sample_size(10);
+    for &(nu, nv) in &[(100usize, 50usize), (316, 158)] {
+        let m = regular_grid(&Torus::default(), nu, nv).unwrap();
+        let faces = m.mesh.face_count();
+        let geom = MeshGeometry::new(&m.mesh, NormalWeighting::Area);
+        g.throughput(Throughput::Elements(faces as u64));
+        for sampler in [SamplerKind::Dense, SamplerKind::Edge] {
+            let est = MEstimation::default().with_sampler(sampler);
+            g.bench_with_input(BenchmarkId::new(sampler.name(), faces), &geom, |b, geom| {
+                b.iter(|| pool.install(|| black_box(est.estimate(Surface::Mesh(geom)).unwrap())))
+            });
+        }
+    }
+    g.finish();
+
+    let mut g = c.benchmark_group("m_estimation_cloud_2threads");
+    g.sample_size(10);
+    for &n in &[10_000usize, 100_000] {
+        let cloud = torus_cloud(n);
+        let geom = CloudGeometry {
+            cloud: &cloud,
+            normals: cloud.normals.clone().unwrap(),
+        };
+        g.throughput(Throughput::Elements(n as u64));
+        let est = MEstimation::default();
+        g.bench_with_input(BenchmarkId::new("dense", n), &geom, |b, geom| {
+            b.iter(|| pool.install(|| black_box(est.estimate(Surface::Cloud(geom)).unwrap())))
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);
