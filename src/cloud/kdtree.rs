@@ -137,17 +137,7 @@ impl KdTree {
     /// one small allocation per query happens inside kiddo; `out` itself is reused.
     pub fn k_nearest_into(&self, query: &Point3, k: usize, out: &mut Vec<(u32, f64)>) {
         out.clear();
-        let Some(k) = NonZeroUsize::new(k.min(self.len())) else {
-            return;
-        };
-        let q = [query.x, query.y, query.z];
-        let res = self
-            .tree
-            .query(&q)
-            .nearest_n::<SquaredEuclidean<f64>>(k)
-            .unsorted()
-            .execute();
-        out.extend(res.iter().map(|r| (r.item, r.distance.sqrt())));
+        self.visit_k_nearest(query, k, |i, d2| out.push((i, d2.sqrt())));
         sort_results(out);
     }
 
@@ -156,15 +146,7 @@ impl KdTree {
     /// if `r` is negative or NaN. No allocation beyond the growth of `out`.
     pub fn within_radius_into(&self, query: &Point3, r: f64, out: &mut Vec<(u32, f64)>) {
         out.clear();
-        if r.is_nan() || r < 0.0 {
-            return;
-        }
-        let q = [query.x, query.y, query.z];
-        self.tree
-            .query(&q)
-            .within::<SquaredEuclidean<f64>>(r * r)
-            .unsorted()
-            .visit(|item| out.push((item.item, item.distance.sqrt())));
+        self.visit_within(query, r, |i, d2| out.push((i, d2.sqrt())));
         sort_results(out);
     }
 
@@ -331,12 +313,9 @@ impl KnnTable {
     }
 }
 
-/// The kd-tree serves the point-cloud support regions ([`crate::neighborhood::CloudSupport`]):
-/// the two queries write kiddo's squared distances straight into the caller's hit buffer (the
-/// support sorts them itself).
-impl crate::neighborhood::SpatialIndex for KdTree {
-    fn k_nearest(&self, query: &Point3, k: usize, out: &mut Vec<crate::neighborhood::Hit>) {
-        out.clear();
+impl KdTree {
+    /// Calls `f(index, squared distance)` for the `k` nearest points, in kiddo's order.
+    fn visit_k_nearest(&self, query: &Point3, k: usize, mut f: impl FnMut(u32, f64)) {
         let Some(k) = NonZeroUsize::new(k.min(self.len())) else {
             return;
         };
@@ -347,28 +326,48 @@ impl crate::neighborhood::SpatialIndex for KdTree {
             .nearest_n::<SquaredEuclidean<f64>>(k)
             .unsorted()
             .execute();
-        out.extend(res.iter().map(|r| crate::neighborhood::Hit {
-            index: r.item,
-            distance_squared: r.distance,
-        }));
+        for r in &res {
+            f(r.item, r.distance);
+        }
     }
 
-    fn within_radius(&self, query: &Point3, radius: f64, out: &mut Vec<crate::neighborhood::Hit>) {
-        out.clear();
-        if radius.is_nan() || radius < 0.0 {
+    /// Calls `f(index, squared distance)` for every point within distance `r` (none if `r` is
+    /// negative or NaN), in kiddo's order.
+    fn visit_within(&self, query: &Point3, r: f64, mut f: impl FnMut(u32, f64)) {
+        if r.is_nan() || r < 0.0 {
             return;
         }
         let q = [query.x, query.y, query.z];
         self.tree
             .query(&q)
-            .within::<SquaredEuclidean<f64>>(radius * radius)
+            .within::<SquaredEuclidean<f64>>(r * r)
             .unsorted()
-            .visit(|item| {
-                out.push(crate::neighborhood::Hit {
-                    index: item.item,
-                    distance_squared: item.distance,
-                })
-            });
+            .visit(|item| f(item.item, item.distance));
+    }
+}
+
+/// The kd-tree serves the point-cloud support regions ([`crate::neighborhood::CloudSupport`]):
+/// the two queries write kiddo's squared distances straight into the caller's hit buffer (the
+/// support sorts them itself).
+impl crate::neighborhood::SpatialIndex for KdTree {
+    fn k_nearest(&self, query: &Point3, k: usize, out: &mut Vec<crate::neighborhood::Hit>) {
+        out.clear();
+        self.visit_k_nearest(query, k, |index, distance_squared| {
+            out.push(crate::neighborhood::Hit {
+                index,
+                distance_squared,
+            })
+        });
+    }
+
+    fn within_radius(&self, query: &Point3, radius: f64, out: &mut Vec<crate::neighborhood::Hit>) {
+        out.clear();
+        self.visit_within(query, radius, |index, distance_squared| {
+            out.push(crate::neighborhood::Hit {
+                index,
+                distance_squared,
+            })
+        });
     }
 }
 

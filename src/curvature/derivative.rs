@@ -1,6 +1,6 @@
 //! The curvature-derivative tensor by a one-ring least-squares fit (thesis §4.4).
 
-use super::one_ring::solve_spd;
+use super::one_ring::{for_each_ring_face, ring_edge, solve_spd};
 use super::{CurvatureDerivative, ShapeOperator};
 use crate::geometry::{Frame, MeshGeometry};
 use nalgebra::{SMatrix, SVector};
@@ -118,39 +118,25 @@ fn fit_vertex_derivative(
     v: usize,
     frame: &Frame,
 ) -> Option<[f64; 4]> {
-    let pos = &geom.mesh.positions;
     let mut sys = DerivativeSystem::default();
     let local = |x: usize| ops[x].map(|s| s.reexpress(frame));
-    for &f in geom.topology.vertex_faces.row(v) {
-        let f = f as usize;
-        if !geom.face_ok(f) {
-            continue;
-        }
-        let t = geom.mesh.triangles[f];
-        let k = t.iter().position(|&x| x as usize == v).unwrap_or(0);
-        let va = geom.corner_areas[f][k];
-        if va.is_nan() || va <= 0.0 {
-            continue;
-        }
-        let (j, l) = (t[(k + 1) % 3] as usize, t[(k + 2) % 3] as usize);
+    for_each_ring_face(geom, v, |j, l, va| {
         let (sv, sj, sl) = (local(v), local(j), local(l));
         for (p, q, sp, sq) in [(v, j, sv, sj), (v, l, sv, sl), (j, l, sj, sl)] {
             let (Some(sp), Some(sq)) = (sp, sq) else {
                 continue;
             };
-            let e = pos[q] - pos[p];
-            let l2 = e.norm_squared();
-            if l2.is_nan() || l2 <= 0.0 {
+            let Some((e, w)) = ring_edge(geom, p, q, va) else {
                 continue;
-            }
+            };
             let el = frame.local(&e);
             sys.add(
                 [el.x, el.y, el.z],
                 [sq.a - sp.a, sq.b - sp.b, sq.d - sp.d],
-                va / l2,
+                w,
             );
         }
-    }
+    });
     sys.solve()
 }
 

@@ -150,15 +150,14 @@ pub(crate) fn solve_system(sys: &TensorSystem, frame: Frame) -> VertexFit {
     ))
 }
 
-/// Adds the one-ring samples of vertex `v` (see [`fit_vertex`]) to `sys`.
-pub fn accumulate_one_ring(
+/// Visits the usable faces around `v` (distinct indices, positive area, positive corner area at
+/// `v`) as `(j, l, va)`: the face's other two corners in counter-clockwise order after `v`, and
+/// its mixed Voronoi area at `v`. The one-ring fit and the derivative fit both walk the ring so.
+pub(crate) fn for_each_ring_face(
     geom: &MeshGeometry<'_>,
     v: usize,
-    frame: &Frame,
-    sys: &mut TensorSystem,
+    mut visit: impl FnMut(usize, usize, f64),
 ) {
-    let pos = &geom.mesh.positions;
-    let nor = &geom.vertex_normals;
     for &f in geom.topology.vertex_faces.row(v) {
         let f = f as usize;
         if !geom.face_ok(f) {
@@ -170,26 +169,46 @@ pub fn accumulate_one_ring(
         if va.is_nan() || va <= 0.0 {
             continue;
         }
-        let (j, l) = (t[(k + 1) % 3] as usize, t[(k + 2) % 3] as usize);
+        visit(t[(k + 1) % 3] as usize, t[(k + 2) % 3] as usize, va);
+    }
+}
+
+/// The edge vector `e = p_q - p_p` of a ring face's edge and its weight `va / |e|^2` (thesis
+/// eq. 4.6, one face's share); `None` for a zero-length edge.
+#[inline]
+pub(crate) fn ring_edge(
+    geom: &MeshGeometry<'_>,
+    p: usize,
+    q: usize,
+    va: f64,
+) -> Option<(Vec3, f64)> {
+    let e = geom.mesh.positions[q] - geom.mesh.positions[p];
+    let l2 = e.norm_squared();
+    (l2 > 0.0).then(|| (e, va / l2))
+}
+
+/// Adds the one-ring samples of vertex `v` (see [`fit_vertex`]) to `sys`.
+pub fn accumulate_one_ring(
+    geom: &MeshGeometry<'_>,
+    v: usize,
+    frame: &Frame,
+    sys: &mut TensorSystem,
+) {
+    let nor = &geom.vertex_normals;
+    for_each_ring_face(geom, v, |j, l, va| {
         for (p, q) in [(v, j), (v, l), (j, l)] {
             let (nq, np) = (nor[q], nor[p]);
             if nq == Vec3::zeros() || np == Vec3::zeros() {
                 continue;
             }
-            let e = pos[q] - pos[p];
-            let l2 = e.norm_squared();
-            if l2.is_nan() || l2 <= 0.0 {
+            let Some((e, w)) = ring_edge(geom, p, q, va) else {
                 continue;
-            }
+            };
             let dn = nq - np;
             let el = frame.local(&e);
-            sys.add(
-                [el.x, el.y, el.z],
-                [dn.dot(&frame.u), dn.dot(&frame.v)],
-                va / l2,
-            );
+            sys.add([el.x, el.y, el.z], [dn.dot(&frame.u), dn.dot(&frame.v)], w);
         }
-    }
+    });
 }
 
 /// The one-ring estimator of thesis ch. 4: per-vertex 5x5 weighted least squares over the edges of
