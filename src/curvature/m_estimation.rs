@@ -132,85 +132,24 @@ impl Default for MEstimation {
 }
 
 impl<L, S, Sm, W, Sel> MEstimation<L, S, Sm, W, Sel> {
-    /// Replaces the loss (e.g. `Huber::DEFAULT`, `LossKind::parse("tukey")?`).
-    pub fn with_loss<L2: Loss>(self, loss: L2) -> MEstimation<L2, S, Sm, W, Sel> {
+    /// Rebuilds the estimator with its five strategy values mapped by `f` (the other options
+    /// kept): the one place the typed `with_*` setters below go through.
+    fn map_strategies<L2, S2, Sm2, W2, Sel2>(
+        self,
+        f: impl FnOnce(L, S, Sm, W, Sel) -> (L2, S2, Sm2, W2, Sel2),
+    ) -> MEstimation<L2, S2, Sm2, W2, Sel2> {
+        let (loss, scale, sampler, weight, selector) = f(
+            self.loss,
+            self.scale,
+            self.sampler,
+            self.weight,
+            self.selector,
+        );
         MEstimation {
             loss,
-            scale: self.scale,
-            sampler: self.sampler,
-            weight: self.weight,
-            support: self.support,
-            pruning: self.pruning,
-            max_iter: self.max_iter,
-            tol: self.tol,
-            leverage: self.leverage,
-            floor_at_initial: self.floor_at_initial,
-            selector: self.selector,
-        }
-    }
-
-    /// Replaces the scale estimator.
-    pub fn with_scale<S2: ScaleEstimator>(self, scale: S2) -> MEstimation<L, S2, Sm, W, Sel> {
-        MEstimation {
-            loss: self.loss,
             scale,
-            sampler: self.sampler,
-            weight: self.weight,
-            support: self.support,
-            pruning: self.pruning,
-            max_iter: self.max_iter,
-            tol: self.tol,
-            leverage: self.leverage,
-            floor_at_initial: self.floor_at_initial,
-            selector: self.selector,
-        }
-    }
-
-    /// Replaces the sampler (dense or edge).
-    pub fn with_sampler<Sm2: Sampler>(self, sampler: Sm2) -> MEstimation<L, S, Sm2, W, Sel> {
-        MEstimation {
-            loss: self.loss,
-            scale: self.scale,
             sampler,
-            weight: self.weight,
-            support: self.support,
-            pruning: self.pruning,
-            max_iter: self.max_iter,
-            tol: self.tol,
-            leverage: self.leverage,
-            floor_at_initial: self.floor_at_initial,
-            selector: self.selector,
-        }
-    }
-
-    /// Replaces the geometric weight.
-    pub fn with_weight<W2: GeometricWeight>(self, weight: W2) -> MEstimation<L, S, Sm, W2, Sel> {
-        MEstimation {
-            loss: self.loss,
-            scale: self.scale,
-            sampler: self.sampler,
             weight,
-            support: self.support,
-            pruning: self.pruning,
-            max_iter: self.max_iter,
-            tol: self.tol,
-            leverage: self.leverage,
-            floor_at_initial: self.floor_at_initial,
-            selector: self.selector,
-        }
-    }
-
-    /// Replaces the support selector ([`super::adaptive::Fixed`], [`super::Adaptive`], or the runtime
-    /// [`SupportKind`]).
-    pub fn with_support_selector<Sel2: SupportSelector>(
-        self,
-        selector: Sel2,
-    ) -> MEstimation<L, S, Sm, W, Sel2> {
-        MEstimation {
-            loss: self.loss,
-            scale: self.scale,
-            sampler: self.sampler,
-            weight: self.weight,
             support: self.support,
             pruning: self.pruning,
             max_iter: self.max_iter,
@@ -219,6 +158,35 @@ impl<L, S, Sm, W, Sel> MEstimation<L, S, Sm, W, Sel> {
             floor_at_initial: self.floor_at_initial,
             selector,
         }
+    }
+
+    /// Replaces the loss (e.g. `Huber::DEFAULT`, `LossKind::parse("tukey")?`).
+    pub fn with_loss<L2: Loss>(self, loss: L2) -> MEstimation<L2, S, Sm, W, Sel> {
+        self.map_strategies(|_, s, sm, w, sel| (loss, s, sm, w, sel))
+    }
+
+    /// Replaces the scale estimator.
+    pub fn with_scale<S2: ScaleEstimator>(self, scale: S2) -> MEstimation<L, S2, Sm, W, Sel> {
+        self.map_strategies(|l, _, sm, w, sel| (l, scale, sm, w, sel))
+    }
+
+    /// Replaces the sampler (dense or edge).
+    pub fn with_sampler<Sm2: Sampler>(self, sampler: Sm2) -> MEstimation<L, S, Sm2, W, Sel> {
+        self.map_strategies(|l, s, _, w, sel| (l, s, sampler, w, sel))
+    }
+
+    /// Replaces the geometric weight.
+    pub fn with_weight<W2: GeometricWeight>(self, weight: W2) -> MEstimation<L, S, Sm, W2, Sel> {
+        self.map_strategies(|l, s, sm, _, sel| (l, s, sm, weight, sel))
+    }
+
+    /// Replaces the support selector ([`super::adaptive::Fixed`], [`super::Adaptive`], or the runtime
+    /// [`SupportKind`]).
+    pub fn with_support_selector<Sel2: SupportSelector>(
+        self,
+        selector: Sel2,
+    ) -> MEstimation<L, S, Sm, W, Sel2> {
+        self.map_strategies(|l, s, sm, w, _| (l, s, sm, w, selector))
     }
 
     /// Sets the support options (factor and `K`).
