@@ -615,7 +615,9 @@ impl<L: Loss, S: ScaleEstimator> Irls<L, S> {
                 report.termination = Termination::NonFinite;
                 break;
             }
-            let s = self.scale.scale(&ws.residuals, &mut ws.scratch).max(floor);
+            let s = self
+                .scale
+                .scale_at_least(&ws.residuals, &mut ws.scratch, floor);
             if !s.is_finite() {
                 report.termination = Termination::NonFinite;
                 break;

@@ -22,6 +22,12 @@ pub trait ScaleEstimator: Send + Sync {
     fn scale(&self, residuals: &[f64], scratch: &mut Vec<f64>) -> f64;
     /// A short name, as the command line spells it (`"mad"`).
     fn name(&self) -> &'static str;
+    /// `max(scale(residuals), floor)`, the floored scale the IRLS solver uses (thesis §5.2).
+    /// Implementations may override it with a faster path that must return the same value, bit
+    /// for bit (MAD does: see [`Mad`]).
+    fn scale_at_least(&self, residuals: &[f64], scratch: &mut Vec<f64>, floor: f64) -> f64 {
+        self.scale(residuals, scratch).max(floor)
+    }
 }
 
 /// The median absolute deviation about zero: `sigma = 1.4826 * median_i |r_i|`, never below
@@ -101,6 +107,32 @@ impl ScaleEstimator for Mad {
     fn name(&self) -> &'static str {
         "mad"
     }
+    /// A counting shortcut, exact: with `C = 1.4826` and `T` the largest double such that the
+    /// rounded product `C * T <= floor`, the median `m` satisfies `m <= T` as soon as at least
+    /// `n / 2 + 1` of the `|r_i|` are `<= T` (for odd `n` the median is the `(n/2)`-th smallest,
+    /// 0-based; for even `n` it is the mean of two values of which the larger is that one, and
+    /// the rounded mean never exceeds the larger). Then `C * m <= floor` by monotone rounding,
+    /// and the result is the floor (or this estimator's own floor if larger), without copying
+    /// or selecting. Otherwise the median is computed as in [`ScaleEstimator::scale`].
+    fn scale_at_least(&self, residuals: &[f64], scratch: &mut Vec<f64>, floor: f64) -> f64 {
+        if floor.is_finite() && floor > 0.0 && !residuals.is_empty() {
+            let c = defaults::MAD_CONSISTENCY;
+            let mut t = floor / c;
+            while c * t > floor {
+                t = t.next_down();
+            }
+            while c * t.next_up() <= floor {
+                t = t.next_up();
+            }
+            let below = residuals.iter().filter(|r| r.abs() <= t).count();
+            if below > residuals.len() / 2 {
+                return self
+                    .floor
+                    .map_or(floor, |f| if floor < f { f } else { floor });
+            }
+        }
+        self.scale(residuals, scratch).max(floor)
+    }
 }
 
 /// A fixed, known scale: `sigma = s` whatever the residuals.
@@ -155,6 +187,12 @@ impl ScaleEstimator for ScaleKind {
             ScaleKind::Fixed(s) => s.scale(residuals, scratch),
         }
     }
+    fn scale_at_least(&self, residuals: &[f64], scratch: &mut Vec<f64>, floor: f64) -> f64 {
+        match self {
+            ScaleKind::Mad(s) => s.scale_at_least(residuals, scratch, floor),
+            ScaleKind::Fixed(s) => s.scale_at_least(residuals, scratch, floor),
+        }
+    }
     fn name(&self) -> &'static str {
         match self {
             ScaleKind::Mad(s) => s.name(),
@@ -167,7 +205,65 @@ impl<S: ScaleEstimator + ?Sized> ScaleEstimator for &S {
     fn scale(&self, residuals: &[f64], scratch: &mut Vec<f64>) -> f64 {
         (**self).scale(residuals, scratch)
     }
+    fn scale_at_least(&self, residuals: &[f64], scratch: &mut Vec<f64>, floor: f64) -> f64 {
+        (**self).scale_at_least(residuals, scratch, floor)
+    }
     fn name(&self) -> &'static str {
         (**self).name()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    fn reference(m: &Mad, r: &[f64], floor: f64) -> f64 {
+        m.scale(r, &mut Vec::new()).max(floor)
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(256))]
+
+        /// The counting shortcut of `Mad::scale_at_least` returns exactly (bit for bit) what
+        /// `scale(..).max(floor)` returns: random residuals, odd and even counts, floors drawn
+        /// around the median (so both branches run) and placed exactly at 1.4826 times a
+        /// residual (the rounding edge), with and without the estimator's own floor.
+        #[test]
+        fn shortcut_is_bitwise_exact(
+            r in prop::collection::vec(0.0f64..10.0, 1..40),
+            pick in any::<prop::sample::Index>(),
+            scale in 0.5f64..2.0,
+            own in prop::option::of(0.0f64..20.0),
+            exact in any::<bool>(),
+        ) {
+            let m = Mad { floor: own };
+            let base = r[pick.index(r.len())];
+            let floor = if exact {
+                defaults::MAD_CONSISTENCY * base
+            } else {
+                defaults::MAD_CONSISTENCY * base * scale
+            };
+            let fast = m.scale_at_least(&r, &mut Vec::new(), floor);
+            prop_assert_eq!(fast.to_bits(), reference(&m, &r, floor).to_bits());
+        }
+    }
+
+    #[test]
+    fn shortcut_handles_empty_zero_and_nan() {
+        let m = Mad::DEFAULT;
+        for (r, floor) in [
+            (vec![], 1.0),
+            (vec![0.0, 0.0, 0.0], 0.0),
+            (vec![1.0, f64::NAN, 2.0, f64::NAN, f64::NAN], 5.0),
+            (vec![1.0, 2.0, f64::NAN], 5.0),
+        ] {
+            let fast = m.scale_at_least(&r, &mut Vec::new(), floor);
+            assert_eq!(
+                fast.to_bits(),
+                reference(&m, &r, floor).to_bits(),
+                "{r:?} {floor}"
+            );
+        }
     }
 }
