@@ -9,36 +9,13 @@
 
 use anyhow::{ensure, Context, Result};
 use curvest::curvature::registry::{self, MethodOptions};
-use curvest::curvature::{CurvatureField, Surface};
+use curvest::curvature::Surface;
+use curvest::eval::mesh_metrics;
 use curvest::geometry::validate::validate_mesh;
 use curvest::geometry::{areas, MeshGeometry, NormalWeighting, Topology};
 use curvest::io::{self, LoadOptions, PlyEncoding, PlyGeometry, Shape};
-use curvest::synthetic::{regular_grid, Noise, SyntheticMesh, Torus};
+use curvest::synthetic::{regular_grid, Noise, Torus};
 use std::time::Instant;
-
-/// RMS errors of k1, k2, H, K and the number of vertices without an estimate.
-fn rms(truth: &SyntheticMesh, f: &CurvatureField) -> ([f64; 4], usize) {
-    let mut s = [0.0; 4];
-    let (mut n, mut missing) = (0usize, 0usize);
-    for (t, e) in truth.curvature.iter().zip(&f.values) {
-        let Some(t) = t else { continue };
-        let Some(e) = e else {
-            missing += 1;
-            continue;
-        };
-        let d = [
-            e.k1 - t.k1,
-            e.k2 - t.k2,
-            e.mean() - t.mean(),
-            e.gauss() - t.gauss(),
-        ];
-        for k in 0..4 {
-            s[k] += d[k] * d[k];
-        }
-        n += 1;
-    }
-    (s.map(|x| (x / n.max(1) as f64).sqrt()), missing)
-}
 
 /// Runs the demo, printing to stdout.
 pub fn run() -> Result<()> {
@@ -104,10 +81,17 @@ pub fn run() -> Result<()> {
         let t = Instant::now();
         let field = est.estimate(Surface::Mesh(&geom))?;
         let secs = t.elapsed().as_secs_f64();
-        let ([e1, e2, eh, ek], missing) = rms(&noisy, &field);
+        // the torus is closed: every vertex is evaluated
+        let mm = mesh_metrics(&noisy.curvature, &vec![false; noisy.vertex_count()], &field)?;
+        let f = |x: Option<f64>| x.map_or("-".to_string(), |v| format!("{v:.5}"));
         println!(
-            "  {:<20} {e1:>10.5} {e2:>10.5} {eh:>10.5} {ek:>10.5} {missing:>9} {secs:>9.3}",
-            m.name
+            "  {:<20} {:>10} {:>10} {:>10} {:>10} {:>9} {secs:>9.3}",
+            m.name,
+            f(mm.rms_k1),
+            f(mm.rms_k2),
+            f(mm.rms_h),
+            f(mm.rms_k),
+            mm.unestimated
         );
     }
     println!("\n  total {:.2} s", t0.elapsed().as_secs_f64());
