@@ -27,7 +27,7 @@ use std::f64::consts::PI;
 use std::time::{Duration, Instant};
 
 use curvest::cloud::{prepare_cloud, CloudNormalOptions, KdTree};
-use curvest::curvature::model::CurvatureModel;
+use curvest::curvature::model::CurvatureBatch;
 use curvest::curvature::one_ring::{accumulate_one_ring, TensorSystem};
 use curvest::curvature::{
     CentrePairSampler, CloudGeometry, CurvatureEstimator, CurvatureField, InverseSquaredDistance,
@@ -185,10 +185,11 @@ fn split_run<R: SupportRegion>(
                     Neighborhood::new(),
                     SampleBuffer::new(),
                     SampleBuffer::new(),
-                    IrlsWorkspace::new(),
+                    (IrlsWorkspace::new(), CurvatureBatch::new()),
                 )
             },
-            |(mut k1s, mut sp, mut rs, mut nb, mut samples, mut initbuf, mut ws), v| {
+            |(mut k1s, mut sp, mut rs, mut nb, mut samples, mut initbuf, (mut ws, mut batch)),
+             v| {
                 let t0 = Instant::now();
                 region.gather(v, &mut rs, &mut nb);
                 let t1 = Instant::now();
@@ -221,9 +222,8 @@ fn split_run<R: SupportRegion>(
                         sp.prune_sample += t3 - t2;
                         sp.samples += samples.len() as u64;
                         if samples.len() >= 3 {
-                            if let Ok(r) =
-                                irls.solve(&CurvatureModel(&samples.samples), &mut x, &mut ws)
-                            {
+                            batch.load(&samples.samples);
+                            if let Ok(r) = irls.solve(&batch, &mut x, &mut ws) {
                                 sp.iterations += r.iterations as u64;
                             } else {
                                 x = x0.into();
@@ -236,7 +236,7 @@ fn split_run<R: SupportRegion>(
                 }
                 sp.vertices += 1;
                 k1s.push(k1);
-                (k1s, sp, rs, nb, samples, initbuf, ws)
+                (k1s, sp, rs, nb, samples, initbuf, (ws, batch))
             },
         )
         .map(|(k, s, ..)| (k, s))

@@ -42,6 +42,42 @@ fn losses() -> Vec<(Box<dyn Loss>, f64)> {
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(32))]
 
+    /// The fused and batched forms agree with `rho` and `weight`. The batch standardises with
+    /// one multiplication, `t' = r * (1 / sigma)`, within `2 eps |t|` of `t = r / sigma`; every
+    /// loss here has `|t rho'(t)| <= 2 rho(t)` and `|t w'(t)| <= w(0)` (GM: 8u^2 / (c^2 (1 +
+    /// u^2)^3) <= 0.6 w(0); Tukey 4u^2 (1 - u^2) <= 1; Welsch 2u^2 e^-u^2 <= 0.74; Cauchy
+    /// 2u^2 / (1 + u^2)^2 <= 0.5; Huber c / |t| <= 1), so the change of t moves rho by at most
+    /// `4 eps rho` and w by `2 eps w(0)`; with a few roundings of the formulas themselves, the
+    /// bounds are `16 eps rho` and `16 eps (w + w(0))`. A bounded loss (Tukey, Welsch, GM)
+    /// writes rho as `sup rho x (1 - something)` in some form, which cancels near 0: its rho
+    /// may also be off by a few roundings of `sup rho` in absolute terms (`8 eps sup rho`).
+    #[test]
+    fn fused_and_batched_losses_agree(r in proptest::collection::vec(-30.0f64..30.0, 0..40), sigma in 0.05f64..20.0) {
+        for (loss, _) in losses() {
+            let name = loss.name();
+            let w0 = loss.weight(0.0);
+            let sup = loss.rho(1e300);
+            let sup = if sup.is_finite() { sup } else { 0.0 };
+            let tol_rho = |v: f64| 16.0 * EPS * v + 8.0 * EPS * sup;
+            let n = r.len();
+            let (mut rho, mut w) = (vec![f64::NAN; n + 1], vec![f64::NAN; n + 1]);
+            loss.rho_weight_scaled(&r, 1.0 / sigma, &mut rho, &mut w);
+            prop_assert!(rho[n].is_nan() && w[n].is_nan(), "{}: wrote past the input", name);
+            for i in 0..n {
+                let t = r[i] / sigma;
+                let (fr, fw) = loss.rho_weight(t);
+                prop_assert!((fr - loss.rho(t)).abs() <= tol_rho(loss.rho(t)), "{} fused rho t={}", name, t);
+                prop_assert!((fw - loss.weight(t)).abs() <= 16.0 * EPS * (loss.weight(t) + w0), "{} fused w t={}", name, t);
+                prop_assert!((rho[i] - loss.rho(t)).abs() <= tol_rho(loss.rho(t)), "{} batch rho t={}: {} {}", name, t, rho[i], loss.rho(t));
+                prop_assert!((w[i] - loss.weight(t)).abs() <= 16.0 * EPS * (loss.weight(t) + w0), "{} batch w t={}", name, t);
+            }
+        }
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(32))]
+
     #[test]
     fn loss_laws(t in -20.0f64..20.0, s in 0.0f64..1.0) {
         for (loss, lip) in losses() {

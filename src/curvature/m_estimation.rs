@@ -4,7 +4,7 @@ use super::adaptive::{
     fit_standard_errors, thin_samples, Decision, RadiusFit, StatsScratch, SupportKind,
     SupportSelector,
 };
-use super::model::CurvatureModel;
+use super::model::CurvatureBatch;
 use super::one_ring::{accumulate_one_ring, TensorSystem};
 use super::{
     CentrePairSampler, Column, CurvatureEstimator, CurvatureField, GeometricWeight,
@@ -232,6 +232,8 @@ struct Scratch<T> {
     nb: Neighborhood,
     sub: Neighborhood,
     samples: SampleBuffer,
+    /// The samples of the current radius, laid out for IRLS.
+    batch: CurvatureBatch,
     init: SampleBuffer,
     irls: IrlsWorkspace,
     stats: StatsScratch,
@@ -298,6 +300,7 @@ where
                     nb: Neighborhood::new(),
                     sub: Neighborhood::new(),
                     samples: SampleBuffer::new(),
+                    batch: CurvatureBatch::new(),
                     init: SampleBuffer::new(),
                     irls: IrlsWorkspace::new(),
                     stats: StatsScratch::default(),
@@ -372,9 +375,9 @@ where
             last_samples = n;
             // With fewer than 3 samples (6 equations) the 5 unknowns are not determined.
             if n >= 3 {
-                let model = CurvatureModel(&s.samples.samples);
+                s.batch.load(&s.samples.samples);
                 let mut x = start;
-                if let Ok(report) = irls.solve(&model, &mut x, &mut s.irls) {
+                if let Ok(report) = irls.solve(&s.batch, &mut x, &mut s.irls) {
                     if x.iter().all(|c| c.is_finite()) {
                         let std_err = if stats {
                             fit_standard_errors(

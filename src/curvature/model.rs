@@ -26,7 +26,8 @@ impl LinearSample<5, 2> for NormalVariationSample {
 
 /// The curvature model of thesis eq. 4.5 over a slice of samples, for the IRLS solver: the same
 /// rows as the [`LinearSample`] impl above, with the two rows accumulated sparsely (3 non-zeros
-/// each), which is where the per-vertex time goes.
+/// each). This is the plain, per-sample form (a reference, and the model for one-off solves);
+/// [`CurvatureBatch`] is the same model laid out for the hot loop.
 #[derive(Clone, Copy, Debug)]
 pub struct CurvatureModel<'a>(pub &'a [NormalVariationSample]);
 
@@ -58,128 +59,295 @@ impl LinearModel for CurvatureModel<'_> {
     fn leverage_candidate(&self, i: usize) -> bool {
         self.0[i].leverage_candidate
     }
-    /// The residuals of [`CurvatureModel::residual`] in one pass (the same arithmetic, in the
-    /// same order, so the same values), with `x` held in registers.
+}
+
+/// The curvature model of thesis eq. 4.5 stored by columns (a structure of arrays: `e.u`,
+/// `e.v`, `e.n`, `dn.u`, `dn.v`, prior weight, leverage flag), for the IRLS hot loop. Reusable:
+/// [`CurvatureBatch::load`] refills it from a slice of samples without allocating once its
+/// buffers have grown. It gives the residuals of [`CurvatureModel`] exactly and its normal
+/// equations up to rounding.
+///
+/// **The normal equations.** With `A = (e.u, e.v, e.n) = (x, y, z)` and `B = (dn.u, dn.v)`, the
+/// two rows of a sample are `(x, y, z, 0, 0)` and `(0, x, 0, y, z)`, so `sum w A^T A` has only
+/// six distinct sums, `S_xx, S_xy, S_yy, S_xz, S_yz, S_zz` (`S_xy = sum w x y`):
+///
+/// ```text
+/// N = | S_xx  S_xy         S_xz  0     0    |      c = ( sum w x B_u,
+///     |       S_xx + S_yy  S_yz  S_xy  S_xz |            sum w (y B_u + x B_v),
+///     |                    S_zz  0     0    |            sum w z B_u,
+///     |                          S_yy  S_yz |            sum w y B_v,
+///     |                                S_zz |            sum w z B_v )
+/// ```
+///
+/// These 12 sums (the middle right-hand side in two halves) are each kept as four interleaved
+/// partial sums (sample `i` into lane `i mod 4`, lanes added pairwise at the end), which the
+/// compiler turns into 4-wide vector arithmetic (AVX2 where the CPU has it, picked at run time).
+/// The result is deterministic (independent of threads and machine) and differs from the
+/// sequential per-sample sums by reassociation only: at most about `n eps sum |terms|` per
+/// entry.
+#[derive(Clone, Debug, Default)]
+pub struct CurvatureBatch {
+    x: Vec<f64>,
+    y: Vec<f64>,
+    z: Vec<f64>,
+    bu: Vec<f64>,
+    bv: Vec<f64>,
+    prior: Vec<f64>,
+    candidate: Vec<bool>,
+}
+
+impl CurvatureBatch {
+    /// An empty batch.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Refill the batch with `samples` (in order).
+    pub fn load(&mut self, samples: &[NormalVariationSample]) {
+        self.x.clear();
+        self.y.clear();
+        self.z.clear();
+        self.bu.clear();
+        self.bv.clear();
+        self.prior.clear();
+        self.candidate.clear();
+        for s in samples {
+            self.x.push(s.a.x);
+            self.y.push(s.a.y);
+            self.z.push(s.a.z);
+            self.bu.push(s.b.x);
+            self.bv.push(s.b.y);
+            self.prior.push(s.weight);
+            self.candidate.push(s.leverage_candidate);
+        }
+    }
+
+    /// The number of samples.
+    pub fn len(&self) -> usize {
+        self.x.len()
+    }
+
+    /// Whether the batch holds no sample.
+    pub fn is_empty(&self) -> bool {
+        self.x.is_empty()
+    }
+
+    /// The sample count, after checking that `weights` and every column have it.
+    fn check_lengths(&self, weights: &[f64]) -> usize {
+        let n = self.x.len();
+        assert_eq!(weights.len(), n, "one weight per sample");
+        for c in [&self.y, &self.z, &self.bu, &self.bv] {
+            assert_eq!(c.len(), n, "columns of equal length");
+        }
+        n
+    }
+}
+
+impl LinearModel for CurvatureBatch {
+    fn parameters(&self) -> usize {
+        5
+    }
+    fn samples(&self) -> usize {
+        self.x.len()
+    }
+    #[inline]
+    fn residual(&self, i: usize, x: &[f64]) -> f64 {
+        let r0 = x[0] * self.x[i] + x[1] * self.y[i] + x[2] * self.z[i] - self.bu[i];
+        let r1 = x[1] * self.x[i] + x[3] * self.y[i] + x[4] * self.z[i] - self.bv[i];
+        (r0 * r0 + r1 * r1).sqrt()
+    }
+    #[inline]
+    fn accumulate(&self, i: usize, weight: f64, ne: &mut NormalEquations) {
+        let v = [self.x[i], self.y[i], self.z[i]];
+        ne.add_sparse_row(weight, [0, 1, 2], v, self.bu[i]);
+        ne.add_sparse_row(weight, [1, 3, 4], v, self.bv[i]);
+    }
+    fn prior_weight(&self, i: usize) -> f64 {
+        self.prior[i]
+    }
+    fn leverage_candidate(&self, i: usize) -> bool {
+        self.candidate[i]
+    }
+    /// The residuals of [`CurvatureBatch::residual`] in one vectorised pass (the same
+    /// arithmetic, so the same values).
     fn residuals_into(&self, x: &[f64], out: &mut [f64]) -> bool {
         #[cfg(target_arch = "x86_64")]
         if std::arch::is_x86_feature_detected!("avx2") {
             // SAFETY: the CPU supports AVX2 (checked just above).
-            return unsafe { residuals_avx2(self.0, x, out) };
+            return unsafe { residuals_avx2(self, x, out) };
         }
-        residuals(self.0, x, out)
+        residuals(self, x, out)
     }
+    /// The normal equations in lane-wise sums (see the type's docs).
     fn accumulate_weighted(&self, weights: &[f64], ne: &mut NormalEquations) {
         #[cfg(target_arch = "x86_64")]
         if std::arch::is_x86_feature_detected!("avx2") {
             // SAFETY: the CPU supports AVX2 (checked just above).
-            return unsafe { accumulate_avx2(self.0, weights, ne) };
+            return unsafe { accumulate_avx2(self, weights, ne) };
         }
-        accumulate(self.0, weights, ne)
+        accumulate(self, weights, ne)
     }
 }
 
-// The batched passes are compiled twice, for the baseline target and with AVX2 enabled,
-// and picked at run time. Both perform the same IEEE operations in the same order (Rust never
+// The batched passes are compiled twice, for the baseline target and with AVX2 enabled, and
+// picked at run time. Both perform the same IEEE operations in the same order (Rust never
 // contracts a * b + c into a fused multiply-add on its own), so they give the same values.
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-unsafe fn residuals_avx2(s: &[NormalVariationSample], x: &[f64], out: &mut [f64]) -> bool {
-    residuals(s, x, out)
+unsafe fn residuals_avx2(m: &CurvatureBatch, x: &[f64], out: &mut [f64]) -> bool {
+    residuals(m, x, out)
 }
 
+/// [`accumulate`] with explicit 4-wide AVX2 arithmetic: lane `l` of each vector performs
+/// exactly the scalar loop's operations on sample `4 k + l`, so the two give the same sums bit
+/// for bit (the unit test checks it).
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-unsafe fn accumulate_avx2(s: &[NormalVariationSample], weights: &[f64], ne: &mut NormalEquations) {
-    accumulate(s, weights, ne)
+unsafe fn accumulate_avx2(m: &CurvatureBatch, weights: &[f64], ne: &mut NormalEquations) {
+    use std::arch::x86_64::*;
+    let n = m.check_lengths(weights);
+    let full = n - n % 4;
+    let zero = _mm256_setzero_pd();
+    let mut acc = [zero; 12];
+    let mut i = 0;
+    while i < full {
+        // SAFETY: i + 4 <= full <= n, the length of every slice read (check_lengths).
+        let ld = |v: &[f64]| unsafe { _mm256_loadu_pd(v.as_ptr().add(i)) };
+        let w = ld(weights);
+        // w if w > 0, else +0 (NaN compares false).
+        let w = _mm256_and_pd(w, _mm256_cmp_pd::<_CMP_GT_OQ>(w, zero));
+        let (x, y, z, u, v) = (ld(&m.x), ld(&m.y), ld(&m.z), ld(&m.bu), ld(&m.bv));
+        let (wx, wy, wz) = (
+            _mm256_mul_pd(w, x),
+            _mm256_mul_pd(w, y),
+            _mm256_mul_pd(w, z),
+        );
+        for (a, (p, q)) in acc.iter_mut().zip([
+            (wx, x),
+            (wx, y),
+            (wy, y),
+            (wx, z),
+            (wy, z),
+            (wz, z),
+            (wx, u),
+            (wy, u),
+            (wx, v),
+            (wz, u),
+            (wy, v),
+            (wz, v),
+        ]) {
+            *a = _mm256_add_pd(*a, _mm256_mul_pd(p, q));
+        }
+        i += 4;
+    }
+    let mut s = [[0.0f64; 4]; 12];
+    for (lanes, a) in s.iter_mut().zip(acc) {
+        // SAFETY: `lanes` holds 4 f64.
+        unsafe { _mm256_storeu_pd(lanes.as_mut_ptr(), a) };
+    }
+    accumulate_tail(m, weights, full, &mut s);
+    finish_sums(&s, ne);
 }
 
-/// The residuals of [`CurvatureModel::residual`] in one pass (the same arithmetic, in the same
-/// order, so the same values), with `x` held in registers.
 #[inline(always)]
-fn residuals(samples: &[NormalVariationSample], x: &[f64], out: &mut [f64]) -> bool {
-    {
-        let [x0, x1, x2, x3, x4]: [f64; 5] = x[..5].try_into().expect("5 parameters");
-        assert_eq!(out.len(), samples.len(), "one residual per sample");
-        let mut finite = true;
-        for (s, o) in samples.iter().zip(out.iter_mut()) {
-            let (a, b) = (&s.a, &s.b);
-            let r0 = x0 * a.x + x1 * a.y + x2 * a.z - b.x;
-            let r1 = x1 * a.x + x3 * a.y + x4 * a.z - b.y;
-            let r = (r0 * r0 + r1 * r1).sqrt();
-            finite &= r.is_finite();
-            *o = r;
+fn residuals(m: &CurvatureBatch, x: &[f64], out: &mut [f64]) -> bool {
+    let [x0, x1, x2, x3, x4]: [f64; 5] = x[..5].try_into().expect("5 parameters");
+    let n = m.x.len();
+    assert_eq!(out.len(), n, "one residual per sample");
+    let (ax, ay, az, bu, bv) = (&m.x[..n], &m.y[..n], &m.z[..n], &m.bu[..n], &m.bv[..n]);
+    let mut bad = 0usize;
+    for i in 0..n {
+        let r0 = x0 * ax[i] + x1 * ay[i] + x2 * az[i] - bu[i];
+        let r1 = x1 * ax[i] + x3 * ay[i] + x4 * az[i] - bv[i];
+        let r = (r0 * r0 + r1 * r1).sqrt();
+        bad += usize::from(!r.is_finite());
+        out[i] = r;
+    }
+    bad == 0
+}
+
+/// The 12 lane-wise sums, in the order S_xx, S_xy, S_yy, S_xz, S_yz, S_zz, then the
+/// right-hand sides x B_u, y B_u, x B_v, z B_u, y B_v, z B_v (see [`CurvatureBatch`]).
+#[inline(always)]
+fn accumulate(m: &CurvatureBatch, weights: &[f64], ne: &mut NormalEquations) {
+    let n = m.check_lengths(weights);
+    let (ax, ay, az, bu, bv) = (&m.x[..n], &m.y[..n], &m.z[..n], &m.bu[..n], &m.bv[..n]);
+    let mut s = [[0.0f64; 4]; 12];
+    let full = n - n % 4;
+    for i in (0..full).step_by(4) {
+        let q = |v: &[f64]| -> [f64; 4] { v[i..i + 4].try_into().expect("4 lanes") };
+        let (w, x, y, z, u, v) = (q(weights), q(ax), q(ay), q(az), q(bu), q(bv));
+        for l in 0..4 {
+            add_sample(&mut s, l, w[l], x[l], y[l], z[l], u[l], v[l]);
         }
-        finite
+    }
+    accumulate_tail(m, weights, full, &mut s);
+    finish_sums(&s, ne);
+}
+
+/// Sample `(w, x, y, z, u, v)` into lane `l` of the 12 sums.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn add_sample(s: &mut [[f64; 4]; 12], l: usize, w: f64, x: f64, y: f64, z: f64, u: f64, v: f64) {
+    // Weights that are not positive (0, negative, NaN) add nothing.
+    let w = if w > 0.0 { w } else { 0.0 };
+    let (wx, wy, wz) = (w * x, w * y, w * z);
+    for (k, p) in [
+        wx * x,
+        wx * y,
+        wy * y,
+        wx * z,
+        wy * z,
+        wz * z,
+        wx * u,
+        wy * u,
+        wx * v,
+        wz * u,
+        wy * v,
+        wz * v,
+    ]
+    .into_iter()
+    .enumerate()
+    {
+        s[k][l] += p;
     }
 }
 
-/// The sums of [`CurvatureModel::accumulate`] over a batch, kept in registers: 16 running sums
-/// (the 11 non-zero entries of the upper triangle and the 5 right-hand sides), each receiving
-/// the same products in the same order as the per-sample [`NormalEquations::add_sparse_row`]
-/// calls, so the result is the same up to the sign of a zero. A sample with a weight that is
-/// not positive adds zeros (its weight is replaced by 0), which leaves every sum unchanged.
+/// The samples from `full` on (fewer than 4), sample `full + l` into lane `l`.
 #[inline(always)]
-fn accumulate(samples: &[NormalVariationSample], weights: &[f64], ne: &mut NormalEquations) {
-    {
-        assert_eq!(weights.len(), samples.len(), "one weight per sample");
-        // Entries (i, j) of row 0 = (ax, ay, az, 0, 0) and row 1 = (0, ax, 0, ay, az).
-        let mut n00 = *ne.upper_mut(0, 0);
-        let mut n01 = *ne.upper_mut(0, 1);
-        let mut n11 = *ne.upper_mut(1, 1);
-        let mut n02 = *ne.upper_mut(0, 2);
-        let mut n12 = *ne.upper_mut(1, 2);
-        let mut n22 = *ne.upper_mut(2, 2);
-        let mut n13 = *ne.upper_mut(1, 3);
-        let mut n33 = *ne.upper_mut(3, 3);
-        let mut n14 = *ne.upper_mut(1, 4);
-        let mut n34 = *ne.upper_mut(3, 4);
-        let mut n44 = *ne.upper_mut(4, 4);
-        let c = ne.rhs_mut();
-        let [mut c0, mut c1, mut c2, mut c3, mut c4]: [f64; 5] =
-            c[..5].try_into().expect("5 parameters");
-        for (s, &w) in samples.iter().zip(weights) {
-            let w = if w > 0.0 { w } else { 0.0 };
-            let (ax, ay, az, bx, by) = (s.a.x, s.a.y, s.a.z, s.b.x, s.b.y);
-            let (wx, wy, wz) = (w * ax, w * ay, w * az);
-            // Row 0, in add_sparse_row's order.
-            n00 += wx * ax;
-            c0 += wx * bx;
-            n01 += wy * ax;
-            n11 += wy * ay;
-            c1 += wy * bx;
-            n02 += wz * ax;
-            n12 += wz * ay;
-            n22 += wz * az;
-            c2 += wz * bx;
-            // Row 1.
-            n11 += wx * ax;
-            c1 += wx * by;
-            n13 += wy * ax;
-            n33 += wy * ay;
-            c3 += wy * by;
-            n14 += wz * ax;
-            n34 += wz * ay;
-            n44 += wz * az;
-            c4 += wz * by;
-        }
-        c[..5].copy_from_slice(&[c0, c1, c2, c3, c4]);
-        for (i, j, v) in [
-            (0, 0, n00),
-            (0, 1, n01),
-            (1, 1, n11),
-            (0, 2, n02),
-            (1, 2, n12),
-            (2, 2, n22),
-            (1, 3, n13),
-            (3, 3, n33),
-            (1, 4, n14),
-            (3, 4, n34),
-            (4, 4, n44),
-        ] {
-            *ne.upper_mut(i, j) = v;
-        }
+fn accumulate_tail(m: &CurvatureBatch, weights: &[f64], full: usize, s: &mut [[f64; 4]; 12]) {
+    for (l, i) in (full..weights.len()).enumerate() {
+        add_sample(s, l, weights[i], m.x[i], m.y[i], m.z[i], m.bu[i], m.bv[i]);
     }
+}
+
+/// Adds the lanes pairwise, `(l0 + l1) + (l2 + l3)`, and the sums into `ne`.
+#[inline(always)]
+fn finish_sums(s: &[[f64; 4]; 12], ne: &mut NormalEquations) {
+    let t = s.map(|v| (v[0] + v[1]) + (v[2] + v[3]));
+    let [sxx, sxy, syy, sxz, syz, szz, xbu, ybu, xbv, zbu, ybv, zbv] = t;
+    for (i, j, v) in [
+        (0, 0, sxx),
+        (0, 1, sxy),
+        (1, 1, sxx + syy),
+        (0, 2, sxz),
+        (1, 2, syz),
+        (2, 2, szz),
+        (1, 3, sxy),
+        (3, 3, syy),
+        (1, 4, sxz),
+        (3, 4, syz),
+        (4, 4, szz),
+    ] {
+        *ne.upper_mut(i, j) += v;
+    }
+    let c = ne.rhs_mut();
+    c[0] += xbu;
+    c[1] += ybu + xbv;
+    c[2] += zbu;
+    c[3] += ybv;
+    c[4] += zbv;
 }
 
 #[cfg(test)]
@@ -203,18 +371,25 @@ mod tests {
             .collect()
     }
 
-    /// The batched passes must give exactly (bit for bit, up to the sign of zero) what the
-    /// per-sample methods give: they perform the same floating-point operations in the same
-    /// order, so no rounding tolerance applies.
+    /// The batch's residuals must be exactly the per-sample model's (same arithmetic), and its
+    /// normal equations equal up to reassociation of the sums: each entry within
+    /// `n eps sum_i |w_i a_i a_j|` (the standard bound for a sum of n terms in any order,
+    /// with the absolute terms summed by the same per-sample code).
     #[test]
-    fn batched_passes_match_per_sample_methods() {
+    fn batch_matches_per_sample_model() {
         let s = samples();
         let m = CurvatureModel(&s);
+        let mut batch = CurvatureBatch::new();
+        batch.load(&s);
+        assert_eq!(batch.len(), s.len());
         let x = [0.5, -0.25, 0.125, 1.5, -0.75];
         let mut r = vec![0.0; s.len()];
-        assert!(m.residuals_into(&x, &mut r));
+        assert!(batch.residuals_into(&x, &mut r));
         for (i, &ri) in r.iter().enumerate() {
             assert_eq!(ri, m.residual(i, &x));
+            assert_eq!(ri, batch.residual(i, &x));
+            assert_eq!(batch.prior_weight(i), m.prior_weight(i));
+            assert_eq!(batch.leverage_candidate(i), m.leverage_candidate(i));
         }
         // Weights with zeros, a negative value and a NaN, which must all be skipped.
         let w: Vec<f64> = (0..s.len())
@@ -227,19 +402,55 @@ mod tests {
             .collect();
         let mut a = NormalEquations::new(5);
         let mut b = NormalEquations::new(5);
+        let mut abs = NormalEquations::new(5);
         a.add_row(0.5, &[1.0, 2.0, 3.0, 4.0, 5.0], 1.0); // a non-zero start
         b.add_row(0.5, &[1.0, 2.0, 3.0, 4.0, 5.0], 1.0);
+        abs.add_row(0.5, &[1.0, 2.0, 3.0, 4.0, 5.0], 1.0);
+        let abs_samples: Vec<NormalVariationSample> = s
+            .iter()
+            .map(|p| NormalVariationSample {
+                a: p.a.abs(),
+                b: p.b.abs(),
+                ..*p
+            })
+            .collect();
+        let abs_model = CurvatureModel(&abs_samples);
         for (i, &wi) in w.iter().enumerate() {
             if wi > 0.0 {
                 m.accumulate(i, wi, &mut a);
+                abs_model.accumulate(i, wi, &mut abs);
             }
         }
-        m.accumulate_weighted(&w, &mut b);
+        batch.accumulate_weighted(&w, &mut b);
+        let bound = |v: f64| (s.len() + 2) as f64 * f64::EPSILON * v;
         for i in 0..5 {
             for j in i..5 {
-                assert_eq!(a.matrix(i, j), b.matrix(i, j), "({i}, {j})");
+                let (p, q) = (a.matrix(i, j), b.matrix(i, j));
+                assert!(
+                    (p - q).abs() <= bound(abs.matrix(i, j)),
+                    "({i}, {j}): {p} {q}"
+                );
+            }
+            let (p, q) = (a.rhs()[i], b.rhs()[i]);
+            assert!((p - q).abs() <= bound(abs.rhs()[i]), "rhs {i}: {p} {q}");
+        }
+        // The AVX2 and baseline passes give the same values bit for bit.
+        let mut c = NormalEquations::new(5);
+        c.add_row(0.5, &[1.0, 2.0, 3.0, 4.0, 5.0], 1.0);
+        accumulate(&batch, &w, &mut c);
+        let mut r2 = vec![0.0; s.len()];
+        assert!(residuals(&batch, &x, &mut r2));
+        assert_eq!(r, r2);
+        for i in 0..5 {
+            for j in i..5 {
+                assert_eq!(b.matrix(i, j), c.matrix(i, j));
             }
         }
-        assert_eq!(a.rhs(), b.rhs());
+        assert_eq!(b.rhs(), c.rhs());
+        // A non-finite residual is reported.
+        let mut bad = s.clone();
+        bad[5].b.x = f64::INFINITY;
+        batch.load(&bad);
+        assert!(!batch.residuals_into(&x, &mut r));
     }
 }

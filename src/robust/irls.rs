@@ -224,7 +224,9 @@ impl IrlsWorkspace {
 
     /// The final weight of every sample of the last solve, when [`Irls::record_weights`] was
     /// on (empty otherwise): `p_i w(r_i / sigma)` at the returned iterate with its scale, with
-    /// the leverage cut applied (for a zero scale, `t = 0` for `r_i = 0` and `t = inf` otherwise).
+    /// the leverage cut applied, computed exactly as the weights of an IRLS step
+    /// ([`Loss::rho_weight_scaled`]; for a zero scale, `t = 0` for `r_i = 0` and `t = inf`
+    /// otherwise).
     pub fn final_weights(&self) -> &[f64] {
         &self.weights
     }
@@ -583,6 +585,8 @@ impl<L: Loss, S: ScaleEstimator> Irls<L, S> {
             return Ok(report);
         }
         report.cost = Some(cost0);
+        // The iterate whose weights `ws.step_weights` holds (usize::MAX: none).
+        let mut weights_of = 0;
         if self.record_history {
             ws.history.push(IterateRecord {
                 sigma: sigma0,
@@ -640,11 +644,13 @@ impl<L: Loss, S: ScaleEstimator> Irls<L, S> {
                 CostScale::Iterate => s,
                 CostScale::Initial => sigma0,
             };
+            weights_of = usize::MAX;
             let cost = self.cost_and_weights(cost_sigma, s, ws);
             if !cost.is_finite() {
                 report.termination = Termination::NonFinite;
                 break;
             }
+            weights_of = k;
             if self.record_history {
                 ws.history.push(IterateRecord {
                     sigma: s,
@@ -667,9 +673,15 @@ impl<L: Loss, S: ScaleEstimator> Irls<L, S> {
         }
         x.copy_from_slice(&ws.x_best);
         if self.record_weights {
-            // Residuals at the returned iterate (finite: it passed the checks above).
-            residuals_into(model, x, &mut ws.residuals);
-            self.final_weights(report.sigma, ws);
+            if weights_of == report.best_iteration && report.sigma > 0.0 {
+                // The last weights computed are those of the returned iterate at its scale.
+                ws.weights.clear();
+                ws.weights.extend_from_slice(&ws.step_weights);
+            } else {
+                // Residuals at the returned iterate (finite: it passed the checks above).
+                residuals_into(model, x, &mut ws.residuals);
+                self.final_weights(report.sigma, ws);
+            }
         }
         Ok(report)
     }
@@ -679,45 +691,50 @@ impl<L: Loss, S: ScaleEstimator> Irls<L, S> {
     /// contribute 0) and fills `ws.step_weights` with the weights of the next solve at scale
     /// `sigma > 0`, `W_i = p_i w(r_i / sigma)`, or 0 for a leverage-cut sample.
     ///
-    /// The element-wise part (standardised residuals, rho, weights) runs as one loop without a
-    /// carried dependency, which the compiler vectorises (with AVX2 where the CPU has it: the
-    /// same IEEE operations, so the same values); the cost is then summed in sample order, as
-    /// a sequential sum over the samples with `p_i > 0` would.
+    /// The loss is evaluated by [`Loss::rho_weight_scaled`] (standardised residuals
+    /// `t_i = r_i * (1 / sigma)`), then prior weights and the cut are applied in a second loop
+    /// without carried dependencies, and the cost is summed in four interleaved partial sums
+    /// (sample `i` into sum `i mod 4`, the four added pairwise at the end): loops the compiler
+    /// vectorises (with AVX2 where the CPU has it). The sum's rounding differs from a
+    /// sequential sum by at most about `n eps sum_i |term_i|`.
     fn cost_and_weights(&self, cost_sigma: f64, sigma: f64, ws: &mut IrlsWorkspace) -> f64 {
         let n = ws.residuals.len();
         ws.step_weights.resize(n, 0.0);
         ws.cost_terms.resize(n, 0.0);
         let cut = self.leverage.map_or(f64::INFINITY, |l| l.multiple * sigma);
+        if cost_sigma != sigma {
+            ws.scratch.resize(n, 0.0);
+        }
         let pass = Pass {
             r: &ws.residuals,
             prior: &ws.prior,
             candidate: &ws.candidate,
             weights: &mut ws.step_weights,
             terms: &mut ws.cost_terms,
+            spare: &mut ws.scratch,
         };
-        pass.run(&self.loss, cost_sigma, sigma, cut);
-        ws.cost_terms.iter().fold(-0.0, |acc, &t| acc + t)
+        pass.run(&self.loss, cost_sigma, sigma, cut)
     }
 
-    /// Fill `ws.weights` from `ws.residuals` at scale `sigma` (when recording).
+    /// Fill `ws.weights` from `ws.residuals` at scale `sigma` (when recording), with the same
+    /// arithmetic as the weights of a step ([`Irls::cost_and_weights`]).
     fn final_weights(&self, sigma: f64, ws: &mut IrlsWorkspace) {
         ws.weights.clear();
         if !self.record_weights {
             return;
         }
-        let cut = self.leverage.map_or(f64::INFINITY, |l| l.multiple * sigma);
+        if sigma > 0.0 {
+            self.cost_and_weights(sigma, sigma, ws);
+            ws.weights.extend_from_slice(&ws.step_weights);
+            return;
+        }
+        // sigma = 0: t = 0 for r = 0 and t = inf otherwise; every r > 0 is past a cut at 0.
         for i in 0..ws.residuals.len() {
             let r = ws.residuals[i];
-            let w = if ws.candidate[i] && r > cut {
+            let w = if ws.candidate[i] && r > 0.0 {
                 0.0
             } else {
-                let t = if sigma > 0.0 {
-                    r / sigma
-                } else if r == 0.0 {
-                    0.0
-                } else {
-                    f64::INFINITY
-                };
+                let t = if r == 0.0 { 0.0 } else { f64::INFINITY };
                 ws.prior[i] * self.loss.weight(t)
             };
             ws.weights.push(w);
@@ -732,55 +749,49 @@ fn residuals_into<M: LinearModel + ?Sized>(model: &M, x: &[f64], out: &mut Vec<f
     model.residuals_into(x, out)
 }
 
-/// The element-wise part of [`Irls::cost_and_weights`] over parallel slices.
+/// The element-wise part of [`Irls::cost_and_weights`] over parallel slices: fills
+/// `terms[i] = p_i rho(r_i / cost_sigma)` (0 where `p_i` is not positive) and
+/// `weights[i] = p_i w(r_i / sigma)` (0 for a leverage-cut sample, `r_i > cut`), and returns the
+/// sum of the terms. `spare` is scratch of length `n` when `cost_sigma != sigma`.
 struct Pass<'a> {
     r: &'a [f64],
     prior: &'a [f64],
     candidate: &'a [bool],
     weights: &'a mut [f64],
     terms: &'a mut [f64],
+    spare: &'a mut [f64],
 }
 
 impl Pass<'_> {
-    /// `terms[i] = p_i rho(r_i / cost_sigma)` (0 where `p_i` is not positive) and
-    /// `weights[i] = p_i w(r_i / sigma)` (0 for a leverage-cut sample, `r_i > cut`).
     #[inline(always)]
-    fn body<L: Loss>(self, loss: &L, cost_sigma: f64, sigma: f64, cut: f64) {
+    fn body<L: Loss>(self, loss: &L, cost_sigma: f64, sigma: f64, cut: f64) -> f64 {
         let n = self.r.len();
         let (r, prior, cand) = (&self.r[..n], &self.prior[..n], &self.candidate[..n]);
         let (weights, terms) = (&mut self.weights[..n], &mut self.terms[..n]);
-        if cost_sigma == sigma {
-            for i in 0..n {
-                let (ri, p) = (r[i], prior[i]);
-                let t = ri / sigma;
-                terms[i] = if p > 0.0 { p * loss.rho(t) } else { 0.0 };
-                weights[i] = if cand[i] && ri > cut {
-                    0.0
-                } else {
-                    p * loss.weight(t)
-                };
-            }
-        } else {
-            for i in 0..n {
-                let (ri, p) = (r[i], prior[i]);
-                let tc = ri / cost_sigma;
-                terms[i] = if p > 0.0 { p * loss.rho(tc) } else { 0.0 };
-                weights[i] = if cand[i] && ri > cut {
-                    0.0
-                } else {
-                    p * loss.weight(ri / sigma)
-                };
-            }
+        loss.rho_weight_scaled(r, 1.0 / sigma, terms, weights);
+        if cost_sigma != sigma {
+            // rho at the cost's own scale (the weights stay at `sigma`).
+            loss.rho_weight_scaled(r, 1.0 / cost_sigma, terms, &mut self.spare[..n]);
         }
+        for i in 0..n {
+            let p = prior[i];
+            terms[i] = if p > 0.0 { p * terms[i] } else { 0.0 };
+            weights[i] = if cand[i] && r[i] > cut {
+                0.0
+            } else {
+                p * weights[i]
+            };
+        }
+        lane_sum(terms)
     }
 
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
-    unsafe fn body_avx2<L: Loss>(self, loss: &L, cost_sigma: f64, sigma: f64, cut: f64) {
+    unsafe fn body_avx2<L: Loss>(self, loss: &L, cost_sigma: f64, sigma: f64, cut: f64) -> f64 {
         self.body(loss, cost_sigma, sigma, cut)
     }
 
-    fn run<L: Loss>(self, loss: &L, cost_sigma: f64, sigma: f64, cut: f64) {
+    fn run<L: Loss>(self, loss: &L, cost_sigma: f64, sigma: f64, cut: f64) -> f64 {
         #[cfg(target_arch = "x86_64")]
         if std::arch::is_x86_feature_detected!("avx2") {
             // SAFETY: the CPU supports AVX2 (checked just above).
@@ -788,6 +799,24 @@ impl Pass<'_> {
         }
         self.body(loss, cost_sigma, sigma, cut)
     }
+}
+
+/// `sum_i v_i` in four interleaved partial sums (`v_i` into sum `i mod 4`), added as
+/// `(s0 + s1) + (s2 + s3)`: the same value on every machine and thread count, and a loop
+/// without a carried dependency per lane, which vectorises.
+#[inline(always)]
+pub(crate) fn lane_sum(v: &[f64]) -> f64 {
+    let mut s = [0.0f64; 4];
+    let mut chunks = v.chunks_exact(4);
+    for c in &mut chunks {
+        for l in 0..4 {
+            s[l] += c[l];
+        }
+    }
+    for (l, &x) in chunks.remainder().iter().enumerate() {
+        s[l] += x;
+    }
+    (s[0] + s[1]) + (s[2] + s[3])
 }
 
 fn converged(test: Convergence, tol: f64, x: &[f64], prev: &[f64]) -> bool {

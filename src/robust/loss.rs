@@ -47,6 +47,7 @@ pub trait Loss: Send + Sync {
     /// The default divides, and at `t = 0` (where the quotient is `0 / 0`) uses `psi(h) / h`
     /// with `h = 2^-26` (about `sqrt(eps)`), which is `psi'(0)` up to `O(h^2)` for a smooth
     /// odd psi. Every loss of this module overrides it with a closed form.
+    #[inline]
     fn weight(&self, t: f64) -> f64 {
         if t == 0.0 {
             let h = f64::EPSILON.sqrt();
@@ -57,6 +58,45 @@ pub trait Loss: Send + Sync {
     }
     /// A short name, as the command line spells it (`"huber"`).
     fn name(&self) -> &'static str;
+
+    /// `(rho(t), weight(t))` in one call. The default calls both; a loss whose two share work
+    /// (Geman-McClure: one division for both) may override it, with results within a few
+    /// units in the last place of the separate calls.
+    #[inline]
+    fn rho_weight(&self, t: f64) -> (f64, f64) {
+        (self.rho(t), self.weight(t))
+    }
+
+    /// The batched form IRLS calls once per iteration: for every `i`,
+    /// `rho[i] = rho(t_i)` and `weight[i] = weight(t_i)` at the standardised residual
+    /// `t_i = r[i] * inv_sigma` (`inv_sigma = 1 / sigma`, one multiplication per sample instead
+    /// of a division; `t_i` is within one rounding of `r[i] / sigma`). `rho` and `weight` must
+    /// be at least as long as `r`.
+    ///
+    /// The default loops over [`Loss::rho_weight`] (one loop without carried dependencies,
+    /// which the compiler vectorises when the loss's arithmetic allows); a loss may override it
+    /// with a faster equivalent, and a run-time choice of loss ([`LossKind`]) dispatches once
+    /// per batch here instead of once per sample.
+    ///
+    /// ```
+    /// use curvest::robust::{GemanMcClure, Loss};
+    /// let (mut rho, mut w) = ([0.0; 3], [0.0; 3]);
+    /// GemanMcClure::DEFAULT.rho_weight_scaled(&[0.0, 2.0, 4.0], 0.5, &mut rho, &mut w);
+    /// // t = 0, 1, 2: rho = t^2 / (1 + t^2), weight = 2 / (1 + t^2)^2 (up to rounding).
+    /// for (got, want) in rho.iter().chain(&w).zip([0.0, 0.5, 0.8, 2.0, 0.5, 0.08]) {
+    ///     assert!((got - want).abs() <= 1e-15, "{got} {want}");
+    /// }
+    /// ```
+    #[inline]
+    fn rho_weight_scaled(&self, r: &[f64], inv_sigma: f64, rho: &mut [f64], weight: &mut [f64]) {
+        let n = r.len();
+        let (rho, weight) = (&mut rho[..n], &mut weight[..n]);
+        for i in 0..n {
+            let (a, b) = self.rho_weight(r[i] * inv_sigma);
+            rho[i] = a;
+            weight[i] = b;
+        }
+    }
 }
 
 fn check_c(name: &'static str, c: f64) -> Result<f64> {
@@ -75,12 +115,15 @@ fn check_c(name: &'static str, c: f64) -> Result<f64> {
 pub struct LeastSquares;
 
 impl Loss for LeastSquares {
+    #[inline]
     fn rho(&self, t: f64) -> f64 {
         0.5 * t * t
     }
+    #[inline]
     fn psi(&self, t: f64) -> f64 {
         t
     }
+    #[inline]
     fn weight(&self, _t: f64) -> f64 {
         1.0
     }
@@ -154,6 +197,7 @@ tuned_loss!(
 );
 
 impl Loss for GemanMcClure {
+    #[inline]
     fn rho(&self, t: f64) -> f64 {
         let u = t / self.c;
         let u2 = u * u;
@@ -164,6 +208,7 @@ impl Loss for GemanMcClure {
             u2 / (1.0 + u2)
         }
     }
+    #[inline]
     fn psi(&self, t: f64) -> f64 {
         let u = t / self.c;
         if u.is_infinite() {
@@ -172,6 +217,7 @@ impl Loss for GemanMcClure {
         let d = 1.0 + u * u;
         2.0 * u / (self.c * d * d)
     }
+    #[inline]
     fn weight(&self, t: f64) -> f64 {
         let u = t / self.c;
         if u.is_infinite() {
@@ -183,9 +229,40 @@ impl Loss for GemanMcClure {
     fn name(&self) -> &'static str {
         "geman-mcclure"
     }
+    /// With `q = 1 / (1 + u^2)`: `rho = u^2 q` and `weight = (2 / c^2) q^2`, one division for
+    /// both (the limits at `|u| -> inf`, 1 and 0, are kept).
+    #[inline]
+    fn rho_weight(&self, t: f64) -> (f64, f64) {
+        let u = t / self.c;
+        gm_rho_weight(u * u, 2.0 / (self.c * self.c))
+    }
+    #[inline]
+    fn rho_weight_scaled(&self, r: &[f64], inv_sigma: f64, rho: &mut [f64], weight: &mut [f64]) {
+        let n = r.len();
+        let (rho, weight) = (&mut rho[..n], &mut weight[..n]);
+        // u = t / c = r * (inv_sigma / c).
+        let s = inv_sigma / self.c;
+        let k = 2.0 / (self.c * self.c);
+        for i in 0..n {
+            let u = r[i] * s;
+            let (a, b) = gm_rho_weight(u * u, k);
+            rho[i] = a;
+            weight[i] = b;
+        }
+    }
+}
+
+/// Geman-McClure's `(rho, weight)` from `u^2` and `k = 2 / c^2` (see [`GemanMcClure`]).
+#[inline(always)]
+fn gm_rho_weight(u2: f64, k: f64) -> (f64, f64) {
+    let q = 1.0 / (1.0 + u2);
+    // For u^2 = inf, q = 0 and u^2 q would be NaN: rho's limit is 1.
+    let rho = if u2 == f64::INFINITY { 1.0 } else { u2 * q };
+    (rho, k * q * q)
 }
 
 impl Loss for Huber {
+    #[inline]
     fn rho(&self, t: f64) -> f64 {
         let a = t.abs();
         if a <= self.c {
@@ -194,9 +271,11 @@ impl Loss for Huber {
             self.c * a - 0.5 * self.c * self.c
         }
     }
+    #[inline]
     fn psi(&self, t: f64) -> f64 {
         t.clamp(-self.c, self.c)
     }
+    #[inline]
     fn weight(&self, t: f64) -> f64 {
         let a = t.abs();
         if a <= self.c {
@@ -211,6 +290,7 @@ impl Loss for Huber {
 }
 
 impl Loss for Tukey {
+    #[inline]
     fn rho(&self, t: f64) -> f64 {
         let u = t / self.c;
         let k = self.c * self.c / 6.0;
@@ -221,6 +301,7 @@ impl Loss for Tukey {
             k
         }
     }
+    #[inline]
     fn psi(&self, t: f64) -> f64 {
         let u = t / self.c;
         if u.abs() <= 1.0 {
@@ -230,6 +311,7 @@ impl Loss for Tukey {
             0.0
         }
     }
+    #[inline]
     fn weight(&self, t: f64) -> f64 {
         let u = t / self.c;
         if u.abs() <= 1.0 {
@@ -245,10 +327,12 @@ impl Loss for Tukey {
 }
 
 impl Loss for Cauchy {
+    #[inline]
     fn rho(&self, t: f64) -> f64 {
         let u = t / self.c;
         0.5 * self.c * self.c * (u * u).ln_1p()
     }
+    #[inline]
     fn psi(&self, t: f64) -> f64 {
         let u = t / self.c;
         if u.is_infinite() {
@@ -256,6 +340,7 @@ impl Loss for Cauchy {
         }
         t / (1.0 + u * u)
     }
+    #[inline]
     fn weight(&self, t: f64) -> f64 {
         let u = t / self.c;
         1.0 / (1.0 + u * u)
@@ -266,11 +351,13 @@ impl Loss for Cauchy {
 }
 
 impl Loss for Welsch {
+    #[inline]
     fn rho(&self, t: f64) -> f64 {
         let u = t / self.c;
         // -expm1(-u^2) = 1 - exp(-u^2) without cancellation for small u.
         -0.5 * self.c * self.c * (-(u * u)).exp_m1()
     }
+    #[inline]
     fn psi(&self, t: f64) -> f64 {
         let u = t / self.c;
         if u.is_infinite() {
@@ -278,6 +365,7 @@ impl Loss for Welsch {
         }
         t * (-(u * u)).exp()
     }
+    #[inline]
     fn weight(&self, t: f64) -> f64 {
         let u = t / self.c;
         (-(u * u)).exp()
@@ -437,6 +525,22 @@ impl Loss for LossKind {
     fn name(&self) -> &'static str {
         self.as_dyn().name()
     }
+    #[inline]
+    fn rho_weight(&self, t: f64) -> (f64, f64) {
+        self.as_dyn().rho_weight(t)
+    }
+    /// Dispatches once per batch to the typed loss's (vectorised) loop.
+    #[inline]
+    fn rho_weight_scaled(&self, r: &[f64], inv_sigma: f64, rho: &mut [f64], weight: &mut [f64]) {
+        match self {
+            LossKind::LeastSquares => LeastSquares.rho_weight_scaled(r, inv_sigma, rho, weight),
+            LossKind::GemanMcClure(l) => l.rho_weight_scaled(r, inv_sigma, rho, weight),
+            LossKind::Huber(l) => l.rho_weight_scaled(r, inv_sigma, rho, weight),
+            LossKind::Tukey(l) => l.rho_weight_scaled(r, inv_sigma, rho, weight),
+            LossKind::Cauchy(l) => l.rho_weight_scaled(r, inv_sigma, rho, weight),
+            LossKind::Welsch(l) => l.rho_weight_scaled(r, inv_sigma, rho, weight),
+        }
+    }
 }
 
 impl From<LeastSquares> for LossKind {
@@ -471,12 +575,15 @@ impl From<Welsch> for LossKind {
 }
 
 impl<L: Loss + ?Sized> Loss for &L {
+    #[inline]
     fn rho(&self, t: f64) -> f64 {
         (**self).rho(t)
     }
+    #[inline]
     fn psi(&self, t: f64) -> f64 {
         (**self).psi(t)
     }
+    #[inline]
     fn weight(&self, t: f64) -> f64 {
         (**self).weight(t)
     }
@@ -486,12 +593,15 @@ impl<L: Loss + ?Sized> Loss for &L {
 }
 
 impl<L: Loss + ?Sized> Loss for Box<L> {
+    #[inline]
     fn rho(&self, t: f64) -> f64 {
         (**self).rho(t)
     }
+    #[inline]
     fn psi(&self, t: f64) -> f64 {
         (**self).psi(t)
     }
+    #[inline]
     fn weight(&self, t: f64) -> f64 {
         (**self).weight(t)
     }
