@@ -9,7 +9,8 @@ mod common;
 use common::{check_permutation, check_similarity};
 use curvest::cloud::{prepare_cloud, CloudNormalOptions, DEFAULT_NORMAL_K};
 use curvest::curvature::{
-    CloudGeometry, CurvatureEstimator, CurvatureField, MEstimation, PrincipalCurvatures, Surface,
+    CloudGeometry, CurvatureEstimator, CurvatureField, InverseSquaredDistance, MEstimation,
+    PrincipalCurvatures, Surface,
 };
 use curvest::geometry::{Point3, PointCloud, Vec3};
 use curvest::synthetic::testing::similarity3;
@@ -335,8 +336,7 @@ fn four_cases(name: &str, s: &dyn AnalyticSurface, n: usize, affine: bool) {
 }
 
 /// Unit sphere, 3000 points (`h ~ 0.065`). With analytic normals and no noise the fit is
-/// exact (tolerance 1e-9). The noise-free case with computed normals fails and is the ignored
-/// test below.
+/// exact (tolerance 1e-9).
 #[test]
 fn sphere_cloud_accuracy() {
     let s = Sphere::default();
@@ -345,16 +345,15 @@ fn sphere_cloud_accuracy() {
     check("sphere", &s, 3000, true, 0.025, Normals::Computed, true);
 }
 
-/// KNOWN FAILURE (the estimator, reported to the lead): the noise-free uniform sphere with
-/// computed normals gives RMS k1 0.65, k2 0.25, H 0.37 against the derived tolerance 0.45 /
-/// 0.23. The median |dH| is 0.03; the RMS comes from 9 of 3000 points (0.3%) with |dH| > 1 (up
-/// to 13), every one with a nearest neighbour at 0.03 to 0.19 spacings (the median is 0.48):
-/// a near-coincident pair whose PCA normals differ by their independent tilts makes
-/// `dn / |e|` huge, and the weights `1 / d^2` (initial K-nearest fit) and `2 / (d_i^2 + d_j^2)`
-/// (dense samples) let that one pair dominate. A floor on `d` of a fraction of the local
-/// spacing in both weights would remove it.
+/// The noise-free uniform sphere with computed normals: with the thesis's weights
+/// (`2 / (d_i^2 + d_j^2)`, and `1 / d^2` in the initial K-nearest fit) RMS k1 was 0.65 against
+/// the derived tolerance 0.45. The median |dH| was 0.03; the RMS came from 9 of 3000 points with
+/// |dH| > 1 (up to 13), every one with a nearest neighbour at 0.03 to 0.19 spacings (the
+/// median is 0.48): a near-coincident pair whose PCA normals differ by their independent tilts
+/// makes `dn / |e|` huge, and the unbounded weights let that one pair dominate. The default
+/// weight is now softened (`SoftenedInverseSquaredDistance`, in both the initial and the robust
+/// fit), which bounds it; measured RMS k1 0.17.
 #[test]
-#[ignore = "estimator: near-coincident points dominate the 1/d^2 weights (see the doc)"]
 fn sphere_cloud_computed_normals_noise_free() {
     check(
         "sphere",
@@ -365,6 +364,29 @@ fn sphere_cloud_computed_normals_noise_free() {
         Normals::Computed,
         true,
     );
+}
+
+/// The same cloud with the thesis's unsoftened weight keeps the failure described above, which
+/// shows that the softening (not another change) fixed it: RMS k1 above the tolerance.
+#[test]
+fn sphere_cloud_thesis_weights_are_dominated_by_near_pairs() {
+    // The cloud of `check` above (same seeds).
+    let smp = sample(&Sphere::default(), 3000, false, 17);
+    let cloud = PointCloud::new(noisy(&smp, 0.0, 29), None).unwrap();
+    let p = prepare_cloud(&cloud, &CloudNormalOptions::default()).unwrap();
+    let thesis = MEstimation::default().with_weight(InverseSquaredDistance);
+    let e = rms(&smp, &thesis.estimate(Surface::Cloud(&p.geometry)).unwrap());
+    let soft = rms(
+        &smp,
+        &MEstimation::default()
+            .estimate(Surface::Cloud(&p.geometry))
+            .unwrap(),
+    );
+    eprintln!(
+        "sphere, thesis weights: RMS k1 {:.3}; softened {:.3}",
+        e.k1, soft.k1
+    );
+    assert!(e.k1 > 2.0 * soft.k1, "thesis {} softened {}", e.k1, soft.k1);
 }
 
 /// Cylinder `r = 1`, height 2 (open: points within 2 spacings of the rims are excluded),

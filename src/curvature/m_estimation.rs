@@ -7,9 +7,8 @@ use super::adaptive::{
 use super::model::CurvatureBatch;
 use super::one_ring::{accumulate_one_ring, TensorSystem};
 use super::{
-    CentrePairSampler, Column, CurvatureEstimator, CurvatureField, GeometricWeight,
-    InverseSquaredDistance, SampleBuffer, Sampler, SamplerKind, ShapeOperator, Status, Surface,
-    WeightKind,
+    CentrePairSampler, Column, CurvatureEstimator, CurvatureField, GeometricWeight, SampleBuffer,
+    Sampler, SamplerKind, ShapeOperator, Status, Surface, WeightKind,
 };
 use crate::neighborhood::{Neighborhood, Pruning, SupportOptions, SupportRegion};
 use crate::robust::{
@@ -40,15 +39,21 @@ pub struct RobustFit {
 /// For every vertex (or point) `i`:
 /// 1. initial estimate `x_0 = (a, b, c, d, e)`: the one-ring fit of ch. 4 on meshes
 ///    ([`super::OneRing`]); on point clouds the least-squares fit of the pairs `(i, j)` for the
-///    `K` nearest `j`, weighted by `1 / |p_j - p_i|^2` (§5.1.4);
+///    `K` nearest `j`, weighted by the [`GeometricWeight`] (§5.1.4 weights by
+///    `1 / |p_j - p_i|^2`, which [`super::InverseSquaredDistance`] gives up to a factor 2; the
+///    default softens it, see step 4);
 /// 2. support region: every point within `factor x h` of `p_i` (`h` the mean distance to the
 ///    `K = 6` nearest points, `factor = 3.0`), plus the one-ring on meshes (§5.1.3;
 ///    [`crate::neighborhood`]), with geodesic distances on meshes and Euclidean on clouds;
 /// 3. pruning of points whose normal, or on meshes an incident face normal, is more than 90
 ///    degrees from `n_i` (§5.1.1);
 /// 4. normal-variation samples from the [`Sampler`] (dense: all pairs, the default; or edges),
-///    each with the prior weight of the [`GeometricWeight`] (default `2 / (d_a^2 + d_b^2)`,
-///    §5.1.2);
+///    each with the prior weight of the [`GeometricWeight`]: the thesis's `2 / (d_a^2 + d_b^2)`
+///    (§5.1.2, [`super::InverseSquaredDistance`]) softened by default to
+///    `2 / (d_a^2 + d_b^2 + 2 (0.25 h)^2)` ([`super::SoftenedInverseSquaredDistance`]: a point
+///    nearly coincident with the centre no longer dominates the fit; on meshes the change is
+///    within a few percent either way, on clouds with estimated normals it removes the gross
+///    errors);
 /// 5. IRLS ([`Irls`]) with the [`Loss`] (default Geman-McClure, §5.2) on the residuals
 ///    `r = |X A - B|`, scale from the [`ScaleEstimator`] (default MAD, `1.4826 median |r|`)
 ///    floored at its value at `x_0`, the 2-sigma leverage cut for samples with a point outside
@@ -119,7 +124,7 @@ impl Default for MEstimation {
             loss: GemanMcClure::DEFAULT,
             scale: Mad::DEFAULT,
             sampler: SamplerKind::Dense,
-            weight: WeightKind::InverseSquaredDistance,
+            weight: WeightKind::default(),
             support: SupportOptions::default(),
             pruning: Pruning::default(),
             max_iter: 50,
@@ -333,7 +338,7 @@ where
                 CentrePairSampler { core_only: true }.sample(
                     &s.nb,
                     &frame,
-                    &InverseSquaredDistance,
+                    &self.weight,
                     &mut s.init,
                 );
                 let mut sys = TensorSystem::default();

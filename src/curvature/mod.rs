@@ -26,6 +26,6 @@ pub use samples::{
 };
 pub use shape_operator::{rotate_tangents_onto, PrincipalCurvatures, ShapeOperator};
 pub use weights::{
-    GeometricWeight, InverseSquaredDistance, PairGeometry, Uniform, VoronoiOverLengthSquared,
-    WeightKind,
+    GeometricWeight, InverseSquaredDistance, PairGeometry, SoftenedInverseSquaredDistance, Uniform,
+    VoronoiOverLengthSquared, WeightKind,
 };

@@ -151,6 +151,7 @@ impl SampleBuffer {
             length_squared: a.norm_squared(),
             distances: [nb.distances[i], nb.distances[j]],
             voronoi_area: None,
+            spacing: nb.mean_knn_distance,
         };
         self.push_checked(
             a,
@@ -501,6 +502,7 @@ impl<'g> OneRingSampler<'g> {
                 length_squared: e.norm_squared(),
                 distances: [(pos[a] - pc).norm(), (pos[b] - pc).norm()],
                 voronoi_area: Some(va),
+                spacing: 0.0,
             };
             out.push_checked(
                 e,

@@ -15,6 +15,10 @@ pub struct PairGeometry {
     /// Voronoi areas, at the centre's corner, of the non-degenerate faces around the centre that
     /// contain the edge. `None` for samples not taken along one-ring edges.
     pub voronoi_area: Option<f64>,
+    /// The local spacing `h` at the centre (the mean distance to its `K` nearest points,
+    /// [`Neighborhood::mean_knn_distance`](crate::neighborhood::Neighborhood)); 0 where the
+    /// sampler does not know it (the one-ring sampler).
+    pub spacing: f64,
 }
 
 /// The prior weight `w_geo` of a sample, which the robust fit multiplies with the loss weight
@@ -44,7 +48,9 @@ pub trait GeometricWeight: Send + Sync {
 ///
 /// ```
 /// use curvest::curvature::{GeometricWeight, PairGeometry, VoronoiOverLengthSquared};
-/// let pair = PairGeometry { length_squared: 4.0, distances: [0.0, 2.0], voronoi_area: Some(1.0) };
+/// let pair = PairGeometry {
+///     length_squared: 4.0, distances: [0.0, 2.0], voronoi_area: Some(1.0), spacing: 1.0,
+/// };
 /// assert_eq!(VoronoiOverLengthSquared.weight(&pair), Some(0.25));
 /// ```
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -77,7 +83,9 @@ impl GeometricWeight for VoronoiOverLengthSquared {
 ///
 /// ```
 /// use curvest::curvature::{GeometricWeight, InverseSquaredDistance, PairGeometry};
-/// let pair = |di, dj| PairGeometry { length_squared: 1.0, distances: [di, dj], voronoi_area: None };
+/// let pair = |di, dj| PairGeometry {
+///     length_squared: 1.0, distances: [di, dj], voronoi_area: None, spacing: 1.0,
+/// };
 /// assert_eq!(InverseSquaredDistance.weight(&pair(1.0, 1.0)), Some(1.0));
 /// assert_eq!(InverseSquaredDistance.weight(&pair(0.0, 2.0)), Some(0.5));
 /// assert_eq!(InverseSquaredDistance.weight(&pair(0.0, 0.0)), None);
@@ -93,6 +101,81 @@ impl GeometricWeight for InverseSquaredDistance {
     fn weight(&self, pair: &PairGeometry) -> Option<f64> {
         let [a, b] = pair.distances;
         let s = a * a + b * b;
+        let w = 2.0 / s;
+        (s > 0.0 && w.is_finite()).then_some(w)
+    }
+}
+
+/// The robust fit's weight of thesis §5.1.2 with a softening length: `w = 2 / (d_i^2 + d_j^2 +
+/// 2 eps^2)`, `eps = fraction x h` (`h` = [`PairGeometry::spacing`], the local spacing at the
+/// centre). For pairs well away from the centre (`d >> eps`) it is the thesis's
+/// [`InverseSquaredDistance`]; at `d = h` with the default `fraction = 0.25` it is 6% lower. This
+/// is curvest's addition, not the thesis's: it bounds a centre pair's weight by `1 / eps^2`.
+///
+/// **Why.** A pair of the centre with a neighbour at a tiny distance `d` gets `2 / d^2` from
+/// the thesis's weight. Its equation `X e = dn` has `|e| = d`, so in the normal equations it adds
+/// `w e e^T ~ 2` (the same as any other centre pair) but `w e dn^T ~ 2 |dn| / d` to the
+/// right-hand side: the error of the two normals divided by a vanishing distance. On point
+/// clouds with estimated normals (independent PCA tilts) and random sampling, a few such
+/// near-coincident pairs (0.03 to 0.19 spacings) took RMS k1 of a noise-free sphere from 0.03
+/// (median) to 0.65 (`tests/cloud_curvature.rs`). With the softening the right-hand side is at
+/// most `d |dn| / eps^2`, which vanishes with `d`. On meshes, where neighbours are at least about
+/// an edge length (about `h`) away, it changes little.
+///
+/// With `spacing = 0` (unknown) it is exactly [`InverseSquaredDistance`].
+///
+/// ```
+/// use curvest::curvature::{GeometricWeight, PairGeometry, SoftenedInverseSquaredDistance};
+/// let w = SoftenedInverseSquaredDistance::DEFAULT; // fraction 0.25
+/// let pair = |di, dj| PairGeometry {
+///     length_squared: 1.0, distances: [di, dj], voronoi_area: None, spacing: 4.0,
+/// };
+/// // eps = 1: 2 / (0 + 1 + 2).
+/// assert_eq!(w.weight(&pair(0.0, 1.0)), Some(2.0 / 3.0));
+/// // A near-coincident neighbour: at most 1 / eps^2 = 1 (the thesis's weight would be 2e6).
+/// assert!(w.weight(&pair(0.0, 1e-3)).unwrap() <= 1.0);
+/// ```
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SoftenedInverseSquaredDistance {
+    /// `eps / h` (finite, `>= 0`; 0 gives the thesis's weight).
+    pub fraction: f64,
+}
+
+impl SoftenedInverseSquaredDistance {
+    /// `fraction = 0.25`: a quarter of the local spacing (the smallest nearest-neighbour
+    /// distances of uniform random samples; the near-coincident pairs above were 0.03-0.19 h).
+    pub const DEFAULT: Self = Self { fraction: 0.25 };
+
+    /// A softened weight with `eps = fraction x h` (finite, `>= 0`), else
+    /// [`Error::InvalidParameter`].
+    pub fn new(fraction: f64) -> Result<Self> {
+        if fraction.is_finite() && fraction >= 0.0 {
+            Ok(Self { fraction })
+        } else {
+            Err(Error::InvalidParameter {
+                name: "softening fraction",
+                reason: format!("must be finite and non-negative, got {fraction}"),
+            })
+        }
+    }
+}
+
+impl Default for SoftenedInverseSquaredDistance {
+    fn default() -> Self {
+        Self::DEFAULT
+    }
+}
+
+impl GeometricWeight for SoftenedInverseSquaredDistance {
+    fn name(&self) -> &'static str {
+        "softened-inverse-squared-distance"
+    }
+
+    #[inline]
+    fn weight(&self, pair: &PairGeometry) -> Option<f64> {
+        let [a, b] = pair.distances;
+        let eps = self.fraction * pair.spacing;
+        let s = a * a + b * b + 2.0 * eps * eps;
         let w = 2.0 / s;
         (s > 0.0 && w.is_finite()).then_some(w)
     }
@@ -118,18 +201,21 @@ impl GeometricWeight for Uniform {
 pub enum WeightKind {
     /// [`VoronoiOverLengthSquared`] (one-ring samples only).
     VoronoiOverLengthSquared,
-    /// [`InverseSquaredDistance`] (the robust fit's default).
-    #[default]
+    /// [`InverseSquaredDistance`] (the thesis's robust-fit weight).
     InverseSquaredDistance,
+    /// [`SoftenedInverseSquaredDistance::DEFAULT`] (the robust fit's default).
+    #[default]
+    SoftenedInverseSquaredDistance,
     /// [`Uniform`].
     Uniform,
 }
 
 impl WeightKind {
     /// Every kind.
-    pub const ALL: [WeightKind; 3] = [
+    pub const ALL: [WeightKind; 4] = [
         Self::VoronoiOverLengthSquared,
         Self::InverseSquaredDistance,
+        Self::SoftenedInverseSquaredDistance,
         Self::Uniform,
     ];
 
@@ -160,6 +246,7 @@ impl GeometricWeight for WeightKind {
         match self {
             Self::VoronoiOverLengthSquared => VoronoiOverLengthSquared.name(),
             Self::InverseSquaredDistance => InverseSquaredDistance.name(),
+            Self::SoftenedInverseSquaredDistance => SoftenedInverseSquaredDistance::DEFAULT.name(),
             Self::Uniform => Uniform.name(),
         }
     }
@@ -169,6 +256,9 @@ impl GeometricWeight for WeightKind {
         match self {
             Self::VoronoiOverLengthSquared => VoronoiOverLengthSquared.weight(pair),
             Self::InverseSquaredDistance => InverseSquaredDistance.weight(pair),
+            Self::SoftenedInverseSquaredDistance => {
+                SoftenedInverseSquaredDistance::DEFAULT.weight(pair)
+            }
             Self::Uniform => Uniform.weight(pair),
         }
     }
@@ -187,6 +277,7 @@ mod tests {
         fn assert_send_sync<T: Send + Sync>() {}
         assert_send_sync::<VoronoiOverLengthSquared>();
         assert_send_sync::<InverseSquaredDistance>();
+        assert_send_sync::<SoftenedInverseSquaredDistance>();
         assert_send_sync::<Uniform>();
         assert_send_sync::<WeightKind>();
         for k in WeightKind::ALL {
@@ -200,6 +291,7 @@ mod tests {
             length_squared: 0.0,
             distances: [0.0, 0.0],
             voronoi_area: Some(1.0),
+            spacing: 0.0,
         };
         assert_eq!(VoronoiOverLengthSquared.weight(&p), None);
         assert_eq!(InverseSquaredDistance.weight(&p), None);
@@ -208,6 +300,7 @@ mod tests {
             length_squared: 1.0,
             distances: [1e-300, 1e-300],
             voronoi_area: None,
+            spacing: 0.0,
         };
         // (1e-300)^2 underflows to 0: undefined rather than infinite
         assert_eq!(InverseSquaredDistance.weight(&q), None);
@@ -218,5 +311,44 @@ mod tests {
             ..q
         };
         assert_eq!(InverseSquaredDistance.weight(&r), Some(0.4));
+        // Without a spacing the softened weight is the thesis's, bit for bit.
+        let soft = SoftenedInverseSquaredDistance::DEFAULT;
+        for pair in [p, q, r] {
+            assert_eq!(soft.weight(&pair), InverseSquaredDistance.weight(&pair));
+        }
+        // Both points at the centre: defined once softened, 1 / eps^2.
+        let c = PairGeometry { spacing: 2.0, ..p };
+        assert_eq!(soft.weight(&c), Some(4.0));
+        assert!(SoftenedInverseSquaredDistance::new(-1.0).is_err());
+        assert!(SoftenedInverseSquaredDistance::new(f64::NAN).is_err());
+    }
+
+    /// The softened weight is the thesis's up to a relative `2 eps^2 / (d_i^2 + d_j^2)`, and never
+    /// above `1 / eps^2`.
+    #[test]
+    fn softened_weight_bounds() {
+        let soft = SoftenedInverseSquaredDistance::DEFAULT;
+        for &(di, dj) in &[
+            (0.0, 1e-6),
+            (0.0, 0.1),
+            (0.5, 1.0),
+            (3.0, 2.0),
+            (10.0, 10.0),
+        ] {
+            let pair = PairGeometry {
+                length_squared: 1.0,
+                distances: [di, dj],
+                voronoi_area: None,
+                spacing: 1.0,
+            };
+            let (w, t) = (
+                soft.weight(&pair).unwrap(),
+                InverseSquaredDistance.weight(&pair).unwrap(),
+            );
+            let eps2 = 0.25f64 * 0.25;
+            assert!(w <= 1.0 / eps2 * (1.0 + 1e-15), "{di} {dj}: {w}");
+            let rel = 2.0 * eps2 / (di * di + dj * dj);
+            assert!((t - w) / t <= rel + 1e-15 && w <= t, "{di} {dj}: {w} {t}");
+        }
     }
 }
