@@ -42,8 +42,9 @@ fn losses() -> Vec<(Box<dyn Loss>, f64)> {
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(32))]
 
-    /// The fused and batched forms agree with `rho` and `weight`. The batch standardises with
-    /// one multiplication, `t' = r * (1 / sigma)`, within `2 eps |t|` of `t = r / sigma`; every
+    /// The fused and batched forms agree with `rho` and `weight`. The batch gets `r^2` and
+    /// standardises with one multiplication, `t' = sqrt(r^2) * (1 / sigma)` (or, for GM,
+    /// `u^2 = r^2 (1 / (sigma c))^2`), within `2 eps |t|` of `t = r / sigma`; every
     /// loss here has `|t rho'(t)| <= 2 rho(t)` and `|t w'(t)| <= w(0)` (GM: 8u^2 / (c^2 (1 +
     /// u^2)^3) <= 0.6 w(0); Tukey 4u^2 (1 - u^2) <= 1; Welsch 2u^2 e^-u^2 <= 0.74; Cauchy
     /// 2u^2 / (1 + u^2)^2 <= 0.5; Huber c / |t| <= 1), so the change of t moves rho by at most
@@ -61,7 +62,8 @@ proptest! {
             let tol_rho = |v: f64| 16.0 * EPS * v + 8.0 * EPS * sup;
             let n = r.len();
             let (mut rho, mut w) = (vec![f64::NAN; n + 1], vec![f64::NAN; n + 1]);
-            loss.rho_weight_scaled(&r, 1.0 / sigma, &mut rho, &mut w);
+            let r2: Vec<f64> = r.iter().map(|v| v * v).collect();
+            loss.rho_weight_from_squares(&r2, 1.0 / sigma, &mut rho, &mut w);
             prop_assert!(rho[n].is_nan() && w[n].is_nan(), "{}: wrote past the input", name);
             for i in 0..n {
                 let t = r[i] / sigma;

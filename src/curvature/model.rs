@@ -178,6 +178,15 @@ impl LinearModel for CurvatureBatch {
         }
         residuals(self, x, out)
     }
+    /// `r0^2 + r1^2` (the residual before its square root), vectorised.
+    fn squared_residuals_into(&self, x: &[f64], out: &mut [f64]) -> bool {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU supports AVX2 (checked just above).
+            return unsafe { squared_residuals_avx2(self, x, out) };
+        }
+        squared_residuals(self, x, out)
+    }
     /// The normal equations in lane-wise sums (see the type's docs).
     fn accumulate_weighted(&self, weights: &[f64], ne: &mut NormalEquations) {
         #[cfg(target_arch = "x86_64")]
@@ -250,8 +259,24 @@ unsafe fn accumulate_avx2(m: &CurvatureBatch, weights: &[f64], ne: &mut NormalEq
     finish_sums(&s, ne);
 }
 
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn squared_residuals_avx2(m: &CurvatureBatch, x: &[f64], out: &mut [f64]) -> bool {
+    squared_residuals(m, x, out)
+}
+
 #[inline(always)]
 fn residuals(m: &CurvatureBatch, x: &[f64], out: &mut [f64]) -> bool {
+    let finite = squared_residuals(m, x, out);
+    for v in out.iter_mut() {
+        *v = v.sqrt();
+    }
+    finite
+}
+
+/// `out[i] = r0^2 + r1^2` for every sample; whether all are finite.
+#[inline(always)]
+fn squared_residuals(m: &CurvatureBatch, x: &[f64], out: &mut [f64]) -> bool {
     let [x0, x1, x2, x3, x4]: [f64; 5] = x[..5].try_into().expect("5 parameters");
     let n = m.x.len();
     assert_eq!(out.len(), n, "one residual per sample");
@@ -260,9 +285,9 @@ fn residuals(m: &CurvatureBatch, x: &[f64], out: &mut [f64]) -> bool {
     for i in 0..n {
         let r0 = x0 * ax[i] + x1 * ay[i] + x2 * az[i] - bu[i];
         let r1 = x1 * ax[i] + x3 * ay[i] + x4 * az[i] - bv[i];
-        let r = (r0 * r0 + r1 * r1).sqrt();
-        bad += usize::from(!r.is_finite());
-        out[i] = r;
+        let s = r0 * r0 + r1 * r1;
+        bad += usize::from(!s.is_finite());
+        out[i] = s;
     }
     bad == 0
 }
@@ -385,8 +410,12 @@ mod tests {
         let x = [0.5, -0.25, 0.125, 1.5, -0.75];
         let mut r = vec![0.0; s.len()];
         assert!(batch.residuals_into(&x, &mut r));
+        let mut r2 = vec![0.0; s.len()];
+        assert!(batch.squared_residuals_into(&x, &mut r2));
         for (i, &ri) in r.iter().enumerate() {
             assert_eq!(ri, m.residual(i, &x));
+            // The roots of the squared residuals are the residuals, exactly.
+            assert_eq!(r2[i].sqrt(), ri);
             assert_eq!(ri, batch.residual(i, &x));
             assert_eq!(batch.prior_weight(i), m.prior_weight(i));
             assert_eq!(batch.leverage_candidate(i), m.leverage_candidate(i));
@@ -438,9 +467,11 @@ mod tests {
         let mut c = NormalEquations::new(5);
         c.add_row(0.5, &[1.0, 2.0, 3.0, 4.0, 5.0], 1.0);
         accumulate(&batch, &w, &mut c);
-        let mut r2 = vec![0.0; s.len()];
-        assert!(residuals(&batch, &x, &mut r2));
-        assert_eq!(r, r2);
+        let mut r3 = vec![0.0; s.len()];
+        assert!(residuals(&batch, &x, &mut r3));
+        assert_eq!(r, r3);
+        assert!(squared_residuals(&batch, &x, &mut r3));
+        assert_eq!(r2, r3);
         for i in 0..5 {
             for j in i..5 {
                 assert_eq!(b.matrix(i, j), c.matrix(i, j));

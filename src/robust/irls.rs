@@ -61,7 +61,7 @@ use super::defaults;
 use super::linalg::{Backend, LinearSolver, NormalEquations, Singular, SolveMethod};
 use super::loss::{GemanMcClure, Loss};
 use super::model::LinearModel;
-use super::scale::{Mad, ScaleEstimator};
+use super::scale::{square_threshold, Mad, ScaleEstimator};
 use crate::error::{Error, Result};
 
 /// The leverage cut (thesis §5.2): a sample for which [`LinearModel::leverage_candidate`] holds
@@ -193,7 +193,10 @@ pub struct IrlsReport {
 /// [`IrlsWorkspace::final_weights`]).
 #[derive(Clone, Debug, Default)]
 pub struct IrlsWorkspace {
-    residuals: Vec<f64>,
+    /// Squared residuals of the current iterate ([`LinearModel::squared_residuals_into`]).
+    r2: Vec<f64>,
+    /// Their square roots, when a scale estimator needs them.
+    roots: Vec<f64>,
     prior: Vec<f64>,
     candidate: Vec<bool>,
     scratch: Vec<f64>,
@@ -545,13 +548,15 @@ impl<L: Loss, S: ScaleEstimator> Irls<L, S> {
         ws.x_new.resize(p, 0.0);
 
         // Iterate 0.
-        if !residuals_into(model, x, &mut ws.residuals) {
+        if !squared_residuals_into(model, x, &mut ws.r2) {
             return Err(Error::InvalidParameter {
                 name: "x0",
                 reason: "a residual at the initial estimate is not finite".into(),
             });
         }
-        let sigma0 = self.scale.scale(&ws.residuals, &mut ws.scratch);
+        ws.roots.clear();
+        ws.roots.extend(ws.r2.iter().map(|v| v.sqrt()));
+        let sigma0 = self.scale.scale(&ws.roots, &mut ws.scratch);
         let floor = if self.floor_at_initial { sigma0 } else { 0.0 };
         let mut report = IrlsReport {
             termination: Termination::MaxIterations,
@@ -615,13 +620,16 @@ impl<L: Loss, S: ScaleEstimator> Irls<L, S> {
             report.iterations += 1;
             let k = report.iterations;
 
-            if !residuals_into(model, &ws.x_new, &mut ws.residuals) {
+            if !squared_residuals_into(model, &ws.x_new, &mut ws.r2) {
                 report.termination = Termination::NonFinite;
                 break;
             }
-            let s = self
-                .scale
-                .scale_at_least(&ws.residuals, &mut ws.scratch, floor);
+            let s = self.scale.scale_at_least_from_squares(
+                &ws.r2,
+                &mut ws.roots,
+                &mut ws.scratch,
+                floor,
+            );
             if !s.is_finite() {
                 report.termination = Termination::NonFinite;
                 break;
@@ -679,26 +687,27 @@ impl<L: Loss, S: ScaleEstimator> Irls<L, S> {
                 ws.weights.extend_from_slice(&ws.step_weights);
             } else {
                 // Residuals at the returned iterate (finite: it passed the checks above).
-                residuals_into(model, x, &mut ws.residuals);
+                squared_residuals_into(model, x, &mut ws.r2);
                 self.final_weights(report.sigma, ws);
             }
         }
         Ok(report)
     }
 
-    /// One pass over the current residuals `ws.residuals`: returns the cost
+    /// One pass over the current (squared) residuals `ws.r2`: returns the cost
     /// `C = sum_i p_i rho(r_i / cost_sigma)` (`cost_sigma > 0`; samples with `p_i = 0`
     /// contribute 0) and fills `ws.step_weights` with the weights of the next solve at scale
     /// `sigma > 0`, `W_i = p_i w(r_i / sigma)`, or 0 for a leverage-cut sample.
     ///
-    /// The loss is evaluated by [`Loss::rho_weight_scaled`] (standardised residuals
-    /// `t_i = r_i * (1 / sigma)`), then prior weights and the cut are applied in a second loop
+    /// The loss is evaluated by [`Loss::rho_weight_from_squares`] (standardised residuals
+    /// `t_i = r_i * (1 / sigma)`), then prior weights and the cut (`r_i > cut` tested exactly
+    /// as `r_i^2 > T`, [`square_threshold`]) are applied in a second loop
     /// without carried dependencies, and the cost is summed in four interleaved partial sums
     /// (sample `i` into sum `i mod 4`, the four added pairwise at the end): loops the compiler
     /// vectorises (with AVX2 where the CPU has it). The sum's rounding differs from a
     /// sequential sum by at most about `n eps sum_i |term_i|`.
     fn cost_and_weights(&self, cost_sigma: f64, sigma: f64, ws: &mut IrlsWorkspace) -> f64 {
-        let n = ws.residuals.len();
+        let n = ws.r2.len();
         ws.step_weights.resize(n, 0.0);
         ws.cost_terms.resize(n, 0.0);
         let cut = self.leverage.map_or(f64::INFINITY, |l| l.multiple * sigma);
@@ -706,17 +715,17 @@ impl<L: Loss, S: ScaleEstimator> Irls<L, S> {
             ws.scratch.resize(n, 0.0);
         }
         let pass = Pass {
-            r: &ws.residuals,
+            r2: &ws.r2,
             prior: &ws.prior,
             candidate: &ws.candidate,
             weights: &mut ws.step_weights,
             terms: &mut ws.cost_terms,
             spare: &mut ws.scratch,
         };
-        pass.run(&self.loss, cost_sigma, sigma, cut)
+        pass.run(&self.loss, cost_sigma, sigma, square_threshold(cut))
     }
 
-    /// Fill `ws.weights` from `ws.residuals` at scale `sigma` (when recording), with the same
+    /// Fill `ws.weights` from `ws.r2` at scale `sigma` (when recording), with the same
     /// arithmetic as the weights of a step ([`Irls::cost_and_weights`]).
     fn final_weights(&self, sigma: f64, ws: &mut IrlsWorkspace) {
         ws.weights.clear();
@@ -729,8 +738,8 @@ impl<L: Loss, S: ScaleEstimator> Irls<L, S> {
             return;
         }
         // sigma = 0: t = 0 for r = 0 and t = inf otherwise; every r > 0 is past a cut at 0.
-        for i in 0..ws.residuals.len() {
-            let r = ws.residuals[i];
+        for i in 0..ws.r2.len() {
+            let r = ws.r2[i];
             let w = if ws.candidate[i] && r > 0.0 {
                 0.0
             } else {
@@ -742,19 +751,23 @@ impl<L: Loss, S: ScaleEstimator> Irls<L, S> {
     }
 }
 
-/// Residuals of every sample at `x` into `out` ([`LinearModel::residuals_into`]); `false` if
-/// one is not finite.
-fn residuals_into<M: LinearModel + ?Sized>(model: &M, x: &[f64], out: &mut Vec<f64>) -> bool {
+/// Squared residuals of every sample at `x` into `out`
+/// ([`LinearModel::squared_residuals_into`]); `false` if one is not finite.
+fn squared_residuals_into<M: LinearModel + ?Sized>(
+    model: &M,
+    x: &[f64],
+    out: &mut Vec<f64>,
+) -> bool {
     out.resize(model.samples(), 0.0);
-    model.residuals_into(x, out)
+    model.squared_residuals_into(x, out)
 }
 
 /// The element-wise part of [`Irls::cost_and_weights`] over parallel slices: fills
 /// `terms[i] = p_i rho(r_i / cost_sigma)` (0 where `p_i` is not positive) and
-/// `weights[i] = p_i w(r_i / sigma)` (0 for a leverage-cut sample, `r_i > cut`), and returns the
-/// sum of the terms. `spare` is scratch of length `n` when `cost_sigma != sigma`.
+/// `weights[i] = p_i w(r_i / sigma)` (0 for a leverage-cut sample, `r_i^2 > cut2`), and returns
+/// the sum of the terms. `spare` is scratch of length `n` when `cost_sigma != sigma`.
 struct Pass<'a> {
-    r: &'a [f64],
+    r2: &'a [f64],
     prior: &'a [f64],
     candidate: &'a [bool],
     weights: &'a mut [f64],
@@ -764,19 +777,19 @@ struct Pass<'a> {
 
 impl Pass<'_> {
     #[inline(always)]
-    fn body<L: Loss>(self, loss: &L, cost_sigma: f64, sigma: f64, cut: f64) -> f64 {
-        let n = self.r.len();
-        let (r, prior, cand) = (&self.r[..n], &self.prior[..n], &self.candidate[..n]);
+    fn body<L: Loss>(self, loss: &L, cost_sigma: f64, sigma: f64, cut2: f64) -> f64 {
+        let n = self.r2.len();
+        let (r2, prior, cand) = (&self.r2[..n], &self.prior[..n], &self.candidate[..n]);
         let (weights, terms) = (&mut self.weights[..n], &mut self.terms[..n]);
-        loss.rho_weight_scaled(r, 1.0 / sigma, terms, weights);
+        loss.rho_weight_from_squares(r2, 1.0 / sigma, terms, weights);
         if cost_sigma != sigma {
             // rho at the cost's own scale (the weights stay at `sigma`).
-            loss.rho_weight_scaled(r, 1.0 / cost_sigma, terms, &mut self.spare[..n]);
+            loss.rho_weight_from_squares(r2, 1.0 / cost_sigma, terms, &mut self.spare[..n]);
         }
         for i in 0..n {
             let p = prior[i];
             terms[i] = if p > 0.0 { p * terms[i] } else { 0.0 };
-            weights[i] = if cand[i] && r[i] > cut {
+            weights[i] = if cand[i] && r2[i] > cut2 {
                 0.0
             } else {
                 p * weights[i]
@@ -787,17 +800,17 @@ impl Pass<'_> {
 
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
-    unsafe fn body_avx2<L: Loss>(self, loss: &L, cost_sigma: f64, sigma: f64, cut: f64) -> f64 {
-        self.body(loss, cost_sigma, sigma, cut)
+    unsafe fn body_avx2<L: Loss>(self, loss: &L, cost_sigma: f64, sigma: f64, cut2: f64) -> f64 {
+        self.body(loss, cost_sigma, sigma, cut2)
     }
 
-    fn run<L: Loss>(self, loss: &L, cost_sigma: f64, sigma: f64, cut: f64) -> f64 {
+    fn run<L: Loss>(self, loss: &L, cost_sigma: f64, sigma: f64, cut2: f64) -> f64 {
         #[cfg(target_arch = "x86_64")]
         if std::arch::is_x86_feature_detected!("avx2") {
             // SAFETY: the CPU supports AVX2 (checked just above).
-            return unsafe { self.body_avx2(loss, cost_sigma, sigma, cut) };
+            return unsafe { self.body_avx2(loss, cost_sigma, sigma, cut2) };
         }
-        self.body(loss, cost_sigma, sigma, cut)
+        self.body(loss, cost_sigma, sigma, cut2)
     }
 }
 

@@ -67,32 +67,39 @@ pub trait Loss: Send + Sync {
         (self.rho(t), self.weight(t))
     }
 
-    /// The batched form IRLS calls once per iteration: for every `i`,
+    /// The batched form IRLS calls once per iteration, on squared residuals: for every `i`,
     /// `rho[i] = rho(t_i)` and `weight[i] = weight(t_i)` at the standardised residual
-    /// `t_i = r[i] * inv_sigma` (`inv_sigma = 1 / sigma`, one multiplication per sample instead
-    /// of a division; `t_i` is within one rounding of `r[i] / sigma`). `rho` and `weight` must
-    /// be at least as long as `r`.
+    /// `t_i = sqrt(r2[i]) * inv_sigma` (`r2[i] = r_i^2 >= 0`, `inv_sigma = 1 / sigma`: one
+    /// multiplication per sample instead of a division; `t_i` is within one rounding of
+    /// `r_i / sigma`). `rho` and `weight` must be at least as long as `r2`.
     ///
-    /// The default loops over [`Loss::rho_weight`] (one loop without carried dependencies,
-    /// which the compiler vectorises when the loss's arithmetic allows); a loss may override it
-    /// with a faster equivalent, and a run-time choice of loss ([`LossKind`]) dispatches once
-    /// per batch here instead of once per sample.
+    /// The default takes the square root and loops over [`Loss::rho_weight`] (one loop without
+    /// carried dependencies, which the compiler vectorises when the loss's arithmetic allows); a
+    /// loss that needs only `t^2` overrides it without the root (Geman-McClure), and a run-time
+    /// choice of loss ([`LossKind`]) dispatches once per batch here instead of once per sample.
     ///
     /// ```
     /// use curvest::robust::{GemanMcClure, Loss};
     /// let (mut rho, mut w) = ([0.0; 3], [0.0; 3]);
-    /// GemanMcClure::DEFAULT.rho_weight_scaled(&[0.0, 2.0, 4.0], 0.5, &mut rho, &mut w);
+    /// // r = 0, 2, 4 (given squared) at sigma = 2.
+    /// GemanMcClure::DEFAULT.rho_weight_from_squares(&[0.0, 4.0, 16.0], 0.5, &mut rho, &mut w);
     /// // t = 0, 1, 2: rho = t^2 / (1 + t^2), weight = 2 / (1 + t^2)^2 (up to rounding).
     /// for (got, want) in rho.iter().chain(&w).zip([0.0, 0.5, 0.8, 2.0, 0.5, 0.08]) {
     ///     assert!((got - want).abs() <= 1e-15, "{got} {want}");
     /// }
     /// ```
     #[inline]
-    fn rho_weight_scaled(&self, r: &[f64], inv_sigma: f64, rho: &mut [f64], weight: &mut [f64]) {
-        let n = r.len();
+    fn rho_weight_from_squares(
+        &self,
+        r2: &[f64],
+        inv_sigma: f64,
+        rho: &mut [f64],
+        weight: &mut [f64],
+    ) {
+        let n = r2.len();
         let (rho, weight) = (&mut rho[..n], &mut weight[..n]);
         for i in 0..n {
-            let (a, b) = self.rho_weight(r[i] * inv_sigma);
+            let (a, b) = self.rho_weight(r2[i].sqrt() * inv_sigma);
             rho[i] = a;
             weight[i] = b;
         }
@@ -236,18 +243,24 @@ impl Loss for GemanMcClure {
         let u = t / self.c;
         gm_rho_weight(u * u, 2.0 / (self.c * self.c))
     }
+    /// `u^2 = r^2 (inv_sigma / c)^2`: no square root.
     #[inline]
-    fn rho_weight_scaled(&self, r: &[f64], inv_sigma: f64, rho: &mut [f64], weight: &mut [f64]) {
-        let n = r.len();
+    fn rho_weight_from_squares(
+        &self,
+        r2: &[f64],
+        inv_sigma: f64,
+        rho: &mut [f64],
+        weight: &mut [f64],
+    ) {
+        let n = r2.len();
         let (rho, weight) = (&mut rho[..n], &mut weight[..n]);
-        // u = t / c = r * (inv_sigma / c).
-        let s = inv_sigma / self.c;
+        let a = inv_sigma / self.c;
+        let s = a * a;
         let k = 2.0 / (self.c * self.c);
         for i in 0..n {
-            let u = r[i] * s;
-            let (a, b) = gm_rho_weight(u * u, k);
-            rho[i] = a;
-            weight[i] = b;
+            let (p, q) = gm_rho_weight(r2[i] * s, k);
+            rho[i] = p;
+            weight[i] = q;
         }
     }
 }
@@ -531,14 +544,22 @@ impl Loss for LossKind {
     }
     /// Dispatches once per batch to the typed loss's (vectorised) loop.
     #[inline]
-    fn rho_weight_scaled(&self, r: &[f64], inv_sigma: f64, rho: &mut [f64], weight: &mut [f64]) {
+    fn rho_weight_from_squares(
+        &self,
+        r2: &[f64],
+        inv_sigma: f64,
+        rho: &mut [f64],
+        weight: &mut [f64],
+    ) {
         match self {
-            LossKind::LeastSquares => LeastSquares.rho_weight_scaled(r, inv_sigma, rho, weight),
-            LossKind::GemanMcClure(l) => l.rho_weight_scaled(r, inv_sigma, rho, weight),
-            LossKind::Huber(l) => l.rho_weight_scaled(r, inv_sigma, rho, weight),
-            LossKind::Tukey(l) => l.rho_weight_scaled(r, inv_sigma, rho, weight),
-            LossKind::Cauchy(l) => l.rho_weight_scaled(r, inv_sigma, rho, weight),
-            LossKind::Welsch(l) => l.rho_weight_scaled(r, inv_sigma, rho, weight),
+            LossKind::LeastSquares => {
+                LeastSquares.rho_weight_from_squares(r2, inv_sigma, rho, weight)
+            }
+            LossKind::GemanMcClure(l) => l.rho_weight_from_squares(r2, inv_sigma, rho, weight),
+            LossKind::Huber(l) => l.rho_weight_from_squares(r2, inv_sigma, rho, weight),
+            LossKind::Tukey(l) => l.rho_weight_from_squares(r2, inv_sigma, rho, weight),
+            LossKind::Cauchy(l) => l.rho_weight_from_squares(r2, inv_sigma, rho, weight),
+            LossKind::Welsch(l) => l.rho_weight_from_squares(r2, inv_sigma, rho, weight),
         }
     }
 }

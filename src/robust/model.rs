@@ -58,6 +58,19 @@ pub trait LinearModel {
         }
         finite
     }
+    /// The squared residuals `out[i] = r_i(x)^2`, which the IRLS solver works on (the
+    /// Geman-McClure loss and the MAD's counting shortcut need no square root); returns whether
+    /// every value is finite. The solver's residuals are then `sqrt(out[i])`. The default
+    /// squares [`LinearModel::residuals_into`] (so its roots may differ from `residual` in the
+    /// last bit); a model whose residual is a root of a sum of squares should override it with
+    /// that sum (as the curvature model does; then the roots are exactly its residuals).
+    fn squared_residuals_into(&self, x: &[f64], out: &mut [f64]) -> bool {
+        let finite = self.residuals_into(x, out);
+        for v in out.iter_mut() {
+            *v *= *v;
+        }
+        finite && out.iter().all(|v| v.is_finite())
+    }
     /// Batched [`LinearModel::accumulate`]: for every sample `i` with `weights[i] > 0`, in
     /// increasing `i`, add `weights[i] A_i^T A_i` and `weights[i] A_i^T b_i` to `ne`; samples
     /// with a weight that is not positive (0, negative, NaN) are skipped. `weights.len()` must

@@ -28,6 +28,40 @@ pub trait ScaleEstimator: Send + Sync {
     fn scale_at_least(&self, residuals: &[f64], scratch: &mut Vec<f64>, floor: f64) -> f64 {
         self.scale(residuals, scratch).max(floor)
     }
+    /// [`ScaleEstimator::scale_at_least`] of the residuals `r_i = sqrt(r2[i])` (rounded square
+    /// roots) given by their squares `r2[i] >= 0`, as the IRLS solver holds them. The default
+    /// writes the roots into `roots` and calls `scale_at_least`; an override must return the
+    /// same value, bit for bit (MAD counts on the squares without the roots when it can).
+    fn scale_at_least_from_squares(
+        &self,
+        r2: &[f64],
+        roots: &mut Vec<f64>,
+        scratch: &mut Vec<f64>,
+        floor: f64,
+    ) -> f64 {
+        roots.clear();
+        roots.extend(r2.iter().map(|v| v.sqrt()));
+        self.scale_at_least(roots, scratch, floor)
+    }
+}
+
+/// The largest `T >= 0` with `sqrt(T) <= t` in floating point (the rounded square root), for a
+/// finite `t >= 0`; `+inf` when every finite square qualifies. Since the rounded square root is
+/// non-decreasing, `sqrt(s) <= t` holds exactly when `s <= T`, so a comparison of a residual
+/// with `t` can be made on its square. (`t * t` is within a rounding or two of `T`; the loops
+/// take at most a few steps.)
+pub(crate) fn square_threshold(t: f64) -> f64 {
+    let mut x = t * t;
+    if !x.is_finite() {
+        return f64::INFINITY;
+    }
+    while x > 0.0 && x.sqrt() > t {
+        x = x.next_down();
+    }
+    while x.next_up().is_finite() && x.next_up().sqrt() <= t {
+        x = x.next_up();
+    }
+    x
 }
 
 /// The median absolute deviation about zero: `sigma = 1.4826 * median_i |r_i|`, never below
@@ -115,24 +149,64 @@ impl ScaleEstimator for Mad {
     /// and the result is the floor (or this estimator's own floor if larger), without copying
     /// or selecting. Otherwise the median is computed as in [`ScaleEstimator::scale`].
     fn scale_at_least(&self, residuals: &[f64], scratch: &mut Vec<f64>, floor: f64) -> f64 {
-        if floor.is_finite() && floor > 0.0 && !residuals.is_empty() {
-            let c = defaults::MAD_CONSISTENCY;
-            let mut t = floor / c;
-            while c * t > floor {
-                t = t.next_down();
-            }
-            while c * t.next_up() <= floor {
-                t = t.next_up();
-            }
-            let below = residuals.iter().filter(|r| r.abs() <= t).count();
-            if below > residuals.len() / 2 {
-                return self
-                    .floor
-                    .map_or(floor, |f| if floor < f { f } else { floor });
+        if let Some(t) = floor_threshold(floor) {
+            if !residuals.is_empty() {
+                let below = residuals.iter().filter(|r| r.abs() <= t).count();
+                if below > residuals.len() / 2 {
+                    return self.floored(floor);
+                }
             }
         }
         self.scale(residuals, scratch).max(floor)
     }
+    /// The counting shortcut of [`ScaleEstimator::scale_at_least`] on the squares: `|r_i| <= T`
+    /// is `r2[i] <= square_threshold(T)` for `r_i = sqrt(r2[i])`; otherwise the default (roots,
+    /// then the median).
+    fn scale_at_least_from_squares(
+        &self,
+        r2: &[f64],
+        roots: &mut Vec<f64>,
+        scratch: &mut Vec<f64>,
+        floor: f64,
+    ) -> f64 {
+        if let Some(t) = floor_threshold(floor) {
+            if !r2.is_empty() {
+                let t2 = square_threshold(t);
+                let below = r2.iter().filter(|&&v| v <= t2).count();
+                if below > r2.len() / 2 {
+                    return self.floored(floor);
+                }
+            }
+        }
+        roots.clear();
+        roots.extend(r2.iter().map(|v| v.sqrt()));
+        self.scale(roots, scratch).max(floor)
+    }
+}
+
+impl Mad {
+    /// `floor`, or this estimator's own floor if larger.
+    fn floored(&self, floor: f64) -> f64 {
+        self.floor
+            .map_or(floor, |f| if floor < f { f } else { floor })
+    }
+}
+
+/// For a finite `floor > 0`: the largest double `T` with the rounded product `C * T <= floor`
+/// (`C` = [`defaults::MAD_CONSISTENCY`]).
+fn floor_threshold(floor: f64) -> Option<f64> {
+    if !(floor.is_finite() && floor > 0.0) {
+        return None;
+    }
+    let c = defaults::MAD_CONSISTENCY;
+    let mut t = floor / c;
+    while c * t > floor {
+        t = t.next_down();
+    }
+    while c * t.next_up() <= floor {
+        t = t.next_up();
+    }
+    Some(t)
 }
 
 /// A fixed, known scale: `sigma = s` whatever the residuals.
@@ -159,6 +233,15 @@ impl FixedScale {
 impl ScaleEstimator for FixedScale {
     fn scale(&self, _residuals: &[f64], _scratch: &mut Vec<f64>) -> f64 {
         self.0
+    }
+    fn scale_at_least_from_squares(
+        &self,
+        _r2: &[f64],
+        _roots: &mut Vec<f64>,
+        _scratch: &mut Vec<f64>,
+        floor: f64,
+    ) -> f64 {
+        self.0.max(floor)
     }
     fn name(&self) -> &'static str {
         "fixed"
@@ -191,6 +274,18 @@ impl ScaleEstimator for ScaleKind {
         match self {
             ScaleKind::Mad(s) => s.scale_at_least(residuals, scratch, floor),
             ScaleKind::Fixed(s) => s.scale_at_least(residuals, scratch, floor),
+        }
+    }
+    fn scale_at_least_from_squares(
+        &self,
+        r2: &[f64],
+        roots: &mut Vec<f64>,
+        scratch: &mut Vec<f64>,
+        floor: f64,
+    ) -> f64 {
+        match self {
+            ScaleKind::Mad(s) => s.scale_at_least_from_squares(r2, roots, scratch, floor),
+            ScaleKind::Fixed(s) => s.scale_at_least_from_squares(r2, roots, scratch, floor),
         }
     }
     fn name(&self) -> &'static str {
@@ -246,7 +341,40 @@ mod tests {
             };
             let fast = m.scale_at_least(&r, &mut Vec::new(), floor);
             prop_assert_eq!(fast.to_bits(), reference(&m, &r, floor).to_bits());
+            // On the squares: the residuals are then the rounded roots of the squares, and the
+            // result must be that of `scale_at_least` on those roots, bit for bit (for every
+            // estimator kind).
+            let r2: Vec<f64> = r.iter().map(|v| v * v).collect();
+            let roots: Vec<f64> = r2.iter().map(|v| v.sqrt()).collect();
+            let want = reference(&m, &roots, floor).to_bits();
+            let (mut a, mut b) = (Vec::new(), Vec::new());
+            let got = m.scale_at_least_from_squares(&r2, &mut a, &mut b, floor);
+            prop_assert_eq!(got.to_bits(), want);
+            let kind = ScaleKind::Mad(m);
+            let got = kind.scale_at_least_from_squares(&r2, &mut a, &mut b, floor);
+            prop_assert_eq!(got.to_bits(), want);
+            let fixed = FixedScale(1.5);
+            let got = fixed.scale_at_least_from_squares(&r2, &mut a, &mut b, floor);
+            prop_assert_eq!(got.to_bits(), 1.5f64.max(floor).to_bits());
         }
+
+        /// `square_threshold(t)` is the largest double whose rounded root is at most `t`.
+        #[test]
+        fn square_threshold_is_the_exact_boundary(t in 0.0f64..1e6, tiny in 0.0f64..1e-300) {
+            for t in [t, tiny, t * 1e-150] {
+                let x = square_threshold(t);
+                prop_assert!(x.sqrt() <= t, "{} {}", t, x);
+                prop_assert!(x.next_up().sqrt() > t, "{} {}", t, x);
+            }
+        }
+    }
+
+    #[test]
+    fn square_threshold_edges() {
+        assert_eq!(square_threshold(0.0), 0.0);
+        assert_eq!(square_threshold(f64::INFINITY), f64::INFINITY);
+        assert_eq!(square_threshold(1e200), f64::INFINITY);
+        assert_eq!(square_threshold(2.0).sqrt(), 2.0);
     }
 
     #[test]
