@@ -190,8 +190,9 @@ impl LinearModel for CurvatureBatch {
     /// The normal equations in lane-wise sums (see the type's docs).
     fn accumulate_weighted(&self, weights: &[f64], ne: &mut NormalEquations) {
         #[cfg(target_arch = "x86_64")]
-        if std::arch::is_x86_feature_detected!("avx2") {
-            // SAFETY: the CPU supports AVX2 (checked just above).
+        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
+        {
+            // SAFETY: the CPU supports AVX2 and FMA (checked just above).
             return unsafe { accumulate_avx2(self, weights, ne) };
         }
         accumulate(self, weights, ne)
@@ -200,7 +201,8 @@ impl LinearModel for CurvatureBatch {
 
 // The batched passes are compiled twice, for the baseline target and with AVX2 enabled, and
 // picked at run time. Both perform the same IEEE operations in the same order (Rust never
-// contracts a * b + c into a fused multiply-add on its own), so they give the same values.
+// contracts a * b + c into a fused multiply-add on its own; where a fused multiply-add is wanted
+// the scalar code calls `mul_add`), so they give the same values.
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
@@ -209,10 +211,11 @@ unsafe fn residuals_avx2(m: &CurvatureBatch, x: &[f64], out: &mut [f64]) -> bool
 }
 
 /// [`accumulate`] with explicit 4-wide AVX2 arithmetic: lane `l` of each vector performs
-/// exactly the scalar loop's operations on sample `4 k + l`, so the two give the same sums bit
-/// for bit (the unit test checks it).
+/// exactly the scalar loop's operations on sample `4 k + l` (products of the weighted
+/// coordinates added by fused multiply-adds, which round once, as `f64::mul_add` does), so the
+/// two give the same sums bit for bit (the unit test checks it).
 #[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
+#[target_feature(enable = "avx2,fma")]
 unsafe fn accumulate_avx2(m: &CurvatureBatch, weights: &[f64], ne: &mut NormalEquations) {
     use std::arch::x86_64::*;
     let n = m.check_lengths(weights);
@@ -246,7 +249,7 @@ unsafe fn accumulate_avx2(m: &CurvatureBatch, weights: &[f64], ne: &mut NormalEq
             (wy, v),
             (wz, v),
         ]) {
-            *a = _mm256_add_pd(*a, _mm256_mul_pd(p, q));
+            *a = _mm256_fmadd_pd(p, q, *a);
         }
         i += 4;
     }
@@ -318,24 +321,25 @@ fn add_sample(s: &mut [[f64; 4]; 12], l: usize, w: f64, x: f64, y: f64, z: f64, 
     // Weights that are not positive (0, negative, NaN) add nothing.
     let w = if w > 0.0 { w } else { 0.0 };
     let (wx, wy, wz) = (w * x, w * y, w * z);
-    for (k, p) in [
-        wx * x,
-        wx * y,
-        wy * y,
-        wx * z,
-        wy * z,
-        wz * z,
-        wx * u,
-        wy * u,
-        wx * v,
-        wz * u,
-        wy * v,
-        wz * v,
+    for (k, (p, q)) in [
+        (wx, x),
+        (wx, y),
+        (wy, y),
+        (wx, z),
+        (wy, z),
+        (wz, z),
+        (wx, u),
+        (wy, u),
+        (wx, v),
+        (wz, u),
+        (wy, v),
+        (wz, v),
     ]
     .into_iter()
     .enumerate()
     {
-        s[k][l] += p;
+        // One rounding per term, as the vector path's fused multiply-add.
+        s[k][l] = p.mul_add(q, s[k][l]);
     }
 }
 
