@@ -237,7 +237,8 @@ fn positive_f64(s: &str) -> std::result::Result<f64, String> {
     }
 }
 
-/// Options of `curvest estimate` (DESIGN.md §2); defaults are the thesis's.
+/// Options of `curvest estimate` (DESIGN.md §2); defaults are the thesis's, except the
+/// softened sample weight (`--weight`).
 #[derive(Args, Debug)]
 pub struct EstimateArgs {
     /// Input file (.obj, .ply, .off, .xyz).
@@ -271,6 +272,12 @@ pub struct EstimateArgs {
     /// sequence of radii chosen per vertex by intersecting confidence intervals; experimental).
     #[arg(long, default_value = "fixed", value_parser = ["fixed", "adaptive"])]
     pub support: String,
+    /// Prior weight of the robust fit's samples: `softened-inverse-squared-distance`
+    /// (2 / (d_i^2 + d_j^2 + 2 (0.25 h)^2), the default), `inverse-squared-distance` (the
+    /// thesis's 2 / (d_i^2 + d_j^2)) or `uniform`.
+    #[arg(long, default_value = "softened-inverse-squared-distance", value_parser = [
+        "softened-inverse-squared-distance", "inverse-squared-distance", "uniform"])]
+    pub weight: String,
     /// K, the number of nearest points defining the local spacing.
     #[arg(long, value_parser = clap::value_parser!(u32).range(1..), default_value_t = 6)]
     pub knn: u32,
@@ -363,6 +370,7 @@ fn make_estimator(args: &EstimateArgs) -> Result<Option<Box<dyn CurvatureEstimat
             .and_then(|s| s.with_knn(args.knn as usize))
             .map_err(bad)?,
         support_kind: curvest::curvature::SupportKind::from_name(&args.support).map_err(bad)?,
+        weight: curvest::curvature::WeightKind::from_name(&args.weight).map_err(bad)?,
         max_iter: args.max_iter as usize,
         tol: args.tol,
         derivatives: args.derivatives,

@@ -103,6 +103,7 @@ fn bad_usage_exits_2() {
         vec!["estimate", f.as_str(), "-o", "out.csv", "--normals", "best"],
         vec!["estimate", f.as_str(), "-o", "out.csv", "--threads", "0"],
         vec!["estimate", f.as_str(), "-o", "out.csv", "--scale", "fixed"],
+        vec!["estimate", f.as_str(), "-o", "out.csv", "--weight", "heavy"],
     ] {
         let o = curvest(&args);
         assert_eq!(o.status.code(), Some(2), "{args:?}: {}", stderr(&o));
@@ -179,6 +180,7 @@ fn help_version_and_demo_exit_0() {
         "--scale",
         "--support-factor",
         "--knn",
+        "--weight",
         "--max-iter",
         "--tol",
         "--threads",
@@ -189,4 +191,55 @@ fn help_version_and_demo_exit_0() {
     ] {
         assert!(help.contains(opt), "{opt} missing from estimate --help");
     }
+}
+
+/// `--weight` reaches the robust fit: on a bumpy grid (heights from a fixed formula, so the
+/// normals vary) the three weights run, and the uniform weight gives different numbers from the
+/// default softened one (the prior weights enter every normal equation).
+#[test]
+fn estimate_weight_option_reaches_the_fit() {
+    let n = 12;
+    let mut obj = String::new();
+    for j in 0..n {
+        for i in 0..n {
+            let (x, y) = (i as f64 / (n - 1) as f64, j as f64 / (n - 1) as f64);
+            let z = 0.3 * (3.0 * x).sin() * (2.0 * y).cos() + 0.01 * ((i * 7 + j * 3) % 5) as f64;
+            obj.push_str(&format!("v {x} {y} {z}\n"));
+        }
+    }
+    for j in 0..n - 1 {
+        for i in 0..n - 1 {
+            let a = j * n + i + 1;
+            obj.push_str(&format!(
+                "f {} {} {}\nf {} {} {}\n",
+                a,
+                a + 1,
+                a + n + 1,
+                a,
+                a + n + 1,
+                a + n
+            ));
+        }
+    }
+    let f = write("bumpy.obj", obj.as_bytes());
+    let mut outputs = Vec::new();
+    for w in [
+        "softened-inverse-squared-distance",
+        "inverse-squared-distance",
+        "uniform",
+    ] {
+        let out = dir().join(format!("bumpy-{w}.csv"));
+        let o = curvest(&[
+            "estimate",
+            &f,
+            "-o",
+            out.to_str().unwrap(),
+            "--weight",
+            w,
+            "--quiet",
+        ]);
+        assert_eq!(o.status.code(), Some(0), "{w}: {}", stderr(&o));
+        outputs.push(std::fs::read_to_string(&out).unwrap());
+    }
+    assert_ne!(outputs[0], outputs[2], "uniform weights changed nothing");
 }

@@ -4,7 +4,7 @@
 use super::baselines::{
     CubicFit, IntegralInvariant, Meyer, NormalCycle, NormalSections, Radius, Rusinkiewicz,
 };
-use super::{CurvatureEstimator, MEstimation, OneRing, SamplerKind, SupportKind};
+use super::{CurvatureEstimator, MEstimation, OneRing, SamplerKind, SupportKind, WeightKind};
 use crate::neighborhood::SupportOptions;
 use crate::robust::{LossKind, ScaleKind};
 use crate::{Error, Result};
@@ -69,6 +69,9 @@ pub struct MethodOptions {
     pub support: SupportOptions,
     /// Fixed (thesis) or adaptive support radius for the robust fit.
     pub support_kind: SupportKind,
+    /// Prior (geometric) weight of the robust fit's samples (default: the softened inverse
+    /// squared distance; `InverseSquaredDistance` is the thesis's form).
+    pub weight: WeightKind,
     /// IRLS iteration cap.
     pub max_iter: usize,
     /// IRLS tolerance.
@@ -88,6 +91,7 @@ impl Default for MethodOptions {
             scale: ScaleKind::default(),
             support: SupportOptions::default(),
             support_kind: SupportKind::Fixed,
+            weight: WeightKind::default(),
             max_iter: 50,
             tol: 1e-10,
             derivatives: false,
@@ -114,6 +118,7 @@ pub fn create(name: &str, opts: &MethodOptions) -> Result<Box<dyn CurvatureEstim
                 .with_sampler(opts.sampler)
                 .with_support(opts.support)
                 .with_support_selector(opts.support_kind)
+                .with_weight(opts.weight)
                 .with_max_iter(opts.max_iter)
                 .with_tol(opts.tol)?,
         ),
