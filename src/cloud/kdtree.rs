@@ -102,7 +102,18 @@ impl KdTree {
         let tree = ImmutableKdTree::<f64, 3>::new_from_slice(&pts)
             .map_err(|e| Error::InvalidMesh(format!("kd-tree construction failed: {e}")))?;
         let leaf_order: Vec<u32> = tree.iter().map(|(item, _)| item).collect();
-        debug_assert_eq!(leaf_order.len(), pts.len());
+        // `all_k_nearest` relies on the leaves holding every point exactly once.
+        let mut seen = vec![false; pts.len()];
+        let permutation = leaf_order.len() == pts.len()
+            && leaf_order.iter().all(|&i| {
+                seen.get_mut(i as usize)
+                    .is_some_and(|s| !std::mem::replace(s, true))
+            });
+        if !permutation {
+            return Err(Error::InvalidMesh(
+                "kd-tree construction failed: the leaves do not hold every point once".into(),
+            ));
+        }
         Ok(Self {
             tree,
             points: pts,
@@ -166,45 +177,60 @@ impl KdTree {
             });
         }
         // Queries run in the tree's leaf order (points close in space one after the other, so
-        // the tree's nodes stay in cache), into rows of a table in that order; a parallel
-        // gather then puts the rows in input order.
-        let order = &self.leaf_order;
-        let mut sidx = vec![0u32; n * k];
-        let mut sdist = vec![0f64; n * k];
-        sidx.par_chunks_mut(k)
-            .zip(sdist.par_chunks_mut(k))
-            .zip(order.par_iter())
-            .for_each_init(
-                || Vec::with_capacity(k),
-                |buf, ((idx_row, dist_row), &i)| {
-                    self.k_nearest_into(&self.point(i as usize), k, buf);
-                    self_first(i, buf, k);
-                    for (j, &(item, d)) in buf.iter().enumerate() {
-                        idx_row[j] = item;
-                        dist_row[j] = d;
-                    }
-                },
-            );
-        let mut rank = vec![0u32; n];
-        for (r, &i) in order.iter().enumerate() {
-            rank[i as usize] = r as u32;
-        }
+        // the tree's nodes stay in cache), each writing its row straight into the table at the
+        // point's own index (no second table and gather pass).
         let mut indices = vec![0u32; n * k];
         let mut distances = vec![0f64; n * k];
-        indices
-            .par_chunks_mut(k)
-            .zip(distances.par_chunks_mut(k))
-            .zip(rank.par_iter())
-            .for_each(|((idx_row, dist_row), &r)| {
-                let r = r as usize;
-                idx_row.copy_from_slice(&sidx[r * k..(r + 1) * k]);
-                dist_row.copy_from_slice(&sdist[r * k..(r + 1) * k]);
-            });
+        let rows = RowWriter {
+            indices: indices.as_mut_ptr(),
+            distances: distances.as_mut_ptr(),
+        };
+        self.leaf_order.par_iter().for_each_init(
+            || Vec::with_capacity(k),
+            |buf, &i| {
+                self.k_nearest_into(&self.point(i as usize), k, buf);
+                self_first(i, buf, k);
+                // SAFETY: `leaf_order` is a permutation of 0..n (checked in `KdTree::new`), so
+                // row `i` (entries i*k .. i*k + k, inside both tables of length n*k) is written
+                // by exactly this one call, and no other reference to the tables is alive until
+                // the loop has finished.
+                unsafe { rows.write(i as usize * k, buf) };
+            },
+        );
         Ok(KnnTable {
             k,
             indices,
             distances,
         })
+    }
+}
+
+/// Raw access to the two tables of [`KdTree::all_k_nearest`], for writing disjoint rows from
+/// several threads.
+struct RowWriter {
+    indices: *mut u32,
+    distances: *mut f64,
+}
+
+// SAFETY: the writer only gives access through `write`, whose callers write disjoint rows.
+unsafe impl Sync for RowWriter {}
+unsafe impl Send for RowWriter {}
+
+impl RowWriter {
+    /// Writes `row` at entry `start` of both tables.
+    ///
+    /// # Safety
+    /// `start + row.len()` must not exceed the tables' length, and no other thread may access
+    /// these entries at the same time.
+    #[inline]
+    unsafe fn write(&self, start: usize, row: &[(u32, f64)]) {
+        for (j, &(item, d)) in row.iter().enumerate() {
+            // SAFETY: in bounds and unshared, by the caller's contract.
+            unsafe {
+                *self.indices.add(start + j) = item;
+                *self.distances.add(start + j) = d;
+            }
+        }
     }
 }
 
