@@ -53,6 +53,11 @@ fn adaptive() -> Adaptive {
         a.budget = Some(n);
     }
     a.with_guard(std::env::var("AD_NOGUARD").is_err())
+        .with_initial(std::env::var("AD_NOINIT").is_err())
+        .with_noise_step(match std::env::var("AD_NOISE") {
+            Ok(k) => k.parse().ok(),
+            Err(_) => Some(Adaptive::DEFAULT_NOISE_STEP),
+        })
 }
 
 fn methods() -> Vec<Box<dyn CurvatureEstimator>> {
@@ -63,6 +68,7 @@ fn methods() -> Vec<Box<dyn CurvatureEstimator>> {
                 Box::new(MEstimation::default().with_support_selector(adaptive())),
             )),
             Box::new(Named("m-est-fixed", Box::new(MEstimation::default()))),
+            create_spec("one-ring", &MethodOptions::default()).unwrap(),
         ];
     }
     let mut v: Vec<Box<dyn CurvatureEstimator>> = vec![
@@ -161,6 +167,11 @@ fn bench(quick: bool, out: &str) -> curvest::Result<()> {
 fn main() -> curvest::Result<()> {
     let args: Vec<String> = std::env::args().skip(1).collect();
     match args.first().map(String::as_str) {
+        Some("trace") => trace(
+            &args[1],
+            args.get(2).and_then(|s| s.parse().ok()).unwrap_or(0.0),
+            10,
+        ),
         Some("speed") => speed(args.get(1).and_then(|s| s.parse().ok()).unwrap_or(100_000)),
         Some("bench") => bench(
             args.get(1).is_none_or(|q| q == "quick"),
@@ -233,5 +244,80 @@ fn speed(faces: usize) -> curvest::Result<()> {
         m.mesh.triangles.len(),
         ta / tf
     );
+    Ok(())
+}
+
+/// [`Adaptive`] that prints every vertex's sequence of fits and its decision (`trace`).
+struct Tracing(Adaptive);
+
+impl curvest::curvature::SupportSelector for Tracing {
+    fn steps(&self) -> usize {
+        self.0.steps()
+    }
+    fn factor(&self, k: usize, base: f64) -> f64 {
+        self.0.factor(k, base)
+    }
+    fn needs_statistics(&self) -> bool {
+        true
+    }
+    fn sample_budget(&self) -> Option<usize> {
+        self.0.sample_budget()
+    }
+    fn uses_initial(&self) -> bool {
+        self.0.uses_initial()
+    }
+    fn decide(
+        &self,
+        fits: &[curvest::curvature::adaptive::RadiusFit],
+        last: bool,
+    ) -> curvest::curvature::adaptive::Decision {
+        let d = self.0.decide(fits, last);
+        if d != curvest::curvature::adaptive::Decision::Continue {
+            let mut line = String::new();
+            for f in fits {
+                let t = f.shape_entries();
+                let se = f.std_err.unwrap_or([f64::NAN; 3]);
+                line += &format!(
+                    " | f{:.2} n{} s{:.3} H{:.4} a{:.4}±{:.4} b{:.4}±{:.4} d{:.4}±{:.4}",
+                    f.factor,
+                    f.samples,
+                    f.sigma,
+                    0.5 * (t[0] + t[2]),
+                    t[0],
+                    se[0],
+                    t[1],
+                    se[1],
+                    t[2],
+                    se[2]
+                );
+            }
+            println!("{d:?}{line}");
+        }
+        d
+    }
+}
+
+/// Prints the fits of the first vertices of a regular mesh of `surface` at `level` noise, with
+/// the true H (`cargo run --release --example adaptive_compare -- trace SURFACE LEVEL N`).
+#[allow(dead_code)]
+fn trace(surface: &str, level: f64, n: usize) -> curvest::Result<()> {
+    let kind = SurfaceKind::ALL
+        .into_iter()
+        .find(|k| k.name() == surface)
+        .unwrap();
+    let clean = tessellate(kind.surface().as_ref(), Tessellation::Regular, 5000, 0)?;
+    let m = if level > 0.0 {
+        clean.with_noise(&Noise::new(level, 1)?)?.0
+    } else {
+        clean
+    };
+    let keep: Vec<u32> = (0..m.vertex_count() as u32)
+        .step_by(m.vertex_count() / n)
+        .collect();
+    let sub = curvest::geometry::TriMesh::new(m.mesh.positions.clone(), m.mesh.triangles.clone())?;
+    let g = curvest::geometry::MeshGeometry::new(&sub, NormalWeighting::Area);
+    let est = MEstimation::default().with_support_selector(Tracing(adaptive()));
+    let _ = keep;
+    est.estimate(Surface::Mesh(&g))?;
     Ok(())
 }

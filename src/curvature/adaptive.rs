@@ -97,6 +97,20 @@ pub trait SupportSelector: Send + Sync {
         false
     }
 
+    /// Whether the initial estimate (the one-ring fit of thesis ch. 4 on meshes, the `K`-nearest
+    /// fit on clouds) enters the sequence as candidate 0, before the first radius, with standard
+    /// errors from its own least-squares residuals ([`initial_standard_errors`]). Default false.
+    fn uses_initial(&self) -> bool {
+        false
+    }
+
+    /// The step whose samples estimate the misfit-free noise scale of [`noise_scale`], used for
+    /// the standard errors of every fit (and of the initial candidate) instead of each fit's own
+    /// IRLS scale; `None` (the default): each fit's own scale.
+    fn noise_step(&self) -> Option<usize> {
+        None
+    }
+
     /// The most samples a fit may use: when a radius's sampler gives more, they are thinned
     /// deterministically to about this many ([`thin_samples`]). Default `None` (no limit).
     fn sample_budget(&self) -> Option<usize> {
@@ -144,6 +158,10 @@ pub struct Adaptive {
     pub guard: bool,
     /// The sample budget per radius ([`SupportSelector::sample_budget`]).
     pub budget: Option<usize>,
+    /// Whether the initial (one-ring) fit is candidate 0 ([`SupportSelector::uses_initial`]).
+    pub initial: bool,
+    /// The step of the noise scale ([`SupportSelector::noise_step`]).
+    pub noise: Option<usize>,
 }
 
 impl Adaptive {
@@ -153,6 +171,8 @@ impl Adaptive {
     pub const DEFAULT_RATIO: f64 = 1.5;
     /// 4 radii: 1.5, 2.25, 3.375 and 5.06 `h`.
     pub const DEFAULT_STEPS: usize = 4;
+    /// The noise scale from step 2 (`3.375 h`).
+    pub const DEFAULT_NOISE_STEP: usize = 2;
     /// `Γ = 4.0` (module docs: measured).
     pub const DEFAULT_GAMMA: f64 = 4.0;
     /// 600 samples per radius: about 1.5 times the dense sampler's pairs at the thesis's
@@ -167,6 +187,8 @@ impl Adaptive {
         gamma: Self::DEFAULT_GAMMA,
         guard: true,
         budget: Some(Self::DEFAULT_BUDGET),
+        initial: true,
+        noise: Some(Self::DEFAULT_NOISE_STEP),
     };
 
     /// Validated constructor: `min_factor > 0`, `ratio > 1`, `steps >= 1`, `gamma > 0`, all
@@ -203,6 +225,8 @@ impl Adaptive {
             gamma,
             guard: true,
             budget: Some(Self::DEFAULT_BUDGET),
+            initial: true,
+            noise: Some(Self::DEFAULT_NOISE_STEP),
         })
     }
 
@@ -221,6 +245,18 @@ impl Adaptive {
     /// Sets the sample budget per radius (`None`: no limit; `Some(0)` is taken as 1).
     pub fn with_budget(mut self, budget: Option<usize>) -> Self {
         self.budget = budget;
+        self
+    }
+
+    /// Whether the initial (one-ring) fit is candidate 0 of the sequence.
+    pub fn with_initial(mut self, on: bool) -> Self {
+        self.initial = on;
+        self
+    }
+
+    /// Sets the step of the noise scale (`None`: each fit's own scale).
+    pub fn with_noise_step(mut self, step: Option<usize>) -> Self {
+        self.noise = step;
         self
     }
 
@@ -301,6 +337,12 @@ impl SupportSelector for Adaptive {
     }
     fn sample_budget(&self) -> Option<usize> {
         self.budget
+    }
+    fn uses_initial(&self) -> bool {
+        self.initial
+    }
+    fn noise_step(&self) -> Option<usize> {
+        self.noise.filter(|&k| k < self.steps)
     }
     fn decide(&self, fits: &[RadiusFit], last: bool) -> Decision {
         let k = fits.len() - 1;
@@ -389,6 +431,18 @@ impl SupportSelector for SupportKind {
             Self::Adaptive => Adaptive::DEFAULT.sample_budget(),
         }
     }
+    fn uses_initial(&self) -> bool {
+        match self {
+            Self::Fixed => Fixed.uses_initial(),
+            Self::Adaptive => Adaptive::DEFAULT.uses_initial(),
+        }
+    }
+    fn noise_step(&self) -> Option<usize> {
+        match self {
+            Self::Fixed => Fixed.noise_step(),
+            Self::Adaptive => Adaptive::DEFAULT.noise_step(),
+        }
+    }
     fn decide(&self, fits: &[RadiusFit], last: bool) -> Decision {
         match self {
             Self::Fixed => Fixed.decide(fits, last),
@@ -417,6 +471,8 @@ pub fn thin_samples(samples: &mut Vec<super::NormalVariationSample>, budget: usi
 #[derive(Clone, Debug, Default)]
 pub struct StatsScratch {
     g: Vec<[f64; 10]>,
+    r: Vec<f64>,
+    local: Vec<crate::geometry::Vec3>,
 }
 
 /// The MAD scale of the residual norm `|r|` of a 2-vector with i.i.d. Gaussian components of
@@ -452,14 +508,78 @@ pub fn fit_standard_errors(
     sigma: f64,
     scratch: &mut StatsScratch,
 ) -> Option<[f64; 3]> {
-    use nalgebra::{Matrix5, SMatrix};
     if samples.len() != weights.len() {
         return None;
     }
+    sandwich(samples, weights.iter().copied(), points, sigma, scratch)
+}
+
+/// The scale and standard errors of a weighted least-squares fit `x` of `samples` with their
+/// prior weights (the initial estimate: the one-ring fit on meshes, thesis eq. 4.6; the
+/// `K`-nearest fit on clouds), for [`SupportSelector::uses_initial`].
+///
+/// Scale: `sigma = 1.4826 median_i |r_i(x)| sqrt(m / (m - p))`, the MAD scale of the residual
+/// norms as in the IRLS ([`crate::robust::Mad`]), inflated by the usual degrees-of-freedom
+/// factor for `m = 2 n` equations of `n` samples and `p` fitted unknowns (5, or 3 for a
+/// `reduced` fit): the residuals of a least-squares fit are smaller than the errors by about
+/// `(m - p) / m` in variance. Standard errors: the per-point sandwich of
+/// [`fit_standard_errors`] with the prior weights as the final weights. Returns `None` when
+/// `m <= p`, or as [`fit_standard_errors`] does.
+pub fn initial_standard_errors(
+    samples: &[super::NormalVariationSample],
+    x: &[f64; 5],
+    reduced: bool,
+    points: usize,
+    scratch: &mut StatsScratch,
+) -> Option<(f64, [f64; 3])> {
+    let p = if reduced { 3 } else { 5 };
+    let m = 2 * samples.len();
+    if m <= p {
+        return None;
+    }
+    let mut r = std::mem::take(&mut scratch.r);
+    r.clear();
+    r.extend(samples.iter().map(|s| s.residual(x)));
+    let med = crate::geometry::median_in_place(&mut r);
+    scratch.r = r;
+    let sigma = 1.4826 * med? * (m as f64 / (m - p) as f64).sqrt();
+    if !sigma.is_finite() {
+        return None;
+    }
+    let se = prior_standard_errors(samples, points, sigma, scratch)?;
+    Some((sigma, se))
+}
+
+/// The standard errors of [`fit_standard_errors`] for a least-squares fit with the samples'
+/// prior weights (the initial estimate) at scale `sigma`.
+pub fn prior_standard_errors(
+    samples: &[super::NormalVariationSample],
+    points: usize,
+    sigma: f64,
+    scratch: &mut StatsScratch,
+) -> Option<[f64; 3]> {
+    sandwich(
+        samples,
+        samples.iter().map(|s| s.weight),
+        points,
+        sigma,
+        scratch,
+    )
+}
+
+/// The sandwich covariance of [`fit_standard_errors`] for the weights `weights` (one per sample).
+fn sandwich(
+    samples: &[super::NormalVariationSample],
+    weights: impl Iterator<Item = f64>,
+    points: usize,
+    sigma: f64,
+    scratch: &mut StatsScratch,
+) -> Option<[f64; 3]> {
+    use nalgebra::{Matrix5, SMatrix};
     scratch.g.clear();
     scratch.g.resize(points, [0.0; 10]);
     let mut m = Matrix5::<f64>::zeros();
-    for (s, &w) in samples.iter().zip(weights) {
+    for (s, w) in samples.iter().zip(weights) {
         if w == 0.0 {
             continue;
         }
@@ -474,6 +594,9 @@ pub fn fit_standard_errors(
         }
         // w A^T is 5x2: column 0 = w r0, column 1 = w r1; stored row-major as [p][c]
         let [i, j] = s.points;
+        if i as usize >= points || j as usize >= points {
+            return None;
+        }
         for p in 0..5 {
             for (c, row) in [r0, r1].iter().enumerate() {
                 let v = w * row[p];
@@ -492,4 +615,111 @@ pub fn fit_standard_errors(
     let cov = minv * meat * minv * (tau * tau);
     let se = [cov[(0, 0)], cov[(1, 1)], cov[(3, 3)]].map(|v| v.max(0.0).sqrt());
     se.iter().all(|v| v.is_finite()).then_some(se)
+}
+
+/// The number of unknowns of the cubic model of [`noise_scale`].
+const CUBIC_UNKNOWNS: usize = 14;
+
+/// The scale of the *noise* in the normal variations of `samples`, free of the quadratic
+/// model's misfit: the MAD scale of the residuals of a least-squares fit of a model one order
+/// higher than thesis eq. 4.5.
+///
+/// Why: the residual scale of the quadratic fit at radius `r` is noise plus misfit; on a clean
+/// mesh it is misfit only (the curvature varies across the support, `O(r^2)` in `dn`), and a
+/// standard error computed from it says the fit is uncertain when it is merely biased, so the
+/// ICI rule cannot tell bias from noise. Adding the curvature derivative removes that misfit to
+/// the next order: with a point's tangential position `x = (x_u, x_v)` relative to the centre,
+/// the normal varies as `n(x) - n(0) = S x + (1/2) C[x, x] + O(|x|^3)` with `C` the totally
+/// symmetric derivative tensor (4 entries `C_uuu, C_uuv, C_uvv, C_vvv`; Codazzi symmetry, as in
+/// thesis §4.4). For a sample of points `i, j`, with `q(x) = (x_u^2, 2 x_u x_v, x_v^2) / h`,
+/// `D = q(x_j) - q(x_i)`, the rows become
+/// `[A_u A_v A_n 0 0 D_0 D_1 D_2 0]` and `[0 A_u 0 A_v A_n 0 D_0 D_1 D_2]` (9 unknowns; the
+/// `1/2` and `1/h` are absorbed in the unknowns, `1/h` balances the columns). The returned scale
+/// is `1.4826 median |r_i| sqrt(m / (m - 9))` with `m = 2 n` equations (the degrees-of-freedom
+/// factor of [`initial_standard_errors`]); it estimates the same quantity as the IRLS's MAD
+/// scale when the noise dominates, and goes to zero with the mesh's third-order error on a
+/// clean one.
+///
+/// `local[k]` is the position of entry `k` in the centre's frame (`frame.local(offset)`),
+/// `samples[i].points` index it, the prior weights weigh the fit. `None` when `m <= 2 x 9`
+/// (too few equations to estimate a scale), the system is singular, or a value is not finite.
+pub fn noise_scale(
+    samples: &[super::NormalVariationSample],
+    offsets: &[crate::geometry::Vec3],
+    frame: &crate::geometry::Frame,
+    h: f64,
+    scratch: &mut StatsScratch,
+) -> Option<f64> {
+    // the noise enters per point (see `fit_standard_errors`): 2 components per point
+    let m_eq = 2 * samples.len().min(offsets.len());
+    if m_eq <= 2 * CUBIC_UNKNOWNS || !(h > 0.0) {
+        return None;
+    }
+    let mut local = std::mem::take(&mut scratch.local);
+    local.clear();
+    local.extend(offsets.iter().map(|o| frame.local(o)));
+    let out = cubic_residual_scale(samples, &local, h, m_eq, &mut scratch.r);
+    scratch.local = local;
+    out
+}
+
+fn cubic_residual_scale(
+    samples: &[super::NormalVariationSample],
+    local: &[crate::geometry::Vec3],
+    h: f64,
+    m_eq: usize,
+    r: &mut Vec<f64>,
+) -> Option<f64> {
+    use nalgebra::{SMatrix, SVector};
+    const N: usize = CUBIC_UNKNOWNS;
+    let rows = |s: &super::NormalVariationSample| -> Option<([f64; N], [f64; N])> {
+        let [i, j] = s.points;
+        let (pi, pj) = (local.get(i as usize)?, local.get(j as usize)?);
+        let q = |p: &crate::geometry::Vec3| {
+            let (u, v) = (p.x / h, p.y / h);
+            [u * u, 2.0 * u * v, v * v, u * u * u, 3.0 * u * u * v, 3.0 * u * v * v, v * v * v]
+        };
+        let (qi, qj) = (q(pi), q(pj));
+        let d: [f64; 7] = std::array::from_fn(|k| qj[k] - qi[k]);
+        let a = s.a / h;
+        let mut r0 = [0.0; N];
+        let mut r1 = [0.0; N];
+        r0[..5].copy_from_slice(&[a.x, a.y, a.z, 0.0, 0.0]);
+        r1[..5].copy_from_slice(&[0.0, a.x, 0.0, a.y, a.z]);
+        // quadratic part of C: u-row C_uuu, C_uuv, C_uvv; v-row C_uuv, C_uvv, C_vvv
+        r0[5..8].copy_from_slice(&d[..3]);
+        r1[6..9].copy_from_slice(&d[..3]);
+        if N == 14 {
+            r0[9..13].copy_from_slice(&d[3..7]);
+            r1[10..14].copy_from_slice(&d[3..7]);
+        }
+        Some((r0, r1))
+    };
+    let mut mat = SMatrix::<f64, N, N>::zeros();
+    let mut rhs = SVector::<f64, N>::zeros();
+    for s in samples {
+        let (r0, r1) = rows(s)?;
+        let w = s.weight;
+        for p in 0..N {
+            for q in p..N {
+                mat[(p, q)] += w * (r0[p] * r0[q] + r1[p] * r1[q]);
+            }
+            rhs[p] += w * (r0[p] * s.b.x + r1[p] * s.b.y);
+        }
+    }
+    for p in 0..N {
+        for q in 0..p {
+            mat[(p, q)] = mat[(q, p)];
+        }
+    }
+    let x = mat.cholesky()?.solve(&rhs);
+    r.clear();
+    for s in samples {
+        let (r0, r1) = rows(s)?;
+        let dot = |row: &[f64; N]| row.iter().zip(x.iter()).map(|(a, b)| a * b).sum::<f64>();
+        r.push((dot(&r0) - s.b.x).hypot(dot(&r1) - s.b.y));
+    }
+    let med = crate::geometry::median_in_place(r)?;
+    let sigma = 1.4826 * med * (m_eq as f64 / (m_eq - N) as f64).sqrt();
+    sigma.is_finite().then_some(sigma)
 }

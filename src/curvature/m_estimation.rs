@@ -1,16 +1,17 @@
 //! The robust M-estimation of the shape operator (thesis ch. 5).
 
 use super::adaptive::{
-    fit_standard_errors, thin_samples, Decision, RadiusFit, StatsScratch, SupportKind,
-    SupportSelector,
+    fit_standard_errors, initial_standard_errors, noise_scale, prior_standard_errors, thin_samples,
+    Decision, RadiusFit, StatsScratch, SupportKind, SupportSelector,
 };
 use super::model::CurvatureBatch;
-use super::one_ring::{accumulate_one_ring, TensorSystem};
+use super::one_ring::{accumulate_one_ring, for_each_ring_face, ring_edge, TensorSystem};
 use super::{
     CentrePairSampler, Column, CurvatureEstimator, CurvatureField, GeometricWeight,
-    InverseSquaredDistance, SampleBuffer, Sampler, SamplerKind, ShapeOperator, Status, Surface,
-    WeightKind,
+    InverseSquaredDistance, NormalVariationSample, SampleBuffer, Sampler, SamplerKind,
+    ShapeOperator, Status, Surface, WeightKind,
 };
+use crate::geometry::Vec3;
 use crate::neighborhood::{Neighborhood, Pruning, SupportOptions, SupportRegion};
 use crate::robust::{
     GemanMcClure, Irls, IrlsReport, IrlsWorkspace, LeverageCut, Loss, Mad, ScaleEstimator,
@@ -345,14 +346,49 @@ where
         };
         let (x0, reduced) = x0.ok_or(Status::InsufficientNeighbours)?;
         let x0: [f64; 5] = x0.into();
+        s.fits.clear();
+        s.shares.clear();
+        s.reports.clear();
+        // candidate 0: the initial fit itself, with its own standard errors (before pruning,
+        // as the initial fit sees the unpruned ring)
+        let offset = usize::from(
+            self.selector.uses_initial()
+                && initial_candidate(initial, v, &frame, &x0, reduced, s)
+                    .map(|f| s.fits.push(f))
+                    .is_some(),
+        );
+        s.shares.extend((0..offset).map(|_| None));
+        let init_points = s.nb.len();
         self.pruning.apply(&mut s.nb);
         let steps = self.selector.steps();
         let h = s.nb.mean_knn_distance;
         let base = self.support.factor;
         let stats = self.selector.needs_statistics();
-        s.fits.clear();
-        s.shares.clear();
-        s.reports.clear();
+        let noise = self
+            .selector
+            .noise_step()
+            .filter(|_| stats && steps > 1)
+            .and_then(|k| {
+                subset_within(&s.nb, self.selector.factor(k, base) * h, &mut s.sub);
+                self.sampler
+                    .sample(&s.sub, &frame, &self.weight, &mut s.samples);
+                if let Some(budget) = self.selector.sample_budget() {
+                    thin_samples(&mut s.samples.samples, budget);
+                }
+                let big = noise_scale(&s.samples.samples, &s.sub.offsets, &frame, h, &mut s.stats)?;
+                subset_within(&s.nb, self.selector.factor(0, base) * h, &mut s.sub);
+                self.sampler
+                    .sample(&s.sub, &frame, &self.weight, &mut s.samples);
+                let small = noise_scale(&s.samples.samples, &s.sub.offsets, &frame, h, &mut s.stats);
+                let kappa: f64 = std::env::var("AD_KAPPA").ok().and_then(|x| x.parse().ok()).unwrap_or(3.0);
+                Some(small.map_or(big, |sm| big.min(kappa * sm)))
+            });
+        if let (Some(sigma), 1) = (noise, offset) {
+            // the initial candidate's errors at the noise scale
+            let se = prior_standard_errors(&s.init.samples, init_points, sigma, &mut s.stats);
+            s.fits[0].std_err = se;
+            s.fits[0].sigma = sigma;
+        }
         let mut start = x0;
         let mut decision = Decision::Continue;
         let mut last_samples = 0;
@@ -384,7 +420,7 @@ where
                                 &s.samples.samples,
                                 s.irls.final_weights(),
                                 nb.len(),
-                                report.sigma,
+                                noise.unwrap_or(report.sigma),
                                 &mut s.stats,
                             )
                         } else {
@@ -435,9 +471,11 @@ where
         };
         let index = index.min(s.fits.len() - 1);
         let fit = s.fits[index];
-        let report = s.reports[index];
+        // the initial candidate has no IRLS report
+        let report = index.checked_sub(offset).map(|i| s.reports[i]);
         let shape = ShapeOperator::new(frame, fit.x[0], fit.x[1], fit.x[3]);
-        let status = if guarded || (reduced && index == 0 && report.best_iteration == 0) {
+        let unmoved = report.is_none_or(|r| index == offset && r.best_iteration == 0);
+        let status = if guarded || (reduced && unmoved) {
             Status::Fallback
         } else {
             Status::Ok
@@ -445,7 +483,7 @@ where
         Ok((
             RobustFit {
                 shape,
-                report: Some(report),
+                report,
                 samples: fit.samples,
                 inlier_share: s.shares[index],
                 radius: fit.radius,
@@ -480,6 +518,68 @@ where
             crate::neighborhood::CloudSupport::from_geometry(cloud, &tree, self.gather_options()?)?;
         Ok(self.fit_all(&support, Initial::KNearest))
     }
+}
+
+/// The initial fit as candidate 0 of the support sequence ([`SupportSelector::uses_initial`]):
+/// its samples with entry indices into `s.nb` (on meshes the one-ring's edges of thesis eq. 4.6,
+/// exactly the rows [`accumulate_one_ring`] adds; on clouds the centre pairs already in
+/// `s.init`), its scale and standard errors ([`initial_standard_errors`]), and as radius the
+/// largest distance from the centre to a core point. `None` when the errors are undefined.
+fn initial_candidate<T>(
+    initial: Initial<'_>,
+    v: usize,
+    frame: &crate::geometry::Frame,
+    x0: &[f64; 5],
+    reduced: bool,
+    s: &mut Scratch<T>,
+) -> Option<RadiusFit> {
+    let nb = &s.nb;
+    if let Initial::OneRing(geom) = initial {
+        let out = &mut s.init.samples;
+        out.clear();
+        let nor = &geom.vertex_normals;
+        let entry = |q: usize| nb.points.iter().position(|&p| p as usize == q);
+        for_each_ring_face(geom, v, |j, l, va| {
+            for (p, q) in [(v, j), (v, l), (j, l)] {
+                let (nq, np) = (nor[q], nor[p]);
+                if nq == Vec3::zeros() || np == Vec3::zeros() {
+                    continue;
+                }
+                let Some((e, w)) = ring_edge(geom, p, q, va) else {
+                    continue;
+                };
+                let (Some(ip), Some(iq)) = (entry(p), entry(q)) else {
+                    continue;
+                };
+                let dn = nq - np;
+                out.push(NormalVariationSample {
+                    a: frame.local(&e),
+                    b: nalgebra::Vector2::new(dn.dot(&frame.u), dn.dot(&frame.v)),
+                    points: [ip as u32, iq as u32],
+                    leverage_candidate: false,
+                    weight: w,
+                });
+            }
+        });
+    }
+    let (sigma, se) =
+        initial_standard_errors(&s.init.samples, x0, reduced, nb.len(), &mut s.stats)?;
+    let radius = nb
+        .offsets
+        .iter()
+        .zip(&nb.core)
+        .filter(|(_, &c)| c)
+        .map(|(o, _)| o.norm())
+        .fold(0.0, f64::max);
+    let h = nb.mean_knn_distance;
+    Some(RadiusFit {
+        factor: if h > 0.0 { radius / h } else { 0.0 },
+        radius,
+        x: *x0,
+        std_err: Some(se),
+        sigma,
+        samples: s.init.samples.len(),
+    })
 }
 
 /// The part of `nb` (gathered at a larger radius) within radius `r`: the core (the one-ring /
