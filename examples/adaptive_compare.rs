@@ -266,6 +266,9 @@ impl curvest::curvature::SupportSelector for Tracing {
     fn uses_initial(&self) -> bool {
         self.0.uses_initial()
     }
+    fn noise_step(&self) -> Option<usize> {
+        self.0.noise_step()
+    }
     fn decide(
         &self,
         fits: &[curvest::curvature::adaptive::RadiusFit],

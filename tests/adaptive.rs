@@ -1,14 +1,14 @@
 //! Adaptive support for the robust fit (issue 8): the selector's rule, the runtime names,
 //! determinism, exactness on a sphere, and the 20%-noise tail against every other method.
 
-use curvest::curvature::adaptive::{thin_samples, Decision, RadiusFit};
+use curvest::curvature::adaptive::{noise_scale, thin_samples, Decision, RadiusFit, StatsScratch};
 use curvest::curvature::registry::{create_spec, MethodOptions};
 use curvest::curvature::{
     Adaptive, CurvatureEstimator, CurvatureField, Fixed, MEstimation, NormalVariationSample,
     SupportKind, SupportSelector, Surface,
 };
 use curvest::eval::{evaluate_mesh, BenchMesh};
-use curvest::geometry::{MeshGeometry, NormalWeighting, Vec3};
+use curvest::geometry::{Frame, MeshGeometry, NormalWeighting, Vec3};
 use curvest::synthetic::{icosphere, tessellate, Noise, SurfaceKind, Tessellation};
 
 fn fit(a: f64, se: f64) -> RadiusFit {
@@ -158,15 +158,16 @@ fn exact_on_a_sphere_and_reports_the_radius() {
 /// other method curvest carries (the one-ring fit, the six baselines at their defaults, and
 /// normal-cycle and integral-invariant at ball radii 2 and 5 mean edge lengths).
 ///
-/// Won (measured: adaptive / best other): torus 0.18 / 0.26 (integral-invariant@5), cylinder
-/// 0.42 / 0.65 (normal-cycle@5), monkey saddle 0.67 / 1.02 (integral-invariant@5): asserted.
-/// **Not won**, and not asserted against the others: sphere 8.9 / 0.96, elliptic cone 15.8 /
-/// 12.4, helicoid 0.42 / 0.34. On the sphere and the cone the tail sits at the UV poles and the
-/// apex, where the local spacing `h` is far below the median edge length that scales the
-/// noise, so even the largest radius (5 h local) is a tiny support on a crumpled surface, while
-/// the ball baselines use the global mean edge; the helicoid loses narrowly to normal-cycle@5.
-/// On those three the test asserts only what holds: the adaptive tail is below the thesis's
-/// fixed support's (measured 8.9 / 18.2, 15.8 / 23.0, 0.42 / 0.74).
+/// Won (measured with the quartic noise scale: adaptive / best other): torus 0.18 / 0.26
+/// (integral-invariant@5), cylinder 0.27 / 0.65 (normal-cycle@5), monkey saddle 0.76 / 1.02
+/// (integral-invariant@5): asserted. Helicoid 0.33 / 0.34 (normal-cycle@5) is won too narrowly
+/// to assert a seed-dependent order. **Not won**, and not asserted against the others: sphere
+/// 12.0 / 0.96, elliptic cone 18.6 / 12.4. On the sphere and the cone the tail sits at the UV
+/// poles and the apex, where the local spacing `h` is far below the median edge length that
+/// scales the noise, so even the largest radius (5 h local) is a tiny support on a crumpled
+/// surface, while the ball baselines use the global mean edge. On those the test asserts only
+/// that the adaptive tail is below the thesis's fixed support's (measured 12.0 / 18.2, 18.6 /
+/// 23.0, 0.33 / 0.74).
 #[test]
 fn heavy_noise_tail_no_worse_than_the_best_other_method() {
     let opts = MethodOptions::default();
@@ -226,4 +227,123 @@ fn heavy_noise_tail_no_worse_than_the_best_other_method() {
             p99[1]
         );
     }
+}
+
+/// Samples of all pairs of `pts` (points of a patch over the tangent plane) with the normal field `dn(x)` plus
+/// per-point noise `eps`: `a = x_j - x_i`, `b = dn(x_j) + eps_j - dn(x_i) - eps_i`.
+fn plane_samples(
+    pts: &[Vec3],
+    dn: impl Fn(&Vec3) -> [f64; 2],
+    eps: &[[f64; 2]],
+) -> Vec<NormalVariationSample> {
+    let mut out = Vec::new();
+    for i in 0..pts.len() {
+        for j in i + 1..pts.len() {
+            let (ni, nj) = (dn(&pts[i]), dn(&pts[j]));
+            out.push(NormalVariationSample {
+                a: pts[j] - pts[i],
+                b: nalgebra::Vector2::new(
+                    nj[0] + eps[j][0] - ni[0] - eps[i][0],
+                    nj[1] + eps[j][1] - ni[1] - eps[i][1],
+                ),
+                points: [i as u32, j as u32],
+                leverage_candidate: false,
+                weight: 1.0,
+            });
+        }
+    }
+    out
+}
+
+/// A normal field that is a cubic polynomial of the tangent position: `S x` plus quadratic and
+/// cubic terms with totally symmetric coefficients (the form `noise_scale`'s model has).
+fn cubic_field(x: &Vec3) -> [f64; 2] {
+    let (u, v) = (x.x, x.y);
+    let (c, q) = ([0.7, -0.3, 0.4, 0.9], [0.5, 0.2, -0.6, 0.1, 0.3]);
+    [
+        1.2 * u
+            + 0.4 * v
+            + c[0] * u * u
+            + 2.0 * c[1] * u * v
+            + c[2] * v * v
+            + q[0] * u * u * u
+            + 3.0 * q[1] * u * u * v
+            + 3.0 * q[2] * u * v * v
+            + q[3] * v * v * v,
+        0.4 * u - 0.8 * v
+            + c[1] * u * u
+            + 2.0 * c[2] * u * v
+            + c[3] * v * v
+            + q[1] * u * u * u
+            + 3.0 * q[2] * u * u * v
+            + 3.0 * q[3] * u * v * v
+            + q[4] * v * v * v,
+    ]
+}
+
+fn grid(n: usize, step: f64) -> Vec<Vec3> {
+    let mut pts = vec![Vec3::zeros()];
+    for i in 0..n {
+        for j in 0..n {
+            let (u, v) = (
+                (i as f64 - (n - 1) as f64 / 2.0) * step + 0.013 * j as f64,
+                (j as f64 - (n - 1) as f64 / 2.0) * step,
+            );
+            // a curved patch, so that the normal components of the distance vectors vary
+            let p = Vec3::new(u, v, 0.6 * u * u + 0.4 * v * v);
+            if p.norm() > 1e-9 {
+                pts.push(p);
+            }
+        }
+    }
+    pts
+}
+
+/// The noise scale is free of the quadratic model's misfit: on a noise-free field with
+/// quadratic and cubic terms (which the 5-unknown fit of thesis eq. 4.5 cannot follow) the
+/// 14-unknown model is exact, so the scale is rounding (1e-12 for O(1) data in 14x14
+/// normal equations), while the quadratic fit's residuals are O(r^2) = O(0.01).
+#[test]
+fn noise_scale_ignores_misfit() {
+    let pts = grid(7, 0.05);
+    let eps = vec![[0.0; 2]; pts.len()];
+    let samples = plane_samples(&pts, cubic_field, &eps);
+    let frame = Frame {
+        u: Vec3::x(),
+        v: Vec3::y(),
+        n: Vec3::z(),
+    };
+    let mut st = StatsScratch::default();
+    let s = noise_scale(&samples, &pts, &frame, 0.05, &mut st).unwrap();
+    assert!(s < 1e-12, "{s}");
+    // too few points for 14 unknowns: undefined, not a made-up value
+    assert!(noise_scale(&samples[..10], &pts[..5], &frame, 0.05, &mut st).is_none());
+}
+
+/// With i.i.d. Gaussian noise of deviation `tau` per component on each point's normal, a pair's
+/// residual has per-component deviation `sqrt(2) tau`, its norm is Rayleigh and the MAD scale
+/// `1.4826 median |r|` is `1.4826 sqrt(2 ln 2) sqrt(2) tau = 2.469 tau`. With 121 points the
+/// median of the dependent pair residuals has a relative standard error of about
+/// `1.25 / sqrt(121)` ~ 11% (at most, counting only points as independent): 30% is 2.7 of those.
+#[test]
+fn noise_scale_measures_the_noise() {
+    use rand::SeedableRng;
+    use rand_distr::Distribution;
+    let pts = grid(11, 0.05);
+    let tau = 0.01;
+    let mut rng = rand::rngs::ChaCha8Rng::seed_from_u64(7);
+    let normal = rand_distr::Normal::new(0.0, tau).unwrap();
+    let eps: Vec<[f64; 2]> = pts
+        .iter()
+        .map(|_| [normal.sample(&mut rng), normal.sample(&mut rng)])
+        .collect();
+    let samples = plane_samples(&pts, cubic_field, &eps);
+    let frame = Frame {
+        u: Vec3::x(),
+        v: Vec3::y(),
+        n: Vec3::z(),
+    };
+    let s = noise_scale(&samples, &pts, &frame, 0.05, &mut StatsScratch::default()).unwrap();
+    let expect = 1.4826 * (2.0 * 2f64.ln()).sqrt() * 2f64.sqrt() * tau;
+    assert!((s / expect - 1.0).abs() < 0.3, "{s} vs {expect}");
 }

@@ -8,12 +8,16 @@
 //! from the fit's own statistics, with the intersection of confidence intervals (ICI) rule of
 //! Katkovnik (a form of Lepski's method):
 //!
-//! * fit robustly on a geometric sequence of radii `r_k = f_0 q^k h`, `k = 0..m` (defaults
+//! * candidate 0 is the initial estimate itself (the one-ring least-squares fit of thesis ch. 4
+//!   on meshes, the `K`-nearest fit on clouds; [`SupportSelector::uses_initial`]), so that where
+//!   nothing larger is consistent with it (clean meshes) the rule can keep it;
+//! * then fit robustly on a geometric sequence of radii `r_k = f_0 q^k h`, `k = 0..m` (defaults
 //!   `f_0 = 1.5`, about the one-ring on regular meshes; `q = 1.5`; `m + 1 = 4` radii, cap
 //!   `5.06 h`), each radius starting IRLS from the previous radius's solution;
 //! * for each fit, a confidence interval `[θ_k - Γ s_k(θ), θ_k + Γ s_k(θ)]` for each entry `θ`
 //!   of the shape operator `(a, b, d)`, with `s_k` the standard error of the fit
-//!   ([`fit_standard_errors`]);
+//!   ([`fit_standard_errors`]) at one noise scale per vertex ([`noise_scale`]: the residual
+//!   scale of a quartic model at step 2, free of the quadratic model's misfit);
 //! * keep the largest `k` for which the intervals of radii `0..=k` still have a common point for
 //!   every entry; stop fitting at the first radius where they do not.
 //!
@@ -29,13 +33,23 @@
 //! Gaussian normal noise, [`fit_standard_errors`]) that underestimates the spread at high noise,
 //! where position noise also moves the distance vectors and neighbouring normals share faces.
 //! [`Adaptive::DEFAULT_GAMMA`] = 4.0 was chosen by measurement (examples/adaptive_compare.rs, regular
-//! meshes of the six surfaces with about 5,000 faces at 20% noise): with `Γ = 2` and 3 too many
-//! vertices stop at the small radii and the 99th percentile of `|dH|` exceeds the thesis's fixed
-//! support on four of six surfaces (torus 0.63 / 0.26 against 0.37 at `Γ = 2` / 3); at `Γ = 4` it is below the
-//! fixed support on all six (torus 0.18, cylinder 0.42, saddle 0.67, helicoid 0.42). The price
-//! is on clean meshes, where the residual scale is the model's misfit (bias, not noise) and a
-//! large `Γ` admits too large a radius: there the adaptive fit is 2-25x worse than the one-ring
-//! fit, which is why [`SupportKind::Fixed`] stays the estimator's default.
+//! meshes of the six surfaces with about 5,000 faces at 20% noise): with `Γ = 2.5` and 3 too many
+//! vertices stop at the small radii (torus p99 of `|dH|` 1.13 / 0.50 against 0.18 at `Γ = 4`).
+//!
+//! **The noise scale.** Each fit's own IRLS scale is noise plus the quadratic model's misfit,
+//! which grows as `r^2`; on a clean mesh it is all misfit, so it made large radii look
+//! uncertain where they are merely biased and the rule chose them (clean meshes 4-27x worse than
+//! the one-ring fit). The standard errors of every candidate now use one scale per vertex, from
+//! the residuals of a model one two orders higher ([`noise_scale`]) fitted on the samples of
+//! step [`Adaptive::DEFAULT_NOISE_STEP`] (`3.375 h`: enough points for 14 unknowns). Measured
+//! (5,000 faces, one seed; adaptive / one-ring, RMS of H): clean sphere 0.018 / 0.015, torus
+//! 0.0059 / 0.0033, monkey saddle 0.015 / 0.0024, elliptic cone 0.34 / 0.041, helicoid 0.0046 /
+//! 0.0004 (so still 1.2-11x the one-ring fit: the quartic's own misfit at `3.375 h` keeps the
+//! small radii's intervals wide); at 20% noise p99 of `|dH|` torus 0.18, cylinder 0.27, saddle
+//! 0.76, helicoid 0.33, below every other method. Estimating the scale at the first radius
+//! instead brought the clean meshes to 1-2.5x the one-ring fit but, with about 10 points for
+//! the model's unknowns, underestimated it at 20% noise (torus p99 1.39): not the default.
+//! [`SupportKind::Fixed`] stays the estimator's default (docs/accuracy.md, adaptive section).
 //!
 //! **The gross-error guard** (issue 8 item 2), part of [`Adaptive`]: see [`Adaptive::guard`].
 
@@ -617,32 +631,35 @@ fn sandwich(
     se.iter().all(|v| v.is_finite()).then_some(se)
 }
 
-/// The number of unknowns of the cubic model of [`noise_scale`].
-const CUBIC_UNKNOWNS: usize = 14;
+/// The number of unknowns of the model of [`noise_scale`].
+const NOISE_UNKNOWNS: usize = 14;
 
 /// The scale of the *noise* in the normal variations of `samples`, free of the quadratic
-/// model's misfit: the MAD scale of the residuals of a least-squares fit of a model one order
+/// model's misfit: the MAD scale of the residuals of a least-squares fit of a model two orders
 /// higher than thesis eq. 4.5.
 ///
 /// Why: the residual scale of the quadratic fit at radius `r` is noise plus misfit; on a clean
 /// mesh it is misfit only (the curvature varies across the support, `O(r^2)` in `dn`), and a
 /// standard error computed from it says the fit is uncertain when it is merely biased, so the
-/// ICI rule cannot tell bias from noise. Adding the curvature derivative removes that misfit to
-/// the next order: with a point's tangential position `x = (x_u, x_v)` relative to the centre,
-/// the normal varies as `n(x) - n(0) = S x + (1/2) C[x, x] + O(|x|^3)` with `C` the totally
-/// symmetric derivative tensor (4 entries `C_uuu, C_uuv, C_uvv, C_vvv`; Codazzi symmetry, as in
-/// thesis §4.4). For a sample of points `i, j`, with `q(x) = (x_u^2, 2 x_u x_v, x_v^2) / h`,
-/// `D = q(x_j) - q(x_i)`, the rows become
-/// `[A_u A_v A_n 0 0 D_0 D_1 D_2 0]` and `[0 A_u 0 A_v A_n 0 D_0 D_1 D_2]` (9 unknowns; the
-/// `1/2` and `1/h` are absorbed in the unknowns, `1/h` balances the columns). The returned scale
-/// is `1.4826 median |r_i| sqrt(m / (m - 9))` with `m = 2 n` equations (the degrees-of-freedom
-/// factor of [`initial_standard_errors`]); it estimates the same quantity as the IRLS's MAD
-/// scale when the noise dominates, and goes to zero with the mesh's third-order error on a
-/// clean one.
+/// ICI rule cannot tell bias from noise. With a point's tangential position `x = (x_u, x_v)`
+/// relative to the centre, the normal varies as
+/// `n(x) - n(0) = S x + (1/2) C[x, x] + (1/6) Q[x, x, x] + O(|x|^4)`, `C` and `Q` the totally
+/// symmetric first and second derivative tensors of the shape operator (Codazzi symmetry, as
+/// in thesis §4.4; 4 entries `C_uuu, C_uuv, C_uvv, C_vvv` and 5 entries `Q_uuuu .. Q_vvvv`).
+/// For a sample of points `i, j`, with `t = x / h` and the monomials
+/// `m(t) = (t_u^2, 2 t_u t_v, t_v^2, t_u^3, 3 t_u^2 t_v, 3 t_u t_v^2, t_v^3)`,
+/// `D = m(t_j) - m(t_i)`, the two rows of the fit are
+/// `[A/h, 0, 0 | D_0 D_1 D_2 0 | D_3 D_4 D_5 D_6 0]` for `dn_u` and
+/// `[0, A_u/h, 0, A_v/h, A_n/h | 0 D_0 D_1 D_2 | 0 D_3 D_4 D_5 D_6]` for `dn_v` (14 unknowns;
+/// the factorials and powers of `h` are absorbed in the unknowns; dividing by `h` balances the
+/// columns). The model is exact to third order, so the residual is noise plus an `O(r^3)`
+/// remainder. The returned scale is `1.4826 median |r_i| sqrt(m / (m - 14))` with
+/// `m = 2 min(n, P)` for `n` samples of `P` points (the noise enters per point, see
+/// [`fit_standard_errors`]; the degrees-of-freedom factor as in [`initial_standard_errors`]).
 ///
-/// `local[k]` is the position of entry `k` in the centre's frame (`frame.local(offset)`),
-/// `samples[i].points` index it, the prior weights weigh the fit. `None` when `m <= 2 x 9`
-/// (too few equations to estimate a scale), the system is singular, or a value is not finite.
+/// `offsets` are the entries' `p - p_centre` (a [`crate::neighborhood::Neighborhood`]'s),
+/// `samples[i].points` index them, the prior weights weigh the fit. `None` when `m <= 28` (too
+/// few equations to estimate a scale), the system is singular, or a value is not finite.
 pub fn noise_scale(
     samples: &[super::NormalVariationSample],
     offsets: &[crate::geometry::Vec3],
@@ -652,18 +669,18 @@ pub fn noise_scale(
 ) -> Option<f64> {
     // the noise enters per point (see `fit_standard_errors`): 2 components per point
     let m_eq = 2 * samples.len().min(offsets.len());
-    if m_eq <= 2 * CUBIC_UNKNOWNS || !(h > 0.0) {
+    if m_eq <= 2 * NOISE_UNKNOWNS || h.is_nan() || h <= 0.0 {
         return None;
     }
     let mut local = std::mem::take(&mut scratch.local);
     local.clear();
     local.extend(offsets.iter().map(|o| frame.local(o)));
-    let out = cubic_residual_scale(samples, &local, h, m_eq, &mut scratch.r);
+    let out = quartic_residual_scale(samples, &local, h, m_eq, &mut scratch.r);
     scratch.local = local;
     out
 }
 
-fn cubic_residual_scale(
+fn quartic_residual_scale(
     samples: &[super::NormalVariationSample],
     local: &[crate::geometry::Vec3],
     h: f64,
@@ -671,13 +688,21 @@ fn cubic_residual_scale(
     r: &mut Vec<f64>,
 ) -> Option<f64> {
     use nalgebra::{SMatrix, SVector};
-    const N: usize = CUBIC_UNKNOWNS;
+    const N: usize = NOISE_UNKNOWNS;
     let rows = |s: &super::NormalVariationSample| -> Option<([f64; N], [f64; N])> {
         let [i, j] = s.points;
         let (pi, pj) = (local.get(i as usize)?, local.get(j as usize)?);
         let q = |p: &crate::geometry::Vec3| {
             let (u, v) = (p.x / h, p.y / h);
-            [u * u, 2.0 * u * v, v * v, u * u * u, 3.0 * u * u * v, 3.0 * u * v * v, v * v * v]
+            [
+                u * u,
+                2.0 * u * v,
+                v * v,
+                u * u * u,
+                3.0 * u * u * v,
+                3.0 * u * v * v,
+                v * v * v,
+            ]
         };
         let (qi, qj) = (q(pi), q(pj));
         let d: [f64; 7] = std::array::from_fn(|k| qj[k] - qi[k]);
@@ -689,10 +714,9 @@ fn cubic_residual_scale(
         // quadratic part of C: u-row C_uuu, C_uuv, C_uvv; v-row C_uuv, C_uvv, C_vvv
         r0[5..8].copy_from_slice(&d[..3]);
         r1[6..9].copy_from_slice(&d[..3]);
-        if N == 14 {
-            r0[9..13].copy_from_slice(&d[3..7]);
-            r1[10..14].copy_from_slice(&d[3..7]);
-        }
+        // cubic part of Q: u-row Q_uuuu .. Q_uvvv; v-row Q_uuuv .. Q_vvvv
+        r0[9..13].copy_from_slice(&d[3..7]);
+        r1[10..14].copy_from_slice(&d[3..7]);
         Some((r0, r1))
     };
     let mut mat = SMatrix::<f64, N, N>::zeros();

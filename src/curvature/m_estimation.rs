@@ -375,13 +375,7 @@ where
                 if let Some(budget) = self.selector.sample_budget() {
                     thin_samples(&mut s.samples.samples, budget);
                 }
-                let big = noise_scale(&s.samples.samples, &s.sub.offsets, &frame, h, &mut s.stats)?;
-                subset_within(&s.nb, self.selector.factor(0, base) * h, &mut s.sub);
-                self.sampler
-                    .sample(&s.sub, &frame, &self.weight, &mut s.samples);
-                let small = noise_scale(&s.samples.samples, &s.sub.offsets, &frame, h, &mut s.stats);
-                let kappa: f64 = std::env::var("AD_KAPPA").ok().and_then(|x| x.parse().ok()).unwrap_or(3.0);
-                Some(small.map_or(big, |sm| big.min(kappa * sm)))
+                noise_scale(&s.samples.samples, &s.sub.offsets, &frame, h, &mut s.stats)
             });
         if let (Some(sigma), 1) = (noise, offset) {
             // the initial candidate's errors at the noise scale
