@@ -172,6 +172,10 @@ fn main() -> curvest::Result<()> {
             args.get(2).and_then(|s| s.parse().ok()).unwrap_or(0.0),
             10,
         ),
+        Some("scales") => scales(
+            &args[1],
+            args.get(2).and_then(|s| s.parse().ok()).unwrap_or(0.0),
+        ),
         Some("speed") => speed(args.get(1).and_then(|s| s.parse().ok()).unwrap_or(100_000)),
         Some("bench") => bench(
             args.get(1).is_none_or(|q| q == "quick"),
@@ -322,5 +326,73 @@ fn trace(surface: &str, level: f64, n: usize) -> curvest::Result<()> {
     let est = MEstimation::default().with_support_selector(Tracing(adaptive()));
     let _ = keep;
     est.estimate(Surface::Mesh(&g))?;
+    Ok(())
+}
+
+/// The noise scale of [`curvest::curvature::adaptive::noise_scale`] at each radius of the
+/// adaptive sequence, against the IRLS-free truth: quantiles of `sigma_k / sigma_2`
+/// (`cargo run --release --example adaptive_compare -- scales SURFACE LEVEL`).
+fn scales(surface: &str, level: f64) -> curvest::Result<()> {
+    use curvest::curvature::adaptive::{noise_scale, thin_samples, StatsScratch};
+    use curvest::curvature::{InverseSquaredDistance, SampleBuffer, Sampler, SamplerKind};
+    use curvest::neighborhood::{MeshSupport, Neighborhood, SupportOptions, SupportRegion};
+    let kind = SurfaceKind::ALL
+        .into_iter()
+        .find(|k| k.name() == surface)
+        .unwrap();
+    let clean = tessellate(kind.surface().as_ref(), Tessellation::Regular, 5000, 0)?;
+    let m = if level > 0.0 {
+        clean.with_noise(&Noise::new(level, 1)?)?.0
+    } else {
+        clean
+    };
+    let g = curvest::geometry::MeshGeometry::new(&m.mesh, NormalWeighting::Area);
+    let a = Adaptive::DEFAULT;
+    let sup = MeshSupport::new(&g, SupportOptions::default().with_factor(a.factor_of(3))?);
+    let mut scratch = sup.scratch();
+    let (mut nb, mut sub, mut buf, mut st) = (
+        Neighborhood::new(),
+        Neighborhood::new(),
+        SampleBuffer::new(),
+        StatsScratch::default(),
+    );
+    let mut ratios: Vec<Vec<f64>> = vec![Vec::new(); 4];
+    for v in (0..m.vertex_count()).step_by(5) {
+        sup.gather(v, &mut scratch, &mut nb);
+        let Some(frame) = nb.centre_frame() else {
+            continue;
+        };
+        let h = nb.mean_knn_distance;
+        let mut s = [f64::NAN; 4];
+        for (k, sk) in s.iter_mut().enumerate() {
+            let r = a.factor_of(k) * h;
+            sub.clone_from(&nb);
+            sub.retain_points(|n, i| n.core[i] || n.offsets[i].norm() <= r);
+            SamplerKind::Dense.sample(&sub, &frame, &InverseSquaredDistance, &mut buf);
+            thin_samples(&mut buf.samples, 600);
+            *sk = noise_scale(&buf.samples, &sub.offsets, &frame, h, &mut st).unwrap_or(f64::NAN);
+        }
+        for k in 0..4 {
+            ratios[k].push(s[k] / s[2]);
+        }
+    }
+    for (k, r) in ratios.iter_mut().enumerate() {
+        r.retain(|x| x.is_finite());
+        r.sort_by(f64::total_cmp);
+        let q = |p: f64| {
+            r.get((p * (r.len() as f64 - 1.0)) as usize)
+                .copied()
+                .unwrap_or(f64::NAN)
+        };
+        println!(
+            "step {k}: n {} sigma_k/sigma_2 q05 {:.3} q25 {:.3} q50 {:.3} q75 {:.3} q95 {:.3}",
+            r.len(),
+            q(0.05),
+            q(0.25),
+            q(0.5),
+            q(0.75),
+            q(0.95)
+        );
+    }
     Ok(())
 }

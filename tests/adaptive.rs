@@ -19,6 +19,7 @@ fn fit(a: f64, se: f64) -> RadiusFit {
         std_err: Some([se; 3]),
         sigma: 1.0,
         samples: 10,
+        initial: false,
     }
 }
 

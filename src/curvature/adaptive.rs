@@ -71,6 +71,9 @@ pub struct RadiusFit {
     pub sigma: f64,
     /// Number of samples of the fit.
     pub samples: usize,
+    /// Whether this is the initial least-squares estimate ([`SupportSelector::uses_initial`]),
+    /// not an IRLS fit.
+    pub initial: bool,
 }
 
 impl RadiusFit {
@@ -280,6 +283,11 @@ impl Adaptive {
         self
     }
 
+    /// The support factor of step `k`: `min_factor ratio^k`.
+    pub fn factor_of(&self, k: usize) -> f64 {
+        self.min_factor * self.ratio.powi(k as i32)
+    }
+
     /// The ICI rule: the largest `k` such that the intervals `θ_j ± Γ s_j` of the fits
     /// `0..=k` intersect for every entry `θ` of `(a, b, d)`. Fits without standard errors are
     /// treated as intervals of infinite width.
@@ -312,8 +320,13 @@ impl Adaptive {
     /// ICI choice always agrees with the smaller radii it intersected, so in practice the guard
     /// acts when the ICI stops at the smallest radius.) On rejection the selector falls back
     /// (with [`super::Status::Fallback`]) to the other fit with the smallest largest standard
-    /// error.
+    /// error. The initial estimate is not an IRLS run and is never rejected: where the rule
+    /// keeps it, the radii disagree with it because of their bias (clean meshes, where the
+    /// noise scale is tiny), not because it failed.
     pub fn guard(&self, fits: &[RadiusFit], chosen: usize) -> bool {
+        if fits[chosen].initial {
+            return true;
+        }
         let Some(sk) = fits[chosen].std_err else {
             return true;
         };
@@ -344,7 +357,7 @@ impl SupportSelector for Adaptive {
         self.steps
     }
     fn factor(&self, k: usize, _base: f64) -> f64 {
-        self.min_factor * self.ratio.powi(k as i32)
+        self.factor_of(k)
     }
     fn needs_statistics(&self) -> bool {
         true
@@ -746,4 +759,35 @@ fn quartic_residual_scale(
     let med = crate::geometry::median_in_place(r)?;
     let sigma = 1.4826 * med * (m_eq as f64 / (m_eq - N) as f64).sqrt();
     sigma.is_finite().then_some(sigma)
+}
+
+/// The exponent `p` of the misfit remainder of [`noise_scale`]'s model, `sigma(r)^2 = tau^2 +
+/// (beta r^p)^2`: measured `p` = 2.9-3.6 on clean regular meshes (torus, monkey saddle; ratios
+/// of the scales at successive radii `1.5^p` = 3.2-4.4).
+pub const MISFIT_EXPONENT: f64 = 3.0;
+
+/// How far below the outer scale the extrapolation may go before it is trusted only in part:
+/// the extrapolated `tau` is multiplied by this factor (and capped at the outer scale). 1.5 is
+/// the inverse of the 5% quantile (0.66) of `tau / sigma_outer` measured on noisy meshes (1-20%
+/// noise), where the two scales estimate the same noise; on clean meshes the ratio is about 0.1.
+pub const EXTRAPOLATION_SLACK: f64 = 1.5;
+
+/// The noise scale at a vertex from the [`noise_scale`]s of two nested supports, `inner` at
+/// radius `r` and `outer` at `q r` (`q > 1`): with `sigma(r)^2 = tau^2 + (beta r^p)^2` (noise
+/// plus the model's remainder, `p` = [`MISFIT_EXPONENT`]), the two give
+/// `tau^2 = (q^(2p) inner^2 - outer^2) / (q^(2p) - 1)`, the scale with the remainder
+/// extrapolated away. Returned: `min(outer, EXTRAPOLATION_SLACK x tau)` (`tau = 0` when the
+/// difference is negative), and `outer` when `inner` is `None` or not finite. On noisy meshes
+/// `inner` and `outer` agree (the ratio is 0.93 in the median) and the result is `outer`; on
+/// clean meshes `inner / outer` is about 0.3 and the result is a tenth of `outer`.
+pub fn extrapolated_noise(inner: Option<f64>, outer: f64, q: f64) -> f64 {
+    let Some(inner) = inner.filter(|x| x.is_finite()) else {
+        return outer;
+    };
+    let g = q.powf(2.0 * MISFIT_EXPONENT);
+    if !(g > 1.0 && g.is_finite()) {
+        return outer;
+    }
+    let tau2 = ((g * inner * inner - outer * outer) / (g - 1.0)).max(0.0);
+    outer.min(EXTRAPOLATION_SLACK * tau2.sqrt())
 }

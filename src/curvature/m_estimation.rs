@@ -1,8 +1,9 @@
 //! The robust M-estimation of the shape operator (thesis ch. 5).
 
 use super::adaptive::{
-    fit_standard_errors, initial_standard_errors, noise_scale, prior_standard_errors, thin_samples,
-    Decision, RadiusFit, StatsScratch, SupportKind, SupportSelector,
+    extrapolated_noise, fit_standard_errors, initial_standard_errors, noise_scale,
+    prior_standard_errors, thin_samples, Decision, RadiusFit, StatsScratch, SupportKind,
+    SupportSelector,
 };
 use super::model::CurvatureBatch;
 use super::one_ring::{accumulate_one_ring, for_each_ring_face, ring_edge, TensorSystem};
@@ -369,13 +370,13 @@ where
             .noise_step()
             .filter(|_| stats && steps > 1)
             .and_then(|k| {
-                subset_within(&s.nb, self.selector.factor(k, base) * h, &mut s.sub);
-                self.sampler
-                    .sample(&s.sub, &frame, &self.weight, &mut s.samples);
-                if let Some(budget) = self.selector.sample_budget() {
-                    thin_samples(&mut s.samples.samples, budget);
-                }
-                noise_scale(&s.samples.samples, &s.sub.offsets, &frame, h, &mut s.stats)
+                let outer = self.noise_at(k, &frame, h, s)?;
+                let inner = k
+                    .checked_sub(1)
+                    .and_then(|j| self.noise_at(j, &frame, h, s));
+                let q =
+                    self.selector.factor(k, base) / self.selector.factor(k.saturating_sub(1), base);
+                Some(extrapolated_noise(inner, outer, q))
             });
         if let (Some(sigma), 1) = (noise, offset) {
             // the initial candidate's errors at the noise scale
@@ -427,6 +428,7 @@ where
                             std_err,
                             sigma: report.sigma,
                             samples: n,
+                            initial: false,
                         });
                         s.shares.push(s.irls.weight_share_above(0.5));
                         s.reports.push(report);
@@ -484,6 +486,25 @@ where
             },
             status,
         ))
+    }
+
+    /// The noise scale ([`noise_scale`]) of the samples of step `k` of the selector, for
+    /// [`Self::fit_one`] (uses `s.sub` and `s.samples`).
+    fn noise_at<T>(
+        &self,
+        k: usize,
+        frame: &crate::geometry::Frame,
+        h: f64,
+        s: &mut Scratch<T>,
+    ) -> Option<f64> {
+        let r = self.selector.factor(k, self.support.factor) * h;
+        subset_within(&s.nb, r, &mut s.sub);
+        self.sampler
+            .sample(&s.sub, frame, &self.weight, &mut s.samples);
+        if let Some(budget) = self.selector.sample_budget() {
+            thin_samples(&mut s.samples.samples, budget);
+        }
+        noise_scale(&s.samples.samples, &s.sub.offsets, frame, h, &mut s.stats)
     }
 
     /// The per-vertex robust fits (shape operator and solver report) on a mesh.
@@ -573,6 +594,7 @@ fn initial_candidate<T>(
         std_err: Some(se),
         sigma,
         samples: s.init.samples.len(),
+        initial: true,
     })
 }
 
