@@ -702,7 +702,13 @@ fn quartic_residual_scale(
 ) -> Option<f64> {
     use nalgebra::{SMatrix, SVector};
     const N: usize = NOISE_UNKNOWNS;
-    let rows = |s: &super::NormalVariationSample| -> Option<([f64; N], [f64; N])> {
+    // Both rows of a sample carry the same 10 values `(A/h, D)`, at different unknowns: the
+    // u-row at (a, b, c | C_uuu, C_uuv, C_uvv | Q_uuuu .. Q_uvvv), the v-row at
+    // (b, d, e | C_uuv, C_uvv, C_vvv | Q_uuuv .. Q_vvvv). So the normal equations are
+    // `G = sum w v v^T` (10x10) scattered twice, at a third of the cost of the 14x14 rows.
+    const U: [usize; 10] = [0, 1, 2, 5, 6, 7, 9, 10, 11, 12];
+    const V: [usize; 10] = [1, 3, 4, 6, 7, 8, 10, 11, 12, 13];
+    let values = |s: &super::NormalVariationSample| -> Option<[f64; 10]> {
         let [i, j] = s.points;
         let (pi, pj) = (local.get(i as usize)?, local.get(j as usize)?);
         let q = |p: &crate::geometry::Vec3| {
@@ -718,43 +724,53 @@ fn quartic_residual_scale(
             ]
         };
         let (qi, qj) = (q(pi), q(pj));
-        let d: [f64; 7] = std::array::from_fn(|k| qj[k] - qi[k]);
         let a = s.a / h;
-        let mut r0 = [0.0; N];
-        let mut r1 = [0.0; N];
-        r0[..5].copy_from_slice(&[a.x, a.y, a.z, 0.0, 0.0]);
-        r1[..5].copy_from_slice(&[0.0, a.x, 0.0, a.y, a.z]);
-        // quadratic part of C: u-row C_uuu, C_uuv, C_uvv; v-row C_uuv, C_uvv, C_vvv
-        r0[5..8].copy_from_slice(&d[..3]);
-        r1[6..9].copy_from_slice(&d[..3]);
-        // cubic part of Q: u-row Q_uuuu .. Q_uvvv; v-row Q_uuuv .. Q_vvvv
-        r0[9..13].copy_from_slice(&d[3..7]);
-        r1[10..14].copy_from_slice(&d[3..7]);
-        Some((r0, r1))
+        let mut out = [a.x, a.y, a.z, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0];
+        for k in 0..7 {
+            out[3 + k] = qj[k] - qi[k];
+        }
+        Some(out)
     };
+    let mut g = SMatrix::<f64, 10, 10>::zeros();
+    let (mut gu, mut gv) = ([0.0; 10], [0.0; 10]);
+    for s in samples {
+        let v = values(s)?;
+        let w = s.weight;
+        for p in 0..10 {
+            let wp = w * v[p];
+            for q in p..10 {
+                g[(p, q)] += wp * v[q];
+            }
+            gu[p] += wp * s.b.x;
+            gv[p] += wp * s.b.y;
+        }
+    }
     let mut mat = SMatrix::<f64, N, N>::zeros();
     let mut rhs = SVector::<f64, N>::zeros();
-    for s in samples {
-        let (r0, r1) = rows(s)?;
-        let w = s.weight;
-        for p in 0..N {
-            for q in p..N {
-                mat[(p, q)] += w * (r0[p] * r0[q] + r1[p] * r1[q]);
+    for p in 0..10 {
+        for q in p..10 {
+            for idx in [&U, &V] {
+                let (i, j) = (idx[p], idx[q]);
+                mat[(i, j)] += g[(p, q)];
+                if i != j {
+                    mat[(j, i)] += g[(p, q)];
+                }
             }
-            rhs[p] += w * (r0[p] * s.b.x + r1[p] * s.b.y);
         }
-    }
-    for p in 0..N {
-        for q in 0..p {
-            mat[(p, q)] = mat[(q, p)];
-        }
+        rhs[U[p]] += gu[p];
+        rhs[V[p]] += gv[p];
     }
     let x = mat.cholesky()?.solve(&rhs);
+    let (xu, xv): ([f64; 10], [f64; 10]) = (
+        std::array::from_fn(|k| x[U[k]]),
+        std::array::from_fn(|k| x[V[k]]),
+    );
     r.clear();
     for s in samples {
-        let (r0, r1) = rows(s)?;
-        let dot = |row: &[f64; N]| row.iter().zip(x.iter()).map(|(a, b)| a * b).sum::<f64>();
-        r.push((dot(&r0) - s.b.x).hypot(dot(&r1) - s.b.y));
+        let v = values(s)?;
+        let dot = |c: &[f64; 10]| v.iter().zip(c).map(|(a, b)| a * b).sum::<f64>();
+        let (ru, rv) = (dot(&xu) - s.b.x, dot(&xv) - s.b.y);
+        r.push((ru * ru + rv * rv).sqrt());
     }
     let med = crate::geometry::median_in_place(r)?;
     let sigma = 1.4826 * med * (m_eq as f64 / (m_eq - N) as f64).sqrt();
@@ -766,11 +782,14 @@ fn quartic_residual_scale(
 /// of the scales at successive radii `1.5^p` = 3.2-4.4).
 pub const MISFIT_EXPONENT: f64 = 3.0;
 
-/// How far below the outer scale the extrapolation may go before it is trusted only in part:
-/// the extrapolated `tau` is multiplied by this factor (and capped at the outer scale). 1.5 is
-/// the inverse of the 5% quantile (0.66) of `tau / sigma_outer` measured on noisy meshes (1-20%
-/// noise), where the two scales estimate the same noise; on clean meshes the ratio is about 0.1.
-pub const EXTRAPOLATION_SLACK: f64 = 1.5;
+/// The factor on the extrapolated scale of [`extrapolated_noise`] before it is capped at the
+/// outer scale: with 2 the extrapolation takes effect only where it falls below half the outer
+/// scale, i.e. where `inner / outer < 0.56` (for `q = 1.5`, `p = 3`). Measured `inner / outer`
+/// (examples/adaptive_compare.rs `scales`, regular 5,000-face torus and monkey saddle): with 1-20%
+/// noise 5% quantile 0.60-0.72, median 0.81-0.97; clean, median 0.31. With 1.5 the 20%-noise
+/// cylinder's p99 of `|dH|` rose from 0.27 to 0.35 and with 1.0 to 0.88; with 2 no 20%-noise
+/// figure changed against the outer scale alone.
+pub const EXTRAPOLATION_SLACK: f64 = 2.0;
 
 /// The noise scale at a vertex from the [`noise_scale`]s of two nested supports, `inner` at
 /// radius `r` and `outer` at `q r` (`q > 1`): with `sigma(r)^2 = tau^2 + (beta r^p)^2` (noise

@@ -1,9 +1,8 @@
 //! The robust M-estimation of the shape operator (thesis ch. 5).
 
 use super::adaptive::{
-    extrapolated_noise, fit_standard_errors, initial_standard_errors, noise_scale,
-    prior_standard_errors, thin_samples, Decision, RadiusFit, StatsScratch, SupportKind,
-    SupportSelector,
+    extrapolated_noise, fit_standard_errors, initial_standard_errors, noise_scale, thin_samples,
+    Decision, RadiusFit, StatsScratch, SupportKind, SupportSelector,
 };
 use super::model::CurvatureBatch;
 use super::one_ring::{accumulate_one_ring, for_each_ring_face, ring_edge, TensorSystem};
@@ -359,31 +358,17 @@ where
                     .is_some(),
         );
         s.shares.extend((0..offset).map(|_| None));
-        let init_points = s.nb.len();
         self.pruning.apply(&mut s.nb);
         let steps = self.selector.steps();
         let h = s.nb.mean_knn_distance;
         let base = self.support.factor;
         let stats = self.selector.needs_statistics();
-        let noise = self
-            .selector
-            .noise_step()
-            .filter(|_| stats && steps > 1)
-            .and_then(|k| {
-                let outer = self.noise_at(k, &frame, h, s)?;
-                let inner = k
-                    .checked_sub(1)
-                    .and_then(|j| self.noise_at(j, &frame, h, s));
-                let q =
-                    self.selector.factor(k, base) / self.selector.factor(k.saturating_sub(1), base);
-                Some(extrapolated_noise(inner, outer, q))
-            });
-        if let (Some(sigma), 1) = (noise, offset) {
-            // the initial candidate's errors at the noise scale
-            let se = prior_standard_errors(&s.init.samples, init_points, sigma, &mut s.stats);
-            s.fits[0].std_err = se;
-            s.fits[0].sigma = sigma;
-        }
+        // the noise scale: from the samples of steps `ks - 1` and `ks`, as the loop reaches them;
+        // the fits before it get their errors at their own scale, rescaled once it is known
+        // (the errors are linear in the scale), and the selector decides from then on
+        let noise_step = self.selector.noise_step().filter(|_| stats && steps > 1);
+        let mut inner_scale = None;
+        let mut noise = None;
         let mut start = x0;
         let mut decision = Decision::Continue;
         let mut last_samples = 0;
@@ -401,6 +386,20 @@ where
                 .sample(nb, &frame, &self.weight, &mut s.samples);
             if let Some(budget) = self.selector.sample_budget() {
                 thin_samples(&mut s.samples.samples, budget);
+            }
+            if let Some(ks) = noise_step.filter(|&ks| k + 1 == ks || k == ks) {
+                let scale = noise_scale(&s.samples.samples, &nb.offsets, &frame, h, &mut s.stats);
+                if k + 1 == ks {
+                    inner_scale = scale;
+                } else if let Some(outer) = scale {
+                    let q = factor / self.selector.factor(k.saturating_sub(1), base);
+                    let sigma = extrapolated_noise(inner_scale, outer, q);
+                    noise = Some(sigma);
+                    for f in s.fits.iter_mut().filter(|f| f.sigma > 0.0) {
+                        let ratio = sigma / f.sigma;
+                        f.std_err = f.std_err.map(|se| se.map(|x| x * ratio));
+                    }
+                }
             }
             let n = s.samples.samples.len();
             last_samples = n;
@@ -439,7 +438,7 @@ where
                 }
             }
             let last = k + 1 == steps;
-            if !s.fits.is_empty() {
+            if !s.fits.is_empty() && (last || noise_step.is_none_or(|ks| k >= ks)) {
                 decision = self.selector.decide(&s.fits, last);
                 if decision != Decision::Continue {
                     break;
@@ -486,25 +485,6 @@ where
             },
             status,
         ))
-    }
-
-    /// The noise scale ([`noise_scale`]) of the samples of step `k` of the selector, for
-    /// [`Self::fit_one`] (uses `s.sub` and `s.samples`).
-    fn noise_at<T>(
-        &self,
-        k: usize,
-        frame: &crate::geometry::Frame,
-        h: f64,
-        s: &mut Scratch<T>,
-    ) -> Option<f64> {
-        let r = self.selector.factor(k, self.support.factor) * h;
-        subset_within(&s.nb, r, &mut s.sub);
-        self.sampler
-            .sample(&s.sub, frame, &self.weight, &mut s.samples);
-        if let Some(budget) = self.selector.sample_budget() {
-            thin_samples(&mut s.samples.samples, budget);
-        }
-        noise_scale(&s.samples.samples, &s.sub.offsets, frame, h, &mut s.stats)
     }
 
     /// The per-vertex robust fits (shape operator and solver report) on a mesh.
