@@ -16,8 +16,7 @@
 //!   `5.06 h`), each radius starting IRLS from the previous radius's solution;
 //! * for each fit, a confidence interval `[θ_k - Γ s_k(θ), θ_k + Γ s_k(θ)]` for each entry `θ`
 //!   of the shape operator `(a, b, d)`, with `s_k` the standard error of the fit
-//!   ([`fit_standard_errors`]) at one noise scale per vertex ([`noise_scale`]: the residual
-//!   scale of a quartic model at step 2, free of the quadratic model's misfit);
+//!   ([`fit_standard_errors`]) at one noise scale per vertex (below);
 //! * keep the largest `k` for which the intervals of radii `0..=k` still have a common point for
 //!   every entry; stop fitting at the first radius where they do not.
 //!
@@ -39,16 +38,18 @@
 //! **The noise scale.** Each fit's own IRLS scale is noise plus the quadratic model's misfit,
 //! which grows as `r^2`; on a clean mesh it is all misfit, so it made large radii look
 //! uncertain where they are merely biased and the rule chose them (clean meshes 4-27x worse than
-//! the one-ring fit). The standard errors of every candidate now use one scale per vertex, from
-//! the residuals of a model one two orders higher ([`noise_scale`]) fitted on the samples of
-//! step [`Adaptive::DEFAULT_NOISE_STEP`] (`3.375 h`: enough points for 14 unknowns). Measured
-//! (5,000 faces, one seed; adaptive / one-ring, RMS of H): clean sphere 0.018 / 0.015, torus
-//! 0.0059 / 0.0033, monkey saddle 0.015 / 0.0024, elliptic cone 0.34 / 0.041, helicoid 0.0046 /
-//! 0.0004 (so still 1.2-11x the one-ring fit: the quartic's own misfit at `3.375 h` keeps the
-//! small radii's intervals wide); at 20% noise p99 of `|dH|` torus 0.18, cylinder 0.27, saddle
-//! 0.76, helicoid 0.33, below every other method. Estimating the scale at the first radius
-//! instead brought the clean meshes to 1-2.5x the one-ring fit but, with about 10 points for
-//! the model's unknowns, underestimated it at 20% noise (torus p99 1.39): not the default.
+//! the one-ring fit). The standard errors of every candidate now use one scale per vertex:
+//! [`noise_scale`] (the residual scale of a model two orders higher, 14 unknowns) on the samples
+//! of steps 1 and 2 (`2.25 h` and `3.375 h`, enough points for 14 unknowns), combined by
+//! [`extrapolated_noise`], which removes the remaining `O(r^3)` misfit where the two disagree as
+//! misfit does and keeps the outer scale where they agree as noise does. Measured (regular
+//! meshes of 5,000 faces, one seed; RMS of H, adaptive / one-ring / fixed): clean sphere 0.0150
+//! / 0.0151 / 0.0150, cylinder exact, torus 0.0038 / 0.0033 / 0.0059, monkey saddle 0.0069 /
+//! 0.0024 / 0.015, elliptic cone 0.16 / 0.041 / 0.50, helicoid 0.0029 / 0.0004 / 0.0023; at 20%
+//! noise p99 of `|dH|` torus 0.18, cylinder 0.27, saddle 0.76, helicoid 0.33, each below every
+//! other method (the best other: 0.26, 0.65, 1.02, 0.34). The scale from step 2 alone gives the
+//! same 20%-noise figures with clean meshes 1.2-11x the one-ring fit; from the first radius
+//! alone (about 10 points for the unknowns) it is underestimated at 20% noise (torus p99 1.39).
 //! [`SupportKind::Fixed`] stays the estimator's default (docs/accuracy.md, adaptive section).
 //!
 //! **The gross-error guard** (issue 8 item 2), part of [`Adaptive`]: see [`Adaptive::guard`].
@@ -121,9 +122,12 @@ pub trait SupportSelector: Send + Sync {
         false
     }
 
-    /// The step whose samples estimate the misfit-free noise scale of [`noise_scale`], used for
-    /// the standard errors of every fit (and of the initial candidate) instead of each fit's own
-    /// IRLS scale; `None` (the default): each fit's own scale.
+    /// The step `k` whose samples (with those of step `k - 1`, when `k > 0`) estimate the
+    /// misfit-free noise scale of [`noise_scale`] and [`extrapolated_noise`], used for the
+    /// standard errors of every fit (and of the initial candidate) instead of each fit's own
+    /// IRLS scale. The fits before step `k` are rescaled once it is known (the errors are linear
+    /// in the scale) and [`SupportSelector::decide`] is called from step `k` on. `None` (the
+    /// default): each fit's own scale.
     fn noise_step(&self) -> Option<usize> {
         None
     }
@@ -188,7 +192,7 @@ impl Adaptive {
     pub const DEFAULT_RATIO: f64 = 1.5;
     /// 4 radii: 1.5, 2.25, 3.375 and 5.06 `h`.
     pub const DEFAULT_STEPS: usize = 4;
-    /// The noise scale from step 2 (`3.375 h`).
+    /// The noise scale from steps 1 and 2 (`2.25 h` and `3.375 h`; [`extrapolated_noise`]).
     pub const DEFAULT_NOISE_STEP: usize = 2;
     /// `Γ = 4.0` (module docs: measured).
     pub const DEFAULT_GAMMA: f64 = 4.0;
