@@ -152,6 +152,13 @@ fn bench(quick: bool, out: &str) -> curvest::Result<()> {
     if quick {
         config.noise_levels = vec![0.0, 0.01, 0.02, 0.05, 0.10, 0.20];
     }
+    // `AD_MID`: the noise suite at the full protocol's 2,000 faces, tessellations at 1,000 and
+    // 5,000 faces, one seed (a middle ground that runs in about 10 minutes on one core)
+    if std::env::var("AD_MID").is_ok() {
+        config.noise_faces = 2000;
+        config.tessellation_faces = vec![1000, 5000];
+        config.seeds = 1;
+    }
     let methods = methods();
     let results = eval::run(&config, &methods, |_, _| {})?;
     eval::write_all(&results, std::path::Path::new(out)).map_err(|e| {

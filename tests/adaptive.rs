@@ -415,3 +415,30 @@ fn clean_meshes_keep_the_small_support() {
         }
     }
 }
+
+/// The cloud path (initial candidate from the `K` nearest, noise scale from the dense pairs):
+/// on points of the unit sphere with their exact radial normals, `n_j - n_i = p_j - p_i`
+/// exactly, so every candidate fits `k1 = k2 = 1` to rounding (1e-9, as for the mesh) whatever
+/// the rule picks, and every point gets an estimate.
+#[test]
+fn exact_on_a_sphere_cloud() {
+    use curvest::curvature::CloudGeometry;
+    use curvest::geometry::PointCloud;
+    let m = icosphere(3, 1.0).unwrap();
+    let cloud = PointCloud::new(m.mesh.positions.clone(), None).unwrap();
+    let g = CloudGeometry {
+        cloud: &cloud,
+        normals: m.mesh.positions.iter().map(|p| p.coords).collect(),
+    };
+    let f = MEstimation::default()
+        .with_support_selector(SupportKind::Adaptive)
+        .estimate(Surface::Cloud(&g))
+        .unwrap();
+    for v in &f.values {
+        let v = v.unwrap();
+        assert!(
+            (v.k1 - 1.0).abs() < 1e-9 && (v.k2 - 1.0).abs() < 1e-9,
+            "{v:?}"
+        );
+    }
+}
