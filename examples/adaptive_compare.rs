@@ -115,7 +115,11 @@ fn tail(faces: usize, level: f64) -> curvest::Result<()> {
         {
             continue;
         }
-        let clean = tessellate(kind.surface().as_ref(), Tessellation::Regular, faces, 0)?;
+        let tess = std::env::var("AD_TESS")
+            .ok()
+            .and_then(|t| Tessellation::IRREGULAR.into_iter().find(|x| x.name() == t))
+            .unwrap_or(Tessellation::Regular);
+        let clean = tessellate(kind.surface().as_ref(), tess, faces, 0)?;
         let m = if level > 0.0 {
             clean.with_noise(&Noise::new(level, 1)?)?.0
         } else {
@@ -222,6 +226,28 @@ fn debug(m: &curvest::synthetic::SyntheticMesh, est: &dyn CurvatureEstimator) {
         b.2 = b.2.max(d);
         b.3 += (f.status[i] == curvest::curvature::Status::Fallback) as usize;
     }
+    let mut worst: Vec<(f64, usize)> = (0..m.vertex_count())
+        .filter(|&i| !ex[i])
+        .filter_map(|i| Some(((f.values[i]?.mean() - m.curvature[i]?.mean()).abs(), i)))
+        .collect();
+    worst.sort_by(|a, b| b.0.total_cmp(&a.0));
+    let samples = f.diagnostics.iter().find(|c| c.name == "samples").unwrap();
+    let iters = f
+        .diagnostics
+        .iter()
+        .find(|c| c.name == "iterations")
+        .unwrap();
+    for &(d, i) in worst.iter().take(8) {
+        println!(
+            "    worst v{i}: |dH| {d:.3}, H {:.3} true {:.3}, r/l {:.2}, samples {:?}, iterations {:?}, status {:?}",
+            f.values[i].unwrap().mean(),
+            m.curvature[i].unwrap().mean(),
+            col.values[i].unwrap_or(f64::NAN) / el,
+            samples.values[i],
+            iters.values[i],
+            f.status[i]
+        );
+    }
     for (k, (n, s, mx, fb)) in bins {
         println!(
             "    r/l ~ {:5.2}: {n:5} vertices, mean |dH| {:.4}, max {:.3}, fallback {fb}",
@@ -279,6 +305,9 @@ impl curvest::curvature::SupportSelector for Tracing {
     }
     fn noise_step(&self) -> Option<usize> {
         self.0.noise_step()
+    }
+    fn min_samples(&self) -> usize {
+        self.0.min_samples()
     }
     fn decide(
         &self,

@@ -132,6 +132,13 @@ pub trait SupportSelector: Send + Sync {
         None
     }
 
+    /// The fewest samples a candidate needs (radii with fewer are skipped, so that on coarse
+    /// or distorted regions the sequence grows until enough points are in the support). Default
+    /// 3 (6 equations for the 5 unknowns).
+    fn min_samples(&self) -> usize {
+        3
+    }
+
     /// The most samples a fit may use: when a radius's sampler gives more, they are thinned
     /// deterministically to about this many ([`thin_samples`]). Default `None` (no limit).
     fn sample_budget(&self) -> Option<usize> {
@@ -192,6 +199,11 @@ impl Adaptive {
     pub const DEFAULT_RATIO: f64 = 1.5;
     /// 4 radii: 1.5, 2.25, 3.375 and 5.06 `h`.
     pub const DEFAULT_STEPS: usize = 4;
+    /// 15 samples (30 equations, 3 per unknown; 6 points for the dense sampler): below that the
+    /// per-point standard errors rest on 4 or 5 points and a fit can agree with the noise-free
+    /// scale while being far off (measured: on the 5,000-face mixed tessellation of the sphere,
+    /// 1.5 h radii of 6 samples at a distorted pole gave |dH| up to 18).
+    pub const MIN_SAMPLES: usize = 15;
     /// The noise scale from steps 1 and 2 (`2.25 h` and `3.375 h`; [`extrapolated_noise`]).
     pub const DEFAULT_NOISE_STEP: usize = 2;
     /// `Γ = 4.0` (module docs: measured).
@@ -372,6 +384,9 @@ impl SupportSelector for Adaptive {
     fn uses_initial(&self) -> bool {
         self.initial
     }
+    fn min_samples(&self) -> usize {
+        Self::MIN_SAMPLES
+    }
     fn noise_step(&self) -> Option<usize> {
         self.noise.filter(|&k| k < self.steps)
     }
@@ -466,6 +481,12 @@ impl SupportSelector for SupportKind {
         match self {
             Self::Fixed => Fixed.uses_initial(),
             Self::Adaptive => Adaptive::DEFAULT.uses_initial(),
+        }
+    }
+    fn min_samples(&self) -> usize {
+        match self {
+            Self::Fixed => Fixed.min_samples(),
+            Self::Adaptive => Adaptive::DEFAULT.min_samples(),
         }
     }
     fn noise_step(&self) -> Option<usize> {

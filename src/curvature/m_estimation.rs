@@ -353,9 +353,17 @@ where
         // as the initial fit sees the unpruned ring)
         let offset = usize::from(
             self.selector.uses_initial()
-                && initial_candidate(initial, v, &frame, &x0, reduced, s)
-                    .map(|f| s.fits.push(f))
-                    .is_some(),
+                && initial_candidate(
+                    initial,
+                    v,
+                    &frame,
+                    &x0,
+                    reduced,
+                    self.selector.min_samples(),
+                    s,
+                )
+                .map(|f| s.fits.push(f))
+                .is_some(),
         );
         s.shares.extend((0..offset).map(|_| None));
         self.pruning.apply(&mut s.nb);
@@ -404,7 +412,7 @@ where
             let n = s.samples.samples.len();
             last_samples = n;
             // With fewer than 3 samples (6 equations) the 5 unknowns are not determined.
-            if n >= 3 {
+            if n >= self.selector.min_samples().max(3) {
                 s.batch.load(&s.samples.samples);
                 let mut x = start;
                 if let Ok(report) = irls.solve(&s.batch, &mut x, &mut s.irls) {
@@ -526,6 +534,7 @@ fn initial_candidate<T>(
     frame: &crate::geometry::Frame,
     x0: &[f64; 5],
     reduced: bool,
+    min_samples: usize,
     s: &mut Scratch<T>,
 ) -> Option<RadiusFit> {
     let nb = &s.nb;
@@ -556,6 +565,9 @@ fn initial_candidate<T>(
                 });
             }
         });
+    }
+    if s.init.samples.len() < min_samples {
+        return None;
     }
     let (sigma, se) =
         initial_standard_errors(&s.init.samples, x0, reduced, nb.len(), &mut s.stats)?;
