@@ -309,6 +309,9 @@ impl curvest::curvature::SupportSelector for Tracing {
     fn min_samples(&self) -> usize {
         self.0.min_samples()
     }
+    fn min_initial_samples(&self) -> usize {
+        self.0.min_initial_samples()
+    }
     fn decide(
         &self,
         fits: &[curvest::curvature::adaptive::RadiusFit],

@@ -161,16 +161,15 @@ fn exact_on_a_sphere_and_reports_the_radius() {
 /// other method curvest carries (the one-ring fit, the six baselines at their defaults, and
 /// normal-cycle and integral-invariant at ball radii 2 and 5 mean edge lengths).
 ///
-/// Won (measured with the quartic noise scale: adaptive / best other): torus 0.18 / 0.26
-/// (integral-invariant@5), cylinder 0.27 / 0.65 (normal-cycle@5), monkey saddle 0.76 / 1.02
-/// (integral-invariant@5): asserted. Helicoid 0.33 / 0.34 (normal-cycle@5) is won too narrowly
-/// to assert a seed-dependent order. **Not won**, and not asserted against the others: sphere
-/// 12.0 / 0.96, elliptic cone 18.6 / 12.4. On the sphere and the cone the tail sits at the UV
-/// poles and the apex, where the local spacing `h` is far below the median edge length that
-/// scales the noise, so even the largest radius (5 h local) is a tiny support on a crumpled
-/// surface, while the ball baselines use the global mean edge. On those the test asserts only
-/// that the adaptive tail is below the thesis's fixed support's (measured 12.0 / 18.2, 18.6 /
-/// 23.0, 0.33 / 0.74).
+/// Won (measured: adaptive / best other): torus 0.18 / 0.26 (integral-invariant@5), cylinder
+/// 0.27 / 0.65 (normal-cycle@5), monkey saddle 0.67 / 1.02 (integral-invariant@5): asserted.
+/// Helicoid 0.33 / 0.34 (normal-cycle@5) is won too narrowly to assert a seed-dependent order.
+/// **Not won**, and not asserted against the others: sphere 9.0 / 0.96, elliptic cone 18.6 /
+/// 12.4. On the sphere and the cone the tail sits at the UV poles and the apex, where the local
+/// spacing `h` is far below the median edge length that scales the noise, so even the largest
+/// radius (5 h local) is a tiny support on a crumpled surface, while the ball baselines use the
+/// global mean edge. On those the test asserts only that the adaptive tail is below the
+/// thesis's fixed support's (measured 9.0 / 18.2, 18.6 / 23.0, 0.33 / 0.74).
 #[test]
 fn heavy_noise_tail_no_worse_than_the_best_other_method() {
     let opts = MethodOptions::default();

@@ -46,8 +46,8 @@
 //! meshes of 5,000 faces, one seed; RMS of H, adaptive / one-ring / fixed): clean sphere 0.0150
 //! / 0.0151 / 0.0150, cylinder exact, torus 0.0038 / 0.0033 / 0.0059, monkey saddle 0.0069 /
 //! 0.0024 / 0.015, elliptic cone 0.16 / 0.041 / 0.50, helicoid 0.0029 / 0.0004 / 0.0023; at 20%
-//! noise p99 of `|dH|` torus 0.18, cylinder 0.27, saddle 0.76, helicoid 0.33, each below every
-//! other method (the best other: 0.26, 0.65, 1.02, 0.34). The scale from step 2 alone gives the
+//! noise p99 of `|dH|` torus 0.18, cylinder 0.27, saddle 0.67, helicoid 0.33, each below every
+//! other method (the best other: 0.26, 0.65, 1.02, 0.34; with [`Adaptive::MIN_SAMPLES`]). The scale from step 2 alone gives the
 //! same 20%-noise figures with clean meshes 1.2-11x the one-ring fit; from the first radius
 //! alone (about 10 points for the unknowns) it is underestimated at 20% noise (torus p99 1.39).
 //! [`SupportKind::Fixed`] stays the estimator's default (docs/accuracy.md, adaptive section).
@@ -139,6 +139,12 @@ pub trait SupportSelector: Send + Sync {
         3
     }
 
+    /// The fewest samples the initial candidate needs ([`SupportSelector::uses_initial`]).
+    /// Default 3.
+    fn min_initial_samples(&self) -> usize {
+        3
+    }
+
     /// The most samples a fit may use: when a radius's sampler gives more, they are thinned
     /// deterministically to about this many ([`thin_samples`]). Default `None` (no limit).
     fn sample_budget(&self) -> Option<usize> {
@@ -199,11 +205,17 @@ impl Adaptive {
     pub const DEFAULT_RATIO: f64 = 1.5;
     /// 4 radii: 1.5, 2.25, 3.375 and 5.06 `h`.
     pub const DEFAULT_STEPS: usize = 4;
-    /// 15 samples (30 equations, 3 per unknown; 6 points for the dense sampler): below that the
-    /// per-point standard errors rest on 4 or 5 points and a fit can agree with the noise-free
-    /// scale while being far off (measured: on the 5,000-face mixed tessellation of the sphere,
-    /// 1.5 h radii of 6 samples at a distorted pole gave |dH| up to 18).
-    pub const MIN_SAMPLES: usize = 15;
+    /// 28 samples per radius (8 points for the dense sampler): below that the per-point
+    /// standard errors rest on a handful of points and a fit can agree with the noise scale
+    /// while being far off. Measured (5,000 faces): on the mixed tessellation of the sphere,
+    /// 1.5 h radii of 6 samples at a distorted pole gave |dH| up to 18 (RMS H 0.47; 0.11 with a
+    /// minimum of 15 or 28); at 20% noise the sphere's RMS H is 12.4 / 6.9 / 2.2 with no
+    /// minimum / 15 / 28, and no other surface's figure changes.
+    pub const MIN_SAMPLES: usize = 28;
+    /// 15 samples for the initial candidate: the one-ring's rows (3 per face, about 18 on a
+    /// valence-6 vertex, 7 points) would fall below [`Adaptive::MIN_SAMPLES`], which counts the
+    /// dense sampler's pairs; 15 keeps rings of at least 5 faces.
+    pub const MIN_INITIAL_SAMPLES: usize = 15;
     /// The noise scale from steps 1 and 2 (`2.25 h` and `3.375 h`; [`extrapolated_noise`]).
     pub const DEFAULT_NOISE_STEP: usize = 2;
     /// `Γ = 4.0` (module docs: measured).
@@ -387,6 +399,9 @@ impl SupportSelector for Adaptive {
     fn min_samples(&self) -> usize {
         Self::MIN_SAMPLES
     }
+    fn min_initial_samples(&self) -> usize {
+        Self::MIN_INITIAL_SAMPLES
+    }
     fn noise_step(&self) -> Option<usize> {
         self.noise.filter(|&k| k < self.steps)
     }
@@ -487,6 +502,12 @@ impl SupportSelector for SupportKind {
         match self {
             Self::Fixed => Fixed.min_samples(),
             Self::Adaptive => Adaptive::DEFAULT.min_samples(),
+        }
+    }
+    fn min_initial_samples(&self) -> usize {
+        match self {
+            Self::Fixed => Fixed.min_initial_samples(),
+            Self::Adaptive => Adaptive::DEFAULT.min_initial_samples(),
         }
     }
     fn noise_step(&self) -> Option<usize> {

@@ -359,7 +359,7 @@ where
                     &frame,
                     &x0,
                     reduced,
-                    self.selector.min_samples(),
+                    self.selector.min_initial_samples(),
                     s,
                 )
                 .map(|f| s.fits.push(f))
