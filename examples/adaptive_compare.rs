@@ -53,6 +53,11 @@ fn adaptive() -> Adaptive {
         a.budget = Some(n);
     }
     a.with_guard(std::env::var("AD_NOGUARD").is_err())
+        .with_initial(std::env::var("AD_NOINIT").is_err())
+        .with_noise_step(match std::env::var("AD_NOISE") {
+            Ok(k) => k.parse().ok(),
+            Err(_) => Some(Adaptive::DEFAULT_NOISE_STEP),
+        })
 }
 
 fn methods() -> Vec<Box<dyn CurvatureEstimator>> {
@@ -63,6 +68,7 @@ fn methods() -> Vec<Box<dyn CurvatureEstimator>> {
                 Box::new(MEstimation::default().with_support_selector(adaptive())),
             )),
             Box::new(Named("m-est-fixed", Box::new(MEstimation::default()))),
+            create_spec("one-ring", &MethodOptions::default()).unwrap(),
         ];
     }
     let mut v: Vec<Box<dyn CurvatureEstimator>> = vec![
@@ -109,7 +115,11 @@ fn tail(faces: usize, level: f64) -> curvest::Result<()> {
         {
             continue;
         }
-        let clean = tessellate(kind.surface().as_ref(), Tessellation::Regular, faces, 0)?;
+        let tess = std::env::var("AD_TESS")
+            .ok()
+            .and_then(|t| Tessellation::IRREGULAR.into_iter().find(|x| x.name() == t))
+            .unwrap_or(Tessellation::Regular);
+        let clean = tessellate(kind.surface().as_ref(), tess, faces, 0)?;
         let m = if level > 0.0 {
             clean.with_noise(&Noise::new(level, 1)?)?.0
         } else {
@@ -146,6 +156,13 @@ fn bench(quick: bool, out: &str) -> curvest::Result<()> {
     if quick {
         config.noise_levels = vec![0.0, 0.01, 0.02, 0.05, 0.10, 0.20];
     }
+    // `AD_MID`: the noise suite at the full protocol's 2,000 faces, tessellations at 1,000 and
+    // 5,000 faces, one seed (a middle ground that runs in about 10 minutes on one core)
+    if std::env::var("AD_MID").is_ok() {
+        config.noise_faces = 2000;
+        config.tessellation_faces = vec![1000, 5000];
+        config.seeds = 1;
+    }
     let methods = methods();
     let results = eval::run(&config, &methods, |_, _| {})?;
     eval::write_all(&results, std::path::Path::new(out)).map_err(|e| {
@@ -161,6 +178,15 @@ fn bench(quick: bool, out: &str) -> curvest::Result<()> {
 fn main() -> curvest::Result<()> {
     let args: Vec<String> = std::env::args().skip(1).collect();
     match args.first().map(String::as_str) {
+        Some("trace") => trace(
+            &args[1],
+            args.get(2).and_then(|s| s.parse().ok()).unwrap_or(0.0),
+            10,
+        ),
+        Some("scales") => scales(
+            &args[1],
+            args.get(2).and_then(|s| s.parse().ok()).unwrap_or(0.0),
+        ),
         Some("speed") => speed(args.get(1).and_then(|s| s.parse().ok()).unwrap_or(100_000)),
         Some("bench") => bench(
             args.get(1).is_none_or(|q| q == "quick"),
@@ -200,6 +226,28 @@ fn debug(m: &curvest::synthetic::SyntheticMesh, est: &dyn CurvatureEstimator) {
         b.2 = b.2.max(d);
         b.3 += (f.status[i] == curvest::curvature::Status::Fallback) as usize;
     }
+    let mut worst: Vec<(f64, usize)> = (0..m.vertex_count())
+        .filter(|&i| !ex[i])
+        .filter_map(|i| Some(((f.values[i]?.mean() - m.curvature[i]?.mean()).abs(), i)))
+        .collect();
+    worst.sort_by(|a, b| b.0.total_cmp(&a.0));
+    let samples = f.diagnostics.iter().find(|c| c.name == "samples").unwrap();
+    let iters = f
+        .diagnostics
+        .iter()
+        .find(|c| c.name == "iterations")
+        .unwrap();
+    for &(d, i) in worst.iter().take(8) {
+        println!(
+            "    worst v{i}: |dH| {d:.3}, H {:.3} true {:.3}, r/l {:.2}, samples {:?}, iterations {:?}, status {:?}",
+            f.values[i].unwrap().mean(),
+            m.curvature[i].unwrap().mean(),
+            col.values[i].unwrap_or(f64::NAN) / el,
+            samples.values[i],
+            iters.values[i],
+            f.status[i]
+        );
+    }
     for (k, (n, s, mx, fb)) in bins {
         println!(
             "    r/l ~ {:5.2}: {n:5} vertices, mean |dH| {:.4}, max {:.3}, fallback {fb}",
@@ -233,5 +281,157 @@ fn speed(faces: usize) -> curvest::Result<()> {
         m.mesh.triangles.len(),
         ta / tf
     );
+    Ok(())
+}
+
+/// [`Adaptive`] that prints every vertex's sequence of fits and its decision (`trace`).
+struct Tracing(Adaptive);
+
+impl curvest::curvature::SupportSelector for Tracing {
+    fn steps(&self) -> usize {
+        self.0.steps()
+    }
+    fn factor(&self, k: usize, base: f64) -> f64 {
+        self.0.factor(k, base)
+    }
+    fn needs_statistics(&self) -> bool {
+        true
+    }
+    fn sample_budget(&self) -> Option<usize> {
+        self.0.sample_budget()
+    }
+    fn uses_initial(&self) -> bool {
+        self.0.uses_initial()
+    }
+    fn noise_step(&self) -> Option<usize> {
+        self.0.noise_step()
+    }
+    fn min_samples(&self) -> usize {
+        self.0.min_samples()
+    }
+    fn min_initial_samples(&self) -> usize {
+        self.0.min_initial_samples()
+    }
+    fn decide(
+        &self,
+        fits: &[curvest::curvature::adaptive::RadiusFit],
+        last: bool,
+    ) -> curvest::curvature::adaptive::Decision {
+        let d = self.0.decide(fits, last);
+        if d != curvest::curvature::adaptive::Decision::Continue {
+            let mut line = String::new();
+            for f in fits {
+                let t = f.shape_entries();
+                let se = f.std_err.unwrap_or([f64::NAN; 3]);
+                line += &format!(
+                    " | f{:.2} n{} s{:.3} H{:.4} a{:.4}±{:.4} b{:.4}±{:.4} d{:.4}±{:.4}",
+                    f.factor,
+                    f.samples,
+                    f.sigma,
+                    0.5 * (t[0] + t[2]),
+                    t[0],
+                    se[0],
+                    t[1],
+                    se[1],
+                    t[2],
+                    se[2]
+                );
+            }
+            println!("{d:?}{line}");
+        }
+        d
+    }
+}
+
+/// Prints the fits of the first vertices of a regular mesh of `surface` at `level` noise, with
+/// the true H (`cargo run --release --example adaptive_compare -- trace SURFACE LEVEL N`).
+#[allow(dead_code)]
+fn trace(surface: &str, level: f64, n: usize) -> curvest::Result<()> {
+    let kind = SurfaceKind::ALL
+        .into_iter()
+        .find(|k| k.name() == surface)
+        .unwrap();
+    let clean = tessellate(kind.surface().as_ref(), Tessellation::Regular, 5000, 0)?;
+    let m = if level > 0.0 {
+        clean.with_noise(&Noise::new(level, 1)?)?.0
+    } else {
+        clean
+    };
+    let keep: Vec<u32> = (0..m.vertex_count() as u32)
+        .step_by(m.vertex_count() / n)
+        .collect();
+    let sub = curvest::geometry::TriMesh::new(m.mesh.positions.clone(), m.mesh.triangles.clone())?;
+    let g = curvest::geometry::MeshGeometry::new(&sub, NormalWeighting::Area);
+    let est = MEstimation::default().with_support_selector(Tracing(adaptive()));
+    let _ = keep;
+    est.estimate(Surface::Mesh(&g))?;
+    Ok(())
+}
+
+/// The noise scale of [`curvest::curvature::adaptive::noise_scale`] at each radius of the
+/// adaptive sequence, against the IRLS-free truth: quantiles of `sigma_k / sigma_2`
+/// (`cargo run --release --example adaptive_compare -- scales SURFACE LEVEL`).
+fn scales(surface: &str, level: f64) -> curvest::Result<()> {
+    use curvest::curvature::adaptive::{noise_scale, thin_samples, StatsScratch};
+    use curvest::curvature::{InverseSquaredDistance, SampleBuffer, Sampler, SamplerKind};
+    use curvest::neighborhood::{MeshSupport, Neighborhood, SupportOptions, SupportRegion};
+    let kind = SurfaceKind::ALL
+        .into_iter()
+        .find(|k| k.name() == surface)
+        .unwrap();
+    let clean = tessellate(kind.surface().as_ref(), Tessellation::Regular, 5000, 0)?;
+    let m = if level > 0.0 {
+        clean.with_noise(&Noise::new(level, 1)?)?.0
+    } else {
+        clean
+    };
+    let g = curvest::geometry::MeshGeometry::new(&m.mesh, NormalWeighting::Area);
+    let a = Adaptive::DEFAULT;
+    let sup = MeshSupport::new(&g, SupportOptions::default().with_factor(a.factor_of(3))?);
+    let mut scratch = sup.scratch();
+    let (mut nb, mut sub, mut buf, mut st) = (
+        Neighborhood::new(),
+        Neighborhood::new(),
+        SampleBuffer::new(),
+        StatsScratch::default(),
+    );
+    let mut ratios: Vec<Vec<f64>> = vec![Vec::new(); 4];
+    for v in (0..m.vertex_count()).step_by(5) {
+        sup.gather(v, &mut scratch, &mut nb);
+        let Some(frame) = nb.centre_frame() else {
+            continue;
+        };
+        let h = nb.mean_knn_distance;
+        let mut s = [f64::NAN; 4];
+        for (k, sk) in s.iter_mut().enumerate() {
+            let r = a.factor_of(k) * h;
+            sub.clone_from(&nb);
+            sub.retain_points(|n, i| n.core[i] || n.offsets[i].norm() <= r);
+            SamplerKind::Dense.sample(&sub, &frame, &InverseSquaredDistance, &mut buf);
+            thin_samples(&mut buf.samples, 600);
+            *sk = noise_scale(&buf.samples, &sub.offsets, &frame, h, &mut st).unwrap_or(f64::NAN);
+        }
+        for k in 0..4 {
+            ratios[k].push(s[k] / s[2]);
+        }
+    }
+    for (k, r) in ratios.iter_mut().enumerate() {
+        r.retain(|x| x.is_finite());
+        r.sort_by(f64::total_cmp);
+        let q = |p: f64| {
+            r.get((p * (r.len() as f64 - 1.0)) as usize)
+                .copied()
+                .unwrap_or(f64::NAN)
+        };
+        println!(
+            "step {k}: n {} sigma_k/sigma_2 q05 {:.3} q25 {:.3} q50 {:.3} q75 {:.3} q95 {:.3}",
+            r.len(),
+            q(0.05),
+            q(0.25),
+            q(0.5),
+            q(0.75),
+            q(0.95)
+        );
+    }
     Ok(())
 }

@@ -8,12 +8,15 @@
 //! from the fit's own statistics, with the intersection of confidence intervals (ICI) rule of
 //! Katkovnik (a form of Lepski's method):
 //!
-//! * fit robustly on a geometric sequence of radii `r_k = f_0 q^k h`, `k = 0..m` (defaults
+//! * candidate 0 is the initial estimate itself (the one-ring least-squares fit of thesis ch. 4
+//!   on meshes, the `K`-nearest fit on clouds; [`SupportSelector::uses_initial`]), so that where
+//!   nothing larger is consistent with it (clean meshes) the rule can keep it;
+//! * then fit robustly on a geometric sequence of radii `r_k = f_0 q^k h`, `k = 0..m` (defaults
 //!   `f_0 = 1.5`, about the one-ring on regular meshes; `q = 1.5`; `m + 1 = 4` radii, cap
 //!   `5.06 h`), each radius starting IRLS from the previous radius's solution;
 //! * for each fit, a confidence interval `[θ_k - Γ s_k(θ), θ_k + Γ s_k(θ)]` for each entry `θ`
 //!   of the shape operator `(a, b, d)`, with `s_k` the standard error of the fit
-//!   ([`fit_standard_errors`]);
+//!   ([`fit_standard_errors`]) at one noise scale per vertex (below);
 //! * keep the largest `k` for which the intervals of radii `0..=k` still have a common point for
 //!   every entry; stop fitting at the first radius where they do not.
 //!
@@ -29,13 +32,25 @@
 //! Gaussian normal noise, [`fit_standard_errors`]) that underestimates the spread at high noise,
 //! where position noise also moves the distance vectors and neighbouring normals share faces.
 //! [`Adaptive::DEFAULT_GAMMA`] = 4.0 was chosen by measurement (examples/adaptive_compare.rs, regular
-//! meshes of the six surfaces with about 5,000 faces at 20% noise): with `Γ = 2` and 3 too many
-//! vertices stop at the small radii and the 99th percentile of `|dH|` exceeds the thesis's fixed
-//! support on four of six surfaces (torus 0.63 / 0.26 against 0.37 at `Γ = 2` / 3); at `Γ = 4` it is below the
-//! fixed support on all six (torus 0.18, cylinder 0.42, saddle 0.67, helicoid 0.42). The price
-//! is on clean meshes, where the residual scale is the model's misfit (bias, not noise) and a
-//! large `Γ` admits too large a radius: there the adaptive fit is 2-25x worse than the one-ring
-//! fit, which is why [`SupportKind::Fixed`] stays the estimator's default.
+//! meshes of the six surfaces with about 5,000 faces at 20% noise): with `Γ = 2.5` and 3 too many
+//! vertices stop at the small radii (torus p99 of `|dH|` 1.13 / 0.50 against 0.18 at `Γ = 4`).
+//!
+//! **The noise scale.** Each fit's own IRLS scale is noise plus the quadratic model's misfit,
+//! which grows as `r^2`; on a clean mesh it is all misfit, so it made large radii look
+//! uncertain where they are merely biased and the rule chose them (clean meshes 4-27x worse than
+//! the one-ring fit). The standard errors of every candidate now use one scale per vertex:
+//! [`noise_scale`] (the residual scale of a model two orders higher, 14 unknowns) on the samples
+//! of steps 1 and 2 (`2.25 h` and `3.375 h`, enough points for 14 unknowns), combined by
+//! [`extrapolated_noise`], which removes the remaining `O(r^3)` misfit where the two disagree as
+//! misfit does and keeps the outer scale where they agree as noise does. Measured (regular
+//! meshes of 5,000 faces, one seed; RMS of H, adaptive / one-ring / fixed): clean sphere 0.0150
+//! / 0.0151 / 0.0150, cylinder exact, torus 0.0038 / 0.0033 / 0.0059, monkey saddle 0.0069 /
+//! 0.0024 / 0.015, elliptic cone 0.16 / 0.041 / 0.50, helicoid 0.0029 / 0.0004 / 0.0023; at 20%
+//! noise p99 of `|dH|` torus 0.18, cylinder 0.27, saddle 0.67, helicoid 0.33, each below every
+//! other method (the best other: 0.26, 0.65, 1.02, 0.34; with [`Adaptive::MIN_SAMPLES`]). The scale from step 2 alone gives the
+//! same 20%-noise figures with clean meshes 1.2-11x the one-ring fit; from the first radius
+//! alone (about 10 points for the unknowns) it is underestimated at 20% noise (torus p99 1.39).
+//! [`SupportKind::Fixed`] stays the estimator's default (docs/accuracy.md, adaptive section).
 //!
 //! **The gross-error guard** (issue 8 item 2), part of [`Adaptive`]: see [`Adaptive::guard`].
 
@@ -57,6 +72,9 @@ pub struct RadiusFit {
     pub sigma: f64,
     /// Number of samples of the fit.
     pub samples: usize,
+    /// Whether this is the initial least-squares estimate ([`SupportSelector::uses_initial`]),
+    /// not an IRLS fit.
+    pub initial: bool,
 }
 
 impl RadiusFit {
@@ -95,6 +113,36 @@ pub trait SupportSelector: Send + Sync {
     /// Whether [`RadiusFit::std_err`] is needed (costs one pass over the samples per radius).
     fn needs_statistics(&self) -> bool {
         false
+    }
+
+    /// Whether the initial estimate (the one-ring fit of thesis ch. 4 on meshes, the `K`-nearest
+    /// fit on clouds) enters the sequence as candidate 0, before the first radius, with standard
+    /// errors from its own least-squares residuals ([`initial_standard_errors`]). Default false.
+    fn uses_initial(&self) -> bool {
+        false
+    }
+
+    /// The step `k` whose samples (with those of step `k - 1`, when `k > 0`) estimate the
+    /// misfit-free noise scale of [`noise_scale`] and [`extrapolated_noise`], used for the
+    /// standard errors of every fit (and of the initial candidate) instead of each fit's own
+    /// IRLS scale. The fits before step `k` are rescaled once it is known (the errors are linear
+    /// in the scale) and [`SupportSelector::decide`] is called from step `k` on. `None` (the
+    /// default): each fit's own scale.
+    fn noise_step(&self) -> Option<usize> {
+        None
+    }
+
+    /// The fewest samples a candidate needs (radii with fewer are skipped, so that on coarse
+    /// or distorted regions the sequence grows until enough points are in the support). Default
+    /// 3 (6 equations for the 5 unknowns).
+    fn min_samples(&self) -> usize {
+        3
+    }
+
+    /// The fewest samples the initial candidate needs ([`SupportSelector::uses_initial`]).
+    /// Default 3.
+    fn min_initial_samples(&self) -> usize {
+        3
     }
 
     /// The most samples a fit may use: when a radius's sampler gives more, they are thinned
@@ -144,6 +192,10 @@ pub struct Adaptive {
     pub guard: bool,
     /// The sample budget per radius ([`SupportSelector::sample_budget`]).
     pub budget: Option<usize>,
+    /// Whether the initial (one-ring) fit is candidate 0 ([`SupportSelector::uses_initial`]).
+    pub initial: bool,
+    /// The step of the noise scale ([`SupportSelector::noise_step`]).
+    pub noise: Option<usize>,
 }
 
 impl Adaptive {
@@ -153,6 +205,19 @@ impl Adaptive {
     pub const DEFAULT_RATIO: f64 = 1.5;
     /// 4 radii: 1.5, 2.25, 3.375 and 5.06 `h`.
     pub const DEFAULT_STEPS: usize = 4;
+    /// 28 samples per radius (8 points for the dense sampler): below that the per-point
+    /// standard errors rest on a handful of points and a fit can agree with the noise scale
+    /// while being far off. Measured (5,000 faces): on the mixed tessellation of the sphere,
+    /// 1.5 h radii of 6 samples at a distorted pole gave |dH| up to 18 (RMS H 0.47; 0.11 with a
+    /// minimum of 15 or 28); at 20% noise the sphere's RMS H is 12.4 / 6.9 / 2.2 with no
+    /// minimum / 15 / 28, and no other surface's figure changes.
+    pub const MIN_SAMPLES: usize = 28;
+    /// 15 samples for the initial candidate: the one-ring's rows (3 per face, about 18 on a
+    /// valence-6 vertex, 7 points) would fall below [`Adaptive::MIN_SAMPLES`], which counts the
+    /// dense sampler's pairs; 15 keeps rings of at least 5 faces.
+    pub const MIN_INITIAL_SAMPLES: usize = 15;
+    /// The noise scale from steps 1 and 2 (`2.25 h` and `3.375 h`; [`extrapolated_noise`]).
+    pub const DEFAULT_NOISE_STEP: usize = 2;
     /// `Γ = 4.0` (module docs: measured).
     pub const DEFAULT_GAMMA: f64 = 4.0;
     /// 600 samples per radius: about 1.5 times the dense sampler's pairs at the thesis's
@@ -167,6 +232,8 @@ impl Adaptive {
         gamma: Self::DEFAULT_GAMMA,
         guard: true,
         budget: Some(Self::DEFAULT_BUDGET),
+        initial: true,
+        noise: Some(Self::DEFAULT_NOISE_STEP),
     };
 
     /// Validated constructor: `min_factor > 0`, `ratio > 1`, `steps >= 1`, `gamma > 0`, all
@@ -203,6 +270,8 @@ impl Adaptive {
             gamma,
             guard: true,
             budget: Some(Self::DEFAULT_BUDGET),
+            initial: true,
+            noise: Some(Self::DEFAULT_NOISE_STEP),
         })
     }
 
@@ -224,10 +293,27 @@ impl Adaptive {
         self
     }
 
+    /// Whether the initial (one-ring) fit is candidate 0 of the sequence.
+    pub fn with_initial(mut self, on: bool) -> Self {
+        self.initial = on;
+        self
+    }
+
+    /// Sets the step of the noise scale (`None`: each fit's own scale).
+    pub fn with_noise_step(mut self, step: Option<usize>) -> Self {
+        self.noise = step;
+        self
+    }
+
     /// Turns the gross-error guard on or off.
     pub fn with_guard(mut self, on: bool) -> Self {
         self.guard = on;
         self
+    }
+
+    /// The support factor of step `k`: `min_factor ratio^k`.
+    pub fn factor_of(&self, k: usize) -> f64 {
+        self.min_factor * self.ratio.powi(k as i32)
     }
 
     /// The ICI rule: the largest `k` such that the intervals `θ_j ± Γ s_j` of the fits
@@ -262,8 +348,13 @@ impl Adaptive {
     /// ICI choice always agrees with the smaller radii it intersected, so in practice the guard
     /// acts when the ICI stops at the smallest radius.) On rejection the selector falls back
     /// (with [`super::Status::Fallback`]) to the other fit with the smallest largest standard
-    /// error.
+    /// error. The initial estimate is not an IRLS run and is never rejected: where the rule
+    /// keeps it, the radii disagree with it because of their bias (clean meshes, where the
+    /// noise scale is tiny), not because it failed.
     pub fn guard(&self, fits: &[RadiusFit], chosen: usize) -> bool {
+        if fits[chosen].initial {
+            return true;
+        }
         let Some(sk) = fits[chosen].std_err else {
             return true;
         };
@@ -294,13 +385,25 @@ impl SupportSelector for Adaptive {
         self.steps
     }
     fn factor(&self, k: usize, _base: f64) -> f64 {
-        self.min_factor * self.ratio.powi(k as i32)
+        self.factor_of(k)
     }
     fn needs_statistics(&self) -> bool {
         true
     }
     fn sample_budget(&self) -> Option<usize> {
         self.budget
+    }
+    fn uses_initial(&self) -> bool {
+        self.initial
+    }
+    fn min_samples(&self) -> usize {
+        Self::MIN_SAMPLES
+    }
+    fn min_initial_samples(&self) -> usize {
+        Self::MIN_INITIAL_SAMPLES
+    }
+    fn noise_step(&self) -> Option<usize> {
+        self.noise.filter(|&k| k < self.steps)
     }
     fn decide(&self, fits: &[RadiusFit], last: bool) -> Decision {
         let k = fits.len() - 1;
@@ -389,6 +492,30 @@ impl SupportSelector for SupportKind {
             Self::Adaptive => Adaptive::DEFAULT.sample_budget(),
         }
     }
+    fn uses_initial(&self) -> bool {
+        match self {
+            Self::Fixed => Fixed.uses_initial(),
+            Self::Adaptive => Adaptive::DEFAULT.uses_initial(),
+        }
+    }
+    fn min_samples(&self) -> usize {
+        match self {
+            Self::Fixed => Fixed.min_samples(),
+            Self::Adaptive => Adaptive::DEFAULT.min_samples(),
+        }
+    }
+    fn min_initial_samples(&self) -> usize {
+        match self {
+            Self::Fixed => Fixed.min_initial_samples(),
+            Self::Adaptive => Adaptive::DEFAULT.min_initial_samples(),
+        }
+    }
+    fn noise_step(&self) -> Option<usize> {
+        match self {
+            Self::Fixed => Fixed.noise_step(),
+            Self::Adaptive => Adaptive::DEFAULT.noise_step(),
+        }
+    }
     fn decide(&self, fits: &[RadiusFit], last: bool) -> Decision {
         match self {
             Self::Fixed => Fixed.decide(fits, last),
@@ -417,6 +544,8 @@ pub fn thin_samples(samples: &mut Vec<super::NormalVariationSample>, budget: usi
 #[derive(Clone, Debug, Default)]
 pub struct StatsScratch {
     g: Vec<[f64; 10]>,
+    r: Vec<f64>,
+    local: Vec<crate::geometry::Vec3>,
 }
 
 /// The MAD scale of the residual norm `|r|` of a 2-vector with i.i.d. Gaussian components of
@@ -452,14 +581,78 @@ pub fn fit_standard_errors(
     sigma: f64,
     scratch: &mut StatsScratch,
 ) -> Option<[f64; 3]> {
-    use nalgebra::{Matrix5, SMatrix};
     if samples.len() != weights.len() {
         return None;
     }
+    sandwich(samples, weights.iter().copied(), points, sigma, scratch)
+}
+
+/// The scale and standard errors of a weighted least-squares fit `x` of `samples` with their
+/// prior weights (the initial estimate: the one-ring fit on meshes, thesis eq. 4.6; the
+/// `K`-nearest fit on clouds), for [`SupportSelector::uses_initial`].
+///
+/// Scale: `sigma = 1.4826 median_i |r_i(x)| sqrt(m / (m - p))`, the MAD scale of the residual
+/// norms as in the IRLS ([`crate::robust::Mad`]), inflated by the usual degrees-of-freedom
+/// factor for `m = 2 n` equations of `n` samples and `p` fitted unknowns (5, or 3 for a
+/// `reduced` fit): the residuals of a least-squares fit are smaller than the errors by about
+/// `(m - p) / m` in variance. Standard errors: the per-point sandwich of
+/// [`fit_standard_errors`] with the prior weights as the final weights. Returns `None` when
+/// `m <= p`, or as [`fit_standard_errors`] does.
+pub fn initial_standard_errors(
+    samples: &[super::NormalVariationSample],
+    x: &[f64; 5],
+    reduced: bool,
+    points: usize,
+    scratch: &mut StatsScratch,
+) -> Option<(f64, [f64; 3])> {
+    let p = if reduced { 3 } else { 5 };
+    let m = 2 * samples.len();
+    if m <= p {
+        return None;
+    }
+    let mut r = std::mem::take(&mut scratch.r);
+    r.clear();
+    r.extend(samples.iter().map(|s| s.residual(x)));
+    let med = crate::geometry::median_in_place(&mut r);
+    scratch.r = r;
+    let sigma = 1.4826 * med? * (m as f64 / (m - p) as f64).sqrt();
+    if !sigma.is_finite() {
+        return None;
+    }
+    let se = prior_standard_errors(samples, points, sigma, scratch)?;
+    Some((sigma, se))
+}
+
+/// The standard errors of [`fit_standard_errors`] for a least-squares fit with the samples'
+/// prior weights (the initial estimate) at scale `sigma`.
+pub fn prior_standard_errors(
+    samples: &[super::NormalVariationSample],
+    points: usize,
+    sigma: f64,
+    scratch: &mut StatsScratch,
+) -> Option<[f64; 3]> {
+    sandwich(
+        samples,
+        samples.iter().map(|s| s.weight),
+        points,
+        sigma,
+        scratch,
+    )
+}
+
+/// The sandwich covariance of [`fit_standard_errors`] for the weights `weights` (one per sample).
+fn sandwich(
+    samples: &[super::NormalVariationSample],
+    weights: impl Iterator<Item = f64>,
+    points: usize,
+    sigma: f64,
+    scratch: &mut StatsScratch,
+) -> Option<[f64; 3]> {
+    use nalgebra::{Matrix5, SMatrix};
     scratch.g.clear();
     scratch.g.resize(points, [0.0; 10]);
     let mut m = Matrix5::<f64>::zeros();
-    for (s, &w) in samples.iter().zip(weights) {
+    for (s, w) in samples.iter().zip(weights) {
         if w == 0.0 {
             continue;
         }
@@ -474,6 +667,9 @@ pub fn fit_standard_errors(
         }
         // w A^T is 5x2: column 0 = w r0, column 1 = w r1; stored row-major as [p][c]
         let [i, j] = s.points;
+        if i as usize >= points || j as usize >= points {
+            return None;
+        }
         for p in 0..5 {
             for (c, row) in [r0, r1].iter().enumerate() {
                 let v = w * row[p];
@@ -492,4 +688,171 @@ pub fn fit_standard_errors(
     let cov = minv * meat * minv * (tau * tau);
     let se = [cov[(0, 0)], cov[(1, 1)], cov[(3, 3)]].map(|v| v.max(0.0).sqrt());
     se.iter().all(|v| v.is_finite()).then_some(se)
+}
+
+/// The number of unknowns of the model of [`noise_scale`].
+const NOISE_UNKNOWNS: usize = 14;
+
+/// The scale of the *noise* in the normal variations of `samples`, free of the quadratic
+/// model's misfit: the MAD scale of the residuals of a least-squares fit of a model two orders
+/// higher than thesis eq. 4.5.
+///
+/// Why: the residual scale of the quadratic fit at radius `r` is noise plus misfit; on a clean
+/// mesh it is misfit only (the curvature varies across the support, `O(r^2)` in `dn`), and a
+/// standard error computed from it says the fit is uncertain when it is merely biased, so the
+/// ICI rule cannot tell bias from noise. With a point's tangential position `x = (x_u, x_v)`
+/// relative to the centre, the normal varies as
+/// `n(x) - n(0) = S x + (1/2) C[x, x] + (1/6) Q[x, x, x] + O(|x|^4)`, `C` and `Q` the totally
+/// symmetric first and second derivative tensors of the shape operator (Codazzi symmetry, as
+/// in thesis §4.4; 4 entries `C_uuu, C_uuv, C_uvv, C_vvv` and 5 entries `Q_uuuu .. Q_vvvv`).
+/// For a sample of points `i, j`, with `t = x / h` and the monomials
+/// `m(t) = (t_u^2, 2 t_u t_v, t_v^2, t_u^3, 3 t_u^2 t_v, 3 t_u t_v^2, t_v^3)`,
+/// `D = m(t_j) - m(t_i)`, the two rows of the fit are
+/// `[A/h, 0, 0 | D_0 D_1 D_2 0 | D_3 D_4 D_5 D_6 0]` for `dn_u` and
+/// `[0, A_u/h, 0, A_v/h, A_n/h | 0 D_0 D_1 D_2 | 0 D_3 D_4 D_5 D_6]` for `dn_v` (14 unknowns;
+/// the factorials and powers of `h` are absorbed in the unknowns; dividing by `h` balances the
+/// columns). The model is exact to third order, so the residual is noise plus an `O(r^3)`
+/// remainder. The returned scale is `1.4826 median |r_i| sqrt(m / (m - 14))` with
+/// `m = 2 min(n, P)` for `n` samples of `P` points (the noise enters per point, see
+/// [`fit_standard_errors`]; the degrees-of-freedom factor as in [`initial_standard_errors`]).
+///
+/// `offsets` are the entries' `p - p_centre` (a [`crate::neighborhood::Neighborhood`]'s),
+/// `samples[i].points` index them, the prior weights weigh the fit. `None` when `m <= 28` (too
+/// few equations to estimate a scale), the system is singular, or a value is not finite.
+pub fn noise_scale(
+    samples: &[super::NormalVariationSample],
+    offsets: &[crate::geometry::Vec3],
+    frame: &crate::geometry::Frame,
+    h: f64,
+    scratch: &mut StatsScratch,
+) -> Option<f64> {
+    // the noise enters per point (see `fit_standard_errors`): 2 components per point
+    let m_eq = 2 * samples.len().min(offsets.len());
+    if m_eq <= 2 * NOISE_UNKNOWNS || h.is_nan() || h <= 0.0 {
+        return None;
+    }
+    let mut local = std::mem::take(&mut scratch.local);
+    local.clear();
+    local.extend(offsets.iter().map(|o| frame.local(o)));
+    let out = quartic_residual_scale(samples, &local, h, m_eq, &mut scratch.r);
+    scratch.local = local;
+    out
+}
+
+fn quartic_residual_scale(
+    samples: &[super::NormalVariationSample],
+    local: &[crate::geometry::Vec3],
+    h: f64,
+    m_eq: usize,
+    r: &mut Vec<f64>,
+) -> Option<f64> {
+    use nalgebra::{SMatrix, SVector};
+    const N: usize = NOISE_UNKNOWNS;
+    // Both rows of a sample carry the same 10 values `(A/h, D)`, at different unknowns: the
+    // u-row at (a, b, c | C_uuu, C_uuv, C_uvv | Q_uuuu .. Q_uvvv), the v-row at
+    // (b, d, e | C_uuv, C_uvv, C_vvv | Q_uuuv .. Q_vvvv). So the normal equations are
+    // `G = sum w v v^T` (10x10) scattered twice, at a third of the cost of the 14x14 rows.
+    const U: [usize; 10] = [0, 1, 2, 5, 6, 7, 9, 10, 11, 12];
+    const V: [usize; 10] = [1, 3, 4, 6, 7, 8, 10, 11, 12, 13];
+    let values = |s: &super::NormalVariationSample| -> Option<[f64; 10]> {
+        let [i, j] = s.points;
+        let (pi, pj) = (local.get(i as usize)?, local.get(j as usize)?);
+        let q = |p: &crate::geometry::Vec3| {
+            let (u, v) = (p.x / h, p.y / h);
+            [
+                u * u,
+                2.0 * u * v,
+                v * v,
+                u * u * u,
+                3.0 * u * u * v,
+                3.0 * u * v * v,
+                v * v * v,
+            ]
+        };
+        let (qi, qj) = (q(pi), q(pj));
+        let a = s.a / h;
+        let mut out = [a.x, a.y, a.z, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0];
+        for k in 0..7 {
+            out[3 + k] = qj[k] - qi[k];
+        }
+        Some(out)
+    };
+    let mut g = SMatrix::<f64, 10, 10>::zeros();
+    let (mut gu, mut gv) = ([0.0; 10], [0.0; 10]);
+    for s in samples {
+        let v = values(s)?;
+        let w = s.weight;
+        for p in 0..10 {
+            let wp = w * v[p];
+            for q in p..10 {
+                g[(p, q)] += wp * v[q];
+            }
+            gu[p] += wp * s.b.x;
+            gv[p] += wp * s.b.y;
+        }
+    }
+    let mut mat = SMatrix::<f64, N, N>::zeros();
+    let mut rhs = SVector::<f64, N>::zeros();
+    for p in 0..10 {
+        for q in p..10 {
+            for idx in [&U, &V] {
+                let (i, j) = (idx[p], idx[q]);
+                mat[(i, j)] += g[(p, q)];
+                if i != j {
+                    mat[(j, i)] += g[(p, q)];
+                }
+            }
+        }
+        rhs[U[p]] += gu[p];
+        rhs[V[p]] += gv[p];
+    }
+    let x = mat.cholesky()?.solve(&rhs);
+    let (xu, xv): ([f64; 10], [f64; 10]) = (
+        std::array::from_fn(|k| x[U[k]]),
+        std::array::from_fn(|k| x[V[k]]),
+    );
+    r.clear();
+    for s in samples {
+        let v = values(s)?;
+        let dot = |c: &[f64; 10]| v.iter().zip(c).map(|(a, b)| a * b).sum::<f64>();
+        let (ru, rv) = (dot(&xu) - s.b.x, dot(&xv) - s.b.y);
+        r.push((ru * ru + rv * rv).sqrt());
+    }
+    let med = crate::geometry::median_in_place(r)?;
+    let sigma = 1.4826 * med * (m_eq as f64 / (m_eq - N) as f64).sqrt();
+    sigma.is_finite().then_some(sigma)
+}
+
+/// The exponent `p` of the misfit remainder of [`noise_scale`]'s model, `sigma(r)^2 = tau^2 +
+/// (beta r^p)^2`: measured `p` = 2.9-3.6 on clean regular meshes (torus, monkey saddle; ratios
+/// of the scales at successive radii `1.5^p` = 3.2-4.4).
+pub const MISFIT_EXPONENT: f64 = 3.0;
+
+/// The factor on the extrapolated scale of [`extrapolated_noise`] before it is capped at the
+/// outer scale: with 2 the extrapolation takes effect only where it falls below half the outer
+/// scale, i.e. where `inner / outer < 0.56` (for `q = 1.5`, `p = 3`). Measured `inner / outer`
+/// (examples/adaptive_compare.rs `scales`, regular 5,000-face torus and monkey saddle): with 1-20%
+/// noise 5% quantile 0.60-0.72, median 0.81-0.97; clean, median 0.31. With 1.5 the 20%-noise
+/// cylinder's p99 of `|dH|` rose from 0.27 to 0.35 and with 1.0 to 0.88; with 2 no 20%-noise
+/// figure changed against the outer scale alone.
+pub const EXTRAPOLATION_SLACK: f64 = 2.0;
+
+/// The noise scale at a vertex from the [`noise_scale`]s of two nested supports, `inner` at
+/// radius `r` and `outer` at `q r` (`q > 1`): with `sigma(r)^2 = tau^2 + (beta r^p)^2` (noise
+/// plus the model's remainder, `p` = [`MISFIT_EXPONENT`]), the two give
+/// `tau^2 = (q^(2p) inner^2 - outer^2) / (q^(2p) - 1)`, the scale with the remainder
+/// extrapolated away. Returned: `min(outer, EXTRAPOLATION_SLACK x tau)` (`tau = 0` when the
+/// difference is negative), and `outer` when `inner` is `None` or not finite. On noisy meshes
+/// `inner` and `outer` agree (the ratio is 0.93 in the median) and the result is `outer`; on
+/// clean meshes `inner / outer` is about 0.3 and the result is a tenth of `outer`.
+pub fn extrapolated_noise(inner: Option<f64>, outer: f64, q: f64) -> f64 {
+    let Some(inner) = inner.filter(|x| x.is_finite()) else {
+        return outer;
+    };
+    let g = q.powf(2.0 * MISFIT_EXPONENT);
+    if !(g > 1.0 && g.is_finite()) {
+        return outer;
+    }
+    let tau2 = ((g * inner * inner - outer * outer) / (g - 1.0)).max(0.0);
+    outer.min(EXTRAPOLATION_SLACK * tau2.sqrt())
 }

@@ -1,15 +1,17 @@
 //! The robust M-estimation of the shape operator (thesis ch. 5).
 
 use super::adaptive::{
-    fit_standard_errors, thin_samples, Decision, RadiusFit, StatsScratch, SupportKind,
-    SupportSelector,
+    extrapolated_noise, fit_standard_errors, initial_standard_errors, noise_scale, thin_samples,
+    Decision, RadiusFit, StatsScratch, SupportKind, SupportSelector,
 };
 use super::model::CurvatureBatch;
-use super::one_ring::{accumulate_one_ring, TensorSystem};
+use super::one_ring::{accumulate_one_ring, for_each_ring_face, ring_edge, TensorSystem};
 use super::{
-    CentrePairSampler, Column, CurvatureEstimator, CurvatureField, GeometricWeight, SampleBuffer,
-    Sampler, SamplerKind, ShapeOperator, Status, Surface, WeightKind,
+    CentrePairSampler, Column, CurvatureEstimator, CurvatureField, GeometricWeight,
+    NormalVariationSample, SampleBuffer, Sampler, SamplerKind, ShapeOperator, Status, Surface,
+    WeightKind,
 };
+use crate::geometry::Vec3;
 use crate::neighborhood::{Neighborhood, Pruning, SupportOptions, SupportRegion};
 use crate::robust::{
     GemanMcClure, Irls, IrlsReport, IrlsWorkspace, LeverageCut, Loss, Mad, ScaleEstimator,
@@ -350,14 +352,37 @@ where
         };
         let (x0, reduced) = x0.ok_or(Status::InsufficientNeighbours)?;
         let x0: [f64; 5] = x0.into();
+        s.fits.clear();
+        s.shares.clear();
+        s.reports.clear();
+        // candidate 0: the initial fit itself, with its own standard errors (before pruning,
+        // as the initial fit sees the unpruned ring)
+        let offset = usize::from(
+            self.selector.uses_initial()
+                && initial_candidate(
+                    initial,
+                    v,
+                    &frame,
+                    &x0,
+                    reduced,
+                    self.selector.min_initial_samples(),
+                    s,
+                )
+                .map(|f| s.fits.push(f))
+                .is_some(),
+        );
+        s.shares.extend((0..offset).map(|_| None));
         self.pruning.apply(&mut s.nb);
         let steps = self.selector.steps();
         let h = s.nb.mean_knn_distance;
         let base = self.support.factor;
         let stats = self.selector.needs_statistics();
-        s.fits.clear();
-        s.shares.clear();
-        s.reports.clear();
+        // the noise scale: from the samples of steps `ks - 1` and `ks`, as the loop reaches them;
+        // the fits before it get their errors at their own scale, rescaled once it is known
+        // (the errors are linear in the scale), and the selector decides from then on
+        let noise_step = self.selector.noise_step().filter(|_| stats && steps > 1);
+        let mut inner_scale = None;
+        let mut noise = None;
         let mut start = x0;
         let mut decision = Decision::Continue;
         let mut last_samples = 0;
@@ -376,10 +401,24 @@ where
             if let Some(budget) = self.selector.sample_budget() {
                 thin_samples(&mut s.samples.samples, budget);
             }
+            if let Some(ks) = noise_step.filter(|&ks| k + 1 == ks || k == ks) {
+                let scale = noise_scale(&s.samples.samples, &nb.offsets, &frame, h, &mut s.stats);
+                if k + 1 == ks {
+                    inner_scale = scale;
+                } else if let Some(outer) = scale {
+                    let q = factor / self.selector.factor(k.saturating_sub(1), base);
+                    let sigma = extrapolated_noise(inner_scale, outer, q);
+                    noise = Some(sigma);
+                    for f in s.fits.iter_mut().filter(|f| f.sigma > 0.0) {
+                        let ratio = sigma / f.sigma;
+                        f.std_err = f.std_err.map(|se| se.map(|x| x * ratio));
+                    }
+                }
+            }
             let n = s.samples.samples.len();
             last_samples = n;
             // With fewer than 3 samples (6 equations) the 5 unknowns are not determined.
-            if n >= 3 {
+            if n >= self.selector.min_samples().max(3) {
                 s.batch.load(&s.samples.samples);
                 let mut x = start;
                 if let Ok(report) = irls.solve(&s.batch, &mut x, &mut s.irls) {
@@ -389,7 +428,7 @@ where
                                 &s.samples.samples,
                                 s.irls.final_weights(),
                                 nb.len(),
-                                report.sigma,
+                                noise.unwrap_or(report.sigma),
                                 &mut s.stats,
                             )
                         } else {
@@ -402,6 +441,7 @@ where
                             std_err,
                             sigma: report.sigma,
                             samples: n,
+                            initial: false,
                         });
                         s.shares.push(s.irls.weight_share_above(0.5));
                         s.reports.push(report);
@@ -412,7 +452,7 @@ where
                 }
             }
             let last = k + 1 == steps;
-            if !s.fits.is_empty() {
+            if !s.fits.is_empty() && (last || noise_step.is_none_or(|ks| k >= ks)) {
                 decision = self.selector.decide(&s.fits, last);
                 if decision != Decision::Continue {
                     break;
@@ -440,9 +480,11 @@ where
         };
         let index = index.min(s.fits.len() - 1);
         let fit = s.fits[index];
-        let report = s.reports[index];
+        // the initial candidate has no IRLS report
+        let report = index.checked_sub(offset).map(|i| s.reports[i]);
         let shape = ShapeOperator::new(frame, fit.x[0], fit.x[1], fit.x[3]);
-        let status = if guarded || (reduced && index == 0 && report.best_iteration == 0) {
+        let unmoved = report.is_none_or(|r| index == offset && r.best_iteration == 0);
+        let status = if guarded || (reduced && unmoved) {
             Status::Fallback
         } else {
             Status::Ok
@@ -450,7 +492,7 @@ where
         Ok((
             RobustFit {
                 shape,
-                report: Some(report),
+                report,
                 samples: fit.samples,
                 inlier_share: s.shares[index],
                 radius: fit.radius,
@@ -485,6 +527,73 @@ where
             crate::neighborhood::CloudSupport::from_geometry(cloud, &tree, self.gather_options()?)?;
         Ok(self.fit_all(&support, Initial::KNearest))
     }
+}
+
+/// The initial fit as candidate 0 of the support sequence ([`SupportSelector::uses_initial`]):
+/// its samples with entry indices into `s.nb` (on meshes the one-ring's edges of thesis eq. 4.6,
+/// exactly the rows [`accumulate_one_ring`] adds; on clouds the centre pairs already in
+/// `s.init`), its scale and standard errors ([`initial_standard_errors`]), and as radius the
+/// largest distance from the centre to a core point. `None` when the errors are undefined.
+fn initial_candidate<T>(
+    initial: Initial<'_>,
+    v: usize,
+    frame: &crate::geometry::Frame,
+    x0: &[f64; 5],
+    reduced: bool,
+    min_samples: usize,
+    s: &mut Scratch<T>,
+) -> Option<RadiusFit> {
+    let nb = &s.nb;
+    if let Initial::OneRing(geom) = initial {
+        let out = &mut s.init.samples;
+        out.clear();
+        let nor = &geom.vertex_normals;
+        let entry = |q: usize| nb.points.iter().position(|&p| p as usize == q);
+        for_each_ring_face(geom, v, |j, l, va| {
+            for (p, q) in [(v, j), (v, l), (j, l)] {
+                let (nq, np) = (nor[q], nor[p]);
+                if nq == Vec3::zeros() || np == Vec3::zeros() {
+                    continue;
+                }
+                let Some((e, w)) = ring_edge(geom, p, q, va) else {
+                    continue;
+                };
+                let (Some(ip), Some(iq)) = (entry(p), entry(q)) else {
+                    continue;
+                };
+                let dn = nq - np;
+                out.push(NormalVariationSample {
+                    a: frame.local(&e),
+                    b: nalgebra::Vector2::new(dn.dot(&frame.u), dn.dot(&frame.v)),
+                    points: [ip as u32, iq as u32],
+                    leverage_candidate: false,
+                    weight: w,
+                });
+            }
+        });
+    }
+    if s.init.samples.len() < min_samples {
+        return None;
+    }
+    let (sigma, se) =
+        initial_standard_errors(&s.init.samples, x0, reduced, nb.len(), &mut s.stats)?;
+    let radius = nb
+        .offsets
+        .iter()
+        .zip(&nb.core)
+        .filter(|(_, &c)| c)
+        .map(|(o, _)| o.norm())
+        .fold(0.0, f64::max);
+    let h = nb.mean_knn_distance;
+    Some(RadiusFit {
+        factor: if h > 0.0 { radius / h } else { 0.0 },
+        radius,
+        x: *x0,
+        std_err: Some(se),
+        sigma,
+        samples: s.init.samples.len(),
+        initial: true,
+    })
 }
 
 /// The part of `nb` (gathered at a larger radius) within radius `r`: the core (the one-ring /
