@@ -228,7 +228,7 @@ impl IrlsWorkspace {
     /// The final weight of every sample of the last solve, when [`Irls::record_weights`] was
     /// on (empty otherwise): `p_i w(r_i / sigma)` at the returned iterate with its scale, with
     /// the leverage cut applied, computed exactly as the weights of an IRLS step
-    /// ([`Loss::rho_weight_scaled`]; for a zero scale, `t = 0` for `r_i = 0` and `t = inf`
+    /// ([`Loss::rho_weight_from_squares`]; for a zero scale, `t = 0` for `r_i = 0` and `t = inf`
     /// otherwise).
     pub fn final_weights(&self) -> &[f64] {
         &self.weights
