@@ -4,7 +4,9 @@
 mod common;
 
 use common::*;
-use curvest::curvature::{CurvatureEstimator, CurvatureField, MEstimation, OneRing, Surface};
+use curvest::curvature::{
+    CurvatureEstimator, CurvatureField, MEstimation, OneRing, SupportKind, Surface,
+};
 use curvest::geometry::{MeshGeometry, NormalWeighting, Point3, TriMesh};
 use curvest::robust::{Huber, LeastSquares};
 use curvest::synthetic::testing::similarity3;
@@ -105,6 +107,14 @@ fn cylinder_with_cone_cap_keeps_the_crease() {
         .with_loss(LeastSquares)
         .with_leverage(None);
     let fixed = run(&fixed, &noisy, NormalWeighting::Area);
+    // The adaptive support (issue 8), measured and printed, not asserted: it smears the first
+    // ring (measured |k2| 0.29 against 0.04 for the fixed robust fit), the open crease item of
+    // issue 8 (docs/accuracy.md, adaptive section).
+    let adaptive = run(
+        &MEstimation::default().with_support_selector(SupportKind::Adaptive),
+        &noisy,
+        NormalWeighting::Area,
+    );
     // rows[k] = vertices of the k-th ring below the crease
     for (k, row) in rows.iter().enumerate() {
         let stat = |f: &CurvatureField| {
@@ -118,7 +128,11 @@ fn cylinder_with_cone_cap_keeps_the_crease() {
         };
         let (r1, r2) = stat(&robust);
         let (f1, f2) = stat(&fixed);
-        eprintln!("row {k}: robust |dk1| {r1:.4} |k2| {r2:.4}; fixed {f1:.4} {f2:.4}");
+        let (a1, a2) = stat(&adaptive);
+        eprintln!(
+            "row {k}: robust |dk1| {r1:.4} |k2| {r2:.4}; fixed {f1:.4} {f2:.4}; \
+             adaptive {a1:.4} {a2:.4}"
+        );
         if k == 0 {
             // The first ring below the crease shares edges with the rim, whose (area-weighted)
             // normal averages the cylinder's and the cone's: 22.5 degrees off both. Its one-ring
