@@ -379,26 +379,20 @@ impl<L: Loss, S: ScaleEstimator> Irls<L, S> {
 
     /// Replace the loss.
     pub fn with_loss<L2: Loss>(self, loss: L2) -> Irls<L2, S> {
-        Irls {
-            loss,
-            scale: self.scale,
-            max_iter: self.max_iter,
-            tol: self.tol,
-            convergence: self.convergence,
-            cost_scale: self.cost_scale,
-            floor_at_initial: self.floor_at_initial,
-            leverage: self.leverage,
-            backend: self.backend,
-            rcond_min: self.rcond_min,
-            record_history: self.record_history,
-            record_weights: self.record_weights,
-        }
+        self.map_strategies(|_, scale| (loss, scale))
     }
 
     /// Replace the scale estimator.
     pub fn with_scale<S2: ScaleEstimator>(self, scale: S2) -> Irls<L, S2> {
+        self.map_strategies(|loss, _| (loss, scale))
+    }
+
+    /// Rebuilds the solver with its loss and scale mapped by `f`, every option kept: the one
+    /// place the typed setters above go through.
+    fn map_strategies<L2, S2>(self, f: impl FnOnce(L, S) -> (L2, S2)) -> Irls<L2, S2> {
+        let (loss, scale) = f(self.loss, self.scale);
         Irls {
-            loss: self.loss,
+            loss,
             scale,
             max_iter: self.max_iter,
             tol: self.tol,

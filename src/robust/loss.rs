@@ -542,7 +542,9 @@ impl Loss for LossKind {
     fn rho_weight(&self, t: f64) -> (f64, f64) {
         self.as_dyn().rho_weight(t)
     }
-    /// Dispatches once per batch to the typed loss's (vectorised) loop.
+    /// Dispatches once per batch to the typed loss's (vectorised) loop. A `match`, not
+    /// `as_dyn()`: a static call lets the typed loop inline into the solver's AVX2-compiled pass,
+    /// where a dynamic call would run the loop compiled for the baseline target.
     #[inline]
     fn rho_weight_from_squares(
         &self,

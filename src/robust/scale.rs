@@ -39,10 +39,15 @@ pub trait ScaleEstimator: Send + Sync {
         scratch: &mut Vec<f64>,
         floor: f64,
     ) -> f64 {
-        roots.clear();
-        roots.extend(r2.iter().map(|v| v.sqrt()));
+        roots_into(r2, roots);
         self.scale_at_least(roots, scratch, floor)
     }
+}
+
+/// `roots[i] = sqrt(r2[i])` (rounded), reusing `roots`'s allocation.
+fn roots_into(r2: &[f64], roots: &mut Vec<f64>) {
+    roots.clear();
+    roots.extend(r2.iter().map(|v| v.sqrt()));
 }
 
 /// The largest `T >= 0` with `sqrt(T) <= t` in floating point (the rounded square root), for a
@@ -178,8 +183,7 @@ impl ScaleEstimator for Mad {
                 }
             }
         }
-        roots.clear();
-        roots.extend(r2.iter().map(|v| v.sqrt()));
+        roots_into(r2, roots);
         self.scale(roots, scratch).max(floor)
     }
 }
