@@ -10,7 +10,9 @@
 //! * `--threads T`: the rayon pool (default 2);
 //! * `--sampler dense|edge` (default dense);
 //! * `--skip mesh|cloud|split|full`: leave a part out (repeatable);
-//! * `--noise P`: normal and tangential noise of `P` x the median edge (default 0).
+//! * `--noise P`: normal and tangential noise of `P` x the median edge (default 0);
+//! * `--accel none|anderson|anderson:M`: the IRLS acceleration (default none, the thesis's
+//!   plain iteration).
 //!
 //! Every line reports wall time and the process's CPU time (user + system, from
 //! `/proc/self/stat`; the machine is shared, so CPU time is the steadier figure).
@@ -37,7 +39,7 @@ use curvest::geometry::{MeshGeometry, NormalWeighting, Point3, PointCloud, Topol
 use curvest::neighborhood::{
     CloudSupport, MeshSupport, Neighborhood, Pruning, SupportOptions, SupportRegion,
 };
-use curvest::robust::{GemanMcClure, Irls, IrlsWorkspace, Mad};
+use curvest::robust::{Acceleration, GemanMcClure, Irls, IrlsWorkspace, Mad};
 use curvest::synthetic::{regular_grid, Noise, Torus};
 use rand::rngs::StdRng;
 use rand::{RngExt, SeedableRng};
@@ -73,6 +75,7 @@ struct Options {
     sampler: SamplerKind,
     skip: Vec<String>,
     noise: f64,
+    accel: Acceleration,
 }
 
 fn parse() -> Options {
@@ -83,6 +86,7 @@ fn parse() -> Options {
         sampler: SamplerKind::Dense,
         skip: Vec::new(),
         noise: 0.0,
+        accel: Acceleration::None,
     };
     let args: Vec<String> = std::env::args().skip(1).collect();
     let mut i = 0;
@@ -95,6 +99,7 @@ fn parse() -> Options {
             "--sampler" => o.sampler = SamplerKind::from_name(&v).expect("--sampler dense|edge"),
             "--skip" => o.skip.push(v),
             "--noise" => o.noise = v.parse().expect("--noise P"),
+            "--accel" => o.accel = Acceleration::from_name(&v).expect("--accel none|anderson"),
             a => panic!("unknown argument {a}"),
         }
         i += 2;
@@ -162,6 +167,7 @@ fn split_run<R: SupportRegion>(
     region: &R,
     init: Init<'_>,
     sampler: SamplerKind,
+    accel: Acceleration,
 ) -> (Vec<f64>, Split) {
     let est = MEstimation::default();
     let mut irls = Irls::new(GemanMcClure::DEFAULT, Mad::DEFAULT);
@@ -169,6 +175,7 @@ fn split_run<R: SupportRegion>(
     irls.tol = est.tol;
     irls.leverage = est.leverage;
     irls.floor_at_initial = est.floor_at_initial;
+    irls.acceleration = accel;
     irls.record_weights = true;
     let pruning = Pruning::default();
     let weight = est.weight;
@@ -293,7 +300,10 @@ fn mesh_part(o: &Options) {
         "    {:.2e} faces per second (wall)",
         faces as f64 / w.elapsed().as_secs_f64()
     );
-    let est = MEstimation::default().with_sampler(o.sampler);
+    let est = MEstimation::default()
+        .with_sampler(o.sampler)
+        .with_acceleration(o.accel)
+        .unwrap();
     let mut full = None;
     if !o.skip.iter().any(|s| s == "full") {
         let w = Instant::now();
@@ -313,7 +323,7 @@ fn mesh_part(o: &Options) {
         let w = Instant::now();
         let (k1, split) = timed(
             &format!("M-estimation ({}), split", o.sampler.name()),
-            || split_run(&support, Init::OneRing(&geom), o.sampler),
+            || split_run(&support, Init::OneRing(&geom), o.sampler, o.accel),
         );
         split.print(w.elapsed().as_secs_f64());
         if let Some(f) = &full {
@@ -363,7 +373,7 @@ fn cloud_part(o: &Options) {
         cloud: &cloud,
         normals: cloud.normals.clone().unwrap(),
     };
-    let est = MEstimation::default();
+    let est = MEstimation::default().with_acceleration(o.accel).unwrap();
     let mut full = None;
     if !o.skip.iter().any(|s| s == "full") {
         let w = Instant::now();
@@ -382,7 +392,7 @@ fn cloud_part(o: &Options) {
         let (k1, split) = timed("cloud M-estimation (dense), split", || {
             let support =
                 CloudSupport::from_geometry(&geom, &tree, SupportOptions::default()).unwrap();
-            split_run(&support, Init::KNearest, SamplerKind::Dense)
+            split_run(&support, Init::KNearest, SamplerKind::Dense, o.accel)
         });
         split.print(w.elapsed().as_secs_f64());
         if let Some(f) = &full {

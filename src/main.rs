@@ -287,6 +287,11 @@ pub struct EstimateArgs {
     /// Convergence tolerance on the relative change of the parameters.
     #[arg(long, value_parser = positive_f64, default_value_t = 1e-10)]
     pub tol: f64,
+    /// Acceleration of the IRLS iteration: `anderson` (safeguarded Anderson acceleration,
+    /// depth 3; the default), `anderson:M` (depth M, 1 to 8) or `none` (the thesis's plain
+    /// iteration). It changes the path and the number of iterations, not the convergence test.
+    #[arg(long, default_value = "anderson")]
+    pub irls_acceleration: String,
     /// Worker threads (a local pool; results are identical for any count). Default: all cores.
     #[arg(long, value_parser = clap::value_parser!(u32).range(1..))]
     pub threads: Option<u32>,
@@ -373,6 +378,8 @@ fn make_estimator(args: &EstimateArgs) -> Result<Option<Box<dyn CurvatureEstimat
         weight: curvest::curvature::WeightKind::from_name(&args.weight).map_err(bad)?,
         max_iter: args.max_iter as usize,
         tol: args.tol,
+        acceleration: curvest::robust::Acceleration::from_name(&args.irls_acceleration)
+            .map_err(bad)?,
         derivatives: args.derivatives,
         radius: None,
     };

@@ -252,3 +252,72 @@ proptest! {
         check_permutation(&a, &b, &perm, 1e-7)?;
     }
 }
+
+/// The default IRLS acceleration (Anderson, depth 3) against the thesis's plain iteration on a
+/// torus with 2% noise. The accelerated fit stops on the same test (a plain step of at most
+/// `tol |x|`) and returns its converged iterate, so where the plain run also returns its fixed
+/// point, and it is the same attracting one, the two agree to `2e-7 (1 + |k|)` (the bound
+/// derived in tests/robust_irls.rs for rates up to `1 - 1e-3`). They differ where the plain run
+/// returns an earlier iterate of lower cost (with the leverage cut the cost is not what the
+/// weighted solves lower) or ends at another fixed point (each set of cut samples has its own):
+/// measured here, 91% of the vertices agree to the bound. What must hold: most vertices (more
+/// than half) agree; the two fields differ by far less than the estimator's own error (RMS of
+/// the difference at most 5% of the RMS error of k1 against the truth; measured 0.3%); the RMS
+/// errors of k1, k2 and H are the same within 5%; the accelerated fit takes fewer weighted
+/// solves.
+#[test]
+fn anderson_default_matches_the_plain_iteration() {
+    use curvest::robust::Acceleration;
+    let clean = regular_grid(&Torus::default(), 60, 30).unwrap();
+    let (m, _) = clean.with_noise(&Noise::new(0.02, 5).unwrap()).unwrap();
+    let fast = run(&MEstimation::default(), &m.mesh, NormalWeighting::Area);
+    let plain_est = MEstimation::default()
+        .with_acceleration(Acceleration::None)
+        .unwrap();
+    let plain = run(&plain_est, &m.mesh, NormalWeighting::Area);
+    let (mut same, mut both, mut sq) = (0usize, 0usize, 0.0f64);
+    for (a, b) in fast.values.iter().zip(&plain.values) {
+        if let (Some(a), Some(b)) = (a, b) {
+            both += 1;
+            let tol = 2e-7 * (1.0 + a.k1.abs().max(a.k2.abs()));
+            if (a.k1 - b.k1).abs() <= tol && (a.k2 - b.k2).abs() <= tol {
+                same += 1;
+            }
+            sq += (a.k1 - b.k1).powi(2);
+        }
+    }
+    let rms_diff = (sq / both as f64).sqrt();
+    let iters = |f: &CurvatureField| {
+        let c = f
+            .diagnostics
+            .iter()
+            .find(|c| c.name == "iterations")
+            .unwrap();
+        let v: Vec<f64> = c.values.iter().flatten().copied().collect();
+        v.iter().sum::<f64>() / v.len() as f64
+    };
+    let (ea, eb) = (errors(&m, &fast), errors(&m, &plain));
+    eprintln!(
+        "same fixed point at {same} of {both}; RMS dk1 {rms_diff:e}; mean iterations {:.1} vs {:.1}\n  anderson {ea:?}\n  plain {eb:?}",
+        iters(&fast),
+        iters(&plain)
+    );
+    assert_eq!(both, m.vertex_count());
+    assert!(2 * same > both, "{same} of {both}");
+    assert!(
+        rms_diff <= 0.05 * eb.k1,
+        "RMS dk1 {rms_diff} vs error {}",
+        eb.k1
+    );
+    for (x, y, l) in [
+        (ea.k1, eb.k1, "k1"),
+        (ea.k2, eb.k2, "k2"),
+        (ea.h, eb.h, "H"),
+    ] {
+        assert!(
+            (x - y).abs() <= 0.05 * y,
+            "RMS {l}: anderson {x} vs plain {y}"
+        );
+    }
+    assert!(iters(&fast) < iters(&plain));
+}

@@ -72,6 +72,19 @@ fn least_squares(samples: &[Obs]) -> [f64; 2] {
     x
 }
 
+/// The least-squares line of the first 6 inliers: the clean-core initial estimate (standing in
+/// for the one-ring fit).
+fn clean_core_start(samples: &[Obs], mask: &[bool]) -> [f64; 2] {
+    let core: Vec<Obs> = samples
+        .iter()
+        .zip(mask)
+        .filter(|(_, &o)| !o)
+        .map(|(s, _)| *s)
+        .take(6)
+        .collect();
+    least_squares(&core)
+}
+
 fn cost_at<L: Loss>(loss: &L, model: &impl LinearModel, x: &[f64], sigma: f64) -> f64 {
     (0..model.samples())
         .map(|i| model.prior_weight(i) * loss.rho(model.residual(i, x) / sigma))
@@ -96,14 +109,7 @@ fn recovers_a_line_from_30_percent_gross_outliers_where_least_squares_fails() {
     // is the least-squares line of the ~140 inliers: standard errors sigma sqrt(1/n + mean(t)^2
     // / Sxx) = 0.1 * sqrt(1/140 + 25 / (140 * 8.33)) = 0.017 for the intercept and
     // 0.1 / sqrt(140 * 8.33) = 0.003 for the slope. Bounds at 6 standard errors: 0.1 and 0.02.
-    let core: Vec<Obs> = samples
-        .iter()
-        .zip(&mask)
-        .filter(|(_, &o)| !o)
-        .map(|(s, _)| *s)
-        .take(6)
-        .collect();
-    let x_core = least_squares(&core);
+    let x_core = clean_core_start(&samples, &mask);
     let mut ws = IrlsWorkspace::new();
     let thesis = Irls::<GemanMcClure, Mad>::default().with_history(true);
     let mut x = x_core;
@@ -522,4 +528,86 @@ fn separate_prior_slice_and_plain_least_squares() {
         .solve(&ne, &mut y)
         .unwrap();
     assert_eq!(x, y);
+}
+
+/// Anderson acceleration (depth 3) against the thesis's plain iteration on the line with 30%
+/// gross outliers, from the clean-core start of the first test. Both must end `Converged`, the
+/// accelerated run in fewer weighted solves, and at the same fixed point:
+/// * each run stops when a plain step `|G(x_k) - x_k|` is at most `tol |x_k|` (tol = 1e-10)
+///   and returns the lowest-cost of its iterates, here `x_k` or `G(x_k)` (a cost tie keeps
+///   the earlier). Near an attracting fixed point `x*` with rate `q < 1`,
+///   `|x_k - x*| <= |G(x_k) - x_k| / (1 - q)`; for any rate `q <= 1 - 1e-3` both candidates are
+///   within `1e-7 |x|` of `x*`, so the two results are within `2e-7 |x|` of each other;
+/// * the returned `x` is itself a fixed point to the tolerance: one more plain step `G(x)`
+///   (computed here independently: least squares with the priors `w(r_i(x) / sigma)`, sigma
+///   the reported scale) moves it by at most `tol |x_k|` (from `x_k`) or `q tol |x_k|` (from
+///   `G(x_k)`), under `2 tol |x|` either way.
+#[test]
+fn anderson_acceleration_reaches_the_plain_fixed_point_in_fewer_solves() {
+    use curvest::robust::Acceleration;
+    let (samples, mask) = line_with_outliers(42);
+    let model = SampleSlice::new(&samples);
+    let x0 = clean_core_start(&samples, &mask);
+    let mut ws = IrlsWorkspace::new();
+    let plain = Irls::<GemanMcClure, Mad>::default();
+    let fast = plain
+        .clone()
+        .with_acceleration(Acceleration::ANDERSON)
+        .unwrap();
+    let (mut xp, mut xa) = (x0, x0);
+    let rp = plain.solve(&model, &mut xp, &mut ws).unwrap();
+    let ra = fast.solve(&model, &mut xa, &mut ws).unwrap();
+    eprintln!("plain {xp:?} {rp:?}\nanderson {xa:?} {ra:?}");
+    assert_eq!(rp.termination, Termination::Converged);
+    assert_eq!(ra.termination, Termination::Converged);
+    assert_eq!(
+        rp.rejected_extrapolations, 0,
+        "plain IRLS never extrapolates"
+    );
+    assert!(
+        ra.iterations < rp.iterations,
+        "{} vs {}",
+        ra.iterations,
+        rp.iterations
+    );
+    assert!(ra.best_iteration + 1 >= ra.iterations, "{ra:?}");
+    let norm = |v: &[f64]| v.iter().map(|a| a * a).sum::<f64>().sqrt();
+    let d = norm(&[xa[0] - xp[0], xa[1] - xp[1]]);
+    assert!(d <= 2e-7 * norm(&xp), "|x_a - x_p| = {d:e}");
+    // One plain step from the accelerated result.
+    let gm = GemanMcClure::default();
+    let reweighted: Vec<Obs> = samples
+        .iter()
+        .map(|s| Obs {
+            prior: gm.weight((s.y - xa[0] - xa[1] * s.t) / ra.sigma),
+            ..*s
+        })
+        .collect();
+    let mut g = [0.0; 2];
+    ws.least_squares(&SampleSlice::new(&reweighted), &mut g)
+        .unwrap();
+    let step = norm(&[g[0] - xa[0], g[1] - xa[1]]);
+    assert!(step <= 2e-10 * norm(&xa), "plain step {step:e} from x_a");
+}
+
+/// Invalid Anderson depths are rejected by the builder and by `solve`'s validation.
+#[test]
+fn anderson_depth_is_validated() {
+    use curvest::robust::Acceleration;
+    let irls = Irls::<GemanMcClure, Mad>::default();
+    assert!(irls
+        .clone()
+        .with_acceleration(Acceleration::Anderson { depth: 0 })
+        .is_err());
+    assert!(irls
+        .clone()
+        .with_acceleration(Acceleration::Anderson { depth: 9 })
+        .is_err());
+    let mut bad = irls;
+    bad.acceleration = Acceleration::Anderson { depth: 0 };
+    let pts = [obs(0.0, 1.0), obs(1.0, 2.0), obs(2.0, 3.1)];
+    let mut x = [1.0, 1.0];
+    assert!(bad
+        .solve(&SampleSlice::new(&pts), &mut x, &mut IrlsWorkspace::new())
+        .is_err());
 }

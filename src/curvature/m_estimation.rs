@@ -14,8 +14,8 @@ use super::{
 use crate::geometry::Vec3;
 use crate::neighborhood::{Neighborhood, Pruning, SupportOptions, SupportRegion};
 use crate::robust::{
-    GemanMcClure, Irls, IrlsReport, IrlsWorkspace, LeverageCut, Loss, Mad, ScaleEstimator,
-    Termination,
+    Acceleration, GemanMcClure, Irls, IrlsReport, IrlsWorkspace, LeverageCut, Loss, Mad,
+    ScaleEstimator, Termination,
 };
 use crate::{Error, Result};
 use rayon::prelude::*;
@@ -60,7 +60,11 @@ pub struct RobustFit {
 ///    `r = |X A - B|`, scale from the [`ScaleEstimator`] (default MAD, `1.4826 median |r|`)
 ///    floored at its value at `x_0`, the 2-sigma leverage cut for samples with a point outside
 ///    the core (one-ring / `K` nearest), at most 50 iterations, relative tolerance 1e-10, and the
-///    lowest-cost iterate returned;
+///    lowest-cost iterate returned; the iteration is accelerated by default (safeguarded
+///    Anderson acceleration, [`crate::robust::acceleration`]: the same convergence test on the
+///    plain IRLS step, about 13 instead of 34 weighted solves per point on a 100K-point torus
+///    cloud; [`MEstimation::with_acceleration`] with [`Acceleration::None`] runs the thesis's
+///    plain iteration);
 /// 6. principal curvatures and directions from `[[a, b], [b, d]]`.
 ///
 /// Swapping the loss is one line:
@@ -115,6 +119,11 @@ pub struct MEstimation<
     pub leverage: Option<LeverageCut>,
     /// Floor sigma at its initial value (thesis §5.2).
     pub floor_at_initial: bool,
+    /// The acceleration of the IRLS iteration ([`crate::robust::acceleration`]; default
+    /// [`Acceleration::ANDERSON`], safeguarded Anderson acceleration of depth 3, which reaches
+    /// the thesis's convergence test in about 40% of the plain iteration's solves;
+    /// [`Acceleration::None`] is the thesis's plain iteration).
+    pub acceleration: Acceleration,
     /// Which support radii are fitted and which fit is returned (default [`SupportKind::Fixed`],
     /// the thesis; [`super::adaptive`]).
     pub selector: Sel,
@@ -133,6 +142,7 @@ impl Default for MEstimation {
             tol: 1e-10,
             leverage: Some(LeverageCut::DEFAULT),
             floor_at_initial: true,
+            acceleration: Acceleration::ANDERSON,
             selector: SupportKind::Fixed,
         }
     }
@@ -163,6 +173,7 @@ impl<L, S, Sm, W, Sel> MEstimation<L, S, Sm, W, Sel> {
             tol: self.tol,
             leverage: self.leverage,
             floor_at_initial: self.floor_at_initial,
+            acceleration: self.acceleration,
             selector,
         }
     }
@@ -220,6 +231,13 @@ impl<L, S, Sm, W, Sel> MEstimation<L, S, Sm, W, Sel> {
         Ok(self)
     }
 
+    /// Sets the acceleration of the IRLS iteration (validates an Anderson depth).
+    pub fn with_acceleration(mut self, acceleration: Acceleration) -> Result<Self> {
+        acceleration.validate()?;
+        self.acceleration = acceleration;
+        Ok(self)
+    }
+
     /// Sets (or with `None` removes) the leverage cut.
     pub fn with_leverage(mut self, cut: Option<LeverageCut>) -> Self {
         self.leverage = cut;
@@ -270,6 +288,7 @@ where
         irls.tol = self.tol;
         irls.leverage = self.leverage;
         irls.floor_at_initial = self.floor_at_initial;
+        irls.acceleration = self.acceleration;
         irls.record_weights = true;
         irls
     }

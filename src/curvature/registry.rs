@@ -6,7 +6,7 @@ use super::baselines::{
 };
 use super::{CurvatureEstimator, MEstimation, OneRing, SamplerKind, SupportKind, WeightKind};
 use crate::neighborhood::SupportOptions;
-use crate::robust::{LossKind, ScaleKind};
+use crate::robust::{Acceleration, LossKind, ScaleKind};
 use crate::{Error, Result};
 
 /// A method's name on the command line, with a one-line description and its source.
@@ -76,6 +76,8 @@ pub struct MethodOptions {
     pub max_iter: usize,
     /// IRLS tolerance.
     pub tol: f64,
+    /// Acceleration of the IRLS iteration (default: Anderson, depth 3).
+    pub acceleration: Acceleration,
     /// Fit curvature derivatives too (methods that support it).
     pub derivatives: bool,
     /// Ball radius for ball-based baselines, in units of the mean edge length (`None`: the
@@ -94,6 +96,7 @@ impl Default for MethodOptions {
             weight: WeightKind::default(),
             max_iter: 50,
             tol: 1e-10,
+            acceleration: Acceleration::ANDERSON,
             derivatives: false,
             radius: None,
         }
@@ -120,7 +123,8 @@ pub fn create(name: &str, opts: &MethodOptions) -> Result<Box<dyn CurvatureEstim
                 .with_support_selector(opts.support_kind)
                 .with_weight(opts.weight)
                 .with_max_iter(opts.max_iter)
-                .with_tol(opts.tol)?,
+                .with_tol(opts.tol)?
+                .with_acceleration(opts.acceleration)?,
         ),
         "one-ring" => Box::new(OneRing::default().with_derivatives(opts.derivatives)),
         "rusinkiewicz" => Box::new(Rusinkiewicz::default().with_derivatives(opts.derivatives)),
@@ -151,16 +155,50 @@ pub fn create(name: &str, opts: &MethodOptions) -> Result<Box<dyn CurvatureEstim
     })
 }
 
-/// Builds a method from a specification `name` or `name@R`, where `R` is a ball radius in mean
-/// edge lengths for the ball-based baselines (`normal-cycle@2`, `integral-invariant@5`); the
-/// other options come from `opts`.
+/// Builds a method from a specification `name`, `name@R` or `m-estimation+OPT[+OPT...]`:
+/// `R` is a ball radius in mean edge lengths for the ball-based baselines (`normal-cycle@2`,
+/// `integral-invariant@5`); an `OPT` of the robust fit is `adaptive` (adaptive support),
+/// `fixed`, `none` (plain IRLS), `anderson` or `anderson:M` (IRLS acceleration), so that one
+/// bench run can compare variants under their own names. The other options come from `opts`.
 ///
 /// ```
 /// use curvest::curvature::registry::{create_spec, MethodOptions};
-/// assert!(create_spec("normal-cycle@2", &MethodOptions::default()).is_ok());
-/// assert!(create_spec("normal-cycle@x", &MethodOptions::default()).is_err());
+/// let o = MethodOptions::default();
+/// assert!(create_spec("normal-cycle@2", &o).is_ok());
+/// assert!(create_spec("normal-cycle@x", &o).is_err());
+/// assert_eq!(create_spec("m-estimation+anderson", &o).unwrap().name(), "m-estimation+anderson");
+/// assert!(create_spec("m-estimation+fast", &o).is_err());
+/// assert!(create_spec("one-ring+anderson", &o).is_err());
 /// ```
 pub fn create_spec(spec: &str, opts: &MethodOptions) -> Result<Box<dyn CurvatureEstimator>> {
+    if let Some((name, rest)) = spec.split_once('+') {
+        if name != "m-estimation" {
+            return Err(Error::InvalidParameter {
+                name: "method",
+                reason: format!("`{spec}`: only m-estimation takes +options"),
+            });
+        }
+        let mut o = opts.clone();
+        for opt in rest.split('+') {
+            match opt {
+                "adaptive" | "fixed" => o.support_kind = SupportKind::from_name(opt)?,
+                _ => {
+                    o.acceleration =
+                        Acceleration::from_name(opt).map_err(|_| Error::InvalidParameter {
+                            name: "method",
+                            reason: format!(
+                                "`{spec}`: unknown option `{opt}` (known: adaptive, fixed, \
+                                 none, anderson, anderson:M)"
+                            ),
+                        })?
+                }
+            }
+        }
+        return Ok(Box::new(Labelled {
+            label: spec.to_string(),
+            inner: create(name, &o)?,
+        }));
+    }
     match spec.split_once('@') {
         None => create(spec, opts),
         Some((name, r)) => {

@@ -23,6 +23,14 @@
 //!      A_i^T b_i` ([`LinearSolver`]).
 //! 3. The lowest-cost iterate is written back into `x`.
 //!
+//! With [`Irls::acceleration`] set to [`Acceleration::Anderson`], step 2's next iterate is an
+//! extrapolation from the last plain steps instead of `x_{k+1}` itself, kept only while the
+//! plain steps do not grow; convergence is still tested on the plain step from the current
+//! iterate, and the iterate after a converged test is that plain step. Only `x_0` and the
+//! result (that plain step, or the last iterate of a run that did not converge) compete for
+//! the lowest cost, not the intermediate extrapolated points (see
+//! [`crate::robust::acceleration`] for why). The default is the plain iteration above.
+//!
 //! The thesis's step list (§5.3.1) recomputes sigma after computing the weights, so its weights
 //! lag the residuals by one scale update; here each iterate's weights, cost and scale come from
 //! the same residuals, as DESIGN.md §4 states for the cost ("with that iterate's sigma").
@@ -57,6 +65,7 @@
 //! Bad input (wrong length of `x`, a non-finite `x_0` or residual at `x_0`, a negative or
 //! non-finite prior weight, an invalid option) is an [`Error::InvalidParameter`].
 
+use super::acceleration::{Acceleration, AndersonState};
 use super::defaults;
 use super::linalg::{Backend, LinearSolver, NormalEquations, Singular, SolveMethod};
 use super::loss::{GemanMcClure, Loss};
@@ -185,6 +194,9 @@ pub struct IrlsReport {
     pub cost: Option<f64>,
     /// How many solves used the pivoted-LU fallback.
     pub fallback_solves: usize,
+    /// How many accelerated steps the safeguard rejected (always 0 without
+    /// [`Irls::acceleration`]).
+    pub rejected_extrapolations: usize,
 }
 
 /// Reusable scratch for [`Irls::solve`], one per thread: after the first few calls (once its
@@ -203,6 +215,10 @@ pub struct IrlsWorkspace {
     x_prev: Vec<f64>,
     x_new: Vec<f64>,
     x_best: Vec<f64>,
+    /// The accelerated candidate iterate.
+    x_acc: Vec<f64>,
+    x_back: Vec<f64>,
+    anderson: AndersonState,
     ne: NormalEquations,
     solver: LinearSolver,
     history: Vec<IterateRecord>,
@@ -342,6 +358,9 @@ pub struct Irls<L = GemanMcClure, S = Mad> {
     /// The leverage cut (default `Some(LeverageCut::DEFAULT)`, 2 sigma; it only acts on samples
     /// the model marks with [`LinearModel::leverage_candidate`]).
     pub leverage: Option<LeverageCut>,
+    /// The acceleration of the fixed-point iteration (default [`Acceleration::None`], the
+    /// thesis's plain iteration; see [`crate::robust::acceleration`]).
+    pub acceleration: Acceleration,
     /// The linear-algebra backend.
     pub backend: Backend,
     /// The pivot threshold of the solves ([`defaults::RCOND_MIN`]).
@@ -370,6 +389,7 @@ impl<L: Loss, S: ScaleEstimator> Irls<L, S> {
             cost_scale: CostScale::Iterate,
             floor_at_initial: true,
             leverage: Some(LeverageCut::DEFAULT),
+            acceleration: Acceleration::None,
             backend: Backend::Auto,
             rcond_min: defaults::RCOND_MIN,
             record_history: false,
@@ -400,6 +420,7 @@ impl<L: Loss, S: ScaleEstimator> Irls<L, S> {
             cost_scale: self.cost_scale,
             floor_at_initial: self.floor_at_initial,
             leverage: self.leverage,
+            acceleration: self.acceleration,
             backend: self.backend,
             rcond_min: self.rcond_min,
             record_history: self.record_history,
@@ -445,6 +466,13 @@ impl<L: Loss, S: ScaleEstimator> Irls<L, S> {
         Ok(self)
     }
 
+    /// Set the acceleration (validates an Anderson depth).
+    pub fn with_acceleration(mut self, acceleration: Acceleration) -> Result<Self> {
+        self.acceleration = acceleration;
+        self.validate()?;
+        Ok(self)
+    }
+
     /// Set the linear-algebra backend.
     pub fn with_backend(mut self, backend: Backend) -> Self {
         self.backend = backend;
@@ -480,7 +508,7 @@ impl<L: Loss, S: ScaleEstimator> Irls<L, S> {
         if let Some(l) = &self.leverage {
             l.validate()?;
         }
-        Ok(())
+        self.acceleration.validate()
     }
 
     /// Run IRLS on `model` from the initial estimate in `x` (length `model.parameters()`),
@@ -540,6 +568,8 @@ impl<L: Loss, S: ScaleEstimator> Irls<L, S> {
         ws.x_best.extend_from_slice(x);
         ws.x_new.clear();
         ws.x_new.resize(p, 0.0);
+        ws.x_acc.clear();
+        ws.x_acc.resize(p, 0.0);
 
         // Iterate 0.
         if !squared_residuals_into(model, x, &mut ws.r2) {
@@ -560,6 +590,7 @@ impl<L: Loss, S: ScaleEstimator> Irls<L, S> {
             initial_sigma: 0.0,
             cost: None,
             fallback_solves: 0,
+            rejected_extrapolations: 0,
         };
         if !(sigma0.is_finite() && sigma0 >= 0.0) {
             report.termination = Termination::NonFinite;
@@ -593,14 +624,28 @@ impl<L: Loss, S: ScaleEstimator> Irls<L, S> {
             });
         }
         let mut best_cost = cost0;
+        ws.anderson.reset(p, self.acceleration.depth());
+        ws.x_back.clear();
+        ws.x_back.resize(p, 0.0);
+        // When the current iterate x_k is an accepted extrapolation: the plain step length
+        // |G(x_{k-1}) - x_{k-1}| of the iterate it was extrapolated from (`ws.x_back` holds
+        // that plain step G(x_{k-1})).
+        let mut pending: Option<f64> = None;
+        let accelerated = self.acceleration.depth() > 0;
+        // The last scored iterate (index, scale, cost); after the loop it is in `ws.x_prev`.
+        let mut last: Option<(usize, f64, f64)> = None;
+        // The leverage-cut set of the current iterate (x_0's is not needed: the history is
+        // empty until the first plain step).
+        let mut cut_prev = [0u64; 3];
 
         loop {
             if report.iterations >= self.max_iter {
                 report.termination = Termination::MaxIterations;
                 break;
             }
-            // Weighted normal equations at the current iterate, whose weights (at its scale,
-            // with the leverage cut) were computed in the same pass as its cost.
+            // The plain step G(x_k) into `x_new`: the weighted normal equations at the current
+            // iterate, whose weights (at its scale, with the leverage cut) were computed in the
+            // same pass as its cost.
             ws.ne.reset(p);
             model.accumulate_weighted(&ws.step_weights, &mut ws.ne);
             match ws.solver.solve(&ws.ne, &mut ws.x_new) {
@@ -613,64 +658,115 @@ impl<L: Loss, S: ScaleEstimator> Irls<L, S> {
             }
             report.iterations += 1;
             let k = report.iterations;
-
-            if !squared_residuals_into(model, &ws.x_new, &mut ws.r2) {
-                report.termination = Termination::NonFinite;
-                break;
-            }
-            let s = self.scale.scale_at_least_from_squares(
-                &ws.r2,
-                &mut ws.roots,
-                &mut ws.scratch,
-                floor,
-            );
-            if !s.is_finite() {
-                report.termination = Termination::NonFinite;
-                break;
-            }
-            if s == 0.0 {
-                if self.record_history {
-                    ws.history.push(IterateRecord {
-                        sigma: 0.0,
-                        cost: None,
-                    });
-                }
-                ws.x_best.copy_from_slice(&ws.x_new);
-                report.best_iteration = k;
-                report.sigma = 0.0;
-                report.cost = None;
-                report.termination = Termination::ZeroScale;
-                break;
-            }
-            let cost_sigma = match self.cost_scale {
-                CostScale::Iterate => s,
-                CostScale::Initial => sigma0,
-            };
+            let step = distance(&ws.x_new, &ws.x_prev);
             weights_of = usize::MAX;
-            let cost = self.cost_and_weights(cost_sigma, s, ws);
-            if !cost.is_finite() {
-                report.termination = Termination::NonFinite;
-                break;
-            }
-            weights_of = k;
-            if self.record_history {
-                ws.history.push(IterateRecord {
+            let (eval, converged, eligible) = match pending.take() {
+                Some(before) if step.is_nan() || step > before => {
+                    // The safeguard: the extrapolated x_k has a longer plain step than the
+                    // iterate it came from; the next iterate is the plain step it replaced.
+                    report.rejected_extrapolations += 1;
+                    ws.anderson.forget();
+                    ws.x_new.copy_from_slice(&ws.x_back);
+                    (
+                        self.evaluate_at(model, Slot::Plain, ws, floor, sigma0),
+                        false,
+                        !accelerated,
+                    )
+                }
+                _ => {
+                    // The test on the plain step |G(x_k) - x_k|; after a converged test the next
+                    // (and last) iterate is G(x_k), with or without acceleration.
+                    let converged = converged(self.convergence, self.tol, &ws.x_new, &ws.x_prev);
+                    let mut extrapolated = !converged
+                        && ws
+                            .anderson
+                            .extrapolate(&ws.x_prev, &ws.x_new, &mut ws.x_acc);
+                    let mut eval = if extrapolated {
+                        self.evaluate_at(model, Slot::Extrapolated, ws, floor, sigma0)
+                    } else {
+                        self.evaluate_at(model, Slot::Plain, ws, floor, sigma0)
+                    };
+                    if extrapolated && matches!(eval, Eval::NonFinite) {
+                        report.rejected_extrapolations += 1;
+                        ws.anderson.forget();
+                        extrapolated = false;
+                        eval = self.evaluate_at(model, Slot::Plain, ws, floor, sigma0);
+                    }
+                    if extrapolated {
+                        ws.x_back.copy_from_slice(&ws.x_new);
+                        std::mem::swap(&mut ws.x_new, &mut ws.x_acc);
+                        pending = Some(step);
+                    }
+                    // Plain IRLS: every iterate competes for the lowest cost. Accelerated: only
+                    // x_0 and the result (the plain step after a converged test; the last
+                    // iterate otherwise, below), see the docs of `acceleration`.
+                    let eligible = !accelerated || converged;
+                    (eval, converged, eligible)
+                }
+            };
+            // `x_new` now holds the next iterate x_{k+1}, evaluated as `eval`.
+            match eval {
+                Eval::NonFinite => {
+                    report.termination = Termination::NonFinite;
+                    break;
+                }
+                Eval::ZeroScale => {
+                    if self.record_history {
+                        ws.history.push(IterateRecord {
+                            sigma: 0.0,
+                            cost: None,
+                        });
+                    }
+                    ws.x_best.copy_from_slice(&ws.x_new);
+                    report.best_iteration = k;
+                    report.sigma = 0.0;
+                    report.cost = None;
+                    report.termination = Termination::ZeroScale;
+                    break;
+                }
+                Eval::Scored {
                     sigma: s,
-                    cost: Some(cost),
-                });
+                    cost,
+                    cut,
+                } => {
+                    weights_of = k;
+                    last = Some((k, s, cost));
+                    if cut != cut_prev {
+                        // The reweighting map changed piece: differences across the change mix
+                        // two maps, so the history restarts here.
+                        ws.anderson.forget();
+                        cut_prev = cut;
+                    }
+                    if self.record_history {
+                        ws.history.push(IterateRecord {
+                            sigma: s,
+                            cost: Some(cost),
+                        });
+                    }
+                    if eligible && cost < best_cost {
+                        best_cost = cost;
+                        ws.x_best.copy_from_slice(&ws.x_new);
+                        report.best_iteration = k;
+                        report.sigma = s;
+                        report.cost = Some(cost);
+                    }
+                }
             }
-            if cost < best_cost {
-                best_cost = cost;
-                ws.x_best.copy_from_slice(&ws.x_new);
-                report.best_iteration = k;
-                report.sigma = s;
-                report.cost = Some(cost);
-            }
-            let converged = converged(self.convergence, self.tol, &ws.x_new, &ws.x_prev);
             std::mem::swap(&mut ws.x_prev, &mut ws.x_new);
             if converged {
                 report.termination = Termination::Converged;
                 break;
+            }
+        }
+        if accelerated && report.termination != Termination::Converged {
+            // Without convergence the accelerated run's candidate is its last iterate.
+            if let Some((k, s, cost)) = last {
+                if cost < best_cost {
+                    ws.x_best.copy_from_slice(&ws.x_prev);
+                    report.best_iteration = k;
+                    report.sigma = s;
+                    report.cost = Some(cost);
+                }
             }
         }
         x.copy_from_slice(&ws.x_best);
@@ -686,6 +782,54 @@ impl<L: Loss, S: ScaleEstimator> Irls<L, S> {
             }
         }
         Ok(report)
+    }
+
+    /// Residuals, scale, cost and next weights of the iterate in `slot` (`ws.x_new` or
+    /// `ws.x_acc`): `sigma = max(S(r), floor)`, the cost at the scale [`Irls::cost_scale`] says
+    /// (`sigma0` for [`CostScale::Initial`]), and `ws.step_weights` filled for the next solve.
+    fn evaluate_at<M: LinearModel + ?Sized>(
+        &self,
+        model: &M,
+        slot: Slot,
+        ws: &mut IrlsWorkspace,
+        floor: f64,
+        sigma0: f64,
+    ) -> Eval {
+        let x = match slot {
+            Slot::Plain => &ws.x_new,
+            Slot::Extrapolated => &ws.x_acc,
+        };
+        if !squared_residuals_into(model, x, &mut ws.r2) {
+            return Eval::NonFinite;
+        }
+        let s =
+            self.scale
+                .scale_at_least_from_squares(&ws.r2, &mut ws.roots, &mut ws.scratch, floor);
+        if !s.is_finite() {
+            return Eval::NonFinite;
+        }
+        if s == 0.0 {
+            return Eval::ZeroScale;
+        }
+        let cost_sigma = match self.cost_scale {
+            CostScale::Iterate => s,
+            CostScale::Initial => sigma0,
+        };
+        let cost = self.cost_and_weights(cost_sigma, s, ws);
+        if !cost.is_finite() {
+            return Eval::NonFinite;
+        }
+        let cut = match (self.acceleration, self.leverage) {
+            (Acceleration::Anderson { .. }, Some(l)) => {
+                cut_signature(&ws.r2, &ws.candidate, square_threshold(l.multiple * s))
+            }
+            _ => [0; 3],
+        };
+        Eval::Scored {
+            sigma: s,
+            cost,
+            cut,
+        }
     }
 
     /// One pass over the current (squared) residuals `ws.r2`: returns the cost
@@ -743,6 +887,31 @@ impl<L: Loss, S: ScaleEstimator> Irls<L, S> {
             ws.weights.push(w);
         }
     }
+}
+
+/// Which of the workspace's candidate vectors [`Irls::evaluate_at`] reads.
+#[derive(Clone, Copy)]
+enum Slot {
+    /// `x_new`, the plain step `G(x_k)`.
+    Plain,
+    /// `x_acc`, the accelerated step.
+    Extrapolated,
+}
+
+/// The outcome of [`Irls::evaluate_at`].
+#[derive(Clone, Copy)]
+enum Eval {
+    /// A positive finite scale and a finite cost; `cut` identifies the set of leverage-cut
+    /// samples (see [`cut_signature`]; 0 when no acceleration needs it).
+    Scored {
+        sigma: f64,
+        cost: f64,
+        cut: [u64; 3],
+    },
+    /// The scale was exactly 0.
+    ZeroScale,
+    /// Residuals, scale or cost not finite.
+    NonFinite,
 }
 
 /// Squared residuals of every sample at `x` into `out`
@@ -824,6 +993,31 @@ pub(crate) fn lane_sum(v: &[f64]) -> f64 {
         s[l] += x;
     }
     (s[0] + s[1]) + (s[2] + s[3])
+}
+
+/// A signature of the set `C` of leverage-cut samples (candidates with `r_i^2 > cut2`):
+/// `(|C|, sum_{i in C} i, sum_{i in C} i^2)`, equal for equal sets (and, in practice, different
+/// for different ones).
+fn cut_signature(r2: &[f64], candidate: &[bool], cut2: f64) -> [u64; 3] {
+    let mut s = [0u64; 3];
+    for (i, (&r, &c)) in r2.iter().zip(candidate).enumerate() {
+        if c && r > cut2 {
+            let i = i as u64;
+            s[0] += 1;
+            s[1] = s[1].wrapping_add(i);
+            s[2] = s[2].wrapping_add(i.wrapping_mul(i));
+        }
+    }
+    s
+}
+
+/// `|a - b|`, the Euclidean distance.
+fn distance(a: &[f64], b: &[f64]) -> f64 {
+    a.iter()
+        .zip(b)
+        .map(|(u, v)| (u - v) * (u - v))
+        .sum::<f64>()
+        .sqrt()
 }
 
 fn converged(test: Convergence, tol: f64, x: &[f64], prev: &[f64]) -> bool {

@@ -10,12 +10,14 @@
 //!   [`NormalEquations`]; [`LinearSample`] + [`SampleSlice`] for samples stored in a slice.
 //! * [`Irls`]: the solver (lowest-cost iterate, sigma floor, leverage cut, convergence on the
 //!   relative change of the parameters, a [`Termination`] reason), with a per-thread
-//!   [`IrlsWorkspace`] so a hot loop does not allocate.
+//!   [`IrlsWorkspace`] so a hot loop does not allocate, and an optional safeguarded
+//!   [`Acceleration`] (Anderson) of its fixed-point iteration.
 //! * [`LinearSolver`]: the dense normal-equation solve (faer, or nalgebra's fixed-size path for
 //!   the small per-vertex systems), the only code that touches faer.
 //!
 //! All tuning defaults and their sources are in one table: [`defaults`].
 
+pub mod acceleration;
 pub mod defaults;
 pub mod irls;
 pub mod linalg;
@@ -23,6 +25,7 @@ pub mod loss;
 pub mod model;
 pub mod scale;
 
+pub use acceleration::{Acceleration, AndersonState};
 pub use irls::{
     Convergence, CostScale, Irls, IrlsReport, IrlsWorkspace, IterateRecord, LeverageCut,
     Termination,
