@@ -485,3 +485,40 @@ proptest! {
         check_permutation(&a, &b, &perm, 1e-7)?;
     }
 }
+
+/// The kd-tree's support visits the points in its leaf order (for cache locality); the results
+/// must be those of the same fit visiting the points in index order, bit for bit. The
+/// brute-force index has no locality order and returns the same neighbourhoods (both are
+/// sorted by (distance, index) by the support), so the two runs differ only in the order of
+/// the work.
+#[test]
+fn cloud_fits_do_not_depend_on_the_visit_order() {
+    use curvest::cloud::KdTree;
+    use curvest::neighborhood::{BruteForceIndex, SpatialIndex};
+    let pts = small_torus();
+    let cloud = PointCloud::new(pts, None).unwrap();
+    let p = prepare_cloud(&cloud, &CloudNormalOptions::default()).unwrap();
+    let tree = KdTree::new(&cloud.positions).unwrap();
+    let order = tree.locality_order().unwrap();
+    assert!(
+        order.windows(2).any(|w| w[1] != w[0] + 1),
+        "the leaf order is not the index order"
+    );
+    let est = MEstimation::default();
+    let a = est.fits_cloud_with(&p.geometry, &tree).unwrap();
+    let b = est
+        .fits_cloud_with(&p.geometry, &BruteForceIndex::new(&cloud.positions))
+        .unwrap();
+    assert_eq!(a.len(), b.len());
+    for (i, (x, y)) in a.iter().zip(&b).enumerate() {
+        match (x, y) {
+            (Ok((fx, sx)), Ok((fy, sy))) => {
+                assert_eq!(sx, sy, "point {i}");
+                assert_eq!(fx.shape, fy.shape, "point {i}");
+                assert_eq!(fx.report, fy.report, "point {i}");
+            }
+            (Err(sx), Err(sy)) => assert_eq!(sx, sy, "point {i}"),
+            _ => panic!("point {i}: {x:?} vs {y:?}"),
+        }
+    }
+}

@@ -395,6 +395,10 @@ impl crate::neighborhood::SpatialIndex for KdTree {
             })
         });
     }
+
+    fn locality_order(&self) -> Option<&[u32]> {
+        Some(&self.leaf_order)
+    }
 }
 
 #[cfg(test)]

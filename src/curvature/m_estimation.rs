@@ -251,6 +251,15 @@ impl<L, S, Sm, W, Sel> MEstimation<L, S, Sm, W, Sel> {
     }
 }
 
+/// Whether `order` holds every index of `0..n` exactly once.
+fn is_permutation(order: &[u32], n: usize) -> bool {
+    let mut seen = vec![false; n];
+    order.len() == n
+        && order
+            .iter()
+            .all(|&v| (v as usize) < n && !std::mem::replace(&mut seen[v as usize], true))
+}
+
 /// Per-thread scratch of the robust fit.
 struct Scratch<T> {
     region: T,
@@ -317,25 +326,44 @@ where
         initial: Initial<'_>,
     ) -> Vec<std::result::Result<(RobustFit, Status), Status>> {
         let irls = self.irls();
-        (0..region.len())
-            .into_par_iter()
+        let scratch = || Scratch {
+            region: region.scratch(),
+            nb: Neighborhood::new(),
+            sub: Neighborhood::new(),
+            samples: SampleBuffer::new(),
+            batch: CurvatureBatch::new(),
+            init: SampleBuffer::new(),
+            irls: IrlsWorkspace::new(),
+            stats: StatsScratch::default(),
+            fits: Vec::new(),
+            shares: Vec::new(),
+            reports: Vec::new(),
+        };
+        let Some(order) = region
+            .visit_order()
+            .filter(|o| is_permutation(o, region.len()))
+        else {
+            return (0..region.len())
+                .into_par_iter()
+                .with_min_len(64)
+                .map_init(scratch, |s, v| self.fit_one(region, initial, &irls, v, s))
+                .collect();
+        };
+        // Centres in the region's locality order (each fit is independent of the others, so
+        // only the order of the work changes), results put back at their own index.
+        let fitted: Vec<_> = order
+            .par_iter()
             .with_min_len(64)
-            .map_init(
-                || Scratch {
-                    region: region.scratch(),
-                    nb: Neighborhood::new(),
-                    sub: Neighborhood::new(),
-                    samples: SampleBuffer::new(),
-                    batch: CurvatureBatch::new(),
-                    init: SampleBuffer::new(),
-                    irls: IrlsWorkspace::new(),
-                    stats: StatsScratch::default(),
-                    fits: Vec::new(),
-                    shares: Vec::new(),
-                    reports: Vec::new(),
-                },
-                |s, v| self.fit_one(region, initial, &irls, v, s),
-            )
+            .map_init(scratch, |s, &v| {
+                self.fit_one(region, initial, &irls, v as usize, s)
+            })
+            .collect();
+        let mut out: Vec<Option<_>> = (0..region.len()).map(|_| None).collect();
+        for (&v, r) in order.iter().zip(fitted) {
+            out[v as usize] = Some(r);
+        }
+        out.into_iter()
+            .map(|r| r.expect("checked: the order is a permutation of the centres"))
             .collect()
     }
 
@@ -542,8 +570,23 @@ where
             return Ok(Vec::new());
         }
         let tree = crate::cloud::KdTree::new(&cloud.cloud.positions)?;
+        self.fits_cloud_with(cloud, &tree)
+    }
+
+    /// [`MEstimation::fits_cloud`] with a spatial index of the caller's (one already built, or
+    /// another [`crate::neighborhood::SpatialIndex`]); the results do not depend on which index
+    /// answers the queries, nor on its [`crate::neighborhood::SpatialIndex::locality_order`].
+    pub fn fits_cloud_with<I: crate::neighborhood::SpatialIndex>(
+        &self,
+        cloud: &super::CloudGeometry<'_>,
+        index: &I,
+    ) -> Result<Vec<std::result::Result<(RobustFit, Status), Status>>> {
+        self.sampler.check_weight(&self.weight)?;
+        if cloud.cloud.is_empty() {
+            return Ok(Vec::new());
+        }
         let support =
-            crate::neighborhood::CloudSupport::from_geometry(cloud, &tree, self.gather_options()?)?;
+            crate::neighborhood::CloudSupport::from_geometry(cloud, index, self.gather_options()?)?;
         Ok(self.fit_all(&support, Initial::KNearest))
     }
 }

@@ -104,6 +104,14 @@ impl<I: SpatialIndex> SupportRegion for CloudSupport<'_, I> {
         self.positions.len()
     }
 
+    /// The index's locality order (the kd-tree's leaf order): a cloud's points are often in no
+    /// spatial order at all (scans merge passes, samplers draw at random).
+    fn visit_order(&self) -> Option<&[u32]> {
+        self.index
+            .locality_order()
+            .filter(|o| o.len() == self.positions.len())
+    }
+
     fn gather(&self, centre: usize, s: &mut CloudScratch, out: &mut Neighborhood) {
         let pc = self.positions[centre];
         let nc = self.normals[centre];

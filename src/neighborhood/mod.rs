@@ -76,6 +76,13 @@ pub trait SpatialIndex: Send + Sync {
     /// Every point whose Euclidean distance to `query` is at most `radius` (inclusive:
     /// `|p - q|^2 <= radius^2`).
     fn within_radius(&self, query: &Point3, radius: f64, out: &mut Vec<Hit>);
+
+    /// A permutation of the point indices in which consecutive points are close in space (for
+    /// a kd-tree: the order of its leaves), if the index has one. Visiting centres in this order
+    /// keeps the index's nodes and the points' data in cache; it never changes a result.
+    fn locality_order(&self) -> Option<&[u32]> {
+        None
+    }
 }
 
 /// A [`SpatialIndex`] that scans every point, `O(#P)` per query. Exact and simple: the reference

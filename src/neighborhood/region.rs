@@ -187,4 +187,11 @@ pub trait SupportRegion: Sync {
     /// # Panics
     /// If `centre >= self.len()`, or if `scratch` comes from a different provider.
     fn gather(&self, centre: usize, scratch: &mut Self::Scratch, out: &mut Neighborhood);
+
+    /// An order in which to visit the centres so that consecutive ones are close in space (a
+    /// permutation of `0..len()`), when the provider knows one cheaper to follow than the index
+    /// order; `None` (the default) means the index order. Results must not depend on it.
+    fn visit_order(&self) -> Option<&[u32]> {
+        None
+    }
 }
