@@ -10,6 +10,9 @@
 //! * [`noise`]: the Gaussian noise model, seeded and reproducible.
 //! * [`tessellation`]: [`Tessellation`] patterns and [`tessellate`] for the accuracy suites
 //!   (regular, half 3-12, aspect ratio 3, polar distortion, mixed, decimated).
+//! * [`crease`]: [`ChamferedBox`], a CAD-like shape of planar faces meeting at sharp creases
+//!   (dihedral angles 90 and 135 degrees), with flat truth inside faces and each vertex's
+//!   distance (in rings and in length) to the nearest crease ([`CreaseMesh`]).
 //! * [`similarity`]: similarity transforms with the matching transform of the ground truth.
 //! * `testing` (with the `proptest-support` feature): the `similarity3()` proptest strategy.
 //!
@@ -24,6 +27,7 @@
 //! assert!(excluded.iter().all(|&e| !e)); // a torus has no boundary
 //! ```
 
+pub mod crease;
 pub mod mesh;
 pub mod noise;
 pub mod similarity;
@@ -35,6 +39,7 @@ pub mod testing;
 #[cfg(test)]
 mod tests;
 
+pub use crease::{ring_distance, ChamferedBox, Crease, CreaseMesh};
 pub use mesh::{icosphere, regular_grid, within_rings, Grid, SyntheticMesh};
 pub use noise::{displace, GaussianStream, Noise, NoiseDirection};
 pub use similarity::Similarity;

@@ -806,3 +806,155 @@ fn print_tessellation_figures() {
         }
     }
 }
+
+/// The chamfered box is a closed, oriented, manifold genus-0 mesh (so `V - E + F = 2` and
+/// `3 F = 2 E`), its face normals are the truth normals of their non-crease corners (exactly:
+/// lattice points, planar faces), and without a chamfer the lattice count of a box's surface,
+/// `2 (nx ny + ny nz + nz nx) + 2` vertices, `4 (nx ny + ny nz + nz nx)` faces, comes out.
+#[test]
+fn chamfered_box_is_closed_manifold_and_oriented() {
+    for (nx, ny, nz, c) in [(6, 5, 4, 0), (8, 6, 5, 2), (12, 10, 9, 5), (5, 4, 3, 3)] {
+        let b = ChamferedBox::new(nx, ny, nz, c, 0.7).unwrap();
+        let m = b.mesh().unwrap();
+        let s = &m.synthetic;
+        let topo = Topology::new(&s.mesh);
+        let name = format!("{nx}x{ny}x{nz} chamfer {c}");
+        assert_eq!(topo.inconsistent_edges, 0, "{name}");
+        assert_eq!(topo.non_manifold_edge_count(), 0, "{name}");
+        assert!(topo.boundary_vertex.iter().all(|&x| !x), "{name}");
+        assert!(topo.manifold_vertex.iter().all(|&x| x), "{name}");
+        assert_eq!(topo.component_count, 1, "{name}");
+        assert_eq!(euler(s, &topo), 2, "{name}");
+        assert_eq!(3 * s.mesh.face_count(), 2 * topo.edges.len(), "{name}");
+        if c == 0 {
+            let a = nx * ny + ny * nz + nz * nx;
+            assert_eq!(s.vertex_count(), 2 * a + 2, "{name}");
+            assert_eq!(s.mesh.face_count(), 4 * a, "{name}");
+        }
+        // outward: the enclosed volume (divergence theorem) is the box's minus the chamfer's
+        // prism, (nx ny - c^2 / 2) nz h^3; exact up to rounding
+        let vol: f64 = s
+            .mesh
+            .triangles
+            .iter()
+            .enumerate()
+            .map(|(f, _)| {
+                let [p, q, r] = s.mesh.corners(f);
+                p.coords.dot(&q.coords.cross(&r.coords)) / 6.0
+            })
+            .sum();
+        let h3 = 0.7f64.powi(3);
+        let want = ((nx * ny) as f64 - (c * c) as f64 / 2.0) * nz as f64 * h3;
+        assert!(
+            (vol - want).abs() < 1e-9 * want,
+            "{name}: volume {vol} vs {want}"
+        );
+        let fnormals = face_normals(&s.mesh);
+        for (f, t) in s.mesh.triangles.iter().enumerate() {
+            for &i in t {
+                if let Some(k) = m.face[i as usize] {
+                    assert!(
+                        (fnormals[f] - m.face_normals[k]).norm() < 1e-12,
+                        "{name}: face {f}"
+                    );
+                    assert_eq!(s.normals[i as usize], m.face_normals[k]);
+                }
+            }
+        }
+        // no duplicate positions
+        let mut keys: Vec<[i64; 3]> = s
+            .mesh
+            .positions
+            .iter()
+            .map(|p| p.coords.map(|x| (x * 1e9).round() as i64).into())
+            .collect();
+        keys.sort();
+        keys.dedup();
+        assert_eq!(keys.len(), s.vertex_count(), "{name}: duplicate vertices");
+    }
+}
+
+/// Truth, rings and distances of the chamfered box: crease vertices (on two or more faces) are
+/// exactly the vertices at distance 0 from a crease and carry no truth; every other vertex has
+/// `k1 = k2 = 0`, the face normal, a unit `d1` orthogonal to it and `d1 x d2 = n`. The ring index
+/// is tied to the distance: along a path of `ring` edges, each at most `sqrt 2 h` long, the
+/// distance to the creases grows by at most the edge's length (it is 1-Lipschitz), so
+/// `distance <= sqrt 2 h ring`; and each lattice edge moves a vertex by at most `h` across an
+/// axis-aligned crease line and `h / sqrt 2` across the chamfer's, so `distance >= h ring /
+/// sqrt 2`; on the faces `x = 0` and `y = 0` (far from the chamfer, crossed at `h` per step)
+/// `distance = h ring` exactly. Finally no vertex of another face is closer to a face vertex
+/// than its nearest crease (the claim on [`CreaseMesh::distance`]).
+#[test]
+fn chamfered_box_truth_rings_and_distances() {
+    let h = 0.5;
+    let b = ChamferedBox::new(14, 12, 10, 5, h).unwrap();
+    let m = b.mesh().unwrap();
+    let s = &m.synthetic;
+    let dihedrals: Vec<f64> = m.creases.iter().map(|c| c.dihedral).collect();
+    assert!(dihedrals.iter().any(|&a| (a - PI / 2.0).abs() < 1e-15));
+    assert_eq!(
+        dihedrals
+            .iter()
+            .filter(|&&a| (a - 0.75 * PI).abs() < 1e-15)
+            .count(),
+        2
+    );
+    let mut per_ring = [0usize; 6];
+    for i in 0..m.vertex_count() {
+        let d = m.distance[i];
+        match m.face[i] {
+            None => {
+                assert!(d < 1e-12, "crease vertex {i} at distance {d}");
+                assert_eq!(m.ring[i], 0);
+                assert!(s.curvature[i].is_none() && s.derivatives[i].is_none());
+                assert_eq!(s.normals[i], Vec3::zeros());
+            }
+            Some(f) => {
+                assert!(d > 0.5 * h, "face vertex {i} at distance {d}");
+                let k = s.curvature[i].unwrap();
+                let n = m.face_normals[f];
+                assert_eq!((k.k1, k.k2), (0.0, 0.0));
+                assert!(k.d1.dot(&n).abs() < 1e-15 && (k.d1.norm() - 1.0).abs() < 1e-15);
+                assert!((k.d1.cross(&k.d2) - n).norm() < 1e-15);
+                assert_eq!(s.derivatives[i].unwrap().c, [0.0; 4]);
+                let r = m.ring[i] as f64;
+                assert!(r >= 1.0);
+                assert!(
+                    d <= 2f64.sqrt() * h * r + 1e-12,
+                    "vertex {i}: {d} vs ring {r}"
+                );
+                assert!(
+                    d >= h * r / 2f64.sqrt() - 1e-12,
+                    "vertex {i}: {d} vs ring {r}"
+                );
+                if n.x < -0.5 || n.y < -0.5 {
+                    assert!((d - h * r).abs() < 1e-12, "vertex {i}: {d} vs ring {r}");
+                }
+                per_ring[m.ring[i].min(5)] += 1;
+            }
+        }
+    }
+    // rings 1..5 (and beyond) all exist
+    assert!(per_ring[1..].iter().all(|&n| n > 0), "{per_ring:?}");
+    for i in 0..m.vertex_count() {
+        let Some(f) = m.face[i] else { continue };
+        let p = s.mesh.positions[i];
+        let nearest = (0..m.vertex_count())
+            .filter(|&j| m.face[j] != Some(f))
+            .map(|j| (s.mesh.positions[j] - p).norm())
+            .fold(f64::INFINITY, f64::min);
+        assert!(nearest >= m.distance[i] - 1e-12, "vertex {i}");
+    }
+    // noise keeps the truth and the distances, moves the positions
+    let (noisy, sigma) = m.with_noise(&Noise::new(0.02, 3).unwrap()).unwrap();
+    assert!(
+        (sigma - 0.02 * h).abs() < 1e-15,
+        "median edge is h: {sigma}"
+    );
+    assert_eq!(noisy.ring, m.ring);
+    assert_eq!(noisy.distance, m.distance);
+    assert_ne!(noisy.synthetic.mesh.positions, s.mesh.positions);
+    assert!(ChamferedBox::new(1, 5, 5, 0, 1.0).is_err());
+    assert!(ChamferedBox::new(5, 4, 5, 4, 1.0).is_err());
+    assert!(ChamferedBox::new(5, 5, 5, 1, 0.0).is_err());
+}
