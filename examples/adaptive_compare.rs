@@ -5,7 +5,14 @@
 //! `cargo run --release --example adaptive_compare -- bench [quick|full] OUT_DIR` for the
 //! accuracy bench's noise and tessellation suites with `m-estimation` (fixed, the thesis),
 //! `m-estimation-adaptive` ([`MEstimation::default().with_support_selector(SupportKind::Adaptive)`])
-//! and the other methods, written as the bench's CSV and markdown files.
+//! and the other methods, written as the bench's CSV and markdown files;
+//! `cargo run --release --example adaptive_compare -- crease [LEVEL ...]` for the crease table:
+//! the chamfered box of [`curvest::synthetic::ChamferedBox::default`] (planar faces, creases at
+//! 90 and 135 degrees; truth 0 off the creases) with normal noise of each `LEVEL` (default 0,
+//! 0.01, 0.02, 0.05) x the median edge, seed `AD_SEED` (default 1), and the mean and 90th
+//! percentile of `|k1|`, `|k2|` per ring 1..5 from the nearest crease (and rings 6 and beyond)
+//! for the fixed robust fit, the adaptive support, the one-ring fit and the fixed support
+//! fitted by least squares.
 
 use curvest::curvature::registry::{create_spec, MethodOptions};
 
@@ -188,6 +195,12 @@ fn main() -> curvest::Result<()> {
             args.get(2).and_then(|s| s.parse().ok()).unwrap_or(0.0),
         ),
         Some("speed") => speed(args.get(1).and_then(|s| s.parse().ok()).unwrap_or(100_000)),
+        Some("crease") => crease(
+            &args[1..]
+                .iter()
+                .filter_map(|s| s.parse().ok())
+                .collect::<Vec<f64>>(),
+        ),
         Some("bench") => bench(
             args.get(1).is_none_or(|q| q == "quick"),
             args.get(2).map_or("/tmp/adaptive-bench", String::as_str),
@@ -432,6 +445,96 @@ fn scales(surface: &str, level: f64) -> curvest::Result<()> {
             q(0.75),
             q(0.95)
         );
+    }
+    Ok(())
+}
+
+/// The crease table (module docs): per noise level, method and ring from the nearest crease,
+/// the mean and 90th percentile of `|k1|` and `|k2|` (the truth is 0 on every face).
+fn crease(levels: &[f64]) -> curvest::Result<()> {
+    use curvest::curvature::OneRing;
+    use curvest::robust::LeastSquares;
+    use curvest::synthetic::{ChamferedBox, NoiseDirection};
+    let levels = if levels.is_empty() {
+        &[0.0, 0.01, 0.02, 0.05][..]
+    } else {
+        levels
+    };
+    let seed = std::env::var("AD_SEED")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(1);
+    let clean = ChamferedBox::default().mesh()?;
+    let methods: Vec<(&str, Box<dyn CurvatureEstimator>)> = vec![
+        ("fixed robust", Box::new(MEstimation::default())),
+        (
+            "adaptive",
+            Box::new(MEstimation::default().with_support_selector(adaptive())),
+        ),
+        ("one-ring", Box::new(OneRing::default())),
+        (
+            "fixed least-squares",
+            Box::new(
+                MEstimation::default()
+                    .with_loss(LeastSquares)
+                    .with_leverage(None),
+            ),
+        ),
+    ];
+    println!(
+        "chamfered box {} vertices, {} faces; normal noise, seed {seed}; |k| x median edge",
+        clean.vertex_count(),
+        clean.synthetic.mesh.face_count()
+    );
+    let el = clean.synthetic.mesh.median_edge_length();
+    for &level in levels {
+        let m = if level > 0.0 {
+            let noise = Noise::new(level, seed)?.with_direction(NoiseDirection::Normal);
+            clean.with_noise(&noise)?.0
+        } else {
+            clean.clone()
+        };
+        let g = curvest::geometry::MeshGeometry::new(&m.synthetic.mesh, NormalWeighting::Area);
+        println!("\nnoise {:.0}%", level * 100.0);
+        println!(
+            "| method | ring | n | mean abs k1 | p90 abs k1 | mean abs k2 | p90 abs k2 | missing |"
+        );
+        println!("|---|---|---|---|---|---|---|---|");
+        for (name, est) in &methods {
+            let f = est.estimate(Surface::Mesh(&g))?;
+            for ring in 1..=6usize {
+                let (mut a1, mut a2, mut missing) = (Vec::new(), Vec::new(), 0);
+                for i in 0..m.vertex_count() {
+                    let r = m.ring[i];
+                    if r != ring && !(ring == 6 && r > 6) {
+                        continue;
+                    }
+                    match f.values[i] {
+                        Some(p) => {
+                            a1.push(p.k1.abs() * el);
+                            a2.push(p.k2.abs() * el);
+                        }
+                        None => missing += 1,
+                    }
+                }
+                let stats = |v: &mut Vec<f64>| {
+                    v.sort_by(f64::total_cmp);
+                    let mean = v.iter().sum::<f64>() / v.len().max(1) as f64;
+                    let p90 = v
+                        .get((0.9 * (v.len() as f64 - 1.0)).round() as usize)
+                        .copied()
+                        .unwrap_or(f64::NAN);
+                    (mean, p90)
+                };
+                let ((m1, q1), (m2, q2)) = (stats(&mut a1), stats(&mut a2));
+                println!(
+                    "| {name} | {}{} | {} | {m1:.4} | {q1:.4} | {m2:.4} | {q2:.4} | {missing} |",
+                    ring,
+                    if ring == 6 { "+" } else { "" },
+                    a1.len()
+                );
+            }
+        }
     }
     Ok(())
 }

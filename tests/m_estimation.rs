@@ -5,7 +5,7 @@ mod common;
 
 use common::*;
 use curvest::curvature::{
-    CurvatureEstimator, CurvatureField, MEstimation, OneRing, SupportKind, Surface,
+    Adaptive, CurvatureEstimator, CurvatureField, MEstimation, OneRing, SupportKind, Surface,
 };
 use curvest::geometry::{MeshGeometry, NormalWeighting, Point3, TriMesh};
 use curvest::robust::{Huber, LeastSquares};
@@ -250,5 +250,260 @@ proptest! {
         let a = run(&MEstimation::default(), &m.mesh, NormalWeighting::Area);
         let b = run(&MEstimation::default(), &pm, NormalWeighting::Area);
         check_permutation(&a, &b, &perm, 1e-7)?;
+    }
+}
+
+/// The four estimators of the crease comparison: the fixed robust fit (the default), the
+/// adaptive support, the one-ring fit, and the fixed support fitted by least squares (no
+/// leverage cut).
+fn crease_methods() -> Vec<(&'static str, Box<dyn CurvatureEstimator>)> {
+    vec![
+        ("fixed robust", Box::new(MEstimation::default())),
+        (
+            "adaptive",
+            Box::new(MEstimation::default().with_support_selector(SupportKind::Adaptive)),
+        ),
+        ("one-ring", Box::new(OneRing::default())),
+        (
+            "fixed least-squares",
+            Box::new(
+                MEstimation::default()
+                    .with_loss(LeastSquares)
+                    .with_leverage(None),
+            ),
+        ),
+    ]
+}
+
+/// `h_local` (the mean distance to the 6 nearest points) of a vertex of a unit lattice face with
+/// all 8 lattice neighbours: 4 at distance 1 and 2 of the 4 at `sqrt 2`.
+const LATTICE_KNN: f64 = (4.0 + 2.0 * std::f64::consts::SQRT_2) / 6.0;
+
+/// The clean chamfered box (planar faces, creases at 90 and 135 degrees): a vertex whose support
+/// lies inside one face gets exactly zero curvature from every method. Why: inside a face every
+/// vertex's incident triangles are coplanar, so its area-weighted normal is the face normal up to
+/// rounding; the support of a vertex at Euclidean distance `d` from every crease, with
+/// `d > radius`, holds only such vertices (no point of another face is nearer than a crease,
+/// `CreaseMesh::distance`); so every sample's normal variation is at rounding level (1e-16) and
+/// any of the fits (linear in those variations, or returning the exact initial fit when the
+/// scale is zero) is zero up to rounding times the conditioning of a 5x5 system with entries of
+/// order 1: 1e-9 is a millionfold margin and far below any crease effect (measured 1e-2 and
+/// more inside the support). Radii: the one-ring fit sees the one-ring only (exact from ring 2);
+/// the fixed support is `3.0 h_local` and the adaptive one at most `5.0625 h_local`
+/// (`Adaptive::DEFAULT`'s largest factor, `1.5^4`), with `h_local = LATTICE_KNN` on the
+/// axis-aligned faces (the chamfer face has a coarser lattice and is left out).
+#[test]
+fn chamfered_box_clean_faces_are_exact_beyond_the_support() {
+    let m = curvest::synthetic::ChamferedBox::default().mesh().unwrap();
+    let geom = MeshGeometry::new(&m.synthetic.mesh, NormalWeighting::Area);
+    let lattice_face = |i: usize| {
+        m.face[i].is_some_and(|f| {
+            m.face_normals[f]
+                .iter()
+                .any(|c| (c.abs() - 1.0).abs() < 1e-15)
+        })
+    };
+    let reach = Adaptive::DEFAULT.factor_of(Adaptive::DEFAULT.steps - 1);
+    assert!((reach - 1.5f64.powi(4)).abs() < 1e-12);
+    for (name, est) in crease_methods() {
+        let f = est.estimate(Surface::Mesh(&geom)).unwrap();
+        let outside = |i: usize| match name {
+            "one-ring" => m.ring[i] >= 2,
+            "adaptive" => lattice_face(i) && m.distance[i] > reach * LATTICE_KNN,
+            _ => lattice_face(i) && m.distance[i] > 3.0 * LATTICE_KNN,
+        };
+        let mut count = 0;
+        for i in (0..m.vertex_count()).filter(|&i| outside(i)) {
+            let p = f.values[i].unwrap();
+            assert!(
+                p.k1.abs() <= 1e-9 && p.k2.abs() <= 1e-9,
+                "{name}: vertex {i} (ring {}, distance {}): {p:?}",
+                m.ring[i],
+                m.distance[i]
+            );
+            count += 1;
+        }
+        assert!(count > 500, "{name}: only {count} vertices checked");
+    }
+}
+
+/// Statistics of a field `f` over the vertices `keep` of the chamfered box, against a field `g`
+/// computed with twice the noise: the mean of `|k1| + |k2|` under `f`, the homogeneity defect
+/// `median_i D_i / median_i T_i` with `D_i = |k1(g) - 2 k1(f)| + |k2(g) - 2 k2(f)|` and
+/// `T_i = |k1(g)| + |k2(g)|` at vertex `i`, the same with means (printed), and the vertex count.
+fn homogeneity(
+    f: &CurvatureField,
+    g: &CurvatureField,
+    keep: impl Iterator<Item = usize>,
+) -> (f64, f64, f64, usize) {
+    let (mut s, mut d, mut t) = (0.0, Vec::new(), Vec::new());
+    for i in keep {
+        let (a, b) = (f.values[i].unwrap(), g.values[i].unwrap());
+        s += a.k1.abs() + a.k2.abs();
+        d.push((b.k1 - 2.0 * a.k1).abs() + (b.k2 - 2.0 * a.k2).abs());
+        t.push(b.k1.abs() + b.k2.abs());
+    }
+    let n = d.len();
+    let mean_defect = d.iter().sum::<f64>() / t.iter().sum::<f64>();
+    let med = |v: &mut Vec<f64>| {
+        v.sort_by(f64::total_cmp);
+        v.get(v.len() / 2).copied().unwrap_or(f64::NAN)
+    };
+    let defect = med(&mut d) / med(&mut t);
+    (s / n.max(1) as f64, defect, mean_defect, n)
+}
+
+/// The share of the fixed support's points (the clean mesh's vertices within `3.0 h_local` of
+/// vertex `i`, itself included, with `h_local` the mean distance to its 6 nearest vertices as in
+/// DESIGN.md §4) that are not inside `i`'s own face: crease vertices and points of other faces,
+/// whose normals are off by 22.5 to 90 degrees. Brute force.
+fn contamination(m: &curvest::synthetic::CreaseMesh, i: usize) -> f64 {
+    let p = &m.synthetic.mesh.positions;
+    let mut d: Vec<f64> = (0..m.vertex_count())
+        .map(|j| (p[j] - p[i]).norm())
+        .collect();
+    let mut sorted = d.clone();
+    sorted.sort_by(f64::total_cmp);
+    let r = 3.0 * sorted[1..7].iter().sum::<f64>() / 6.0;
+    let (mut all, mut out) = (0usize, 0usize);
+    for (j, dj) in d.iter_mut().enumerate() {
+        if *dj <= r {
+            all += 1;
+            out += (m.face[j].is_none() || m.face[j] != m.face[i]) as usize;
+        }
+    }
+    out as f64 / all as f64
+}
+
+/// The chamfered box with normal noise of 1% and 2% of the median edge (the same seed, so the
+/// displacements exactly double): the robust fixed fit keeps the creases out where they are a
+/// minority of its support, the least-squares fit over the same support smears them.
+///
+/// The law tested, homogeneity: on a plane, a fit whose support holds only inliers responds to
+/// the noise linearly to first order, `k(p) = p Z + O(p^2)` with `Z` fixed by the seed (the
+/// samples' normal variations are `O(p)`; the robust fit's weights depend on `r / sigma`, and
+/// both scale with `p`; the offsets move by `O(p h)`, a relative `O(p)` change of the design).
+/// So the defect `|k(2p) - 2 k(p)| / |k(2p)|` is `O(p)` (taken as a ratio of medians over the
+/// vertices, because a redescending loss has several local minima, thesis 5.3, and a few
+/// vertices land in another one at one of the two levels: measured 3 of the 34 ring-2 vertices
+/// beside the 135-degree creases, which dominate a ratio of means there; printed too): the second-order terms are products of
+/// two first-order relative perturbations, a normal tilt and an offset change, each about
+/// `p = 0.01-0.02`, times constants of order 1-3: below 0.1, and 0.25 leaves a margin of more
+/// than 2 (the discontinuities, the leverage cut and the pruning, flip a handful of samples out
+/// of hundreds). A fit that lets a crease into a vertex's estimate adds a bias `B` that does not
+/// depend on `p` (the crease normals are off by 22.5-90 degrees whatever the noise), so
+/// `k(2p) - 2 k(p) = -B + O(p^2)` and, where `B` dominates the noise response, the defect tends
+/// to 1/2 or more.
+///
+/// Where it applies. A robust fit rejects outliers only while they are a minority: the MAD scale
+/// (thesis 5.2) is a median, whose breakdown point is 1/2, and the dense sampler's pairs are
+/// contaminated when either point is, so with a share `c` of contaminated points the share of
+/// contaminated pairs is `1 - (1 - c)^2`, below 1/2 for `c < 0.29`. The robust assertion is
+/// therefore made on the vertices of rings 2 to 5 with `c < 0.25` (pairs below 44%, and the
+/// distance weights favour the nearer, inlier pairs) and on the far field. Ring 1 is left out:
+/// its one-ring holds the crease vertex, whose area-weighted normal averages the two faces, so
+/// the initial estimate and the initial scale of the robust fit are the smeared ones (printed;
+/// the note on the capped cylinder of Fig. 5.6 above says the same of the rim).
+///
+/// The least-squares fit lets every contaminated point in that the pruning keeps (DESIGN.md §4:
+/// a point with an incident face more than 90 degrees from the centre normal is dropped). Beside
+/// a 135-degree crease the other face is 45 degrees off and nothing is pruned; beside a 90-degree
+/// crease the other face's triangles are at 90 degrees plus noise, so the noise prunes most of
+/// the crease's points, and how many is a coin toss per triangle: no bias can be derived there.
+/// So the least-squares assertion is made on ring 2 with `0.1 <= c < 0.25`, which on this box
+/// are the vertices beside the 135-degree creases (at distance 2 h, with 3 or more of the ~35
+/// points of the support on the crease or beyond it): normal variations there are 0.4-0.7 over
+/// distances 2-3.4 h, a bias of order `c x 0.5 / 3 h >= 0.015 / h` that does not depend on the
+/// noise, against a noise response of order 1e-3 / h at 1% noise (the far field); so its defect
+/// must exceed 0.25 and its mean `|k|` must exceed twice the robust fit's (about 15 times on this
+/// estimate; 2 leaves a margin of 7). The adaptive support is printed, not asserted (issue 8,
+/// docs/accuracy.md).
+#[test]
+fn chamfered_box_robust_fit_keeps_noise_and_creases_apart() {
+    let clean = curvest::synthetic::ChamferedBox::default().mesh().unwrap();
+    let noisy = |p: f64| {
+        let n = Noise::new(p, 17)
+            .unwrap()
+            .with_direction(NoiseDirection::Normal);
+        clean.with_noise(&n).unwrap().0
+    };
+    let (m1, m2) = (noisy(0.01), noisy(0.02));
+    for i in 0..clean.vertex_count() {
+        let (a, b, c) = (
+            clean.synthetic.mesh.positions[i],
+            m1.synthetic.mesh.positions[i],
+            m2.synthetic.mesh.positions[i],
+        );
+        assert!(
+            ((c - a) - (b - a) * 2.0).norm() < 1e-14,
+            "displacements double"
+        );
+    }
+    let c: Vec<f64> = (0..clean.vertex_count())
+        .map(|i| contamination(&clean, i))
+        .collect();
+    let reach = Adaptive::DEFAULT.factor_of(Adaptive::DEFAULT.steps - 1) * LATTICE_KNN;
+    let far: Vec<usize> = (0..clean.vertex_count())
+        .filter(|&i| clean.distance[i] > reach)
+        .collect();
+    let ring = |r: usize, lo: f64, hi: f64| -> Vec<usize> {
+        (0..clean.vertex_count())
+            .filter(|&i| clean.ring[i] == r && c[i] >= lo && c[i] < hi)
+            .collect()
+    };
+    let g1 = MeshGeometry::new(&m1.synthetic.mesh, NormalWeighting::Area);
+    let g2 = MeshGeometry::new(&m2.synthetic.mesh, NormalWeighting::Area);
+    let mut robust = None;
+    for (name, est) in crease_methods() {
+        let f1 = est.estimate(Surface::Mesh(&g1)).unwrap();
+        let f2 = est.estimate(Surface::Mesh(&g2)).unwrap();
+        let show = |label: &str, v: &[usize]| {
+            let (mean, defect, mean_defect, n) = homogeneity(&f1, &f2, v.iter().copied());
+            eprintln!(
+                "{name:>20} {label:<26} n {n:4}: mean |k1|+|k2| at 1% {mean:.4}, \
+                 defect {defect:.3} (of means {mean_defect:.3})"
+            );
+            (mean, defect, n)
+        };
+        show("far", &far);
+        for r in 1..=5 {
+            show(&format!("ring {r}, all"), &ring(r, 0.0, 1.0));
+            show(&format!("ring {r}, c < 0.25"), &ring(r, 0.0, 0.25));
+        }
+        match name {
+            "fixed robust" => {
+                let (_, d, n) = show("far", &far);
+                assert!(
+                    n > 500 && d < 0.25,
+                    "robust far field: defect {d}, {n} vertices"
+                );
+                for r in 2..=5 {
+                    let (_, d, n) = show(&format!("ring {r}, c < 0.25"), &ring(r, 0.0, 0.25));
+                    assert!(
+                        n >= 20 && d < 0.25,
+                        "robust ring {r}: defect {d}, {n} vertices"
+                    );
+                }
+                robust = Some((f1, f2));
+            }
+            "fixed least-squares" => {
+                let (rf1, rf2) = robust.as_ref().unwrap();
+                {
+                    let r = 2;
+                    let v = ring(r, 0.1, 0.25);
+                    let (mean, d, n) = show(&format!("ring {r}, 0.1 <= c < 0.25"), &v);
+                    let (rmean, _, _, _) = homogeneity(rf1, rf2, v.iter().copied());
+                    assert!(
+                        n >= 20 && d > 0.25,
+                        "least squares ring {r}: defect {d}, {n} vertices"
+                    );
+                    assert!(
+                        mean > 2.0 * rmean,
+                        "ring {r}: least squares mean {mean} vs robust {rmean}"
+                    );
+                }
+            }
+            _ => {}
+        }
     }
 }
