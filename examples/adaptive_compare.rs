@@ -47,7 +47,9 @@ impl<E: CurvatureEstimator + ?Sized> CurvatureEstimator for Named<E> {
 }
 
 /// The adaptive selector: [`Adaptive::DEFAULT`], with `Γ` from `AD_GAMMA`, the number of radii
-/// from `AD_STEPS` and the guard off if `AD_NOGUARD` is set (for measurements).
+/// from `AD_STEPS`, the guard off if `AD_NOGUARD` is set and the robust consensus over the
+/// initial candidate off if `AD_NOCONSENSUS` is set, the scale-jump stop off if `AD_NOJUMP` is
+/// set (for measurements).
 fn adaptive() -> Adaptive {
     let mut a = Adaptive::DEFAULT;
     if let Some(g) = std::env::var("AD_GAMMA").ok().and_then(|g| g.parse().ok()) {
@@ -60,6 +62,8 @@ fn adaptive() -> Adaptive {
         a.budget = Some(n);
     }
     a.with_guard(std::env::var("AD_NOGUARD").is_err())
+        .with_consensus(std::env::var("AD_NOCONSENSUS").is_err())
+        .with_scale_jump(std::env::var("AD_NOJUMP").is_err())
         .with_initial(std::env::var("AD_NOINIT").is_err())
         .with_noise_step(match std::env::var("AD_NOISE") {
             Ok(k) => k.parse().ok(),

@@ -441,3 +441,70 @@ fn exact_on_a_sphere_cloud() {
         );
     }
 }
+
+fn fit_sigma(a: f64, se: f64, sigma: f64, samples: usize) -> RadiusFit {
+    RadiusFit {
+        sigma,
+        samples,
+        ..fit(a, se)
+    }
+}
+
+/// The robust consensus on hand-made candidates (Γ = 4): an initial candidate at `a = 1`
+/// (interval ± 0.04) and IRLS fits at `a = 0` (± 0.04 and ± 0.02) that agree with each other but
+/// not with it. The rule hands the choice to the IRLS fits exactly when its three conditions
+/// hold: two or more IRLS fits agree, and `σ_k < σ_0 < 1000 σ_k`.
+#[test]
+fn consensus_overrules_an_outlying_initial_fit_only_when_its_conditions_hold() {
+    let a = Adaptive::DEFAULT;
+    let init = |sigma: f64| RadiusFit {
+        initial: true,
+        ..fit_sigma(1.0, 0.01, sigma, 18)
+    };
+    let robust = [
+        fit_sigma(0.0, 0.01, 1.0, 300),
+        fit_sigma(0.0, 0.005, 1.0, 300),
+    ];
+    let fits = |s0: f64| vec![init(s0), robust[0], robust[1]];
+    // the ICI alone stops at the initial candidate (|1 - 0| > 4 (0.01 + 0.01))
+    assert_eq!(a.ici(&fits(2.0)), 0);
+    assert_eq!(a.consensus(&fits(2.0)), Some(2));
+    assert_eq!(a.decide(&fits(2.0), true), Decision::Select(2));
+    // not the last radius: the agreeing sequence continues
+    assert_eq!(a.decide(&fits(2.0), false), Decision::Continue);
+    // the initial fit fits its own samples better than the IRLS fit: kept
+    assert_eq!(a.decide(&fits(0.5), true), Decision::Select(0));
+    // the IRLS fit interpolated its samples (scale below 1e-3 of the initial's): kept
+    assert_eq!(a.decide(&fits(2000.0), true), Decision::Select(0));
+    // one IRLS fit only: no consensus
+    assert_eq!(a.decide(&fits(2.0)[..2], true), Decision::Select(0));
+    // the IRLS fits disagree with each other (bias grows with the radius): kept
+    let split = vec![init(2.0), robust[0], fit_sigma(0.5, 0.005, 1.0, 300)];
+    assert_eq!(a.decide(&split, true), Decision::Select(0));
+    // switched off: the ICI choice
+    assert_eq!(
+        a.with_consensus(false).decide(&fits(2.0), true),
+        Decision::Select(0)
+    );
+}
+
+/// The scale jump on hand-made fits: three IRLS fits that agree (all at `a = 0`), the last with
+/// an IRLS scale 4 times the previous one's. With 200 or more samples in the previous fit the
+/// sequence stops before the jump; with fewer, or a jump of at most 3, or the rule off, it does
+/// not.
+#[test]
+fn a_scale_jump_stops_the_sequence() {
+    let a = Adaptive::DEFAULT;
+    let seq = |n: usize, last_sigma: f64| {
+        vec![
+            fit_sigma(0.0, 0.01, 1.0, n),
+            fit_sigma(0.0, 0.01, 1.0, n),
+            fit_sigma(0.0, 0.01, last_sigma, n),
+        ]
+    };
+    assert_eq!(a.ici(&seq(200, 4.0)), 1);
+    assert_eq!(a.decide(&seq(200, 4.0), false), Decision::Select(1));
+    assert_eq!(a.ici(&seq(199, 4.0)), 2);
+    assert_eq!(a.ici(&seq(200, 3.0)), 2);
+    assert_eq!(a.with_scale_jump(false).ici(&seq(200, 4.0)), 2);
+}

@@ -107,9 +107,10 @@ fn cylinder_with_cone_cap_keeps_the_crease() {
         .with_loss(LeastSquares)
         .with_leverage(None);
     let fixed = run(&fixed, &noisy, NormalWeighting::Area);
-    // The adaptive support (issue 8), measured and printed, not asserted: it smears the first
-    // ring (measured |k2| 0.29 against 0.04 for the fixed robust fit), the open crease item of
-    // issue 8 (docs/accuracy.md, adaptive section).
+    // The adaptive support (issue 8) is held to the same bound as the robust fit below (the
+    // bound is about what keeping the crease out means at this noise, not about the method).
+    // Before its scale-jump stop (`Adaptive::scale_jump`) it smeared row 1 (measured |k2| 0.29
+    // against 0.04 for the fixed robust fit); docs/accuracy.md, adaptive section.
     let adaptive = run(
         &MEstimation::default().with_support_selector(SupportKind::Adaptive),
         &noisy,
@@ -140,6 +141,7 @@ fn cylinder_with_cone_cap_keeps_the_crease() {
             continue;
         }
         assert!(r1 < 0.15 && r2 < 0.15, "row {k}: robust ({r1}, {r2})");
+        assert!(a1 < 0.15 && a2 < 0.15, "row {k}: adaptive ({a1}, {a2})");
         // the fixed-region fit smears the crease into k2 over rows 1-3 (measured 0.76, 0.52,
         // 0.23 against the robust 0.04, 0.02, 0.014): require it to be at least twice as far off
         if k <= 3 {

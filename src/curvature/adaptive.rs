@@ -53,6 +53,15 @@
 //! [`SupportKind::Fixed`] stays the estimator's default (docs/accuracy.md, adaptive section).
 //!
 //! **The gross-error guard** (issue 8 item 2), part of [`Adaptive`]: see [`Adaptive::guard`].
+//!
+//! **Creases** (issue 8 item 3): two rules keep a crease out of the chosen fit. The robust
+//! consensus ([`Adaptive::consensus`]): where the ICI rule would keep the one-ring candidate but
+//! the IRLS radii agree with each other and the one-ring fit's own residuals are the larger, the
+//! one-ring holds an outlier (a crease vertex) and the IRLS radii win. The scale jump
+//! ([`Adaptive::scale_jump`]): the sequence stops before a radius whose IRLS scale jumps by more
+//! than a smooth surface's misfit can grow, the sign of a crease entering the support. Measured
+//! on the chamfered box of [`crate::synthetic::ChamferedBox`] and the capped cylinder of thesis
+//! Fig. 5.6 (docs/accuracy.md, adaptive section).
 
 use crate::error::{Error, Result};
 
@@ -196,6 +205,10 @@ pub struct Adaptive {
     pub initial: bool,
     /// The step of the noise scale ([`SupportSelector::noise_step`]).
     pub noise: Option<usize>,
+    /// Whether the robust radii may overrule the initial candidate ([`Adaptive::consensus`]).
+    pub consensus: bool,
+    /// Whether a jump of the IRLS scale stops the sequence ([`Adaptive::scale_jump`]).
+    pub jump: bool,
 }
 
 impl Adaptive {
@@ -224,6 +237,29 @@ impl Adaptive {
     /// `3.0 h` on a regular mesh (about 28 points, 400 pairs), so that the largest radii cost
     /// about as much as the thesis's fit (issue 8 item 4: within 3x its time).
     pub const DEFAULT_BUDGET: usize = 600;
+    /// The robust consensus ([`Adaptive::consensus`]) overrules the initial candidate only when
+    /// the initial fit's residual scale exceeds the chosen IRLS fit's: a one-ring fit that fits
+    /// its own samples worse than the robust fit fits a larger support holds something the
+    /// quadratic model cannot explain at the one-ring. Measured (examples/adaptive_compare.rs
+    /// `crease` and `tail`): with 0 the clean elliptic cone's RMS of H rose 6%; with 2 most of the
+    /// crease gain was lost (ring 1 mean `|k1|` at 2% noise 0.149 against 0.139 with 1 and 0.324
+    /// without the consensus).
+    pub const CONSENSUS_MIN_RATIO: f64 = 1.0;
+    /// ... and only when the chosen IRLS fit's scale is above `1e-3` of the initial fit's: below,
+    /// the IRLS has interpolated its samples (noise-free data; measured 1e-10 of the initial
+    /// scale near the clean UV sphere's poles, where every radius shares the normals' bias and
+    /// the one-ring fit is the most accurate: without this bound the clean sphere's RMS of H
+    /// rose from 0.0150 to 0.0358).
+    pub const CONSENSUS_MAX_RATIO: f64 = 1e3;
+    /// The scale jump that stops the sequence ([`Adaptive::scale_jump`]): 3, below the `q^3 = 3.4`
+    /// a smooth surface's misfit can grow by per step. Measured with 3 (examples/adaptive_compare.rs,
+    /// `tail` on the six 5,000-face surfaces at 0-20% noise): only the elliptic cone's p99 of
+    /// `|dH|` changed, clean 0.671 to 0.695 and at 1% 2.20 to 2.37 (RMS unchanged). Without the
+    /// minimum sample count, the chamfered box's far-field error at 2% noise tripled (jumps
+    /// between the 1.5 h and 2.25 h fits on the plane).
+    pub const JUMP: f64 = 3.0;
+    /// The fewest samples of the smaller fit for [`Adaptive::scale_jump`] to apply: 200.
+    pub const JUMP_MIN_SAMPLES: usize = 200;
     /// The defaults above, guard on.
     pub const DEFAULT: Self = Self {
         min_factor: Self::DEFAULT_MIN_FACTOR,
@@ -234,6 +270,8 @@ impl Adaptive {
         budget: Some(Self::DEFAULT_BUDGET),
         initial: true,
         noise: Some(Self::DEFAULT_NOISE_STEP),
+        consensus: true,
+        jump: true,
     };
 
     /// Validated constructor: `min_factor > 0`, `ratio > 1`, `steps >= 1`, `gamma > 0`, all
@@ -272,6 +310,8 @@ impl Adaptive {
             budget: Some(Self::DEFAULT_BUDGET),
             initial: true,
             noise: Some(Self::DEFAULT_NOISE_STEP),
+            consensus: true,
+            jump: true,
         })
     }
 
@@ -305,6 +345,18 @@ impl Adaptive {
         self
     }
 
+    /// Turns the robust consensus over the initial candidate ([`Adaptive::consensus`]) on or off.
+    pub fn with_consensus(mut self, on: bool) -> Self {
+        self.consensus = on;
+        self
+    }
+
+    /// Turns the scale-jump stop ([`Adaptive::scale_jump`]) on or off.
+    pub fn with_scale_jump(mut self, on: bool) -> Self {
+        self.jump = on;
+        self
+    }
+
     /// Turns the gross-error guard on or off.
     pub fn with_guard(mut self, on: bool) -> Self {
         self.guard = on;
@@ -317,13 +369,17 @@ impl Adaptive {
     }
 
     /// The ICI rule: the largest `k` such that the intervals `θ_j ± Γ s_j` of the fits
-    /// `0..=k` intersect for every entry `θ` of `(a, b, d)`. Fits without standard errors are
-    /// treated as intervals of infinite width.
+    /// `0..=k` intersect for every entry `θ` of `(a, b, d)`, and no IRLS scale jumps between
+    /// two successive fits of `0..=k` ([`Adaptive::scale_jump`]). Fits without standard errors
+    /// are treated as intervals of infinite width.
     pub fn ici(&self, fits: &[RadiusFit]) -> usize {
         let mut lo = [f64::NEG_INFINITY; 3];
         let mut hi = [f64::INFINITY; 3];
         let mut chosen = 0;
         for (k, f) in fits.iter().enumerate() {
+            if k > 0 && self.scale_jump(&fits[k - 1], f) {
+                break;
+            }
             if let Some(se) = f.std_err {
                 let t = f.shape_entries();
                 for c in 0..3 {
@@ -337,6 +393,86 @@ impl Adaptive {
             chosen = k;
         }
         chosen
+    }
+
+    /// Whether the IRLS scale jumps from fit `prev` to the next radius's fit `next`: both IRLS
+    /// fits (not the initial candidate), `prev` with at least [`Adaptive::JUMP_MIN_SAMPLES`]
+    /// samples and a positive scale, and `σ_next > JUMP σ_prev` ([`Adaptive::JUMP`]); always
+    /// false when [`Adaptive::jump`] is off.
+    ///
+    /// Why: the IRLS scale of a fit is noise plus the quadratic model's misfit. Noise does not
+    /// depend on the radius, and the misfit of a smooth surface grows as `r^p`, `p` about 3
+    /// ([`MISFIT_EXPONENT`]), so from one radius to the next (`q = 1.5`) the scale grows by at
+    /// most about `q^3 = 3.4`, and by much less where noise dominates. A crease entering the
+    /// larger support adds a population of residuals of the order of the crease's normal jump
+    /// (0.4-0.7 for 45-90 degrees), which moves the median itself once the crease's pairs are
+    /// a large share: measured jumps of 3.0-4.9x from 3.375 h to 5.06 h on the second ring below
+    /// the capped cylinder's rim (thesis Fig. 5.6, 2% noise), where the ICI intervals, wide at
+    /// that noise, still intersected and let the smeared 5.06 h fit through (mean `|k2|` 0.29).
+    /// The sequence stops before the jump. The minimum sample count: the MAD scale of `n` points'
+    /// noise has a relative spread of about `1.17 / sqrt n`; the first radius (1.5 h, about 9
+    /// points) varies by 40% and was measured to jump by up to 2.6x on a noisy plane; from 200
+    /// samples (about 20 points of the dense sampler, spread 26%) a ratio of 3 is more than 3
+    /// spreads of the log-ratio away from 1.
+    pub fn scale_jump(&self, prev: &RadiusFit, next: &RadiusFit) -> bool {
+        self.jump
+            && !prev.initial
+            && !next.initial
+            && prev.samples >= Self::JUMP_MIN_SAMPLES
+            && prev.sigma > 0.0
+            && next.sigma > Self::JUMP * prev.sigma
+    }
+
+    /// The robust consensus over the initial candidate: when the ICI rule stops at the initial
+    /// (least-squares, one-ring) candidate, whether the IRLS fits that follow it agree among
+    /// themselves, and if so the fit to return instead.
+    ///
+    /// Rule: run the ICI rule on the IRLS fits alone (`fits[1..]`, in order, stopping at a scale
+    /// jump as [`Adaptive::ici`] does); if its intervals
+    /// `θ_j ± Γ s_j` intersect for at least two of them (with standard errors), and the largest
+    /// such fit `k` has an IRLS scale `σ_k` with `σ_k < σ_0 < 1000 σ_k` (`σ_0` the initial fit's
+    /// own residual scale; [`Adaptive::CONSENSUS_MIN_RATIO`], [`Adaptive::CONSENSUS_MAX_RATIO`]),
+    /// return `k`; otherwise `None` (keep the initial candidate).
+    ///
+    /// Why: the ICI rule stops at candidate 0 when the first IRLS fit's interval misses the
+    /// initial one's. Two causes can be told apart by the IRLS fits themselves. Bias (a clean
+    /// mesh, where the noise scale is tiny and the curvature varies across the support) grows
+    /// with the radius, `O(r^2)` for the quadratic model, so successive radii disagree *with each
+    /// other* too, and the rule keeps the initial fit, as before. An outlier in the one-ring (a
+    /// crease vertex, whose averaged normal is off by half the crease angle) enters the
+    /// least-squares initial fit with full weight, but the redescending loss of the IRLS fits
+    /// rejects it: they agree with each other, at the noise level, and the initial fit is the
+    /// odd one out, and its own residuals show it (`σ_0 > σ_k`). The chosen fit agrees with at
+    /// least one other radius, so the guard ([`Adaptive::guard`]) accepts it. Where the data are
+    /// noise-free the radii can agree on a shared bias (the normals' error near the UV sphere's
+    /// poles), and the IRLS then interpolates its samples (`σ_k` near 0): the upper bound keeps
+    /// the initial fit there.
+    pub fn consensus(&self, fits: &[RadiusFit]) -> Option<usize> {
+        if !fits.first().is_some_and(|f| f.initial) {
+            return None;
+        }
+        let mut lo = [f64::NEG_INFINITY; 3];
+        let mut hi = [f64::INFINITY; 3];
+        let (mut agreeing, mut chosen) = (0, None);
+        for (k, f) in fits.iter().enumerate().skip(1) {
+            if self.scale_jump(&fits[k - 1], f) {
+                break;
+            }
+            let Some(se) = f.std_err else { continue };
+            let t = f.shape_entries();
+            for c in 0..3 {
+                lo[c] = lo[c].max(t[c] - self.gamma * se[c]);
+                hi[c] = hi[c].min(t[c] + self.gamma * se[c]);
+            }
+            if (0..3).any(|c| lo[c] > hi[c]) {
+                break;
+            }
+            agreeing += 1;
+            chosen = Some(k);
+        }
+        let k = chosen.filter(|_| agreeing >= 2)?;
+        let (s0, sk) = (fits[0].sigma, fits[k].sigma);
+        (s0 > Self::CONSENSUS_MIN_RATIO * sk && s0 < Self::CONSENSUS_MAX_RATIO * sk).then_some(k)
     }
 
     /// The gross-error guard: whether fit `chosen` is acceptable.
@@ -407,7 +543,10 @@ impl SupportSelector for Adaptive {
     }
     fn decide(&self, fits: &[RadiusFit], last: bool) -> Decision {
         let k = fits.len() - 1;
-        let chosen = self.ici(fits);
+        let mut chosen = self.ici(fits);
+        if chosen == 0 && self.consensus {
+            chosen = self.consensus(fits).unwrap_or(0);
+        }
         if chosen == k && !last {
             return Decision::Continue;
         }
