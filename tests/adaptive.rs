@@ -452,8 +452,9 @@ fn fit_sigma(a: f64, se: f64, sigma: f64, samples: usize) -> RadiusFit {
 
 /// The robust consensus on hand-made candidates (Γ = 4): an initial candidate at `a = 1`
 /// (interval ± 0.04) and IRLS fits at `a = 0` (± 0.04 and ± 0.02) that agree with each other but
-/// not with it. The rule hands the choice to the IRLS fits exactly when its three conditions
-/// hold: two or more IRLS fits agree, and `σ_k < σ_0 < 1000 σ_k`.
+/// not with it. The rule hands the choice to the IRLS fits exactly when its conditions hold: two
+/// or more IRLS fits agree, the chosen one's support is at least the initial one's, and
+/// `σ_k < σ_0 < 1000 σ_k`.
 #[test]
 fn consensus_overrules_an_outlying_initial_fit_only_when_its_conditions_hold() {
     let a = Adaptive::DEFAULT;
@@ -481,6 +482,11 @@ fn consensus_overrules_an_outlying_initial_fit_only_when_its_conditions_hold() {
     // the IRLS fits disagree with each other (bias grows with the radius): kept
     let split = vec![init(2.0), robust[0], fit_sigma(0.5, 0.005, 1.0, 300)];
     assert_eq!(a.decide(&split, true), Decision::Select(0));
+    // the initial candidate's support is wider than the chosen radius: not the smallest
+    // support of the sequence, kept
+    let mut wide = fits(2.0);
+    wide[0].factor = 2.0;
+    assert_eq!(a.decide(&wide, true), Decision::Select(0));
     // switched off: the ICI choice
     assert_eq!(
         a.with_consensus(false).decide(&fits(2.0), true),

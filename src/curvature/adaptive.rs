@@ -430,9 +430,10 @@ impl Adaptive {
     /// Rule: run the ICI rule on the IRLS fits alone (`fits[1..]`, in order, stopping at a scale
     /// jump as [`Adaptive::ici`] does); if its intervals
     /// `θ_j ± Γ s_j` intersect for at least two of them (with standard errors), and the largest
-    /// such fit `k` has an IRLS scale `σ_k` with `σ_k < σ_0 < 1000 σ_k` (`σ_0` the initial fit's
-    /// own residual scale; [`Adaptive::CONSENSUS_MIN_RATIO`], [`Adaptive::CONSENSUS_MAX_RATIO`]),
-    /// return `k`; otherwise `None` (keep the initial candidate).
+    /// such fit `k` has a support factor at least the initial candidate's and an IRLS scale `σ_k`
+    /// with `σ_k < σ_0 < 1000 σ_k` (`σ_0` the initial fit's own residual scale;
+    /// [`Adaptive::CONSENSUS_MIN_RATIO`], [`Adaptive::CONSENSUS_MAX_RATIO`]), return `k`;
+    /// otherwise `None` (keep the initial candidate).
     ///
     /// Why: the ICI rule stops at candidate 0 when the first IRLS fit's interval misses the
     /// initial one's. Two causes can be told apart by the IRLS fits themselves. Bias (a clean
@@ -446,7 +447,11 @@ impl Adaptive {
     /// least one other radius, so the guard ([`Adaptive::guard`]) accepts it. Where the data are
     /// noise-free the radii can agree on a shared bias (the normals' error near the UV sphere's
     /// poles), and the IRLS then interpolates its samples (`σ_k` near 0): the upper bound keeps
-    /// the initial fit there.
+    /// the initial fit there. The bias argument needs the initial candidate to be the smallest
+    /// support of the sequence; where the one-ring reaches beyond the chosen radius (the
+    /// high-valence centre of a polar tessellation: one-rings of 4-6.5 `h_local`), it is not, and
+    /// the rule does not apply (measured: without that condition the clean polar helicoid of 800
+    /// faces went from RMS H 0.183 to 0.273, and the clean UV sphere from 0.0150 to 0.0153).
     pub fn consensus(&self, fits: &[RadiusFit]) -> Option<usize> {
         if !fits.first().is_some_and(|f| f.initial) {
             return None;
@@ -470,7 +475,7 @@ impl Adaptive {
             agreeing += 1;
             chosen = Some(k);
         }
-        let k = chosen.filter(|_| agreeing >= 2)?;
+        let k = chosen.filter(|&k| agreeing >= 2 && fits[0].factor <= fits[k].factor)?;
         let (s0, sk) = (fits[0].sigma, fits[k].sigma);
         (s0 > Self::CONSENSUS_MIN_RATIO * sk && s0 < Self::CONSENSUS_MAX_RATIO * sk).then_some(k)
     }
