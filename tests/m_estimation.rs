@@ -385,17 +385,17 @@ fn contamination(m: &curvest::synthetic::CreaseMesh, i: usize) -> f64 {
 /// the noise linearly to first order, `k(p) = p Z + O(p^2)` with `Z` fixed by the seed (the
 /// samples' normal variations are `O(p)`; the robust fit's weights depend on `r / sigma`, and
 /// both scale with `p`; the offsets move by `O(p h)`, a relative `O(p)` change of the design).
-/// So the defect `|k(2p) - 2 k(p)| / |k(2p)|` is `O(p)` (taken as a ratio of medians over the
-/// vertices, because a redescending loss has several local minima, thesis 5.3, and a few
-/// vertices land in another one at one of the two levels: measured 3 of the 34 ring-2 vertices
-/// beside the 135-degree creases, which dominate a ratio of means there; printed too): the second-order terms are products of
+/// So the defect `|k(2p) - 2 k(p)| / |k(2p)|` is `O(p)`: the second-order terms are products of
 /// two first-order relative perturbations, a normal tilt and an offset change, each about
 /// `p = 0.01-0.02`, times constants of order 1-3: below 0.1, and 0.25 leaves a margin of more
 /// than 2 (the discontinuities, the leverage cut and the pruning, flip a handful of samples out
-/// of hundreds). A fit that lets a crease into a vertex's estimate adds a bias `B` that does not
-/// depend on `p` (the crease normals are off by 22.5-90 degrees whatever the noise), so
-/// `k(2p) - 2 k(p) = -B + O(p^2)` and, where `B` dominates the noise response, the defect tends
-/// to 1/2 or more.
+/// of hundreds). It is taken as a ratio of medians over the vertices, because a redescending
+/// loss has several local minima (thesis 5.3) and a few vertices land in another one at one of
+/// the two levels (a handful of the 34 ring-2 vertices beside the 135-degree creases, which
+/// dominate a ratio of means there; printed too). A fit that lets a crease into a vertex's
+/// estimate adds a bias `B` that does not depend on `p` (the crease normals are off by 22.5-90
+/// degrees whatever the noise), so `k(2p) - 2 k(p) = -B + O(p^2)` and, where `B` dominates the
+/// noise response (`k(2p)` about `B`), the defect tends to 1.
 ///
 /// Where it applies. A robust fit rejects outliers only while they are a minority: the MAD scale
 /// (thesis 5.2) is a median, whose breakdown point is 1/2, and the dense sampler's pairs are
