@@ -11,8 +11,8 @@
 //! * `--sampler dense|edge` (default dense);
 //! * `--skip mesh|cloud|split|full`: leave a part out (repeatable);
 //! * `--noise P`: normal and tangential noise of `P` x the median edge (default 0);
-//! * `--accel none|anderson|anderson:M`: the IRLS acceleration (default none, the thesis's
-//!   plain iteration).
+//! * `--accel none|anderson|anderson:M`: the IRLS acceleration (default: the estimator's,
+//!   Anderson of depth 3; `none` is the thesis's plain iteration).
 //!
 //! Every line reports wall time and the process's CPU time (user + system, from
 //! `/proc/self/stat`; the machine is shared, so CPU time is the steadier figure).
@@ -86,7 +86,7 @@ fn parse() -> Options {
         sampler: SamplerKind::Dense,
         skip: Vec::new(),
         noise: 0.0,
-        accel: Acceleration::None,
+        accel: MEstimation::default().acceleration,
     };
     let args: Vec<String> = std::env::args().skip(1).collect();
     let mut i = 0;
