@@ -1,8 +1,8 @@
 //! The robust M-estimation of the shape operator (thesis ch. 5).
 
 use super::adaptive::{
-    extrapolated_noise, fit_standard_errors, initial_standard_errors, noise_scale, thin_samples,
-    Decision, RadiusFit, StatsScratch, SupportKind, SupportSelector,
+    extrapolated_noise, fit_standard_errors, initial_standard_errors, noise_scale, Decision,
+    RadiusFit, StatsScratch, SupportKind, SupportSelector,
 };
 use super::model::CurvatureBatch;
 use super::one_ring::{accumulate_one_ring, for_each_ring_face, ring_edge, TensorSystem};
@@ -443,10 +443,14 @@ where
                 &s.sub
             };
             let radius = if steps == 1 { nb.radius } else { factor * h };
-            self.sampler
-                .sample(nb, &frame, &self.weight, &mut s.samples);
-            if let Some(budget) = self.selector.sample_budget() {
-                thin_samples(&mut s.samples.samples, budget);
+            match self.selector.sample_budget() {
+                Some(budget) => {
+                    self.sampler
+                        .sample_thinned(nb, &frame, &self.weight, &mut s.samples, budget);
+                }
+                None => self
+                    .sampler
+                    .sample(nb, &frame, &self.weight, &mut s.samples),
             }
             if let Some(ks) = noise_step.filter(|&ks| k + 1 == ks || k == ks) {
                 let scale = noise_scale(&s.samples.samples, &nb.offsets, &frame, h, &mut s.stats);

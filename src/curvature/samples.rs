@@ -212,6 +212,24 @@ pub trait Sampler: Send + Sync {
         out: &mut SampleBuffer,
     );
 
+    /// The samples of [`Sampler::sample`] thinned to about `budget` by
+    /// [`super::adaptive::thin_samples`]'s rule (keep the pairs whose entry indices differ by a
+    /// multiple of a stride `s`); returns `s`. The default samples everything and thins; a
+    /// sampler that knows its pair count beforehand generates only the kept pairs (the dense
+    /// sampler does: `s = ceil(P / budget)` with `P = n (n - 1) / 2` its candidate pairs, which
+    /// equals the default's stride unless some pairs are dropped as degenerate).
+    fn sample_thinned<W: GeometricWeight + ?Sized>(
+        &self,
+        nb: &Neighborhood,
+        frame: &Frame,
+        weight: &W,
+        out: &mut SampleBuffer,
+        budget: usize,
+    ) -> usize {
+        self.sample(nb, frame, weight, out);
+        super::adaptive::thin_samples(&mut out.samples, budget)
+    }
+
     /// Whether the sampler gives its pairs a [`PairGeometry::voronoi_area`]. The samplers of
     /// support regions do not.
     fn provides_voronoi_area(&self) -> bool {
@@ -279,6 +297,33 @@ impl Sampler for DenseSampler {
                 out.push_pair(nb, i, j, weight);
             }
         }
+    }
+
+    /// Only the pairs `(i, j)`, `i < j`, with `j - i` a multiple of the stride, generated
+    /// directly (the support's other pairs are never formed).
+    fn sample_thinned<W: GeometricWeight + ?Sized>(
+        &self,
+        nb: &Neighborhood,
+        frame: &Frame,
+        weight: &W,
+        out: &mut SampleBuffer,
+        budget: usize,
+    ) -> usize {
+        let n = nb.len();
+        let pairs = n * n.saturating_sub(1) / 2;
+        let stride = if pairs <= budget.max(1) {
+            1
+        } else {
+            pairs.div_ceil(budget.max(1))
+        };
+        out.prepare(nb, frame);
+        out.samples.reserve(pairs / stride + n);
+        for i in 0..n {
+            for j in (i + stride..n).step_by(stride) {
+                out.push_pair(nb, i, j, weight);
+            }
+        }
+        stride
     }
 }
 
@@ -411,6 +456,20 @@ impl Sampler for SamplerKind {
         match self {
             Self::Dense => DenseSampler.sample(nb, frame, weight, out),
             Self::Edge => EdgeSampler.sample(nb, frame, weight, out),
+        }
+    }
+
+    fn sample_thinned<W: GeometricWeight + ?Sized>(
+        &self,
+        nb: &Neighborhood,
+        frame: &Frame,
+        weight: &W,
+        out: &mut SampleBuffer,
+        budget: usize,
+    ) -> usize {
+        match self {
+            Self::Dense => DenseSampler.sample_thinned(nb, frame, weight, out, budget),
+            Self::Edge => EdgeSampler.sample_thinned(nb, frame, weight, out, budget),
         }
     }
 }

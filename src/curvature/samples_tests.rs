@@ -23,6 +23,36 @@ fn pruned(g: &MeshGeometry, v: usize) -> Neighborhood {
     nb
 }
 
+/// Generating only the kept pairs gives exactly what sampling everything and thinning gives
+/// (same samples, same order, same stride) when no pair is degenerate; the edge sampler's
+/// default path is the thinning itself.
+#[test]
+fn thinned_sampling_at_source_equals_sampling_then_thinning() {
+    let m = hex_grid(15, 15, 0.5);
+    let g = MeshGeometry::new(&m, NormalWeighting::Area);
+    let (mut all, mut direct) = (SampleBuffer::new(), SampleBuffer::new());
+    let nb = pruned(&g, 7 * 15 + 7);
+    let frame = nb.centre_frame().unwrap();
+    let n = nb.len();
+    assert!(n * (n - 1) / 2 > 100, "a support with {n} points");
+    for budget in [1, 10, 100, 599, n * (n - 1) / 2, 100_000] {
+        for sampler in [SamplerKind::Dense, SamplerKind::Edge] {
+            sampler.sample(&nb, &frame, &InverseSquaredDistance, &mut all);
+            assert_eq!(all.dropped, 0);
+            let s_all = crate::curvature::adaptive::thin_samples(&mut all.samples, budget);
+            let s_direct =
+                sampler.sample_thinned(&nb, &frame, &InverseSquaredDistance, &mut direct, budget);
+            assert_eq!(s_all, s_direct, "{} budget {budget}", sampler.name());
+            assert_eq!(
+                all.samples,
+                direct.samples,
+                "{} budget {budget}",
+                sampler.name()
+            );
+        }
+    }
+}
+
 #[test]
 fn dense_sampler_gives_every_pair_once() {
     let m = hex_grid(15, 15, 0.5);
