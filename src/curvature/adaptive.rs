@@ -689,7 +689,8 @@ pub fn thin_samples(samples: &mut Vec<super::NormalVariationSample>, budget: usi
 pub struct StatsScratch {
     g: Vec<[f64; 10]>,
     r: Vec<f64>,
-    local: Vec<crate::geometry::Vec3>,
+    /// The monomials `m(t)` of every entry, for [`noise_scale`].
+    mono: Vec<[f64; 7]>,
 }
 
 /// The MAD scale of the residual norm `|r|` of a 2-vector with i.i.d. Gaussian components of
@@ -875,17 +876,27 @@ pub fn noise_scale(
     if m_eq <= 2 * NOISE_UNKNOWNS || h.is_nan() || h <= 0.0 {
         return None;
     }
-    let mut local = std::mem::take(&mut scratch.local);
-    local.clear();
-    local.extend(offsets.iter().map(|o| frame.local(o)));
-    let out = quartic_residual_scale(samples, &local, h, m_eq, &mut scratch.r);
-    scratch.local = local;
-    out
+    // The monomials of each entry once (not once per sample and pass): the same values.
+    scratch.mono.clear();
+    scratch.mono.extend(offsets.iter().map(|o| {
+        let p = frame.local(o);
+        let (u, v) = (p.x / h, p.y / h);
+        [
+            u * u,
+            2.0 * u * v,
+            v * v,
+            u * u * u,
+            3.0 * u * u * v,
+            3.0 * u * v * v,
+            v * v * v,
+        ]
+    }));
+    quartic_residual_scale(samples, &scratch.mono, h, m_eq, &mut scratch.r)
 }
 
 fn quartic_residual_scale(
     samples: &[super::NormalVariationSample],
-    local: &[crate::geometry::Vec3],
+    mono: &[[f64; 7]],
     h: f64,
     m_eq: usize,
     r: &mut Vec<f64>,
@@ -900,20 +911,7 @@ fn quartic_residual_scale(
     const V: [usize; 10] = [1, 3, 4, 6, 7, 8, 10, 11, 12, 13];
     let values = |s: &super::NormalVariationSample| -> Option<[f64; 10]> {
         let [i, j] = s.points;
-        let (pi, pj) = (local.get(i as usize)?, local.get(j as usize)?);
-        let q = |p: &crate::geometry::Vec3| {
-            let (u, v) = (p.x / h, p.y / h);
-            [
-                u * u,
-                2.0 * u * v,
-                v * v,
-                u * u * u,
-                3.0 * u * u * v,
-                3.0 * u * v * v,
-                v * v * v,
-            ]
-        };
-        let (qi, qj) = (q(pi), q(pj));
+        let (qi, qj) = (mono.get(i as usize)?, mono.get(j as usize)?);
         let a = s.a / h;
         let mut out = [a.x, a.y, a.z, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0];
         for k in 0..7 {
