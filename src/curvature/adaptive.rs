@@ -373,22 +373,14 @@ impl Adaptive {
     /// two successive fits of `0..=k` ([`Adaptive::scale_jump`]). Fits without standard errors
     /// are treated as intervals of infinite width.
     pub fn ici(&self, fits: &[RadiusFit]) -> usize {
-        let mut lo = [f64::NEG_INFINITY; 3];
-        let mut hi = [f64::INFINITY; 3];
+        let mut common = Intersection::default();
         let mut chosen = 0;
         for (k, f) in fits.iter().enumerate() {
             if k > 0 && self.scale_jump(&fits[k - 1], f) {
                 break;
             }
-            if let Some(se) = f.std_err {
-                let t = f.shape_entries();
-                for c in 0..3 {
-                    lo[c] = lo[c].max(t[c] - self.gamma * se[c]);
-                    hi[c] = hi[c].min(t[c] + self.gamma * se[c]);
-                }
-                if (0..3).any(|c| lo[c] > hi[c]) {
-                    break;
-                }
+            if f.std_err.is_some() && !common.narrow(f, self.gamma) {
+                break;
             }
             chosen = k;
         }
@@ -456,20 +448,16 @@ impl Adaptive {
         if !fits.first().is_some_and(|f| f.initial) {
             return None;
         }
-        let mut lo = [f64::NEG_INFINITY; 3];
-        let mut hi = [f64::INFINITY; 3];
+        let mut common = Intersection::default();
         let (mut agreeing, mut chosen) = (0, None);
         for (k, f) in fits.iter().enumerate().skip(1) {
             if self.scale_jump(&fits[k - 1], f) {
                 break;
             }
-            let Some(se) = f.std_err else { continue };
-            let t = f.shape_entries();
-            for c in 0..3 {
-                lo[c] = lo[c].max(t[c] - self.gamma * se[c]);
-                hi[c] = hi[c].min(t[c] + self.gamma * se[c]);
+            if f.std_err.is_none() {
+                continue;
             }
-            if (0..3).any(|c| lo[c] > hi[c]) {
+            if !common.narrow(f, self.gamma) {
                 break;
             }
             agreeing += 1;
@@ -675,13 +663,55 @@ impl SupportSelector for SupportKind {
 /// breadth-first order, near to far), so the long baselines that carry the curvature stay and
 /// every point's noise still enters. Deterministic; in place, order kept. Returns `s`.
 pub fn thin_samples(samples: &mut Vec<super::NormalVariationSample>, budget: usize) -> usize {
-    let budget = budget.max(1);
-    if samples.len() <= budget {
-        return 1;
+    let stride = thinning_stride(samples.len(), budget);
+    if stride > 1 {
+        let s32 = stride as u32;
+        samples.retain(|s| s.points[1].abs_diff(s.points[0]) % s32 == 0);
     }
-    let stride = samples.len().div_ceil(budget) as u32;
-    samples.retain(|s| s.points[1].abs_diff(s.points[0]) % stride == 0);
-    stride as usize
+    stride
+}
+
+/// The stride of [`thin_samples`] for `len` samples and a `budget` (at least 1):
+/// `ceil(len / budget)`, or 1 when `len <= budget`.
+pub fn thinning_stride(len: usize, budget: usize) -> usize {
+    let budget = budget.max(1);
+    if len <= budget {
+        1
+    } else {
+        len.div_ceil(budget)
+    }
+}
+
+/// The running intersection of the confidence intervals `t_c +- gamma se_c` of the shape
+/// entries `(a, b, d)` (Katkovnik's ICI), shared by [`Adaptive::ici`] and
+/// [`Adaptive::consensus`].
+#[derive(Clone, Copy, Debug)]
+struct Intersection {
+    lo: [f64; 3],
+    hi: [f64; 3],
+}
+
+impl Default for Intersection {
+    fn default() -> Self {
+        Self {
+            lo: [f64::NEG_INFINITY; 3],
+            hi: [f64::INFINITY; 3],
+        }
+    }
+}
+
+impl Intersection {
+    /// Intersects with the intervals of `f` (a fit with standard errors; one without leaves
+    /// the intersection as it is); `false` once the intersection is empty in some entry.
+    fn narrow(&mut self, f: &RadiusFit, gamma: f64) -> bool {
+        let Some(se) = f.std_err else { return true };
+        let t = f.shape_entries();
+        for c in 0..3 {
+            self.lo[c] = self.lo[c].max(t[c] - gamma * se[c]);
+            self.hi[c] = self.hi[c].min(t[c] + gamma * se[c]);
+        }
+        (0..3).all(|c| self.lo[c] <= self.hi[c])
+    }
 }
 
 /// Per-thread scratch of [`fit_standard_errors`].

@@ -569,9 +569,12 @@ where
         &self,
         cloud: &super::CloudGeometry<'_>,
     ) -> Result<Vec<std::result::Result<(RobustFit, Status), Status>>> {
-        self.sampler.check_weight(&self.weight)?;
         if cloud.cloud.is_empty() {
-            return Ok(Vec::new());
+            // No tree for no points; the checks are those of `fits_cloud_with`.
+            return self.fits_cloud_with(
+                cloud,
+                &crate::neighborhood::BruteForceIndex::new(&cloud.cloud.positions),
+            );
         }
         let tree = crate::cloud::KdTree::new(&cloud.cloud.positions)?;
         self.fits_cloud_with(cloud, &tree)

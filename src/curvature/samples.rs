@@ -311,11 +311,7 @@ impl Sampler for DenseSampler {
     ) -> usize {
         let n = nb.len();
         let pairs = n * n.saturating_sub(1) / 2;
-        let stride = if pairs <= budget.max(1) {
-            1
-        } else {
-            pairs.div_ceil(budget.max(1))
-        };
+        let stride = super::adaptive::thinning_stride(pairs, budget);
         out.prepare(nb, frame);
         out.samples.reserve(pairs / stride + n);
         for i in 0..n {

@@ -201,10 +201,7 @@ impl AndersonState {
         }
         if self.has_prev {
             if self.cols == self.depth {
-                // Drop the oldest column.
-                self.df.copy_within(p.., 0);
-                self.dg.copy_within(p.., 0);
-                self.cols -= 1;
+                self.drop_oldest();
             }
             let c = self.cols;
             let df = &mut self.df[c * p..(c + 1) * p];
@@ -230,6 +227,14 @@ impl AndersonState {
             }
         }
         out.iter().all(|v| v.is_finite())
+    }
+
+    /// Drops the oldest stored column of dF and dG (`cols >= 1`).
+    fn drop_oldest(&mut self) {
+        let p = self.p;
+        self.df.copy_within(p.., 0);
+        self.dg.copy_within(p.., 0);
+        self.cols -= 1;
     }
 
     /// `gamma = argmin |f - dF gamma|` over the stored columns, by Cholesky of the Gram matrix,
@@ -270,10 +275,7 @@ impl AndersonState {
                 }
             }
             if !ok {
-                // Drop the oldest column and try again.
-                self.df.copy_within(p.., 0);
-                self.dg.copy_within(p.., 0);
-                self.cols -= 1;
+                self.drop_oldest();
                 continue;
             }
             // Forward then back substitution: L L^T gamma = rhs.

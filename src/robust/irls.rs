@@ -1024,12 +1024,7 @@ fn converged(test: Convergence, tol: f64, x: &[f64], prev: &[f64]) -> bool {
     let norm = |v: &[f64]| v.iter().map(|a| a * a).sum::<f64>().sqrt();
     let n_prev = norm(prev);
     let change = match test {
-        Convergence::StepNorm => x
-            .iter()
-            .zip(prev)
-            .map(|(a, b)| (a - b) * (a - b))
-            .sum::<f64>()
-            .sqrt(),
+        Convergence::StepNorm => distance(x, prev),
         Convergence::NormChange => (norm(x) - n_prev).abs(),
     };
     change <= tol * n_prev

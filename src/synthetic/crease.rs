@@ -29,12 +29,12 @@
 //! }
 //! ```
 
-use super::mesh::SyntheticMesh;
+use super::mesh::{ring_distance, SyntheticMesh};
 use super::noise::Noise;
 use crate::curvature::{CurvatureDerivative, PrincipalCurvatures};
 use crate::geometry::{Point3, Topology, TriMesh, Vec3};
 use crate::{Error, Result};
-use std::collections::{HashMap, VecDeque};
+use std::collections::HashMap;
 
 /// The chamfered box of the module docs: `nx x ny x nz` cells of size `spacing`, the vertical
 /// edge at `(nx, ny)` chamfered by `chamfer` cells (0: a plain box, all creases at 90 degrees).
@@ -442,28 +442,4 @@ impl ChamferedBox {
             face_normals: normals_of,
         })
     }
-}
-
-/// Multi-source breadth-first search on the one-ring graph: the number of edges from each vertex
-/// to the nearest vertex marked in `seeds` (0 for a seed, `usize::MAX` where none is reachable).
-pub fn ring_distance(topology: &Topology, seeds: &[bool]) -> Vec<usize> {
-    let n = topology.vertex_count();
-    let mut dist = vec![usize::MAX; n];
-    let mut queue = VecDeque::new();
-    for (i, &s) in seeds.iter().enumerate().take(n) {
-        if s {
-            dist[i] = 0;
-            queue.push_back(i);
-        }
-    }
-    while let Some(x) = queue.pop_front() {
-        for &y in topology.one_ring.row(x) {
-            let y = y as usize;
-            if dist[y] == usize::MAX {
-                dist[y] = dist[x] + 1;
-                queue.push_back(y);
-            }
-        }
-    }
-    dist
 }

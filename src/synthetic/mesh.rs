@@ -104,9 +104,18 @@ impl SyntheticMesh {
     }
 }
 
-/// Multi-source breadth-first search on the one-ring graph: `true` for every vertex within
-/// `rings` edges of a vertex marked in `seeds`.
+/// `true` for every vertex within `rings` edges of a vertex marked in `seeds`
+/// ([`ring_distance`] at most `rings`).
 pub fn within_rings(topology: &Topology, seeds: &[bool], rings: usize) -> Vec<bool> {
+    ring_distance(topology, seeds)
+        .into_iter()
+        .map(|d| d <= rings)
+        .collect()
+}
+
+/// Multi-source breadth-first search on the one-ring graph: the number of edges from each vertex
+/// to the nearest vertex marked in `seeds` (0 for a seed, `usize::MAX` where none is reachable).
+pub fn ring_distance(topology: &Topology, seeds: &[bool]) -> Vec<usize> {
     let n = topology.vertex_count();
     let mut dist = vec![usize::MAX; n];
     let mut queue = VecDeque::new();
@@ -117,9 +126,6 @@ pub fn within_rings(topology: &Topology, seeds: &[bool], rings: usize) -> Vec<bo
         }
     }
     while let Some(x) = queue.pop_front() {
-        if dist[x] >= rings {
-            continue;
-        }
         for &y in topology.one_ring.row(x) {
             let y = y as usize;
             if dist[y] == usize::MAX {
@@ -128,7 +134,7 @@ pub fn within_rings(topology: &Topology, seeds: &[bool], rings: usize) -> Vec<bo
             }
         }
     }
-    dist.into_iter().map(|d| d != usize::MAX).collect()
+    dist
 }
 
 /// Connectivity of a structured grid over the unit square of normalised parameters `(s, t)`,

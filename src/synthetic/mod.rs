@@ -39,8 +39,8 @@ pub mod testing;
 #[cfg(test)]
 mod tests;
 
-pub use crease::{ring_distance, ChamferedBox, Crease, CreaseMesh};
-pub use mesh::{icosphere, regular_grid, within_rings, Grid, SyntheticMesh};
+pub use crease::{ChamferedBox, Crease, CreaseMesh};
+pub use mesh::{icosphere, regular_grid, ring_distance, within_rings, Grid, SyntheticMesh};
 pub use noise::{displace, GaussianStream, Noise, NoiseDirection};
 pub use similarity::Similarity;
 pub use surface::{
