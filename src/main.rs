@@ -599,7 +599,9 @@ fn estimate_cloud(
         args.quiet,
         format!("estimating curvature ({})", estimator.name()),
     );
-    let field = pool.install(|| estimator.estimate(Surface::Cloud(&prepared.geometry)));
+    // The tree built for the normals serves the support regions too (built once per cloud).
+    let field =
+        pool.install(|| estimator.estimate_cloud_with_tree(&prepared.geometry, &prepared.tree));
     pb.finish_and_clear();
     let mut field = field?;
     if args.derivatives && field.derivatives.is_none() {

@@ -522,3 +522,20 @@ fn cloud_fits_do_not_depend_on_the_visit_order() {
         }
     }
 }
+
+/// `estimate_cloud_with_tree` (the CLI's path: the tree built for the normals is reused) gives
+/// exactly `estimate`'s field (which builds its own tree over the same points); a tree over
+/// other points is an error, not a silent misuse.
+#[test]
+fn reusing_the_normals_tree_changes_nothing() {
+    use curvest::cloud::KdTree;
+    let pts = small_torus();
+    let cloud = PointCloud::new(pts.clone(), None).unwrap();
+    let p = prepare_cloud(&cloud, &CloudNormalOptions::default()).unwrap();
+    let est = MEstimation::default();
+    let a = est.estimate(Surface::Cloud(&p.geometry)).unwrap();
+    let b = est.estimate_cloud_with_tree(&p.geometry, &p.tree).unwrap();
+    assert_eq!(a.values, b.values);
+    let other = KdTree::new(&pts[..100]).unwrap();
+    assert!(est.estimate_cloud_with_tree(&p.geometry, &other).is_err());
+}

@@ -188,4 +188,17 @@ pub trait CurvatureEstimator: Send + Sync {
 
     /// Estimates curvature at every vertex or point.
     fn estimate(&self, surface: Surface<'_>) -> Result<CurvatureField>;
+
+    /// [`CurvatureEstimator::estimate`] on a point cloud whose kd-tree the caller already has
+    /// (for instance [`crate::cloud::PreparedCloud::tree`], built for the normals), so that a
+    /// method that needs one does not build it again. `tree` must be over `cloud`'s positions.
+    /// The default ignores it.
+    fn estimate_cloud_with_tree(
+        &self,
+        cloud: &CloudGeometry<'_>,
+        tree: &crate::cloud::KdTree,
+    ) -> Result<CurvatureField> {
+        let _ = tree;
+        self.estimate(Surface::Cloud(cloud))
+    }
 }

@@ -749,4 +749,18 @@ where
         };
         Ok(field_from_robust(&fits))
     }
+
+    fn estimate_cloud_with_tree(
+        &self,
+        cloud: &super::CloudGeometry<'_>,
+        tree: &crate::cloud::KdTree,
+    ) -> Result<CurvatureField> {
+        if tree.len() != cloud.cloud.len() {
+            return Err(Error::InvalidParameter {
+                name: "tree",
+                reason: format!("has {} points, the cloud {}", tree.len(), cloud.cloud.len()),
+            });
+        }
+        Ok(field_from_robust(&self.fits_cloud_with(cloud, tree)?))
+    }
 }

@@ -241,6 +241,13 @@ impl CurvatureEstimator for Labelled {
     fn estimate(&self, surface: super::Surface<'_>) -> Result<super::CurvatureField> {
         self.inner.estimate(surface)
     }
+    fn estimate_cloud_with_tree(
+        &self,
+        cloud: &super::CloudGeometry<'_>,
+        tree: &crate::cloud::KdTree,
+    ) -> Result<super::CurvatureField> {
+        self.inner.estimate_cloud_with_tree(cloud, tree)
+    }
 }
 
 #[cfg(test)]
