@@ -72,6 +72,13 @@ fn adaptive() -> Adaptive {
 }
 
 fn methods() -> Vec<Box<dyn CurvatureEstimator>> {
+    if let Ok(list) = std::env::var("AD_SPECS") {
+        // `AD_SPECS=m-estimation+pooled,m-estimation+f4.5`: those methods only
+        return list
+            .split(',')
+            .map(|m| create_spec(m, &MethodOptions::default()).unwrap())
+            .collect();
+    }
     if std::env::var("AD_ONLY").is_ok() {
         return vec![
             Box::new(Named(

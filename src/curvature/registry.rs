@@ -158,7 +158,8 @@ pub fn create(name: &str, opts: &MethodOptions) -> Result<Box<dyn CurvatureEstim
 /// Builds a method from a specification `name`, `name@R` or `m-estimation+OPT[+OPT...]`:
 /// `R` is a ball radius in mean edge lengths for the ball-based baselines (`normal-cycle@2`,
 /// `integral-invariant@5`); an `OPT` of the robust fit is `adaptive` (adaptive support),
-/// `fixed`, `none` (plain IRLS), `anderson` or `anderson:M` (IRLS acceleration), so that one
+/// `fixed`, `fF` (support factor `F`, radius `F x h`: `m-estimation+f2.25`), `none` (plain
+/// IRLS), `anderson` or `anderson:M` (IRLS acceleration), so that one
 /// bench run can compare variants under their own names. The other options come from `opts`.
 ///
 /// ```
@@ -168,6 +169,8 @@ pub fn create(name: &str, opts: &MethodOptions) -> Result<Box<dyn CurvatureEstim
 /// assert!(create_spec("normal-cycle@x", &o).is_err());
 /// assert_eq!(create_spec("m-estimation+anderson", &o).unwrap().name(), "m-estimation+anderson");
 /// assert!(create_spec("m-estimation+fast", &o).is_err());
+/// assert!(create_spec("m-estimation+f2.25", &o).is_ok());
+/// assert!(create_spec("m-estimation+f-1", &o).is_err());
 /// assert!(create_spec("one-ring+anderson", &o).is_err());
 /// ```
 pub fn create_spec(spec: &str, opts: &MethodOptions) -> Result<Box<dyn CurvatureEstimator>> {
@@ -182,13 +185,17 @@ pub fn create_spec(spec: &str, opts: &MethodOptions) -> Result<Box<dyn Curvature
         for opt in rest.split('+') {
             match opt {
                 "adaptive" | "fixed" => o.support_kind = SupportKind::from_name(opt)?,
+                _ if opt.starts_with('f') && opt[1..].parse::<f64>().is_ok() => {
+                    let f: f64 = opt[1..].parse().unwrap_or(f64::NAN);
+                    o.support = o.support.with_factor(f)?;
+                }
                 _ => {
                     o.acceleration =
                         Acceleration::from_name(opt).map_err(|_| Error::InvalidParameter {
                             name: "method",
                             reason: format!(
                                 "`{spec}`: unknown option `{opt}` (known: adaptive, fixed, \
-                                 none, anderson, anderson:M)"
+                                 fF, none, anderson, anderson:M)"
                             ),
                         })?
                 }
