@@ -513,6 +513,26 @@ fn crease(levels: &[f64]) -> curvest::Result<()> {
         println!("|---|---|---|---|---|---|---|---|");
         for (name, est) in &methods {
             let f = est.estimate(Surface::Mesh(&g))?;
+            if std::env::var("AD_TRACE").is_ok() && *name == "adaptive" {
+                // ring-1 vertices: chosen support radius (in h) against |k1|
+                let col = f.diagnostics.iter().find(|c| c.name == "support_radius");
+                let mut hist = std::collections::BTreeMap::<i64, (usize, f64)>::new();
+                for i in (0..m.vertex_count()).filter(|&i| m.ring[i] == 1) {
+                    let (Some(p), Some(r)) = (f.values[i], col.and_then(|c| c.values[i])) else {
+                        continue;
+                    };
+                    let e = hist.entry((r / el * 4.0).round() as i64).or_default();
+                    e.0 += 1;
+                    e.1 += p.k1.abs() * el;
+                }
+                for (r, (n, s)) in hist {
+                    println!(
+                        "  ring 1, radius {:.2} h: {n} vertices, mean |k1| {:.4}",
+                        r as f64 / 4.0,
+                        s / n as f64
+                    );
+                }
+            }
             for ring in 1..=6usize {
                 let (mut a1, mut a2, mut missing) = (Vec::new(), Vec::new(), 0);
                 for i in 0..m.vertex_count() {

@@ -352,10 +352,13 @@ fn noise_scale_measures_the_noise() {
 
 /// `extrapolated_noise` on the model it assumes, `sigma(r)^2 = tau^2 + (beta r^3)^2`:
 /// noise only (inner = outer) gives the outer scale; misfit only gives 0; a mixture recovers
-/// `tau` exactly (to rounding), returned as `min(outer, 2 tau)`; without an inner scale, outer.
+/// `tau` exactly (to rounding), returned as `min(outer, 2 tau)`; without an inner scale, outer;
+/// growth faster than `q^4` (a crease entering the outer support), the inner scale.
 #[test]
 fn extrapolation_follows_its_model() {
-    use curvest::curvature::adaptive::{extrapolated_noise, EXTRAPOLATION_SLACK};
+    use curvest::curvature::adaptive::{
+        extrapolated_noise, EXTRAPOLATION_SLACK, MISFIT_EXPONENT_MAX,
+    };
     let q = 1.5;
     assert_eq!(extrapolated_noise(Some(0.3), 0.3, q), 0.3);
     assert_eq!(extrapolated_noise(None, 0.3, q), 0.3);
@@ -366,6 +369,13 @@ fn extrapolation_follows_its_model() {
     let s = |r: f64| (tau * tau + mis(r) * mis(r)).sqrt();
     let got = extrapolated_noise(Some(s(r)), s(q * r), q);
     assert!((got - EXTRAPOLATION_SLACK * tau).abs() < 1e-9, "{got}");
+    // misfit growing as r^3.6 (the clean monkey saddle's measured exponent) is still misfit:
+    // noise 0 (the difference is negative); growth beyond q^4 is not, and the inner scale is
+    // returned
+    let steep = |r: f64| beta * r.powf(3.6);
+    assert_eq!(extrapolated_noise(Some(steep(r)), steep(q * r), q), 0.0);
+    let jump = q.powf(MISFIT_EXPONENT_MAX) * 1.01;
+    assert_eq!(extrapolated_noise(Some(0.01), 0.01 * jump, q), 0.01);
 }
 
 /// Issue 8 item 3 on clean regular meshes (about 5,000 faces): where the one-ring fit is
@@ -513,4 +523,54 @@ fn a_scale_jump_stops_the_sequence() {
     assert_eq!(a.ici(&seq(199, 4.0)), 2);
     assert_eq!(a.ici(&seq(200, 3.0)), 2);
     assert_eq!(a.with_scale_jump(false).ici(&seq(200, 4.0)), 2);
+}
+
+/// The top-down consensus on hand-made candidates shaped like the chamfered box's ring 1 (Γ = 4,
+/// noise step 2): the one-ring and 1.5 h fits near `a = 0.35` with narrow intervals, a 2.25 h fit
+/// in between, and the 3.375 h and 5.06 h fits at `a = 0` that agree with each other and fit
+/// their samples better. The ICI rule and the initial consensus keep the one-ring; the top-down
+/// consensus hands the choice to the largest fit exactly when its conditions hold.
+#[test]
+fn top_consensus_takes_the_agreeing_large_fits_only_when_its_conditions_hold() {
+    let a = Adaptive::DEFAULT;
+    let at = |k: i32, x: f64, se: f64, sigma: f64| RadiusFit {
+        factor: 1.5 * 1.5f64.powi(k),
+        sigma,
+        samples: 300,
+        ..fit(x, se)
+    };
+    let init = RadiusFit {
+        factor: 1.25,
+        initial: true,
+        ..at(0, 0.36, 0.004, 0.3)
+    };
+    let fits = |s0: f64, se_top: f64| {
+        vec![
+            RadiusFit { sigma: s0, ..init },
+            at(0, 0.33, 0.003, 0.3),
+            at(1, 0.2, 0.002, 0.5),
+            at(2, 0.0, 0.002, 0.1),
+            at(3, 0.005, se_top, 0.1),
+        ]
+    };
+    let f = fits(0.3, 0.001);
+    // without the rule: the one-ring (its interval misses the 1.5 h fit's; the IRLS fits
+    // disagree among themselves from the bottom)
+    assert_eq!(a.ici(&f), 0);
+    assert_eq!(a.consensus(&f), None);
+    assert_eq!(
+        a.with_consensus(false).decide(&f, true),
+        Decision::Select(0)
+    );
+    // the two largest agree and fit better than the one-ring: the largest
+    assert_eq!(a.top_consensus(&f, 0), Some(4));
+    assert_eq!(a.decide(&f, true), Decision::Select(4));
+    // before the last radius it looks further (the largest fit so far has the smaller scale)
+    assert_eq!(a.decide(&f[..4], false), Decision::Continue);
+    // the one-ring fits its samples better than the large fits: kept
+    assert_eq!(a.decide(&fits(0.05, 0.001), true), Decision::Select(0));
+    // the largest fit is less precise than the one-ring: kept
+    assert_eq!(a.decide(&fits(0.3, 0.005), true), Decision::Select(0));
+    // the large fits interpolate their samples (scale below 1e-3 of the one-ring's): kept
+    assert_eq!(a.decide(&fits(300.0, 0.001), true), Decision::Select(0));
 }

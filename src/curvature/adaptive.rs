@@ -59,7 +59,12 @@
 //! the IRLS radii agree with each other and the one-ring fit's own residuals are the larger, the
 //! one-ring holds an outlier (a crease vertex) and the IRLS radii win. The scale jump
 //! ([`Adaptive::scale_jump`]): the sequence stops before a radius whose IRLS scale jumps by more
-//! than a smooth surface's misfit can grow, the sign of a crease entering the support. Measured
+//! than a smooth surface's misfit can grow, the sign of a crease entering the support. The
+//! top-down consensus ([`Adaptive::top_consensus`]): where the rule stops at a small fit but the
+//! largest fits agree with each other, are more precise and fit their samples better, the small
+//! fit holds the crease vertex as too large a share of its points, and the largest wins. And the
+//! noise scale no longer collapses to 0 when a crease enters its outer support
+//! ([`MISFIT_EXPONENT_MAX`]). Measured
 //! on the chamfered box of [`crate::synthetic::ChamferedBox`] and the capped cylinder of thesis
 //! Fig. 5.6 (docs/accuracy.md, adaptive section).
 
@@ -468,6 +473,61 @@ impl Adaptive {
         (s0 > Self::CONSENSUS_MIN_RATIO * sk && s0 < Self::CONSENSUS_MAX_RATIO * sk).then_some(k)
     }
 
+    /// The top-down consensus: when the ICI rule (and [`Adaptive::consensus`]) stop at fit `c`
+    /// before the largest fit `k`, whether the largest fits agree among themselves and outweigh
+    /// `c`; if so, `k`.
+    ///
+    /// Rule: intersect the intervals `θ_j ± Γ s_j` of the IRLS fits from `k` down, stopping at
+    /// the first that leaves the intersection empty or at the initial candidate; if at least
+    /// two agree, `c`'s support is not wider than `k`'s (as for [`Adaptive::consensus`]), `k`'s
+    /// standard errors are at most `c`'s in every entry (a larger support that is less precise
+    /// than a smaller one is not the noise-level fit this rule looks for: measured on the clean
+    /// polar helicoid of 800 faces, a 3.375 h fit at `a = -1.2 ± 0.24` agreeing only with an
+    /// equally vague 2.25 h fit, against `0.16 ± 0.016` for the one-ring), `c`'s own residual
+    /// scale exceeds the IRLS scale of each of them, and
+    /// `σ_c < 1000 σ_k` ([`Adaptive::CONSENSUS_MIN_RATIO`], [`Adaptive::CONSENSUS_MAX_RATIO`]),
+    /// return `k`; otherwise `None`. On with the consensus rules ([`Adaptive::consensus`]
+    /// field). While no consensus is found and the latest fit's scale is below `σ_c`, the
+    /// selector fits the next radius before deciding.
+    ///
+    /// Why: the ICI rule assumes that the bias grows with the radius. Beside a crease it need
+    /// not: the crease vertex, whose normal averages the two faces, is one of about 7 points of
+    /// the smallest supports, too large a share for the redescending loss to reject, and one of
+    /// about 80 at 5 h, where it is rejected. The small fits are then the biased ones, and the
+    /// large fits agree with each other at the noise level. Traced on the chamfered box's ring 1
+    /// at 2% noise: one-ring and 1.5 h fits at `|a|` 0.32-0.38 with standard errors of
+    /// 0.002-0.005, the 3.375 h and 5.06 h fits at 0.00-0.03, the ICI stopping at the one-ring.
+    /// On a smooth surface the larger fits carry the larger misfit, so their scales exceed the
+    /// small fit's and the rule does not act. Measured (examples/adaptive_compare.rs): the box's
+    /// ring-1 mean `|k1|` 0.139 to 0.119; on the quick bench's 130 adaptive cells, RMS of H
+    /// better by more than 2% in 15 cells (cylinder polar 800 faces 0.123 to 0.060), worse in 3
+    /// (by at most 5.7%: helicoid polar 800); at 20% noise on the six 5,000-face surfaces every
+    /// p99 of `|dH|` equal or lower (cylinder 0.270 to 0.216).
+    pub fn top_consensus(&self, fits: &[RadiusFit], c: usize) -> Option<usize> {
+        let k = fits.len() - 1;
+        let mut common = Intersection::default();
+        let (mut agreeing, mut smax) = (0, 0.0f64);
+        for j in (c + 1..=k).rev() {
+            let f = &fits[j];
+            if f.initial || f.std_err.is_none() || !common.narrow(f, self.gamma) {
+                break;
+            }
+            agreeing += 1;
+            smax = smax.max(f.sigma);
+        }
+        let s0 = fits[c].sigma;
+        let precise = match (fits[c].std_err, fits[k].std_err) {
+            (Some(sc), Some(sk)) => (0..3).all(|i| sk[i] <= sc[i]),
+            _ => false,
+        };
+        (agreeing >= 2
+            && precise
+            && fits[c].factor <= fits[k].factor
+            && s0 > Self::CONSENSUS_MIN_RATIO * smax
+            && s0 < Self::CONSENSUS_MAX_RATIO * fits[k].sigma)
+            .then_some(k)
+    }
+
     /// The gross-error guard: whether fit `chosen` is acceptable.
     ///
     /// Rule: fits `i` and `j` *agree* when `|θ_i - θ_j| <= 2 Γ (s_i + s_j)` for every entry `θ`
@@ -535,6 +595,62 @@ impl SupportSelector for Adaptive {
         self.noise.filter(|&k| k < self.steps)
     }
     fn decide(&self, fits: &[RadiusFit], last: bool) -> Decision {
+        if !self.consensus {
+            return self.rule(fits, last);
+        }
+        // the decision without the top-down consensus, where its sequence stopped
+        let first = fits
+            .iter()
+            .filter(|f| f.initial || self.step_of(f) <= self.noise.unwrap_or(0))
+            .count()
+            .max(1);
+        let stop = (first..=fits.len()).find_map(|p| {
+            match self.rule(&fits[..p], last && p == fits.len()) {
+                Decision::Continue => None,
+                d => Some((p, d)),
+            }
+        });
+        let Some((p, d)) = stop else {
+            return Decision::Continue;
+        };
+        let (Decision::Select(c) | Decision::Fallback(c)) = d else {
+            return d;
+        };
+        let k = fits.len() - 1;
+        // the top-down consensus over every longer sequence, the longest that holds
+        if let Some(j) = (p.max(c + 2)..=fits.len())
+            .rev()
+            .find_map(|q| self.top_consensus(&fits[..q], c))
+        {
+            return if j == k && !last {
+                Decision::Continue
+            } else {
+                Decision::Select(j)
+            };
+        }
+        if !last && !fits[k].initial && fits[c].sigma > fits[k].sigma {
+            // the largest fit so far has the smaller residual scale: fit the next radius, so
+            // that the top-down consensus can see two of them
+            return Decision::Continue;
+        }
+        d
+    }
+}
+
+impl Adaptive {
+    /// The step `k` of a fit (`factor = min_factor ratio^k`).
+    fn step_of(&self, f: &RadiusFit) -> usize {
+        let k = ((f.factor / self.min_factor).ln() / self.ratio.ln()).round();
+        if k.is_finite() && k > 0.0 {
+            k as usize
+        } else {
+            0
+        }
+    }
+
+    /// The decision of the ICI rule, the consensus over the initial candidate and the guard,
+    /// on the fits so far ([`SupportSelector::decide`] without [`Adaptive::top_consensus`]).
+    fn rule(&self, fits: &[RadiusFit], last: bool) -> Decision {
         let k = fits.len() - 1;
         let mut chosen = self.ici(fits);
         if chosen == 0 && self.consensus {
@@ -1000,6 +1116,18 @@ fn quartic_residual_scale(
 /// of the scales at successive radii `1.5^p` = 3.2-4.4).
 pub const MISFIT_EXPONENT: f64 = 3.0;
 
+/// The fastest growth of the misfit with the radius that [`extrapolated_noise`] attributes to a
+/// smooth surface: `sigma(q r) <= q^4 sigma(r)`. The exponents measured on clean regular meshes
+/// are 2.9-3.6 ([`MISFIT_EXPONENT`]); 4 leaves a margin above them. Faster growth is not misfit
+/// but a feature entering the outer support (a crease, whose residuals are of the order of the
+/// normal jump whatever the radius), where the extrapolation would return a noise of 0 and
+/// make every interval a point. Measured (examples/adaptive_compare.rs): on the chamfered box
+/// at 2% noise, ring 3's mean `|k1|` 0.0052 to 0.0029 and ring 1's 0.119 to 0.110; on the quick
+/// bench's 130 adaptive cells no RMS of H worse by more than 2%. With 3 (the extrapolation's own
+/// exponent) the crease gains were larger (ring 1 0.082) but the clean 800-face monkey saddle's
+/// RMS of H rose 19%, where the misfit grows as `r^3.6`.
+pub const MISFIT_EXPONENT_MAX: f64 = 4.0;
+
 /// The factor on the extrapolated scale of [`extrapolated_noise`] before it is capped at the
 /// outer scale: with 2 the extrapolation takes effect only where it falls below half the outer
 /// scale, i.e. where `inner / outer < 0.56` (for `q = 1.5`, `p = 3`). Measured `inner / outer`
@@ -1014,7 +1142,8 @@ pub const EXTRAPOLATION_SLACK: f64 = 2.0;
 /// plus the model's remainder, `p` = [`MISFIT_EXPONENT`]), the two give
 /// `tau^2 = (q^(2p) inner^2 - outer^2) / (q^(2p) - 1)`, the scale with the remainder
 /// extrapolated away. Returned: `min(outer, EXTRAPOLATION_SLACK x tau)` (`tau = 0` when the
-/// difference is negative), and `outer` when `inner` is `None` or not finite. On noisy meshes
+/// difference is negative), `outer` when `inner` is `None` or not finite, and `inner` when
+/// `outer > q^4 inner` ([`MISFIT_EXPONENT_MAX`]: growth no smooth misfit shows). On noisy meshes
 /// `inner` and `outer` agree (the ratio is 0.93 in the median) and the result is `outer`; on
 /// clean meshes `inner / outer` is about 0.3 and the result is a tenth of `outer`.
 pub fn extrapolated_noise(inner: Option<f64>, outer: f64, q: f64) -> f64 {
@@ -1024,6 +1153,12 @@ pub fn extrapolated_noise(inner: Option<f64>, outer: f64, q: f64) -> f64 {
     let g = q.powf(2.0 * MISFIT_EXPONENT);
     if !(g > 1.0 && g.is_finite()) {
         return outer;
+    }
+    if outer > q.powf(MISFIT_EXPONENT_MAX) * inner {
+        // faster growth than a smooth surface's misfit: not misfit but a feature (a crease)
+        // in the outer support, so the inner scale (noise plus the smaller misfit) bounds the
+        // noise
+        return inner;
     }
     let tau2 = ((g * inner * inner - outer * outer) / (g - 1.0)).max(0.0);
     outer.min(EXTRAPOLATION_SLACK * tau2.sqrt())
