@@ -529,7 +529,8 @@ fn a_scale_jump_stops_the_sequence() {
 /// noise step 2): the one-ring and 1.5 h fits near `a = 0.35` with narrow intervals, a 2.25 h fit
 /// in between, and the 3.375 h and 5.06 h fits at `a = 0` that agree with each other and fit
 /// their samples better. The ICI rule and the initial consensus keep the one-ring; the top-down
-/// consensus hands the choice to the largest fit exactly when its conditions hold.
+/// consensus hands the choice to the largest fit exactly when its conditions hold. Then the
+/// gross-error pattern traced on the noisy cylinder.
 #[test]
 fn top_consensus_takes_the_agreeing_large_fits_only_when_its_conditions_hold() {
     let a = Adaptive::DEFAULT;
@@ -573,4 +574,27 @@ fn top_consensus_takes_the_agreeing_large_fits_only_when_its_conditions_hold() {
     assert_eq!(a.decide(&fits(0.3, 0.005), true), Decision::Select(0));
     // the large fits interpolate their samples (scale below 1e-3 of the one-ring's): kept
     assert_eq!(a.decide(&fits(300.0, 0.001), true), Decision::Select(0));
+    // a gross error at the smallest robust support, which agrees with the one-ring (they share
+    // most points) but not with the larger fits: the ICI stops at it; the scale condition is
+    // only for the initial candidate, so the agreeing large fits win although the small fit's
+    // scale is the smaller
+    let gross = vec![
+        RadiusFit {
+            sigma: 0.03,
+            ..RadiusFit {
+                x: [1.6, 0.0, 0.0, 1.6, 0.0],
+                ..init
+            }
+        },
+        at(0, 1.61, 0.21, 0.07),
+        at(1, 0.48, 0.056, 0.33),
+        at(2, 0.38, 0.026, 0.08),
+        at(3, 0.39, 0.015, 0.08),
+    ];
+    assert_eq!(a.ici(&gross), 1);
+    assert_eq!(a.decide(&gross, true), Decision::Select(4));
+    assert_eq!(
+        a.with_consensus(false).decide(&gross, true),
+        Decision::Select(1)
+    );
 }

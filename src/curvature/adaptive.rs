@@ -478,31 +478,43 @@ impl Adaptive {
     /// `c`; if so, `k`.
     ///
     /// Rule: intersect the intervals `θ_j ± Γ s_j` of the IRLS fits from `k` down, stopping at
-    /// the first that leaves the intersection empty or at the initial candidate; if at least
-    /// two agree, `c`'s support is not wider than `k`'s (as for [`Adaptive::consensus`]), `k`'s
-    /// standard errors are at most `c`'s in every entry (a larger support that is less precise
-    /// than a smaller one is not the noise-level fit this rule looks for: measured on the clean
-    /// polar helicoid of 800 faces, a 3.375 h fit at `a = -1.2 ± 0.24` agreeing only with an
-    /// equally vague 2.25 h fit, against `0.16 ± 0.016` for the one-ring), `c`'s own residual
-    /// scale exceeds the IRLS scale of each of them, and
-    /// `σ_c < 1000 σ_k` ([`Adaptive::CONSENSUS_MIN_RATIO`], [`Adaptive::CONSENSUS_MAX_RATIO`]),
-    /// return `k`; otherwise `None`. On with the consensus rules ([`Adaptive::consensus`]
-    /// field). While no consensus is found and the latest fit's scale is below `σ_c`, the
-    /// selector fits the next radius before deciding.
+    /// the first that leaves the intersection empty or at the initial candidate. Return `k` when
+    /// at least two agree, `c`'s support is not wider than `k`'s (as for
+    /// [`Adaptive::consensus`]), `k`'s standard errors are at most `c`'s in every entry, and
+    /// `σ_c < 1000 σ_k` ([`Adaptive::CONSENSUS_MAX_RATIO`]: the large fits did not interpolate
+    /// noise-free samples); when `c` is the initial candidate, also `σ_c` above the IRLS scale of
+    /// each agreeing fit ([`Adaptive::CONSENSUS_MIN_RATIO`]). Otherwise `None`. On with the
+    /// consensus rules ([`Adaptive::consensus`] field). While there is no consensus and the
+    /// latest fit's scale is below `σ_c`, the selector fits the next radius before deciding.
     ///
-    /// Why: the ICI rule assumes that the bias grows with the radius. Beside a crease it need
-    /// not: the crease vertex, whose normal averages the two faces, is one of about 7 points of
-    /// the smallest supports, too large a share for the redescending loss to reject, and one of
-    /// about 80 at 5 h, where it is rejected. The small fits are then the biased ones, and the
-    /// large fits agree with each other at the noise level. Traced on the chamfered box's ring 1
-    /// at 2% noise: one-ring and 1.5 h fits at `|a|` 0.32-0.38 with standard errors of
-    /// 0.002-0.005, the 3.375 h and 5.06 h fits at 0.00-0.03, the ICI stopping at the one-ring.
-    /// On a smooth surface the larger fits carry the larger misfit, so their scales exceed the
-    /// small fit's and the rule does not act. Measured (examples/adaptive_compare.rs): the box's
-    /// ring-1 mean `|k1|` 0.139 to 0.119; on the quick bench's 130 adaptive cells, RMS of H
-    /// better by more than 2% in 15 cells (cylinder polar 800 faces 0.123 to 0.060), worse in 3
-    /// (by at most 5.7%: helicoid polar 800); at 20% noise on the six 5,000-face surfaces every
-    /// p99 of `|dH|` equal or lower (cylinder 0.270 to 0.216).
+    /// Why: the ICI rule takes a disagreement between a small and a larger fit as the larger
+    /// fit's bias, which grows with the radius. Two kinds of vertex break that premise; in both
+    /// the small fit is the one that is off, and the larger fits agree with each other at the
+    /// noise level, which a bias growing with the radius would not let them do.
+    /// - Beside a crease, the crease vertex (whose normal averages the two faces) is one of about
+    ///   7 points of the smallest supports, too large a share for the redescending loss to
+    ///   reject, and one of about 80 at 5 h, where it is rejected. Traced on the chamfered box's
+    ///   ring 1 at 2% noise: one-ring and 1.5 h fits at `|a|` 0.32-0.38 with standard errors of
+    ///   0.002-0.005, the 3.375 h and 5.06 h fits at 0.00-0.03, the ICI stopping at the one-ring.
+    /// - A gross error of the noise at the smallest robust support, which shares most of its
+    ///   points with the one-ring and so agrees with it. Traced on the 2,000-face cylinder at 5%
+    ///   noise: the 1.5 h fit at `a = 1.61 ± 0.21` chosen, the 2.25 h and 3.375 h fits at
+    ///   `0.48 ± 0.056` and `0.38 ± 0.026` (`a + d` 2.33 at 1.5 h, 0.99 at 3.375 h; truth `2H = 1`):
+    ///   one vertex with `|dH| = 0.67`, which made the RMS of H 0.026 instead of 0.009.
+    ///
+    /// The precision condition: a larger support that is less precise than a smaller one is
+    /// not the noise-level fit the rule looks for (measured on the clean polar helicoid of 800
+    /// faces: a 3.375 h fit at `a = -1.2 ± 0.24` agreeing only with an equally vague 2.25 h
+    /// fit, against `0.16 ± 0.016` for the one-ring). The scale condition for the initial
+    /// candidate: near the clean UV sphere's poles the large fits share the normals' bias and
+    /// agree; there the one-ring fit is the most accurate and its residuals are the smaller
+    /// (without the condition the clean 5,000-face sphere's RMS of H rose from 0.0150 to
+    /// 0.0184). Measured (examples/adaptive_compare.rs, against the selector without this rule):
+    /// the chamfered box's ring-1 mean `|k1|` at 2% noise 0.139 to 0.110; the bench's noise and
+    /// tessellation suites at 2,000 / 1,000 / 5,000 faces (`AD_MID`, 81 cells), RMS of H better
+    /// by more than 2% in 15 cells (the cylinder at 1-10% noise 2.8x), worse in 2 (by at most
+    /// 4.8%: torus aspect-3 5,000 faces); at 20% noise on the six 5,000-face surfaces every p99
+    /// of `|dH|` equal or lower.
     pub fn top_consensus(&self, fits: &[RadiusFit], c: usize) -> Option<usize> {
         let k = fits.len() - 1;
         let mut common = Intersection::default();
@@ -523,7 +535,7 @@ impl Adaptive {
         (agreeing >= 2
             && precise
             && fits[c].factor <= fits[k].factor
-            && s0 > Self::CONSENSUS_MIN_RATIO * smax
+            && (!fits[c].initial || s0 > Self::CONSENSUS_MIN_RATIO * smax)
             && s0 < Self::CONSENSUS_MAX_RATIO * fits[k].sigma)
             .then_some(k)
     }
@@ -595,6 +607,14 @@ impl SupportSelector for Adaptive {
         self.noise.filter(|&k| k < self.steps)
     }
     fn decide(&self, fits: &[RadiusFit], last: bool) -> Decision {
+        self.decide_with_top(fits, last)
+    }
+}
+
+impl Adaptive {
+    /// [`Adaptive::rule`] as the sequence would have stopped at it, then the top-down consensus
+    /// ([`Adaptive::top_consensus`]) over the fits beyond.
+    fn decide_with_top(&self, fits: &[RadiusFit], last: bool) -> Decision {
         if !self.consensus {
             return self.rule(fits, last);
         }
@@ -635,9 +655,6 @@ impl SupportSelector for Adaptive {
         }
         d
     }
-}
-
-impl Adaptive {
     /// The step `k` of a fit (`factor = min_factor ratio^k`).
     fn step_of(&self, f: &RadiusFit) -> usize {
         let k = ((f.factor / self.min_factor).ln() / self.ratio.ln()).round();
