@@ -959,33 +959,43 @@ fn sandwich(
     use nalgebra::{Matrix5, SMatrix};
     scratch.g.clear();
     scratch.g.resize(points, [0.0; 10]);
-    let mut m = Matrix5::<f64>::zeros();
+    // The rows of a sample are [a0 a1 a2 0 0] and [0 a0 0 a1 a2], so A^T A has the 6 distinct
+    // products a_i a_k, each at fixed entries: sums of w a_i a_k, assembled below.
+    let mut t = [0.0f64; 6];
     for (s, w) in samples.iter().zip(weights) {
         if w == 0.0 {
             continue;
         }
-        let a = [s.a.x, s.a.y, s.a.z];
-        // A^T A for rows [a0 a1 a2 0 0] and [0 a0 0 a1 a2]
-        let r0 = [a[0], a[1], a[2], 0.0, 0.0];
-        let r1 = [0.0, a[0], 0.0, a[1], a[2]];
-        for p in 0..5 {
-            for q in 0..5 {
-                m[(p, q)] += w * (r0[p] * r0[q] + r1[p] * r1[q]);
-            }
-        }
-        // w A^T is 5x2: column 0 = w r0, column 1 = w r1; stored row-major as [p][c]
+        let [a0, a1, a2] = [s.a.x, s.a.y, s.a.z];
+        let (w0, w1, w2) = (w * a0, w * a1, w * a2);
+        t[0] += w0 * a0;
+        t[1] += w0 * a1;
+        t[2] += w0 * a2;
+        t[3] += w1 * a1;
+        t[4] += w1 * a2;
+        t[5] += w2 * a2;
+        // w A^T is 5x2, stored row-major as [p][c]: column 0 = w [a0 a1 a2 0 0] (entries 0, 2,
+        // 4), column 1 = w [0 a0 0 a1 a2] (entries 3, 7, 9)
         let [i, j] = s.points;
-        if i as usize >= points || j as usize >= points {
+        let (Some(gi), true) = (scratch.g.get_mut(i as usize), (j as usize) < points) else {
             return None;
+        };
+        for (e, v) in [(0, w0), (2, w1), (4, w2), (3, w0), (7, w1), (9, w2)] {
+            gi[e] += v;
         }
-        for p in 0..5 {
-            for (c, row) in [r0, r1].iter().enumerate() {
-                let v = w * row[p];
-                scratch.g[i as usize][2 * p + c] += v;
-                scratch.g[j as usize][2 * p + c] -= v;
-            }
+        let gj = &mut scratch.g[j as usize];
+        for (e, v) in [(0, w0), (2, w1), (4, w2), (3, w0), (7, w1), (9, w2)] {
+            gj[e] -= v;
         }
     }
+    #[rustfmt::skip]
+    let m = Matrix5::new(
+        t[0], t[1], t[2], 0.0,  0.0,
+        t[1], t[3] + t[0], t[4], t[1], t[2],
+        t[2], t[4], t[5], 0.0,  0.0,
+        0.0,  t[1], 0.0,  t[3], t[4],
+        0.0,  t[2], 0.0,  t[4], t[5],
+    );
     let minv = m.try_inverse()?;
     let mut meat = Matrix5::<f64>::zeros();
     for g in &scratch.g {
@@ -1082,15 +1092,18 @@ fn quartic_residual_scale(
         }
         Some(out)
     };
-    let mut g = SMatrix::<f64, 10, 10>::zeros();
+    // `G` as a flat row-major 10x10 array (the upper triangle filled): plain indexing keeps
+    // the 55 products per sample free of bounds checks
+    let mut g = [0.0f64; 100];
     let (mut gu, mut gv) = ([0.0; 10], [0.0; 10]);
     for s in samples {
         let v = values(s)?;
         let w = s.weight;
         for p in 0..10 {
             let wp = w * v[p];
+            let row = &mut g[10 * p..10 * p + 10];
             for q in p..10 {
-                g[(p, q)] += wp * v[q];
+                row[q] += wp * v[q];
             }
             gu[p] += wp * s.b.x;
             gv[p] += wp * s.b.y;
@@ -1102,9 +1115,9 @@ fn quartic_residual_scale(
         for q in p..10 {
             for idx in [&U, &V] {
                 let (i, j) = (idx[p], idx[q]);
-                mat[(i, j)] += g[(p, q)];
+                mat[(i, j)] += g[10 * p + q];
                 if i != j {
-                    mat[(j, i)] += g[(p, q)];
+                    mat[(j, i)] += g[10 * p + q];
                 }
             }
         }
@@ -1121,11 +1134,32 @@ fn quartic_residual_scale(
         let v = values(s)?;
         let dot = |c: &[f64; 10]| v.iter().zip(c).map(|(a, b)| a * b).sum::<f64>();
         let (ru, rv) = (dot(&xu) - s.b.x, dot(&xv) - s.b.y);
-        r.push((ru * ru + rv * rv).sqrt());
+        r.push(ru * ru + rv * rv);
     }
-    let med = crate::geometry::median_in_place(r)?;
+    let med = median_root_in_place(r)?;
     let sigma = 1.4826 * med * (m_eq as f64 / (m_eq - N) as f64).sqrt();
     sigma.is_finite().then_some(sigma)
+}
+
+/// The median of the square roots of `squares` (non-negative), as
+/// [`crate::geometry::median_in_place`] of the roots would give it, with two square roots
+/// instead of one per value (the root is monotone: the middle values are the same).
+fn median_root_in_place(squares: &mut [f64]) -> Option<f64> {
+    if squares.is_empty() {
+        return None;
+    }
+    let mid = squares.len() / 2;
+    let (_, m, _) = squares.select_nth_unstable_by(mid, f64::total_cmp);
+    let m = m.sqrt();
+    if squares.len() % 2 == 1 {
+        Some(m)
+    } else {
+        let lower = squares[..mid]
+            .iter()
+            .copied()
+            .fold(f64::NEG_INFINITY, f64::max);
+        Some(0.5 * (lower.sqrt() + m))
+    }
 }
 
 /// The exponent `p` of the misfit remainder of [`noise_scale`]'s model, `sigma(r)^2 = tau^2 +
