@@ -293,12 +293,21 @@ fn speed(faces: usize) -> curvest::Result<()> {
     let m = clean.with_noise(&Noise::new(0.02, 1)?)?.0;
     let g = curvest::geometry::MeshGeometry::new(&m.mesh, NormalWeighting::Area);
     let fixed = MEstimation::default();
-    let adaptive = MEstimation::default().with_support_selector(adaptive());
+    let mut adaptive = MEstimation::default().with_support_selector(adaptive());
+    if let Some(tol) = std::env::var("AD_TOL").ok().and_then(|t| t.parse().ok()) {
+        adaptive = adaptive.with_tol(tol)?;
+    }
+    // `AD_RUN=fixed|adaptive`: that estimator only (for CPU counters)
+    let run = std::env::var("AD_RUN").unwrap_or_default();
     let t = std::time::Instant::now();
-    fixed.estimate(Surface::Mesh(&g))?;
+    if run != "adaptive" {
+        fixed.estimate(Surface::Mesh(&g))?;
+    }
     let tf = t.elapsed().as_secs_f64();
     let t = std::time::Instant::now();
-    adaptive.estimate(Surface::Mesh(&g))?;
+    if run != "fixed" {
+        adaptive.estimate(Surface::Mesh(&g))?;
+    }
     let ta = t.elapsed().as_secs_f64();
     println!(
         "{} faces: fixed {tf:.2} s, adaptive {ta:.2} s, ratio {:.2}",
