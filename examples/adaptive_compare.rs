@@ -49,7 +49,7 @@ impl<E: CurvatureEstimator + ?Sized> CurvatureEstimator for Named<E> {
 /// The adaptive selector: [`Adaptive::DEFAULT`], with `Γ` from `AD_GAMMA`, the number of radii
 /// from `AD_STEPS`, the guard off if `AD_NOGUARD` is set and the robust consensus over the
 /// initial candidate off if `AD_NOCONSENSUS` is set, the scale-jump stop off if `AD_NOJUMP` is
-/// set (for measurements).
+/// set, the spacing floor off if `AD_NOFLOOR` is set (for measurements).
 fn adaptive() -> Adaptive {
     let mut a = Adaptive::DEFAULT;
     if let Some(g) = std::env::var("AD_GAMMA").ok().and_then(|g| g.parse().ok()) {
@@ -60,6 +60,9 @@ fn adaptive() -> Adaptive {
     }
     if let Some(n) = std::env::var("AD_BUDGET").ok().and_then(|g| g.parse().ok()) {
         a.budget = Some(n);
+    }
+    if std::env::var("AD_NOFLOOR").is_ok() {
+        a = a.with_spacing_floor(None).unwrap();
     }
     a.with_guard(std::env::var("AD_NOGUARD").is_err())
         .with_consensus(std::env::var("AD_NOCONSENSUS").is_err())
@@ -384,7 +387,11 @@ fn trace(surface: &str, level: f64, n: usize) -> curvest::Result<()> {
         .into_iter()
         .find(|k| k.name() == surface)
         .unwrap();
-    let clean = tessellate(kind.surface().as_ref(), Tessellation::Regular, 5000, 0)?;
+    let faces = std::env::var("AD_FACES")
+        .ok()
+        .and_then(|f| f.parse().ok())
+        .unwrap_or(5000);
+    let clean = tessellate(kind.surface().as_ref(), Tessellation::Regular, faces, 0)?;
     let m = if level > 0.0 {
         clean.with_noise(&Noise::new(level, 1)?)?.0
     } else {

@@ -597,4 +597,27 @@ fn top_consensus_takes_the_agreeing_large_fits_only_when_its_conditions_hold() {
         a.with_consensus(false).decide(&gross, true),
         Decision::Select(1)
     );
+    // a wrong one-ring fit with small residuals but wide intervals (the near-pole vertex of the
+    // noisy UV sphere): its scale is the smaller, but it agrees with the large fits within twice
+    // the threshold of the combined errors, so the large fits win; with narrow one-ring
+    // intervals (a clean mesh, where the difference is bias) it is kept
+    let pole = |se0: f64| {
+        vec![
+            RadiusFit {
+                sigma: 0.04,
+                std_err: Some([se0; 3]),
+                x: [-0.5, 0.0, 0.0, -0.5, 0.0],
+                ..init
+            },
+            at(0, 1.06, 0.05, 0.3),
+            at(1, 1.06, 0.04, 0.05),
+            at(2, 1.04, 0.014, 0.06),
+            at(3, 1.03, 0.007, 0.05),
+        ]
+    };
+    assert_eq!(a.ici(&pole(0.3)), 0);
+    assert!(a.agree(&pole(0.3)[0], &pole(0.3)[4]));
+    assert_eq!(a.decide(&pole(0.3), true), Decision::Select(4));
+    assert!(!a.agree(&pole(0.01)[0], &pole(0.01)[4]));
+    assert_eq!(a.decide(&pole(0.01), true), Decision::Select(0));
 }

@@ -165,6 +165,14 @@ pub trait SupportSelector: Send + Sync {
         None
     }
 
+    /// A spacing floor, as a fraction `c` of the median spacing `h` over the mesh or cloud:
+    /// every centre's region is gathered out to at least `factor(steps - 1) c median(h)`, and
+    /// its sequence of radii `factor(k) h` continues past [`SupportSelector::steps`] until it
+    /// reaches that radius (by at most 4 more). `None` (the default): no floor.
+    fn spacing_floor(&self) -> Option<f64> {
+        None
+    }
+
     /// Given the fits so far (`fits`, at least one; radii whose fit failed are left out) and
     /// whether the last radius has been fitted, decides. Default: continue, and select the
     /// largest radius at the end. A `Continue` after the last radius counts as selecting it.
@@ -214,6 +222,8 @@ pub struct Adaptive {
     pub consensus: bool,
     /// Whether a jump of the IRLS scale stops the sequence ([`Adaptive::scale_jump`]).
     pub jump: bool,
+    /// The spacing floor ([`SupportSelector::spacing_floor`]).
+    pub floor: Option<f64>,
 }
 
 impl Adaptive {
@@ -265,6 +275,23 @@ impl Adaptive {
     pub const JUMP: f64 = 3.0;
     /// The fewest samples of the smaller fit for [`Adaptive::scale_jump`] to apply: 200.
     pub const JUMP_MIN_SAMPLES: usize = 200;
+    /// The spacing floor ([`SupportSelector::spacing_floor`]): 1, the median spacing. Every
+    /// vertex's sequence reaches `5.06 x` the median spacing of the mesh, not only `5.06 x` its
+    /// own: where a vertex is far denser than the mesh (the poles of a UV sphere, a cone's apex,
+    /// the dense half of a non-uniform tessellation), the bench's noise, which scales with the
+    /// mean edge, is large against its local spacing and the largest local radius holds too few
+    /// points to average it. The sequence is extended, not rescaled: the small radii stay for
+    /// the ICI rule to keep where the curvature varies fast (rescaling them, `h = max(h, 0.75
+    /// median)`, doubled the elliptic cone's RMS of H on the non-uniform and aspect-3
+    /// tessellations). Measured (examples/adaptive_compare.rs, against no floor, with the
+    /// initial-candidate agreement of [`Adaptive::top_consensus`]): `AD_MID` cells, RMS of H
+    /// geometric mean 0.843 on the noise suite (8 cells better by more than 2%, 4 worse, by at
+    /// most 12%: the elliptic cone at 10%) and 0.940 on the tessellations (18 better, 2
+    /// worse); at 20% noise on the 5,000-face surfaces the sphere's p99 of `|dH|` 8.2 to 2.0
+    /// and RMS 1.91 to 1.09, the monkey saddle's RMS 0.319 to 0.192, the helicoid's 0.166 to
+    /// 0.111, the elliptic cone's p99 18.5 to 13.0; clean meshes unchanged. With 1.5 the noise
+    /// suite gained more (0.759) but 12 cells lost up to 26% (torus at 20%).
+    pub const SPACING_FLOOR: f64 = 1.0;
     /// The defaults above, guard on.
     pub const DEFAULT: Self = Self {
         min_factor: Self::DEFAULT_MIN_FACTOR,
@@ -277,6 +304,7 @@ impl Adaptive {
         noise: Some(Self::DEFAULT_NOISE_STEP),
         consensus: true,
         jump: true,
+        floor: Some(Self::SPACING_FLOOR),
     };
 
     /// Validated constructor: `min_factor > 0`, `ratio > 1`, `steps >= 1`, `gamma > 0`, all
@@ -317,6 +345,7 @@ impl Adaptive {
             noise: Some(Self::DEFAULT_NOISE_STEP),
             consensus: true,
             jump: true,
+            floor: Some(Self::SPACING_FLOOR),
         })
     }
 
@@ -360,6 +389,19 @@ impl Adaptive {
     pub fn with_scale_jump(mut self, on: bool) -> Self {
         self.jump = on;
         self
+    }
+
+    /// Sets the spacing floor, a fraction of the median spacing (`None`: no floor); it must be
+    /// finite and `> 0`.
+    pub fn with_spacing_floor(mut self, floor: Option<f64>) -> Result<Self> {
+        if let Some(c) = floor.filter(|c| !(c.is_finite() && *c > 0.0)) {
+            return Err(Error::InvalidParameter {
+                name: "spacing_floor",
+                reason: format!("must be finite and > 0, got {c}"),
+            });
+        }
+        self.floor = floor;
+        Ok(self)
     }
 
     /// Turns the gross-error guard on or off.
@@ -482,8 +524,10 @@ impl Adaptive {
     /// at least two agree, `c`'s support is not wider than `k`'s (as for
     /// [`Adaptive::consensus`]), `k`'s standard errors are at most `c`'s in every entry, and
     /// `σ_c < 1000 σ_k` ([`Adaptive::CONSENSUS_MAX_RATIO`]: the large fits did not interpolate
-    /// noise-free samples); when `c` is the initial candidate, also `σ_c` above the IRLS scale of
-    /// each agreeing fit ([`Adaptive::CONSENSUS_MIN_RATIO`]). Otherwise `None`. On with the
+    /// noise-free samples); when `c` is the initial candidate, also either `σ_c` above the IRLS
+    /// scale of each agreeing fit ([`Adaptive::CONSENSUS_MIN_RATIO`]) or `c` and `k` agreeing in
+    /// the guard's sense ([`Adaptive::agree`]: within twice the ICI threshold of their combined
+    /// errors, so that the one-ring's difference is within its own noise). Otherwise `None`. On with the
     /// consensus rules ([`Adaptive::consensus`] field). While there is no consensus and the
     /// latest fit's scale is below `σ_c`, the selector fits the next radius before deciding.
     ///
@@ -509,7 +553,13 @@ impl Adaptive {
     /// candidate: near the clean UV sphere's poles the large fits share the normals' bias and
     /// agree; there the one-ring fit is the most accurate and its residuals are the smaller
     /// (without the condition the clean 5,000-face sphere's RMS of H rose from 0.0150 to
-    /// 0.0184). Measured (examples/adaptive_compare.rs, against the selector without this rule):
+    /// 0.0184); there the one-ring's errors are as small as the large fits' and the difference
+    /// is many of them. The agreement alternative: with a spacing floor, a near-pole vertex of
+    /// the 2,000-face sphere at 1% noise kept its one-ring fit at `H = -0.18` (truth 1,
+    /// `a, b, d = 0.59 ± 0.19, -0.87 ± 0.23, -0.96 ± 0.42`, scale 0.039) against large fits at
+    /// `H = 1.05 ± 0.01` with the larger scales 0.05-0.06: the one-ring fit its 15 samples well
+    /// and was wrong, which its wide intervals allow. Measured (examples/adaptive_compare.rs,
+    /// against the selector without this rule):
     /// the chamfered box's ring-1 mean `|k1|` at 2% noise 0.139 to 0.110; the bench's noise and
     /// tessellation suites at 2,000 / 1,000 / 5,000 faces (`AD_MID`, 81 cells), RMS of H better
     /// by more than 2% in 15 cells (the cylinder at 1-10% noise 2.8x), worse in 2 (by at most
@@ -535,7 +585,9 @@ impl Adaptive {
         (agreeing >= 2
             && precise
             && fits[c].factor <= fits[k].factor
-            && (!fits[c].initial || s0 > Self::CONSENSUS_MIN_RATIO * smax)
+            && (!fits[c].initial
+                || s0 > Self::CONSENSUS_MIN_RATIO * smax
+                || self.agree(&fits[c], &fits[k]))
             && s0 < Self::CONSENSUS_MAX_RATIO * fits[k].sigma)
             .then_some(k)
     }
@@ -556,22 +608,31 @@ impl Adaptive {
         if fits[chosen].initial {
             return true;
         }
-        let Some(sk) = fits[chosen].std_err else {
+        if fits[chosen].std_err.is_none() {
             return true;
-        };
-        let tk = fits[chosen].shape_entries();
+        }
         let mut others = false;
         for (j, f) in fits.iter().enumerate() {
-            let (true, Some(sj)) = (j != chosen, f.std_err) else {
+            if j == chosen || f.std_err.is_none() {
                 continue;
-            };
+            }
             others = true;
-            let tj = f.shape_entries();
-            if (0..3).all(|c| (tk[c] - tj[c]).abs() <= 2.0 * self.gamma * (sk[c] + sj[c])) {
+            if self.agree(&fits[chosen], f) {
                 return true;
             }
         }
         !others
+    }
+
+    /// Whether two fits *agree* in the sense of the guard ([`Adaptive::guard`]):
+    /// `|θ_i - θ_j| <= 2 Γ (s_i + s_j)` for every entry `θ` of `(a, b, d)`; false when either
+    /// has no standard errors.
+    pub fn agree(&self, fi: &RadiusFit, fj: &RadiusFit) -> bool {
+        let (Some(si), Some(sj)) = (fi.std_err, fj.std_err) else {
+            return false;
+        };
+        let (ti, tj) = (fi.shape_entries(), fj.shape_entries());
+        (0..3).all(|c| (ti[c] - tj[c]).abs() <= 2.0 * self.gamma * (si[c] + sj[c]))
     }
 }
 
@@ -605,6 +666,9 @@ impl SupportSelector for Adaptive {
     }
     fn noise_step(&self) -> Option<usize> {
         self.noise.filter(|&k| k < self.steps)
+    }
+    fn spacing_floor(&self) -> Option<f64> {
+        self.floor
     }
     fn decide(&self, fits: &[RadiusFit], last: bool) -> Decision {
         self.decide_with_top(fits, last)
@@ -785,6 +849,12 @@ impl SupportSelector for SupportKind {
         match self {
             Self::Fixed => Fixed.decide(fits, last),
             Self::Adaptive => Adaptive::DEFAULT.decide(fits, last),
+        }
+    }
+    fn spacing_floor(&self) -> Option<f64> {
+        match self {
+            Self::Fixed => Fixed.spacing_floor(),
+            Self::Adaptive => Adaptive::DEFAULT.spacing_floor(),
         }
     }
 }

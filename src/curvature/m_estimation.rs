@@ -274,7 +274,14 @@ struct Scratch<T> {
     fits: Vec<RadiusFit>,
     shares: Vec<Option<f64>>,
     reports: Vec<IrlsReport>,
+    /// The region's spacing floor ([`SupportOptions::min_spacing`]; 0 for none).
+    spacing_floor: f64,
 }
+
+/// The most radii a vertex's sequence is continued by beyond [`SupportSelector::steps`] to
+/// reach the spacing floor ([`SupportSelector::spacing_floor`]): 4 (a factor `q^4 = 5` for the
+/// default ratio).
+pub const MAX_EXTRA_STEPS: usize = 4;
 
 /// How the initial estimate of a vertex is made.
 #[derive(Clone, Copy)]
@@ -319,11 +326,46 @@ where
         self.support.with_factor(max)
     }
 
+    /// The number of radii fitted at a vertex of spacing `h`: the selector's
+    /// [`SupportSelector::steps`], continued (by at most [`MAX_EXTRA_STEPS`]) while the next
+    /// radius is within the region gathered with the spacing floor `floor`
+    /// ([`SupportSelector::spacing_floor`]): `factor(k) h <= factor(steps - 1) floor`.
+    fn vertex_steps(&self, h: f64, base: f64, floor: f64) -> usize {
+        let steps = self.selector.steps();
+        if steps < 2 || floor.is_nan() || floor <= h {
+            return steps;
+        }
+        let reach = self.selector.factor(steps - 1, base) * floor;
+        let mut n = steps;
+        while n < steps + MAX_EXTRA_STEPS && self.selector.factor(n, base) * h <= reach {
+            n += 1;
+        }
+        n
+    }
+
+    /// The spacing floor of the selector ([`SupportSelector::spacing_floor`]) on `region`:
+    /// its fraction of the median spacing over the centres; `None` without a floor (or for a
+    /// single radius, or a median of 0).
+    fn spacing_floor<R: SupportRegion>(&self, region: &R) -> Option<f64> {
+        let c = self
+            .selector
+            .spacing_floor()
+            .filter(|_| self.selector.steps() > 1)?;
+        let mut h: Vec<f64> = (0..region.len())
+            .into_par_iter()
+            .with_min_len(256)
+            .map_init(|| region.scratch(), |s, v| region.spacing(v, s))
+            .collect();
+        let median = crate::geometry::median_in_place(&mut h)?;
+        (median > 0.0 && median.is_finite()).then_some(c * median)
+    }
+
     /// The robust fit at every vertex of a region provider, in parallel.
     fn fit_all<R: SupportRegion>(
         &self,
         region: &R,
         initial: Initial<'_>,
+        floor: f64,
     ) -> Vec<std::result::Result<(RobustFit, Status), Status>> {
         let irls = self.irls();
         let scratch = || Scratch {
@@ -338,6 +380,7 @@ where
             fits: Vec::new(),
             shares: Vec::new(),
             reports: Vec::new(),
+            spacing_floor: floor,
         };
         let Some(order) = region
             .visit_order()
@@ -420,9 +463,9 @@ where
         );
         s.shares.extend((0..offset).map(|_| None));
         self.pruning.apply(&mut s.nb);
-        let steps = self.selector.steps();
-        let h = s.nb.mean_knn_distance;
         let base = self.support.factor;
+        let h = s.nb.mean_knn_distance;
+        let steps = self.vertex_steps(h, base, s.spacing_floor);
         let stats = self.selector.needs_statistics();
         // the noise scale: from the samples of steps `ks - 1` and `ks`, as the loop reaches them;
         // the fits before it get their errors at their own scale, rescaled once it is known
@@ -558,8 +601,13 @@ where
         geom: &crate::geometry::MeshGeometry<'_>,
     ) -> Result<Vec<std::result::Result<(RobustFit, Status), Status>>> {
         self.sampler.check_weight(&self.weight)?;
-        let support = crate::neighborhood::MeshSupport::new(geom, self.gather_options()?);
-        Ok(self.fit_all(&support, Initial::OneRing(geom)))
+        let options = self.gather_options()?;
+        let support = crate::neighborhood::MeshSupport::new(geom, options);
+        let Some(floor) = self.spacing_floor(&support) else {
+            return Ok(self.fit_all(&support, Initial::OneRing(geom), 0.0));
+        };
+        let support = crate::neighborhood::MeshSupport::new(geom, options.with_min_spacing(floor)?);
+        Ok(self.fit_all(&support, Initial::OneRing(geom), floor))
     }
 
     /// The per-point robust fits on a point cloud (thesis §5.1): core = the `K` nearest, support
@@ -592,9 +640,17 @@ where
         if cloud.cloud.is_empty() {
             return Ok(Vec::new());
         }
-        let support =
-            crate::neighborhood::CloudSupport::from_geometry(cloud, index, self.gather_options()?)?;
-        Ok(self.fit_all(&support, Initial::KNearest))
+        let options = self.gather_options()?;
+        let support = crate::neighborhood::CloudSupport::from_geometry(cloud, index, options)?;
+        let Some(floor) = self.spacing_floor(&support) else {
+            return Ok(self.fit_all(&support, Initial::KNearest, 0.0));
+        };
+        let support = crate::neighborhood::CloudSupport::from_geometry(
+            cloud,
+            index,
+            options.with_min_spacing(floor)?,
+        )?;
+        Ok(self.fit_all(&support, Initial::KNearest, floor))
     }
 }
 
@@ -762,5 +818,27 @@ where
             });
         }
         Ok(field_from_robust(&self.fits_cloud_with(cloud, tree)?))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::curvature::Adaptive;
+
+    /// The sequence of radii continues past the selector's steps only where the spacing floor
+    /// exceeds the vertex's spacing, until it reaches `factor(steps - 1) floor`, by at most
+    /// `MAX_EXTRA_STEPS`; a single-radius selector never changes.
+    #[test]
+    fn the_sequence_extends_to_the_spacing_floor() {
+        let adaptive = MEstimation::default().with_support_selector(Adaptive::DEFAULT);
+        let base = adaptive.support.factor;
+        assert_eq!(adaptive.vertex_steps(1.0, base, 0.0), 4);
+        assert_eq!(adaptive.vertex_steps(1.0, base, 1.0), 4);
+        // reach 5.0625 x 2: 7.59 h fits, 11.39 h does not
+        assert_eq!(adaptive.vertex_steps(1.0, base, 2.0), 5);
+        assert_eq!(adaptive.vertex_steps(1.0, base, 100.0), 4 + MAX_EXTRA_STEPS);
+        let fixed = MEstimation::default();
+        assert_eq!(fixed.vertex_steps(1.0, base, 100.0), 1);
     }
 }

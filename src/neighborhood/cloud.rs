@@ -93,6 +93,28 @@ impl<'a, I: SpatialIndex> CloudSupport<'a, I> {
     }
 }
 
+impl<I: SpatialIndex> CloudSupport<'_, I> {
+    /// The `K` nearest points of `centre` into `s.nearest` (by distance) and their mean
+    /// distance `h` (0 when there are none).
+    fn nearest(&self, centre: usize, s: &mut CloudScratch) -> f64 {
+        let pc = self.positions[centre];
+        self.index
+            .k_nearest(&pc, self.options.knn + 1, &mut s.nearest);
+        s.nearest.retain(|h| h.index as usize != centre);
+        s.nearest.sort_unstable_by(Hit::cmp_by_distance);
+        s.nearest.truncate(self.options.knn);
+        if s.nearest.is_empty() {
+            0.0
+        } else {
+            s.nearest
+                .iter()
+                .map(|x| (self.positions[x.index as usize] - pc).norm())
+                .sum::<f64>()
+                / s.nearest.len() as f64
+        }
+    }
+}
+
 impl<I: SpatialIndex> SupportRegion for CloudSupport<'_, I> {
     type Scratch = CloudScratch;
 
@@ -112,28 +134,19 @@ impl<I: SpatialIndex> SupportRegion for CloudSupport<'_, I> {
             .filter(|o| o.len() == self.positions.len())
     }
 
+    fn spacing(&self, centre: usize, s: &mut CloudScratch) -> f64 {
+        self.nearest(centre, s)
+    }
+
     fn gather(&self, centre: usize, s: &mut CloudScratch, out: &mut Neighborhood) {
         let pc = self.positions[centre];
         let nc = self.normals[centre];
-        let k = self.options.knn;
         out.clear();
         out.centre = centre as u32;
         out.has_edges = false;
 
-        self.index.k_nearest(&pc, k + 1, &mut s.nearest);
-        s.nearest.retain(|h| h.index as usize != centre);
-        s.nearest.sort_unstable_by(Hit::cmp_by_distance);
-        s.nearest.truncate(k);
-        let h = if s.nearest.is_empty() {
-            0.0
-        } else {
-            s.nearest
-                .iter()
-                .map(|x| (self.positions[x.index as usize] - pc).norm())
-                .sum::<f64>()
-                / s.nearest.len() as f64
-        };
-        let r = self.options.factor * h;
+        let h = self.nearest(centre, s);
+        let r = self.options.factor * h.max(self.options.min_spacing);
         out.mean_knn_distance = h;
         out.radius = r;
         self.index.within_radius(&pc, r, &mut s.ball);

@@ -137,6 +137,10 @@ impl<'g> MeshSupport<'g> {
 impl SupportRegion for MeshSupport<'_> {
     type Scratch = MeshScratch;
 
+    fn spacing(&self, centre: usize, s: &mut MeshScratch) -> f64 {
+        self.nearest(centre, s)
+    }
+
     fn scratch(&self) -> MeshScratch {
         let n = self.geometry.vertex_count();
         MeshScratch {
@@ -167,7 +171,7 @@ impl SupportRegion for MeshSupport<'_> {
         out.centre = centre as u32;
         out.has_edges = true;
         let h = self.nearest(centre, s);
-        let r = self.options.factor * h;
+        let r = self.options.factor * h.max(self.options.min_spacing);
         out.mean_knn_distance = h;
         out.radius = r;
         let r2 = r * r;

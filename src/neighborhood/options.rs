@@ -21,6 +21,12 @@ pub struct SupportOptions {
     /// Number of nearest points whose mean distance is `h` (thesis: 6; CLI `--knn`). On point
     /// clouds these points also form the core (DESIGN.md §4, leverage rule).
     pub knn: usize,
+    /// The least spacing a region's radius is sized with: radius
+    /// `factor x max(h, min_spacing)` (default 0: `factor x h`). `h` itself, reported as
+    /// [`crate::neighborhood::Neighborhood::mean_knn_distance`], is not changed. A floor lets
+    /// a selector reach supports wider than the local spacing allows where a vertex is much
+    /// denser than its surroundings (the poles of a UV sphere; [`crate::curvature::Adaptive`]).
+    pub min_spacing: f64,
 }
 
 impl SupportOptions {
@@ -34,7 +40,21 @@ impl SupportOptions {
         Self {
             factor: Self::DEFAULT_FACTOR,
             knn: Self::DEFAULT_KNN,
+            min_spacing: 0.0,
         }
+    }
+
+    /// Sets the floor of the spacing the radius is sized with ([`SupportOptions::min_spacing`]);
+    /// it must be finite and `>= 0`.
+    pub fn with_min_spacing(mut self, min_spacing: f64) -> Result<Self> {
+        if !(min_spacing >= 0.0 && min_spacing.is_finite()) {
+            return Err(Error::InvalidParameter {
+                name: "min-spacing",
+                reason: format!("must be a finite number >= 0, got {min_spacing}"),
+            });
+        }
+        self.min_spacing = min_spacing;
+        Ok(self)
     }
 
     /// Sets the support factor; it must be positive and finite.

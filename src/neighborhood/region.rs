@@ -188,6 +188,14 @@ pub trait SupportRegion: Sync {
     /// If `centre >= self.len()`, or if `scratch` comes from a different provider.
     fn gather(&self, centre: usize, scratch: &mut Self::Scratch, out: &mut Neighborhood);
 
+    /// The spacing `h` of `centre` ([`Neighborhood::mean_knn_distance`] of its region). The
+    /// default gathers the whole region; providers override it with the `K`-nearest step alone.
+    fn spacing(&self, centre: usize, scratch: &mut Self::Scratch) -> f64 {
+        let mut nb = Neighborhood::new();
+        self.gather(centre, scratch, &mut nb);
+        nb.mean_knn_distance
+    }
+
     /// An order in which to visit the centres so that consecutive ones are close in space (a
     /// permutation of `0..len()`), when the provider knows one cheaper to follow than the index
     /// order; `None` (the default) means the index order. Results must not depend on it.

@@ -464,3 +464,48 @@ fn reused_scratch_and_threads_give_identical_regions() {
         .collect();
     assert!(parallel.iter().zip(&sequential).all(|(a, b)| same(a, b)));
 }
+
+/// The spacing floor (`SupportOptions::min_spacing`) widens the region's radius to
+/// `factor x max(h, min_spacing)` and nothing else: `h` and the ball rule are as without it, a
+/// floor below `h` changes nothing, and `spacing` is `h` (mesh and cloud providers).
+#[test]
+fn spacing_floor_widens_the_radius_only() {
+    let m = hex_grid(15, 15, 0.7);
+    let g = MeshGeometry::new(&m, NormalWeighting::Area);
+    let v = 7 * 15 + 7;
+    let plain = gather(&g, v, SupportOptions::default());
+    let low = gather(
+        &g,
+        v,
+        SupportOptions::default().with_min_spacing(0.3).unwrap(),
+    );
+    assert!(same(&plain, &low));
+    let wide = gather(
+        &g,
+        v,
+        SupportOptions::default().with_min_spacing(1.4).unwrap(),
+    );
+    assert_eq!(wide.mean_knn_distance, plain.mean_knn_distance);
+    assert!((wide.radius - 3.0 * 1.4).abs() < 1e-12);
+    let got: BTreeSet<u32> = wide.points.iter().copied().collect();
+    assert_eq!(got, brute_force_support_k(&g, v, wide.radius, 6));
+    assert!(wide.len() > plain.len());
+    let s = MeshSupport::new(&g, SupportOptions::default());
+    assert_eq!(s.spacing(v, &mut s.scratch()), plain.mean_knn_distance);
+    // clouds
+    let normals = vec![Vec3::z(); m.positions.len()];
+    let index = BruteForceIndex::new(&m.positions);
+    let opts = SupportOptions::default().with_min_spacing(1.4).unwrap();
+    let c = CloudSupport::new(&m.positions, &normals, &index, opts).unwrap();
+    let mut scratch = c.scratch();
+    let mut nb = Neighborhood::new();
+    c.gather(v, &mut scratch, &mut nb);
+    assert!((nb.radius - 3.0 * 1.4).abs() < 1e-12);
+    assert_eq!(c.spacing(v, &mut scratch), nb.mean_knn_distance);
+    assert!((nb.mean_knn_distance - 0.7).abs() < 1e-12);
+    // invalid floors
+    assert!(SupportOptions::default().with_min_spacing(-1.0).is_err());
+    assert!(SupportOptions::default()
+        .with_min_spacing(f64::NAN)
+        .is_err());
+}
