@@ -719,6 +719,7 @@ impl Adaptive {
         }
         d
     }
+
     /// The step `k` of a fit (`factor = min_factor ratio^k`).
     fn step_of(&self, f: &RadiusFit) -> usize {
         let k = ((f.factor / self.min_factor).ln() / self.ratio.ln()).round();
