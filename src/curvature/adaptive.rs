@@ -339,13 +339,7 @@ impl Adaptive {
             ratio,
             steps,
             gamma,
-            guard: true,
-            budget: Some(Self::DEFAULT_BUDGET),
-            initial: true,
-            noise: Some(Self::DEFAULT_NOISE_STEP),
-            consensus: true,
-            jump: true,
-            floor: Some(Self::SPACING_FLOOR),
+            ..Self::DEFAULT
         })
     }
 
@@ -1207,30 +1201,10 @@ fn quartic_residual_scale(
         let (ru, rv) = (dot(&xu) - s.b.x, dot(&xv) - s.b.y);
         r.push(ru * ru + rv * rv);
     }
-    let med = median_root_in_place(r)?;
+    // the median of the roots, taking two roots instead of one per sample
+    let med = crate::geometry::median_in_place_mapped(r, f64::sqrt)?;
     let sigma = 1.4826 * med * (m_eq as f64 / (m_eq - N) as f64).sqrt();
     sigma.is_finite().then_some(sigma)
-}
-
-/// The median of the square roots of `squares` (non-negative), as
-/// [`crate::geometry::median_in_place`] of the roots would give it, with two square roots
-/// instead of one per value (the root is monotone: the middle values are the same).
-fn median_root_in_place(squares: &mut [f64]) -> Option<f64> {
-    if squares.is_empty() {
-        return None;
-    }
-    let mid = squares.len() / 2;
-    let (_, m, _) = squares.select_nth_unstable_by(mid, f64::total_cmp);
-    let m = m.sqrt();
-    if squares.len() % 2 == 1 {
-        Some(m)
-    } else {
-        let lower = squares[..mid]
-            .iter()
-            .copied()
-            .fold(f64::NEG_INFINITY, f64::max);
-        Some(0.5 * (lower.sqrt() + m))
-    }
 }
 
 /// The exponent `p` of the misfit remainder of [`noise_scale`]'s model, `sigma(r)^2 = tau^2 +

@@ -183,12 +183,12 @@ pub fn create_spec(spec: &str, opts: &MethodOptions) -> Result<Box<dyn Curvature
         }
         let mut o = opts.clone();
         for opt in rest.split('+') {
+            if let Some(f) = opt.strip_prefix('f').and_then(|f| f.parse::<f64>().ok()) {
+                o.support = o.support.with_factor(f)?;
+                continue;
+            }
             match opt {
                 "adaptive" | "fixed" => o.support_kind = SupportKind::from_name(opt)?,
-                _ if opt.starts_with('f') && opt[1..].parse::<f64>().is_ok() => {
-                    let f: f64 = opt[1..].parse().unwrap_or(f64::NAN);
-                    o.support = o.support.with_factor(f)?;
-                }
                 _ => {
                     o.acceleration =
                         Acceleration::from_name(opt).map_err(|_| Error::InvalidParameter {

@@ -107,16 +107,23 @@ impl<'a> MeshGeometry<'a> {
 
 /// Median of a slice, reordering it; `None` if empty. NaNs sort last (total order).
 pub fn median_in_place(x: &mut [f64]) -> Option<f64> {
+    median_in_place_mapped(x, |v| v)
+}
+
+/// The median of `f(x_i)` for a non-decreasing `f`, reordering `x`; `None` if empty. `f` is
+/// applied to the one or two middle values only (the order of `x` is that of `f(x)`), so
+/// `median_in_place_mapped(squares, f64::sqrt)` is the median of the roots with two roots.
+pub fn median_in_place_mapped(x: &mut [f64], f: impl Fn(f64) -> f64) -> Option<f64> {
     if x.is_empty() {
         return None;
     }
     let mid = x.len() / 2;
     let (_, m, _) = x.select_nth_unstable_by(mid, f64::total_cmp);
-    let m = *m;
+    let m = f(*m);
     if x.len() % 2 == 1 {
         Some(m)
     } else {
         let lower = x[..mid].iter().copied().fold(f64::NEG_INFINITY, f64::max);
-        Some(0.5 * (lower + m))
+        Some(0.5 * (f(lower) + m))
     }
 }
