@@ -13,6 +13,8 @@
 //! percentile of `|k1|`, `|k2|` per ring 1..5 from the nearest crease (and rings 6 and beyond)
 //! for the fixed robust fit, the adaptive support, the one-ring fit and the fixed support
 //! fitted by least squares.
+//! `cargo run --release --example adaptive_compare -- zscore LEVEL` for the calibration of the
+//! fits' standard errors on the noisy unit sphere.
 
 use curvest::curvature::registry::{create_spec, MethodOptions};
 
@@ -64,6 +66,22 @@ fn adaptive() -> Adaptive {
     if std::env::var("AD_NOFLOOR").is_ok() {
         a = a.with_spacing_floor(None).unwrap();
     }
+    // `AD_NOPOOL`: without the pooled-bias pass; `AD_SHRINK`, `AD_RINGS`, `AD_DOWN`: its
+    // parameters
+    if std::env::var("AD_NOPOOL").is_ok() {
+        a = a.with_bias_pooling(None);
+    } else {
+        let d = curvest::curvature::bias_pool::BiasPooling::DEFAULT;
+        let get = |k: &str| std::env::var(k).ok().and_then(|v| v.parse::<f64>().ok());
+        a = a.with_bias_pooling(Some(
+            curvest::curvature::bias_pool::BiasPooling::new(
+                get("AD_RINGS").map_or(d.rings, |r| r as usize),
+                get("AD_SHRINK").unwrap_or(d.shrink),
+                get("AD_DOWN").map_or(d.max_down, |r| r as usize),
+            )
+            .unwrap(),
+        ));
+    }
     a.with_guard(std::env::var("AD_NOGUARD").is_err())
         .with_consensus(std::env::var("AD_NOCONSENSUS").is_err())
         .with_scale_jump(std::env::var("AD_NOJUMP").is_err())
@@ -72,6 +90,91 @@ fn adaptive() -> Adaptive {
             Ok(k) => k.parse().ok(),
             Err(_) => Some(Adaptive::DEFAULT_NOISE_STEP),
         })
+}
+
+/// [`Adaptive`] deciding on standard errors multiplied by a factor per candidate: `c[0]` for
+/// the initial one-ring candidate, `c[1 + k]` for radius `k` (the last factor for the radii
+/// beyond), from `AD_CALIB=c0,c1,...` (for measurements; empty: the plain selector).
+struct Calibrated(Adaptive, Vec<f64>);
+
+impl curvest::curvature::SupportSelector for Calibrated {
+    fn steps(&self) -> usize {
+        self.0.steps()
+    }
+    fn factor(&self, k: usize, base: f64) -> f64 {
+        self.0.factor(k, base)
+    }
+    fn needs_statistics(&self) -> bool {
+        true
+    }
+    fn sample_budget(&self) -> Option<usize> {
+        self.0.sample_budget()
+    }
+    fn uses_initial(&self) -> bool {
+        self.0.uses_initial()
+    }
+    fn noise_step(&self) -> Option<usize> {
+        self.0.noise_step()
+    }
+    fn min_samples(&self) -> usize {
+        self.0.min_samples()
+    }
+    fn min_initial_samples(&self) -> usize {
+        self.0.min_initial_samples()
+    }
+    fn spacing_floor(&self) -> Option<f64> {
+        self.0.spacing_floor()
+    }
+    fn bias_pooling(&self) -> Option<curvest::curvature::bias_pool::BiasPooling> {
+        self.0.bias_pooling()
+    }
+    fn compatible(
+        &self,
+        chosen: &curvest::curvature::adaptive::RadiusFit,
+        other: &curvest::curvature::adaptive::RadiusFit,
+    ) -> bool {
+        self.0.compatible(chosen, other)
+    }
+    fn decide(
+        &self,
+        fits: &[curvest::curvature::adaptive::RadiusFit],
+        last: bool,
+    ) -> curvest::curvature::adaptive::Decision {
+        if self.1.is_empty() {
+            return self.0.decide(fits, last);
+        }
+        let mut scaled = fits.to_vec();
+        let mut k = 0;
+        for f in scaled.iter_mut() {
+            let c = if f.initial {
+                self.1[0]
+            } else {
+                k += 1;
+                self.1[k.min(self.1.len() - 1)]
+            };
+            f.std_err = f.std_err.map(|se| se.map(|x| x * c));
+        }
+        self.0.decide(&scaled, last)
+    }
+}
+
+/// The M-estimation with the [`adaptive`] selector ([`Calibrated`] by `AD_CALIB`), at the
+/// IRLS tolerance `AD_TOL` if set.
+fn adaptive_estimator() -> MEstimation<
+    curvest::robust::GemanMcClure,
+    curvest::robust::Mad,
+    curvest::curvature::SamplerKind,
+    curvest::curvature::WeightKind,
+    Calibrated,
+> {
+    let c: Vec<f64> = std::env::var("AD_CALIB")
+        .map(|c| c.split(',').map(|x| x.parse().unwrap()).collect())
+        .unwrap_or_default();
+    let e = MEstimation::default().with_support_selector(Calibrated(adaptive(), c));
+    match std::env::var("AD_TOL").ok().and_then(|t| t.parse().ok()) {
+        Some(tol) => e.with_tol(tol).unwrap(),
+        None => e,
+    }
 }
 
 fn methods() -> Vec<Box<dyn CurvatureEstimator>> {
@@ -84,19 +187,13 @@ fn methods() -> Vec<Box<dyn CurvatureEstimator>> {
     }
     if std::env::var("AD_ONLY").is_ok() {
         return vec![
-            Box::new(Named(
-                "m-est-adaptive",
-                Box::new(MEstimation::default().with_support_selector(adaptive())),
-            )),
+            Box::new(Named("m-est-adaptive", Box::new(adaptive_estimator()))),
             Box::new(Named("m-est-fixed", Box::new(MEstimation::default()))),
             create_spec("one-ring", &MethodOptions::default()).unwrap(),
         ];
     }
     let mut v: Vec<Box<dyn CurvatureEstimator>> = vec![
-        Box::new(Named(
-            "m-est-adaptive",
-            Box::new(MEstimation::default().with_support_selector(adaptive())),
-        )),
+        Box::new(Named("m-est-adaptive", Box::new(adaptive_estimator()))),
         Box::new(Named("m-est-fixed", Box::new(MEstimation::default()))),
     ];
     let opts = MethodOptions::default();
@@ -208,6 +305,7 @@ fn main() -> curvest::Result<()> {
             &args[1],
             args.get(2).and_then(|s| s.parse().ok()).unwrap_or(0.0),
         ),
+        Some("zscore") => zscore(args.get(1).and_then(|s| s.parse().ok()).unwrap_or(0.02)),
         Some("speed") => speed(args.get(1).and_then(|s| s.parse().ok()).unwrap_or(100_000)),
         Some("crease") => crease(
             &args[1..]
@@ -295,20 +393,22 @@ fn speed(faces: usize) -> curvest::Result<()> {
     )?;
     let m = clean.with_noise(&Noise::new(0.02, 1)?)?.0;
     let g = curvest::geometry::MeshGeometry::new(&m.mesh, NormalWeighting::Area);
-    let fixed = MEstimation::default();
-    let mut adaptive = MEstimation::default().with_support_selector(adaptive());
-    if let Some(tol) = std::env::var("AD_TOL").ok().and_then(|t| t.parse().ok()) {
-        adaptive = adaptive.with_tol(tol)?;
+    let mut fixed = MEstimation::default();
+    // `AD_FTOL`: the fixed fit's IRLS tolerance (for a ratio at equal tolerances)
+    if let Some(tol) = std::env::var("AD_FTOL").ok().and_then(|t| t.parse().ok()) {
+        fixed = fixed.with_tol(tol)?;
     }
-    // `AD_RUN=fixed|adaptive`: that estimator only (for CPU counters)
+    let adaptive = adaptive_estimator();
+    // `AD_RUN=fixed|adaptive`: that estimator only, `AD_RUN=setup` neither (for CPU counters:
+    // the setup's count is subtracted)
     let run = std::env::var("AD_RUN").unwrap_or_default();
     let t = std::time::Instant::now();
-    if run != "adaptive" {
+    if run != "adaptive" && run != "setup" {
         fixed.estimate(Surface::Mesh(&g))?;
     }
     let tf = t.elapsed().as_secs_f64();
     let t = std::time::Instant::now();
-    if run != "fixed" {
+    if run != "fixed" && run != "setup" {
         adaptive.estimate(Surface::Mesh(&g))?;
     }
     let ta = t.elapsed().as_secs_f64();
@@ -347,6 +447,19 @@ impl curvest::curvature::SupportSelector for Tracing {
     }
     fn min_initial_samples(&self) -> usize {
         self.0.min_initial_samples()
+    }
+    fn spacing_floor(&self) -> Option<f64> {
+        self.0.spacing_floor()
+    }
+    fn bias_pooling(&self) -> Option<curvest::curvature::bias_pool::BiasPooling> {
+        self.0.bias_pooling()
+    }
+    fn compatible(
+        &self,
+        chosen: &curvest::curvature::adaptive::RadiusFit,
+        other: &curvest::curvature::adaptive::RadiusFit,
+    ) -> bool {
+        self.0.compatible(chosen, other)
     }
     fn decide(
         &self,
@@ -494,10 +607,7 @@ fn crease(levels: &[f64]) -> curvest::Result<()> {
     let clean = ChamferedBox::default().mesh()?;
     let methods: Vec<(&str, Box<dyn CurvatureEstimator>)> = vec![
         ("fixed robust", Box::new(MEstimation::default())),
-        (
-            "adaptive",
-            Box::new(MEstimation::default().with_support_selector(adaptive())),
-        ),
+        ("adaptive", Box::new(adaptive_estimator())),
         ("one-ring", Box::new(OneRing::default())),
         (
             "fixed least-squares",
@@ -582,6 +692,147 @@ fn crease(levels: &[f64]) -> curvest::Result<()> {
                 );
             }
         }
+    }
+    Ok(())
+}
+
+/// The fits of every vertex, as [`Recording`] collects them.
+type FitLog = std::sync::Arc<std::sync::Mutex<Vec<Vec<curvest::curvature::adaptive::RadiusFit>>>>;
+
+/// [`Adaptive`] that fits every radius and records each vertex's full sequence of fits.
+struct Recording(Adaptive, FitLog);
+
+impl curvest::curvature::SupportSelector for Recording {
+    fn steps(&self) -> usize {
+        self.0.steps()
+    }
+    fn factor(&self, k: usize, base: f64) -> f64 {
+        self.0.factor(k, base)
+    }
+    fn needs_statistics(&self) -> bool {
+        true
+    }
+    fn sample_budget(&self) -> Option<usize> {
+        self.0.sample_budget()
+    }
+    fn uses_initial(&self) -> bool {
+        self.0.uses_initial()
+    }
+    fn noise_step(&self) -> Option<usize> {
+        self.0.noise_step()
+    }
+    fn min_samples(&self) -> usize {
+        self.0.min_samples()
+    }
+    fn min_initial_samples(&self) -> usize {
+        self.0.min_initial_samples()
+    }
+    fn spacing_floor(&self) -> Option<f64> {
+        self.0.spacing_floor()
+    }
+    fn bias_pooling(&self) -> Option<curvest::curvature::bias_pool::BiasPooling> {
+        self.0.bias_pooling()
+    }
+    fn compatible(
+        &self,
+        chosen: &curvest::curvature::adaptive::RadiusFit,
+        other: &curvest::curvature::adaptive::RadiusFit,
+    ) -> bool {
+        self.0.compatible(chosen, other)
+    }
+    fn decide(
+        &self,
+        fits: &[curvest::curvature::adaptive::RadiusFit],
+        last: bool,
+    ) -> curvest::curvature::adaptive::Decision {
+        if !last {
+            return curvest::curvature::adaptive::Decision::Continue;
+        }
+        self.1.lock().unwrap().push(fits.to_vec());
+        self.0.decide(fits, last)
+    }
+}
+
+/// Calibration of the standard errors on the unit sphere (truth `a = d = 1`, `b = 0` in every
+/// frame, up to the sign convention): per radius (the initial one-ring candidate as one row),
+/// the mean error, RMS error against RMS standard error, the median `|z|` of
+/// `z = error / standard error` (0.67 for a normal law), its 95% quantile (1.96) and the share
+/// of fits whose three entries are all within 2 standard errors
+/// (`cargo run --release --example adaptive_compare -- zscore LEVEL`; `AD_FACES`, `AD_TESS`).
+fn zscore(level: f64) -> curvest::Result<()> {
+    let faces = std::env::var("AD_FACES")
+        .ok()
+        .and_then(|f| f.parse().ok())
+        .unwrap_or(5000);
+    let tess = std::env::var("AD_TESS")
+        .ok()
+        .and_then(|t| Tessellation::IRREGULAR.into_iter().find(|x| x.name() == t))
+        .unwrap_or(Tessellation::Regular);
+    let clean = tessellate(SurfaceKind::Sphere.surface().as_ref(), tess, faces, 0)?;
+    let m = if level > 0.0 {
+        clean.with_noise(&Noise::new(level, 1)?)?.0
+    } else {
+        clean
+    };
+    let g = curvest::geometry::MeshGeometry::new(&m.mesh, NormalWeighting::Area);
+    let log = FitLog::default();
+    let est = MEstimation::default().with_support_selector(Recording(adaptive(), log.clone()));
+    let _ = est.estimate(Surface::Mesh(&g))?;
+    let all = log.lock().unwrap().clone();
+    // the sign of the curvature in the fit's convention: that of the median a of the last fits
+    let mut a: Vec<f64> = all
+        .iter()
+        .filter_map(|f| f.last().map(|f| f.x[0]))
+        .collect();
+    a.sort_by(f64::total_cmp);
+    let sign = a[a.len() / 2].signum();
+    let mut rows: std::collections::BTreeMap<(bool, i64), Vec<[f64; 6]>> = Default::default();
+    for fits in &all {
+        for f in fits {
+            let Some(se) = f.std_err else { continue };
+            let t = f.shape_entries();
+            let key = if f.initial {
+                0
+            } else {
+                (f.factor * 100.0).round() as i64
+            };
+            rows.entry((f.initial, key)).or_default().push([
+                t[0] - sign,
+                t[1],
+                t[2] - sign,
+                se[0],
+                se[1],
+                se[2],
+            ]);
+        }
+    }
+    println!("sphere {} at {level}: {} vertices", tess.name(), all.len());
+    for ((init, fac), v) in rows {
+        let n = v.len() as f64;
+        let rms = |k: usize| (v.iter().map(|r| r[k] * r[k]).sum::<f64>() / n).sqrt();
+        let cover = v
+            .iter()
+            .filter(|r| (0..3).all(|k| r[k].abs() <= 2.0 * r[k + 3]))
+            .count() as f64
+            / n;
+        let mut z: Vec<f64> = v
+            .iter()
+            .flat_map(|r| (0..3).map(move |k| (r[k] / r[k + 3]).abs()))
+            .collect();
+        z.sort_by(f64::total_cmp);
+        println!(
+            "{:>9} n {:5}: mean err a {:+.4} | rms err a {:.4} b {:.4} | rms se a {:.4} b {:.4} | med|z| {:.2} q95|z| {:.2} | 2se-cover {:.2}",
+            if init { "initial".to_string() } else { format!("f {:.2}", fac as f64 / 100.0) },
+            v.len(),
+            v.iter().map(|r| r[0]).sum::<f64>() / n,
+            rms(0),
+            rms(1),
+            rms(3),
+            rms(4),
+            z[z.len() / 2],
+            z[(0.95 * (z.len() - 1) as f64) as usize],
+            cover
+        );
     }
     Ok(())
 }

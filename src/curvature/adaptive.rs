@@ -173,6 +173,21 @@ pub trait SupportSelector: Send + Sync {
         None
     }
 
+    /// The pooled-bias second look at the chosen radius ([`super::bias_pool`]): after every
+    /// vertex has been fitted, the choice may move down to a smaller radius where the bias
+    /// pooled over the neighbouring vertices outweighs the variance saved. `None` (the
+    /// default): the decision stands.
+    fn bias_pooling(&self) -> Option<super::bias_pool::BiasPooling> {
+        None
+    }
+
+    /// Whether the pooled-bias rule may replace fit `chosen` by fit `other`
+    /// ([`SupportSelector::bias_pooling`]). Default: always.
+    fn compatible(&self, chosen: &RadiusFit, other: &RadiusFit) -> bool {
+        let _ = (chosen, other);
+        true
+    }
+
     /// Given the fits so far (`fits`, at least one; radii whose fit failed are left out) and
     /// whether the last radius has been fitted, decides. Default: continue, and select the
     /// largest radius at the end. A `Continue` after the last radius counts as selecting it.
@@ -224,6 +239,8 @@ pub struct Adaptive {
     pub jump: bool,
     /// The spacing floor ([`SupportSelector::spacing_floor`]).
     pub floor: Option<f64>,
+    /// The pooled-bias second look ([`SupportSelector::bias_pooling`], [`super::bias_pool`]).
+    pub pooling: Option<super::bias_pool::BiasPooling>,
 }
 
 impl Adaptive {
@@ -305,6 +322,7 @@ impl Adaptive {
         consensus: true,
         jump: true,
         floor: Some(Self::SPACING_FLOOR),
+        pooling: Some(super::bias_pool::BiasPooling::DEFAULT),
     };
 
     /// Validated constructor: `min_factor > 0`, `ratio > 1`, `steps >= 1`, `gamma > 0`, all
@@ -401,6 +419,12 @@ impl Adaptive {
     /// Turns the gross-error guard on or off.
     pub fn with_guard(mut self, on: bool) -> Self {
         self.guard = on;
+        self
+    }
+
+    /// Sets (or with `None` removes) the pooled-bias second look ([`super::bias_pool`]).
+    pub fn with_bias_pooling(mut self, pooling: Option<super::bias_pool::BiasPooling>) -> Self {
+        self.pooling = pooling;
         self
     }
 
@@ -664,6 +688,12 @@ impl SupportSelector for Adaptive {
     fn spacing_floor(&self) -> Option<f64> {
         self.floor
     }
+    fn bias_pooling(&self) -> Option<super::bias_pool::BiasPooling> {
+        self.pooling
+    }
+    fn compatible(&self, chosen: &RadiusFit, other: &RadiusFit) -> bool {
+        self.agree(chosen, other)
+    }
     fn decide(&self, fits: &[RadiusFit], last: bool) -> Decision {
         self.decide_with_top(fits, last)
     }
@@ -852,6 +882,18 @@ impl SupportSelector for SupportKind {
             Self::Adaptive => Adaptive::DEFAULT.spacing_floor(),
         }
     }
+    fn bias_pooling(&self) -> Option<super::bias_pool::BiasPooling> {
+        match self {
+            Self::Fixed => Fixed.bias_pooling(),
+            Self::Adaptive => Adaptive::DEFAULT.bias_pooling(),
+        }
+    }
+    fn compatible(&self, chosen: &RadiusFit, other: &RadiusFit) -> bool {
+        match self {
+            Self::Fixed => Fixed.compatible(chosen, other),
+            Self::Adaptive => Adaptive::DEFAULT.compatible(chosen, other),
+        }
+    }
 }
 
 /// Thins `samples` to about `budget` when there are more: with `s = ceil(len / budget)`, keeps
@@ -919,6 +961,8 @@ pub struct StatsScratch {
     r: Vec<f64>,
     /// The monomials `m(t)` of every entry, for [`noise_scale`].
     mono: Vec<[f64; 7]>,
+    /// [`noise_scale`]'s values of every sample (padded with the targets) and its weight.
+    rows: Vec<([f64; 12], f64)>,
 }
 
 /// The MAD scale of the residual norm `|r|` of a 2-vector with i.i.d. Gaussian components of
@@ -1129,7 +1173,30 @@ pub fn noise_scale(
             v * v * v,
         ]
     }));
-    quartic_residual_scale(samples, &scratch.mono, h, m_eq, &mut scratch.r)
+    quartic_residual_scale(
+        samples,
+        &scratch.mono,
+        h,
+        m_eq,
+        &mut scratch.r,
+        &mut scratch.rows,
+    )
+}
+
+/// Rows `start .. start + B` of `sum_i w_i v_i v_i^T` over the samples' `(v_i, w_i)`
+/// (`v_i` padded to 12 values), summed in sample order.
+#[inline(always)]
+fn row_block<const B: usize>(rows: &[([f64; 12], f64)], start: usize) -> [[f64; 12]; B] {
+    let mut acc = [[0.0f64; 12]; B];
+    for (v, w) in rows {
+        for (b, a) in acc.iter_mut().enumerate() {
+            let wp = w * v[start + b];
+            for (x, &y) in a.iter_mut().zip(v) {
+                *x += wp * y;
+            }
+        }
+    }
+    acc
 }
 
 fn quartic_residual_scale(
@@ -1138,6 +1205,39 @@ fn quartic_residual_scale(
     h: f64,
     m_eq: usize,
     r: &mut Vec<f64>,
+    rows: &mut Vec<([f64; 12], f64)>,
+) -> Option<f64> {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: the CPU supports AVX2 (checked above); the function is the portable one
+        // compiled with AVX2 enabled, so that its fixed-length row updates use 4-wide vectors
+        // (the same operations in the same order: the same result).
+        return unsafe { quartic_residual_scale_avx2(samples, mono, h, m_eq, r, rows) };
+    }
+    quartic_residual_scale_portable(samples, mono, h, m_eq, r, rows)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn quartic_residual_scale_avx2(
+    samples: &[super::NormalVariationSample],
+    mono: &[[f64; 7]],
+    h: f64,
+    m_eq: usize,
+    r: &mut Vec<f64>,
+    rows: &mut Vec<([f64; 12], f64)>,
+) -> Option<f64> {
+    quartic_residual_scale_portable(samples, mono, h, m_eq, r, rows)
+}
+
+#[inline(always)]
+fn quartic_residual_scale_portable(
+    samples: &[super::NormalVariationSample],
+    mono: &[[f64; 7]],
+    h: f64,
+    m_eq: usize,
+    r: &mut Vec<f64>,
+    rows: &mut Vec<([f64; 12], f64)>,
 ) -> Option<f64> {
     use nalgebra::{SMatrix, SVector};
     const N: usize = NOISE_UNKNOWNS;
@@ -1147,42 +1247,47 @@ fn quartic_residual_scale(
     // `G = sum w v v^T` (10x10) scattered twice, at a third of the cost of the 14x14 rows.
     const U: [usize; 10] = [0, 1, 2, 5, 6, 7, 9, 10, 11, 12];
     const V: [usize; 10] = [1, 3, 4, 6, 7, 8, 10, 11, 12, 13];
+    let inv_h = 1.0 / h;
     let values = |s: &super::NormalVariationSample| -> Option<[f64; 10]> {
         let [i, j] = s.points;
         let (qi, qj) = (mono.get(i as usize)?, mono.get(j as usize)?);
-        let a = s.a / h;
+        let a = s.a * inv_h;
         let mut out = [a.x, a.y, a.z, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0];
         for k in 0..7 {
             out[3 + k] = qj[k] - qi[k];
         }
         Some(out)
     };
-    // `G` as a flat row-major 10x10 array (the upper triangle filled): plain indexing keeps
-    // the 55 products per sample free of bounds checks
-    let mut g = [0.0f64; 100];
-    let (mut gu, mut gv) = ([0.0; 10], [0.0; 10]);
+    // `G` as 10 rows of 12: the products of the values with the values and with the targets
+    // `b_u, b_v` (columns 10, 11: the right-hand sides; the lower triangle is computed too and
+    // ignored). The samples' 12 values are laid out once, then the rows are summed a block of
+    // 2 or 3 at a time over all samples, so that a block's sums stay in registers.
+    r.clear();
+    rows.clear();
     for s in samples {
         let v = values(s)?;
-        let w = s.weight;
-        for p in 0..10 {
-            let wp = w * v[p];
-            let row = &mut g[10 * p..10 * p + 10];
-            for q in p..10 {
-                row[q] += wp * v[q];
-            }
-            gu[p] += wp * s.b.x;
-            gv[p] += wp * s.b.y;
-        }
+        let mut row = [0.0f64; 12];
+        row[..10].copy_from_slice(&v);
+        row[10] = s.b.x;
+        row[11] = s.b.y;
+        rows.push((row, s.weight));
     }
+    let mut g = [[0.0f64; 12]; 10];
+    g[0..3].copy_from_slice(&row_block::<3>(rows, 0));
+    g[3..6].copy_from_slice(&row_block::<3>(rows, 3));
+    g[6..8].copy_from_slice(&row_block::<2>(rows, 6));
+    g[8..10].copy_from_slice(&row_block::<2>(rows, 8));
+    let gu: [f64; 10] = std::array::from_fn(|p| g[p][10]);
+    let gv: [f64; 10] = std::array::from_fn(|p| g[p][11]);
     let mut mat = SMatrix::<f64, N, N>::zeros();
     let mut rhs = SVector::<f64, N>::zeros();
     for p in 0..10 {
         for q in p..10 {
             for idx in [&U, &V] {
                 let (i, j) = (idx[p], idx[q]);
-                mat[(i, j)] += g[10 * p + q];
+                mat[(i, j)] += g[p][q];
                 if i != j {
-                    mat[(j, i)] += g[10 * p + q];
+                    mat[(j, i)] += g[p][q];
                 }
             }
         }

@@ -276,6 +276,23 @@ struct Scratch<T> {
     reports: Vec<IrlsReport>,
     /// The region's spacing floor ([`SupportOptions::min_spacing`]; 0 for none).
     spacing_floor: f64,
+    /// The last vertex's record for the pooled-bias pass (with [`SupportSelector::bias_pooling`]).
+    pool: Option<PoolRecord>,
+}
+
+/// A vertex's result with its record for the pooled-bias pass.
+type FitWithRecord = (
+    std::result::Result<(RobustFit, Status), Status>,
+    Option<PoolRecord>,
+);
+
+/// A vertex's share of the pooled-bias pass ([`super::bias_pool`]): its bias slope, its
+/// normal (to sign its neighbours' slopes) and the fits the pass may choose from, the chosen
+/// one last (empty when the choice is fixed: guarded, or the initial candidate).
+struct PoolRecord {
+    slope: Option<super::bias_pool::Slope>,
+    normal: Vec3,
+    candidates: Vec<(RadiusFit, (RobustFit, Status))>,
 }
 
 /// The most radii a vertex's sequence is continued by beyond [`SupportSelector::steps`] to
@@ -361,11 +378,16 @@ where
     }
 
     /// The robust fit at every vertex of a region provider, in parallel.
-    fn fit_all<R: SupportRegion>(
+    ///
+    /// With [`SupportSelector::bias_pooling`], `neighbours` (the mesh's edges or the cloud's
+    /// `K` nearest; built by the caller only when asked: `neighbours()` is called once) give the
+    /// rings the bias slopes are pooled over ([`super::bias_pool`]).
+    fn fit_all<'g, R: SupportRegion>(
         &self,
         region: &R,
         initial: Initial<'_>,
         floor: f64,
+        neighbours: impl FnOnce() -> std::borrow::Cow<'g, crate::geometry::Csr>,
     ) -> Vec<std::result::Result<(RobustFit, Status), Status>> {
         let irls = self.irls();
         let scratch = || Scratch {
@@ -381,33 +403,116 @@ where
             shares: Vec::new(),
             reports: Vec::new(),
             spacing_floor: floor,
+            pool: None,
         };
-        let Some(order) = region
+        let one = |s: &mut Scratch<R::Scratch>, v: usize| {
+            s.pool = None;
+            let r = self.fit_one(region, initial, &irls, v, s);
+            (r, s.pool.take())
+        };
+        let mut out: Vec<_> = match region
             .visit_order()
             .filter(|o| is_permutation(o, region.len()))
-        else {
-            return (0..region.len())
+        {
+            None => (0..region.len())
                 .into_par_iter()
                 .with_min_len(64)
-                .map_init(scratch, |s, v| self.fit_one(region, initial, &irls, v, s))
-                .collect();
+                .map_init(scratch, one)
+                .collect(),
+            Some(order) => {
+                // Centres in the region's locality order (each fit is independent of the
+                // others, so only the order of the work changes), results put back at their
+                // own index.
+                let fitted: Vec<_> = order
+                    .par_iter()
+                    .with_min_len(64)
+                    .map_init(scratch, |s, &v| one(s, v as usize))
+                    .collect();
+                let mut out: Vec<Option<_>> = (0..region.len()).map(|_| None).collect();
+                for (&v, r) in order.iter().zip(fitted) {
+                    out[v as usize] = Some(r);
+                }
+                out.into_iter()
+                    .map(|r| r.expect("checked: the order is a permutation of the centres"))
+                    .collect()
+            }
         };
-        // Centres in the region's locality order (each fit is independent of the others, so
-        // only the order of the work changes), results put back at their own index.
-        let fitted: Vec<_> = order
-            .par_iter()
-            .with_min_len(64)
-            .map_init(scratch, |s, &v| {
-                self.fit_one(region, initial, &irls, v as usize, s)
-            })
-            .collect();
-        let mut out: Vec<Option<_>> = (0..region.len()).map(|_| None).collect();
-        for (&v, r) in order.iter().zip(fitted) {
-            out[v as usize] = Some(r);
+        if let Some(pool) = self.selector.bias_pooling() {
+            self.pool_pass(&mut out, &neighbours(), pool);
         }
-        out.into_iter()
-            .map(|r| r.expect("checked: the order is a permutation of the centres"))
-            .collect()
+        out.into_iter().map(|(r, _)| r).collect()
+    }
+
+    /// The pooled-bias pass ([`super::bias_pool`]): at every vertex with candidates, the slopes
+    /// of the vertex and its neighbours up to `pool.rings` rings, each signed by the agreement
+    /// of its normal with the vertex's, give the squared bias slope; the candidate of least
+    /// estimated error replaces the chosen fit.
+    fn pool_pass(
+        &self,
+        out: &mut [FitWithRecord],
+        graph: &crate::geometry::Csr,
+        pool: super::bias_pool::BiasPooling,
+    ) {
+        use super::bias_pool::{least_error, pooled_squared_slope, Slope};
+        let records: &[FitWithRecord] = out;
+        let choices: Vec<Option<usize>> = (0..records.len())
+            .into_par_iter()
+            .with_min_len(256)
+            .map_init(
+                || {
+                    (
+                        Vec::<u32>::new(),
+                        Vec::<Slope>::new(),
+                        Vec::<RadiusFit>::new(),
+                    )
+                },
+                |(seen, slopes, fits), v| {
+                    let rec = records[v].1.as_ref()?;
+                    if rec.candidates.len() < 2 || records[v].0.is_err() {
+                        return None;
+                    }
+                    // the vertex and its rings, breadth first (a few dozen vertices)
+                    seen.clear();
+                    seen.push(v as u32);
+                    let mut ring_start = 0;
+                    for _ in 0..pool.rings {
+                        let ring_end = seen.len();
+                        for i in ring_start..ring_end {
+                            let x = seen[i] as usize;
+                            for &y in graph.row(x) {
+                                if (y as usize) < records.len() && !seen.contains(&y) {
+                                    seen.push(y);
+                                }
+                            }
+                        }
+                        ring_start = ring_end;
+                    }
+                    slopes.clear();
+                    slopes.extend(seen.iter().filter_map(|&u| {
+                        let r = records[u as usize].1.as_ref()?;
+                        let s = r.slope?;
+                        let agree = rec.normal.dot(&r.normal);
+                        (agree != 0.0).then(|| Slope {
+                            value: s.value * agree.signum(),
+                            variance: s.variance,
+                        })
+                    }));
+                    let b2 = pooled_squared_slope(slopes.iter().copied(), pool.shrink)?;
+                    fits.clear();
+                    fits.extend(rec.candidates.iter().map(|c| c.0));
+                    let last = fits.len() - 1;
+                    let k = least_error(fits, last, b2, pool.max_down, |a, b| {
+                        self.selector.compatible(a, b)
+                    });
+                    (k != last).then_some(k)
+                },
+            )
+            .collect();
+        for (slot, choice) in out.iter_mut().zip(choices) {
+            if let (Some(k), Some(rec)) = (choice, slot.1.as_ref()) {
+                slot.0 = Ok(rec.candidates[k].1);
+            }
+        }
     }
 
     fn fit_one<R: SupportRegion>(
@@ -573,26 +678,44 @@ where
             }
         };
         let index = index.min(s.fits.len() - 1);
-        let fit = s.fits[index];
-        // the initial candidate has no IRLS report
-        let report = index.checked_sub(offset).map(|i| s.reports[i]);
-        let shape = ShapeOperator::new(frame, fit.x[0], fit.x[1], fit.x[3]);
-        let unmoved = report.is_none_or(|r| index == offset && r.best_iteration == 0);
-        let status = if guarded || (reduced && unmoved) {
-            Status::Fallback
-        } else {
-            Status::Ok
+        let make = |k: usize, guarded: bool| {
+            let fit = s.fits[k];
+            // the initial candidate has no IRLS report
+            let report = k.checked_sub(offset).map(|i| s.reports[i]);
+            let shape = ShapeOperator::new(frame, fit.x[0], fit.x[1], fit.x[3]);
+            let unmoved = report.is_none_or(|r| k == offset && r.best_iteration == 0);
+            let status = if guarded || (reduced && unmoved) {
+                Status::Fallback
+            } else {
+                Status::Ok
+            };
+            (
+                RobustFit {
+                    shape,
+                    report,
+                    samples: fit.samples,
+                    inlier_share: s.shares[k],
+                    radius: fit.radius,
+                },
+                status,
+            )
         };
-        Ok((
-            RobustFit {
-                shape,
-                report,
-                samples: fit.samples,
-                inlier_share: s.shares[index],
-                radius: fit.radius,
-            },
-            status,
-        ))
+        if let Some(pool) = self.selector.bias_pooling() {
+            // the pooled-bias pass may move an unguarded IRLS choice down (bias_pool docs)
+            let candidates: Vec<_> = if guarded || s.fits[index].initial {
+                Vec::new()
+            } else {
+                (index.saturating_sub(pool.max_down).max(offset)..=index)
+                    .map(|k| (s.fits[k], make(k, false)))
+                    .collect()
+            };
+            s.pool = Some(PoolRecord {
+                slope: super::bias_pool::slope_of(&s.fits),
+                normal: frame.n,
+                candidates,
+            });
+        }
+        Ok(make(index, guarded))
     }
 
     /// The per-vertex robust fits (shape operator and solver report) on a mesh.
@@ -603,11 +726,12 @@ where
         self.sampler.check_weight(&self.weight)?;
         let options = self.gather_options()?;
         let support = crate::neighborhood::MeshSupport::new(geom, options);
+        let edges = || std::borrow::Cow::Borrowed(&geom.topology.one_ring);
         let Some(floor) = self.spacing_floor(&support) else {
-            return Ok(self.fit_all(&support, Initial::OneRing(geom), 0.0));
+            return Ok(self.fit_all(&support, Initial::OneRing(geom), 0.0, edges));
         };
         let support = crate::neighborhood::MeshSupport::new(geom, options.with_min_spacing(floor)?);
-        Ok(self.fit_all(&support, Initial::OneRing(geom), floor))
+        Ok(self.fit_all(&support, Initial::OneRing(geom), floor, edges))
     }
 
     /// The per-point robust fits on a point cloud (thesis §5.1): core = the `K` nearest, support
@@ -642,16 +766,40 @@ where
         }
         let options = self.gather_options()?;
         let support = crate::neighborhood::CloudSupport::from_geometry(cloud, index, options)?;
+        let knn =
+            || std::borrow::Cow::Owned(nearest_graph(&cloud.cloud.positions, index, options.knn));
         let Some(floor) = self.spacing_floor(&support) else {
-            return Ok(self.fit_all(&support, Initial::KNearest, 0.0));
+            return Ok(self.fit_all(&support, Initial::KNearest, 0.0, knn));
         };
         let support = crate::neighborhood::CloudSupport::from_geometry(
             cloud,
             index,
             options.with_min_spacing(floor)?,
         )?;
-        Ok(self.fit_all(&support, Initial::KNearest, floor))
+        Ok(self.fit_all(&support, Initial::KNearest, floor, knn))
     }
+}
+
+/// The `k` nearest other points of every point (rows of a [`crate::geometry::Csr`]), the
+/// cloud's neighbour graph for the pooled-bias pass.
+fn nearest_graph<I: crate::neighborhood::SpatialIndex>(
+    positions: &[crate::geometry::Point3],
+    index: &I,
+    k: usize,
+) -> crate::geometry::Csr {
+    let rows: Vec<Vec<u32>> = (0..positions.len())
+        .into_par_iter()
+        .with_min_len(256)
+        .map_init(Vec::new, |hits, i| {
+            index.k_nearest(&positions[i], k + 1, hits);
+            hits.iter()
+                .map(|h| h.index)
+                .filter(|&j| j as usize != i)
+                .take(k)
+                .collect()
+        })
+        .collect();
+    crate::geometry::Csr::from_rows(rows)
 }
 
 /// The initial fit as candidate 0 of the support sequence ([`SupportSelector::uses_initial`]):

@@ -4,6 +4,7 @@
 
 pub mod adaptive;
 pub mod baselines;
+pub mod bias_pool;
 pub mod derivative;
 mod estimator;
 pub mod m_estimation;

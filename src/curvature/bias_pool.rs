@@ -1,0 +1,264 @@
+//! Pooled bias of the adaptive support: a second look at each vertex's chosen radius, with the
+//! bias estimated from the neighbouring vertices' sequences of fits (beyond the thesis; issue 8).
+//!
+//! The ICI rule of [`super::Adaptive`] stops growing the support when the confidence intervals
+//! of the fits stop intersecting. With `Γ = 4` (which the heavy tails of the small fits' errors
+//! require) the intervals are wide at 1-10% noise, and a bias of several standard errors passes:
+//! on the 2,000-face torus at 5% noise most vertices took the `5.06 h` fit, whose bias in `H`
+//! (0.03-0.05) exceeds its noise (0.01), and the RMS of H was 1.5x that of the thesis's fixed
+//! `3.0 h` support. A single vertex cannot see that bias: the difference of its two largest
+//! fits is as noisy as the fits. But the bias is a smooth function on the surface (it comes
+//! from the curvature's variation across the support), while the noise of neighbouring
+//! vertices' differences partly cancels, so the mean over a few rings estimates it.
+//!
+//! The model, per vertex, for the mean curvature `H_k = (a_k + d_k) / 2` of the fit at radius
+//! `r_k` (frame-invariant, so it can be pooled across vertices):
+//! `E[H_k] = H + beta r_k^2` (the leading bias of the quadratic fit on a support symmetric
+//! about the centre). From the two largest IRLS fits `K - 1`, `K` of the vertex's sequence:
+//! - the slope `beta_v = (H_K - H_{K-1}) / (r_K^2 - r_{K-1}^2)`;
+//! - its variance `(s_{K-1}^2 - s_K^2) / (r_K^2 - r_{K-1}^2)^2`, with `s_k` the standard error
+//!   of `H_k`, `s_k = sqrt(se_a^2 + se_d^2) / 2`: for nested fits the variance of the difference
+//!   is about the difference of the variances (the larger fit holds the smaller one's data);
+//!   it is floored at `s_{K-1}^2 / 4`, so that two fits of nearly equal precision do not give a
+//!   slope of zero variance.
+//!
+//! Pooled over the vertex and its neighbours up to [`BiasPooling::rings`] rings (the mesh's
+//! edges; on clouds the `K` nearest), with each neighbour's slope signed by the agreement of
+//! its normal with the centre's (so that `H` means the same on both): the mean slope `m`, the
+//! mean variance `V`, and the squared bias slope `b^2 = max(0, m^2 - c V)`, `c` =
+//! [`BiasPooling::shrink`]. `V` is the variance of the mean as if the slopes were
+//! independent divided by nothing: neighbouring supports overlap, so their slopes' noise does
+//! not average out, and `V` is kept whole. With `c = 2` the pooled slope must exceed its noise by
+//! `sqrt 2` before any bias is counted.
+//!
+//! The choice: among the chosen fit `c` and the IRLS fits below it (at most
+//! [`BiasPooling::max_down`] steps) that agree with it in the guard's sense
+//! ([`super::Adaptive::agree`]), the one of least estimated mean squared error of H,
+//! `b^2 r_k^4 + s_k^2`. The initial one-ring candidate is never chosen by this rule, and a
+//! guarded (fallback) choice is kept.
+//!
+//! Measured (examples/adaptive_compare.rs `biasfit`, regular 2,000-face meshes, RMS of H,
+//! adaptive without -> with the pooled bias, the fixed `3.0 h` fit in brackets): torus at 1%
+//! 0.0164 -> 0.0119 (0.0145), 2% 0.0251 -> 0.0162 (0.0170), 5% 0.0370 -> 0.0289 (0.0246); monkey
+//! saddle at 2% 0.0705 -> 0.0452 (0.0481); elliptic cone at 2% 0.532 -> 0.396 (0.529); the
+//! sphere and the cylinder (no bias) within 2% at every noise level; see docs/accuracy.md for
+//! the bench cells.
+
+use super::adaptive::RadiusFit;
+use crate::{Error, Result};
+
+/// The parameters of the pooled-bias choice (module docs).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BiasPooling {
+    /// How many rings of neighbours the slopes are averaged over: 2 (about 19 vertices on a
+    /// regular mesh).
+    pub rings: usize,
+    /// The multiple `c` of the pooled variance subtracted from the squared mean slope: 2.
+    pub shrink: f64,
+    /// How many radii below the chosen one the rule may move to: 3.
+    pub max_down: usize,
+}
+
+impl BiasPooling {
+    /// The defaults: 2 rings, `c = 2`, at most 3 radii down. Measured with `c = 1` and 4 on the
+    /// six surfaces of the noise suite (2,000 faces, 0-20% noise): with 1 the cylinder's RMS of H
+    /// rose 12-18% at 1-10% noise (slopes of noise taken for bias); with 4 the torus at 2% kept
+    /// 0.0181 instead of 0.0162 and the monkey saddle at 5% 0.080 instead of 0.073.
+    pub const DEFAULT: Self = Self {
+        rings: 2,
+        shrink: 2.0,
+        max_down: 3,
+    };
+
+    /// Validated constructor: `rings >= 1`, `shrink >= 0` and finite.
+    pub fn new(rings: usize, shrink: f64, max_down: usize) -> Result<Self> {
+        if rings == 0 {
+            return Err(Error::InvalidParameter {
+                name: "rings",
+                reason: "must be at least 1".into(),
+            });
+        }
+        if !(shrink.is_finite() && shrink >= 0.0) {
+            return Err(Error::InvalidParameter {
+                name: "shrink",
+                reason: format!("must be finite and >= 0, got {shrink}"),
+            });
+        }
+        Ok(Self {
+            rings,
+            shrink,
+            max_down,
+        })
+    }
+}
+
+impl Default for BiasPooling {
+    fn default() -> Self {
+        Self::DEFAULT
+    }
+}
+
+/// The mean curvature of a fit, `(a + d) / 2`, in the fit's frame.
+#[inline]
+pub fn mean_of(f: &RadiusFit) -> f64 {
+    0.5 * (f.x[0] + f.x[3])
+}
+
+/// The standard error of [`mean_of`], `sqrt(se_a^2 + se_d^2) / 2` (the covariance of `a` and
+/// `d` neglected); `None` without standard errors.
+#[inline]
+pub fn mean_std_err(f: &RadiusFit) -> Option<f64> {
+    f.std_err
+        .map(|s| 0.5 * (s[0] * s[0] + s[2] * s[2]).sqrt())
+        .filter(|s| s.is_finite())
+}
+
+/// A vertex's bias slope of `H` in `r^2` and its variance (module docs).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Slope {
+    /// `beta_v = (H_K - H_{K-1}) / (r_K^2 - r_{K-1}^2)`.
+    pub value: f64,
+    /// Its variance.
+    pub variance: f64,
+}
+
+/// The slope of the two largest IRLS fits of a vertex's sequence (module docs); `None` with
+/// fewer than two IRLS fits with standard errors, equal radii or a value that is not finite.
+pub fn slope_of(fits: &[RadiusFit]) -> Option<Slope> {
+    let mut irls = fits
+        .iter()
+        .rev()
+        .filter(|f| !f.initial && f.std_err.is_some());
+    let (large, small) = (irls.next()?, irls.next()?);
+    let dr = large.radius * large.radius - small.radius * small.radius;
+    let (ss, sl) = (mean_std_err(small)?, mean_std_err(large)?);
+    let variance = (ss * ss - sl * sl).max(0.25 * ss * ss) / (dr * dr);
+    let value = (mean_of(large) - mean_of(small)) / dr;
+    (dr > 0.0 && value.is_finite() && variance.is_finite()).then_some(Slope { value, variance })
+}
+
+/// The squared bias slope `b^2 = max(0, m^2 - c V)` from the slopes of a vertex and its
+/// neighbours (each given with the sign that makes its `H` the centre's); `None` without any.
+pub fn pooled_squared_slope(slopes: impl Iterator<Item = Slope>, shrink: f64) -> Option<f64> {
+    let (mut sum, mut var, mut n) = (0.0, 0.0, 0usize);
+    for s in slopes {
+        sum += s.value;
+        var += s.variance;
+        n += 1;
+    }
+    if n == 0 {
+        return None;
+    }
+    let (m, v) = (sum / n as f64, var / n as f64);
+    Some((m * m - shrink * v).max(0.0))
+}
+
+/// The fit of least estimated mean squared error of `H`, `b2 r_k^4 + s_k^2`, among `chosen`
+/// and the IRLS fits below it (at most `max_down` steps) that agree with it by `agree`;
+/// `chosen` itself when it has no standard error or is the initial candidate.
+pub fn least_error(
+    fits: &[RadiusFit],
+    chosen: usize,
+    b2: f64,
+    max_down: usize,
+    agree: impl Fn(&RadiusFit, &RadiusFit) -> bool,
+) -> usize {
+    let c = &fits[chosen];
+    let mse = |f: &RadiusFit| mean_std_err(f).map(|s| b2 * f.radius.powi(4) + s * s);
+    let (Some(mut best_mse), false) = (mse(c), c.initial) else {
+        return chosen;
+    };
+    let mut best = chosen;
+    let lowest = chosen.saturating_sub(max_down);
+    for (k, f) in fits.iter().enumerate().take(chosen).skip(lowest) {
+        if f.initial || !agree(c, f) {
+            continue;
+        }
+        if let Some(m) = mse(f).filter(|&m| m < best_mse) {
+            best_mse = m;
+            best = k;
+        }
+    }
+    best
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn fit(radius: f64, h: f64, se: f64, initial: bool) -> RadiusFit {
+        RadiusFit {
+            factor: radius,
+            radius,
+            x: [h, 0.0, 0.0, h, 0.0],
+            std_err: Some([se, se, se]),
+            sigma: 0.1,
+            samples: 100,
+            initial,
+        }
+    }
+
+    #[test]
+    fn the_slope_of_a_quadratic_bias_is_recovered() {
+        // H(r) = 1 + 0.01 r^2 at r = 1.5, 2.25, 3.375, 5.0625: the slope is 0.01 exactly
+        let fits: Vec<_> = [1.5f64, 2.25, 3.375, 5.0625]
+            .iter()
+            .map(|&r| fit(r, 1.0 + 0.01 * r * r, 0.1 / r, false))
+            .collect();
+        let s = slope_of(&fits).unwrap();
+        assert!((s.value - 0.01).abs() < 1e-12, "{s:?}");
+        // se of H: sqrt(2) se / 2; variance (s3^2 - s4^2) / dr^2
+        let sh = |r: f64| 0.5 * 2f64.sqrt() * 0.1 / r;
+        let dr = 5.0625f64.powi(2) - 3.375f64.powi(2);
+        let want = (sh(3.375).powi(2) - sh(5.0625).powi(2)) / (dr * dr);
+        assert!((s.variance - want).abs() < 1e-15 * want.max(1.0));
+        // the initial candidate is not an IRLS fit and is skipped
+        let mut with_init = vec![fit(1.0, 5.0, 0.01, true)];
+        with_init.extend(fits.iter().copied());
+        assert_eq!(slope_of(&with_init), Some(s));
+        assert_eq!(slope_of(&fits[..1]), None);
+    }
+
+    #[test]
+    fn pooling_subtracts_the_noise_before_counting_a_bias() {
+        let s = |value, variance| Slope { value, variance };
+        // a mean slope of 0.1 with variance 0.001: b^2 = 0.01 - 2 * 0.001
+        let b2 = pooled_squared_slope([s(0.05, 0.001), s(0.15, 0.001)].into_iter(), 2.0).unwrap();
+        assert!((b2 - 0.008).abs() < 1e-15);
+        // slopes of opposite signs cancel: no bias
+        let b2 = pooled_squared_slope([s(0.1, 0.001), s(-0.1, 0.001)].into_iter(), 2.0).unwrap();
+        assert_eq!(b2, 0.0);
+        // a slope within its noise counts for nothing
+        let b2 = pooled_squared_slope([s(0.03, 0.001)].into_iter(), 2.0).unwrap();
+        assert_eq!(b2, 0.0);
+        assert_eq!(pooled_squared_slope(std::iter::empty(), 2.0), None);
+    }
+
+    #[test]
+    fn the_choice_trades_the_pooled_bias_against_the_standard_error() {
+        // errors 0.08, 0.04, 0.02, 0.01 at r = 1, 2, 3, 4
+        let fits: Vec<_> = [(1.0, 0.08), (2.0, 0.04), (3.0, 0.02), (4.0, 0.01)]
+            .iter()
+            .map(|&(r, se)| fit(r, 1.0, se * 2f64.sqrt(), false))
+            .collect();
+        let all = |_: &RadiusFit, _: &RadiusFit| true;
+        // no bias: the largest stays
+        assert_eq!(least_error(&fits, 3, 0.0, 3, all), 3);
+        // b = 0.002 per r^2: MSE 0.001024 + 0.0001 at r = 4, 0.000324 + 0.0004 at r = 3,
+        // 0.000064 + 0.0016 at r = 2
+        assert_eq!(least_error(&fits, 3, 0.002f64.powi(2), 3, all), 2);
+        // a large bias, b = 0.01: down to r = 2 (MSE 0.0016 + 0.0016, against 0.0001 + 0.0064
+        // at r = 1 and 0.0081 + 0.0004 at r = 3), only as far as max_down allows
+        assert_eq!(least_error(&fits, 3, 0.01f64.powi(2), 3, all), 1);
+        assert_eq!(least_error(&fits, 3, 0.01f64.powi(2), 1, all), 2);
+        // fits that disagree with the chosen one are not candidates
+        let none = |_: &RadiusFit, _: &RadiusFit| false;
+        assert_eq!(least_error(&fits, 3, 0.01f64.powi(2), 3, none), 3);
+        // nor is the initial candidate (r = 2 here: the next best is r = 1), and a chosen
+        // initial candidate stays
+        let mut with_init = fits.clone();
+        with_init[1].initial = true;
+        assert_eq!(least_error(&with_init, 3, 0.01f64.powi(2), 3, all), 0);
+        assert_eq!(least_error(&with_init, 1, 1.0, 3, all), 1);
+    }
+}
