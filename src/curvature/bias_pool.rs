@@ -24,12 +24,16 @@
 //!
 //! Pooled over the vertex and its neighbours up to [`BiasPooling::rings`] rings (the mesh's
 //! edges; on clouds the `K` nearest), with each neighbour's slope signed by the agreement of
-//! its normal with the centre's (so that `H` means the same on both): the mean slope `m`, the
-//! mean variance `V`, and the squared bias slope `b^2 = max(0, m^2 - c V)`, `c` =
-//! [`BiasPooling::shrink`]. `V` is the variance of the mean as if the slopes were
-//! independent divided by nothing: neighbouring supports overlap, so their slopes' noise does
-//! not average out, and `V` is kept whole. With `c = 2` the pooled slope must exceed its noise by
-//! `sqrt 2` before any bias is counted.
+//! its normal with the centre's (so that `H` means the same on both): the median slope `m`,
+//! the mean variance `V`, and the squared bias slope `b^2 = max(0, m^2 - c V)`, `c` =
+//! [`BiasPooling::shrink`]. `V` is one slope's variance, not divided by the number pooled:
+//! neighbouring supports overlap, so their slopes' noise does not average out, and `V` is kept
+//! whole. With `c = 2` the pooled slope must exceed its noise by `sqrt 2` before any bias is
+//! counted. The median, not the mean: beside a crease, the vertices whose two largest supports
+//! reach the crease have slopes of the order of the normal jump, which is no curvature bias;
+//! they are a minority of the 2-ring of a vertex two rings from the crease, and the median
+//! leaves them out (with the mean, the chamfered box's ring-2 mean `|k1|` at 2% noise was
+//! 0.0071 against 0.0022 with the median, and the fixed fit's 0.0025).
 //!
 //! The choice: among the chosen fit `c` and the IRLS fits below it (at most
 //! [`BiasPooling::max_down`] steps) that agree with it in the guard's sense
@@ -138,18 +142,14 @@ pub fn slope_of(fits: &[RadiusFit]) -> Option<Slope> {
 }
 
 /// The squared bias slope `b^2 = max(0, m^2 - c V)` from the slopes of a vertex and its
-/// neighbours (each given with the sign that makes its `H` the centre's); `None` without any.
-pub fn pooled_squared_slope(slopes: impl Iterator<Item = Slope>, shrink: f64) -> Option<f64> {
-    let (mut sum, mut var, mut n) = (0.0, 0.0, 0usize);
-    for s in slopes {
-        sum += s.value;
-        var += s.variance;
-        n += 1;
-    }
-    if n == 0 {
-        return None;
-    }
-    let (m, v) = (sum / n as f64, var / n as f64);
+/// neighbours (each given with the sign that makes its `H` the centre's): `m` their median, `V`
+/// the mean of their variances, `c = shrink`. `values` is scratch (its contents are replaced).
+/// `None` without any slope.
+pub fn pooled_squared_slope(slopes: &[Slope], shrink: f64, values: &mut Vec<f64>) -> Option<f64> {
+    values.clear();
+    values.extend(slopes.iter().map(|s| s.value));
+    let m = crate::geometry::median_in_place(values)?;
+    let v = slopes.iter().map(|s| s.variance).sum::<f64>() / slopes.len() as f64;
     Some((m * m - shrink * v).max(0.0))
 }
 
@@ -222,16 +222,26 @@ mod tests {
     #[test]
     fn pooling_subtracts_the_noise_before_counting_a_bias() {
         let s = |value, variance| Slope { value, variance };
-        // a mean slope of 0.1 with variance 0.001: b^2 = 0.01 - 2 * 0.001
-        let b2 = pooled_squared_slope([s(0.05, 0.001), s(0.15, 0.001)].into_iter(), 2.0).unwrap();
+        let mut scratch = Vec::new();
+        let mut pool = |v: &[Slope]| pooled_squared_slope(v, 2.0, &mut scratch);
+        // a median slope of 0.1 with variance 0.001: b^2 = 0.01 - 2 * 0.001
+        let b2 = pool(&[s(0.05, 0.001), s(0.1, 0.001), s(0.15, 0.001)]).unwrap();
         assert!((b2 - 0.008).abs() < 1e-15);
         // slopes of opposite signs cancel: no bias
-        let b2 = pooled_squared_slope([s(0.1, 0.001), s(-0.1, 0.001)].into_iter(), 2.0).unwrap();
-        assert_eq!(b2, 0.0);
+        assert_eq!(pool(&[s(0.1, 0.001), s(-0.1, 0.001)]).unwrap(), 0.0);
         // a slope within its noise counts for nothing
-        let b2 = pooled_squared_slope([s(0.03, 0.001)].into_iter(), 2.0).unwrap();
-        assert_eq!(b2, 0.0);
-        assert_eq!(pooled_squared_slope(std::iter::empty(), 2.0), None);
+        assert_eq!(pool(&[s(0.03, 0.001)]).unwrap(), 0.0);
+        // a minority of wild slopes (neighbours whose support holds a crease) does not move the
+        // median: three at 0.1 and two wild ones give 0.1, where the mean would be 1.3
+        let wild = [
+            s(5.0, 0.001),
+            s(0.1, 0.001),
+            s(0.1, 0.001),
+            s(0.1, 0.001),
+            s(1.2, 0.001),
+        ];
+        assert!((pool(&wild).unwrap() - 0.008).abs() < 1e-15);
+        assert_eq!(pool(&[]), None);
     }
 
     #[test]

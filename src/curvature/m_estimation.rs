@@ -464,9 +464,10 @@ where
                         Vec::<u32>::new(),
                         Vec::<Slope>::new(),
                         Vec::<RadiusFit>::new(),
+                        Vec::<f64>::new(),
                     )
                 },
-                |(seen, slopes, fits), v| {
+                |(seen, slopes, fits, values), v| {
                     let rec = records[v].1.as_ref()?;
                     if rec.candidates.len() < 2 || records[v].0.is_err() {
                         return None;
@@ -497,7 +498,7 @@ where
                             variance: s.variance,
                         })
                     }));
-                    let b2 = pooled_squared_slope(slopes.iter().copied(), pool.shrink)?;
+                    let b2 = pooled_squared_slope(slopes, pool.shrink, values)?;
                     fits.clear();
                     fits.extend(rec.candidates.iter().map(|c| c.0));
                     let last = fits.len() - 1;
