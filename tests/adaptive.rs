@@ -385,6 +385,24 @@ fn extrapolation_follows_its_model() {
 /// 1.15x, 2.9x, 3.8x the one-ring fit) only that the adaptive fit is no worse than the
 /// thesis's fixed support (measured 0.0038 / 0.0059, 0.0069 / 0.015, 0.16 / 0.50). Not asserted:
 /// the helicoid (adaptive 0.0029, fixed 0.0023, one-ring 0.0004).
+/// The bench's RMS of H of each estimator on a synthetic mesh (area-weighted normals, the
+/// bench's boundary exclusion).
+fn rms_h(
+    m: &curvest::synthetic::SyntheticMesh,
+    estimators: &[&dyn CurvatureEstimator],
+) -> Vec<f64> {
+    let bm = BenchMesh {
+        exclude: m.exclusion_mask(),
+        truth: m.curvature.clone(),
+        mesh: m.mesh.clone(),
+    };
+    evaluate_mesh(&bm, estimators, NormalWeighting::Area, false)
+        .unwrap()
+        .iter()
+        .map(|o| o.as_ref().unwrap().metrics.rms_h.unwrap())
+        .collect()
+}
+
 #[test]
 fn clean_meshes_keep_the_small_support() {
     let one_ring = create_spec("one-ring", &MethodOptions::default()).unwrap();
@@ -393,22 +411,13 @@ fn clean_meshes_keep_the_small_support() {
     for (kind, near_one_ring) in [
         (SurfaceKind::Sphere, true),
         (SurfaceKind::Cylinder, true),
-        (SurfaceKind::Torus, false),
+        // with the pooled-bias pass (session 5: 0.0023 against the one-ring's 0.0033)
+        (SurfaceKind::Torus, true),
         (SurfaceKind::MonkeySaddle, false),
         (SurfaceKind::EllipticCone, false),
     ] {
         let m = tessellate(kind.surface().as_ref(), Tessellation::Regular, 5000, 0).unwrap();
-        let bm = BenchMesh {
-            exclude: m.exclusion_mask(),
-            truth: m.curvature.clone(),
-            mesh: m.mesh.clone(),
-        };
-        let refs: Vec<&dyn CurvatureEstimator> = vec![&adaptive, &fixed, one_ring.as_ref()];
-        let out = evaluate_mesh(&bm, &refs, NormalWeighting::Area, false).unwrap();
-        let rms: Vec<f64> = out
-            .iter()
-            .map(|o| o.as_ref().unwrap().metrics.rms_h.unwrap())
-            .collect();
+        let rms = rms_h(&m, &[&adaptive, &fixed, one_ring.as_ref()]);
         eprintln!(
             "{}: adaptive {:.5}, fixed {:.5}, one-ring {:.5}",
             kind.name(),
@@ -620,4 +629,44 @@ fn top_consensus_takes_the_agreeing_large_fits_only_when_its_conditions_hold() {
     assert_eq!(a.decide(&pole(0.3), true), Decision::Select(4));
     assert!(!a.agree(&pole(0.01)[0], &pole(0.01)[4]));
     assert_eq!(a.decide(&pole(0.01), true), Decision::Select(0));
+}
+
+/// The pooled-bias pass (`curvest::curvature::bias_pool`): where the curvature varies across
+/// the support (torus, monkey saddle) at 2% noise, the ICI rule alone keeps radii whose bias
+/// exceeds their noise, and the pass brings the RMS of H below both the rule without it and the
+/// thesis's fixed support (measured 0.0251 -> 0.0159 against 0.0171 on the torus, 0.0705 ->
+/// 0.0457 against 0.0481 on the saddle); on the cylinder, whose quadratic model is exact (no
+/// bias to find), the adaptive support keeps its lead over the fixed fit (measured 0.40x with
+/// the pass, 0.37x without).
+#[test]
+fn pooled_bias_moves_down_where_the_curvature_varies() {
+    let with = MEstimation::default().with_support_selector(Adaptive::DEFAULT);
+    let without =
+        MEstimation::default().with_support_selector(Adaptive::DEFAULT.with_bias_pooling(None));
+    let fixed = MEstimation::default();
+    for kind in [
+        SurfaceKind::Torus,
+        SurfaceKind::MonkeySaddle,
+        SurfaceKind::Cylinder,
+    ] {
+        let clean = tessellate(kind.surface().as_ref(), Tessellation::Regular, 2000, 0).unwrap();
+        let m = clean.with_noise(&Noise::new(0.02, 1).unwrap()).unwrap().0;
+        let rms = rms_h(&m, &[&with, &without, &fixed]);
+        eprintln!(
+            "{}: pooled {:.5}, without {:.5}, fixed {:.5}",
+            kind.name(),
+            rms[0],
+            rms[1],
+            rms[2]
+        );
+        if kind == SurfaceKind::Cylinder {
+            assert!(rms[0] < 0.5 * rms[2], "{rms:?}");
+        } else {
+            assert!(
+                rms[0] < rms[1] && rms[0] < rms[2],
+                "{}: {rms:?}",
+                kind.name()
+            );
+        }
+    }
 }

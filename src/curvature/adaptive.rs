@@ -35,6 +35,12 @@
 //! meshes of the six surfaces with about 5,000 faces at 20% noise): with `Γ = 2.5` and 3 too many
 //! vertices stop at the small radii (torus p99 of `|dH|` 1.13 / 0.50 against 0.18 at `Γ = 4`).
 //!
+//! **The pooled bias.** With `Γ = 4` the intervals are wide at 1-10% noise and a bias of
+//! several standard errors passes. After every vertex is fitted, [`super::bias_pool`] estimates
+//! each vertex's bias from the slope of `H` across its two largest fits, pooled (by the median)
+//! over its 2-ring, and moves the choice down to the radius of least estimated mean squared
+//! error ([`SupportSelector::bias_pooling`], on in [`Adaptive::DEFAULT`]).
+//!
 //! **The noise scale.** Each fit's own IRLS scale is noise plus the quadratic model's misfit,
 //! which grows as `r^2`; on a clean mesh it is all misfit, so it made large radii look
 //! uncertain where they are merely biased and the rule chose them (clean meshes 4-27x worse than

@@ -36,17 +36,20 @@
 //! 0.0071 against 0.0022 with the median, and the fixed fit's 0.0025).
 //!
 //! The choice: among the chosen fit `c` and the IRLS fits below it (at most
-//! [`BiasPooling::max_down`] steps) that agree with it in the guard's sense
+//! [`BiasPooling::max_down`] = 2 steps) that agree with it in the guard's sense
 //! ([`super::Adaptive::agree`]), the one of least estimated mean squared error of H,
 //! `b^2 r_k^4 + s_k^2`. The initial one-ring candidate is never chosen by this rule, and a
 //! guarded (fallback) choice is kept.
 //!
-//! Measured (examples/adaptive_compare.rs `biasfit`, regular 2,000-face meshes, RMS of H,
-//! adaptive without -> with the pooled bias, the fixed `3.0 h` fit in brackets): torus at 1%
-//! 0.0164 -> 0.0119 (0.0145), 2% 0.0251 -> 0.0162 (0.0170), 5% 0.0370 -> 0.0289 (0.0246); monkey
-//! saddle at 2% 0.0705 -> 0.0452 (0.0481); elliptic cone at 2% 0.532 -> 0.396 (0.529); the
-//! sphere and the cylinder (no bias) within 2% at every noise level; see docs/accuracy.md for
-//! the bench cells.
+//! Measured (examples/adaptive_compare.rs, `AD_MID=1 AD_ONLY=1 ... bench quick` against
+//! `AD_NOPOOL=1`; regular 2,000-face meshes, RMS of H without -> with the pass, the fixed
+//! `3.0 h` fit in brackets): torus at 1% noise 0.0164 -> 0.0116 (0.0146), 2% 0.0251 -> 0.0159
+//! (0.0171), 5% 0.0370 -> 0.0285 (0.0246); monkey saddle at 2% 0.0705 -> 0.0457 (0.0481);
+//! elliptic cone at 2% 0.532 -> 0.465 (0.529); the sphere within 2% and the cylinder 3-12%
+//! worse (at 5% 0.0093 -> 0.0104, still 0.42x the fixed fit). Over the bench's 84 noise and
+//! tessellation cells the geometric mean ratio of the RMS of H is 0.912 (46 cells better by
+//! more than 2%, 9 worse, the most the clean aspect-3 sphere of 1,000 faces, 0.0052 -> 0.0105);
+//! docs/accuracy.md has the cells.
 
 use super::adaptive::RadiusFit;
 use crate::{Error, Result};
@@ -57,21 +60,24 @@ pub struct BiasPooling {
     /// How many rings of neighbours the slopes are averaged over: 2 (about 19 vertices on a
     /// regular mesh).
     pub rings: usize,
-    /// The multiple `c` of the pooled variance subtracted from the squared mean slope: 2.
+    /// The multiple `c` of the pooled variance subtracted from the squared median slope: 2.
     pub shrink: f64,
-    /// How many radii below the chosen one the rule may move to: 3.
+    /// How many radii below the chosen one the rule may move to: 2 (each is kept until the
+    /// pass, about 220 bytes per radius and vertex; 3 gave the same cells won).
     pub max_down: usize,
 }
 
 impl BiasPooling {
-    /// The defaults: 2 rings, `c = 2`, at most 3 radii down. Measured with `c = 1` and 4 on the
-    /// six surfaces of the noise suite (2,000 faces, 0-20% noise): with 1 the cylinder's RMS of H
-    /// rose 12-18% at 1-10% noise (slopes of noise taken for bias); with 4 the torus at 2% kept
-    /// 0.0181 instead of 0.0162 and the monkey saddle at 5% 0.080 instead of 0.073.
+    /// The defaults: 2 rings, `c = 2`, at most 2 radii down. Measured on the bench cells of
+    /// the module docs (cells where adaptive is at or below every other method, RMS of H,
+    /// noise suite of 36 / tessellations of 48): the defaults 18 / 12; `c = 1` 18 / 12 and
+    /// `c = 4` 16 / 11; 1 ring 20 / 13 (but the noise suite's geometric mean ratio to the fixed
+    /// fit 0.60 against 0.56) and 3 rings 15 / 10; 1 radius down 17 / 11 and 3 down 18 / 12;
+    /// without the pass 13 / 8.
     pub const DEFAULT: Self = Self {
         rings: 2,
         shrink: 2.0,
-        max_down: 3,
+        max_down: 2,
     };
 
     /// Validated constructor: `rings >= 1`, `shrink >= 0` and finite.

@@ -287,12 +287,40 @@ type FitWithRecord = (
 );
 
 /// A vertex's share of the pooled-bias pass ([`super::bias_pool`]): its bias slope, its
-/// normal (to sign its neighbours' slopes) and the fits the pass may choose from, the chosen
-/// one last (empty when the choice is fixed: guarded, or the initial candidate).
+/// normal (to sign its neighbours' slopes), and the fits the pass may choose from: the chosen
+/// one (`None` when the choice is fixed: guarded, or the initial candidate) and the IRLS fits
+/// below it, up to [`super::bias_pool::BiasPooling::max_down`] of them, in order.
 struct PoolRecord {
     slope: Option<super::bias_pool::Slope>,
     normal: Vec3,
-    candidates: Vec<(RadiusFit, (RobustFit, Status))>,
+    frame: crate::geometry::Frame,
+    chosen: Option<RadiusFit>,
+    lower: Vec<Candidate>,
+}
+
+/// A fit the pooled-bias pass may return instead of the chosen one, with what its
+/// [`RobustFit`] needs.
+struct Candidate {
+    fit: RadiusFit,
+    report: Option<IrlsReport>,
+    share: Option<f64>,
+    status: Status,
+}
+
+impl Candidate {
+    fn robust_fit(&self, frame: crate::geometry::Frame) -> (RobustFit, Status) {
+        let f = &self.fit;
+        (
+            RobustFit {
+                shape: ShapeOperator::new(frame, f.x[0], f.x[1], f.x[3]),
+                report: self.report,
+                samples: f.samples,
+                inlier_share: self.share,
+                radius: f.radius,
+            },
+            self.status,
+        )
+    }
 }
 
 /// The most radii a vertex's sequence is continued by beyond [`SupportSelector::steps`] to
@@ -469,7 +497,8 @@ where
                 },
                 |(seen, slopes, fits, values), v| {
                     let rec = records[v].1.as_ref()?;
-                    if rec.candidates.len() < 2 || records[v].0.is_err() {
+                    let chosen = rec.chosen?;
+                    if rec.lower.is_empty() || records[v].0.is_err() {
                         return None;
                     }
                     // the vertex and its rings, breadth first (a few dozen vertices)
@@ -500,7 +529,8 @@ where
                     }));
                     let b2 = pooled_squared_slope(slopes, pool.shrink, values)?;
                     fits.clear();
-                    fits.extend(rec.candidates.iter().map(|c| c.0));
+                    fits.extend(rec.lower.iter().map(|c| c.fit));
+                    fits.push(chosen);
                     let last = fits.len() - 1;
                     let k = least_error(fits, last, b2, pool.max_down, |a, b| {
                         self.selector.compatible(a, b)
@@ -511,7 +541,7 @@ where
             .collect();
         for (slot, choice) in out.iter_mut().zip(choices) {
             if let (Some(k), Some(rec)) = (choice, slot.1.as_ref()) {
-                slot.0 = Ok(rec.candidates[k].1);
+                slot.0 = Ok(rec.lower[k].robust_fit(rec.frame));
             }
         }
     }
@@ -679,44 +709,40 @@ where
             }
         };
         let index = index.min(s.fits.len() - 1);
-        let make = |k: usize, guarded: bool| {
-            let fit = s.fits[k];
+        let candidate = |k: usize, guarded: bool| {
             // the initial candidate has no IRLS report
             let report = k.checked_sub(offset).map(|i| s.reports[i]);
-            let shape = ShapeOperator::new(frame, fit.x[0], fit.x[1], fit.x[3]);
             let unmoved = report.is_none_or(|r| k == offset && r.best_iteration == 0);
-            let status = if guarded || (reduced && unmoved) {
-                Status::Fallback
-            } else {
-                Status::Ok
-            };
-            (
-                RobustFit {
-                    shape,
-                    report,
-                    samples: fit.samples,
-                    inlier_share: s.shares[k],
-                    radius: fit.radius,
+            Candidate {
+                fit: s.fits[k],
+                report,
+                share: s.shares[k],
+                status: if guarded || (reduced && unmoved) {
+                    Status::Fallback
+                } else {
+                    Status::Ok
                 },
-                status,
-            )
+            }
         };
         if let Some(pool) = self.selector.bias_pooling() {
             // the pooled-bias pass may move an unguarded IRLS choice down (bias_pool docs)
-            let candidates: Vec<_> = if guarded || s.fits[index].initial {
+            let fixed = guarded || s.fits[index].initial;
+            let lower = if fixed {
                 Vec::new()
             } else {
-                (index.saturating_sub(pool.max_down).max(offset)..=index)
-                    .map(|k| (s.fits[k], make(k, false)))
+                (index.saturating_sub(pool.max_down).max(offset)..index)
+                    .map(|k| candidate(k, false))
                     .collect()
             };
             s.pool = Some(PoolRecord {
                 slope: super::bias_pool::slope_of(&s.fits),
                 normal: frame.n,
-                candidates,
+                frame,
+                chosen: (!fixed).then_some(s.fits[index]),
+                lower,
             });
         }
-        Ok(make(index, guarded))
+        Ok(candidate(index, guarded).robust_fit(frame))
     }
 
     /// The per-vertex robust fits (shape operator and solver report) on a mesh.
