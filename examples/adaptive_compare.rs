@@ -67,7 +67,7 @@ fn adaptive() -> Adaptive {
         a = a.with_spacing_floor(None).unwrap();
     }
     // `AD_NOPOOL`: without the pooled-bias pass; `AD_SHRINK`, `AD_RINGS`, `AD_DOWN`: its
-    // parameters
+    // parameters; `AD_NOPOOLD`: the mean curvature's bias only, not the deviator's
     if std::env::var("AD_NOPOOL").is_ok() {
         a = a.with_bias_pooling(None);
     } else {
@@ -79,7 +79,8 @@ fn adaptive() -> Adaptive {
                 get("AD_SHRINK").unwrap_or(d.shrink),
                 get("AD_DOWN").map_or(d.max_down, |r| r as usize),
             )
-            .unwrap(),
+            .unwrap()
+            .with_deviator(std::env::var("AD_NOPOOLD").is_err()),
         ));
     }
     a.with_guard(std::env::var("AD_NOGUARD").is_err())

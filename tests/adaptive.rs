@@ -385,11 +385,12 @@ fn extrapolation_follows_its_model() {
 /// 1.15x, 2.9x, 3.8x the one-ring fit) only that the adaptive fit is no worse than the
 /// thesis's fixed support (measured 0.0038 / 0.0059, 0.0069 / 0.015, 0.16 / 0.50). Not asserted:
 /// the helicoid (adaptive 0.0029, fixed 0.0023, one-ring 0.0004).
-/// The bench's RMS of H of each estimator on a synthetic mesh (area-weighted normals, the
-/// bench's boundary exclusion).
-fn rms_h(
+/// A figure of the bench's metrics of each estimator on a synthetic mesh (area-weighted
+/// normals, the bench's boundary exclusion).
+fn bench_metrics(
     m: &curvest::synthetic::SyntheticMesh,
     estimators: &[&dyn CurvatureEstimator],
+    figure: impl Fn(&curvest::eval::MeshMetrics) -> f64,
 ) -> Vec<f64> {
     let bm = BenchMesh {
         exclude: m.exclusion_mask(),
@@ -399,8 +400,16 @@ fn rms_h(
     evaluate_mesh(&bm, estimators, NormalWeighting::Area, false)
         .unwrap()
         .iter()
-        .map(|o| o.as_ref().unwrap().metrics.rms_h.unwrap())
+        .map(|o| figure(&o.as_ref().unwrap().metrics))
         .collect()
+}
+
+/// The bench's RMS of H of each estimator on a synthetic mesh.
+fn rms_h(
+    m: &curvest::synthetic::SyntheticMesh,
+    estimators: &[&dyn CurvatureEstimator],
+) -> Vec<f64> {
+    bench_metrics(m, estimators, |x| x.rms_h.unwrap())
 }
 
 #[test]
@@ -631,13 +640,26 @@ fn top_consensus_takes_the_agreeing_large_fits_only_when_its_conditions_hold() {
     assert_eq!(a.decide(&pole(0.01), true), Decision::Select(0));
 }
 
-/// The pooled-bias pass (`curvest::curvature::bias_pool`): where the curvature varies across
-/// the support (torus, monkey saddle) at 2% noise, the ICI rule alone keeps radii whose bias
-/// exceeds their noise, and the pass brings the RMS of H below both the rule without it and the
-/// thesis's fixed support (measured 0.0251 -> 0.0159 against 0.0171 on the torus, 0.0705 ->
-/// 0.0457 against 0.0481 on the saddle); on the cylinder, whose quadratic model is exact (no
-/// bias to find), the adaptive support keeps its lead over the fixed fit (measured 0.40x with
-/// the pass, 0.37x without).
+/// The RMS error of the principal curvatures, `sqrt(rms_k1^2 + rms_k2^2)`, of each estimator
+/// on a synthetic mesh (the bench's metrics).
+fn principal_error(
+    m: &curvest::synthetic::SyntheticMesh,
+    estimators: &[&dyn CurvatureEstimator],
+) -> Vec<f64> {
+    bench_metrics(m, estimators, |x| {
+        x.rms_k1.unwrap().hypot(x.rms_k2.unwrap())
+    })
+}
+
+/// The pooled-bias pass (`curvest::curvature::bias_pool`) minimises the estimated squared error
+/// of `H` plus that of the deviator, i.e. half the squared error of `(k1, k2)`. Where the
+/// curvature varies across the support (torus, monkey saddle) at 2% noise, the ICI rule alone
+/// keeps radii whose bias exceeds their noise, and the pass brings the principal-curvature
+/// error below both the rule without it and the thesis's fixed support (measured
+/// `sqrt(rms_k1^2 + rms_k2^2)` 0.057 -> 0.032 against 0.035 on the torus, 0.179 -> 0.104 against
+/// 0.108 on the saddle); on the cylinder, whose quadratic model is exact (no bias to find), the
+/// adaptive support keeps its lead over the fixed fit (0.0064 against 0.0163; 0.0063 without
+/// the pass).
 #[test]
 fn pooled_bias_moves_down_where_the_curvature_varies() {
     let with = MEstimation::default().with_support_selector(Adaptive::DEFAULT);
@@ -651,22 +673,18 @@ fn pooled_bias_moves_down_where_the_curvature_varies() {
     ] {
         let clean = tessellate(kind.surface().as_ref(), Tessellation::Regular, 2000, 0).unwrap();
         let m = clean.with_noise(&Noise::new(0.02, 1).unwrap()).unwrap().0;
-        let rms = rms_h(&m, &[&with, &without, &fixed]);
+        let e = principal_error(&m, &[&with, &without, &fixed]);
         eprintln!(
             "{}: pooled {:.5}, without {:.5}, fixed {:.5}",
             kind.name(),
-            rms[0],
-            rms[1],
-            rms[2]
+            e[0],
+            e[1],
+            e[2]
         );
         if kind == SurfaceKind::Cylinder {
-            assert!(rms[0] < 0.5 * rms[2], "{rms:?}");
+            assert!(e[0] < 0.5 * e[2], "{e:?}");
         } else {
-            assert!(
-                rms[0] < rms[1] && rms[0] < rms[2],
-                "{}: {rms:?}",
-                kind.name()
-            );
+            assert!(e[0] < e[1] && e[0] < e[2], "{}: {e:?}", kind.name());
         }
     }
 }

@@ -12,7 +12,8 @@
 //! vertices' differences partly cancels, so the mean over a few rings estimates it.
 //!
 //! The model, per vertex, for the mean curvature `H_k = (a_k + d_k) / 2` of the fit at radius
-//! `r_k` (frame-invariant, so it can be pooled across vertices):
+//! `r_k` (frame-invariant, so it can be pooled across vertices), and likewise for the deviator
+//! `D_k = sqrt(((a_k - d_k) / 2)^2 + b_k^2) = (k1 - k2) / 2` ([`Part`]):
 //! `E[H_k] = H + beta r_k^2` (the leading bias of the quadratic fit on a support symmetric
 //! about the centre). From the two largest IRLS fits `K - 1`, `K` of the vertex's sequence:
 //! - the slope `beta_v = (H_K - H_{K-1}) / (r_K^2 - r_{K-1}^2)`;
@@ -37,18 +38,20 @@
 //!
 //! The choice: among the chosen fit `c` and the IRLS fits below it (at most
 //! [`BiasPooling::max_down`] = 2 steps) that agree with it in the guard's sense
-//! ([`super::Adaptive::agree`]), the one of least estimated mean squared error of H,
-//! `b^2 r_k^4 + s_k^2`. The initial one-ring candidate is never chosen by this rule, and a
-//! guarded (fallback) choice is kept.
+//! ([`super::Adaptive::agree`]), the one of least estimated mean squared error,
+//! `(b_H^2 + b_D^2) r_k^4 + s_H,k^2 + s_D,k^2`: half the squared error of `(k1, k2)`, since
+//! `k1 = H + D`, `k2 = H - D` ([`BiasPooling::deviator`]; without it, of `H` alone). The
+//! initial one-ring candidate is never chosen by this rule, and a guarded (fallback) choice is
+//! kept.
 //!
 //! Measured (examples/adaptive_compare.rs, `AD_MID=1 AD_ONLY=1 ... bench quick` against
-//! `AD_NOPOOL=1`; regular 2,000-face meshes, RMS of H without -> with the pass, the fixed
-//! `3.0 h` fit in brackets): torus at 1% noise 0.0164 -> 0.0116 (0.0146), 2% 0.0251 -> 0.0159
-//! (0.0171), 5% 0.0370 -> 0.0285 (0.0246); monkey saddle at 2% 0.0705 -> 0.0457 (0.0481);
-//! elliptic cone at 2% 0.532 -> 0.465 (0.529); the sphere within 2% and the cylinder 3-12%
-//! worse (at 5% 0.0093 -> 0.0104, still 0.42x the fixed fit). Over the bench's 84 noise and
-//! tessellation cells the geometric mean ratio of the RMS of H is 0.912 (46 cells better by
-//! more than 2%, 9 worse, the most the clean aspect-3 sphere of 1,000 faces, 0.0052 -> 0.0105);
+//! `AD_NOPOOL=1`; regular 2,000-face meshes, without -> with the pass, the fixed `3.0 h` fit in
+//! brackets): on the torus at 2% noise RMS of H 0.0251 -> 0.0167 (0.0171) and of k1 0.0357 ->
+//! 0.0171 (0.0228); on the monkey saddle at 2% k1 0.129 -> 0.074 (0.077) but H 0.0705 -> 0.0539
+//! (0.0481); the sphere within 2% and the cylinder within 10%. Over the bench's 84 noise and
+//! tessellation cells the geometric mean ratio of the RMS of H is 0.881 (45 cells better by
+//! more than 2%, 12 worse, the most the clean aspect-3 sphere of 1,000 faces, 1.37x, and the
+//! helicoid at 1-10% noise, up to 1.35x) and of k1 0.832 (51 better, 4 worse);
 //! docs/accuracy.md has the cells.
 
 use super::adaptive::RadiusFit;
@@ -65,19 +68,24 @@ pub struct BiasPooling {
     /// How many radii below the chosen one the rule may move to: 2 (each is kept until the
     /// pass, about 220 bytes per radius and vertex; 3 gave the same cells won).
     pub max_down: usize,
+    /// Whether the deviator `D` ([`Part::Deviator`]) is pooled and weighed too, besides `H`:
+    /// true (the error of the principal curvatures, not of `H` alone, is minimised).
+    pub deviator: bool,
 }
 
 impl BiasPooling {
-    /// The defaults: 2 rings, `c = 2`, at most 2 radii down. Measured on the bench cells of
-    /// the module docs (cells where adaptive is at or below every other method, RMS of H,
-    /// noise suite of 36 / tessellations of 48): the defaults 18 / 12; `c = 1` 18 / 12 and
-    /// `c = 4` 16 / 11; 1 ring 20 / 13 (but the noise suite's geometric mean ratio to the fixed
-    /// fit 0.60 against 0.56) and 3 rings 15 / 10; 1 radius down 17 / 11 and 3 down 18 / 12;
-    /// without the pass 13 / 8.
+    /// The defaults: 2 rings, `c = 2`, at most 2 radii down, the deviator on. Measured on the
+    /// bench cells of the module docs (cells where adaptive is at or below every other method,
+    /// RMS of H, noise suite of 36 / tessellations of 48; with `H` alone and 3 radii down): `c =
+    /// 2` 18 / 12, `c = 1` 18 / 12 and `c = 4` 16 / 11; 1 ring 20 / 13 (but the noise suite's
+    /// geometric mean ratio to the fixed fit 0.60 against 0.56) and 3 rings 15 / 10; 1 radius
+    /// down 17 / 11 and 2 down 18 / 12; without the pass 13 / 8. With the deviator (the
+    /// defaults): 16 / 13 in RMS of H, 20 / 14 in RMS of k1 (14 / 12 with `H` alone).
     pub const DEFAULT: Self = Self {
         rings: 2,
         shrink: 2.0,
         max_down: 2,
+        deviator: true,
     };
 
     /// Validated constructor: `rings >= 1`, `shrink >= 0` and finite.
@@ -98,7 +106,16 @@ impl BiasPooling {
             rings,
             shrink,
             max_down,
+            deviator: Self::DEFAULT.deviator,
         })
+    }
+}
+
+impl BiasPooling {
+    /// Sets whether the deviator is pooled too ([`BiasPooling::deviator`]).
+    pub fn with_deviator(mut self, on: bool) -> Self {
+        self.deviator = on;
+        self
     }
 }
 
@@ -123,6 +140,48 @@ pub fn mean_std_err(f: &RadiusFit) -> Option<f64> {
         .filter(|s| s.is_finite())
 }
 
+/// The frame-invariant part of a fit's shape operator a bias slope is taken of: the mean
+/// curvature `H = (a + d) / 2`, or the deviator `D = sqrt(((a - d) / 2)^2 + b^2)` (half the
+/// difference of the principal curvatures, `k1 = H + D`, `k2 = H - D`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Part {
+    /// `H` ([`mean_of`], [`mean_std_err`]).
+    Mean,
+    /// `D`, with the standard error of its linearisation,
+    /// `s_D^2 = (u / D)^2 (se_a^2 + se_d^2) / 4 + (b / D)^2 se_b^2`, `u = (a - d) / 2`, and at an
+    /// umbilic (`D = 0`) the larger of `(se_a^2 + se_d^2) / 4` and `se_b^2`.
+    Deviator,
+}
+
+impl Part {
+    /// The part's value for a fit.
+    pub fn value(self, f: &RadiusFit) -> f64 {
+        match self {
+            Part::Mean => mean_of(f),
+            Part::Deviator => (0.5 * (f.x[0] - f.x[3])).hypot(f.x[1]),
+        }
+    }
+
+    /// The part's standard error for a fit; `None` without standard errors.
+    pub fn std_err(self, f: &RadiusFit) -> Option<f64> {
+        match self {
+            Part::Mean => mean_std_err(f),
+            Part::Deviator => {
+                let s = f.std_err?;
+                let (u, b) = (0.5 * (f.x[0] - f.x[3]), f.x[1]);
+                let d = u.hypot(b);
+                let (ad, bb) = (0.25 * (s[0] * s[0] + s[2] * s[2]), s[1] * s[1]);
+                let var = if d > 0.0 {
+                    (u / d).powi(2) * ad + (b / d).powi(2) * bb
+                } else {
+                    ad.max(bb)
+                };
+                Some(var.sqrt()).filter(|x| x.is_finite())
+            }
+        }
+    }
+}
+
 /// A vertex's bias slope of `H` in `r^2` and its variance (module docs).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Slope {
@@ -132,18 +191,24 @@ pub struct Slope {
     pub variance: f64,
 }
 
-/// The slope of the two largest IRLS fits of a vertex's sequence (module docs); `None` with
-/// fewer than two IRLS fits with standard errors, equal radii or a value that is not finite.
+/// The slope of `H` over the two largest IRLS fits of a vertex's sequence (module docs); `None`
+/// with fewer than two IRLS fits with standard errors, equal radii or a value that is not
+/// finite.
 pub fn slope_of(fits: &[RadiusFit]) -> Option<Slope> {
+    part_slope_of(fits, Part::Mean)
+}
+
+/// [`slope_of`] for either [`Part`].
+pub fn part_slope_of(fits: &[RadiusFit], part: Part) -> Option<Slope> {
     let mut irls = fits
         .iter()
         .rev()
         .filter(|f| !f.initial && f.std_err.is_some());
     let (large, small) = (irls.next()?, irls.next()?);
     let dr = large.radius * large.radius - small.radius * small.radius;
-    let (ss, sl) = (mean_std_err(small)?, mean_std_err(large)?);
+    let (ss, sl) = (part.std_err(small)?, part.std_err(large)?);
     let variance = (ss * ss - sl * sl).max(0.25 * ss * ss) / (dr * dr);
-    let value = (mean_of(large) - mean_of(small)) / dr;
+    let value = (part.value(large) - part.value(small)) / dr;
     (dr > 0.0 && value.is_finite() && variance.is_finite()).then_some(Slope { value, variance })
 }
 
@@ -169,8 +234,25 @@ pub fn least_error(
     max_down: usize,
     agree: impl Fn(&RadiusFit, &RadiusFit) -> bool,
 ) -> usize {
+    least_error_of(fits, chosen, &[(Part::Mean, b2)], max_down, agree)
+}
+
+/// [`least_error`] over several parts: the estimated mean squared error of a fit is the sum
+/// over `parts` `(part, b2)` of `b2 r_k^4 + s_k^2` (the part's squared bias slope and its
+/// standard error at the fit).
+pub fn least_error_of(
+    fits: &[RadiusFit],
+    chosen: usize,
+    parts: &[(Part, f64)],
+    max_down: usize,
+    agree: impl Fn(&RadiusFit, &RadiusFit) -> bool,
+) -> usize {
     let c = &fits[chosen];
-    let mse = |f: &RadiusFit| mean_std_err(f).map(|s| b2 * f.radius.powi(4) + s * s);
+    let mse = |f: &RadiusFit| {
+        parts.iter().try_fold(0.0, |acc, &(part, b2)| {
+            part.std_err(f).map(|s| acc + b2 * f.radius.powi(4) + s * s)
+        })
+    };
     let (Some(mut best_mse), false) = (mse(c), c.initial) else {
         return chosen;
     };
@@ -223,6 +305,40 @@ mod tests {
         with_init.extend(fits.iter().copied());
         assert_eq!(slope_of(&with_init), Some(s));
         assert_eq!(slope_of(&fits[..1]), None);
+    }
+
+    #[test]
+    fn the_deviator_is_half_the_principal_difference_with_its_linearised_error() {
+        // a = 3, b = 0, d = 1: k1 = 3, k2 = 1, D = 1; se (0.2, 0.1, 0.2): s_D^2 = (se_a^2 +
+        // se_d^2) / 4 = 0.02
+        let mut f = fit(1.0, 0.0, 0.0, false);
+        f.x = [3.0, 0.0, 0.0, 1.0, 0.0];
+        f.std_err = Some([0.2, 0.1, 0.2]);
+        assert!((Part::Deviator.value(&f) - 1.0).abs() < 1e-15);
+        assert!((Part::Deviator.std_err(&f).unwrap() - 0.02f64.sqrt()).abs() < 1e-15);
+        assert!((Part::Mean.value(&f) - 2.0).abs() < 1e-15);
+        // a pure twist b = 1: D = 1 and only se_b enters
+        f.x = [0.0, 1.0, 0.0, 0.0, 0.0];
+        assert!((Part::Deviator.std_err(&f).unwrap() - 0.1).abs() < 1e-15);
+        // an umbilic: the larger of the two error terms
+        f.x = [1.0, 0.0, 0.0, 1.0, 0.0];
+        assert_eq!(Part::Deviator.value(&f), 0.0);
+        assert!((Part::Deviator.std_err(&f).unwrap() - 0.02f64.sqrt()).abs() < 1e-15);
+        // a deviator bias moves the choice where H alone would not: fits of equal H and
+        // errors 0.04, 0.02 (per part) at r = 2, 3; b_D = 0.005 per r^2
+        let fits: Vec<_> = [(2.0, 0.04), (3.0, 0.02)]
+            .iter()
+            .map(|&(r, se)| fit(r, 1.0, se * 2f64.sqrt(), false))
+            .collect();
+        let all = |_: &RadiusFit, _: &RadiusFit| true;
+        assert_eq!(least_error_of(&fits, 1, &[(Part::Mean, 0.0)], 2, all), 1);
+        // b_D = 0.005: MSE at r = 3 0.002025 (D's bias) + 0.0004 + 0.0008 (the errors of H and
+        // of D; these fits are umbilics, where D's error is sqrt(2) times H's), at r = 2 0.0004
+        // + 0.0016 + 0.0032: r = 3 stays; b_D = 0.01: 0.0081 + 0.0012 against 0.0016 + 0.0048
+        let parts = [(Part::Mean, 0.0), (Part::Deviator, 0.005f64.powi(2))];
+        assert_eq!(least_error_of(&fits, 1, &parts, 2, all), 1);
+        let parts = [(Part::Mean, 0.0), (Part::Deviator, 0.01f64.powi(2))];
+        assert_eq!(least_error_of(&fits, 1, &parts, 2, all), 0);
     }
 
     #[test]

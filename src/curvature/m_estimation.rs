@@ -292,6 +292,8 @@ type FitWithRecord = (
 /// below it, up to [`super::bias_pool::BiasPooling::max_down`] of them, in order.
 struct PoolRecord {
     slope: Option<super::bias_pool::Slope>,
+    /// The deviator's slope (with [`super::bias_pool::BiasPooling::deviator`]).
+    deviator_slope: Option<super::bias_pool::Slope>,
     normal: Vec3,
     frame: crate::geometry::Frame,
     chosen: Option<RadiusFit>,
@@ -481,7 +483,7 @@ where
         graph: &crate::geometry::Csr,
         pool: super::bias_pool::BiasPooling,
     ) {
-        use super::bias_pool::{least_error, pooled_squared_slope, Slope};
+        use super::bias_pool::{least_error_of, pooled_squared_slope, Part, Slope};
         let records: &[FitWithRecord] = out;
         let choices: Vec<Option<usize>> = (0..records.len())
             .into_par_iter()
@@ -528,11 +530,23 @@ where
                         })
                     }));
                     let b2 = pooled_squared_slope(slopes, pool.shrink, values)?;
+                    let mut parts = vec![(Part::Mean, b2)];
+                    if pool.deviator {
+                        // the deviator is frame-invariant and non-negative: no sign to match
+                        slopes.clear();
+                        slopes.extend(
+                            seen.iter()
+                                .filter_map(|&u| records[u as usize].1.as_ref()?.deviator_slope),
+                        );
+                        if let Some(d2) = pooled_squared_slope(slopes, pool.shrink, values) {
+                            parts.push((Part::Deviator, d2));
+                        }
+                    }
                     fits.clear();
                     fits.extend(rec.lower.iter().map(|c| c.fit));
                     fits.push(chosen);
                     let last = fits.len() - 1;
-                    let k = least_error(fits, last, b2, pool.max_down, |a, b| {
+                    let k = least_error_of(fits, last, &parts, pool.max_down, |a, b| {
                         self.selector.compatible(a, b)
                     });
                     (k != last).then_some(k)
@@ -736,6 +750,12 @@ where
             };
             s.pool = Some(PoolRecord {
                 slope: super::bias_pool::slope_of(&s.fits),
+                deviator_slope: pool
+                    .deviator
+                    .then(|| {
+                        super::bias_pool::part_slope_of(&s.fits, super::bias_pool::Part::Deviator)
+                    })
+                    .flatten(),
                 normal: frame.n,
                 frame,
                 chosen: (!fixed).then_some(s.fits[index]),
