@@ -28,7 +28,9 @@ const OTHERS: &[&str] = &[
     "integral-invariant",
     "normal-sections",
 ];
-use curvest::curvature::{Adaptive, CurvatureEstimator, CurvatureField, MEstimation, Surface};
+use curvest::curvature::{
+    Adaptive, CurvatureEstimator, CurvatureField, MEstimation, SupportSelector, Surface,
+};
 use curvest::eval::{self, evaluate_mesh, BenchConfig, BenchMesh, SuiteKind};
 use curvest::geometry::NormalWeighting;
 use curvest::synthetic::{tessellate, Noise, SurfaceKind, Tessellation};
@@ -93,12 +95,14 @@ fn adaptive() -> Adaptive {
         })
 }
 
-/// [`Adaptive`] deciding on standard errors multiplied by a factor per candidate: `c[0]` for
-/// the initial one-ring candidate, `c[1 + k]` for radius `k` (the last factor for the radii
-/// beyond), from `AD_CALIB=c0,c1,...` (for measurements; empty: the plain selector).
-struct Calibrated(Adaptive, Vec<f64>);
+/// [`Adaptive`] with its decision passed through a hook `F(selector, fits, last)` (for
+/// measurements: tracing, recording, recalibrated errors); everything else is the selector's.
+struct Hooked<F>(Adaptive, F);
 
-impl curvest::curvature::SupportSelector for Calibrated {
+type Fits = [curvest::curvature::adaptive::RadiusFit];
+type Decision = curvest::curvature::adaptive::Decision;
+
+impl<F: Fn(&Adaptive, &Fits, bool) -> Decision + Send + Sync> SupportSelector for Hooked<F> {
     fn steps(&self) -> usize {
         self.0.steps()
     }
@@ -136,42 +140,42 @@ impl curvest::curvature::SupportSelector for Calibrated {
     ) -> bool {
         self.0.compatible(chosen, other)
     }
-    fn decide(
-        &self,
-        fits: &[curvest::curvature::adaptive::RadiusFit],
-        last: bool,
-    ) -> curvest::curvature::adaptive::Decision {
-        if self.1.is_empty() {
-            return self.0.decide(fits, last);
-        }
-        let mut scaled = fits.to_vec();
-        let mut k = 0;
-        for f in scaled.iter_mut() {
-            let c = if f.initial {
-                self.1[0]
-            } else {
-                k += 1;
-                self.1[k.min(self.1.len() - 1)]
-            };
-            f.std_err = f.std_err.map(|se| se.map(|x| x * c));
-        }
-        self.0.decide(&scaled, last)
+    fn decide(&self, fits: &Fits, last: bool) -> Decision {
+        (self.1)(&self.0, fits, last)
     }
 }
 
-/// The M-estimation with the [`adaptive`] selector ([`Calibrated`] by `AD_CALIB`), at the
-/// IRLS tolerance `AD_TOL` if set.
-fn adaptive_estimator() -> MEstimation<
-    curvest::robust::GemanMcClure,
-    curvest::robust::Mad,
-    curvest::curvature::SamplerKind,
-    curvest::curvature::WeightKind,
-    Calibrated,
-> {
+/// The decision on standard errors multiplied by a factor per candidate: `c[0]` for the
+/// initial one-ring candidate, `c[1 + k]` for radius `k` (the last factor for the radii
+/// beyond), from `AD_CALIB=c0,c1,...` (for measurements; empty: the plain selector).
+fn calibrated(a: &Adaptive, c: &[f64], fits: &Fits, last: bool) -> Decision {
+    if c.is_empty() {
+        return a.decide(fits, last);
+    }
+    let mut scaled = fits.to_vec();
+    let mut k = 0;
+    for f in scaled.iter_mut() {
+        let ck = if f.initial {
+            c[0]
+        } else {
+            k += 1;
+            c[k.min(c.len() - 1)]
+        };
+        f.std_err = f.std_err.map(|se| se.map(|x| x * ck));
+    }
+    a.decide(&scaled, last)
+}
+
+/// The M-estimation with the [`adaptive`] selector (its errors rescaled by `AD_CALIB`, see
+/// [`calibrated`]), at the IRLS tolerance `AD_TOL` if set.
+fn adaptive_estimator() -> impl CurvatureEstimator + 'static {
     let c: Vec<f64> = std::env::var("AD_CALIB")
         .map(|c| c.split(',').map(|x| x.parse().unwrap()).collect())
         .unwrap_or_default();
-    let e = MEstimation::default().with_support_selector(Calibrated(adaptive(), c));
+    let e = MEstimation::default().with_support_selector(Hooked(
+        adaptive(),
+        move |a: &Adaptive, fits: &Fits, last: bool| calibrated(a, &c, fits, last),
+    ));
     match std::env::var("AD_TOL").ok().and_then(|t| t.parse().ok()) {
         Some(tol) => e.with_tol(tol).unwrap(),
         None => e,
@@ -421,76 +425,32 @@ fn speed(faces: usize) -> curvest::Result<()> {
     Ok(())
 }
 
-/// [`Adaptive`] that prints every vertex's sequence of fits and its decision (`trace`).
-struct Tracing(Adaptive);
-
-impl curvest::curvature::SupportSelector for Tracing {
-    fn steps(&self) -> usize {
-        self.0.steps()
-    }
-    fn factor(&self, k: usize, base: f64) -> f64 {
-        self.0.factor(k, base)
-    }
-    fn needs_statistics(&self) -> bool {
-        true
-    }
-    fn sample_budget(&self) -> Option<usize> {
-        self.0.sample_budget()
-    }
-    fn uses_initial(&self) -> bool {
-        self.0.uses_initial()
-    }
-    fn noise_step(&self) -> Option<usize> {
-        self.0.noise_step()
-    }
-    fn min_samples(&self) -> usize {
-        self.0.min_samples()
-    }
-    fn min_initial_samples(&self) -> usize {
-        self.0.min_initial_samples()
-    }
-    fn spacing_floor(&self) -> Option<f64> {
-        self.0.spacing_floor()
-    }
-    fn bias_pooling(&self) -> Option<curvest::curvature::bias_pool::BiasPooling> {
-        self.0.bias_pooling()
-    }
-    fn compatible(
-        &self,
-        chosen: &curvest::curvature::adaptive::RadiusFit,
-        other: &curvest::curvature::adaptive::RadiusFit,
-    ) -> bool {
-        self.0.compatible(chosen, other)
-    }
-    fn decide(
-        &self,
-        fits: &[curvest::curvature::adaptive::RadiusFit],
-        last: bool,
-    ) -> curvest::curvature::adaptive::Decision {
-        let d = self.0.decide(fits, last);
-        if d != curvest::curvature::adaptive::Decision::Continue {
-            let mut line = String::new();
-            for f in fits {
-                let t = f.shape_entries();
-                let se = f.std_err.unwrap_or([f64::NAN; 3]);
-                line += &format!(
-                    " | f{:.2} n{} s{:.3} H{:.4} a{:.4}±{:.4} b{:.4}±{:.4} d{:.4}±{:.4}",
-                    f.factor,
-                    f.samples,
-                    f.sigma,
-                    0.5 * (t[0] + t[2]),
-                    t[0],
-                    se[0],
-                    t[1],
-                    se[1],
-                    t[2],
-                    se[2]
-                );
-            }
-            println!("{d:?}{line}");
+/// The decision of [`Adaptive`], with every vertex's sequence of fits printed once it is made
+/// (`trace`).
+fn traced(a: &Adaptive, fits: &Fits, last: bool) -> Decision {
+    let d = a.decide(fits, last);
+    if d != Decision::Continue {
+        let mut line = String::new();
+        for f in fits {
+            let t = f.shape_entries();
+            let se = f.std_err.unwrap_or([f64::NAN; 3]);
+            line += &format!(
+                " | f{:.2} n{} s{:.3} H{:.4} a{:.4}±{:.4} b{:.4}±{:.4} d{:.4}±{:.4}",
+                f.factor,
+                f.samples,
+                f.sigma,
+                0.5 * (t[0] + t[2]),
+                t[0],
+                se[0],
+                t[1],
+                se[1],
+                t[2],
+                se[2]
+            );
         }
-        d
+        println!("{d:?}{line}");
     }
+    d
 }
 
 /// Prints the fits of the first vertices of a regular mesh of `surface` at `level` noise, with
@@ -516,7 +476,7 @@ fn trace(surface: &str, level: f64, n: usize) -> curvest::Result<()> {
         .collect();
     let sub = curvest::geometry::TriMesh::new(m.mesh.positions.clone(), m.mesh.triangles.clone())?;
     let g = curvest::geometry::MeshGeometry::new(&sub, NormalWeighting::Area);
-    let est = MEstimation::default().with_support_selector(Tracing(adaptive()));
+    let est = MEstimation::default().with_support_selector(Hooked(adaptive(), traced));
     let _ = keep;
     est.estimate(Surface::Mesh(&g))?;
     Ok(())
@@ -697,62 +657,8 @@ fn crease(levels: &[f64]) -> curvest::Result<()> {
     Ok(())
 }
 
-/// The fits of every vertex, as [`Recording`] collects them.
+/// The fits of every vertex, as `zscore` collects them.
 type FitLog = std::sync::Arc<std::sync::Mutex<Vec<Vec<curvest::curvature::adaptive::RadiusFit>>>>;
-
-/// [`Adaptive`] that fits every radius and records each vertex's full sequence of fits.
-struct Recording(Adaptive, FitLog);
-
-impl curvest::curvature::SupportSelector for Recording {
-    fn steps(&self) -> usize {
-        self.0.steps()
-    }
-    fn factor(&self, k: usize, base: f64) -> f64 {
-        self.0.factor(k, base)
-    }
-    fn needs_statistics(&self) -> bool {
-        true
-    }
-    fn sample_budget(&self) -> Option<usize> {
-        self.0.sample_budget()
-    }
-    fn uses_initial(&self) -> bool {
-        self.0.uses_initial()
-    }
-    fn noise_step(&self) -> Option<usize> {
-        self.0.noise_step()
-    }
-    fn min_samples(&self) -> usize {
-        self.0.min_samples()
-    }
-    fn min_initial_samples(&self) -> usize {
-        self.0.min_initial_samples()
-    }
-    fn spacing_floor(&self) -> Option<f64> {
-        self.0.spacing_floor()
-    }
-    fn bias_pooling(&self) -> Option<curvest::curvature::bias_pool::BiasPooling> {
-        self.0.bias_pooling()
-    }
-    fn compatible(
-        &self,
-        chosen: &curvest::curvature::adaptive::RadiusFit,
-        other: &curvest::curvature::adaptive::RadiusFit,
-    ) -> bool {
-        self.0.compatible(chosen, other)
-    }
-    fn decide(
-        &self,
-        fits: &[curvest::curvature::adaptive::RadiusFit],
-        last: bool,
-    ) -> curvest::curvature::adaptive::Decision {
-        if !last {
-            return curvest::curvature::adaptive::Decision::Continue;
-        }
-        self.1.lock().unwrap().push(fits.to_vec());
-        self.0.decide(fits, last)
-    }
-}
 
 /// Calibration of the standard errors on the unit sphere (truth `a = d = 1`, `b = 0` in every
 /// frame, up to the sign convention): per radius (the initial one-ring candidate as one row),
@@ -777,7 +683,18 @@ fn zscore(level: f64) -> curvest::Result<()> {
     };
     let g = curvest::geometry::MeshGeometry::new(&m.mesh, NormalWeighting::Area);
     let log = FitLog::default();
-    let est = MEstimation::default().with_support_selector(Recording(adaptive(), log.clone()));
+    // every radius fitted, and each vertex's full sequence of fits recorded
+    let record = log.clone();
+    let est = MEstimation::default().with_support_selector(Hooked(
+        adaptive(),
+        move |a: &Adaptive, fits: &Fits, last: bool| {
+            if !last {
+                return Decision::Continue;
+            }
+            record.lock().unwrap().push(fits.to_vec());
+            a.decide(fits, last)
+        },
+    ));
     let _ = est.estimate(Surface::Mesh(&g))?;
     let all = log.lock().unwrap().clone();
     // the sign of the curvature in the fit's convention: that of the median a of the last fits

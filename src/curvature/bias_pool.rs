@@ -125,27 +125,13 @@ impl Default for BiasPooling {
     }
 }
 
-/// The mean curvature of a fit, `(a + d) / 2`, in the fit's frame.
-#[inline]
-pub fn mean_of(f: &RadiusFit) -> f64 {
-    0.5 * (f.x[0] + f.x[3])
-}
-
-/// The standard error of [`mean_of`], `sqrt(se_a^2 + se_d^2) / 2` (the covariance of `a` and
-/// `d` neglected); `None` without standard errors.
-#[inline]
-pub fn mean_std_err(f: &RadiusFit) -> Option<f64> {
-    f.std_err
-        .map(|s| 0.5 * (s[0] * s[0] + s[2] * s[2]).sqrt())
-        .filter(|s| s.is_finite())
-}
-
 /// The frame-invariant part of a fit's shape operator a bias slope is taken of: the mean
 /// curvature `H = (a + d) / 2`, or the deviator `D = sqrt(((a - d) / 2)^2 + b^2)` (half the
 /// difference of the principal curvatures, `k1 = H + D`, `k2 = H - D`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Part {
-    /// `H` ([`mean_of`], [`mean_std_err`]).
+    /// `H`, with the standard error `sqrt(se_a^2 + se_d^2) / 2` (the covariance of `a` and `d`
+    /// neglected).
     Mean,
     /// `D`, with the standard error of its linearisation,
     /// `s_D^2 = (u / D)^2 (se_a^2 + se_d^2) / 4 + (b / D)^2 se_b^2`, `u = (a - d) / 2`, and at an
@@ -157,7 +143,7 @@ impl Part {
     /// The part's value for a fit.
     pub fn value(self, f: &RadiusFit) -> f64 {
         match self {
-            Part::Mean => mean_of(f),
+            Part::Mean => 0.5 * (f.x[0] + f.x[3]),
             Part::Deviator => (0.5 * (f.x[0] - f.x[3])).hypot(f.x[1]),
         }
     }
@@ -165,7 +151,10 @@ impl Part {
     /// The part's standard error for a fit; `None` without standard errors.
     pub fn std_err(self, f: &RadiusFit) -> Option<f64> {
         match self {
-            Part::Mean => mean_std_err(f),
+            Part::Mean => f
+                .std_err
+                .map(|s| 0.5 * (s[0] * s[0] + s[2] * s[2]).sqrt())
+                .filter(|s| s.is_finite()),
             Part::Deviator => {
                 let s = f.std_err?;
                 let (u, b) = (0.5 * (f.x[0] - f.x[3]), f.x[1]);
@@ -191,15 +180,10 @@ pub struct Slope {
     pub variance: f64,
 }
 
-/// The slope of `H` over the two largest IRLS fits of a vertex's sequence (module docs); `None`
-/// with fewer than two IRLS fits with standard errors, equal radii or a value that is not
-/// finite.
-pub fn slope_of(fits: &[RadiusFit]) -> Option<Slope> {
-    part_slope_of(fits, Part::Mean)
-}
-
-/// [`slope_of`] for either [`Part`].
-pub fn part_slope_of(fits: &[RadiusFit], part: Part) -> Option<Slope> {
+/// The slope of a [`Part`] over the two largest IRLS fits of a vertex's sequence (module
+/// docs); `None` with fewer than two IRLS fits with standard errors, equal radii or a value that
+/// is not finite.
+pub fn slope_of(fits: &[RadiusFit], part: Part) -> Option<Slope> {
     let mut irls = fits
         .iter()
         .rev()
@@ -224,23 +208,11 @@ pub fn pooled_squared_slope(slopes: &[Slope], shrink: f64, values: &mut Vec<f64>
     Some((m * m - shrink * v).max(0.0))
 }
 
-/// The fit of least estimated mean squared error of `H`, `b2 r_k^4 + s_k^2`, among `chosen`
-/// and the IRLS fits below it (at most `max_down` steps) that agree with it by `agree`;
+/// The fit of least estimated mean squared error among `chosen` and the IRLS fits below it (at
+/// most `max_down` steps) that agree with it by `agree`: the sum over `parts` `(part, b2)` of
+/// `b2 r_k^4 + s_k^2` (the part's squared bias slope and its standard error at the fit);
 /// `chosen` itself when it has no standard error or is the initial candidate.
 pub fn least_error(
-    fits: &[RadiusFit],
-    chosen: usize,
-    b2: f64,
-    max_down: usize,
-    agree: impl Fn(&RadiusFit, &RadiusFit) -> bool,
-) -> usize {
-    least_error_of(fits, chosen, &[(Part::Mean, b2)], max_down, agree)
-}
-
-/// [`least_error`] over several parts: the estimated mean squared error of a fit is the sum
-/// over `parts` `(part, b2)` of `b2 r_k^4 + s_k^2` (the part's squared bias slope and its
-/// standard error at the fit).
-pub fn least_error_of(
     fits: &[RadiusFit],
     chosen: usize,
     parts: &[(Part, f64)],
@@ -293,7 +265,7 @@ mod tests {
             .iter()
             .map(|&r| fit(r, 1.0 + 0.01 * r * r, 0.1 / r, false))
             .collect();
-        let s = slope_of(&fits).unwrap();
+        let s = slope_of(&fits, Part::Mean).unwrap();
         assert!((s.value - 0.01).abs() < 1e-12, "{s:?}");
         // se of H: sqrt(2) se / 2; variance (s3^2 - s4^2) / dr^2
         let sh = |r: f64| 0.5 * 2f64.sqrt() * 0.1 / r;
@@ -303,8 +275,8 @@ mod tests {
         // the initial candidate is not an IRLS fit and is skipped
         let mut with_init = vec![fit(1.0, 5.0, 0.01, true)];
         with_init.extend(fits.iter().copied());
-        assert_eq!(slope_of(&with_init), Some(s));
-        assert_eq!(slope_of(&fits[..1]), None);
+        assert_eq!(slope_of(&with_init, Part::Mean), Some(s));
+        assert_eq!(slope_of(&fits[..1], Part::Mean), None);
     }
 
     #[test]
@@ -331,14 +303,14 @@ mod tests {
             .map(|&(r, se)| fit(r, 1.0, se * 2f64.sqrt(), false))
             .collect();
         let all = |_: &RadiusFit, _: &RadiusFit| true;
-        assert_eq!(least_error_of(&fits, 1, &[(Part::Mean, 0.0)], 2, all), 1);
+        assert_eq!(least_error(&fits, 1, &[(Part::Mean, 0.0)], 2, all), 1);
         // b_D = 0.005: MSE at r = 3 0.002025 (D's bias) + 0.0004 + 0.0008 (the errors of H and
         // of D; these fits are umbilics, where D's error is sqrt(2) times H's), at r = 2 0.0004
         // + 0.0016 + 0.0032: r = 3 stays; b_D = 0.01: 0.0081 + 0.0012 against 0.0016 + 0.0048
         let parts = [(Part::Mean, 0.0), (Part::Deviator, 0.005f64.powi(2))];
-        assert_eq!(least_error_of(&fits, 1, &parts, 2, all), 1);
+        assert_eq!(least_error(&fits, 1, &parts, 2, all), 1);
         let parts = [(Part::Mean, 0.0), (Part::Deviator, 0.01f64.powi(2))];
-        assert_eq!(least_error_of(&fits, 1, &parts, 2, all), 0);
+        assert_eq!(least_error(&fits, 1, &parts, 2, all), 0);
     }
 
     #[test]
@@ -375,22 +347,37 @@ mod tests {
             .collect();
         let all = |_: &RadiusFit, _: &RadiusFit| true;
         // no bias: the largest stays
-        assert_eq!(least_error(&fits, 3, 0.0, 3, all), 3);
+        assert_eq!(least_error(&fits, 3, &[(Part::Mean, 0.0)], 3, all), 3);
         // b = 0.002 per r^2: MSE 0.001024 + 0.0001 at r = 4, 0.000324 + 0.0004 at r = 3,
         // 0.000064 + 0.0016 at r = 2
-        assert_eq!(least_error(&fits, 3, 0.002f64.powi(2), 3, all), 2);
+        assert_eq!(
+            least_error(&fits, 3, &[(Part::Mean, 0.002f64.powi(2))], 3, all),
+            2
+        );
         // a large bias, b = 0.01: down to r = 2 (MSE 0.0016 + 0.0016, against 0.0001 + 0.0064
         // at r = 1 and 0.0081 + 0.0004 at r = 3), only as far as max_down allows
-        assert_eq!(least_error(&fits, 3, 0.01f64.powi(2), 3, all), 1);
-        assert_eq!(least_error(&fits, 3, 0.01f64.powi(2), 1, all), 2);
+        assert_eq!(
+            least_error(&fits, 3, &[(Part::Mean, 0.01f64.powi(2))], 3, all),
+            1
+        );
+        assert_eq!(
+            least_error(&fits, 3, &[(Part::Mean, 0.01f64.powi(2))], 1, all),
+            2
+        );
         // fits that disagree with the chosen one are not candidates
         let none = |_: &RadiusFit, _: &RadiusFit| false;
-        assert_eq!(least_error(&fits, 3, 0.01f64.powi(2), 3, none), 3);
+        assert_eq!(
+            least_error(&fits, 3, &[(Part::Mean, 0.01f64.powi(2))], 3, none),
+            3
+        );
         // nor is the initial candidate (r = 2 here: the next best is r = 1), and a chosen
         // initial candidate stays
         let mut with_init = fits.clone();
         with_init[1].initial = true;
-        assert_eq!(least_error(&with_init, 3, 0.01f64.powi(2), 3, all), 0);
-        assert_eq!(least_error(&with_init, 1, 1.0, 3, all), 1);
+        assert_eq!(
+            least_error(&with_init, 3, &[(Part::Mean, 0.01f64.powi(2))], 3, all),
+            0
+        );
+        assert_eq!(least_error(&with_init, 1, &[(Part::Mean, 1.0)], 3, all), 1);
     }
 }

@@ -286,15 +286,14 @@ type FitWithRecord = (
     Option<PoolRecord>,
 );
 
-/// A vertex's share of the pooled-bias pass ([`super::bias_pool`]): its bias slope, its
-/// normal (to sign its neighbours' slopes), and the fits the pass may choose from: the chosen
+/// A vertex's share of the pooled-bias pass ([`super::bias_pool`]): its bias slopes, its frame
+/// (whose normal signs its neighbours' slopes of `H`), and the fits the pass may choose from: the chosen
 /// one (`None` when the choice is fixed: guarded, or the initial candidate) and the IRLS fits
 /// below it, up to [`super::bias_pool::BiasPooling::max_down`] of them, in order.
 struct PoolRecord {
     slope: Option<super::bias_pool::Slope>,
     /// The deviator's slope (with [`super::bias_pool::BiasPooling::deviator`]).
     deviator_slope: Option<super::bias_pool::Slope>,
-    normal: Vec3,
     frame: crate::geometry::Frame,
     chosen: Option<RadiusFit>,
     lower: Vec<Candidate>,
@@ -483,7 +482,7 @@ where
         graph: &crate::geometry::Csr,
         pool: super::bias_pool::BiasPooling,
     ) {
-        use super::bias_pool::{least_error_of, pooled_squared_slope, Part, Slope};
+        use super::bias_pool::{least_error, pooled_squared_slope, Part, Slope};
         let records: &[FitWithRecord] = out;
         let choices: Vec<Option<usize>> = (0..records.len())
             .into_par_iter()
@@ -499,8 +498,9 @@ where
                 },
                 |(seen, slopes, fits, values), v| {
                     let rec = records[v].1.as_ref()?;
+                    // (a vertex whose fit failed has no record)
                     let chosen = rec.chosen?;
-                    if rec.lower.is_empty() || records[v].0.is_err() {
+                    if rec.lower.is_empty() {
                         return None;
                     }
                     // the vertex and its rings, breadth first (a few dozen vertices)
@@ -523,14 +523,15 @@ where
                     slopes.extend(seen.iter().filter_map(|&u| {
                         let r = records[u as usize].1.as_ref()?;
                         let s = r.slope?;
-                        let agree = rec.normal.dot(&r.normal);
+                        let agree = rec.frame.n.dot(&r.frame.n);
                         (agree != 0.0).then(|| Slope {
                             value: s.value * agree.signum(),
                             variance: s.variance,
                         })
                     }));
                     let b2 = pooled_squared_slope(slopes, pool.shrink, values)?;
-                    let mut parts = vec![(Part::Mean, b2)];
+                    let mut parts = [(Part::Mean, b2), (Part::Deviator, 0.0)];
+                    let mut n_parts = 1;
                     if pool.deviator {
                         // the deviator is frame-invariant and non-negative: no sign to match
                         slopes.clear();
@@ -539,14 +540,15 @@ where
                                 .filter_map(|&u| records[u as usize].1.as_ref()?.deviator_slope),
                         );
                         if let Some(d2) = pooled_squared_slope(slopes, pool.shrink, values) {
-                            parts.push((Part::Deviator, d2));
+                            parts[1].1 = d2;
+                            n_parts = 2;
                         }
                     }
                     fits.clear();
                     fits.extend(rec.lower.iter().map(|c| c.fit));
                     fits.push(chosen);
                     let last = fits.len() - 1;
-                    let k = least_error_of(fits, last, &parts, pool.max_down, |a, b| {
+                    let k = least_error(fits, last, &parts[..n_parts], pool.max_down, |a, b| {
                         self.selector.compatible(a, b)
                     });
                     (k != last).then_some(k)
@@ -749,14 +751,11 @@ where
                     .collect()
             };
             s.pool = Some(PoolRecord {
-                slope: super::bias_pool::slope_of(&s.fits),
+                slope: super::bias_pool::slope_of(&s.fits, super::bias_pool::Part::Mean),
                 deviator_slope: pool
                     .deviator
-                    .then(|| {
-                        super::bias_pool::part_slope_of(&s.fits, super::bias_pool::Part::Deviator)
-                    })
+                    .then(|| super::bias_pool::slope_of(&s.fits, super::bias_pool::Part::Deviator))
                     .flatten(),
-                normal: frame.n,
                 frame,
                 chosen: (!fixed).then_some(s.fits[index]),
                 lower,
