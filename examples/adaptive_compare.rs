@@ -68,6 +68,10 @@ fn adaptive() -> Adaptive {
     if std::env::var("AD_NOFLOOR").is_ok() {
         a = a.with_spacing_floor(None).unwrap();
     }
+    // `AD_TOL`: the fits' IRLS tolerance (`none`: the estimator's, the thesis's 1e-10)
+    if let Ok(t) = std::env::var("AD_TOL") {
+        a = a.with_tolerance(t.parse().ok()).unwrap();
+    }
     // `AD_NOPOOL`: without the pooled-bias pass; `AD_SHRINK`, `AD_RINGS`, `AD_DOWN`: its
     // parameters; `AD_NOPOOLD`: the mean curvature's bias only, not the deviator's
     if std::env::var("AD_NOPOOL").is_ok() {
@@ -133,6 +137,9 @@ impl<F: Fn(&Adaptive, &Fits, bool) -> Decision + Send + Sync> SupportSelector fo
     fn bias_pooling(&self) -> Option<curvest::curvature::bias_pool::BiasPooling> {
         self.0.bias_pooling()
     }
+    fn tolerance(&self) -> Option<f64> {
+        self.0.tolerance()
+    }
     fn compatible(
         &self,
         chosen: &curvest::curvature::adaptive::RadiusFit,
@@ -167,19 +174,15 @@ fn calibrated(a: &Adaptive, c: &[f64], fits: &Fits, last: bool) -> Decision {
 }
 
 /// The M-estimation with the [`adaptive`] selector (its errors rescaled by `AD_CALIB`, see
-/// [`calibrated`]), at the IRLS tolerance `AD_TOL` if set.
+/// [`calibrated`]).
 fn adaptive_estimator() -> impl CurvatureEstimator + 'static {
     let c: Vec<f64> = std::env::var("AD_CALIB")
         .map(|c| c.split(',').map(|x| x.parse().unwrap()).collect())
         .unwrap_or_default();
-    let e = MEstimation::default().with_support_selector(Hooked(
+    MEstimation::default().with_support_selector(Hooked(
         adaptive(),
         move |a: &Adaptive, fits: &Fits, last: bool| calibrated(a, &c, fits, last),
-    ));
-    match std::env::var("AD_TOL").ok().and_then(|t| t.parse().ok()) {
-        Some(tol) => e.with_tol(tol).unwrap(),
-        None => e,
-    }
+    ))
 }
 
 fn methods() -> Vec<Box<dyn CurvatureEstimator>> {

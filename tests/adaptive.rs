@@ -35,6 +35,56 @@ fn names_parse() {
     assert!(Adaptive::new(1.5, 1.0, 4, 2.0).is_err());
     assert!(Adaptive::new(1.5, 1.5, 0, 2.0).is_err());
     assert!(Adaptive::DEFAULT.with_gamma(f64::NAN).is_err());
+    assert!(Adaptive::DEFAULT.with_tolerance(Some(0.0)).is_err());
+    assert!(Adaptive::DEFAULT
+        .with_tolerance(Some(f64::INFINITY))
+        .is_err());
+    assert_eq!(
+        SupportKind::Adaptive.tolerance(),
+        Some(Adaptive::DEFAULT_TOL)
+    );
+    assert_eq!(SupportKind::Fixed.tolerance(), None);
+}
+
+/// The selector's IRLS tolerance reaches the fits: on a 2%-noise torus the adaptive default
+/// (1e-6) takes fewer weighted solves per vertex than the same selector at the estimator's
+/// 1e-10 (each decade costs about one iteration, `Adaptive::DEFAULT_TOL`), and an estimator
+/// tolerance looser than the selector's wins (`max` of the two).
+#[test]
+fn the_selector_tolerance_reaches_the_fits() {
+    let clean = tessellate(
+        SurfaceKind::Torus.surface().as_ref(),
+        Tessellation::Regular,
+        2000,
+        0,
+    )
+    .unwrap();
+    let m = clean.with_noise(&Noise::new(0.02, 3).unwrap()).unwrap().0;
+    let g = MeshGeometry::new(&m.mesh, NormalWeighting::Area);
+    let mean_iterations = |e: &dyn CurvatureEstimator| {
+        let f = e.estimate(Surface::Mesh(&g)).unwrap();
+        let col = f
+            .diagnostics
+            .iter()
+            .find(|c| c.name == "iterations")
+            .unwrap();
+        let v: Vec<f64> = col.values.iter().flatten().copied().collect();
+        v.iter().sum::<f64>() / v.len() as f64
+    };
+    let tight = Adaptive::DEFAULT.with_tolerance(None).unwrap();
+    let at_default =
+        mean_iterations(&MEstimation::default().with_support_selector(Adaptive::DEFAULT));
+    let at_tight = mean_iterations(&MEstimation::default().with_support_selector(tight));
+    let at_loose = mean_iterations(
+        &MEstimation::default()
+            .with_support_selector(Adaptive::DEFAULT)
+            .with_tol(1e-2)
+            .unwrap(),
+    );
+    assert!(
+        at_loose < at_default && at_default < at_tight,
+        "{at_loose} {at_default} {at_tight}"
+    );
 }
 
 /// The ICI rule on hand-made intervals (Γ = 4): radii 0..2 agree (their intervals `a ± 4 s`
@@ -441,6 +491,26 @@ fn clean_meshes_keep_the_small_support() {
             assert!(rms[0] <= rms[1], "{}: {rms:?}", kind.name());
         }
     }
+}
+
+/// A radius whose weighted system became singular is no candidate (MEstimation's docs,
+/// "Degenerate fits in a sequence"). On the clean polar cylinder of 5,000 faces, at the
+/// adaptive tolerance of 1e-6, one vertex near the dense pole had its 5.06 h fit drift along
+/// the undetermined direction to |H| = 1.6e5 (RMS of H 3,400) when such fits counted. The bound
+/// is the surface's own mean curvature, 0.5: an RMS error as large as the curvature is a gross
+/// failure, not a discretisation error (the fixed fit's RMS here is 0.128, the rule's 0.166).
+#[test]
+fn a_degenerate_radius_does_not_drift_the_sequence() {
+    let m = tessellate(
+        SurfaceKind::Cylinder.surface().as_ref(),
+        Tessellation::PolarDistortion,
+        5000,
+        0,
+    )
+    .unwrap();
+    let adaptive = MEstimation::default().with_support_selector(SupportKind::Adaptive);
+    let rms = rms_h(&m, &[&adaptive]);
+    assert!(rms[0] < 0.5, "RMS of H {}", rms[0]);
 }
 
 /// The cloud path (initial candidate from the `K` nearest, noise scale from the dense pairs):

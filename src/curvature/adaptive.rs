@@ -187,6 +187,13 @@ pub trait SupportSelector: Send + Sync {
         None
     }
 
+    /// The IRLS tolerance for this selector's fits, when looser than the estimator's own
+    /// ([`crate::curvature::MEstimation::with_tol`]): the fits use `max(tol, this)`. `None`
+    /// (the default): the estimator's tolerance.
+    fn tolerance(&self) -> Option<f64> {
+        None
+    }
+
     /// Whether the pooled-bias rule may replace fit `chosen` by fit `other`
     /// ([`SupportSelector::bias_pooling`]). Default: always.
     fn compatible(&self, chosen: &RadiusFit, other: &RadiusFit) -> bool {
@@ -247,6 +254,9 @@ pub struct Adaptive {
     pub floor: Option<f64>,
     /// The pooled-bias second look ([`SupportSelector::bias_pooling`], [`super::bias_pool`]).
     pub pooling: Option<super::bias_pool::BiasPooling>,
+    /// The IRLS tolerance of the fits ([`SupportSelector::tolerance`]; `None`: the
+    /// estimator's).
+    pub tol: Option<f64>,
 }
 
 impl Adaptive {
@@ -315,6 +325,22 @@ impl Adaptive {
     /// 0.111, the elliptic cone's p99 18.5 to 13.0; clean meshes unchanged. With 1.5 the noise
     /// suite gained more (0.759) but 12 cells lost up to 26% (torus at 20%).
     pub const SPACING_FLOOR: f64 = 1.0;
+    /// The IRLS tolerance of the fits ([`SupportSelector::tolerance`]): `1e-6`, against the
+    /// thesis's `1e-10` ([`crate::robust::defaults::TOL`]) that the fixed fit keeps.
+    ///
+    /// Why: IRLS converges about linearly, a decade per iteration or two, so each decade of
+    /// tolerance costs about one iteration at each of the 4 or more radii. The tolerance bounds
+    /// the relative step of `x = (a, b, c, d, e)`; the error it leaves in the curvature is
+    /// of that order, while the smallest errors the bench measures are `1e-3` of the curvature
+    /// (clean meshes, discretisation) and the standard errors at 1% noise `1e-2`: `1e-6` leaves
+    /// three decades of margin. Measured (examples/adaptive_compare.rs; 2%-noise torus of
+    /// 100K faces): 14.2 -> 10.0 iterations per radius on average, IRLS work (samples x
+    /// iterations) 924M -> 643M (the fixed fit: 365M); `AD_MID` cells: 1e-7, 1e-6 and 1e-5 all
+    /// within 5% of 1e-10 in every cell's RMS of H, p99 of `|dH|` and RMS of `k1`, once a fit
+    /// whose weighted system became singular is no candidate (before that rule, 1e-6 and 1e-7
+    /// let one clean polar-cylinder vertex drift to `|H| = 1.6e5`, see
+    /// [`crate::curvature::MEstimation`], "Degenerate fits in a sequence").
+    pub const DEFAULT_TOL: f64 = 1e-6;
     /// The defaults above, guard on.
     pub const DEFAULT: Self = Self {
         min_factor: Self::DEFAULT_MIN_FACTOR,
@@ -329,6 +355,7 @@ impl Adaptive {
         jump: true,
         floor: Some(Self::SPACING_FLOOR),
         pooling: Some(super::bias_pool::BiasPooling::DEFAULT),
+        tol: Some(Self::DEFAULT_TOL),
     };
 
     /// Validated constructor: `min_factor > 0`, `ratio > 1`, `steps >= 1`, `gamma > 0`, all
@@ -432,6 +459,19 @@ impl Adaptive {
     pub fn with_bias_pooling(mut self, pooling: Option<super::bias_pool::BiasPooling>) -> Self {
         self.pooling = pooling;
         self
+    }
+
+    /// Sets the IRLS tolerance of the fits (`None`: the estimator's; see
+    /// [`Adaptive::DEFAULT_TOL`]); it must be finite and `> 0`.
+    pub fn with_tolerance(mut self, tol: Option<f64>) -> Result<Self> {
+        if let Some(t) = tol.filter(|t| !(t.is_finite() && *t > 0.0)) {
+            return Err(Error::InvalidParameter {
+                name: "tol",
+                reason: format!("must be finite and > 0, got {t}"),
+            });
+        }
+        self.tol = tol;
+        Ok(self)
     }
 
     /// The support factor of step `k`: `min_factor ratio^k`.
@@ -700,6 +740,9 @@ impl SupportSelector for Adaptive {
     fn compatible(&self, chosen: &RadiusFit, other: &RadiusFit) -> bool {
         self.agree(chosen, other)
     }
+    fn tolerance(&self) -> Option<f64> {
+        self.tol
+    }
     fn decide(&self, fits: &[RadiusFit], last: bool) -> Decision {
         self.decide_with_top(fits, last)
     }
@@ -898,6 +941,12 @@ impl SupportSelector for SupportKind {
         match self {
             Self::Fixed => Fixed.compatible(chosen, other),
             Self::Adaptive => Adaptive::DEFAULT.compatible(chosen, other),
+        }
+    }
+    fn tolerance(&self) -> Option<f64> {
+        match self {
+            Self::Fixed => Fixed.tolerance(),
+            Self::Adaptive => Adaptive::DEFAULT.tolerance(),
         }
     }
 }

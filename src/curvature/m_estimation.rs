@@ -91,6 +91,22 @@ pub struct RobustFit {
 /// default [`SupportKind::Fixed`] is the thesis's single `factor x h` support;
 /// `MEstimation::default().with_support_selector(SupportKind::Adaptive)` fits 4 radii from
 /// `1.5 h` to `5.06 h` and picks one per vertex by the ICI rule.
+///
+/// Degenerate fits in a sequence: when a selector fits several radii, a radius whose IRLS
+/// stopped with [`Termination::DegenerateSystem`] is not a candidate, and the next radius
+/// starts from the last candidate's solution. Such a stop means the robust weights left fewer
+/// well-placed samples than the 5 unknowns need (on clean meshes, where the scale is tiny,
+/// most samples can fall beyond the leverage cut), so the returned iterate is not determined
+/// by that radius's samples: it is the warm start unchanged, or it has drifted along the
+/// undetermined direction. Measured (examples/adaptive_compare.rs, clean polar cylinder of
+/// 5,000 faces): at one vertex near the dense pole the 2.25 h and 3.375 h fits stopped
+/// degenerate at the warm start and still counted as candidates that agreed with it; at the
+/// tolerance `1e-6` the 5.06 h fit drifted to `|x| = 3e6` over 25 iterations and the next
+/// radius started there (`|H| = 1.6e5`, the cell's RMS of H 3,400). With the rule that cell's
+/// RMS of H is 0.157 at `1e-10` and 0.166 at `1e-6` (0.159 at `1e-10` before it); at `1e-10`
+/// no `AD_MID` cell is worse by more than 2%, and the p99 of `|dH|` of 2 cells is better, by
+/// up to 11%. The single fit of
+/// [`SupportKind::Fixed`] has no other candidate and keeps its lowest-cost iterate.
 #[derive(Clone, Debug)]
 pub struct MEstimation<
     L = GemanMcClure,
@@ -347,7 +363,10 @@ where
     fn irls(&self) -> Irls<L, S> {
         let mut irls = Irls::new(self.loss.clone(), self.scale.clone());
         irls.max_iter = self.max_iter;
-        irls.tol = self.tol;
+        irls.tol = self
+            .selector
+            .tolerance()
+            .map_or(self.tol, |t| t.max(self.tol));
         irls.leverage = self.leverage;
         irls.floor_at_initial = self.floor_at_initial;
         irls.acceleration = self.acceleration;
@@ -668,7 +687,11 @@ where
                 s.batch.load(&s.samples.samples);
                 let mut x = start;
                 if let Ok(report) = irls.solve(&s.batch, &mut x, &mut s.irls) {
-                    if x.iter().all(|c| c.is_finite()) {
+                    // In a sequence, a fit whose weighted system became singular is no
+                    // candidate (module docs, "Degenerate fits in a sequence").
+                    let degenerate =
+                        steps > 1 && report.termination == Termination::DegenerateSystem;
+                    if !degenerate && x.iter().all(|c| c.is_finite()) {
                         let std_err = if stats {
                             fit_standard_errors(
                                 &s.samples.samples,
