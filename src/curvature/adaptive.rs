@@ -1014,10 +1014,11 @@ impl Intersection {
 pub struct StatsScratch {
     g: Vec<[f64; 10]>,
     r: Vec<f64>,
-    /// The monomials `m(t)` of every entry, for [`noise_scale`].
-    mono: Vec<[f64; 7]>,
-    /// [`noise_scale`]'s values of every sample (padded with the targets) and its weight.
-    rows: Vec<([f64; 12], f64)>,
+    /// [`noise_scale`]'s 10 values of every entry.
+    point_values: Vec<[f64; 10]>,
+    /// [`noise_scale`]'s per-entry sums (the weighted values of the entries paired with it, and
+    /// the weight), then its per-entry products with the solution.
+    point_sums: Vec<([f64; 10], f64)>,
 }
 
 /// The MAD scale of the residual norm `|r|` of a 2-vector with i.i.d. Gaussian components of
@@ -1199,7 +1200,10 @@ const NOISE_UNKNOWNS: usize = 14;
 /// [`fit_standard_errors`]; the degrees-of-freedom factor as in [`initial_standard_errors`]).
 ///
 /// `offsets` are the entries' `p - p_centre` (a [`crate::neighborhood::Neighborhood`]'s),
-/// `samples[i].points` index them, the prior weights weigh the fit. `None` when `m <= 28` (too
+/// `samples[i].points = [i, j]` index them, and each sample's `A` must be
+/// `local(offsets[j]) - local(offsets[i])` in `frame` (as every sampler of this crate forms it:
+/// the fit takes `A` from the offsets, see [`SampleBuffer`](super::SampleBuffer)); the prior
+/// weights weigh the fit. `None` when `m <= 28` (too
 /// few equations to estimate a scale), the system is singular, or a value is not finite.
 pub fn noise_scale(
     samples: &[super::NormalVariationSample],
@@ -1213,12 +1217,17 @@ pub fn noise_scale(
     if m_eq <= 2 * NOISE_UNKNOWNS || h.is_nan() || h <= 0.0 {
         return None;
     }
-    // The monomials of each entry once (not once per sample and pass): the same values.
-    scratch.mono.clear();
-    scratch.mono.extend(offsets.iter().map(|o| {
+    // Each entry's 10 values `P = (local(o) / h, m(t))` once: a sample's values are
+    // `P_j - P_i` (the first 3 are `A / h`, as the samplers form `A`).
+    let inv_h = 1.0 / h;
+    scratch.point_values.clear();
+    scratch.point_values.extend(offsets.iter().map(|o| {
         let p = frame.local(o);
-        let (u, v) = (p.x / h, p.y / h);
+        let (u, v) = (p.x * inv_h, p.y * inv_h);
         [
+            u,
+            v,
+            p.z * inv_h,
             u * u,
             2.0 * u * v,
             v * v,
@@ -1230,119 +1239,108 @@ pub fn noise_scale(
     }));
     quartic_residual_scale(
         samples,
-        &scratch.mono,
-        h,
+        &scratch.point_values,
         m_eq,
         &mut scratch.r,
-        &mut scratch.rows,
+        &mut scratch.point_sums,
     )
-}
-
-/// Rows `start .. start + B` of `sum_i w_i v_i v_i^T` over the samples' `(v_i, w_i)`
-/// (`v_i` padded to 12 values), summed in sample order.
-#[inline(always)]
-fn row_block<const B: usize>(rows: &[([f64; 12], f64)], start: usize) -> [[f64; 12]; B] {
-    let mut acc = [[0.0f64; 12]; B];
-    for (v, w) in rows {
-        for (b, a) in acc.iter_mut().enumerate() {
-            let wp = w * v[start + b];
-            for (x, &y) in a.iter_mut().zip(v) {
-                *x += wp * y;
-            }
-        }
-    }
-    acc
 }
 
 fn quartic_residual_scale(
     samples: &[super::NormalVariationSample],
-    mono: &[[f64; 7]],
-    h: f64,
+    values: &[[f64; 10]],
     m_eq: usize,
     r: &mut Vec<f64>,
-    rows: &mut Vec<([f64; 12], f64)>,
+    sums: &mut Vec<([f64; 10], f64)>,
 ) -> Option<f64> {
     #[cfg(target_arch = "x86_64")]
     if std::arch::is_x86_feature_detected!("avx2") {
         // SAFETY: the CPU supports AVX2 (checked above); the function is the portable one
         // compiled with AVX2 enabled, so that its fixed-length row updates use 4-wide vectors
         // (the same operations in the same order: the same result).
-        return unsafe { quartic_residual_scale_avx2(samples, mono, h, m_eq, r, rows) };
+        return unsafe { quartic_residual_scale_avx2(samples, values, m_eq, r, sums) };
     }
-    quartic_residual_scale_portable(samples, mono, h, m_eq, r, rows)
+    quartic_residual_scale_portable(samples, values, m_eq, r, sums)
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 unsafe fn quartic_residual_scale_avx2(
     samples: &[super::NormalVariationSample],
-    mono: &[[f64; 7]],
-    h: f64,
+    values: &[[f64; 10]],
     m_eq: usize,
     r: &mut Vec<f64>,
-    rows: &mut Vec<([f64; 12], f64)>,
+    sums: &mut Vec<([f64; 10], f64)>,
 ) -> Option<f64> {
-    quartic_residual_scale_portable(samples, mono, h, m_eq, r, rows)
+    quartic_residual_scale_portable(samples, values, m_eq, r, sums)
 }
 
+/// The fit of [`noise_scale`] from the entries' values `P_i` (`values`): a sample `(i, j)`'s
+/// values are `v = P_j - P_i`, so the normal equations' Gram matrix
+/// `G = sum_s w_s v_s v_s^T` is the graph-Laplacian form
+/// `G = sum_i P_i (d_i P_i - Y_i)^T` (symmetrised), with `d_i = sum w_s` and
+/// `Y_i = sum w_s P_other` over the samples `s` that contain entry `i`. That costs 20
+/// multiply-adds per sample and 100 per entry instead of 100 per sample (a 5.06 h support
+/// holds about 80 entries and up to 600 samples). The residuals likewise come from per-entry
+/// products `P_i . x`.
 #[inline(always)]
 fn quartic_residual_scale_portable(
     samples: &[super::NormalVariationSample],
-    mono: &[[f64; 7]],
-    h: f64,
+    values: &[[f64; 10]],
     m_eq: usize,
     r: &mut Vec<f64>,
-    rows: &mut Vec<([f64; 12], f64)>,
+    sums: &mut Vec<([f64; 10], f64)>,
 ) -> Option<f64> {
     use nalgebra::{SMatrix, SVector};
     const N: usize = NOISE_UNKNOWNS;
-    // Both rows of a sample carry the same 10 values `(A/h, D)`, at different unknowns: the
-    // u-row at (a, b, c | C_uuu, C_uuv, C_uvv | Q_uuuu .. Q_uvvv), the v-row at
+    // Both rows of a sample carry the same 10 values, at different unknowns: the u-row at
+    // (a, b, c | C_uuu, C_uuv, C_uvv | Q_uuuu .. Q_uvvv), the v-row at
     // (b, d, e | C_uuv, C_uvv, C_vvv | Q_uuuv .. Q_vvvv). So the normal equations are
-    // `G = sum w v v^T` (10x10) scattered twice, at a third of the cost of the 14x14 rows.
+    // `G` (10x10) scattered twice.
     const U: [usize; 10] = [0, 1, 2, 5, 6, 7, 9, 10, 11, 12];
     const V: [usize; 10] = [1, 3, 4, 6, 7, 8, 10, 11, 12, 13];
-    let inv_h = 1.0 / h;
-    let values = |s: &super::NormalVariationSample| -> Option<[f64; 10]> {
-        let [i, j] = s.points;
-        let (qi, qj) = (mono.get(i as usize)?, mono.get(j as usize)?);
-        let a = s.a * inv_h;
-        let mut out = [a.x, a.y, a.z, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0];
-        for k in 0..7 {
-            out[3 + k] = qj[k] - qi[k];
-        }
-        Some(out)
-    };
-    // `G` as 10 rows of 12: the products of the values with the values and with the targets
-    // `b_u, b_v` (columns 10, 11: the right-hand sides; the lower triangle is computed too and
-    // ignored). The samples' 12 values are laid out once, then the rows are summed a block of
-    // 2 or 3 at a time over all samples, so that a block's sums stay in registers.
-    r.clear();
-    rows.clear();
+    sums.clear();
+    sums.resize(values.len(), ([0.0; 10], 0.0));
+    // the right-hand sides `sum_s w_s v_s b_s` (u and v components)
+    let mut gu = [0.0f64; 10];
+    let mut gv = [0.0f64; 10];
     for s in samples {
-        let v = values(s)?;
-        let mut row = [0.0f64; 12];
-        row[..10].copy_from_slice(&v);
-        row[10] = s.b.x;
-        row[11] = s.b.y;
-        rows.push((row, s.weight));
+        let [i, j] = s.points.map(|k| k as usize);
+        let (pi, pj) = (*values.get(i)?, *values.get(j)?);
+        let w = s.weight;
+        let (wu, wv) = (w * s.b.x, w * s.b.y);
+        sums[i].1 += w;
+        sums[j].1 += w;
+        for k in 0..10 {
+            sums[i].0[k] += w * pj[k];
+            sums[j].0[k] += w * pi[k];
+            let d = pj[k] - pi[k];
+            gu[k] += wu * d;
+            gv[k] += wv * d;
+        }
     }
-    let mut g = [[0.0f64; 12]; 10];
-    g[0..3].copy_from_slice(&row_block::<3>(rows, 0));
-    g[3..6].copy_from_slice(&row_block::<3>(rows, 3));
-    g[6..8].copy_from_slice(&row_block::<2>(rows, 6));
-    g[8..10].copy_from_slice(&row_block::<2>(rows, 8));
-    let gu: [f64; 10] = std::array::from_fn(|p| g[p][10]);
-    let gv: [f64; 10] = std::array::from_fn(|p| g[p][11]);
+    let mut g = [[0.0f64; 10]; 10];
+    for (p, (y, d)) in values.iter().zip(sums.iter()) {
+        if *d == 0.0 {
+            continue;
+        }
+        let z: [f64; 10] = std::array::from_fn(|k| d * p[k] - y[k]);
+        for (row, &pa) in g.iter_mut().zip(p) {
+            for (x, &zb) in row.iter_mut().zip(&z) {
+                *x += pa * zb;
+            }
+        }
+    }
     let mut mat = SMatrix::<f64, N, N>::zeros();
     let mut rhs = SVector::<f64, N>::zeros();
     for p in 0..10 {
         for q in p..10 {
+            let gpq = 0.5 * (g[p][q] + g[q][p]);
             for idx in [&U, &V] {
                 let (i, j) = (idx[p], idx[q]);
-                mat[(i, j)] += g[p][q];
+                mat[(i, j)] += gpq;
                 if i != j {
-                    mat[(j, i)] += g[p][q];
+                    mat[(j, i)] += gpq;
                 }
             }
         }
@@ -1354,11 +1352,17 @@ fn quartic_residual_scale_portable(
         std::array::from_fn(|k| x[U[k]]),
         std::array::from_fn(|k| x[V[k]]),
     );
+    // `P_i . x_u` and `P_i . x_v` per entry, in the first two slots of `sums`
+    for (p, (y, _)) in values.iter().zip(sums.iter_mut()) {
+        let dot = |c: &[f64; 10]| p.iter().zip(c).map(|(a, b)| a * b).sum::<f64>();
+        y[0] = dot(&xu);
+        y[1] = dot(&xv);
+    }
     r.clear();
     for s in samples {
-        let v = values(s)?;
-        let dot = |c: &[f64; 10]| v.iter().zip(c).map(|(a, b)| a * b).sum::<f64>();
-        let (ru, rv) = (dot(&xu) - s.b.x, dot(&xv) - s.b.y);
+        let [i, j] = s.points.map(|k| k as usize);
+        let (pi, pj) = (&sums[i].0, &sums[j].0);
+        let (ru, rv) = (pj[0] - pi[0] - s.b.x, pj[1] - pi[1] - s.b.y);
         r.push(ru * ru + rv * rv);
     }
     // the median of the roots, taking two roots instead of one per sample
