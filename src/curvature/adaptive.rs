@@ -1012,7 +1012,8 @@ impl Intersection {
 /// Per-thread scratch of [`fit_standard_errors`].
 #[derive(Clone, Debug, Default)]
 pub struct StatsScratch {
-    g: Vec<[f64; 10]>,
+    /// The per-point `c_p` of [`fit_standard_errors`].
+    g: Vec<[f64; 3]>,
     r: Vec<f64>,
     /// [`noise_scale`]'s 10 values of every entry.
     point_values: Vec<[f64; 10]>,
@@ -1121,52 +1122,54 @@ fn sandwich(
     sigma: f64,
     scratch: &mut StatsScratch,
 ) -> Option<[f64; 3]> {
-    use nalgebra::{Matrix5, SMatrix};
-    scratch.g.clear();
-    scratch.g.resize(points, [0.0; 10]);
+    use nalgebra::Matrix5;
     // The rows of a sample are [a0 a1 a2 0 0] and [0 a0 0 a1 a2], so A^T A has the 6 distinct
-    // products a_i a_k, each at fixed entries: sums of w a_i a_k, assembled below.
-    let mut t = [0.0f64; 6];
-    for (s, w) in samples.iter().zip(weights) {
-        if w == 0.0 {
-            continue;
-        }
-        let [a0, a1, a2] = [s.a.x, s.a.y, s.a.z];
-        let (w0, w1, w2) = (w * a0, w * a1, w * a2);
-        t[0] += w0 * a0;
-        t[1] += w0 * a1;
-        t[2] += w0 * a2;
-        t[3] += w1 * a1;
-        t[4] += w1 * a2;
-        t[5] += w2 * a2;
-        // w A^T is 5x2, stored row-major as [p][c]: column 0 = w [a0 a1 a2 0 0] (entries 0, 2,
-        // 4), column 1 = w [0 a0 0 a1 a2] (entries 3, 7, 9)
-        let [i, j] = s.points;
-        let (Some(gi), true) = (scratch.g.get_mut(i as usize), (j as usize) < points) else {
-            return None;
-        };
-        for (e, v) in [(0, w0), (2, w1), (4, w2), (3, w0), (7, w1), (9, w2)] {
-            gi[e] += v;
-        }
-        let gj = &mut scratch.g[j as usize];
-        for (e, v) in [(0, w0), (2, w1), (4, w2), (3, w0), (7, w1), (9, w2)] {
-            gj[e] -= v;
-        }
-    }
+    // products a_i a_k, each at fixed entries (`structured` below), and w A^T (5x2) is fixed by
+    // the 3-vector `w a`: column 0 is [c0 c1 c2 0 0], column 1 is [0 c0 0 c1 c2]. So each
+    // point's G_p is fixed by `c_p = sum_{(p, j)} w a - sum_{(i, p)} w a`, and
+    // `sum_p G_p G_p^T` is `structured` of the 6 distinct entries of `sum_p c_p c_p^T`.
     #[rustfmt::skip]
-    let m = Matrix5::new(
+    let structured = |t: &[f64; 6]| Matrix5::new(
         t[0], t[1], t[2], 0.0,  0.0,
         t[1], t[3] + t[0], t[4], t[1], t[2],
         t[2], t[4], t[5], 0.0,  0.0,
         0.0,  t[1], 0.0,  t[3], t[4],
         0.0,  t[2], 0.0,  t[4], t[5],
     );
-    let minv = m.try_inverse()?;
-    let mut meat = Matrix5::<f64>::zeros();
-    for g in &scratch.g {
-        let gp = SMatrix::<f64, 5, 2>::from_row_slice(g);
-        meat += gp * gp.transpose();
+    let outer = |t: &mut [f64; 6], u: [f64; 3], a: [f64; 3]| {
+        t[0] += u[0] * a[0];
+        t[1] += u[0] * a[1];
+        t[2] += u[0] * a[2];
+        t[3] += u[1] * a[1];
+        t[4] += u[1] * a[2];
+        t[5] += u[2] * a[2];
+    };
+    scratch.g.clear();
+    scratch.g.resize(points, [0.0; 3]);
+    let mut t = [0.0f64; 6];
+    for (s, w) in samples.iter().zip(weights) {
+        if w == 0.0 {
+            continue;
+        }
+        let a = [s.a.x, s.a.y, s.a.z];
+        let wa = a.map(|x| w * x);
+        outer(&mut t, wa, a);
+        let [i, j] = s.points.map(|k| k as usize);
+        if i >= points || j >= points {
+            return None;
+        }
+        for k in 0..3 {
+            scratch.g[i][k] += wa[k];
+            scratch.g[j][k] -= wa[k];
+        }
     }
+    let m = structured(&t);
+    let minv = m.try_inverse()?;
+    let mut c = [0.0f64; 6];
+    for g in &scratch.g {
+        outer(&mut c, *g, *g);
+    }
+    let meat = structured(&c);
     let tau = sigma / (MAD_OF_NORM_PER_COMPONENT * std::f64::consts::SQRT_2);
     let cov = minv * meat * minv * (tau * tau);
     let se = [cov[(0, 0)], cov[(1, 1)], cov[(3, 3)]].map(|v| v.max(0.0).sqrt());
