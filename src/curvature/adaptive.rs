@@ -1158,9 +1158,9 @@ fn sandwich(
         if i >= points || j >= points {
             return None;
         }
-        for k in 0..3 {
-            scratch.g[i][k] += wa[k];
-            scratch.g[j][k] -= wa[k];
+        for (k, &x) in wa.iter().enumerate() {
+            scratch.g[i][k] += x;
+            scratch.g[j][k] -= x;
         }
     }
     let m = structured(&t);
