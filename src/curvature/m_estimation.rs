@@ -945,9 +945,8 @@ fn initial_candidate<T>(
 /// reached only around the far side of the larger region. Written into `out`, reusing its
 /// allocations.
 fn subset_within(nb: &Neighborhood, r: f64, out: &mut Neighborhood) {
-    out.clone_from(nb);
     let r2 = r * r;
-    out.retain_points(|n, k| {
+    out.subset_of(nb, |n, k| {
         n.core[k] || (n.offsets[k].norm_squared() <= r2 && n.distances[k] <= 2.0 * r)
     });
     out.radius = r;

@@ -108,6 +108,43 @@ impl Neighborhood {
         self.core.push(core);
     }
 
+    /// Fills `self` with the entries `k` of `src` for which `keep(src, k)` is true (the centre,
+    /// entry 0, always), in order, with `edges` renumbered (edges with a dropped end are left
+    /// out) and the scalars copied: the same result as `self.clone_from(src)` followed by
+    /// [`Neighborhood::retain_points`], without copying the dropped entries. Allocation-free
+    /// once warm.
+    pub fn subset_of(&mut self, src: &Neighborhood, keep: impl Fn(&Neighborhood, usize) -> bool) {
+        self.clear();
+        self.centre = src.centre;
+        self.has_edges = src.has_edges;
+        self.mean_knn_distance = src.mean_knn_distance;
+        self.radius = src.radius;
+        self.remap.clear();
+        for k in 0..src.len() {
+            if k == 0 || keep(src, k) {
+                self.remap.push(self.points.len() as u32);
+                self.points.push(src.points[k]);
+                self.offsets.push(src.offsets[k]);
+                self.normals.push(src.normals[k]);
+                self.core.push(src.core[k]);
+                if let Some(&d) = src.distances.get(k) {
+                    self.distances.push(d);
+                }
+                if let Some(&c) = src.min_cos.get(k) {
+                    self.min_cos.push(c);
+                }
+            } else {
+                self.remap.push(u32::MAX);
+            }
+        }
+        for e in &src.edges {
+            let (a, b) = (self.remap[e[0] as usize], self.remap[e[1] as usize]);
+            if a != u32::MAX && b != u32::MAX {
+                self.edges.push([a, b]);
+            }
+        }
+    }
+
     /// Keeps the entries `k` for which `keep(self, k)` is true (the centre, entry 0, is always
     /// kept), compacting every array in place, in order, and renumbering `edges` (edges with a
     /// removed end are dropped). Returns the number of entries removed. Allocation-free once

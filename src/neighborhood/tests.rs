@@ -509,3 +509,39 @@ fn spacing_floor_widens_the_radius_only() {
         .with_min_spacing(f64::NAN)
         .is_err());
 }
+
+/// `subset_of` is `clone_from` then `retain_points`, field by field (edges renumbered, dropped
+/// ends left out), for a keep rule that drops interior and boundary entries alike.
+#[test]
+fn subset_of_equals_clone_then_retain() {
+    let m = hex_grid(15, 15, 0.7);
+    let g = MeshGeometry::new(&m, NormalWeighting::Area);
+    for v in [7 * 15 + 7, 3 * 15 + 4, 0] {
+        let nb = gather(&g, v, SupportOptions::default());
+        let keep = |n: &Neighborhood, k: usize| n.core[k] || (k % 3 != 0 && n.distances[k] < 1.6);
+        let mut expected = nb.clone();
+        let removed = expected.retain_points(keep);
+        assert!(removed > 0, "the rule drops entries at v {v}");
+        let mut got = Neighborhood::new();
+        // a warm buffer holding another region must not leak into the result
+        got.subset_of(&gather(&g, 5, SupportOptions::default()), |_, _| true);
+        got.subset_of(&nb, keep);
+        assert_eq!(got.points, expected.points);
+        assert_eq!(got.offsets, expected.offsets);
+        assert_eq!(got.normals, expected.normals);
+        assert_eq!(got.distances, expected.distances);
+        assert_eq!(got.core, expected.core);
+        assert_eq!(got.min_cos, expected.min_cos);
+        assert_eq!(got.edges, expected.edges);
+        assert!(!got.edges.is_empty());
+        assert_eq!(
+            (got.centre, got.has_edges, got.mean_knn_distance, got.radius),
+            (
+                expected.centre,
+                expected.has_edges,
+                expected.mean_knn_distance,
+                expected.radius
+            )
+        );
+    }
+}
