@@ -518,7 +518,9 @@ fn subset_of_equals_clone_then_retain() {
     let g = MeshGeometry::new(&m, NormalWeighting::Area);
     for v in [7 * 15 + 7, 3 * 15 + 4, 0] {
         let nb = gather(&g, v, SupportOptions::default());
-        let keep = |n: &Neighborhood, k: usize| n.core[k] || (k % 3 != 0 && n.distances[k] < 1.6);
+        let keep = |n: &Neighborhood, k: usize| {
+            n.core[k] || (!k.is_multiple_of(3) && n.distances[k] < 1.6)
+        };
         let mut expected = nb.clone();
         let removed = expected.retain_points(keep);
         assert!(removed > 0, "the rule drops entries at v {v}");
