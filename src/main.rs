@@ -284,7 +284,8 @@ pub struct EstimateArgs {
     /// Maximum IRLS iterations.
     #[arg(long, value_parser = clap::value_parser!(u32).range(1..), default_value_t = 50)]
     pub max_iter: u32,
-    /// Convergence tolerance on the relative change of the parameters.
+    /// Convergence tolerance on the relative change of the parameters (with `--support
+    /// adaptive` the fits stop at the looser of this and 1e-6, `Adaptive::DEFAULT_TOL`).
     #[arg(long, value_parser = positive_f64, default_value_t = 1e-10)]
     pub tol: f64,
     /// Acceleration of the IRLS iteration: `anderson` (safeguarded Anderson acceleration,
