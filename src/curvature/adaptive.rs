@@ -335,8 +335,9 @@ impl Adaptive {
     /// (clean meshes, discretisation) and the standard errors at 1% noise `1e-2`: `1e-6` leaves
     /// three decades of margin. Measured (examples/adaptive_compare.rs; 2%-noise torus of
     /// 100K faces): 14.2 -> 10.0 iterations per radius on average, IRLS work (samples x
-    /// iterations) 924M -> 643M (the fixed fit: 365M); `AD_MID` cells: 1e-7, 1e-6 and 1e-5 all
-    /// within 5% of 1e-10 in every cell's RMS of H, p99 of `|dH|` and RMS of `k1`, once a fit
+    /// iterations) 924M -> 643M (the fixed fit: 365M); `AD_MID` cells: 1e-7 and 1e-6 within 3.1%
+    /// and 4.6% of 1e-10 in every cell's RMS of H, p99 of `|dH|` and RMS of `k1` (1e-5, tried
+    /// at a sample budget of 400 only, within 0.1% of 1e-6 at that budget), once a fit
     /// whose weighted system became singular is no candidate (before that rule, 1e-6 and 1e-7
     /// let one clean polar-cylinder vertex drift to `|H| = 1.6e5`, see
     /// [`crate::curvature::MEstimation`], "Degenerate fits in a sequence").

@@ -101,12 +101,12 @@ pub struct RobustFit {
 /// undetermined direction. Measured (examples/adaptive_compare.rs, clean polar cylinder of
 /// 5,000 faces): at one vertex near the dense pole the 2.25 h and 3.375 h fits stopped
 /// degenerate at the warm start and still counted as candidates that agreed with it; at the
-/// tolerance `1e-6` the 5.06 h fit drifted to `|x| = 3e6` over 25 iterations and the next
+/// tolerance `1e-6` the 5.06 h fit drifted to `|x|` about 3e6 over 25 iterations and the next
 /// radius started there (`|H| = 1.6e5`, the cell's RMS of H 3,400). With the rule that cell's
 /// RMS of H is 0.157 at `1e-10` and 0.166 at `1e-6` (0.159 at `1e-10` before it); at `1e-10`
 /// no `AD_MID` cell is worse by more than 2%, and the p99 of `|dH|` of 2 cells is better, by
-/// up to 11%. The single fit of
-/// [`SupportKind::Fixed`] has no other candidate and keeps its lowest-cost iterate.
+/// up to 11%. The single fit of [`SupportKind::Fixed`] has no other candidate and keeps its
+/// lowest-cost iterate.
 #[derive(Clone, Debug)]
 pub struct MEstimation<
     L = GemanMcClure,
@@ -688,7 +688,7 @@ where
                 let mut x = start;
                 if let Ok(report) = irls.solve(&s.batch, &mut x, &mut s.irls) {
                     // In a sequence, a fit whose weighted system became singular is no
-                    // candidate (module docs, "Degenerate fits in a sequence").
+                    // candidate (`MEstimation`'s docs, "Degenerate fits in a sequence").
                     let degenerate =
                         steps > 1 && report.termination == Termination::DegenerateSystem;
                     if !degenerate && x.iter().all(|c| c.is_finite()) {
