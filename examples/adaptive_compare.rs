@@ -73,7 +73,8 @@ fn adaptive() -> Adaptive {
         a = a.with_tolerance(t.parse().ok()).unwrap();
     }
     // `AD_NOPOOL`: without the pooled-bias pass; `AD_SHRINK`, `AD_RINGS`, `AD_DOWN`: its
-    // parameters; `AD_NOPOOLD`: the mean curvature's bias only, not the deviator's
+    // parameters; `AD_NOPOOLD`: the mean curvature's bias only, not the deviator's;
+    // `AD_NOCORR`: without the deviator's bias correction, `AD_CORRH`: with the mean's
     if std::env::var("AD_NOPOOL").is_ok() {
         a = a.with_bias_pooling(None);
     } else {
@@ -86,7 +87,11 @@ fn adaptive() -> Adaptive {
                 get("AD_DOWN").map_or(d.max_down, |r| r as usize),
             )
             .unwrap()
-            .with_deviator(std::env::var("AD_NOPOOLD").is_err()),
+            .with_deviator(std::env::var("AD_NOPOOLD").is_err())
+            .with_correction(
+                std::env::var("AD_CORRH").is_ok(),
+                std::env::var("AD_NOCORR").is_err(),
+            ),
         ));
     }
     a.with_guard(std::env::var("AD_NOGUARD").is_err())

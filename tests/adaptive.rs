@@ -726,8 +726,9 @@ fn principal_error(
 /// curvature varies across the support (torus, monkey saddle) at 2% noise, the ICI rule alone
 /// keeps radii whose bias exceeds their noise, and the pass brings the principal-curvature
 /// error below both the rule without it and the thesis's fixed support (measured
-/// `sqrt(rms_k1^2 + rms_k2^2)` 0.057 -> 0.032 against 0.035 on the torus, 0.179 -> 0.104 against
-/// 0.108 on the saddle); on the cylinder, whose quadratic model is exact (no bias to find), the
+/// `sqrt(rms_k1^2 + rms_k2^2)` 0.057 -> 0.028 against 0.035 on the torus, 0.179 -> 0.096 against
+/// 0.108 on the saddle, with the deviator's bias correction of session 6; 0.032 and 0.104
+/// without it); on the cylinder, whose quadratic model is exact (no bias to find), the
 /// adaptive support keeps its lead over the fixed fit (0.0064 against 0.0163; 0.0063 without
 /// the pass).
 #[test]
@@ -756,5 +757,45 @@ fn pooled_bias_moves_down_where_the_curvature_varies() {
         } else {
             assert!(e[0] < e[1] && e[0] < e[2], "{}: {e:?}", kind.name());
         }
+    }
+}
+
+/// The deviator's bias correction (`BiasPooling::correct_deviator`, `bias_pool::corrected`):
+/// where the curvature varies across the support, the chosen fit's `D = (k1 - k2) / 2` carries a
+/// bias that the pooled slope estimates, and removing it lowers the principal-curvature error
+/// (measured `sqrt(rms_k1^2 + rms_k2^2)` at 2% noise, 2,000 faces, without -> with: torus
+/// 0.0316 -> 0.0281, monkey saddle 0.1038 -> 0.0958, helicoid 0.0694 -> 0.0598). The
+/// correction keeps `a + d`, so the RMS of H is unchanged up to rounding (relative 1e-12).
+#[test]
+fn the_deviator_correction_lowers_the_principal_error_and_keeps_h() {
+    use curvest::curvature::bias_pool::BiasPooling;
+    let with = MEstimation::default().with_support_selector(Adaptive::DEFAULT);
+    let without = MEstimation::default().with_support_selector(
+        Adaptive::DEFAULT
+            .with_bias_pooling(Some(BiasPooling::DEFAULT.with_correction(false, false))),
+    );
+    for kind in [
+        SurfaceKind::Torus,
+        SurfaceKind::MonkeySaddle,
+        SurfaceKind::Helicoid,
+    ] {
+        let clean = tessellate(kind.surface().as_ref(), Tessellation::Regular, 2000, 0).unwrap();
+        let m = clean.with_noise(&Noise::new(0.02, 1).unwrap()).unwrap().0;
+        let e = principal_error(&m, &[&with, &without]);
+        let h = rms_h(&m, &[&with, &without]);
+        eprintln!(
+            "{}: corrected {:.4}, without {:.4}; RMS H {:.6} / {:.6}",
+            kind.name(),
+            e[0],
+            e[1],
+            h[0],
+            h[1]
+        );
+        assert!(e[0] < e[1], "{}: {e:?}", kind.name());
+        assert!(
+            (h[0] - h[1]).abs() <= 1e-12 * h[1],
+            "{}: {h:?}",
+            kind.name()
+        );
     }
 }

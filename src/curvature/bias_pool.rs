@@ -44,6 +44,23 @@
 //! initial one-ring candidate is never chosen by this rule, and a guarded (fallback) choice is
 //! kept.
 //!
+//! The correction (session 6; [`BiasPooling::correct_deviator`], on by default, and
+//! [`BiasPooling::correct_mean`], off): the chosen fit's deviator, `D_k`, has its estimated
+//! bias removed, `D' = max(0, D_k - m_D' r_k^2)`, where `m_D' = m_D max(0, 1 - c V_D / m_D^2)`
+//! is the pooled median slope shrunk by its noise as `b^2` is ([`pooled_slope`]), and the
+//! principal directions are kept ([`corrected`]). It is the plug-in bias correction of a local
+//! polynomial estimate (Richardson's extrapolation to `r = 0`, with the slope taken from the
+//! neighbourhood instead of the vertex's own two fits, whose difference is too noisy to
+//! extrapolate with). Measured on the `AD_MID` cells against the pass without it: RMS of k1
+//! geometric mean 0.951 (29 cells better by more than 2%, 3 worse: the clean 2,000-face torus
+//! 0.0064 -> 0.0082, the clean aspect-3 sphere 1.07x and torus 1.06x), cells won in RMS of k1
+//! 20 -> 24 of 36 (noise) and 14 -> 15 of 48; the RMS of H is unchanged (the correction keeps
+//! `a + d`); on the chamfered box the rings' mean `|k1|` within 2.5% at 1-5% noise (ring 1 at
+//! 2% 0.111 -> 0.112), and clean ring 1 0.262 -> 0.270, ring 2 0.088 -> 0.094. The same correction of `H` is measured
+//! mixed and is off: RMS of H geometric mean 0.990, 18 cells better and 9 worse by up to 1.6x
+//! (the clean aspect-3 torus of 5,000 faces 0.0011 -> 0.0017: on anisotropic tessellations the
+//! bias is not `beta r^2`), cells won in RMS of H 16 / 13 -> 16 / 11.
+//!
 //! Measured (examples/adaptive_compare.rs, `AD_MID=1 AD_ONLY=1 ... bench quick` against
 //! `AD_NOPOOL=1`; regular 2,000-face meshes, without -> with the pass, the fixed `3.0 h` fit in
 //! brackets): on the torus at 2% noise RMS of H 0.0251 -> 0.0167 (0.0171) and of k1 0.0357 ->
@@ -71,6 +88,12 @@ pub struct BiasPooling {
     /// Whether the deviator `D` ([`Part::Deviator`]) is pooled and weighed too, besides `H`:
     /// true (the error of the principal curvatures, not of `H` alone, is minimised).
     pub deviator: bool,
+    /// Whether the chosen fit's `H` has its pooled bias removed (module docs, "The
+    /// correction"): false (measured mixed).
+    pub correct_mean: bool,
+    /// Whether the chosen fit's `D` has its pooled bias removed (needs [`BiasPooling::deviator`]):
+    /// true.
+    pub correct_deviator: bool,
 }
 
 impl BiasPooling {
@@ -86,6 +109,8 @@ impl BiasPooling {
         shrink: 2.0,
         max_down: 2,
         deviator: true,
+        correct_mean: false,
+        correct_deviator: true,
     };
 
     /// Validated constructor: `rings >= 1`, `shrink >= 0` and finite.
@@ -106,7 +131,7 @@ impl BiasPooling {
             rings,
             shrink,
             max_down,
-            deviator: Self::DEFAULT.deviator,
+            ..Self::DEFAULT
         })
     }
 }
@@ -115,6 +140,14 @@ impl BiasPooling {
     /// Sets whether the deviator is pooled too ([`BiasPooling::deviator`]).
     pub fn with_deviator(mut self, on: bool) -> Self {
         self.deviator = on;
+        self
+    }
+
+    /// Sets which parts of the chosen fit have their pooled bias removed
+    /// ([`BiasPooling::correct_mean`], [`BiasPooling::correct_deviator`]).
+    pub fn with_correction(mut self, mean: bool, deviator: bool) -> Self {
+        self.correct_mean = mean;
+        self.correct_deviator = deviator;
         self
     }
 }
@@ -206,6 +239,39 @@ pub fn pooled_squared_slope(slopes: &[Slope], shrink: f64, values: &mut Vec<f64>
     let m = crate::geometry::median_in_place(values)?;
     let v = slopes.iter().map(|s| s.variance).sum::<f64>() / slopes.len() as f64;
     Some((m * m - shrink * v).max(0.0))
+}
+
+/// The pooled bias slope for the correction: the median `m` of the slopes shrunk by their
+/// noise, `m max(0, 1 - c V / m^2)` (`V` the mean of their variances, `c = shrink`; its square
+/// is at most [`pooled_squared_slope`]'s `b^2`). `values` is scratch. `None` without any slope.
+pub fn pooled_slope(slopes: &[Slope], shrink: f64, values: &mut Vec<f64>) -> Option<f64> {
+    values.clear();
+    values.extend(slopes.iter().map(|s| s.value));
+    let m = crate::geometry::median_in_place(values)?;
+    if m == 0.0 {
+        return Some(0.0);
+    }
+    let v = slopes.iter().map(|s| s.variance).sum::<f64>() / slopes.len() as f64;
+    Some(m * (1.0 - shrink * v / (m * m)).max(0.0))
+}
+
+/// The shape-operator entries `(a, b, d)` of fit `f` at radius `r` with the bias slopes
+/// `mean` (of `H`) and `deviator` (of `D`) removed: `H' = H - mean r^2`,
+/// `D' = max(0, D - deviator r^2)`, and the same principal directions, i.e.
+/// `(a', b', d') = (H' + t u, t b, H' - t u)` with `u = (a - d) / 2`, `t = D' / D` (`t = 0` at
+/// an umbilic).
+pub fn corrected(f: &RadiusFit, mean: f64, deviator: f64) -> [f64; 3] {
+    let r2 = f.radius * f.radius;
+    let (a, b, d) = (f.x[0], f.x[1], f.x[3]);
+    let h = 0.5 * (a + d) - mean * r2;
+    let u = 0.5 * (a - d);
+    let dev = u.hypot(b);
+    let t = if dev > 0.0 {
+        (dev - deviator * r2).max(0.0) / dev
+    } else {
+        0.0
+    };
+    [h + t * u, t * b, h - t * u]
 }
 
 /// The fit of least estimated mean squared error among `chosen` and the IRLS fits below it (at
@@ -379,5 +445,53 @@ mod tests {
             0
         );
         assert_eq!(least_error(&with_init, 1, &[(Part::Mean, 1.0)], 3, all), 1);
+    }
+
+    /// The correction on a known bias: a fit whose `D` is `D0 + s r^2` and whose `H` is
+    /// `H0 + m r^2` comes back to `(H0, D0)` with its principal directions kept; a slope larger
+    /// than `D / r^2` clamps `D` at 0 (an umbilic, `b = 0`), and a zero slope changes nothing.
+    #[test]
+    fn the_correction_removes_a_known_bias_and_keeps_the_directions() {
+        let (h0, d0, m, sd, r) = (0.7, 0.3, 0.01, 0.02, 2.5);
+        let (h, d) = (h0 + m * r * r, d0 + sd * r * r);
+        // principal direction at 30 degrees: u = D cos 60, b = D sin 60
+        let (c, s) = (60f64.to_radians().cos(), 60f64.to_radians().sin());
+        let mut f = fit(r, 0.0, 0.01, false);
+        f.x = [h + d * c, d * s, 0.0, h - d * c, 0.0];
+        let [a, b, dd] = corrected(&f, m, sd);
+        assert!((0.5 * (a + dd) - h0).abs() < 1e-12);
+        assert!(((0.5 * (a - dd)).hypot(b) - d0).abs() < 1e-12);
+        assert!(
+            (b / (0.5 * (a - dd)) - s / c).abs() < 1e-12,
+            "direction kept"
+        );
+        let [a, b, dd] = corrected(&f, 0.0, 1.0);
+        assert!((a - h).abs() < 1e-12 && (dd - h).abs() < 1e-12 && b == 0.0);
+        let same = corrected(&f, 0.0, 0.0);
+        assert_eq!(same, [f.x[0], f.x[1], f.x[3]]);
+    }
+
+    /// The pooled slope is the median shrunk by the noise: `m (1 - c V / m^2)`, 0 once the
+    /// noise reaches `m^2 / c`, and its square never above `pooled_squared_slope`'s `b^2`.
+    #[test]
+    fn the_pooled_slope_is_the_shrunk_median() {
+        let sl = |value: f64, variance: f64| Slope { value, variance };
+        let slopes = [
+            sl(0.010, 1e-5),
+            sl(0.012, 1e-5),
+            sl(0.5, 1e-5),
+            sl(0.011, 1e-5),
+        ];
+        let mut v = Vec::new();
+        let m: f64 = 0.0115; // the median of 0.010, 0.011, 0.012, 0.5
+        let got = pooled_slope(&slopes, 0.5, &mut v).unwrap();
+        assert!(
+            (got - m * (1.0 - 0.5 * 1e-5 / (m * m))).abs() < 1e-15,
+            "{got}"
+        );
+        let b2 = pooled_squared_slope(&slopes, 0.5, &mut v).unwrap();
+        assert!(got * got <= b2);
+        assert_eq!(pooled_slope(&slopes, 1e3, &mut v), Some(0.0));
+        assert_eq!(pooled_slope(&[], 2.0, &mut v), None);
     }
 }

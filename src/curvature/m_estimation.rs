@@ -494,16 +494,26 @@ where
     /// The pooled-bias pass ([`super::bias_pool`]): at every vertex with candidates, the slopes
     /// of the vertex and its neighbours up to `pool.rings` rings, each signed by the agreement
     /// of its normal with the vertex's, give the squared bias slope; the candidate of least
-    /// estimated error replaces the chosen fit.
+    /// estimated error replaces the chosen fit, and the parts [`super::BiasPooling`] corrects
+    /// have their pooled bias removed from it ([`super::bias_pool::corrected`]).
     fn pool_pass(
         &self,
         out: &mut [FitWithRecord],
         graph: &crate::geometry::Csr,
         pool: super::bias_pool::BiasPooling,
     ) {
-        use super::bias_pool::{least_error, pooled_squared_slope, Part, Slope};
+        use super::bias_pool::{
+            corrected, least_error, pooled_slope, pooled_squared_slope, Part, Slope,
+        };
+        /// A vertex's outcome of the pass: the lower candidate that replaces the choice, and
+        /// the bias-corrected shape-operator entries `(a, b, d)` of the final fit.
+        struct Choice {
+            lower: Option<usize>,
+            shape: Option<[f64; 3]>,
+        }
         let records: &[FitWithRecord] = out;
-        let choices: Vec<Option<usize>> = (0..records.len())
+        let correcting = pool.correct_mean || (pool.deviator && pool.correct_deviator);
+        let choices: Vec<Option<Choice>> = (0..records.len())
             .into_par_iter()
             .with_min_len(256)
             .map_init(
@@ -519,7 +529,7 @@ where
                     let rec = records[v].1.as_ref()?;
                     // (a vertex whose fit failed has no record)
                     let chosen = rec.chosen?;
-                    if rec.lower.is_empty() {
+                    if rec.lower.is_empty() && !correcting {
                         return None;
                     }
                     // the vertex and its rings, breadth first (a few dozen vertices)
@@ -549,8 +559,13 @@ where
                         })
                     }));
                     let b2 = pooled_squared_slope(slopes, pool.shrink, values)?;
+                    let mean_slope = pool
+                        .correct_mean
+                        .then(|| pooled_slope(slopes, pool.shrink, values))
+                        .flatten();
                     let mut parts = [(Part::Mean, b2), (Part::Deviator, 0.0)];
                     let mut n_parts = 1;
+                    let mut deviator_slope = None;
                     if pool.deviator {
                         // the deviator is frame-invariant and non-negative: no sign to match
                         slopes.clear();
@@ -562,6 +577,9 @@ where
                             parts[1].1 = d2;
                             n_parts = 2;
                         }
+                        if pool.correct_deviator {
+                            deviator_slope = pooled_slope(slopes, pool.shrink, values);
+                        }
                     }
                     fits.clear();
                     fits.extend(rec.lower.iter().map(|c| c.fit));
@@ -570,13 +588,29 @@ where
                     let k = least_error(fits, last, &parts[..n_parts], pool.max_down, |a, b| {
                         self.selector.compatible(a, b)
                     });
-                    (k != last).then_some(k)
+                    let shape = (mean_slope.is_some() || deviator_slope.is_some()).then(|| {
+                        corrected(
+                            &fits[k],
+                            mean_slope.unwrap_or(0.0),
+                            deviator_slope.unwrap_or(0.0),
+                        )
+                    });
+                    (k != last || shape.is_some()).then_some(Choice {
+                        lower: (k != last).then_some(k),
+                        shape,
+                    })
                 },
             )
             .collect();
         for (slot, choice) in out.iter_mut().zip(choices) {
-            if let (Some(k), Some(rec)) = (choice, slot.1.as_ref()) {
+            let (Some(choice), Some(rec)) = (choice, slot.1.as_ref()) else {
+                continue;
+            };
+            if let Some(k) = choice.lower {
                 slot.0 = Ok(rec.lower[k].robust_fit(rec.frame));
+            }
+            if let (Some([a, b, d]), Ok((fit, _))) = (choice.shape, slot.0.as_mut()) {
+                fit.shape = ShapeOperator::new(rec.frame, a, b, d);
             }
         }
     }
