@@ -47,7 +47,7 @@
 //! The correction (session 6; [`BiasPooling::correct_deviator`], on by default, and
 //! [`BiasPooling::correct_mean`], off): the chosen fit's deviator, `D_k`, has its estimated
 //! bias removed, `D' = max(0, D_k - m_D' r_k^2)`, where `m_D' = m_D max(0, 1 - c V_D / m_D^2)`
-//! is the pooled median slope shrunk by its noise as `b^2` is ([`pooled_slope`]), and the
+//! is the pooled median slope shrunk by its noise as `b^2` is ([`Pooled::shrunk`]), and the
 //! principal directions are kept ([`corrected`]). It is the plug-in bias correction of a local
 //! polynomial estimate (Richardson's extrapolation to `r = 0`, with the slope taken from the
 //! neighbourhood instead of the vertex's own two fits, whose difference is too noisy to
@@ -229,30 +229,51 @@ pub fn slope_of(fits: &[RadiusFit], part: Part) -> Option<Slope> {
     (dr > 0.0 && value.is_finite() && variance.is_finite()).then_some(Slope { value, variance })
 }
 
-/// The squared bias slope `b^2 = max(0, m^2 - c V)` from the slopes of a vertex and its
-/// neighbours (each given with the sign that makes its `H` the centre's): `m` their median, `V`
-/// the mean of their variances, `c = shrink`. `values` is scratch (its contents are replaced).
-/// `None` without any slope.
-pub fn pooled_squared_slope(slopes: &[Slope], shrink: f64, values: &mut Vec<f64>) -> Option<f64> {
-    values.clear();
-    values.extend(slopes.iter().map(|s| s.value));
-    let m = crate::geometry::median_in_place(values)?;
-    let v = slopes.iter().map(|s| s.variance).sum::<f64>() / slopes.len() as f64;
-    Some((m * m - shrink * v).max(0.0))
+/// The slopes of a vertex and its neighbours pooled (each given with the sign that makes its
+/// `H` the centre's): `median` their median `m`, `variance` the mean `V` of their variances.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Pooled {
+    /// The median slope `m`.
+    pub median: f64,
+    /// The mean of the slopes' variances `V`.
+    pub variance: f64,
 }
 
-/// The pooled bias slope for the correction: the median `m` of the slopes shrunk by their
-/// noise, `m max(0, 1 - c V / m^2)` (`V` the mean of their variances, `c = shrink`; its square
-/// is at most [`pooled_squared_slope`]'s `b^2`). `values` is scratch. `None` without any slope.
-pub fn pooled_slope(slopes: &[Slope], shrink: f64, values: &mut Vec<f64>) -> Option<f64> {
-    values.clear();
-    values.extend(slopes.iter().map(|s| s.value));
-    let m = crate::geometry::median_in_place(values)?;
-    if m == 0.0 {
-        return Some(0.0);
+impl Pooled {
+    /// Pools `slopes`; `values` is scratch (its contents are replaced). `None` without any
+    /// slope.
+    pub fn of(slopes: &[Slope], values: &mut Vec<f64>) -> Option<Self> {
+        values.clear();
+        values.extend(slopes.iter().map(|s| s.value));
+        let median = crate::geometry::median_in_place(values)?;
+        let variance = slopes.iter().map(|s| s.variance).sum::<f64>() / slopes.len() as f64;
+        Some(Self { median, variance })
     }
-    let v = slopes.iter().map(|s| s.variance).sum::<f64>() / slopes.len() as f64;
-    Some(m * (1.0 - shrink * v / (m * m)).max(0.0))
+
+    /// The squared bias slope `b^2 = max(0, m^2 - c V)`, `c = shrink`.
+    pub fn squared_bias(&self, shrink: f64) -> f64 {
+        (self.median * self.median - shrink * self.variance).max(0.0)
+    }
+
+    /// The bias slope for the correction: `m` shrunk by the noise, `m max(0, 1 - c V / m^2)`
+    /// (its square is at most [`Pooled::squared_bias`]); 0 when `m = 0`.
+    pub fn shrunk(&self, shrink: f64) -> f64 {
+        let m = self.median;
+        if m == 0.0 {
+            return 0.0;
+        }
+        m * (1.0 - shrink * self.variance / (m * m)).max(0.0)
+    }
+}
+
+/// [`Pooled::squared_bias`] of [`Pooled::of`] the slopes; `None` without any slope.
+pub fn pooled_squared_slope(slopes: &[Slope], shrink: f64, values: &mut Vec<f64>) -> Option<f64> {
+    Pooled::of(slopes, values).map(|p| p.squared_bias(shrink))
+}
+
+/// [`Pooled::shrunk`] of [`Pooled::of`] the slopes; `None` without any slope.
+pub fn pooled_slope(slopes: &[Slope], shrink: f64, values: &mut Vec<f64>) -> Option<f64> {
+    Pooled::of(slopes, values).map(|p| p.shrunk(shrink))
 }
 
 /// The shape-operator entries `(a, b, d)` of fit `f` at radius `r` with the bias slopes

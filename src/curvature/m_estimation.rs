@@ -502,9 +502,7 @@ where
         graph: &crate::geometry::Csr,
         pool: super::bias_pool::BiasPooling,
     ) {
-        use super::bias_pool::{
-            corrected, least_error, pooled_slope, pooled_squared_slope, Part, Slope,
-        };
+        use super::bias_pool::{corrected, least_error, Part, Pooled, Slope};
         /// A vertex's outcome of the pass: the lower candidate that replaces the choice, and
         /// the bias-corrected shape-operator entries `(a, b, d)` of the final fit.
         struct Choice {
@@ -558,12 +556,12 @@ where
                             variance: s.variance,
                         })
                     }));
-                    let b2 = pooled_squared_slope(slopes, pool.shrink, values)?;
-                    let mean_slope = pool
-                        .correct_mean
-                        .then(|| pooled_slope(slopes, pool.shrink, values))
-                        .flatten();
-                    let mut parts = [(Part::Mean, b2), (Part::Deviator, 0.0)];
+                    let mean = Pooled::of(slopes, values)?;
+                    let mean_slope = pool.correct_mean.then(|| mean.shrunk(pool.shrink));
+                    let mut parts = [
+                        (Part::Mean, mean.squared_bias(pool.shrink)),
+                        (Part::Deviator, 0.0),
+                    ];
                     let mut n_parts = 1;
                     let mut deviator_slope = None;
                     if pool.deviator {
@@ -573,12 +571,10 @@ where
                             seen.iter()
                                 .filter_map(|&u| records[u as usize].1.as_ref()?.deviator_slope),
                         );
-                        if let Some(d2) = pooled_squared_slope(slopes, pool.shrink, values) {
-                            parts[1].1 = d2;
+                        if let Some(dev) = Pooled::of(slopes, values) {
+                            parts[1].1 = dev.squared_bias(pool.shrink);
                             n_parts = 2;
-                        }
-                        if pool.correct_deviator {
-                            deviator_slope = pooled_slope(slopes, pool.shrink, values);
+                            deviator_slope = pool.correct_deviator.then(|| dev.shrunk(pool.shrink));
                         }
                     }
                     fits.clear();
