@@ -473,7 +473,11 @@ fn trace(surface: &str, level: f64, n: usize) -> curvest::Result<()> {
         .ok()
         .and_then(|f| f.parse().ok())
         .unwrap_or(5000);
-    let clean = tessellate(kind.surface().as_ref(), Tessellation::Regular, faces, 0)?;
+    let tess = std::env::var("AD_TESS")
+        .ok()
+        .and_then(|t| Tessellation::IRREGULAR.into_iter().find(|x| x.name() == t))
+        .unwrap_or(Tessellation::Regular);
+    let clean = tessellate(kind.surface().as_ref(), tess, faces, 0)?;
     let m = if level > 0.0 {
         clean.with_noise(&Noise::new(level, 1)?)?.0
     } else {
