@@ -94,7 +94,9 @@ fn adaptive() -> Adaptive {
             ),
         ));
     }
-    a.with_guard(std::env::var("AD_NOGUARD").is_err())
+    // `AD_NONORMALS`: the thesis's pruning normals, without the outlier guard
+    a.with_robust_normals(std::env::var("AD_NONORMALS").is_err())
+        .with_guard(std::env::var("AD_NOGUARD").is_err())
         .with_consensus(std::env::var("AD_NOCONSENSUS").is_err())
         .with_scale_jump(std::env::var("AD_NOJUMP").is_err())
         .with_initial(std::env::var("AD_NOINIT").is_err())
@@ -144,6 +146,9 @@ impl<F: Fn(&Adaptive, &Fits, bool) -> Decision + Send + Sync> SupportSelector fo
     }
     fn tolerance(&self) -> Option<f64> {
         self.0.tolerance()
+    }
+    fn robust_normals(&self) -> bool {
+        self.0.robust_normals()
     }
     fn compatible(
         &self,
@@ -251,8 +256,13 @@ fn tail(faces: usize, level: f64) -> curvest::Result<()> {
             .and_then(|t| Tessellation::IRREGULAR.into_iter().find(|x| x.name() == t))
             .unwrap_or(Tessellation::Regular);
         let clean = tessellate(kind.surface().as_ref(), tess, faces, 0)?;
+        // `AD_SEED`: the noise seed (default 1)
+        let seed = std::env::var("AD_SEED")
+            .ok()
+            .and_then(|s| s.parse().ok())
+            .unwrap_or(1);
         let m = if level > 0.0 {
-            clean.with_noise(&Noise::new(level, 1)?)?.0
+            clean.with_noise(&Noise::new(level, seed)?)?.0
         } else {
             clean
         };
@@ -293,6 +303,17 @@ fn bench(quick: bool, out: &str) -> curvest::Result<()> {
         config.noise_faces = 2000;
         config.tessellation_faces = vec![1000, 5000];
         config.seeds = 1;
+    }
+    // `AD_SEEDS`: seeds per noisy condition; `AD_SUITE=noise|tessellation`: that suite only
+    if let Some(n) = std::env::var("AD_SEEDS").ok().and_then(|n| n.parse().ok()) {
+        config.seeds = n;
+    }
+    if let Ok(suite) = std::env::var("AD_SUITE") {
+        let kind = match suite.as_str() {
+            "noise" => SuiteKind::Noise,
+            _ => SuiteKind::Tessellation,
+        };
+        config = config.with_suites(vec![kind])?;
     }
     let methods = methods();
     let results = eval::run(&config, &methods, |_, _| {})?;

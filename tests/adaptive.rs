@@ -207,19 +207,21 @@ fn exact_on_a_sphere_and_reports_the_radius() {
 }
 
 /// Issue 8 item 2: on regular meshes of about 5,000 faces (about 2,500 vertices) with 20%
-/// noise, the 99th percentile of |dH| of the adaptive fit is no worse than the best of every
-/// other method curvest carries (the one-ring fit, the six baselines at their defaults, and
-/// normal-cycle and integral-invariant at ball radii 2 and 5 mean edge lengths).
+/// noise (seed 1), the 99th percentile of |dH| of the adaptive fit is no worse than the best of
+/// every other method curvest carries (the one-ring fit, the six baselines at their defaults,
+/// and normal-cycle and integral-invariant at ball radii 2 and 5 mean edge lengths), on each
+/// of the six surfaces, and below the thesis's fixed support's.
 ///
-/// Won (measured: adaptive / best other): torus 0.18 / 0.26 (integral-invariant@5), cylinder
-/// 0.27 / 0.65 (normal-cycle@5), monkey saddle 0.67 / 1.02 (integral-invariant@5): asserted.
-/// Helicoid 0.33 / 0.34 (normal-cycle@5) is won too narrowly to assert a seed-dependent order.
-/// **Not won**, and not asserted against the others: sphere 9.0 / 0.96, elliptic cone 18.6 /
-/// 12.4. On the sphere and the cone the tail sits at the UV poles and the apex, where the local
-/// spacing `h` is far below the median edge length that scales the noise, so even the largest
-/// radius (5 h local) is a tiny support on a crumpled surface, while the ball baselines use the
-/// global mean edge. On those the test asserts only that the adaptive tail is below the
-/// thesis's fixed support's (measured 9.0 / 18.2, 18.6 / 23.0, 0.33 / 0.74).
+/// Measured (adaptive / best other, seed 1): sphere 0.71 / 0.96 (integral-invariant@5), torus
+/// 0.16 / 0.26, cylinder 0.22 / 0.65, monkey saddle 0.59 / 1.02, elliptic cone 11.2 / 12.4,
+/// helicoid 0.31 / 0.34. Over seeds 1-5 (examples/adaptive_compare.rs `tail`, `AD_SEED`) 27
+/// of the 30 (surface, seed) pairs are won; lost: the sphere at seeds 3 and 5 (1.01 / 1.00,
+/// 0.99 / 0.91) and the cone at seed 4 (12.0 / 10.8). The sphere and the cone were lost at
+/// every seed before the pruning's normals were guarded against outliers
+/// ([`Adaptive::robust_normals`]): at the UV sphere's polar rows noise flips sliver faces and
+/// tilts vertex normals, and the thesis's pruning then removed nearly every point of those
+/// vertices' regions, leaving the one-ring fit (p99 2.0-7.3 on the sphere, 12.2-13.8 on the
+/// cone). The test also asserts that, without the guard, the sphere is not won.
 #[test]
 fn heavy_noise_tail_no_worse_than_the_best_other_method() {
     let opts = MethodOptions::default();
@@ -240,13 +242,10 @@ fn heavy_noise_tail_no_worse_than_the_best_other_method() {
         others.push(create_spec(name, &opts).unwrap());
     }
     let adaptive = MEstimation::default().with_support_selector(SupportKind::Adaptive);
+    let unguarded =
+        MEstimation::default().with_support_selector(Adaptive::DEFAULT.with_robust_normals(false));
     let fixed = MEstimation::default();
-    for (kind, won) in [
-        (SurfaceKind::Torus, true),
-        (SurfaceKind::Cylinder, true),
-        (SurfaceKind::MonkeySaddle, true),
-        (SurfaceKind::Helicoid, false),
-    ] {
+    for kind in SurfaceKind::ALL {
         let clean = tessellate(kind.surface().as_ref(), Tessellation::Regular, 5000, 0).unwrap();
         let m = clean.with_noise(&Noise::new(0.2, 1).unwrap()).unwrap().0;
         let bm = BenchMesh {
@@ -254,23 +253,28 @@ fn heavy_noise_tail_no_worse_than_the_best_other_method() {
             truth: m.curvature.clone(),
             mesh: m.mesh.clone(),
         };
+        let sphere = kind == SurfaceKind::Sphere;
         let mut refs: Vec<&dyn CurvatureEstimator> = vec![&adaptive, &fixed];
         refs.extend(others.iter().map(|b| b.as_ref()));
+        if sphere {
+            refs.push(&unguarded);
+        }
         let out = evaluate_mesh(&bm, &refs, NormalWeighting::Area, false).unwrap();
         let p99: Vec<f64> = out
             .iter()
             .map(|o| o.as_ref().unwrap().metrics.p99_abs_dh.unwrap())
             .collect();
-        let best = p99[2..].iter().copied().fold(f64::INFINITY, f64::min);
+        let best = p99[2..2 + others.len()]
+            .iter()
+            .copied()
+            .fold(f64::INFINITY, f64::min);
         eprintln!(
             "{}: adaptive {:.4}, fixed {:.4}, best other {best:.4}",
             kind.name(),
             p99[0],
             p99[1]
         );
-        if won {
-            assert!(p99[0] <= best, "{}: {} > {best}", kind.name(), p99[0]);
-        }
+        assert!(p99[0] <= best, "{}: {} > {best}", kind.name(), p99[0]);
         assert!(
             p99[0] < p99[1],
             "{}: adaptive {} vs fixed {}",
@@ -278,6 +282,11 @@ fn heavy_noise_tail_no_worse_than_the_best_other_method() {
             p99[0],
             p99[1]
         );
+        if sphere {
+            let without = p99[2 + others.len()];
+            eprintln!("sphere without the normal guard: {without:.4}");
+            assert!(without > best, "{without} <= {best}");
+        }
     }
 }
 

@@ -60,6 +60,18 @@
 //!
 //! **The gross-error guard** (issue 8 item 2), part of [`Adaptive`]: see [`Adaptive::guard`].
 //!
+//! **Outlier normals** (issue 8 item 2; session 7): the thesis prunes every point whose normal,
+//! or one of whose incident face normals, is more than 90 degrees from the centre's (§5.1). At
+//! 20% noise on the UV sphere's polar rows (sliver faces) noise flips faces and tilts vertex
+//! normals, and that rule removed nearly every point of those vertices' regions: no radius had
+//! the 28 samples a fit needs, the one-ring fit was returned, and its `|dH|` reached 25 (p99
+//! 2.0-7.3 over five seeds, against 0.9-1.2 for the best other method). [`Adaptive`] gathers
+//! with [`crate::neighborhood::SupportOptions::robust_normals`] ([`Adaptive::robust_normals`],
+//! on): a face counts only when it agrees with its own vertex's normal, and a centre normal
+//! more than 60 degrees from its core's mean is replaced by that mean (the initial estimate
+//! then comes from the centre's pairs with its core, since the one-ring fit would use the
+//! outlier). Measured in docs/accuracy.md (adaptive section, "Outlier normals").
+//!
 //! **Creases** (issue 8 item 3): two rules keep a crease out of the chosen fit. The robust
 //! consensus ([`Adaptive::consensus`]): where the ICI rule would keep the one-ring candidate but
 //! the IRLS radii agree with each other and the one-ring fit's own residuals are the larger, the
@@ -194,6 +206,12 @@ pub trait SupportSelector: Send + Sync {
         None
     }
 
+    /// Whether the regions are gathered with the pruning's normals guarded against outliers
+    /// ([`crate::neighborhood::SupportOptions::robust_normals`]). Default: false (the thesis).
+    fn robust_normals(&self) -> bool {
+        false
+    }
+
     /// Whether the pooled-bias rule may replace fit `chosen` by fit `other`
     /// ([`SupportSelector::bias_pooling`]). Default: always.
     fn compatible(&self, chosen: &RadiusFit, other: &RadiusFit) -> bool {
@@ -257,6 +275,9 @@ pub struct Adaptive {
     /// The IRLS tolerance of the fits ([`SupportSelector::tolerance`]; `None`: the
     /// estimator's).
     pub tol: Option<f64>,
+    /// The outlier guard of the pruning's normals ([`SupportSelector::robust_normals`]; on, see
+    /// the module docs, "Outlier normals").
+    pub robust_normals: bool,
 }
 
 impl Adaptive {
@@ -357,6 +378,7 @@ impl Adaptive {
         floor: Some(Self::SPACING_FLOOR),
         pooling: Some(super::bias_pool::BiasPooling::DEFAULT),
         tol: Some(Self::DEFAULT_TOL),
+        robust_normals: true,
     };
 
     /// Validated constructor: `min_factor > 0`, `ratio > 1`, `steps >= 1`, `gamma > 0`, all
@@ -473,6 +495,12 @@ impl Adaptive {
         }
         self.tol = tol;
         Ok(self)
+    }
+
+    /// Sets the outlier guard of the pruning's normals ([`Adaptive::robust_normals`]).
+    pub fn with_robust_normals(mut self, on: bool) -> Self {
+        self.robust_normals = on;
+        self
     }
 
     /// The support factor of step `k`: `min_factor ratio^k`.
@@ -744,6 +772,9 @@ impl SupportSelector for Adaptive {
     fn tolerance(&self) -> Option<f64> {
         self.tol
     }
+    fn robust_normals(&self) -> bool {
+        self.robust_normals
+    }
     fn decide(&self, fits: &[RadiusFit], last: bool) -> Decision {
         self.decide_with_top(fits, last)
     }
@@ -948,6 +979,12 @@ impl SupportSelector for SupportKind {
         match self {
             Self::Fixed => Fixed.tolerance(),
             Self::Adaptive => Adaptive::DEFAULT.tolerance(),
+        }
+    }
+    fn robust_normals(&self) -> bool {
+        match self {
+            Self::Fixed => Fixed.robust_normals(),
+            Self::Adaptive => Adaptive::DEFAULT.robust_normals(),
         }
     }
 }

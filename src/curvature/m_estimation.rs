@@ -407,7 +407,10 @@ where
         let max = (0..steps)
             .map(|k| self.selector.factor(k, base))
             .fold(0.0f64, f64::max);
-        self.support.with_factor(max)
+        Ok(self
+            .support
+            .with_factor(max)?
+            .with_robust_normals(self.support.robust_normals || self.selector.robust_normals()))
     }
 
     /// The number of radii fitted at a vertex of spacing `h`: the selector's
@@ -694,6 +697,14 @@ where
     ) -> std::result::Result<(RobustFit, Status), Status> {
         region.gather(v, &mut s.region, &mut s.nb);
         let frame = s.nb.centre_frame().ok_or(Status::NoNormal)?;
+        // a centre normal replaced by its region's mean (`SupportOptions::robust_normals`):
+        // the one-ring fit would use the outlier normal, so the initial estimate comes from the
+        // centre's pairs with its core, which see the replaced one
+        let initial = if s.nb.centre_normal_replaced {
+            Initial::KNearest
+        } else {
+            initial
+        };
         let x0 = match initial {
             Initial::OneRing(geom) => {
                 let mut sys = TensorSystem::default();

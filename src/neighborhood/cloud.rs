@@ -1,6 +1,8 @@
 //! The support region of a point in a point cloud (thesis §5.1.3), from a spatial index.
 
-use super::{Hit, Neighborhood, SpatialIndex, SupportOptions, SupportRegion};
+use super::{
+    replaced_centre_normal, Hit, Neighborhood, SpatialIndex, SupportOptions, SupportRegion,
+};
 use crate::curvature::CloudGeometry;
 use crate::error::{Error, Result};
 use crate::geometry::{Point3, Vec3};
@@ -152,6 +154,20 @@ impl<I: SpatialIndex> SupportRegion for CloudSupport<'_, I> {
         self.index.within_radius(&pc, r, &mut s.ball);
         s.ball.sort_unstable_by(Hit::cmp_by_distance);
 
+        // the centre's normal against the ball's ([`SupportOptions::robust_normals`])
+        let mut nc = nc;
+        if self.options.robust_normals {
+            let others: Vec3 = s
+                .nearest
+                .iter()
+                .filter(|hit| hit.index as usize != centre)
+                .map(|hit| self.normals[hit.index as usize])
+                .sum();
+            if let Some(m) = replaced_centre_normal(nc, std::slice::from_ref(&others)) {
+                nc = m;
+                out.centre_normal_replaced = true;
+            }
+        }
         let cos = |n: Vec3| {
             if n == Vec3::zeros() {
                 f64::NEG_INFINITY

@@ -1,6 +1,8 @@
 //! The support region of a mesh vertex, grown over mesh edges (thesis §5.1.3).
 
-use super::{LocalDijkstra, Neighborhood, StampSet, SupportOptions, SupportRegion};
+use super::{
+    replaced_centre_normal, LocalDijkstra, Neighborhood, StampSet, SupportOptions, SupportRegion,
+};
 use crate::geometry::{MeshGeometry, Vec3};
 
 /// Support regions on a triangle mesh (thesis §5.1.3, DESIGN.md §4).
@@ -214,7 +216,21 @@ impl SupportRegion for MeshSupport<'_> {
         }
 
         // Edges between region points, and the normal cosines.
-        let nc = normals[centre];
+        let mut nc = normals[centre];
+        if self.options.robust_normals {
+            // the core's normals: the one-ring (and nearest), where the surface has not yet
+            // turned by more than about `kappa h`
+            let core: Vec3 = (1..out.points.len())
+                .filter(|&a| out.core[a])
+                .map(|a| out.normals[a])
+                .sum();
+            if let Some(m) = replaced_centre_normal(nc, std::slice::from_ref(&core)) {
+                nc = m;
+                out.normals[0] = m;
+                out.centre_normal_replaced = true;
+            }
+        }
+        let robust = self.options.robust_normals;
         for a in 0..out.points.len() {
             let x = out.points[a] as usize;
             for &y in topo.one_ring.row(x) {
@@ -234,7 +250,11 @@ impl SupportRegion for MeshSupport<'_> {
             };
             for &f in topo.vertex_faces.row(x) {
                 if g.face_ok(f as usize) {
-                    mc = mc.min(g.face_normals[f as usize].dot(&nc));
+                    let nf = g.face_normals[f as usize];
+                    // with the guard, a face flipped against its own vertex does not count
+                    if !(robust && nx != Vec3::zeros() && nf.dot(&nx) < 0.0) {
+                        mc = mc.min(nf.dot(&nc));
+                    }
                 }
             }
             out.min_cos.push(mc);

@@ -35,7 +35,7 @@ pub use geodesic::LocalDijkstra;
 pub use mesh::{MeshScratch, MeshSupport};
 pub use options::SupportOptions;
 pub use prune::Pruning;
-pub use region::{Neighborhood, SupportRegion};
+pub use region::{replaced_centre_normal, Neighborhood, SupportRegion, CENTRE_NORMAL_MIN_COS};
 pub use stamp::StampSet;
 
 use crate::geometry::Point3;

@@ -27,6 +27,20 @@ pub struct SupportOptions {
     /// a selector reach supports wider than the local spacing allows where a vertex is much
     /// denser than its surroundings (the poles of a UV sphere; [`crate::curvature::Adaptive`]).
     pub min_spacing: f64,
+    /// Whether the normals the pruning compares are guarded against outliers (beyond the
+    /// thesis; default false, the thesis's rule of §5.1: a point is pruned when its normal or,
+    /// on meshes, one of its incident face normals is more than the pruning angle from the
+    /// centre's normal). With the guard:
+    /// - the centre's normal is replaced by the mean of its region's unit normals,
+    ///   `m / |m|` with `m = sum over the other points of n_j`, when it is more than 60 degrees
+    ///   from it ([`crate::neighborhood::replaced_centre_normal`]: a normal flipped or tilted by
+    ///   noise, which prunes most of the region and tilts the fit's frame), and the region
+    ///   records it ([`crate::neighborhood::Neighborhood::centre_normal_replaced`]);
+    /// - on meshes, an incident face normal counts only when it is within 90 degrees of its own
+    ///   vertex's normal (`n_f . n_x >= 0`): a face flipped against the vertex it belongs to
+    ///   (a sliver under noise, as at the poles of a UV sphere) says nothing about a crease,
+    ///   while the faces across a crease agree with their own vertices and still count.
+    pub robust_normals: bool,
 }
 
 impl SupportOptions {
@@ -41,7 +55,15 @@ impl SupportOptions {
             factor: Self::DEFAULT_FACTOR,
             knn: Self::DEFAULT_KNN,
             min_spacing: 0.0,
+            robust_normals: false,
         }
+    }
+
+    /// Sets whether the pruning's normals are guarded against outliers
+    /// ([`SupportOptions::robust_normals`]).
+    pub fn with_robust_normals(mut self, on: bool) -> Self {
+        self.robust_normals = on;
+        self
     }
 
     /// Sets the floor of the spacing the radius is sized with ([`SupportOptions::min_spacing`]);

@@ -48,6 +48,10 @@ pub struct Neighborhood {
     pub mean_knn_distance: f64,
     /// The radius `factor x h` of the support ball.
     pub radius: f64,
+    /// Whether the centre's normal was replaced by its region's mean normal
+    /// ([`crate::neighborhood::SupportOptions::robust_normals`]): `normals[0]` is then that
+    /// mean, not the centre's own normal.
+    pub centre_normal_replaced: bool,
     pub(super) remap: Vec<u32>,
 }
 
@@ -95,6 +99,7 @@ impl Neighborhood {
         self.min_cos.clear();
         self.edges.clear();
         self.has_edges = false;
+        self.centre_normal_replaced = false;
         self.mean_knn_distance = 0.0;
         self.radius = 0.0;
     }
@@ -119,6 +124,7 @@ impl Neighborhood {
         self.has_edges = src.has_edges;
         self.mean_knn_distance = src.mean_knn_distance;
         self.radius = src.radius;
+        self.centre_normal_replaced = src.centre_normal_replaced;
         self.remap.clear();
         for k in 0..src.len() {
             if k == 0 || keep(src, k) {
@@ -239,4 +245,26 @@ pub trait SupportRegion: Sync {
     fn visit_order(&self) -> Option<&[u32]> {
         None
     }
+}
+
+/// The cosine below which the outlier guard of
+/// [`crate::neighborhood::SupportOptions::robust_normals`] replaces a centre normal by its
+/// region's mean normal: 0.5, 60 degrees. Measured (examples/adaptive_compare.rs, `tail` and
+/// `crease`): at 90 degrees (the pruning's own angle, cosine 0) the tilted normals of the
+/// 20%-noise UV sphere's polar rows stay (p99 of `|dH|` 1.00 on 5,000 faces; 0.63 at 60
+/// degrees); at 45 degrees the normals of the vertices beside the chamfered box's creases start
+/// to be replaced (clean ring-1 mean `|k1|` 0.270 -> 0.304), while at 60 degrees the crease
+/// table is unchanged at 0-5% noise.
+pub const CENTRE_NORMAL_MIN_COS: f64 = 0.5;
+
+/// The centre normal the outlier guard of [`crate::neighborhood::SupportOptions::robust_normals`]
+/// puts in place of `nc`: with `m` the sum of `others` (the region's other unit normals, or
+/// partial sums of them), `m / |m|` when `nc` is nonzero and `nc . m < c |m|`, `c` =
+/// [`CENTRE_NORMAL_MIN_COS`] (more than 60 degrees between them); `None` (keep `nc`)
+/// otherwise, or when `m` is zero or not finite.
+pub fn replaced_centre_normal(nc: Vec3, others: &[Vec3]) -> Option<Vec3> {
+    let m: Vec3 = others.iter().sum();
+    let norm = m.norm();
+    let outlier = nc.dot(&m) < CENTRE_NORMAL_MIN_COS * norm;
+    (nc != Vec3::zeros() && outlier && norm > 0.0 && norm.is_finite()).then(|| m / norm)
 }

@@ -230,15 +230,20 @@ fn one_ring_outside_the_ball_is_kept_not_grown() {
     assert!(brute_force_support(&g, 0, nb.radius).contains(&4));
 }
 
-#[test]
-fn pruning_removes_folded_over_and_normal_less_points() {
+/// An 11 x 11 hex grid with vertex (7, 5) folded over its neighbour (6, 5): moved 1.5 units in
+/// -x it lands between the centre (5, 5) and (6, 5), and faces it shares with its neighbours
+/// flip. Returns the mesh, the centre and the folded vertex.
+fn folded_grid() -> (TriMesh, usize, usize) {
     let nx = 11;
     let mut m = hex_grid(nx, nx, 1.0);
-    let v = 5 * nx + 5;
-    // fold vertex (7, 5) over its neighbour (6, 5): moved 1.5 units in -x it lands between the
-    // centre (5, 5) and (6, 5), and faces it shares with its neighbours flip
     let fold = 5 * nx + 7;
     m.positions[fold].x -= 1.5;
+    (m, 5 * nx + 5, fold)
+}
+
+#[test]
+fn pruning_removes_folded_over_and_normal_less_points() {
+    let (m, v, fold) = folded_grid();
     let g = MeshGeometry::new(&m, NormalWeighting::Area);
     let flipped = g
         .topology
@@ -343,6 +348,155 @@ fn pruning_uses_the_vertex_normal_too() {
             .apply(&mut nb),
         3
     );
+}
+
+#[test]
+fn replaced_centre_normal_only_past_sixty_degrees() {
+    let tilted = |deg: f64| {
+        let t = deg.to_radians();
+        Vec3::new(t.sin(), 0.0, t.cos())
+    };
+    let others = [Vec3::z(), Vec3::z(), 2.0 * Vec3::z()];
+    // within 60 degrees of the mean (here exactly +z) the centre keeps its normal
+    for deg in [0.0, 30.0, 59.0] {
+        assert_eq!(replaced_centre_normal(tilted(deg), &others), None, "{deg}");
+    }
+    // past it, tilted or flipped, it gets the unit mean
+    for deg in [61.0, 90.0, 180.0] {
+        let m = replaced_centre_normal(tilted(deg), &others).unwrap();
+        assert!((m - Vec3::z()).norm() < 1e-15, "{deg}");
+    }
+    assert_eq!(CENTRE_NORMAL_MIN_COS, 0.5);
+    // no normal, or no mean, keeps what there is
+    assert_eq!(replaced_centre_normal(Vec3::zeros(), &others), None);
+    assert_eq!(
+        replaced_centre_normal(-Vec3::z(), &[Vec3::z(), -Vec3::z()]),
+        None
+    );
+}
+
+#[test]
+fn robust_normals_replace_a_flipped_centre_normal() {
+    let nx = 11;
+    let m = hex_grid(nx, nx, 1.0);
+    let v = 5 * nx + 5;
+    let mut normals = vec![Vec3::z(); m.vertex_count()];
+    normals[v] = -Vec3::z();
+    let g = MeshGeometry::with_normals(&m, normals).unwrap();
+    // the thesis's rule: every other point is more than 90 degrees from the centre's normal
+    let mut nb = gather(&g, v, SupportOptions::default());
+    let n = nb.len();
+    assert!(!nb.centre_normal_replaced);
+    assert_eq!(Pruning::default().apply(&mut nb), n - 1);
+    // the guard: the centre's normal is its core's mean, and nothing is pruned
+    let mut nb = gather(&g, v, SupportOptions::default().with_robust_normals(true));
+    assert_eq!(nb.len(), n);
+    assert!(nb.centre_normal_replaced);
+    assert!((nb.normals[0] - Vec3::z()).norm() < 1e-15);
+    assert_eq!(Pruning::default().apply(&mut nb), 0);
+    // the flag follows the region into its subsets and is cleared by the next gather
+    let mut sub = Neighborhood::new();
+    sub.subset_of(&nb, |n, k| n.core[k]);
+    assert!(sub.centre_normal_replaced);
+    let s = MeshSupport::new(&g, SupportOptions::default().with_robust_normals(true));
+    let mut scratch = s.scratch();
+    s.gather(v + 2, &mut scratch, &mut nb);
+    assert!(!nb.centre_normal_replaced);
+
+    // the same on a cloud, where the core is the `K` nearest
+    let p = m.positions.clone();
+    let mut normals = vec![Vec3::z(); p.len()];
+    normals[v] = -Vec3::z();
+    let index = BruteForceIndex::new(&p);
+    for (robust, kept) in [(false, 1), (true, n)] {
+        let opts = SupportOptions::default().with_robust_normals(robust);
+        let s = CloudSupport::new(&p, &normals, &index, opts).unwrap();
+        let mut scratch = s.scratch();
+        let mut nb = Neighborhood::new();
+        s.gather(v, &mut scratch, &mut nb);
+        assert_eq!(nb.centre_normal_replaced, robust);
+        Pruning::default().apply(&mut nb);
+        if robust {
+            assert_eq!(nb.len(), nb.points.len());
+            assert!(nb.min_cos.iter().all(|&c| c == 1.0));
+        } else {
+            assert_eq!(nb.len(), kept);
+        }
+    }
+}
+
+#[test]
+fn robust_normals_ignore_faces_flipped_against_their_own_vertex() {
+    // the faces around the folded vertex flip, and the thesis's rule prunes every vertex that
+    // shares one
+    let (m, v, _) = folded_grid();
+    let g = MeshGeometry::new(&m, NormalWeighting::Area);
+    let nv = g.vertex_normals[v];
+    let mut thesis = gather(&g, v, SupportOptions::default());
+    let mut robust = gather(&g, v, SupportOptions::default().with_robust_normals(true));
+    assert!(!robust.centre_normal_replaced);
+    assert_eq!(thesis.points, robust.points);
+    // with the guard a point goes when its own normal, or an incident face normal that agrees
+    // with that normal, is past 90 degrees from the centre's
+    let expected: BTreeSet<u32> = robust
+        .points
+        .iter()
+        .copied()
+        .filter(|&x| {
+            let nx = g.vertex_normals[x as usize];
+            x as usize == v
+                || nx.dot(&nv) >= 0.0
+                    && g.topology.vertex_faces.row(x as usize).iter().all(|&f| {
+                        let nf = g.face_normals[f as usize];
+                        nf.dot(&nx) < 0.0 || nf.dot(&nv) >= 0.0
+                    })
+        })
+        .collect();
+    let removed_thesis = Pruning::default().apply(&mut thesis);
+    let removed_robust = Pruning::default().apply(&mut robust);
+    assert_eq!(
+        robust.points.iter().copied().collect::<BTreeSet<_>>(),
+        expected
+    );
+    // fewer go: the neighbours whose only disagreeing faces are the flipped ones stay
+    assert!(
+        removed_robust < removed_thesis,
+        "{removed_robust} {removed_thesis}"
+    );
+    assert!(thesis.points.iter().all(|p| robust.points.contains(p)));
+}
+
+#[test]
+fn robust_normals_still_prune_across_a_crease() {
+    // a roof: the grid folded along x = 5 so that the far side's normals are 120 degrees from
+    // the near side's
+    let nx = 11;
+    let mut m = hex_grid(nx, nx, 1.0);
+    let x0 = m.positions[5].x;
+    let t = 120f64.to_radians();
+    for p in m.positions.iter_mut() {
+        let d = p.x - x0;
+        if d > 0.0 {
+            p.x = x0 + d * t.cos();
+            p.z = d * t.sin();
+        }
+    }
+    let g = MeshGeometry::new(&m, NormalWeighting::Area);
+    // the centre at x = 3.5, its support reaching past the fold at x = 5
+    let v = 5 * nx + 1;
+    let opts = SupportOptions::default().with_factor(4.0).unwrap();
+    let mut thesis = gather(&g, v, opts);
+    let mut robust = gather(&g, v, opts.with_robust_normals(true));
+    let (a, b) = (
+        Pruning::default().apply(&mut thesis),
+        Pruning::default().apply(&mut robust),
+    );
+    assert!(a > 0);
+    assert_eq!((a, &thesis.points), (b, &robust.points));
+    // no point of the far side survives
+    assert!(thesis.offsets.iter().all(|o| o.z.abs() < 1e-12));
+    let far = gather(&g, v, opts);
+    assert!(far.offsets.iter().any(|o| o.z > 0.5));
 }
 
 #[test]
