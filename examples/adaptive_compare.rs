@@ -203,16 +203,20 @@ fn methods() -> Vec<Box<dyn CurvatureEstimator>> {
             .map(|m| create_spec(m, &MethodOptions::default()).unwrap())
             .collect();
     }
+    // `AD_FIXEDROBUST`: the fixed fit with the pruning's normal guard
+    // (`SupportOptions::robust_normals`), for measurements
+    let mut fixed = MEstimation::default();
+    fixed.support.robust_normals = std::env::var("AD_FIXEDROBUST").is_ok();
     if std::env::var("AD_ONLY").is_ok() {
         return vec![
             Box::new(Named("m-est-adaptive", Box::new(adaptive_estimator()))),
-            Box::new(Named("m-est-fixed", Box::new(MEstimation::default()))),
+            Box::new(Named("m-est-fixed", Box::new(fixed))),
             create_spec("one-ring", &MethodOptions::default()).unwrap(),
         ];
     }
     let mut v: Vec<Box<dyn CurvatureEstimator>> = vec![
         Box::new(Named("m-est-adaptive", Box::new(adaptive_estimator()))),
-        Box::new(Named("m-est-fixed", Box::new(MEstimation::default()))),
+        Box::new(Named("m-est-fixed", Box::new(fixed))),
     ];
     let opts = MethodOptions::default();
     for name in OTHERS {

@@ -180,6 +180,7 @@ fn help_version_and_demo_exit_0() {
         "--scale",
         "--support-factor",
         "--knn",
+        "--robust-normals",
         "--weight",
         "--max-iter",
         "--tol",
@@ -198,29 +199,11 @@ fn help_version_and_demo_exit_0() {
 /// default softened one (the prior weights enter every normal equation).
 #[test]
 fn estimate_weight_option_reaches_the_fit() {
-    let n = 12;
-    let mut obj = String::new();
-    for j in 0..n {
-        for i in 0..n {
-            let (x, y) = (i as f64 / (n - 1) as f64, j as f64 / (n - 1) as f64);
-            let z = 0.3 * (3.0 * x).sin() * (2.0 * y).cos() + 0.01 * ((i * 7 + j * 3) % 5) as f64;
-            obj.push_str(&format!("v {x} {y} {z}\n"));
-        }
-    }
-    for j in 0..n - 1 {
-        for i in 0..n - 1 {
-            let a = j * n + i + 1;
-            obj.push_str(&format!(
-                "f {} {} {}\nf {} {} {}\n",
-                a,
-                a + 1,
-                a + n + 1,
-                a,
-                a + n + 1,
-                a + n
-            ));
-        }
-    }
+    let obj = grid_obj(12, |i, j| {
+        let (x, y) = (i as f64 / 11.0, j as f64 / 11.0);
+        let z = 0.3 * (3.0 * x).sin() * (2.0 * y).cos() + 0.01 * ((i * 7 + j * 3) % 5) as f64;
+        [x, y, z]
+    });
     let f = write("bumpy.obj", obj.as_bytes());
     let mut outputs = Vec::new();
     for w in [
@@ -242,4 +225,50 @@ fn estimate_weight_option_reaches_the_fit() {
         outputs.push(std::fs::read_to_string(&out).unwrap());
     }
     assert_ne!(outputs[0], outputs[2], "uniform weights changed nothing");
+}
+
+/// `--robust-normals` reaches the pruning: on a flat grid with one vertex folded over its
+/// neighbour (its faces flip, and the thesis's rule prunes every vertex sharing one) the guard
+/// keeps the neighbours whose only disagreeing faces are the flipped ones, which changes the
+/// fits around the fold.
+#[test]
+fn estimate_robust_normals_option_reaches_the_pruning() {
+    let obj = grid_obj(11, |i, j| {
+        let mut x = i as f64 + 0.5 * j as f64;
+        if (i, j) == (7, 5) {
+            x -= 1.5;
+        }
+        let y = j as f64 * 3f64.sqrt() / 2.0;
+        [x, y, 0.02 * (x * x + y * y)]
+    });
+    let f = write("folded.obj", obj.as_bytes());
+    let mut outputs = Vec::new();
+    for flag in [None, Some("--robust-normals")] {
+        let out = dir().join(format!("folded-{}.csv", flag.is_some()));
+        let mut args = vec!["estimate", &f, "-o", out.to_str().unwrap(), "--quiet"];
+        args.extend(flag);
+        let o = curvest(&args);
+        assert_eq!(o.status.code(), Some(0), "{flag:?}: {}", stderr(&o));
+        outputs.push(std::fs::read_to_string(&out).unwrap());
+    }
+    assert_ne!(outputs[0], outputs[1], "the guard changed nothing");
+}
+
+/// An OBJ of an `n x n` grid of vertices at `pos(i, j)`, two triangles per cell.
+fn grid_obj(n: usize, pos: impl Fn(usize, usize) -> [f64; 3]) -> String {
+    let mut obj = String::new();
+    for j in 0..n {
+        for i in 0..n {
+            let [x, y, z] = pos(i, j);
+            obj.push_str(&format!("v {x} {y} {z}\n"));
+        }
+    }
+    for j in 0..n - 1 {
+        for i in 0..n - 1 {
+            let a = j * n + i + 1;
+            let (b, c, d) = (a + 1, a + n + 1, a + n);
+            obj.push_str(&format!("f {a} {b} {c}\nf {a} {c} {d}\n"));
+        }
+    }
+    obj
 }
