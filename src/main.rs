@@ -280,7 +280,7 @@ pub struct EstimateArgs {
     pub weight: String,
     /// Guard the pruning's normals against outliers (beyond the thesis, whose rule is the
     /// default): a face normal counts against the centre only when it agrees with its own
-    /// vertex's normal, and a centre normal more than 60 degrees from the mean of its core's is
+    /// vertex's normal, and a centre normal more than 45 degrees from the mean of its core's is
     /// replaced by that mean. Always on with `--support adaptive`.
     #[arg(long)]
     pub robust_normals: bool,

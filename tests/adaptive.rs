@@ -212,16 +212,16 @@ fn exact_on_a_sphere_and_reports_the_radius() {
 /// and normal-cycle and integral-invariant at ball radii 2 and 5 mean edge lengths), on each
 /// of the six surfaces, and below the thesis's fixed support's.
 ///
-/// Measured (adaptive / best other, seed 1): sphere 0.71 / 0.96 (integral-invariant@5), torus
-/// 0.16 / 0.26, cylinder 0.22 / 0.65, monkey saddle 0.59 / 1.02, elliptic cone 11.2 / 12.4,
-/// helicoid 0.31 / 0.34. Over seeds 1-5 (examples/adaptive_compare.rs `tail`, `AD_SEED`) 27
-/// of the 30 (surface, seed) pairs are won; lost: the sphere at seeds 3 and 5 (1.01 / 1.00,
-/// 0.99 / 0.91) and the cone at seed 4 (12.0 / 10.8). The sphere and the cone were lost at
-/// every seed before the pruning's normals were guarded against outliers
-/// ([`Adaptive::robust_normals`]): at the UV sphere's polar rows noise flips sliver faces and
-/// tilts vertex normals, and the thesis's pruning then removed nearly every point of those
-/// vertices' regions, leaving the one-ring fit (p99 2.0-7.3 on the sphere, 12.2-13.8 on the
-/// cone). The test also asserts that, without the guard, the sphere is not won.
+/// Measured (adaptive / best other, seed 1): sphere 0.63 / 0.96 (integral-invariant@5), torus
+/// 0.16 / 0.26, cylinder 0.22 / 0.65, monkey saddle 0.56 / 1.02, elliptic cone 10.7 / 12.4,
+/// helicoid 0.31 / 0.34. Over seeds 1-5 (examples/adaptive_compare.rs `tail`, `AD_SEED`) 29
+/// of the 30 (surface, seed) pairs are won; lost: the elliptic cone at seed 4 (12.0 / 10.8).
+/// The sphere and the cone were lost at every seed before the pruning's normals were guarded
+/// against outliers ([`Adaptive::robust_normals`]): at the UV sphere's polar rows noise flips
+/// sliver faces and tilts vertex normals, and the thesis's pruning then removed nearly every
+/// point of those vertices' regions, leaving the one-ring fit (p99 2.0-7.3 on the sphere,
+/// 12.2-13.8 on the cone). The test also asserts that, without the guard, the sphere is not
+/// won.
 #[test]
 fn heavy_noise_tail_no_worse_than_the_best_other_method() {
     let opts = MethodOptions::default();
@@ -811,8 +811,8 @@ fn the_deviator_correction_lowers_the_principal_error_and_keeps_h() {
 
 /// The pruning's normal guard (`SupportOptions::robust_normals`, off in the thesis's default)
 /// on the fixed support: on the 2,000-face UV sphere at 20% noise (seed 1) it lowers the RMS and
-/// the 99th percentile of |dH| (measured RMS 6.28 -> 0.48, p99 -> 0.36x; on the `AD_MID`
-/// cells no figure of the fixed fit gets worse by more than 2%). The thesis's rule prunes
+/// the 99th percentile of |dH| (measured RMS 6.28 -> 0.41, p99 6.08 -> 1.94; on the `AD_MID`
+/// cells no figure of the fixed fit gets worse by more than 1.1%). The thesis's rule prunes
 /// nearly whole regions at the polar rows, where noise flips sliver faces.
 #[test]
 fn the_normal_guard_helps_the_fixed_fit_too() {

@@ -68,7 +68,7 @@
 //! 2.0-7.3 over five seeds, against 0.9-1.2 for the best other method). [`Adaptive`] gathers
 //! with [`crate::neighborhood::SupportOptions::robust_normals`] ([`Adaptive::robust_normals`],
 //! on): a face counts only when it agrees with its own vertex's normal, and a centre normal
-//! more than 60 degrees from its core's mean is replaced by that mean (the initial estimate
+//! more than 45 degrees from its core's mean is replaced by that mean (the initial estimate
 //! then comes from the centre's pairs with its core, since the one-ring fit would use the
 //! outlier). Measured in docs/accuracy.md (adaptive section, "Outlier normals").
 //!

@@ -154,7 +154,8 @@ impl<I: SpatialIndex> SupportRegion for CloudSupport<'_, I> {
         self.index.within_radius(&pc, r, &mut s.ball);
         s.ball.sort_unstable_by(Hit::cmp_by_distance);
 
-        // the centre's normal against the ball's ([`SupportOptions::robust_normals`])
+        // the centre's normal against its core's, the `K` nearest
+        // ([`SupportOptions::robust_normals`])
         let mut nc = nc;
         if self.options.robust_normals {
             let others: Vec3 = s

@@ -31,11 +31,12 @@ pub struct SupportOptions {
     /// thesis; default false, the thesis's rule of §5.1: a point is pruned when its normal or,
     /// on meshes, one of its incident face normals is more than the pruning angle from the
     /// centre's normal). With the guard:
-    /// - the centre's normal is replaced by the mean of its region's unit normals,
-    ///   `m / |m|` with `m = sum over the other points of n_j`, when it is more than 60 degrees
-    ///   from it ([`crate::neighborhood::replaced_centre_normal`]: a normal flipped or tilted by
-    ///   noise, which prunes most of the region and tilts the fit's frame), and the region
-    ///   records it ([`crate::neighborhood::Neighborhood::centre_normal_replaced`]);
+    /// - the centre's normal is replaced by the mean of its core's unit normals (the one-ring
+    ///   and the `K` nearest on meshes, the `K` nearest on clouds), `m / |m|` with
+    ///   `m = sum over the core of n_j`, when it is more than 45 degrees from it
+    ///   ([`crate::neighborhood::replaced_centre_normal`]: a normal flipped or tilted by noise,
+    ///   which prunes most of the region and tilts the fit's frame), and the region records it
+    ///   ([`crate::neighborhood::Neighborhood::centre_normal_replaced`]);
     /// - on meshes, an incident face normal counts only when it is within 90 degrees of its own
     ///   vertex's normal (`n_f . n_x >= 0`): a face flipped against the vertex it belongs to
     ///   (a sliver under noise, as at the poles of a UV sphere) says nothing about a crease,

@@ -48,7 +48,7 @@ pub struct Neighborhood {
     pub mean_knn_distance: f64,
     /// The radius `factor x h` of the support ball.
     pub radius: f64,
-    /// Whether the centre's normal was replaced by its region's mean normal
+    /// Whether the centre's normal was replaced by its core's mean normal
     /// ([`crate::neighborhood::SupportOptions::robust_normals`]): `normals[0]` is then that
     /// mean, not the centre's own normal.
     pub centre_normal_replaced: bool,
@@ -248,19 +248,23 @@ pub trait SupportRegion: Sync {
 }
 
 /// The cosine below which the outlier guard of
-/// [`crate::neighborhood::SupportOptions::robust_normals`] replaces a centre normal by its
-/// region's mean normal: 0.5, 60 degrees. Measured (examples/adaptive_compare.rs, `tail` and
-/// `crease`): at 90 degrees (the pruning's own angle, cosine 0) the tilted normals of the
-/// 20%-noise UV sphere's polar rows stay (p99 of `|dH|` 1.00 on 5,000 faces; 0.63 at 60
-/// degrees); at 45 degrees the normals of the vertices beside the chamfered box's creases start
-/// to be replaced (clean ring-1 mean `|k1|` 0.270 -> 0.304), while at 60 degrees the crease
-/// table is unchanged at 0-5% noise.
-pub const CENTRE_NORMAL_MIN_COS: f64 = 0.5;
+/// [`crate::neighborhood::SupportOptions::robust_normals`] replaces a centre normal by the mean
+/// normal of its core: `1 / sqrt 2`, 45 degrees. The core (the one-ring and the `K` nearest)
+/// lies within about `h` of the centre, where a smooth surface turns by about `kappa h`, a few
+/// degrees on any mesh that resolves its curvature, so 45 degrees between the centre's normal
+/// and the core's is an outlier, not curvature. Measured (examples/adaptive_compare.rs, `tail
+/// 5000 0.2` over seeds 1-5, `crease`, `AD_MID` bench): at 90 degrees the 20%-noise UV
+/// sphere's tilted polar normals stay (p99 of `|dH|` 1.03 at seed 1, the best other method
+/// 0.96); at 60 degrees the sphere is won at 3 of 5 seeds; at 45 degrees at all 5 (0.55-0.83
+/// against 0.91-1.16), with the chamfered box's crease table unchanged at 0-5% noise and the
+/// `AD_MID` cells within 3.2% of 60 degrees'; at 30 degrees the elliptic cone's tail is worse
+/// (11.5 against 10.7 at seed 1) and one `AD_MID` p99 1.14x.
+pub const CENTRE_NORMAL_MIN_COS: f64 = std::f64::consts::FRAC_1_SQRT_2;
 
 /// The centre normal the outlier guard of [`crate::neighborhood::SupportOptions::robust_normals`]
-/// puts in place of `nc`: with `m` the sum of `others` (the region's other unit normals, or
-/// partial sums of them), `m / |m|` when `nc` is nonzero and `nc . m < c |m|`, `c` =
-/// [`CENTRE_NORMAL_MIN_COS`] (more than 60 degrees between them); `None` (keep `nc`)
+/// puts in place of `nc`: with `m` the sum of `others` (the unit normals of the centre's core,
+/// or partial sums of them), `m / |m|` when `nc` is nonzero and `nc . m < c |m|`, `c` =
+/// [`CENTRE_NORMAL_MIN_COS`] (more than 45 degrees between them); `None` (keep `nc`)
 /// otherwise, or when `m` is zero or not finite.
 pub fn replaced_centre_normal(nc: Vec3, others: &[Vec3]) -> Option<Vec3> {
     let m: Vec3 = others.iter().sum();
