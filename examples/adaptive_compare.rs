@@ -447,7 +447,14 @@ fn speed(faces: usize) -> curvest::Result<()> {
     let tf = t.elapsed().as_secs_f64();
     let t = std::time::Instant::now();
     if run != "fixed" && run != "setup" {
-        adaptive.estimate(Surface::Mesh(&g))?;
+        let f = adaptive.estimate(Surface::Mesh(&g))?;
+        // `AD_COUNT`: the sums of the diagnostics columns (work done, independent of the load)
+        if std::env::var("AD_COUNT").is_ok() {
+            for c in &f.diagnostics {
+                let sum: f64 = c.values.iter().flatten().sum();
+                println!("  {}: sum {sum:.6e}", c.name);
+            }
+        }
     }
     let ta = t.elapsed().as_secs_f64();
     println!(

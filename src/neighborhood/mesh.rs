@@ -251,9 +251,10 @@ impl SupportRegion for MeshSupport<'_> {
             for &f in topo.vertex_faces.row(x) {
                 if g.face_ok(f as usize) {
                     let nf = g.face_normals[f as usize];
+                    let c = nf.dot(&nc);
                     // with the guard, a face flipped against its own vertex does not count
-                    if !(robust && nx != Vec3::zeros() && nf.dot(&nx) < 0.0) {
-                        mc = mc.min(nf.dot(&nc));
+                    if c < mc && !(robust && nx != Vec3::zeros() && nf.dot(&nx) < 0.0) {
+                        mc = c;
                     }
                 }
             }
