@@ -697,7 +697,7 @@ where
     ) -> std::result::Result<(RobustFit, Status), Status> {
         region.gather(v, &mut s.region, &mut s.nb);
         let frame = s.nb.centre_frame().ok_or(Status::NoNormal)?;
-        // a centre normal replaced by its region's mean (`SupportOptions::robust_normals`):
+        // a centre normal replaced by its core's mean (`SupportOptions::robust_normals`):
         // the one-ring fit would use the outlier normal, so the initial estimate comes from the
         // centre's pairs with its core, which see the replaced one
         let initial = if s.nb.centre_normal_replaced {
