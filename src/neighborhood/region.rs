@@ -255,7 +255,7 @@ pub trait SupportRegion: Sync {
 /// and the core's is an outlier, not curvature. Measured (examples/adaptive_compare.rs, `tail
 /// 5000 0.2` over seeds 1-5, `crease`, `AD_MID` bench): at 90 degrees the 20%-noise UV
 /// sphere's tilted polar normals stay (p99 of `|dH|` 1.03 at seed 1, the best other method
-/// 0.96); at 60 degrees the sphere is won at 3 of 5 seeds; at 45 degrees at all 5 (0.55-0.83
+/// 0.96); at 60 degrees the sphere is won at 3 of 5 seeds; at 45 degrees at all 5 (0.62-0.83
 /// against 0.91-1.16), with the chamfered box's crease table unchanged at 0-5% noise and the
 /// `AD_MID` cells within 4% of 60 degrees'; at 30 degrees the elliptic cone's tail is worse
 /// (11.5 against 10.7 at seed 1) and one `AD_MID` p99 1.14x.
