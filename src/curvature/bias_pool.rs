@@ -266,16 +266,6 @@ impl Pooled {
     }
 }
 
-/// [`Pooled::squared_bias`] of [`Pooled::of`] the slopes; `None` without any slope.
-pub fn pooled_squared_slope(slopes: &[Slope], shrink: f64, values: &mut Vec<f64>) -> Option<f64> {
-    Pooled::of(slopes, values).map(|p| p.squared_bias(shrink))
-}
-
-/// [`Pooled::shrunk`] of [`Pooled::of`] the slopes; `None` without any slope.
-pub fn pooled_slope(slopes: &[Slope], shrink: f64, values: &mut Vec<f64>) -> Option<f64> {
-    Pooled::of(slopes, values).map(|p| p.shrunk(shrink))
-}
-
 /// The shape-operator entries `(a, b, d)` of fit `f` at radius `r` with the bias slopes
 /// `mean` (of `H`) and `deviator` (of `D`) removed: `H' = H - mean r^2`,
 /// `D' = max(0, D - deviator r^2)`, and the same principal directions, i.e.
@@ -332,6 +322,16 @@ pub fn least_error(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// [`Pooled::squared_bias`] of [`Pooled::of`] the slopes.
+    fn pooled_squared_slope(slopes: &[Slope], shrink: f64, v: &mut Vec<f64>) -> Option<f64> {
+        Pooled::of(slopes, v).map(|p| p.squared_bias(shrink))
+    }
+
+    /// [`Pooled::shrunk`] of [`Pooled::of`] the slopes.
+    fn pooled_slope(slopes: &[Slope], shrink: f64, v: &mut Vec<f64>) -> Option<f64> {
+        Pooled::of(slopes, v).map(|p| p.shrunk(shrink))
+    }
 
     fn fit(radius: f64, h: f64, se: f64, initial: bool) -> RadiusFit {
         RadiusFit {

@@ -296,25 +296,6 @@ struct Scratch<T> {
     pool: Option<PoolRecord>,
 }
 
-/// Where a radius is fitted: its factor (radius / `h`), its radius and the number of points
-/// of its support.
-#[derive(Clone, Copy, Debug)]
-struct RadiusAt {
-    factor: f64,
-    radius: f64,
-    points: usize,
-}
-
-/// What [`MEstimation::solve_radius`] made of one radius's samples.
-enum RadiusOutcome {
-    /// A candidate: the fit, its IRLS report and its inlier share.
-    Fit(RadiusFit, IrlsReport, Option<f64>),
-    /// No candidate: too few samples, a failed solve, or a degenerate system in a sequence.
-    Skipped,
-    /// A solution that is not finite.
-    NotFinite,
-}
-
 /// A vertex's result with its record for the pooled-bias pass.
 type FitWithRecord = (
     std::result::Result<(RobustFit, Status), Status>,
@@ -633,60 +614,6 @@ where
         }
     }
 
-    /// The IRLS fit of one radius's samples (in `s.samples`) from `start`, with the standard
-    /// errors at the noise scale `noise` (the fit's own IRLS scale when `None`) if `stats`.
-    /// In a sequence (`in_sequence`), a fit whose weighted system became singular is no
-    /// candidate (the struct docs, "Degenerate fits in a sequence").
-    #[allow(clippy::too_many_arguments)]
-    fn solve_radius<T>(
-        &self,
-        irls: &Irls<L, S>,
-        s: &mut Scratch<T>,
-        start: [f64; 5],
-        at: RadiusAt,
-        noise: Option<f64>,
-        in_sequence: bool,
-        stats: bool,
-    ) -> RadiusOutcome {
-        let n = s.samples.samples.len();
-        // With fewer than 3 samples (6 equations) the 5 unknowns are not determined.
-        if n < self.selector.min_samples().max(3) {
-            return RadiusOutcome::Skipped;
-        }
-        s.batch.load(&s.samples.samples);
-        let mut x = start;
-        let Ok(report) = irls.solve(&s.batch, &mut x, &mut s.irls) else {
-            return RadiusOutcome::Skipped;
-        };
-        if in_sequence && report.termination == Termination::DegenerateSystem {
-            return RadiusOutcome::Skipped;
-        }
-        if !x.iter().all(|c| c.is_finite()) {
-            return RadiusOutcome::NotFinite;
-        }
-        let std_err = if stats {
-            fit_standard_errors(
-                &s.samples.samples,
-                s.irls.final_weights(),
-                at.points,
-                noise.unwrap_or(report.sigma),
-                &mut s.stats,
-            )
-        } else {
-            None
-        };
-        let fit = RadiusFit {
-            factor: at.factor,
-            radius: at.radius,
-            x,
-            std_err,
-            sigma: report.sigma,
-            samples: n,
-            initial: false,
-        };
-        RadiusOutcome::Fit(fit, report, s.irls.weight_share_above(0.5))
-    }
-
     fn fit_one<R: SupportRegion>(
         &self,
         region: &R,
@@ -796,21 +723,43 @@ where
             }
             let n = s.samples.samples.len();
             last_samples = n;
-            let points = nb.len();
-            let at = RadiusAt {
-                factor,
-                radius,
-                points,
-            };
-            match self.solve_radius(irls, s, start, at, noise, steps > 1, stats) {
-                RadiusOutcome::Fit(fit, report, share) => {
-                    s.fits.push(fit);
-                    s.shares.push(share);
-                    s.reports.push(report);
-                    start = fit.x;
+            // With fewer than 3 samples (6 equations) the 5 unknowns are not determined.
+            if n >= self.selector.min_samples().max(3) {
+                s.batch.load(&s.samples.samples);
+                let mut x = start;
+                if let Ok(report) = irls.solve(&s.batch, &mut x, &mut s.irls) {
+                    // In a sequence, a fit whose weighted system became singular is no
+                    // candidate (`MEstimation`'s docs, "Degenerate fits in a sequence").
+                    let degenerate =
+                        steps > 1 && report.termination == Termination::DegenerateSystem;
+                    if !degenerate && x.iter().all(|c| c.is_finite()) {
+                        let std_err = if stats {
+                            fit_standard_errors(
+                                &s.samples.samples,
+                                s.irls.final_weights(),
+                                nb.len(),
+                                noise.unwrap_or(report.sigma),
+                                &mut s.stats,
+                            )
+                        } else {
+                            None
+                        };
+                        s.fits.push(RadiusFit {
+                            factor,
+                            radius,
+                            x,
+                            std_err,
+                            sigma: report.sigma,
+                            samples: n,
+                            initial: false,
+                        });
+                        s.shares.push(s.irls.weight_share_above(0.5));
+                        s.reports.push(report);
+                        start = x;
+                    } else if steps == 1 {
+                        return Err(Status::NotFinite);
+                    }
                 }
-                RadiusOutcome::NotFinite if steps == 1 => return Err(Status::NotFinite),
-                RadiusOutcome::NotFinite | RadiusOutcome::Skipped => {}
             }
             let last = k + 1 == steps;
             if !s.fits.is_empty() && (last || noise_step.is_none_or(|ks| k >= ks)) {

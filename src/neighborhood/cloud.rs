@@ -158,13 +158,13 @@ impl<I: SpatialIndex> SupportRegion for CloudSupport<'_, I> {
         // ([`SupportOptions::robust_normals`])
         let mut nc = nc;
         if self.options.robust_normals {
-            let others: Vec3 = s
+            let core: Vec3 = s
                 .nearest
                 .iter()
                 .filter(|hit| hit.index as usize != centre)
                 .map(|hit| self.normals[hit.index as usize])
                 .sum();
-            if let Some(m) = replaced_centre_normal(nc, std::slice::from_ref(&others)) {
+            if let Some(m) = replaced_centre_normal(nc, core) {
                 nc = m;
                 out.centre_normal_replaced = true;
             }

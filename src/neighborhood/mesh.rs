@@ -216,21 +216,21 @@ impl SupportRegion for MeshSupport<'_> {
         }
 
         // Edges between region points, and the normal cosines.
+        let robust = self.options.robust_normals;
         let mut nc = normals[centre];
-        if self.options.robust_normals {
-            // the core's normals: the one-ring (and nearest), where the surface has not yet
-            // turned by more than about `kappa h`
+        if robust {
+            // the core's normals (the one-ring), where the surface has not yet turned by more
+            // than about `kappa h`
             let core: Vec3 = (1..out.points.len())
                 .filter(|&a| out.core[a])
                 .map(|a| out.normals[a])
                 .sum();
-            if let Some(m) = replaced_centre_normal(nc, std::slice::from_ref(&core)) {
+            if let Some(m) = replaced_centre_normal(nc, core) {
                 nc = m;
                 out.normals[0] = m;
                 out.centre_normal_replaced = true;
             }
         }
-        let robust = self.options.robust_normals;
         for a in 0..out.points.len() {
             let x = out.points[a] as usize;
             for &y in topo.one_ring.row(x) {

@@ -32,7 +32,7 @@ pub struct SupportOptions {
     /// on meshes, one of its incident face normals is more than the pruning angle from the
     /// centre's normal). With the guard:
     /// - the centre's normal is replaced by the mean of its core's unit normals (the one-ring
-    ///   and the `K` nearest on meshes, the `K` nearest on clouds), `m / |m|` with
+    ///   on meshes, the `K` nearest on clouds), `m / |m|` with
     ///   `m = sum over the core of n_j`, when it is more than 45 degrees from it
     ///   ([`crate::neighborhood::replaced_centre_normal`]: a normal flipped or tilted by noise,
     ///   which prunes most of the region and tilts the fit's frame), and the region records it

@@ -249,10 +249,10 @@ pub trait SupportRegion: Sync {
 
 /// The cosine below which the outlier guard of
 /// [`crate::neighborhood::SupportOptions::robust_normals`] replaces a centre normal by the mean
-/// normal of its core: `1 / sqrt 2`, 45 degrees. The core (the one-ring and the `K` nearest)
-/// lies within about `h` of the centre, where a smooth surface turns by about `kappa h`, a few
-/// degrees on any mesh that resolves its curvature, so 45 degrees between the centre's normal
-/// and the core's is an outlier, not curvature. Measured (examples/adaptive_compare.rs, `tail
+/// normal of its core: `1 / sqrt 2`, 45 degrees. The core (the one-ring, or the `K` nearest on
+/// a cloud) lies within about `h` of the centre, where a smooth surface turns by about
+/// `kappa h`, a few degrees on any mesh that resolves its curvature, so 45 degrees between the
+/// centre's normal and the core's is an outlier, not curvature. Measured (examples/adaptive_compare.rs, `tail
 /// 5000 0.2` over seeds 1-5, `crease`, `AD_MID` bench): at 90 degrees the 20%-noise UV
 /// sphere's tilted polar normals stay (p99 of `|dH|` 1.03 at seed 1, the best other method
 /// 0.96); at 60 degrees the sphere is won at 3 of 5 seeds; at 45 degrees at all 5 (0.62-0.83
@@ -262,12 +262,10 @@ pub trait SupportRegion: Sync {
 pub const CENTRE_NORMAL_MIN_COS: f64 = std::f64::consts::FRAC_1_SQRT_2;
 
 /// The centre normal the outlier guard of [`crate::neighborhood::SupportOptions::robust_normals`]
-/// puts in place of `nc`: with `m` the sum of `others` (the unit normals of the centre's core,
-/// or partial sums of them), `m / |m|` when `nc` is nonzero and `nc . m < c |m|`, `c` =
-/// [`CENTRE_NORMAL_MIN_COS`] (more than 45 degrees between them); `None` (keep `nc`)
-/// otherwise, or when `m` is zero or not finite.
-pub fn replaced_centre_normal(nc: Vec3, others: &[Vec3]) -> Option<Vec3> {
-    let m: Vec3 = others.iter().sum();
+/// puts in place of `nc`: with `m` the sum of the unit normals of the centre's core, `m / |m|`
+/// when `nc` is nonzero and `nc . m < c |m|`, `c` = [`CENTRE_NORMAL_MIN_COS`] (more than 45
+/// degrees between them); `None` (keep `nc`) otherwise, or when `m` is zero or not finite.
+pub fn replaced_centre_normal(nc: Vec3, m: Vec3) -> Option<Vec3> {
     let norm = m.norm();
     let outlier = nc.dot(&m) < CENTRE_NORMAL_MIN_COS * norm;
     (nc != Vec3::zeros() && outlier && norm > 0.0 && norm.is_finite()).then(|| m / norm)

@@ -356,23 +356,21 @@ fn replaced_centre_normal_only_past_forty_five_degrees() {
         let t = deg.to_radians();
         Vec3::new(t.sin(), 0.0, t.cos())
     };
-    let others = [Vec3::z(), Vec3::z(), 2.0 * Vec3::z()];
+    // the sum of a core's normals, here four along +z
+    let core = 4.0 * Vec3::z();
     // within 45 degrees of the mean (here exactly +z) the centre keeps its normal
     for deg in [0.0, 30.0, 44.0] {
-        assert_eq!(replaced_centre_normal(tilted(deg), &others), None, "{deg}");
+        assert_eq!(replaced_centre_normal(tilted(deg), core), None, "{deg}");
     }
     // past it, tilted or flipped, it gets the unit mean
     for deg in [46.0, 90.0, 180.0] {
-        let m = replaced_centre_normal(tilted(deg), &others).unwrap();
+        let m = replaced_centre_normal(tilted(deg), core).unwrap();
         assert!((m - Vec3::z()).norm() < 1e-15, "{deg}");
     }
     assert_eq!(CENTRE_NORMAL_MIN_COS, 0.5f64.sqrt());
     // no normal, or no mean, keeps what there is
-    assert_eq!(replaced_centre_normal(Vec3::zeros(), &others), None);
-    assert_eq!(
-        replaced_centre_normal(-Vec3::z(), &[Vec3::z(), -Vec3::z()]),
-        None
-    );
+    assert_eq!(replaced_centre_normal(Vec3::zeros(), core), None);
+    assert_eq!(replaced_centre_normal(-Vec3::z(), Vec3::zeros()), None);
 }
 
 #[test]
