@@ -189,10 +189,21 @@ fn adaptive_estimator() -> impl CurvatureEstimator + 'static {
     let c: Vec<f64> = std::env::var("AD_CALIB")
         .map(|c| c.split(',').map(|x| x.parse().unwrap()).collect())
         .unwrap_or_default();
-    MEstimation::default().with_support_selector(Hooked(
+    let mut m = MEstimation::default().with_support_selector(Hooked(
         adaptive(),
         move |a: &Adaptive, fits: &Fits, last: bool| calibrated(a, &c, fits, last),
-    ))
+    ));
+    // `AD_NONORMALS` (see [`adaptive`]): the support options' guard off too
+    m.support.robust_normals = std::env::var("AD_NONORMALS").is_err();
+    m
+}
+
+/// The fixed M-estimation at its defaults; `AD_THESISNORMALS`: with the thesis's pruning on
+/// the raw normals (`SupportOptions::robust_normals` off), for measurements.
+fn fixed_estimator() -> MEstimation {
+    let mut fixed = MEstimation::default();
+    fixed.support.robust_normals = std::env::var("AD_THESISNORMALS").is_err();
+    fixed
 }
 
 fn methods() -> Vec<Box<dyn CurvatureEstimator>> {
@@ -203,10 +214,7 @@ fn methods() -> Vec<Box<dyn CurvatureEstimator>> {
             .map(|m| create_spec(m, &MethodOptions::default()).unwrap())
             .collect();
     }
-    // `AD_FIXEDROBUST`: the fixed fit with the pruning's normal guard
-    // (`SupportOptions::robust_normals`), for measurements
-    let mut fixed = MEstimation::default();
-    fixed.support.robust_normals = std::env::var("AD_FIXEDROBUST").is_ok();
+    let fixed = fixed_estimator();
     if std::env::var("AD_ONLY").is_ok() {
         return vec![
             Box::new(Named("m-est-adaptive", Box::new(adaptive_estimator()))),
@@ -431,7 +439,7 @@ fn speed(faces: usize) -> curvest::Result<()> {
     )?;
     let m = clean.with_noise(&Noise::new(0.02, 1)?)?.0;
     let g = curvest::geometry::MeshGeometry::new(&m.mesh, NormalWeighting::Area);
-    let mut fixed = MEstimation::default();
+    let mut fixed = fixed_estimator();
     // `AD_FTOL`: the fixed fit's IRLS tolerance (for a ratio at equal tolerances)
     if let Some(tol) = std::env::var("AD_FTOL").ok().and_then(|t| t.parse().ok()) {
         fixed = fixed.with_tol(tol)?;

@@ -278,12 +278,13 @@ pub struct EstimateArgs {
     #[arg(long, default_value = "softened-inverse-squared-distance", value_parser = [
         "softened-inverse-squared-distance", "inverse-squared-distance", "uniform"])]
     pub weight: String,
-    /// Guard the pruning's normals against outliers (beyond the thesis, whose rule is the
-    /// default): a face normal counts against the centre only when it agrees with its own
-    /// vertex's normal, and a centre normal more than 45 degrees from the mean of its core's is
-    /// replaced by that mean. Always on with `--support adaptive`.
+    /// Prune with the thesis's rule on the raw normals (§5.1), without the default outlier
+    /// guard (by default a face normal counts against the centre only when it agrees with its
+    /// own vertex's normal, and a centre normal more than 45 degrees from the mean of its
+    /// core's is replaced by that mean). Ignored with `--support adaptive`, whose guard is
+    /// always on.
     #[arg(long)]
-    pub robust_normals: bool,
+    pub thesis_normals: bool,
     /// K, the number of nearest points defining the local spacing.
     #[arg(long, value_parser = clap::value_parser!(u32).range(1..), default_value_t = 6)]
     pub knn: u32,
@@ -380,7 +381,7 @@ fn make_estimator(args: &EstimateArgs) -> Result<Option<Box<dyn CurvatureEstimat
         support: SupportOptions::default()
             .with_factor(args.support_factor)
             .and_then(|s| s.with_knn(args.knn as usize))
-            .map(|s| s.with_robust_normals(args.robust_normals))
+            .map(|s| s.with_robust_normals(!args.thesis_normals))
             .map_err(bad)?,
         support_kind: curvest::curvature::SupportKind::from_name(&args.support).map_err(bad)?,
         weight: curvest::curvature::WeightKind::from_name(&args.weight).map_err(bad)?,

@@ -242,8 +242,10 @@ fn heavy_noise_tail_no_worse_than_the_best_other_method() {
         others.push(create_spec(name, &opts).unwrap());
     }
     let adaptive = MEstimation::default().with_support_selector(SupportKind::Adaptive);
-    let unguarded =
+    // the guard is on when the support options or the selector ask for it: both off
+    let mut unguarded =
         MEstimation::default().with_support_selector(Adaptive::DEFAULT.with_robust_normals(false));
+    unguarded.support = unguarded.support.with_robust_normals(false);
     let fixed = MEstimation::default();
     for kind in SurfaceKind::ALL {
         let clean = tessellate(kind.surface().as_ref(), Tessellation::Regular, 5000, 0).unwrap();
@@ -809,8 +811,8 @@ fn the_deviator_correction_lowers_the_principal_error_and_keeps_h() {
     }
 }
 
-/// The pruning's normal guard (`SupportOptions::robust_normals`, off in the thesis's default)
-/// on the fixed support: on the 2,000-face UV sphere at 20% noise (seed 1) it lowers the RMS and
+/// The pruning's normal guard (`SupportOptions::robust_normals`, on by default; off, the
+/// thesis's rule) on the fixed support: on the 2,000-face UV sphere at 20% noise (seed 1) it lowers the RMS and
 /// the 99th percentile of |dH| (measured RMS 6.28 -> 0.41, p99 6.08 -> 1.94; on the `AD_MID`
 /// cells no figure of the fixed fit gets worse by more than 1.1%). The thesis's rule prunes
 /// nearly whole regions at the polar rows, where noise flips sliver faces.
@@ -824,9 +826,10 @@ fn the_normal_guard_helps_the_fixed_fit_too() {
     )
     .unwrap();
     let m = clean.with_noise(&Noise::new(0.2, 1).unwrap()).unwrap().0;
-    let thesis = MEstimation::default();
-    let mut guarded = MEstimation::default();
-    guarded.support = guarded.support.with_robust_normals(true);
+    let mut thesis = MEstimation::default();
+    thesis.support = thesis.support.with_robust_normals(false);
+    let guarded = MEstimation::default();
+    assert!(guarded.support.robust_normals, "the guard is the default");
     let f = bench_metrics(&m, &[&thesis, &guarded], |x| x.rms_h.unwrap());
     let p = bench_metrics(&m, &[&thesis, &guarded], |x| x.p99_abs_dh.unwrap());
     eprintln!("RMS H {f:?}, p99 {p:?}");

@@ -180,7 +180,7 @@ fn help_version_and_demo_exit_0() {
         "--scale",
         "--support-factor",
         "--knn",
-        "--robust-normals",
+        "--thesis-normals",
         "--weight",
         "--max-iter",
         "--tol",
@@ -227,12 +227,12 @@ fn estimate_weight_option_reaches_the_fit() {
     assert_ne!(outputs[0], outputs[2], "uniform weights changed nothing");
 }
 
-/// `--robust-normals` reaches the pruning: on a flat grid with one vertex folded over its
-/// neighbour (its faces flip, and the thesis's rule prunes every vertex sharing one) the guard
-/// keeps the neighbours whose only disagreeing faces are the flipped ones, which changes the
-/// fits around the fold.
+/// `--thesis-normals` reaches the pruning: on a flat grid with one vertex folded over its
+/// neighbour (its faces flip, and the thesis's rule prunes every vertex sharing one) the
+/// default guard keeps the neighbours whose only disagreeing faces are the flipped ones, so the
+/// thesis's rule changes the fits around the fold.
 #[test]
-fn estimate_robust_normals_option_reaches_the_pruning() {
+fn estimate_thesis_normals_option_reaches_the_pruning() {
     let obj = grid_obj(11, |i, j| {
         let mut x = i as f64 + 0.5 * j as f64;
         if (i, j) == (7, 5) {
@@ -243,7 +243,7 @@ fn estimate_robust_normals_option_reaches_the_pruning() {
     });
     let f = write("folded.obj", obj.as_bytes());
     let mut outputs = Vec::new();
-    for flag in [None, Some("--robust-normals")] {
+    for flag in [None, Some("--thesis-normals")] {
         let out = dir().join(format!("folded-{}.csv", flag.is_some()));
         let mut args = vec!["estimate", &f, "-o", out.to_str().unwrap(), "--quiet"];
         args.extend(flag);
@@ -251,7 +251,7 @@ fn estimate_robust_normals_option_reaches_the_pruning() {
         assert_eq!(o.status.code(), Some(0), "{flag:?}: {}", stderr(&o));
         outputs.push(std::fs::read_to_string(&out).unwrap());
     }
-    assert_ne!(outputs[0], outputs[1], "the guard changed nothing");
+    assert_ne!(outputs[0], outputs[1], "the thesis's rule changed nothing");
 }
 
 /// An OBJ of an `n x n` grid of vertices at `pos(i, j)`, two triangles per cell.

@@ -206,8 +206,10 @@ pub trait SupportSelector: Send + Sync {
         None
     }
 
-    /// Whether the regions are gathered with the pruning's normals guarded against outliers
-    /// ([`crate::neighborhood::SupportOptions::robust_normals`]). Default: false (the thesis).
+    /// Whether this selector needs the regions gathered with the pruning's normals guarded
+    /// against outliers ([`crate::neighborhood::SupportOptions::robust_normals`]). The
+    /// M-estimation guards when either this or its support options ask for it (the options
+    /// do by default). Default: false (the selector leaves it to the options).
     fn robust_normals(&self) -> bool {
         false
     }
@@ -276,7 +278,8 @@ pub struct Adaptive {
     /// estimator's).
     pub tol: Option<f64>,
     /// The outlier guard of the pruning's normals ([`SupportSelector::robust_normals`]; on, see
-    /// the module docs, "Outlier normals").
+    /// the module docs, "Outlier normals"): on, the guard holds whatever the support options
+    /// say; off, the support options decide (their default is the guard too).
     pub robust_normals: bool,
 }
 

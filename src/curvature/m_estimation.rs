@@ -48,7 +48,11 @@ pub struct RobustFit {
 ///    `K = 6` nearest points, `factor = 3.0`), plus the one-ring on meshes (§5.1.3;
 ///    [`crate::neighborhood`]), with geodesic distances on meshes and Euclidean on clouds;
 /// 3. pruning of points whose normal, or on meshes an incident face normal, is more than 90
-///    degrees from `n_i` (§5.1.1);
+///    degrees from `n_i` (§5.1.1), with the normals guarded against outliers by default (beyond
+///    the thesis, [`SupportOptions::robust_normals`]: a face normal flipped against its own
+///    vertex's normal does not count, and an `n_i` more than 45 degrees from its one-ring's
+///    mean normal is replaced by that mean, the initial estimate then coming from `i`'s pairs
+///    with its one-ring; off, the thesis's rule on the raw normals);
 /// 4. normal-variation samples from the [`Sampler`] (dense: all pairs, the default; or edges),
 ///    each with the prior weight of the [`GeometricWeight`]: the thesis's `2 / (d_a^2 + d_b^2)`
 ///    (§5.1.2, [`super::InverseSquaredDistance`]) softened by default to

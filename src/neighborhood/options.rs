@@ -28,9 +28,9 @@ pub struct SupportOptions {
     /// denser than its surroundings (the poles of a UV sphere; [`crate::curvature::Adaptive`]).
     pub min_spacing: f64,
     /// Whether the normals the pruning compares are guarded against outliers (beyond the
-    /// thesis; default false, the thesis's rule of §5.1: a point is pruned when its normal or,
-    /// on meshes, one of its incident face normals is more than the pruning angle from the
-    /// centre's normal). With the guard:
+    /// thesis; default true). Off, it is the thesis's rule of §5.1: a point is pruned when its
+    /// normal or, on meshes, one of its incident face normals is more than the pruning angle
+    /// from the centre's normal. With the guard:
     /// - the centre's normal is replaced by the mean of its core's unit normals (the one-ring
     ///   on meshes, the `K` nearest on clouds), `m / |m|` with
     ///   `m = sum over the core of n_j`, when it is more than 45 degrees from it
@@ -41,6 +41,13 @@ pub struct SupportOptions {
     ///   vertex's normal (`n_f . n_x >= 0`): a face flipped against the vertex it belongs to
     ///   (a sliver under noise, as at the poles of a UV sphere) says nothing about a crease,
     ///   while the faces across a crease agree with their own vertices and still count.
+    ///
+    /// Why it is the default (docs/accuracy.md, "Pruning's normal guard"): at 20% noise the
+    /// thesis's rule empties the regions of the UV sphere's polar rows (10 of 67 points kept
+    /// at the pole), and the fixed fit's RMS of H on the 2,000-face sphere is 6.3 with it and
+    /// 0.41 with the guard; on the bench's other cells the guard changes the fixed fit's
+    /// figures by at most about 1%, and it prunes what the thesis's rule prunes across a
+    /// crease.
     pub robust_normals: bool,
 }
 
@@ -56,7 +63,7 @@ impl SupportOptions {
             factor: Self::DEFAULT_FACTOR,
             knn: Self::DEFAULT_KNN,
             min_spacing: 0.0,
-            robust_normals: false,
+            robust_normals: true,
         }
     }
 

@@ -253,7 +253,8 @@ fn pruning_removes_folded_over_and_normal_less_points() {
         .filter(|&&f| g.face_normals[f as usize].z < 0.0)
         .count();
     assert!(flipped > 0);
-    let mut nb = gather(&g, v, SupportOptions::default());
+    // the thesis's rule (the default guard is tested below)
+    let mut nb = gather(&g, v, SupportOptions::default().with_robust_normals(false));
     let n0 = nb.len();
     let k = nb.points.iter().position(|&x| x as usize == fold).unwrap();
     assert!(nb.min_cos[k] < 0.0);
@@ -382,7 +383,7 @@ fn robust_normals_replace_a_flipped_centre_normal() {
     normals[v] = -Vec3::z();
     let g = MeshGeometry::with_normals(&m, normals).unwrap();
     // the thesis's rule: every other point is more than 90 degrees from the centre's normal
-    let mut nb = gather(&g, v, SupportOptions::default());
+    let mut nb = gather(&g, v, SupportOptions::default().with_robust_normals(false));
     let n = nb.len();
     assert!(!nb.centre_normal_replaced);
     assert_eq!(Pruning::default().apply(&mut nb), n - 1);
@@ -430,7 +431,7 @@ fn robust_normals_ignore_faces_flipped_against_their_own_vertex() {
     let (m, v, _) = folded_grid();
     let g = MeshGeometry::new(&m, NormalWeighting::Area);
     let nv = g.vertex_normals[v];
-    let mut thesis = gather(&g, v, SupportOptions::default());
+    let mut thesis = gather(&g, v, SupportOptions::default().with_robust_normals(false));
     let mut robust = gather(&g, v, SupportOptions::default().with_robust_normals(true));
     assert!(!robust.centre_normal_replaced);
     assert_eq!(thesis.points, robust.points);
@@ -482,7 +483,10 @@ fn robust_normals_still_prune_across_a_crease() {
     let g = MeshGeometry::new(&m, NormalWeighting::Area);
     // the centre at x = 3.5, its support reaching past the fold at x = 5
     let v = 5 * nx + 1;
-    let opts = SupportOptions::default().with_factor(4.0).unwrap();
+    let opts = SupportOptions::default()
+        .with_factor(4.0)
+        .unwrap()
+        .with_robust_normals(false);
     let mut thesis = gather(&g, v, opts);
     let mut robust = gather(&g, v, opts.with_robust_normals(true));
     let (a, b) = (
