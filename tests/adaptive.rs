@@ -811,6 +811,34 @@ fn the_deviator_correction_lowers_the_principal_error_and_keeps_h() {
     }
 }
 
+/// The mean's own radius (`BiasPooling::mean_lift`, `bias_pool::least_mean_error_above`): on
+/// the helicoid, a minimal surface, `H` has almost no bias at any radius while `k1 - k2` does,
+/// so the radius the pass chooses for `(k1, k2)` is too small for `H`, and taking `H` from one
+/// radius up lowers its error (measured at 2% noise, 2,000 faces, seed 1: RMS of H 0.0320 ->
+/// 0.0230, RMS of k1 0.0333 -> 0.0287; over seeds 1-5 the RMS of H 0.74x). The principal curvatures
+/// improve with it (`k1 = H + D`), and `D` and the directions are the chosen fit's.
+#[test]
+fn the_mean_taken_one_radius_up_lowers_its_error_where_it_has_no_bias() {
+    use curvest::curvature::bias_pool::BiasPooling;
+    let with = MEstimation::default().with_support_selector(Adaptive::DEFAULT);
+    assert_eq!(BiasPooling::DEFAULT.mean_lift, 1);
+    let without = MEstimation::default().with_support_selector(
+        Adaptive::DEFAULT.with_bias_pooling(Some(BiasPooling::DEFAULT.with_mean_lift(0))),
+    );
+    let clean = tessellate(
+        SurfaceKind::Helicoid.surface().as_ref(),
+        Tessellation::Regular,
+        2000,
+        0,
+    )
+    .unwrap();
+    let m = clean.with_noise(&Noise::new(0.02, 1).unwrap()).unwrap().0;
+    let h = rms_h(&m, &[&with, &without]);
+    let k1 = bench_metrics(&m, &[&with, &without], |x| x.rms_k1.unwrap());
+    eprintln!("RMS H {h:?}, RMS k1 {k1:?}");
+    assert!(h[0] < h[1] && k1[0] < k1[1], "{h:?} {k1:?}");
+}
+
 /// The pruning's normal guard (`SupportOptions::robust_normals`, on by default; off, the
 /// thesis's rule) on the fixed support: on the 2,000-face UV sphere at 20% noise (seed 1) it lowers the RMS and
 /// the 99th percentile of |dH| (measured RMS 6.28 -> 0.41, p99 6.08 -> 1.94; on the `AD_MID`

@@ -61,6 +61,33 @@
 //! (the clean aspect-3 torus of 5,000 faces 0.0011 -> 0.0017: on anisotropic tessellations the
 //! bias is not `beta r^2`), cells won in RMS of H 16 / 13 -> 16 / 11.
 //!
+//! The mean's own radius (session 8; [`BiasPooling::mean_lift`], 1 by default): the choice
+//! above weighs the bias of `D` with that of `H`, and where `D` has a bias and `H` has almost
+//! none (the helicoid, a minimal surface: `H = 0` everywhere, so a support symmetric about the
+//! centre sees little bias in it, while `k1 - k2` varies across the support) it picks a radius
+//! too small for `H`. So `H` alone may come from a larger kept fit: among the chosen fit `k`
+//! and the fit one radius above it (kept up to the ICI rule's choice) that agrees with it, the
+//! one of least `b_up^2 r^4 + s_H^2`, with the pessimistic squared slope
+//! `b_up^2 = m^2 + max(c V, spread^2)` ([`Pooled::squared_bias_upper`]); `D`, the directions and
+//! the deviator's correction stay `k`'s, and `H` is replaced ([`least_mean_error_above`]).
+//! Pessimistic because this move goes up, where the bias grows: the slopes' own spread over
+//! the rings (`1.4826 MAD`) enters because on noise-free meshes the standard errors do not see
+//! how the bias varies (measured, median of `spread / sqrt V` over the vertices: 5.4 on the
+//! clean aspect-3 torus of 5,000 faces, 7.3 on the clean regular torus of 2,000, 2.4 on the
+//! clean helicoid of 2,000; at 2,000 faces with noise 1.8 on the helicoid at 2%, 2.0 on the
+//! monkey saddle at 2%, 1.9 on the torus at 5% but 4.2 at 1%, 1.0 on the sphere at 1%); with
+//! `m^2 + c V` alone (and two steps) the clean aspect-3 torus's RMS of H was 2.6x worse and
+//! its p99 of `|dH|` 6.6x. One step: allowing two made the clean helicoid of 2,000 faces 1.49x worse in RMS
+//! of H (5,000 faces: p99 of `|dH|` 0.0005 to 0.0028), one step 1.12x (5,000 faces: p99
+//! unchanged). Measured against `with_mean_lift(0)`, `AD_MID` cells: RMS of H geometric mean
+//! 0.993 (6 cells better by more than 2%: the helicoid at 2% 0.72x and at 1% 0.81x, the monkey
+//! saddle at 2% 0.90x, the clean aspect-3 helicoid of 1,000 faces 0.90x; 3 worse: the clean
+//! helicoid of 2,000 faces 1.12x, the clean mixed helicoid of 5,000 faces 1.03x, the clean
+//! non-uniform monkey saddle of 1,000 faces 1.02x), p99 0.991 (none worse), k1 0.994 (one
+//! worse, 1.022x); over 5 seeds on the noise suite, RMS of H 0.985 (only the clean helicoid
+//! worse, 1.12x), k1 0.988 and p99 0.980 (none worse); the chamfered box's crease table and
+//! the 20%-noise tail unchanged.
+//!
 //! Measured (examples/adaptive_compare.rs, `AD_MID=1 AD_ONLY=1 ... bench quick` against
 //! `AD_NOPOOL=1`; regular 2,000-face meshes, without -> with the pass, the fixed `3.0 h` fit in
 //! brackets): on the torus at 2% noise RMS of H 0.0251 -> 0.0167 (0.0171) and of k1 0.0357 ->
@@ -94,10 +121,15 @@ pub struct BiasPooling {
     /// Whether the chosen fit's `D` has its pooled bias removed (needs [`BiasPooling::deviator`]):
     /// true.
     pub correct_deviator: bool,
+    /// How many radii above the fit chosen for `(k1, k2)` the mean curvature `H` may be taken
+    /// from (module docs, "The mean's own radius"; needs [`BiasPooling::deviator`], and is off
+    /// with [`BiasPooling::correct_mean`]): 1. 0 turns it off.
+    pub mean_lift: usize,
 }
 
 impl BiasPooling {
-    /// The defaults: 2 rings, `c = 2`, at most 2 radii down, the deviator on. Measured on the
+    /// The defaults: 2 rings, `c = 2`, at most 2 radii down, the deviator on and its bias
+    /// removed, `H` from at most 1 radius up. Measured on the
     /// bench cells of the module docs (cells where adaptive is at or below every other method,
     /// RMS of H, noise suite of 36 / tessellations of 48; with `H` alone and 3 radii down): `c =
     /// 2` 18 / 12, `c = 1` 18 / 12 and `c = 4` 16 / 11; 1 ring 20 / 13 (but the noise suite's
@@ -111,6 +143,7 @@ impl BiasPooling {
         deviator: true,
         correct_mean: false,
         correct_deviator: true,
+        mean_lift: 1,
     };
 
     /// Validated constructor: `rings >= 1`, `shrink >= 0` and finite.
@@ -140,6 +173,12 @@ impl BiasPooling {
     /// Sets whether the deviator is pooled too ([`BiasPooling::deviator`]).
     pub fn with_deviator(mut self, on: bool) -> Self {
         self.deviator = on;
+        self
+    }
+
+    /// Sets how many radii up `H` may be taken from ([`BiasPooling::mean_lift`]; 0: off).
+    pub fn with_mean_lift(mut self, steps: usize) -> Self {
+        self.mean_lift = steps;
         self
     }
 
@@ -230,13 +269,17 @@ pub fn slope_of(fits: &[RadiusFit], part: Part) -> Option<Slope> {
 }
 
 /// The slopes of a vertex and its neighbours pooled (each given with the sign that makes its
-/// `H` the centre's): `median` their median `m`, `variance` the mean `V` of their variances.
+/// `H` the centre's): `median` their median `m`, `variance` the mean `V` of their variances,
+/// `spread` their own spread about `m`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Pooled {
     /// The median slope `m`.
     pub median: f64,
     /// The mean of the slopes' variances `V`.
     pub variance: f64,
+    /// The spread of the slopes about their median, `1.4826 median |beta_u - m|` (the MAD,
+    /// scaled to a normal law's standard deviation).
+    pub spread: f64,
 }
 
 impl Pooled {
@@ -247,7 +290,22 @@ impl Pooled {
         values.extend(slopes.iter().map(|s| s.value));
         let median = crate::geometry::median_in_place(values)?;
         let variance = slopes.iter().map(|s| s.variance).sum::<f64>() / slopes.len() as f64;
-        Some(Self { median, variance })
+        values.clear();
+        values.extend(slopes.iter().map(|s| (s.value - median).abs()));
+        let spread = 1.4826 * crate::geometry::median_in_place(values)?;
+        Some(Self {
+            median,
+            variance,
+            spread,
+        })
+    }
+
+    /// A pessimistic squared bias slope, `m^2 + max(c V, spread^2)`, `c = shrink`: the slope
+    /// the pooled median could hide within its noise or within the slopes' own variation over
+    /// the rings, for a choice that moves to a larger radius and so must not take more bias
+    /// than it can see.
+    pub fn squared_bias_upper(&self, shrink: f64) -> f64 {
+        self.median * self.median + (shrink * self.variance).max(self.spread * self.spread)
     }
 
     /// The squared bias slope `b^2 = max(0, m^2 - c V)`, `c = shrink`.
@@ -309,6 +367,39 @@ pub fn least_error(
     let lowest = chosen.saturating_sub(max_down);
     for (k, f) in fits.iter().enumerate().take(chosen).skip(lowest) {
         if f.initial || !agree(c, f) {
+            continue;
+        }
+        if let Some(m) = mse(f).filter(|&m| m < best_mse) {
+            best_mse = m;
+            best = k;
+        }
+    }
+    best
+}
+
+/// The fit `H` is taken from ("The mean's own radius"): among `from` and the IRLS fits at
+/// most `max_up` steps above it that agree with `fits[from]` by `agree`, the one of least
+/// `b2_upper r_k^4 + s_H,k^2` ([`Pooled::squared_bias_upper`], [`Part::Mean`]'s standard
+/// error); `from` itself when none is better or `fits[from]` has no standard error.
+pub fn least_mean_error_above(
+    fits: &[RadiusFit],
+    from: usize,
+    max_up: usize,
+    b2_upper: f64,
+    agree: impl Fn(&RadiusFit, &RadiusFit) -> bool,
+) -> usize {
+    let mse = |f: &RadiusFit| {
+        Part::Mean
+            .std_err(f)
+            .map(|s| b2_upper * f.radius.powi(4) + s * s)
+    };
+    let base = &fits[from];
+    let Some(mut best_mse) = mse(base) else {
+        return from;
+    };
+    let mut best = from;
+    for (k, f) in fits.iter().enumerate().skip(from + 1).take(max_up) {
+        if f.initial || !agree(base, f) {
             continue;
         }
         if let Some(m) = mse(f).filter(|&m| m < best_mse) {
@@ -423,6 +514,53 @@ mod tests {
         ];
         assert!((pool(&wild).unwrap() - 0.008).abs() < 1e-15);
         assert_eq!(pool(&[]), None);
+    }
+
+    #[test]
+    fn the_upper_bias_counts_the_noise_or_the_slopes_own_spread() {
+        let s = |value, variance| Slope { value, variance };
+        let mut v = Vec::new();
+        // slopes 0.1 +- 0.005 with variance 0.0001: spread 1.4826 * 0.005, below sqrt(2 V)
+        let p = Pooled::of(&[s(0.095, 1e-4), s(0.1, 1e-4), s(0.105, 1e-4)], &mut v).unwrap();
+        assert!((p.spread - 1.4826 * 0.005).abs() < 1e-12, "{p:?}");
+        assert!((p.squared_bias_upper(2.0) - (0.01 + 2e-4)).abs() < 1e-15);
+        // the same median with the slopes spread by 0.5 (a bias that varies over the rings,
+        // as on noise-free meshes, where the standard errors do not see it): the spread counts
+        let p = Pooled::of(&[s(-0.4, 1e-4), s(0.1, 1e-4), s(0.6, 1e-4)], &mut v).unwrap();
+        assert!((p.median - 0.1).abs() < 1e-15);
+        let want = 0.01 + (1.4826f64 * 0.5).powi(2);
+        assert!((p.squared_bias_upper(2.0) - want).abs() < 1e-12);
+        // never below the shrunk bias the downward choice uses
+        assert!(p.squared_bias_upper(2.0) >= p.squared_bias(2.0));
+    }
+
+    #[test]
+    fn the_mean_moves_up_only_where_the_upper_bias_allows_and_one_step_at_most() {
+        // H errors 0.04, 0.02, 0.01 at r = 1, 2, 3 (per entry sqrt(2) times that)
+        let fits: Vec<_> = [(1.0, 0.04), (2.0, 0.02), (3.0, 0.01)]
+            .iter()
+            .map(|&(r, se)| fit(r, 1.0, se * 2f64.sqrt(), false))
+            .collect();
+        let all = |_: &RadiusFit, _: &RadiusFit| true;
+        // no bias: one step up, not two
+        assert_eq!(least_mean_error_above(&fits, 0, 1, 0.0, all), 1);
+        assert_eq!(least_mean_error_above(&fits, 0, 2, 0.0, all), 2);
+        assert_eq!(least_mean_error_above(&fits, 0, 0, 0.0, all), 0);
+        // MSE b^2 r^4 + s^2: b^2 = 5e-5 gives 5e-5 + 1.6e-3 at r = 1 and 8e-4 + 4e-4 at r = 2:
+        // up; b^2 = 1e-4 gives 1.7e-3 against 1.6e-3 + 4e-4: stays
+        assert_eq!(least_mean_error_above(&fits, 0, 1, 5e-5, all), 1);
+        assert_eq!(least_mean_error_above(&fits, 0, 1, 1e-4, all), 0);
+        // a fit that does not agree, the initial candidate, or a base without errors: stays
+        let none = |_: &RadiusFit, _: &RadiusFit| false;
+        assert_eq!(least_mean_error_above(&fits, 0, 1, 0.0, none), 0);
+        let mut with_init = fits.clone();
+        with_init[1].initial = true;
+        assert_eq!(least_mean_error_above(&with_init, 0, 1, 0.0, all), 0);
+        let mut no_se = fits.clone();
+        no_se[0].std_err = None;
+        assert_eq!(least_mean_error_above(&no_se, 0, 1, 0.0, all), 0);
+        // from the top there is nothing above
+        assert_eq!(least_mean_error_above(&fits, 2, 1, 0.0, all), 2);
     }
 
     #[test]

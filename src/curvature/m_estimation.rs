@@ -89,7 +89,9 @@ pub struct RobustFit {
 /// (0 converged, 1 max-iterations, 2 degenerate-system, 3 zero-scale, 4 non-finite; empty when
 /// IRLS did not run), `sigma` (the returned iterate's scale), `inlier_share` (share of samples
 /// whose final weight exceeds half the largest), `samples`, `support_radius` (the radius of the
-/// returned fit: with [`super::Adaptive`] the radius it chose).
+/// returned fit: with [`super::Adaptive`] the radius it chose for the principal curvatures;
+/// the mean curvature may come from the next radius up, [`super::bias_pool`], "The mean's own
+/// radius").
 ///
 /// The support selector ([`MEstimation::with_support_selector`], [`super::adaptive`]): the
 /// default [`SupportKind::Fixed`] is the thesis's single `factor x h` support;
@@ -509,7 +511,9 @@ where
         graph: &crate::geometry::Csr,
         pool: super::bias_pool::BiasPooling,
     ) {
-        use super::bias_pool::{corrected, least_error, Part, Pooled, Slope};
+        use super::bias_pool::{
+            corrected, least_error, least_mean_error_above, Part, Pooled, Slope,
+        };
         /// A vertex's outcome of the pass: the lower candidate that replaces the choice, and
         /// the bias-corrected shape-operator entries `(a, b, d)` of the final fit.
         struct Choice {
@@ -591,13 +595,26 @@ where
                     let k = least_error(fits, last, &parts[..n_parts], pool.max_down, |a, b| {
                         self.selector.compatible(a, b)
                     });
-                    let shape = (mean_slope.is_some() || deviator_slope.is_some()).then(|| {
+                    let mut shape = (mean_slope.is_some() || deviator_slope.is_some()).then(|| {
                         corrected(
                             &fits[k],
                             mean_slope.unwrap_or(0.0),
                             deviator_slope.unwrap_or(0.0),
                         )
                     });
+                    if pool.mean_lift > 0 && n_parts == 2 && mean_slope.is_none() {
+                        // `H` from a kept fit above `k` where even a pessimistic bias allows it
+                        // ("The mean's own radius"); `D` and the directions stay `k`'s
+                        let b2 = mean.squared_bias_upper(pool.shrink);
+                        let j = least_mean_error_above(fits, k, pool.mean_lift, b2, |a, b| {
+                            self.selector.compatible(a, b)
+                        });
+                        if j != k {
+                            let [a, b, d] = shape.unwrap_or_else(|| corrected(&fits[k], 0.0, 0.0));
+                            let shift = Part::Mean.value(&fits[j]) - 0.5 * (a + d);
+                            shape = Some([a + shift, b, d + shift]);
+                        }
+                    }
                     (k != last || shape.is_some()).then_some(Choice {
                         lower: (k != last).then_some(k),
                         shape,
