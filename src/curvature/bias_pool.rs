@@ -360,13 +360,35 @@ pub fn least_error(
             part.std_err(f).map(|s| acc + b2 * f.radius.powi(4) + s * s)
         })
     };
-    let (Some(mut best_mse), false) = (mse(c), c.initial) else {
+    if c.initial {
         return chosen;
+    }
+    least_in(
+        fits,
+        chosen,
+        chosen.saturating_sub(max_down)..chosen,
+        mse,
+        agree,
+    )
+}
+
+/// The fit of least `mse` among `base` and the IRLS fits of `range` that agree with
+/// `fits[base]`; `base` when `mse(fits[base])` is `None` or none is smaller.
+fn least_in(
+    fits: &[RadiusFit],
+    base: usize,
+    range: std::ops::Range<usize>,
+    mse: impl Fn(&RadiusFit) -> Option<f64>,
+    agree: impl Fn(&RadiusFit, &RadiusFit) -> bool,
+) -> usize {
+    let b = &fits[base];
+    let Some(mut best_mse) = mse(b) else {
+        return base;
     };
-    let mut best = chosen;
-    let lowest = chosen.saturating_sub(max_down);
-    for (k, f) in fits.iter().enumerate().take(chosen).skip(lowest) {
-        if f.initial || !agree(c, f) {
+    let mut best = base;
+    for k in range.filter(|&k| k < fits.len()) {
+        let f = &fits[k];
+        if f.initial || !agree(b, f) {
             continue;
         }
         if let Some(m) = mse(f).filter(|&m| m < best_mse) {
@@ -393,21 +415,7 @@ pub fn least_mean_error_above(
             .std_err(f)
             .map(|s| b2_upper * f.radius.powi(4) + s * s)
     };
-    let base = &fits[from];
-    let Some(mut best_mse) = mse(base) else {
-        return from;
-    };
-    let mut best = from;
-    for (k, f) in fits.iter().enumerate().skip(from + 1).take(max_up) {
-        if f.initial || !agree(base, f) {
-            continue;
-        }
-        if let Some(m) = mse(f).filter(|&m| m < best_mse) {
-            best_mse = m;
-            best = k;
-        }
-    }
-    best
+    least_in(fits, from, from + 1..from + 1 + max_up, mse, agree)
 }
 
 #[cfg(test)]
