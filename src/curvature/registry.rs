@@ -158,7 +158,9 @@ pub fn create(name: &str, opts: &MethodOptions) -> Result<Box<dyn CurvatureEstim
 /// Builds a method from a specification `name`, `name@R` or `m-estimation+OPT[+OPT...]`:
 /// `R` is a ball radius in mean edge lengths for the ball-based baselines (`normal-cycle@2`,
 /// `integral-invariant@5`); an `OPT` of the robust fit is `adaptive` (adaptive support),
-/// `fixed`, `fF` (support factor `F`, radius `F x h`: `m-estimation+f2.25`), `none` (plain
+/// `fixed`, `fF` (support factor `F`, radius `F x h`: `m-estimation+f2.25`), `thesis-normals`
+/// (the thesis's pruning on the raw normals, without the default outlier guard,
+/// [`crate::neighborhood::SupportOptions::robust_normals`]), `none` (plain
 /// IRLS), `anderson` or `anderson:M` (IRLS acceleration), so that one
 /// bench run can compare variants under their own names. The other options come from `opts`.
 ///
@@ -170,6 +172,7 @@ pub fn create(name: &str, opts: &MethodOptions) -> Result<Box<dyn CurvatureEstim
 /// assert_eq!(create_spec("m-estimation+anderson", &o).unwrap().name(), "m-estimation+anderson");
 /// assert!(create_spec("m-estimation+fast", &o).is_err());
 /// assert!(create_spec("m-estimation+f2.25", &o).is_ok());
+/// assert!(create_spec("m-estimation+thesis-normals", &o).is_ok());
 /// assert!(create_spec("m-estimation+f-1", &o).is_err());
 /// assert!(create_spec("one-ring+anderson", &o).is_err());
 /// ```
@@ -189,13 +192,14 @@ pub fn create_spec(spec: &str, opts: &MethodOptions) -> Result<Box<dyn Curvature
             }
             match opt {
                 "adaptive" | "fixed" => o.support_kind = SupportKind::from_name(opt)?,
+                "thesis-normals" => o.support = o.support.with_robust_normals(false),
                 _ => {
                     o.acceleration =
                         Acceleration::from_name(opt).map_err(|_| Error::InvalidParameter {
                             name: "method",
                             reason: format!(
                                 "`{spec}`: unknown option `{opt}` (known: adaptive, fixed, \
-                                 fF, none, anderson, anderson:M)"
+                                 fF, thesis-normals, none, anderson, anderson:M)"
                             ),
                         })?
                 }
