@@ -213,8 +213,8 @@ fn exact_on_a_sphere_and_reports_the_radius() {
 /// of the six surfaces, and below the thesis's fixed support's.
 ///
 /// Measured (adaptive / best other, seed 1): sphere 0.63 / 0.96 (integral-invariant@5), torus
-/// 0.16 / 0.26, cylinder 0.22 / 0.65, monkey saddle 0.56 / 1.02, elliptic cone 10.7 / 12.4,
-/// helicoid 0.31 / 0.34. Over seeds 1-5 (examples/adaptive_compare.rs `tail`, `AD_SEED`) 29
+/// 0.16 / 0.26, cylinder 0.22 / 0.61 (the fixed fit), monkey saddle 0.56 / 1.02, elliptic cone
+/// 10.7 / 12.2 (the fixed fit), helicoid 0.31 / 0.34. Over seeds 1-5 (examples/adaptive_compare.rs `tail`, `AD_SEED`) 29
 /// of the 30 (surface, seed) pairs are won; lost: the elliptic cone at seed 4 (12.0 / 10.8).
 /// The sphere and the cone were lost at every seed before the pruning's normals were guarded
 /// against outliers ([`Adaptive::robust_normals`]): at the UV sphere's polar rows noise flips
