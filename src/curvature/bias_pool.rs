@@ -77,9 +77,9 @@
 //! clean helicoid of 2,000; at 2,000 faces with noise 1.8 on the helicoid at 2%, 2.0 on the
 //! monkey saddle at 2%, 1.9 on the torus at 5% but 4.2 at 1%, 1.0 on the sphere at 1%); with
 //! `m^2 + c V` alone (and two steps) the clean aspect-3 torus's RMS of H was 2.6x worse and
-//! its p99 of `|dH|` 6.6x. One step: allowing two made the clean helicoid of 2,000 faces 1.49x worse in RMS
-//! of H (5,000 faces: p99 of `|dH|` 0.0005 to 0.0028), one step 1.12x (5,000 faces: p99
-//! unchanged). Measured against `with_mean_lift(0)`, `AD_MID` cells: RMS of H geometric mean
+//! its p99 of `|dH|` 6.6x. One step: allowing two made the clean helicoid of 2,000 faces 1.49x
+//! worse in RMS of H (5,000 faces: p99 of `|dH|` 0.0005 to 0.0028), one step 1.12x (5,000
+//! faces: p99 unchanged). Measured against `with_mean_lift(0)`, `AD_MID` cells: RMS of H geometric mean
 //! 0.993 (6 cells better by more than 2%: the helicoid at 2% 0.72x and at 1% 0.81x, the monkey
 //! saddle at 2% 0.90x, the clean aspect-3 helicoid of 1,000 faces 0.90x; 3 worse: the clean
 //! helicoid of 2,000 faces 1.12x, the clean mixed helicoid of 5,000 faces 1.03x, the clean
