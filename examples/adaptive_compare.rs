@@ -75,7 +75,8 @@ fn adaptive() -> Adaptive {
     // `AD_NOPOOL`: without the pooled-bias pass; `AD_SHRINK`, `AD_RINGS`, `AD_DOWN`: its
     // parameters; `AD_NOPOOLD`: the mean curvature's bias only, not the deviator's;
     // `AD_NOCORR`: without the deviator's bias correction, `AD_CORRH`: with the mean's;
-    // `AD_LIFT=N`: `H` from at most N radii above (0: off)
+    // `AD_LIFT=N`: `H` from at most N radii above (0: off); `AD_REACH=N`: the whole fit from
+    // at most N fitted radii above (0: off)
     if std::env::var("AD_NOPOOL").is_ok() {
         a = a.with_bias_pooling(None);
     } else {
@@ -90,6 +91,7 @@ fn adaptive() -> Adaptive {
             .unwrap()
             .with_deviator(std::env::var("AD_NOPOOLD").is_err())
             .with_mean_lift(get("AD_LIFT").map_or(d.mean_lift, |r| r as usize))
+            .with_reach_up(get("AD_REACH").map_or(d.reach_up, |r| r as usize))
             .with_correction(
                 std::env::var("AD_CORRH").is_ok(),
                 std::env::var("AD_NOCORR").is_err(),

@@ -839,6 +839,34 @@ fn the_mean_taken_one_radius_up_lowers_its_error_where_it_has_no_bias() {
     assert!(h[0] < h[1] && k1[0] < k1[1], "{h:?} {k1:?}");
 }
 
+/// Reaching up (`BiasPooling::reach_up`, `bias_pool::least_error_above`): on a clean mixed
+/// tessellation of the cylinder, vertices beside a neighbour whose area-weighted normal is
+/// 13-26 degrees off keep small fits that share it, and the ICI rule stops at the larger,
+/// disagreeing fit; the cylinder's pooled slopes show no bias, so the pass takes the larger fit
+/// (measured at 5,000 faces, tessellation seed 0: RMS of H 0.160 -> 0.141, p99 of `|dH|` 0.435
+/// -> 0.396). On the 20%-noise regular meshes and the noise suite it changes little (5 seeds:
+/// no cell's mean worse by 2%).
+#[test]
+fn reaching_up_lowers_the_gross_errors_of_a_mixed_tessellation() {
+    use curvest::curvature::bias_pool::BiasPooling;
+    let with = MEstimation::default().with_support_selector(Adaptive::DEFAULT);
+    assert_eq!(BiasPooling::DEFAULT.reach_up, 1);
+    let without = MEstimation::default().with_support_selector(
+        Adaptive::DEFAULT.with_bias_pooling(Some(BiasPooling::DEFAULT.with_reach_up(0))),
+    );
+    let m = tessellate(
+        SurfaceKind::Cylinder.surface().as_ref(),
+        Tessellation::Mixed,
+        5000,
+        0,
+    )
+    .unwrap();
+    let h = rms_h(&m, &[&with, &without]);
+    let p = bench_metrics(&m, &[&with, &without], |x| x.p99_abs_dh.unwrap());
+    eprintln!("RMS H {h:?}, p99 {p:?}");
+    assert!(h[0] < h[1] && p[0] < p[1], "{h:?} {p:?}");
+}
+
 /// The pruning's normal guard (`SupportOptions::robust_normals`, on by default; off, the
 /// thesis's rule) on the fixed support: on the 2,000-face UV sphere at 20% noise (seed 1) it lowers the RMS and
 /// the 99th percentile of |dH| (measured RMS 6.28 -> 0.41, p99 6.08 -> 1.94; on the `AD_MID`

@@ -88,6 +88,31 @@
 //! worse, 1.12x), k1 0.988 and p99 0.980 (none worse); the chamfered box's crease table and
 //! the 20%-noise tail unchanged.
 //!
+//! Reaching up (session 8; [`BiasPooling::reach_up`], 1 by default): where the ICI rule
+//! stopped because the next radius's fit disagreed, that fit has been computed, and the pass
+//! may take it, whole, instead of the chosen one (when the downward choice kept the chosen
+//! one): the least `(b_up,H^2 + b_up,D^2) r^4 + s_H^2 + s_D^2` of the two, with both parts'
+//! pessimistic slopes ([`Pooled::squared_bias_upper`]), if they agree in the guard's sense
+//! ([`least_error_above`]). Why: the ICI rule reads a disagreement between a small and a
+//! larger fit as the larger fit's bias; on clean irregular tessellations it is often the
+//! small fits that are off, sharing a neighbour whose area-weighted normal is wrong by 13-26
+//! degrees (traced on the mixed cylinder of 5,000 faces: `|dH|` 2.9-3.7 for the chosen fit,
+//! 0.01-0.02 at 6.75 h), while the neighbours' pooled slopes show no bias that would explain
+//! the difference. Pessimistic, as for the mean's own radius, because the move goes up. It
+//! differs from the reach-up of session 7 that was measured worse (docs/accuracy.md): that one
+//! fitted radii beyond the sequence's end and trusted the shrunk slope `b^2`; this one takes
+//! only the radius already fitted and needs even `b_up` to allow it. Measured against
+//! `with_reach_up(0)`: `AD_MID` cells RMS of H geometric mean 0.980 (7 better by more than 2%,
+//! none worse: the mixed cylinder of 5,000 faces 0.40 -> 0.14, the mixed sphere of 5,000
+//! 0.84x, the non-uniform torus of 5,000 0.86x), p99 0.995 (one worse, the elliptic cone's
+//! polar tessellation of 5,000 faces, 1.10x, its RMS 0.95x), k1 0.992 (none worse); 5 seeds
+//! on the noise suite: RMS of H 0.998, k1 0.999, p99 0.998, no cell worse by 2%; the
+//! 20%-noise tail at seed 1 equal or lower on every surface; the chamfered box's ring 1 lower
+//! at 1-5% noise (mean `|k1|` at 5% 0.077 -> 0.072), ring 2 up to the fixed fit's level (1%:
+//! 0.0008 -> 0.0013, the fixed fit 0.0013; 2%: 0.0022 -> 0.0026, fixed 0.0025; 5%: 0.0044 ->
+//! 0.0047, fixed 0.0084). Not taking an upper fit past a scale jump
+//! ([`super::Adaptive::scale_jump`]) kept ring 2 as it was but lost the mixed cylinder's gain.
+//!
 //! Measured (examples/adaptive_compare.rs, `AD_MID=1 AD_ONLY=1 ... bench quick` against
 //! `AD_NOPOOL=1`; regular 2,000-face meshes, without -> with the pass, the fixed `3.0 h` fit in
 //! brackets): on the torus at 2% noise RMS of H 0.0251 -> 0.0167 (0.0171) and of k1 0.0357 ->
@@ -125,11 +150,14 @@ pub struct BiasPooling {
     /// from (module docs, "The mean's own radius"; needs [`BiasPooling::deviator`], and is off
     /// with [`BiasPooling::correct_mean`]): 1. 0 turns it off.
     pub mean_lift: usize,
+    /// How many already fitted radii above the chosen one the whole fit may move up to
+    /// (module docs, "Reaching up"; needs [`BiasPooling::deviator`]): 1. 0 turns it off.
+    pub reach_up: usize,
 }
 
 impl BiasPooling {
     /// The defaults: 2 rings, `c = 2`, at most 2 radii down, the deviator on and its bias
-    /// removed, `H` from at most 1 radius up. Measured on the
+    /// removed, `H` from at most 1 radius up, the whole fit at most 1 fitted radius up. Measured on the
     /// bench cells of the module docs (cells where adaptive is at or below every other method,
     /// RMS of H, noise suite of 36 / tessellations of 48; with `H` alone and 3 radii down): `c =
     /// 2` 18 / 12, `c = 1` 18 / 12 and `c = 4` 16 / 11; 1 ring 20 / 13 (but the noise suite's
@@ -144,6 +172,7 @@ impl BiasPooling {
         correct_mean: false,
         correct_deviator: true,
         mean_lift: 1,
+        reach_up: 1,
     };
 
     /// Validated constructor: `rings >= 1`, `shrink >= 0` and finite.
@@ -173,6 +202,13 @@ impl BiasPooling {
     /// Sets whether the deviator is pooled too ([`BiasPooling::deviator`]).
     pub fn with_deviator(mut self, on: bool) -> Self {
         self.deviator = on;
+        self
+    }
+
+    /// Sets how many fitted radii up the whole fit may move ([`BiasPooling::reach_up`]; 0:
+    /// off).
+    pub fn with_reach_up(mut self, steps: usize) -> Self {
+        self.reach_up = steps;
         self
     }
 
@@ -399,6 +435,25 @@ fn least_in(
     best
 }
 
+/// The fit the pass reaches up to ("Reaching up"): among `from` and the IRLS fits after it in
+/// `fits` (the fitted radii above the chosen one) that agree with `fits[from]` by `agree`, the
+/// one of least `sum over parts (b2_upper r_k^4 + s_k^2)`, with the pessimistic squared bias
+/// slopes `b2_upper` of [`Pooled::squared_bias_upper`]; `from` when none is better or
+/// `fits[from]` lacks a standard error.
+pub fn least_error_above(
+    fits: &[RadiusFit],
+    from: usize,
+    parts_upper: &[(Part, f64)],
+    agree: impl Fn(&RadiusFit, &RadiusFit) -> bool,
+) -> usize {
+    let mse = |f: &RadiusFit| {
+        parts_upper.iter().try_fold(0.0, |acc, &(part, b2)| {
+            part.std_err(f).map(|s| acc + b2 * f.radius.powi(4) + s * s)
+        })
+    };
+    least_in(fits, from, from + 1..fits.len(), mse, agree)
+}
+
 /// The fit `H` is taken from ("The mean's own radius"): among `from` and the IRLS fits at
 /// most `max_up` steps above it that agree with `fits[from]` by `agree`, the one of least
 /// `b2_upper r_k^4 + s_H,k^2` ([`Pooled::squared_bias_upper`], [`Part::Mean`]'s standard
@@ -569,6 +624,31 @@ mod tests {
         assert_eq!(least_mean_error_above(&no_se, 0, 1, 0.0, all), 0);
         // from the top there is nothing above
         assert_eq!(least_mean_error_above(&fits, 2, 1, 0.0, all), 2);
+    }
+
+    #[test]
+    fn reaching_up_takes_the_larger_fit_only_where_the_upper_bias_allows() {
+        // errors per part 0.08 and 0.01 at r = 1, 2 (the chosen one and the fitted one above)
+        let fits: Vec<_> = [(1.0, 0.08), (2.0, 0.01)]
+            .iter()
+            .map(|&(r, se)| fit(r, 1.0, se * 2f64.sqrt(), false))
+            .collect();
+        let all = |_: &RadiusFit, _: &RadiusFit| true;
+        // these fits are umbilics, where D's error is sqrt(2) times H's: the errors sum to
+        // 3 x 0.0064 = 0.0192 at r = 1 and 3 x 0.0001 = 0.0003 at r = 2
+        let none = [(Part::Mean, 0.0), (Part::Deviator, 0.0)];
+        assert_eq!(least_error_above(&fits, 0, &none, all), 1);
+        // H's b^2 = 1e-3: 0.0202 against 0.0163, up; 2e-3: 0.0212 against 0.0323, stays
+        let biased = |b2| [(Part::Mean, b2), (Part::Deviator, 0.0)];
+        assert_eq!(least_error_above(&fits, 0, &biased(1e-3), all), 1);
+        assert_eq!(least_error_above(&fits, 0, &biased(2e-3), all), 0);
+        // the deviator's bias counts alike
+        let biased_d = [(Part::Mean, 0.0), (Part::Deviator, 2e-3)];
+        assert_eq!(least_error_above(&fits, 0, &biased_d, all), 0);
+        // a fit that disagrees, or nothing above: stays
+        let never = |_: &RadiusFit, _: &RadiusFit| false;
+        assert_eq!(least_error_above(&fits, 0, &none, never), 0);
+        assert_eq!(least_error_above(&fits[..1], 0, &none, all), 0);
     }
 
     #[test]

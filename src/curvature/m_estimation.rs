@@ -310,8 +310,9 @@ type FitWithRecord = (
 
 /// A vertex's share of the pooled-bias pass ([`super::bias_pool`]): its bias slopes, its frame
 /// (whose normal signs its neighbours' slopes of `H`), and the fits the pass may choose from: the chosen
-/// one (`None` when the choice is fixed: guarded, or the initial candidate) and the IRLS fits
-/// below it, up to [`super::bias_pool::BiasPooling::max_down`] of them, in order.
+/// one (`None` when the choice is fixed: guarded, or the initial candidate), the IRLS fits
+/// below it, up to [`super::bias_pool::BiasPooling::max_down`] of them, in order, and the
+/// fitted ones above it, up to [`super::bias_pool::BiasPooling::reach_up`].
 struct PoolRecord {
     slope: Option<super::bias_pool::Slope>,
     /// The deviator's slope (with [`super::bias_pool::BiasPooling::deviator`]).
@@ -319,6 +320,7 @@ struct PoolRecord {
     frame: crate::geometry::Frame,
     chosen: Option<RadiusFit>,
     lower: Vec<Candidate>,
+    upper: Vec<Candidate>,
 }
 
 /// A fit the pooled-bias pass may return instead of the chosen one, with what its
@@ -512,12 +514,13 @@ where
         pool: super::bias_pool::BiasPooling,
     ) {
         use super::bias_pool::{
-            corrected, least_error, least_mean_error_above, Part, Pooled, Slope,
+            corrected, least_error, least_error_above, least_mean_error_above, Part, Pooled, Slope,
         };
-        /// A vertex's outcome of the pass: the lower candidate that replaces the choice, and
-        /// the bias-corrected shape-operator entries `(a, b, d)` of the final fit.
+        /// A vertex's outcome of the pass: the candidate that replaces the choice (an index
+        /// into the record's lower candidates, the chosen fit and its upper candidates, in
+        /// order), and the bias-corrected shape-operator entries `(a, b, d)` of the final fit.
         struct Choice {
-            lower: Option<usize>,
+            replacement: Option<usize>,
             shape: Option<[f64; 3]>,
         }
         let records: &[FitWithRecord] = out;
@@ -538,7 +541,7 @@ where
                     let rec = records[v].1.as_ref()?;
                     // (a vertex whose fit failed has no record)
                     let chosen = rec.chosen?;
-                    if rec.lower.is_empty() && !correcting {
+                    if rec.lower.is_empty() && rec.upper.is_empty() && !correcting {
                         return None;
                     }
                     // the vertex and its rings, breadth first (a few dozen vertices)
@@ -575,6 +578,7 @@ where
                     ];
                     let mut n_parts = 1;
                     let mut deviator_slope = None;
+                    let mut deviator_upper = None;
                     if pool.deviator {
                         // the deviator is frame-invariant and non-negative: no sign to match
                         slopes.clear();
@@ -583,6 +587,7 @@ where
                                 .filter_map(|&u| records[u as usize].1.as_ref()?.deviator_slope),
                         );
                         if let Some(dev) = Pooled::of(slopes, values) {
+                            deviator_upper = Some(dev.squared_bias_upper(pool.shrink));
                             parts[1].1 = dev.squared_bias(pool.shrink);
                             n_parts = 2;
                             deviator_slope = pool.correct_deviator.then(|| dev.shrunk(pool.shrink));
@@ -592,9 +597,24 @@ where
                     fits.extend(rec.lower.iter().map(|c| c.fit));
                     fits.push(chosen);
                     let last = fits.len() - 1;
-                    let k = least_error(fits, last, &parts[..n_parts], pool.max_down, |a, b| {
-                        self.selector.compatible(a, b)
-                    });
+                    let mut k =
+                        least_error(fits, last, &parts[..n_parts], pool.max_down, |a, b| {
+                            self.selector.compatible(a, b)
+                        });
+                    fits.extend(rec.upper.iter().map(|c| c.fit));
+                    if let (true, Some(dev_up)) =
+                        (k == last && fits.len() > last + 1, deviator_upper)
+                    {
+                        // reaching up to the fitted radius that stopped the ICI rule, where even
+                        // the pessimistic bias allows it ("Reaching up")
+                        let up = [
+                            (Part::Mean, mean.squared_bias_upper(pool.shrink)),
+                            (Part::Deviator, dev_up),
+                        ];
+                        k = least_error_above(fits, last, &up, |a, b| {
+                            self.selector.compatible(a, b)
+                        });
+                    }
                     let mut shape = (mean_slope.is_some() || deviator_slope.is_some()).then(|| {
                         corrected(
                             &fits[k],
@@ -606,7 +626,9 @@ where
                         // `H` from a kept fit above `k` where even a pessimistic bias allows it
                         // ("The mean's own radius"); `D` and the directions stay `k`'s
                         let b2 = mean.squared_bias_upper(pool.shrink);
-                        let j = least_mean_error_above(fits, k, pool.mean_lift, b2, |a, b| {
+                        // (up to the chosen fit: the upper ones are for "Reaching up" only)
+                        let below = &fits[..=last.max(k)];
+                        let j = least_mean_error_above(below, k, pool.mean_lift, b2, |a, b| {
                             self.selector.compatible(a, b)
                         });
                         if j != k {
@@ -616,7 +638,7 @@ where
                         }
                     }
                     (k != last || shape.is_some()).then_some(Choice {
-                        lower: (k != last).then_some(k),
+                        replacement: (k != last).then_some(k),
                         shape,
                     })
                 },
@@ -626,8 +648,14 @@ where
             let (Some(choice), Some(rec)) = (choice, slot.1.as_ref()) else {
                 continue;
             };
-            if let Some(k) = choice.lower {
-                slot.0 = Ok(rec.lower[k].robust_fit(rec.frame));
+            if let Some(k) = choice.replacement {
+                let n = rec.lower.len();
+                let c = if k < n {
+                    &rec.lower[k]
+                } else {
+                    &rec.upper[k - n - 1]
+                };
+                slot.0 = Ok(c.robust_fit(rec.frame));
             }
             if let (Some([a, b, d]), Ok((fit, _))) = (choice.shape, slot.0.as_mut()) {
                 fit.shape = ShapeOperator::new(rec.frame, a, b, d);
@@ -844,6 +872,13 @@ where
                 frame,
                 chosen: (!fixed).then_some(s.fits[index]),
                 lower,
+                upper: if fixed {
+                    Vec::new()
+                } else {
+                    (index + 1..s.fits.len().min(index + 1 + pool.reach_up))
+                        .map(|k| candidate(k, false))
+                        .collect()
+                },
             });
         }
         Ok(candidate(index, guarded).robust_fit(frame))
