@@ -867,6 +867,29 @@ fn reaching_up_lowers_the_gross_errors_of_a_mixed_tessellation() {
     assert!(h[0] < h[1] && p[0] < p[1], "{h:?} {p:?}");
 }
 
+/// The bench variant `m-estimation+thesis-normals` is the fixed fit with the thesis's pruning
+/// rule (`SupportOptions::robust_normals` off): on the 2,000-face UV sphere at 20% noise, where
+/// the guard acts, it gives exactly what that estimator gives, and not the default's figures.
+#[test]
+fn the_thesis_normals_variant_is_the_unguarded_fixed_fit() {
+    let clean = tessellate(
+        SurfaceKind::Sphere.surface().as_ref(),
+        Tessellation::Regular,
+        2000,
+        0,
+    )
+    .unwrap();
+    let m = clean.with_noise(&Noise::new(0.2, 1).unwrap()).unwrap().0;
+    let variant = create_spec("m-estimation+thesis-normals", &MethodOptions::default()).unwrap();
+    assert_eq!(variant.name(), "m-estimation+thesis-normals");
+    let mut thesis = MEstimation::default();
+    thesis.support = thesis.support.with_robust_normals(false);
+    let default = MEstimation::default();
+    let h = rms_h(&m, &[variant.as_ref(), &thesis, &default]);
+    assert_eq!(h[0], h[1], "{h:?}");
+    assert_ne!(h[0], h[2], "{h:?}");
+}
+
 /// The pruning's normal guard (`SupportOptions::robust_normals`, on by default; off, the
 /// thesis's rule) on the fixed support: on the 2,000-face UV sphere at 20% noise (seed 1) it lowers the RMS and
 /// the 99th percentile of |dH| (measured RMS 6.28 -> 0.41, p99 6.08 -> 1.94; on the `AD_MID`
