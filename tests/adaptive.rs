@@ -248,8 +248,7 @@ fn heavy_noise_tail_no_worse_than_the_best_other_method() {
     unguarded.support = unguarded.support.with_robust_normals(false);
     let fixed = MEstimation::default();
     for kind in SurfaceKind::ALL {
-        let clean = tessellate(kind.surface().as_ref(), Tessellation::Regular, 5000, 0).unwrap();
-        let m = clean.with_noise(&Noise::new(0.2, 1).unwrap()).unwrap().0;
+        let m = noisy_regular(kind, 5000, 0.2, 1);
         let bm = BenchMesh {
             exclude: m.exclusion_mask(),
             truth: m.curvature.clone(),
@@ -463,6 +462,20 @@ fn bench_metrics(
         .iter()
         .map(|o| figure(&o.as_ref().unwrap().metrics))
         .collect()
+}
+
+/// A regular mesh of about `faces` faces of `kind` with noise `level` (seed `seed`).
+fn noisy_regular(
+    kind: SurfaceKind,
+    faces: usize,
+    level: f64,
+    seed: u64,
+) -> curvest::synthetic::SyntheticMesh {
+    let clean = tessellate(kind.surface().as_ref(), Tessellation::Regular, faces, 0).unwrap();
+    clean
+        .with_noise(&Noise::new(level, seed).unwrap())
+        .unwrap()
+        .0
 }
 
 /// The bench's RMS of H of each estimator on a synthetic mesh.
@@ -753,8 +766,7 @@ fn pooled_bias_moves_down_where_the_curvature_varies() {
         SurfaceKind::MonkeySaddle,
         SurfaceKind::Cylinder,
     ] {
-        let clean = tessellate(kind.surface().as_ref(), Tessellation::Regular, 2000, 0).unwrap();
-        let m = clean.with_noise(&Noise::new(0.02, 1).unwrap()).unwrap().0;
+        let m = noisy_regular(kind, 2000, 0.02, 1);
         let e = principal_error(&m, &[&with, &without, &fixed]);
         eprintln!(
             "{}: pooled {:.5}, without {:.5}, fixed {:.5}",
@@ -790,8 +802,7 @@ fn the_deviator_correction_lowers_the_principal_error_and_keeps_h() {
         SurfaceKind::MonkeySaddle,
         SurfaceKind::Helicoid,
     ] {
-        let clean = tessellate(kind.surface().as_ref(), Tessellation::Regular, 2000, 0).unwrap();
-        let m = clean.with_noise(&Noise::new(0.02, 1).unwrap()).unwrap().0;
+        let m = noisy_regular(kind, 2000, 0.02, 1);
         let e = principal_error(&m, &[&with, &without]);
         let h = rms_h(&m, &[&with, &without]);
         eprintln!(
@@ -825,14 +836,7 @@ fn the_mean_taken_one_radius_up_lowers_its_error_where_it_has_no_bias() {
     let without = MEstimation::default().with_support_selector(
         Adaptive::DEFAULT.with_bias_pooling(Some(BiasPooling::DEFAULT.with_mean_lift(0))),
     );
-    let clean = tessellate(
-        SurfaceKind::Helicoid.surface().as_ref(),
-        Tessellation::Regular,
-        2000,
-        0,
-    )
-    .unwrap();
-    let m = clean.with_noise(&Noise::new(0.02, 1).unwrap()).unwrap().0;
+    let m = noisy_regular(SurfaceKind::Helicoid, 2000, 0.02, 1);
     let h = rms_h(&m, &[&with, &without]);
     let k1 = bench_metrics(&m, &[&with, &without], |x| x.rms_k1.unwrap());
     eprintln!("RMS H {h:?}, RMS k1 {k1:?}");
@@ -872,14 +876,7 @@ fn reaching_up_lowers_the_gross_errors_of_a_mixed_tessellation() {
 /// the guard acts, it gives exactly what that estimator gives, and not the default's figures.
 #[test]
 fn the_thesis_normals_variant_is_the_unguarded_fixed_fit() {
-    let clean = tessellate(
-        SurfaceKind::Sphere.surface().as_ref(),
-        Tessellation::Regular,
-        2000,
-        0,
-    )
-    .unwrap();
-    let m = clean.with_noise(&Noise::new(0.2, 1).unwrap()).unwrap().0;
+    let m = noisy_regular(SurfaceKind::Sphere, 2000, 0.2, 1);
     let variant = create_spec("m-estimation+thesis-normals", &MethodOptions::default()).unwrap();
     assert_eq!(variant.name(), "m-estimation+thesis-normals");
     let mut thesis = MEstimation::default();
@@ -897,14 +894,7 @@ fn the_thesis_normals_variant_is_the_unguarded_fixed_fit() {
 /// nearly whole regions at the polar rows, where noise flips sliver faces.
 #[test]
 fn the_normal_guard_helps_the_fixed_fit_too() {
-    let clean = tessellate(
-        SurfaceKind::Sphere.surface().as_ref(),
-        Tessellation::Regular,
-        2000,
-        0,
-    )
-    .unwrap();
-    let m = clean.with_noise(&Noise::new(0.2, 1).unwrap()).unwrap().0;
+    let m = noisy_regular(SurfaceKind::Sphere, 2000, 0.2, 1);
     let mut thesis = MEstimation::default();
     thesis.support = thesis.support.with_robust_normals(false);
     let guarded = MEstimation::default();
