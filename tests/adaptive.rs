@@ -464,6 +464,11 @@ fn bench_metrics(
         .collect()
 }
 
+/// The adaptive M-estimation with its pooled-bias pass set to `pooling`.
+fn adaptive_pooled(pooling: curvest::curvature::bias_pool::BiasPooling) -> impl CurvatureEstimator {
+    MEstimation::default().with_support_selector(Adaptive::DEFAULT.with_bias_pooling(Some(pooling)))
+}
+
 /// A regular mesh of about `faces` faces of `kind` with noise `level` (seed `seed`).
 fn noisy_regular(
     kind: SurfaceKind,
@@ -793,10 +798,7 @@ fn pooled_bias_moves_down_where_the_curvature_varies() {
 fn the_deviator_correction_lowers_the_principal_error_and_keeps_h() {
     use curvest::curvature::bias_pool::BiasPooling;
     let with = MEstimation::default().with_support_selector(Adaptive::DEFAULT);
-    let without = MEstimation::default().with_support_selector(
-        Adaptive::DEFAULT
-            .with_bias_pooling(Some(BiasPooling::DEFAULT.with_correction(false, false))),
-    );
+    let without = adaptive_pooled(BiasPooling::DEFAULT.with_correction(false, false));
     for kind in [
         SurfaceKind::Torus,
         SurfaceKind::MonkeySaddle,
@@ -833,9 +835,7 @@ fn the_mean_taken_one_radius_up_lowers_its_error_where_it_has_no_bias() {
     use curvest::curvature::bias_pool::BiasPooling;
     let with = MEstimation::default().with_support_selector(Adaptive::DEFAULT);
     assert_eq!(BiasPooling::DEFAULT.mean_lift, 1);
-    let without = MEstimation::default().with_support_selector(
-        Adaptive::DEFAULT.with_bias_pooling(Some(BiasPooling::DEFAULT.with_mean_lift(0))),
-    );
+    let without = adaptive_pooled(BiasPooling::DEFAULT.with_mean_lift(0));
     let m = noisy_regular(SurfaceKind::Helicoid, 2000, 0.02, 1);
     let h = rms_h(&m, &[&with, &without]);
     let k1 = bench_metrics(&m, &[&with, &without], |x| x.rms_k1.unwrap());
@@ -855,9 +855,7 @@ fn reaching_up_lowers_the_gross_errors_of_a_mixed_tessellation() {
     use curvest::curvature::bias_pool::BiasPooling;
     let with = MEstimation::default().with_support_selector(Adaptive::DEFAULT);
     assert_eq!(BiasPooling::DEFAULT.reach_up, 1);
-    let without = MEstimation::default().with_support_selector(
-        Adaptive::DEFAULT.with_bias_pooling(Some(BiasPooling::DEFAULT.with_reach_up(0))),
-    );
+    let without = adaptive_pooled(BiasPooling::DEFAULT.with_reach_up(0));
     let m = tessellate(
         SurfaceKind::Cylinder.surface().as_ref(),
         Tessellation::Mixed,

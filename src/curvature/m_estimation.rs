@@ -571,6 +571,9 @@ where
                         })
                     }));
                     let mean = Pooled::of(slopes, values)?;
+                    // the pessimistic slope of `H`, for the moves up ("Reaching up", "The
+                    // mean's own radius")
+                    let mean_upper = mean.squared_bias_upper(pool.shrink);
                     let mean_slope = pool.correct_mean.then(|| mean.shrunk(pool.shrink));
                     let mut parts = [
                         (Part::Mean, mean.squared_bias(pool.shrink)),
@@ -602,15 +605,12 @@ where
                             self.selector.compatible(a, b)
                         });
                     fits.extend(rec.upper.iter().map(|c| c.fit));
-                    if let (true, Some(dev_up)) =
-                        (k == last && fits.len() > last + 1, deviator_upper)
+                    if let Some(dev_up) =
+                        deviator_upper.filter(|_| k == last && fits.len() > last + 1)
                     {
                         // reaching up to the fitted radius that stopped the ICI rule, where even
                         // the pessimistic bias allows it ("Reaching up")
-                        let up = [
-                            (Part::Mean, mean.squared_bias_upper(pool.shrink)),
-                            (Part::Deviator, dev_up),
-                        ];
+                        let up = [(Part::Mean, mean_upper), (Part::Deviator, dev_up)];
                         k = least_error_above(fits, last, &up, |a, b| {
                             self.selector.compatible(a, b)
                         });
@@ -625,12 +625,12 @@ where
                     if pool.mean_lift > 0 && n_parts == 2 && mean_slope.is_none() {
                         // `H` from a kept fit above `k` where even a pessimistic bias allows it
                         // ("The mean's own radius"); `D` and the directions stay `k`'s
-                        let b2 = mean.squared_bias_upper(pool.shrink);
                         // (up to the chosen fit: the upper ones are for "Reaching up" only)
                         let below = &fits[..=last.max(k)];
-                        let j = least_mean_error_above(below, k, pool.mean_lift, b2, |a, b| {
-                            self.selector.compatible(a, b)
-                        });
+                        let j =
+                            least_mean_error_above(below, k, pool.mean_lift, mean_upper, |a, b| {
+                                self.selector.compatible(a, b)
+                            });
                         if j != k {
                             let [a, b, d] = shape.unwrap_or_else(|| corrected(&fits[k], 0.0, 0.0));
                             let shift = Part::Mean.value(&fits[j]) - 0.5 * (a + d);
