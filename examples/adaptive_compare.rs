@@ -210,6 +210,28 @@ fn fixed_estimator() -> MEstimation {
     fixed
 }
 
+/// The fixed fit, widened where its support holds too few samples: radii `3.0 h x 1.5^k`,
+/// `k < steps`, the first one with at least `min` samples (measurement of the widening).
+struct Widening {
+    steps: usize,
+    min: usize,
+}
+
+impl SupportSelector for Widening {
+    fn steps(&self) -> usize {
+        self.steps
+    }
+    fn factor(&self, k: usize, base: f64) -> f64 {
+        base * 1.5f64.powi(k as i32)
+    }
+    fn min_samples(&self) -> usize {
+        self.min
+    }
+    fn decide(&self, fits: &[curvest::curvature::adaptive::RadiusFit], _last: bool) -> Decision {
+        Decision::Select(fits.len() - 1)
+    }
+}
+
 fn methods() -> Vec<Box<dyn CurvatureEstimator>> {
     if let Ok(list) = std::env::var("AD_SPECS") {
         // `AD_SPECS=m-estimation+pooled,m-estimation+f4.5`: those methods only
@@ -219,6 +241,19 @@ fn methods() -> Vec<Box<dyn CurvatureEstimator>> {
             .collect();
     }
     let fixed = fixed_estimator();
+    if let Ok(w) = std::env::var("AD_WIDEN") {
+        // `AD_WIDEN=STEPS,MIN`: the fixed fit and its widened variant ([`Widening`])
+        let v: Vec<usize> = w.split(',').map(|x| x.parse().unwrap()).collect();
+        let mut wide = fixed_estimator().with_support_selector(Widening {
+            steps: v[0],
+            min: v[1],
+        });
+        wide.support.robust_normals = fixed.support.robust_normals;
+        return vec![
+            Box::new(Named("m-est-widened", Box::new(wide))),
+            Box::new(Named("m-est-fixed", Box::new(fixed))),
+        ];
+    }
     if std::env::var("AD_ONLY").is_ok() {
         return vec![
             Box::new(Named("m-est-adaptive", Box::new(adaptive_estimator()))),
@@ -307,6 +342,188 @@ fn tail(faces: usize, level: f64) -> curvest::Result<()> {
     Ok(())
 }
 
+/// Angles (degrees) of the area-, Max- and angle-weighted vertex normals to the analytic ones,
+/// and of the area-weighted to the Max-weighted, median and 90th percentile per surface,
+/// tessellation and noise level (`normals`).
+fn normals() -> curvest::Result<()> {
+    use curvest::geometry::normals::vertex_normals;
+    let q = |v: &mut Vec<f64>, p: f64| {
+        v.sort_by(f64::total_cmp);
+        v[((v.len() - 1) as f64 * p).round() as usize]
+    };
+    let deg = |a: &curvest::geometry::Vec3, b: &curvest::geometry::Vec3| {
+        a.dot(b).clamp(-1.0, 1.0).acos().to_degrees()
+    };
+    for (tess, faces) in [
+        (Tessellation::Regular, 2000),
+        (Tessellation::PolarDistortion, 5000),
+        (Tessellation::Mixed, 5000),
+        (Tessellation::AspectRatio3, 5000),
+    ] {
+        for kind in SurfaceKind::ALL {
+            let clean = tessellate(kind.surface().as_ref(), tess, faces, 0)?;
+            for level in [0.0, 0.0025, 0.005, 0.01, 0.02, 0.05] {
+                let m = if level > 0.0 {
+                    clean.with_noise(&Noise::new(level, 1)?)?.0
+                } else {
+                    clean.clone()
+                };
+                let ex = m.exclusion_mask();
+                let ns: Vec<_> = [
+                    NormalWeighting::Area,
+                    NormalWeighting::Max,
+                    NormalWeighting::Angle,
+                ]
+                .iter()
+                .map(|&w| vertex_normals(&m.mesh, w))
+                .collect();
+                let mut line = format!(
+                    "{:<12} {:<13} {:>5.2}%",
+                    tess.name(),
+                    kind.name(),
+                    level * 100.0
+                );
+                let idx: Vec<usize> = (0..m.vertex_count()).filter(|&i| !ex[i]).collect();
+                for n in &ns {
+                    let mut e: Vec<f64> = idx.iter().map(|&i| deg(&n[i], &m.normals[i])).collect();
+                    line += &format!(" | {:6.3} {:6.3}", q(&mut e, 0.5), q(&mut e, 0.9));
+                }
+                let mut d: Vec<f64> = idx.iter().map(|&i| deg(&ns[0][i], &ns[1][i])).collect();
+                line += &format!(" | area-max {:6.3} {:6.3}", q(&mut d, 0.5), q(&mut d, 0.9));
+                println!("{line}");
+            }
+        }
+    }
+    Ok(())
+}
+
+/// The fixed robust fit's radii the per-vertex bound chooses from, in units of `h`.
+const BOUND_FACTORS: &[f64] = &[1.5, 2.25, 3.0, 3.375, 4.5, 5.0625, 6.75];
+
+/// The per-vertex hindsight bound of any support rule (`bound OUT.csv`, on the `AD_MID`
+/// meshes): at each vertex, the least `|dH|` (and separately `|dk1|`, `|dk2|`) over the
+/// one-ring fit, the fixed robust fit at each of [`BOUND_FACTORS`] and the adaptive support's
+/// own output, chosen knowing the truth. Its RMS is a floor no rule that returns one of these
+/// fits per vertex can go below; a cell where even it is above the best other method cannot
+/// be won by choosing the support. One row per cell: the best other method and its RMS of H
+/// and of k1, the adaptive support's, the best single radius's and the bound's.
+fn bound(out: &str) -> curvest::Result<()> {
+    use std::io::Write;
+    let mut config =
+        BenchConfig::new(true).with_suites(vec![SuiteKind::Noise, SuiteKind::Tessellation])?;
+    config.noise_levels = vec![0.0, 0.01, 0.02, 0.05, 0.10, 0.20];
+    config.noise_faces = 2000;
+    config.tessellation_faces = vec![1000, 5000];
+    config.seeds = 1;
+    let others = methods()
+        .into_iter()
+        .filter(|m| !m.name().starts_with("m-est"))
+        .collect::<Vec<_>>();
+    let mut family: Vec<Box<dyn CurvatureEstimator>> = vec![
+        Box::new(Named("m-est-adaptive", Box::new(adaptive_estimator()))),
+        create_spec("one-ring", &MethodOptions::default())?,
+    ];
+    for f in BOUND_FACTORS {
+        family.push(create_spec(
+            &format!("m-estimation+f{f}"),
+            &MethodOptions::default(),
+        )?);
+    }
+    let mut file = std::fs::File::create(out).map_err(|e| curvest::Error::InvalidParameter {
+        name: "out",
+        reason: e.to_string(),
+    })?;
+    let mut rows = vec![
+        "suite,surface,tessellation,faces,noise,best_other,other_rms_H,adaptive_rms_H,radius_rms_H,bound_rms_H,\
+         other_k1,other_rms_k1,adaptive_rms_k1,radius_rms_k1,bound_rms_k1"
+            .to_string(),
+    ];
+    let (plans, _) = eval::plans(&config)?;
+    for plan in plans {
+        let c = &plan.condition;
+        if std::env::var("AD_CLEAN").is_ok() && c.noise > 0.0 {
+            continue;
+        }
+        let bm = eval::bench_mesh(&config, c, plan.seeds[0])?;
+        // `AD_NORMALS=max|angle|uniform`: the vertex normals' weighting (default area)
+        let weighting = std::env::var("AD_NORMALS")
+            .ok()
+            .and_then(|w| NormalWeighting::ALL.into_iter().find(|x| x.name() == w))
+            .unwrap_or(NormalWeighting::Area);
+        let g = curvest::geometry::MeshGeometry::new(&bm.mesh, weighting);
+        let fields = |ms: &[Box<dyn CurvatureEstimator>]| {
+            ms.iter()
+                .map(|m| Ok((m.name().to_string(), m.estimate(Surface::Mesh(&g))?)))
+                .collect::<curvest::Result<Vec<_>>>()
+        };
+        let (fam, oth) = (fields(&family)?, fields(&others)?);
+        // per vertex and part (H, k1, k2): the error of each field, `None` where unestimated
+        let err = |f: &CurvatureField, i: usize| -> Option<[f64; 3]> {
+            let (e, t) = (f.values[i]?, bm.truth[i]?);
+            e.is_finite()
+                .then(|| [e.mean() - t.mean(), e.k1 - t.k1, e.k2 - t.k2])
+        };
+        let eval_idx: Vec<usize> = (0..bm.mesh.vertex_count())
+            .filter(|&i| !bm.exclude[i] && bm.truth[i].is_some())
+            .collect();
+        let rms = |f: &CurvatureField, p: usize| {
+            let v: Vec<f64> = eval_idx
+                .iter()
+                .filter_map(|&i| err(f, i))
+                .map(|e| e[p])
+                .collect();
+            (v.iter().map(|x| x * x).sum::<f64>() / v.len().max(1) as f64).sqrt()
+        };
+        let best = |fs: &[(String, CurvatureField)], p: usize| {
+            fs.iter()
+                .map(|(n, f)| (n.clone(), rms(f, p)))
+                .min_by(|a, b| a.1.total_cmp(&b.1))
+                .expect("methods")
+        };
+        let bound_of = |p: usize| {
+            let mut s = 0.0;
+            for &i in &eval_idx {
+                let least = fam
+                    .iter()
+                    .filter_map(|(_, f)| err(f, i))
+                    .map(|e| e[p].abs())
+                    .fold(f64::INFINITY, f64::min);
+                // a vertex no candidate estimated is left out, as the metrics do
+                if least.is_finite() {
+                    s += least * least;
+                }
+            }
+            (s / eval_idx.len().max(1) as f64).sqrt()
+        };
+        let (oh, ok1) = (best(&oth, 0), best(&oth, 1));
+        let row = format!(
+            "{},{},{},{},{},{},{:.6e},{:.6e},{:.6e},{:.6e},{},{:.6e},{:.6e},{:.6e},{:.6e}",
+            c.suite.name(),
+            c.surface,
+            c.tessellation,
+            c.target_faces,
+            c.noise,
+            oh.0,
+            oh.1,
+            rms(&fam[0].1, 0),
+            best(&fam[1..], 0).1,
+            bound_of(0),
+            ok1.0,
+            ok1.1,
+            rms(&fam[0].1, 1),
+            best(&fam[1..], 1).1,
+            bound_of(1),
+        );
+        println!("{row}");
+        rows.push(row);
+    }
+    writeln!(file, "{}", rows.join("\n")).map_err(|e| curvest::Error::InvalidParameter {
+        name: "out",
+        reason: e.to_string(),
+    })?;
+    Ok(())
+}
+
 fn bench(quick: bool, out: &str) -> curvest::Result<()> {
     let mut config =
         BenchConfig::new(quick).with_suites(vec![SuiteKind::Noise, SuiteKind::Tessellation])?;
@@ -362,6 +579,11 @@ fn main() -> curvest::Result<()> {
                 .iter()
                 .filter_map(|s| s.parse().ok())
                 .collect::<Vec<f64>>(),
+        ),
+        Some("normals") => normals(),
+        Some("bound") => bound(
+            args.get(1)
+                .map_or("/tmp/adaptive-bound.csv", String::as_str),
         ),
         Some("bench") => bench(
             args.get(1).is_none_or(|q| q == "quick"),
