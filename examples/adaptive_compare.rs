@@ -342,7 +342,7 @@ fn tail(faces: usize, level: f64) -> curvest::Result<()> {
     Ok(())
 }
 
-/// Angles (degrees) of the area-, Max- and angle-weighted vertex normals to the analytic ones,
+/// Angles (degrees) of the area-, Max-, angle-weighted and jet vertex normals to the analytic ones,
 /// and of the area-weighted to the Max-weighted, median and 90th percentile per surface,
 /// tessellation and noise level (`normals`).
 fn normals() -> curvest::Result<()> {
@@ -373,6 +373,7 @@ fn normals() -> curvest::Result<()> {
                     NormalWeighting::Area,
                     NormalWeighting::Max,
                     NormalWeighting::Angle,
+                    NormalWeighting::Jet,
                 ]
                 .iter()
                 .map(|&w| vertex_normals(&m.mesh, w))
@@ -397,6 +398,91 @@ fn normals() -> curvest::Result<()> {
     Ok(())
 }
 
+/// The mesh's geometry with the vertex normals of `AD_NORMALS` (`area` by default, `max`,
+/// `angle`, `uniform`, `jet`).
+fn geometry_for(
+    mesh: &curvest::geometry::TriMesh,
+) -> curvest::Result<curvest::geometry::MeshGeometry<'_>> {
+    let name = std::env::var("AD_NORMALS").unwrap_or_default();
+    let weighting = NormalWeighting::ALL
+        .into_iter()
+        .find(|x| x.name() == name)
+        .unwrap_or(NormalWeighting::Area);
+    Ok(curvest::geometry::MeshGeometry::new(mesh, weighting))
+}
+
+/// The `AD_MID` configuration: the noise suite at 0, 1, 2, 5, 10, 20% noise on 2,000 faces,
+/// the tessellation suite at 1,000 and 5,000 faces, one seed.
+fn mid_config() -> curvest::Result<BenchConfig> {
+    let mut config =
+        BenchConfig::new(true).with_suites(vec![SuiteKind::Noise, SuiteKind::Tessellation])?;
+    config.noise_levels = vec![0.0, 0.01, 0.02, 0.05, 0.10, 0.20];
+    config.noise_faces = 2000;
+    config.tessellation_faces = vec![1000, 5000];
+    config.seeds = 1;
+    Ok(config)
+}
+
+/// Per vertex, the adaptive support's estimate with area- or Max-weighted normals, whichever
+/// gives the fixed fit the smaller IRLS scale there (`normalpick`, `AD_MID` meshes): RMS of H
+/// of area, Max and the choice, per cell.
+fn normal_pick() -> curvest::Result<()> {
+    let config = mid_config()?;
+    let (plans, _) = eval::plans(&config)?;
+    let fixed = fixed_estimator();
+    let adaptive = adaptive_estimator();
+    println!("suite,surface,tessellation,faces,noise,area,max,pick,pick_share,pick_fixed_area,pick_fixed_max,pick_fixed");
+    for plan in plans {
+        let c = &plan.condition;
+        let bm = eval::bench_mesh(&config, c, plan.seeds[0])?;
+        let ga = curvest::geometry::MeshGeometry::new(&bm.mesh, NormalWeighting::Area);
+        let gm = curvest::geometry::MeshGeometry::new(&bm.mesh, NormalWeighting::Max);
+        let (fa, fm) = (
+            fixed.estimate(Surface::Mesh(&ga))?,
+            fixed.estimate(Surface::Mesh(&gm))?,
+        );
+        let (aa, am) = (
+            adaptive.estimate(Surface::Mesh(&ga))?,
+            adaptive.estimate(Surface::Mesh(&gm))?,
+        );
+        let sigma = |f: &CurvatureField| {
+            f.diagnostics
+                .iter()
+                .find(|c| c.name == "sigma")
+                .map(|c| c.values.clone())
+                .unwrap_or_default()
+        };
+        let (sa, sm) = (sigma(&fa), sigma(&fm));
+        let idx: Vec<usize> = (0..bm.mesh.vertex_count())
+            .filter(|&i| !bm.exclude[i] && bm.truth[i].is_some())
+            .collect();
+        let pick: Vec<bool> = (0..bm.mesh.vertex_count())
+            .map(|i| matches!((sa[i], sm[i]), (Some(a), Some(m)) if m < a))
+            .collect();
+        let rms = |get: &dyn Fn(usize) -> Option<f64>| {
+            let v: Vec<f64> = idx.iter().filter_map(|&i| get(i)).collect();
+            (v.iter().map(|x| x * x).sum::<f64>() / v.len().max(1) as f64).sqrt()
+        };
+        let dh = |f: &CurvatureField, i: usize| Some(f.values[i]?.mean() - bm.truth[i]?.mean());
+        println!(
+            "{},{},{},{},{},{:.4e},{:.4e},{:.4e},{:.3},{:.4e},{:.4e},{:.4e}",
+            c.suite.name(),
+            c.surface,
+            c.tessellation,
+            c.target_faces,
+            c.noise,
+            rms(&|i| dh(&aa, i)),
+            rms(&|i| dh(&am, i)),
+            rms(&|i| dh(if pick[i] { &am } else { &aa }, i)),
+            idx.iter().filter(|&&i| pick[i]).count() as f64 / idx.len().max(1) as f64,
+            rms(&|i| dh(&fa, i)),
+            rms(&|i| dh(&fm, i)),
+            rms(&|i| dh(if pick[i] { &fm } else { &fa }, i)),
+        );
+    }
+    Ok(())
+}
+
 /// The fixed robust fit's radii the per-vertex bound chooses from, in units of `h`.
 const BOUND_FACTORS: &[f64] = &[1.5, 2.25, 3.0, 3.375, 4.5, 5.0625, 6.75];
 
@@ -409,12 +495,7 @@ const BOUND_FACTORS: &[f64] = &[1.5, 2.25, 3.0, 3.375, 4.5, 5.0625, 6.75];
 /// and of k1, the adaptive support's, the best single radius's and the bound's.
 fn bound(out: &str) -> curvest::Result<()> {
     use std::io::Write;
-    let mut config =
-        BenchConfig::new(true).with_suites(vec![SuiteKind::Noise, SuiteKind::Tessellation])?;
-    config.noise_levels = vec![0.0, 0.01, 0.02, 0.05, 0.10, 0.20];
-    config.noise_faces = 2000;
-    config.tessellation_faces = vec![1000, 5000];
-    config.seeds = 1;
+    let config = mid_config()?;
     let others = methods()
         .into_iter()
         .filter(|m| !m.name().starts_with("m-est"))
@@ -444,13 +525,14 @@ fn bound(out: &str) -> curvest::Result<()> {
         if std::env::var("AD_CLEAN").is_ok() && c.noise > 0.0 {
             continue;
         }
+        // `AD_CELL=SURFACE,TESSELLATION,NOISE`: that cell only
+        if let Ok(cell) = std::env::var("AD_CELL") {
+            if cell != format!("{},{},{}", c.surface, c.tessellation, c.noise) {
+                continue;
+            }
+        }
         let bm = eval::bench_mesh(&config, c, plan.seeds[0])?;
-        // `AD_NORMALS=max|angle|uniform`: the vertex normals' weighting (default area)
-        let weighting = std::env::var("AD_NORMALS")
-            .ok()
-            .and_then(|w| NormalWeighting::ALL.into_iter().find(|x| x.name() == w))
-            .unwrap_or(NormalWeighting::Area);
-        let g = curvest::geometry::MeshGeometry::new(&bm.mesh, weighting);
+        let g = geometry_for(&bm.mesh)?;
         let fields = |ms: &[Box<dyn CurvatureEstimator>]| {
             ms.iter()
                 .map(|m| Ok((m.name().to_string(), m.estimate(Surface::Mesh(&g))?)))
@@ -548,6 +630,13 @@ fn bench(quick: bool, out: &str) -> curvest::Result<()> {
         };
         config = config.with_suites(vec![kind])?;
     }
+    // `AD_NORMALS=max|angle|uniform|jet`: every method on those vertex normals
+    if let Some(w) = std::env::var("AD_NORMALS")
+        .ok()
+        .and_then(|w| NormalWeighting::ALL.into_iter().find(|x| x.name() == w))
+    {
+        config = config.with_normal_weighting(w);
+    }
     let methods = methods();
     let results = eval::run(&config, &methods, |_, _| {})?;
     eval::write_all(&results, std::path::Path::new(out)).map_err(|e| {
@@ -581,6 +670,7 @@ fn main() -> curvest::Result<()> {
                 .collect::<Vec<f64>>(),
         ),
         Some("normals") => normals(),
+        Some("normalpick") => normal_pick(),
         Some("bound") => bound(
             args.get(1)
                 .map_or("/tmp/adaptive-bound.csv", String::as_str),
@@ -870,7 +960,7 @@ fn crease(levels: &[f64]) -> curvest::Result<()> {
         } else {
             clean.clone()
         };
-        let g = curvest::geometry::MeshGeometry::new(&m.synthetic.mesh, NormalWeighting::Area);
+        let g = geometry_for(&m.synthetic.mesh)?;
         println!("\nnoise {:.0}%", level * 100.0);
         println!(
             "| method | ring | n | mean abs k1 | p90 abs k1 | mean abs k2 | p90 abs k2 | missing |"

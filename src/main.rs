@@ -196,6 +196,8 @@ pub enum NormalsName {
     Angle,
     /// Uniform.
     Uniform,
+    /// Cubic height fit over the 2-ring (osculating jet; for noise-free smooth meshes).
+    Jet,
 }
 
 impl From<NormalsName> for NormalWeighting {
@@ -205,6 +207,7 @@ impl From<NormalsName> for NormalWeighting {
             NormalsName::Max => NormalWeighting::Max,
             NormalsName::Angle => NormalWeighting::Angle,
             NormalsName::Uniform => NormalWeighting::Uniform,
+            NormalsName::Jet => NormalWeighting::Jet,
         }
     }
 }

@@ -254,6 +254,63 @@ fn estimate_thesis_normals_option_reaches_the_pruning() {
     assert_ne!(outputs[0], outputs[1], "the thesis's rule changed nothing");
 }
 
+/// `--normals jet` reaches the estimator: on an irregularly sampled spherical cap (noise-free)
+/// the area-weighted normals are first order in the spacing and the jet's third order
+/// (`src/geometry/normals.rs`), so the fixed M-estimation's error in `|H|` over the cap's
+/// interior, which follows the normals' error, must be smaller with `jet` by about `1 / h^2`
+/// (200 at `h = 1/14`); asserted: by 10.
+#[test]
+fn estimate_jet_normals_option_reaches_the_estimator() {
+    let (n, r) = (15usize, 2.0f64);
+    let obj = grid_obj(n, |i, j| {
+        // a deterministic jitter of a third of the spacing
+        let h = 1.0 / (n - 1) as f64;
+        let jx = ((i * 7 + j * 3) % 5) as f64 / 5.0 - 0.4;
+        let jy = ((i * 2 + j * 5) % 7) as f64 / 7.0 - 0.43;
+        let on_border = i == 0 || j == 0 || i == n - 1 || j == n - 1;
+        let (jx, jy) = if on_border { (0.0, 0.0) } else { (jx, jy) };
+        let x = -0.5 + (i as f64 + 0.8 * jx) * h;
+        let y = -0.5 + (j as f64 + 0.8 * jy) * h;
+        [x, y, (r * r - x * x - y * y).sqrt()]
+    });
+    let f = write("cap.obj", obj.as_bytes());
+    let mut errors = Vec::new();
+    for normals in ["area", "jet"] {
+        let out = dir().join(format!("cap-{normals}.csv"));
+        let args = [
+            "estimate",
+            &f,
+            "-o",
+            out.to_str().unwrap(),
+            "--normals",
+            normals,
+            "--quiet",
+        ];
+        let o = curvest(&args);
+        assert_eq!(o.status.code(), Some(0), "{normals}: {}", stderr(&o));
+        let csv = std::fs::read_to_string(&out).unwrap();
+        let rows: Vec<&str> = csv.lines().skip(1).collect();
+        assert_eq!(rows.len(), n * n);
+        let mut sq = 0.0;
+        let mut count = 0;
+        for (k, row) in rows.iter().enumerate() {
+            let (i, j) = (k % n, k / n);
+            if (4..n - 4).contains(&i) && (4..n - 4).contains(&j) {
+                let mean: f64 = row.split(',').nth(2).unwrap().parse().unwrap();
+                sq += (mean.abs() - 1.0 / r).powi(2);
+                count += 1;
+            }
+        }
+        errors.push((sq / count as f64).sqrt());
+    }
+    assert!(
+        errors[1] < 0.1 * errors[0],
+        "RMS error of |H|, area {} jet {}",
+        errors[0],
+        errors[1]
+    );
+}
+
 /// An OBJ of an `n x n` grid of vertices at `pos(i, j)`, two triangles per cell.
 fn grid_obj(n: usize, pos: impl Fn(usize, usize) -> [f64; 3]) -> String {
     let mut obj = String::new();

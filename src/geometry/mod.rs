@@ -47,13 +47,21 @@ pub struct MeshGeometry<'a> {
 impl<'a> MeshGeometry<'a> {
     /// Computes topology, normals (with `weighting`) and areas of `mesh`.
     pub fn new(mesh: &'a TriMesh, weighting: NormalWeighting) -> Self {
+        let topology = Topology::new(mesh);
+        let vertex_normals = if weighting == NormalWeighting::Jet {
+            // the fit needs the rings: reuse this topology
+            let start = normals::vertex_normals(mesh, NormalWeighting::Area);
+            normals::jet_normals(mesh, &topology, &start)
+        } else {
+            normals::vertex_normals(mesh, weighting)
+        };
         Self {
             mesh,
-            topology: Topology::new(mesh),
+            topology,
             face_normals: normals::face_normals(mesh),
             face_areas: normals::face_areas(mesh),
             corner_areas: areas::mixed_voronoi_areas(mesh),
-            vertex_normals: normals::vertex_normals(mesh, weighting),
+            vertex_normals,
             normal_weighting: weighting,
         }
     }

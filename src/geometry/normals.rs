@@ -13,6 +13,13 @@ use super::{TriMesh, Vec3};
 /// * `Angle`: `theta * f / |f|` with `theta` the face's angle at the vertex (Thürmer and
 ///   Wüthrich 1998);
 /// * `Uniform`: `f / |f|`.
+///
+/// `Jet` is not a weighting of the face normals but a fit ([`jet_normals`]): the normal of the
+/// least-squares cubic height function over the vertex's 2-ring (an osculating jet of degree 3,
+/// F. Cazals and M. Pouget, "Estimating differential quantities using polynomial fitting of
+/// osculating jets", CAGD 22(2), 2005), exact to `O(h^3)` on any tessellation where the face
+/// weightings are first order on irregular ones. Measured (docs/accuracy.md, "Jet normals"):
+/// the better choice on noise-free smooth meshes, worse near creases and under noise.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
 pub enum NormalWeighting {
     /// Area weighting (default).
@@ -24,11 +31,14 @@ pub enum NormalWeighting {
     Angle,
     /// Every face counts the same.
     Uniform,
+    /// The normal of a cubic height fit over the 2-ring ([`jet_normals`]).
+    Jet,
 }
 
 impl NormalWeighting {
     /// All weightings, for tests and option parsing.
-    pub const ALL: [NormalWeighting; 4] = [Self::Area, Self::Max, Self::Angle, Self::Uniform];
+    pub const ALL: [NormalWeighting; 5] =
+        [Self::Area, Self::Max, Self::Angle, Self::Uniform, Self::Jet];
 
     /// The name used on the command line and in reports.
     pub fn name(self) -> &'static str {
@@ -37,6 +47,7 @@ impl NormalWeighting {
             Self::Max => "max",
             Self::Angle => "angle",
             Self::Uniform => "uniform",
+            Self::Jet => "jet",
         }
     }
 }
@@ -78,6 +89,10 @@ pub fn face_areas(mesh: &TriMesh) -> Vec<f64> {
 /// assert!((n[0].z - 1.0).abs() < 1e-15);
 /// ```
 pub fn vertex_normals(mesh: &TriMesh, weighting: NormalWeighting) -> Vec<Vec3> {
+    if weighting == NormalWeighting::Jet {
+        let start = vertex_normals(mesh, NormalWeighting::Area);
+        return jet_normals(mesh, &super::Topology::new(mesh), &start);
+    }
     let mut acc = vec![Vec3::zeros(); mesh.vertex_count()];
     for f in 0..mesh.face_count() {
         let t = mesh.triangles[f];
@@ -102,6 +117,7 @@ pub fn vertex_normals(mesh: &TriMesh, weighting: NormalWeighting) -> Vec<Vec3> {
                     s.atan2(c) / len
                 }
                 NormalWeighting::Uniform => 1.0 / len,
+                NormalWeighting::Jet => unreachable!("fitted by jet_normals"),
             };
             if w.is_finite() {
                 acc[t[k] as usize] += cross * w;
@@ -117,6 +133,118 @@ pub fn vertex_normals(mesh: &TriMesh, weighting: NormalWeighting) -> Vec<Vec3> {
         };
     }
     acc
+}
+
+/// The fewest points (the vertex included) a jet fit takes: the 10 unknowns plus 4, so that the
+/// residual has some freedom; a 2-ring with fewer is widened to the 3-ring.
+pub const JET_MIN_POINTS: usize = 14;
+
+/// Vertex normals of cubic height fits (the `Jet` of [`NormalWeighting`]).
+///
+/// At vertex `v`, in the frame `(u, w, n)` of its starting normal `n = start[v]`, the points
+/// `q` of its 2-ring (the 3-ring when the 2-ring holds fewer than [`JET_MIN_POINTS`], `v`
+/// itself included) give `x = (q - v).u`, `y = (q - v).w`, `z = (q - v).n`, scaled by their
+/// RMS distance `s` to `v` (for the conditioning), and the least-squares fit
+/// `z = D x + E y + F + A x^2 + B x y + C y^2 + G x^3 + H x^2 y + I x y^2 + J y^3`; the
+/// surface's normal at the vertex is `(n - D u - E w) / |n - D u - E w|` (the height's
+/// gradient does not change with the scale). The fit is done again once in the frame of that
+/// normal, where the height's slope is small (Cazals and Pouget 2005: a degree-3 jet's normal
+/// is exact to `O(h^3)` on a smooth surface sampled at spacing `h`, whatever the tessellation).
+///
+/// A vertex keeps `start[v]` when it is zero, when fewer than [`JET_MIN_POINTS`] points are
+/// within 3 rings, or when the normal equations are not positive definite (points on a line or
+/// a conic of the plane). Creases: the cubic cannot follow a normal jump, so near a sharp edge
+/// these normals turn towards the other side (measured on the chamfered box in
+/// docs/accuracy.md); noise: the fits of neighbouring vertices share most of their points, so
+/// their errors are correlated.
+pub fn jet_normals(mesh: &TriMesh, topology: &super::Topology, start: &[Vec3]) -> Vec<Vec3> {
+    use rayon::prelude::*;
+    let p = &mesh.positions;
+    let n = p.len().min(start.len()).min(topology.vertex_count());
+    (0..n)
+        .into_par_iter()
+        .with_min_len(256)
+        .map_init(
+            || (vec![u32::MAX; topology.vertex_count()], 0u32, Vec::new()),
+            |(mark, stamp, ring), v| {
+                let s0 = start[v];
+                if s0 == Vec3::zeros() {
+                    return s0;
+                }
+                for rings in [2, 3] {
+                    *stamp = stamp.wrapping_add(1);
+                    if *stamp == u32::MAX {
+                        mark.fill(u32::MAX);
+                        *stamp = 0;
+                    }
+                    topology.k_ring_into(v as u32, rings, mark, *stamp, ring);
+                    if ring.len() >= JET_MIN_POINTS {
+                        break;
+                    }
+                }
+                if ring.len() < JET_MIN_POINTS {
+                    return s0;
+                }
+                let mut normal = s0;
+                for _ in 0..2 {
+                    match jet_normal_in_frame(p, v, ring, normal) {
+                        Some(m) => normal = m,
+                        None => return s0,
+                    }
+                }
+                normal
+            },
+        )
+        .collect::<Vec<_>>()
+        .into_iter()
+        .chain(start[n..].iter().copied())
+        .collect()
+}
+
+/// One cubic height fit of [`jet_normals`] at `v` over `ring`, in the frame of `normal`; `None`
+/// when the normal equations are not positive definite or the result is not finite.
+fn jet_normal_in_frame(p: &[super::Point3], v: usize, ring: &[u32], normal: Vec3) -> Option<Vec3> {
+    let f = super::Frame::from_normal(normal);
+    let local = |q: u32| {
+        let d: Vec3 = p[q as usize] - p[v];
+        (d.dot(&f.u), d.dot(&f.v), d.dot(&f.n))
+    };
+    let s2 = ring
+        .iter()
+        .map(|&q| {
+            let (x, y, _) = local(q);
+            x * x + y * y
+        })
+        .sum::<f64>()
+        / ring.len() as f64;
+    if !(s2 > 0.0 && s2.is_finite()) {
+        return None;
+    }
+    let inv = 1.0 / s2.sqrt();
+    let mut ata = nalgebra::SMatrix::<f64, 10, 10>::zeros();
+    let mut atb = nalgebra::SVector::<f64, 10>::zeros();
+    for &q in ring {
+        let (x, y, z) = local(q);
+        let (x, y, z) = (x * inv, y * inv, z * inv);
+        let row = nalgebra::SVector::<f64, 10>::from([
+            x,
+            y,
+            1.0,
+            x * x,
+            x * y,
+            y * y,
+            x * x * x,
+            x * x * y,
+            x * y * y,
+            y * y * y,
+        ]);
+        ata += row * row.transpose();
+        atb += row * z;
+    }
+    let sol = ata.cholesky()?.solve(&atb);
+    let m = f.n - f.u * sol[0] - f.v * sol[1];
+    let len = m.norm();
+    (len > 0.0 && len.is_finite()).then(|| m / len)
 }
 
 #[cfg(test)]
@@ -175,6 +303,114 @@ mod tests {
             let n = vertex_normals(&m, w);
             assert!((n[0] - Vec3::z()).norm() < 1e-15, "{}", w.name());
             assert_eq!(n[3], Vec3::zeros());
+        }
+    }
+
+    /// Angles (degrees) of `n` to the analytic normals of `m`, over its unmasked vertices.
+    fn angle_errors(m: &crate::synthetic::SyntheticMesh, n: &[Vec3]) -> Vec<f64> {
+        let ex = m.exclusion_mask();
+        let mut e: Vec<f64> = (0..m.vertex_count())
+            .filter(|&i| !ex[i])
+            .map(|i| n[i].dot(&m.normals[i]).clamp(-1.0, 1.0).acos().to_degrees())
+            .collect();
+        e.sort_by(f64::total_cmp);
+        e
+    }
+
+    /// On an irregular tessellation the face weightings are first order in the spacing `h`
+    /// (their error halves when `h` does) and the cubic jet's normal is third order (Cazals
+    /// and Pouget 2005: the error of a degree-`d` jet's normal is `O(h^d)`): with 4 times the
+    /// faces (`h` halved) its 90th percentile must fall by more than 4, the bound of a second
+    /// order method, and be below area weighting's.
+    #[test]
+    fn jet_normals_are_higher_order_on_an_irregular_mesh() {
+        use crate::synthetic::{tessellate, SurfaceKind, Tessellation};
+        for kind in [
+            SurfaceKind::Sphere,
+            SurfaceKind::Torus,
+            SurfaceKind::MonkeySaddle,
+        ] {
+            let p90 = |faces: usize| {
+                let m = tessellate(kind.surface().as_ref(), Tessellation::Mixed, faces, 0).unwrap();
+                let jet = angle_errors(&m, &vertex_normals(&m.mesh, NormalWeighting::Jet));
+                let area = angle_errors(&m, &vertex_normals(&m.mesh, NormalWeighting::Area));
+                let q = |e: &[f64]| e[(0.9 * (e.len() - 1) as f64).round() as usize];
+                (q(&jet), q(&area))
+            };
+            let (coarse, coarse_area) = p90(2000);
+            let (fine, fine_area) = p90(8000);
+            assert!(
+                coarse > 4.0 * fine,
+                "{}: jet p90 {coarse} -> {fine} degrees",
+                kind.name()
+            );
+            assert!(
+                fine < fine_area && coarse < coarse_area,
+                "{}: jet {coarse}, {fine}; area {coarse_area}, {fine_area}",
+                kind.name()
+            );
+        }
+    }
+
+    /// A plane, sampled irregularly and tilted: the fit's height is linear, so the jet normal
+    /// is the plane's to rounding, from any starting normal within the fit's reach.
+    #[test]
+    fn jet_normals_are_exact_on_a_plane() {
+        let normal = Vec3::new(0.3, -0.5, 0.8).normalize();
+        let f = crate::geometry::Frame::from_normal(normal);
+        let m = crate::synthetic::testing::grid_mesh(9, 9, |i, j| {
+            // a deterministic jitter of the grid
+            let jx = 0.3 * ((i * 7 + j * 3) % 5) as f64 / 5.0;
+            let jy = 0.3 * ((i * 2 + j * 5) % 7) as f64 / 7.0;
+            let (x, y) = (i as f64 + jx, j as f64 + jy);
+            Point3::new(1.0, 2.0, 3.0) + f.u * x + f.v * y
+        });
+        let topo = crate::geometry::Topology::new(&m);
+        // a start 20 degrees off; vertices with fewer than `JET_MIN_POINTS` within 3 rings (the
+        // grid's corners) keep it
+        let off = (normal + f.u * 0.36).normalize();
+        let start = vec![off; m.vertex_count()];
+        let mut fitted = 0;
+        for (v, n) in jet_normals(&m, &topo, &start).iter().enumerate() {
+            if topo.k_ring(v as u32, 3).len() < JET_MIN_POINTS {
+                assert_eq!(*n, off, "vertex {v}");
+            } else {
+                assert!((n - normal).norm() < 1e-12, "vertex {v}: {n:?}");
+                fitted += 1;
+            }
+        }
+        assert!(fitted > 70, "{fitted} of 81 fitted");
+    }
+
+    proptest::proptest! {
+        #![proptest_config(proptest::prelude::ProptestConfig::with_cases(24))]
+        /// Similarity transforms (rotation, translation, scale) move the jet normals with the
+        /// mesh: the fit is done in the vertex's own frame, with coordinates scaled by their RMS
+        /// distance. Rounding: the normal equations square the condition number of the cubic
+        /// basis, about 1e7 on the one-sided rings of boundary vertices, so 1e-16 x 1e7 x a
+        /// margin of 10.
+        #[test]
+        fn jet_normals_follow_similarity_transforms(t in crate::synthetic::testing::similarity3()) {
+            use crate::synthetic::{tessellate, SurfaceKind, Tessellation};
+            let m = tessellate(
+                SurfaceKind::MonkeySaddle.surface().as_ref(),
+                Tessellation::NonUniform,
+                300,
+                0,
+            )
+            .unwrap();
+            let moved: Vec<Point3> = m.mesh.positions.iter().map(|q| t.apply_point(q)).collect();
+            let m2 = TriMesh::new(moved, m.mesh.triangles.clone()).unwrap();
+            let (a, b) = (
+                vertex_normals(&m.mesh, NormalWeighting::Jet),
+                vertex_normals(&m2, NormalWeighting::Jet),
+            );
+            let worst = a
+                .iter()
+                .zip(&b)
+                .map(|(na, nb)| (t.apply_direction(na) - nb).norm())
+                .fold(0.0, f64::max);
+            proptest::prop_assert!(worst < 1e-8, "largest difference {}", worst);
         }
     }
 }

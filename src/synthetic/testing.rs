@@ -3,7 +3,7 @@
 //! `tests/` and `benches/`; other crates enable the feature to use it).
 
 use super::similarity::Similarity;
-use crate::geometry::Vec3;
+use crate::geometry::{Point3, TriMesh, Vec3};
 use nalgebra::{Quaternion, UnitQuaternion};
 use proptest::prelude::*;
 
@@ -38,4 +38,34 @@ pub fn similarity3() -> impl Strategy<Value = Similarity> {
                 scale: ls.exp(),
             }
         })
+}
+
+/// An `nx x ny` grid of vertices at `pos(i, j)` (row-major, `i` fastest), two triangles per
+/// cell wound counter-clockwise in `(i, j)`: a small mesh for tests.
+///
+/// ```
+/// # #[cfg(feature = "proptest-support")] {
+/// use curvest::geometry::Point3;
+/// use curvest::synthetic::testing::grid_mesh;
+/// let m = grid_mesh(3, 2, |i, j| Point3::new(i as f64, j as f64, 0.0));
+/// assert_eq!((m.vertex_count(), m.face_count()), (6, 4));
+/// # }
+/// ```
+pub fn grid_mesh(nx: usize, ny: usize, pos: impl Fn(usize, usize) -> Point3) -> TriMesh {
+    let mut p = Vec::with_capacity(nx * ny);
+    for j in 0..ny {
+        for i in 0..nx {
+            p.push(pos(i, j));
+        }
+    }
+    let mut t = Vec::new();
+    for j in 0..ny.saturating_sub(1) {
+        for i in 0..nx.saturating_sub(1) {
+            let a = (j * nx + i) as u32;
+            let (b, c, d) = (a + 1, a + nx as u32 + 1, a + nx as u32);
+            t.push([a, b, c]);
+            t.push([a, c, d]);
+        }
+    }
+    TriMesh::new(p, t).expect("a grid of at least 2 x 2 vertices is a valid mesh")
 }

@@ -250,7 +250,7 @@ pub(crate) fn ball_patch(g: &MeshGeometry<'_>, v: usize, r: f64, s: &mut PatchSc
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::geometry::{NormalWeighting, Point3, TriMesh};
+    use crate::geometry::{NormalWeighting, Point3};
 
     #[test]
     fn flat_disc_moments() {
@@ -260,21 +260,9 @@ mod tests {
         // 2 pi r (r / 512) / (pi r^2) ~ 4e-3; it is far smaller in practice (the segments are
         // thin): we allow 2e-3.
         let n = 21;
-        let mut p = Vec::new();
-        for j in 0..n {
-            for i in 0..n {
-                p.push(Point3::new(i as f64 - 10.0, j as f64 - 10.0, 0.0));
-            }
-        }
-        let mut t = Vec::new();
-        for j in 0..n - 1 {
-            for i in 0..n - 1 {
-                let a = (j * n + i) as u32;
-                t.push([a, a + 1, a + n as u32 + 1]);
-                t.push([a, a + n as u32 + 1, a + n as u32]);
-            }
-        }
-        let m = TriMesh::new(p, t).unwrap();
+        let m = crate::synthetic::testing::grid_mesh(n, n, |i, j| {
+            Point3::new(i as f64 - 10.0, j as f64 - 10.0, 0.0)
+        });
         let g = MeshGeometry::new(&m, NormalWeighting::Area);
         let mut s = PatchScratch::new(m.face_count());
         let v = 10 * n + 10;
