@@ -322,7 +322,7 @@ fn tail(faces: usize, level: f64) -> curvest::Result<()> {
             truth: m.curvature.clone(),
             mesh: m.mesh.clone(),
         };
-        let out = evaluate_mesh(&bm, &refs, NormalWeighting::Area, false)?;
+        let out = evaluate_mesh(&bm, &refs, geometry_weighting(), false)?;
         println!("{} ({} vertices)", kind.name(), m.vertex_count());
         if std::env::var("AD_DEBUG").is_ok() {
             debug(&m, refs[0]);
@@ -342,7 +342,7 @@ fn tail(faces: usize, level: f64) -> curvest::Result<()> {
     Ok(())
 }
 
-/// Angles (degrees) of the area-, Max-, angle-weighted and jet vertex normals to the analytic ones,
+/// Angles (degrees) of the area-, Max-, angle-weighted, jet and hybrid vertex normals to the analytic ones,
 /// and of the area-weighted to the Max-weighted, median and 90th percentile per surface,
 /// tessellation and noise level (`normals`).
 fn normals() -> curvest::Result<()> {
@@ -374,6 +374,7 @@ fn normals() -> curvest::Result<()> {
                     NormalWeighting::Max,
                     NormalWeighting::Angle,
                     NormalWeighting::Jet,
+                    NormalWeighting::Hybrid,
                 ]
                 .iter()
                 .map(|&w| vertex_normals(&m.mesh, w))
@@ -398,17 +399,24 @@ fn normals() -> curvest::Result<()> {
     Ok(())
 }
 
-/// The mesh's geometry with the vertex normals of `AD_NORMALS` (`area` by default, `max`,
-/// `angle`, `uniform`, `jet`).
+/// The vertex normals of `AD_NORMALS` (`area`, `max`, `angle`, `uniform`, `jet`, `hybrid`;
+/// the default, hybrid, when unset).
+fn geometry_weighting() -> NormalWeighting {
+    let name = std::env::var("AD_NORMALS").unwrap_or_default();
+    NormalWeighting::ALL
+        .into_iter()
+        .find(|x| x.name() == name)
+        .unwrap_or_default()
+}
+
+/// The mesh's geometry with the vertex normals of [`geometry_weighting`].
 fn geometry_for(
     mesh: &curvest::geometry::TriMesh,
 ) -> curvest::Result<curvest::geometry::MeshGeometry<'_>> {
-    let name = std::env::var("AD_NORMALS").unwrap_or_default();
-    let weighting = NormalWeighting::ALL
-        .into_iter()
-        .find(|x| x.name() == name)
-        .unwrap_or(NormalWeighting::Area);
-    Ok(curvest::geometry::MeshGeometry::new(mesh, weighting))
+    Ok(curvest::geometry::MeshGeometry::new(
+        mesh,
+        geometry_weighting(),
+    ))
 }
 
 /// The `AD_MID` configuration: the noise suite at 0, 1, 2, 5, 10, 20% noise on 2,000 faces,
@@ -630,13 +638,8 @@ fn bench(quick: bool, out: &str) -> curvest::Result<()> {
         };
         config = config.with_suites(vec![kind])?;
     }
-    // `AD_NORMALS=max|angle|uniform|jet`: every method on those vertex normals
-    if let Some(w) = std::env::var("AD_NORMALS")
-        .ok()
-        .and_then(|w| NormalWeighting::ALL.into_iter().find(|x| x.name() == w))
-    {
-        config = config.with_normal_weighting(w);
-    }
+    // `AD_NORMALS=area|max|angle|uniform|jet|hybrid`: every method on those vertex normals
+    config = config.with_normal_weighting(geometry_weighting());
     let methods = methods();
     let results = eval::run(&config, &methods, |_, _| {})?;
     eval::write_all(&results, std::path::Path::new(out)).map_err(|e| {

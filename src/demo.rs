@@ -3,7 +3,8 @@
 //! A torus (ring radius 2, tube radius 1, 120 x 60 regular grid, 14,400 faces) gets Gaussian
 //! noise of 1% of its median edge length along the normal and in the tangent plane (seed 1); it
 //! is written to a binary PLY in the system's temporary folder and read back (checking the
-//! round trip), validated, given area-weighted normals and mixed Voronoi areas, and then every
+//! round trip), validated, given the default vertex normals (hybrid: area-weighted, or the
+//! cubic jet's where they differ by more than the noise explains) and mixed Voronoi areas, and then every
 //! mesh method estimates its curvature. For each, the RMS error of k1, k2, H and K against the
 //! analytic values (over all vertices: the torus is closed) and the time are printed.
 
@@ -61,11 +62,12 @@ pub fn run() -> Result<()> {
         println!("    {line}");
     }
     let t = Instant::now();
-    let geom = MeshGeometry::new(&mesh, NormalWeighting::Area);
+    let geom = MeshGeometry::new(&mesh, NormalWeighting::default());
     let total_area: f64 = areas::vertex_areas(&mesh, &geom.corner_areas).iter().sum();
     println!(
-        "  normals (area-weighted) and mixed Voronoi areas in {:.3} s; total area {total_area:.4} \
+        "  normals ({}) and mixed Voronoi areas in {:.3} s; total area {total_area:.4} \
          (analytic 4 pi^2 c a = {:.4})",
+        geom.normal_weighting.name(),
         t.elapsed().as_secs_f64(),
         4.0 * std::f64::consts::PI.powi(2) * 2.0
     );

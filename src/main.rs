@@ -73,6 +73,9 @@ struct AccuracyCliArgs {
     /// Output folder.
     #[arg(long)]
     out: PathBuf,
+    /// Vertex normals shared by every method (meshes).
+    #[arg(long, value_enum, default_value_t = NormalsName::Hybrid)]
+    normals: NormalsName,
     /// No progress bar.
     #[arg(long, short)]
     quiet: bool,
@@ -87,6 +90,7 @@ fn bench_accuracy(a: &AccuracyCliArgs) -> Result<()> {
         seeds: a.seeds,
         quick: a.quick,
         out: a.out.clone(),
+        normals: Some(a.normals.into()),
     };
     let pb = if a.quiet || !std::io::stderr().is_terminal() {
         ProgressBar::hidden()
@@ -188,7 +192,7 @@ pub enum ScaleName {
 /// Vertex-normal weightings (DESIGN.md §1).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
 pub enum NormalsName {
-    /// Area-weighted (default).
+    /// Area-weighted.
     Area,
     /// Max 1999.
     Max,
@@ -198,6 +202,9 @@ pub enum NormalsName {
     Uniform,
     /// Cubic height fit over the 2-ring (osculating jet; for noise-free smooth meshes).
     Jet,
+    /// The jet where the area-weighted normal differs from it by more than noise explains
+    /// (default).
+    Hybrid,
 }
 
 impl From<NormalsName> for NormalWeighting {
@@ -208,6 +215,7 @@ impl From<NormalsName> for NormalWeighting {
             NormalsName::Angle => NormalWeighting::Angle,
             NormalsName::Uniform => NormalWeighting::Uniform,
             NormalsName::Jet => NormalWeighting::Jet,
+            NormalsName::Hybrid => NormalWeighting::Hybrid,
         }
     }
 }
@@ -307,7 +315,7 @@ pub struct EstimateArgs {
     #[arg(long, value_parser = clap::value_parser!(u32).range(1..))]
     pub threads: Option<u32>,
     /// Vertex-normal weighting (meshes).
-    #[arg(long, value_enum, default_value_t = NormalsName::Area)]
+    #[arg(long, value_enum, default_value_t = NormalsName::Hybrid)]
     pub normals: NormalsName,
     /// Treat a mesh file as a point cloud: its faces are ignored and its vertices take the
     /// point-cloud path (normals by PCA, kd-tree support), so that mesh and cloud results can

@@ -254,13 +254,14 @@ fn estimate_thesis_normals_option_reaches_the_pruning() {
     assert_ne!(outputs[0], outputs[1], "the thesis's rule changed nothing");
 }
 
-/// `--normals jet` reaches the estimator: on an irregularly sampled spherical cap (noise-free)
-/// the area-weighted normals are first order in the spacing and the jet's third order
-/// (`src/geometry/normals.rs`), so the fixed M-estimation's error in `|H|` over the cap's
-/// interior, which follows the normals' error, must be smaller with `jet` by about `1 / h^2`
-/// (200 at `h = 1/14`); asserted: by 10.
+/// `--normals jet` and `--normals hybrid` reach the estimator: on an irregularly sampled
+/// spherical cap (noise-free) the area-weighted normals are first order in the spacing and the
+/// jet's third order (`src/geometry/normals.rs`), and the hybrid takes the jet where the two
+/// differ by more than noise explains (everywhere on a noise-free smooth mesh), so the fixed
+/// M-estimation's error in `|H|` over the cap's interior, which follows the normals' error,
+/// must be smaller with either by about `1 / h^2` (200 at `h = 1/14`); asserted: by 10.
 #[test]
-fn estimate_jet_normals_option_reaches_the_estimator() {
+fn estimate_fitted_normals_options_reach_the_estimator() {
     let (n, r) = (15usize, 2.0f64);
     let obj = grid_obj(n, |i, j| {
         // a deterministic jitter of a third of the spacing
@@ -275,7 +276,7 @@ fn estimate_jet_normals_option_reaches_the_estimator() {
     });
     let f = write("cap.obj", obj.as_bytes());
     let mut errors = Vec::new();
-    for normals in ["area", "jet"] {
+    for normals in ["area", "jet", "hybrid"] {
         let out = dir().join(format!("cap-{normals}.csv"));
         let args = [
             "estimate",

@@ -71,7 +71,9 @@ fn quick_suite_on_two_surfaces() {
     );
     assert!(!csv.contains("NaN") && !csv.contains("inf"));
     let md = std::fs::read_to_string(&written.markdown).unwrap();
-    assert!(md.contains("area") && md.contains("sphere"));
+    // the report names the normals every method shared (the configuration default, the hybrid)
+    assert!(md.contains(results.normal_weighting.name()) && md.contains("sphere"));
+    assert_eq!(results.normal_weighting.name(), "hybrid");
     // noise: two figures per surface (0-5%, and the extended range with 20%); tessellation: one
     // per type and surface; reduced: one per surface
     let svgs = written

@@ -10,6 +10,7 @@
 //!     seeds: None,
 //!     quick: true,
 //!     out: "bench-out".into(),
+//!     normals: None,
 //! };
 //! let by_name = |name: &str| -> curvest::Result<Box<dyn CurvatureEstimator>> {
 //!     match name {
@@ -29,7 +30,7 @@ use crate::curvature::CurvatureEstimator;
 use std::path::PathBuf;
 
 /// The arguments of `curvest bench accuracy [--suite noise|tessellation|reduced|all]
-/// [--methods LIST] [--seeds N] [--quick] --out DIR`, as strings and plain values.
+/// [--methods LIST] [--seeds N] [--quick] [--normals W] --out DIR`, as strings and plain values.
 #[derive(Clone, Debug, PartialEq, Eq, Default)]
 pub struct AccuracyArgs {
     /// `--suite`: `noise`, `tessellation`, `reduced`, `all` or a comma list; `None` is `all`.
@@ -42,6 +43,9 @@ pub struct AccuracyArgs {
     pub quick: bool,
     /// `--out DIR`.
     pub out: PathBuf,
+    /// `--normals`: the vertex normals every method shares; `None` keeps the configuration's
+    /// ([`BenchConfig::normal_weighting`]).
+    pub normals: Option<crate::geometry::NormalWeighting>,
 }
 
 /// Errors of [`bench_accuracy`]: bad arguments or a failing estimator constructor (usage
@@ -81,8 +85,11 @@ where
     P: FnMut(usize, usize),
 {
     let list = parse_method_list(&args.methods)?;
-    let config = BenchConfig::from_cli(args.suite.as_deref(), args.seeds, args.quick)?
+    let mut config = BenchConfig::from_cli(args.suite.as_deref(), args.seeds, args.quick)?
         .with_oracle(list.oracle);
+    if let Some(w) = args.normals {
+        config = config.with_normal_weighting(w);
+    }
     let methods = list
         .names
         .iter()

@@ -194,7 +194,7 @@ impl BenchConfig {
             reduced_faces: 8000,
             reductions: vec![0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9],
             reduced_noise: 0.02,
-            normal_weighting: NormalWeighting::Area,
+            normal_weighting: NormalWeighting::Hybrid,
             exclusion_rings: 2,
             oracle: false,
         }
@@ -363,7 +363,7 @@ mod tests {
         assert_eq!(c.noise_levels[20], 0.05);
         assert_eq!(&c.noise_levels[21..], &[0.10, 0.20]);
         assert_eq!(c.seeds, 10);
-        assert_eq!(c.normal_weighting, NormalWeighting::Area);
+        assert_eq!(c.normal_weighting, NormalWeighting::Hybrid);
         c.validate().unwrap();
         BenchConfig::quick().validate().unwrap();
     }

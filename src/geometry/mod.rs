@@ -48,10 +48,11 @@ impl<'a> MeshGeometry<'a> {
     /// Computes topology, normals (with `weighting`) and areas of `mesh`.
     pub fn new(mesh: &'a TriMesh, weighting: NormalWeighting) -> Self {
         let topology = Topology::new(mesh);
-        let vertex_normals = if weighting == NormalWeighting::Jet {
-            // the fit needs the rings: reuse this topology
-            let start = normals::vertex_normals(mesh, NormalWeighting::Area);
-            normals::jet_normals(mesh, &topology, &start)
+        let vertex_normals = if matches!(weighting, NormalWeighting::Jet | NormalWeighting::Hybrid)
+        {
+            // the fits need the rings: reuse this topology
+            let area = normals::vertex_normals(mesh, NormalWeighting::Area);
+            normals::fitted_normals(mesh, &topology, &area, weighting)
         } else {
             normals::vertex_normals(mesh, weighting)
         };

@@ -6,7 +6,8 @@ use super::{TriMesh, Vec3};
 ///
 /// With `e1`, `e2` the two edges of a face leaving the vertex and `f = e1 x e2` (twice the area
 /// times the unit face normal), the vertex normal is the normalised sum over incident faces of:
-/// * `Area`: `f` (area weighting; the default, stable under noise, DESIGN.md §1);
+/// * `Area`: `f` (area weighting; stable under noise, DESIGN.md §1, and the default until
+///   session 9);
 /// * `Max`: `f / (|e1|^2 |e2|^2)` (N. Max, "Weights for computing vertex normals from facet
 ///   normals", JGT 1999; exact for meshes inscribed in a sphere, used by the thesis §4.1 and by
 ///   Rusinkiewicz 2004);
@@ -18,12 +19,13 @@ use super::{TriMesh, Vec3};
 /// least-squares cubic height function over the vertex's 2-ring (an osculating jet of degree 3,
 /// F. Cazals and M. Pouget, "Estimating differential quantities using polynomial fitting of
 /// osculating jets", CAGD 22(2), 2005), exact to `O(h^3)` on any tessellation where the face
-/// weightings are first order on irregular ones. Measured (docs/accuracy.md, "Jet normals"):
-/// the better choice on noise-free smooth meshes, worse near creases and under noise.
+/// weightings are first order on irregular ones. Measured (docs/accuracy.md, "Fitted
+/// normals"): the better choice on noise-free smooth meshes, worse near creases and under
+/// noise. `Hybrid` (the default) takes the jet only where the area-weighted normal differs
+/// from it by more than noise explains ([`hybrid_normals`]).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
 pub enum NormalWeighting {
-    /// Area weighting (default).
-    #[default]
+    /// Area weighting.
     Area,
     /// Max's 1999 weighting.
     Max,
@@ -33,12 +35,23 @@ pub enum NormalWeighting {
     Uniform,
     /// The normal of a cubic height fit over the 2-ring ([`jet_normals`]).
     Jet,
+    /// The jet's normal where the area-weighted one differs from it by more than noise
+    /// explains, the area-weighted normal elsewhere ([`hybrid_normals`]); the default since
+    /// session 9 (docs/accuracy.md, "Fitted normals").
+    #[default]
+    Hybrid,
 }
 
 impl NormalWeighting {
     /// All weightings, for tests and option parsing.
-    pub const ALL: [NormalWeighting; 5] =
-        [Self::Area, Self::Max, Self::Angle, Self::Uniform, Self::Jet];
+    pub const ALL: [NormalWeighting; 6] = [
+        Self::Area,
+        Self::Max,
+        Self::Angle,
+        Self::Uniform,
+        Self::Jet,
+        Self::Hybrid,
+    ];
 
     /// The name used on the command line and in reports.
     pub fn name(self) -> &'static str {
@@ -48,6 +61,7 @@ impl NormalWeighting {
             Self::Angle => "angle",
             Self::Uniform => "uniform",
             Self::Jet => "jet",
+            Self::Hybrid => "hybrid",
         }
     }
 }
@@ -89,9 +103,9 @@ pub fn face_areas(mesh: &TriMesh) -> Vec<f64> {
 /// assert!((n[0].z - 1.0).abs() < 1e-15);
 /// ```
 pub fn vertex_normals(mesh: &TriMesh, weighting: NormalWeighting) -> Vec<Vec3> {
-    if weighting == NormalWeighting::Jet {
+    if matches!(weighting, NormalWeighting::Jet | NormalWeighting::Hybrid) {
         let start = vertex_normals(mesh, NormalWeighting::Area);
-        return jet_normals(mesh, &super::Topology::new(mesh), &start);
+        return fitted_normals(mesh, &super::Topology::new(mesh), &start, weighting);
     }
     let mut acc = vec![Vec3::zeros(); mesh.vertex_count()];
     for f in 0..mesh.face_count() {
@@ -117,7 +131,9 @@ pub fn vertex_normals(mesh: &TriMesh, weighting: NormalWeighting) -> Vec<Vec3> {
                     s.atan2(c) / len
                 }
                 NormalWeighting::Uniform => 1.0 / len,
-                NormalWeighting::Jet => unreachable!("fitted by jet_normals"),
+                NormalWeighting::Jet | NormalWeighting::Hybrid => {
+                    unreachable!("fitted by fitted_normals")
+                }
             };
             if w.is_finite() {
                 acc[t[k] as usize] += cross * w;
@@ -133,6 +149,21 @@ pub fn vertex_normals(mesh: &TriMesh, weighting: NormalWeighting) -> Vec<Vec3> {
         };
     }
     acc
+}
+
+/// The normals of the fitted kinds (`Jet`, `Hybrid`) from the area-weighted ones; `area` itself
+/// for the face weightings.
+pub fn fitted_normals(
+    mesh: &TriMesh,
+    topology: &super::Topology,
+    area: &[Vec3],
+    weighting: NormalWeighting,
+) -> Vec<Vec3> {
+    match weighting {
+        NormalWeighting::Jet => jet_normals(mesh, topology, area),
+        NormalWeighting::Hybrid => hybrid_normals(mesh, topology, area),
+        _ => area.to_vec(),
+    }
 }
 
 /// The fewest points (the vertex included) a jet fit takes: the 10 unknowns plus 4, so that the
@@ -158,52 +189,73 @@ pub const JET_MIN_POINTS: usize = 14;
 /// docs/accuracy.md); noise: the fits of neighbouring vertices share most of their points, so
 /// their errors are correlated.
 pub fn jet_normals(mesh: &TriMesh, topology: &super::Topology, start: &[Vec3]) -> Vec<Vec3> {
+    jet_fits(mesh, topology, start)
+        .into_iter()
+        .zip(start)
+        .map(|(fit, &s0)| fit.map_or(s0, |f| f.normal))
+        .collect()
+}
+
+/// A vertex's cubic height fit ([`jet_normals`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct JetFit {
+    /// The fitted unit normal.
+    pub normal: Vec3,
+    /// The residual standard deviation of the heights, `sqrt(RSS / (n - 10))` over the `n`
+    /// points of the fit, in the mesh's length unit: on a smooth noise-free surface the
+    /// cubic's misfit (`O(h^4)`), under noise about the standard deviation of the points'
+    /// displacement along the normal, and large where the fit spans a crease.
+    pub height_sd: f64,
+}
+
+/// The cubic height fit of every vertex ([`jet_normals`]); `None` where the vertex keeps its
+/// starting normal.
+pub fn jet_fits(mesh: &TriMesh, topology: &super::Topology, start: &[Vec3]) -> Vec<Option<JetFit>> {
     use rayon::prelude::*;
     let p = &mesh.positions;
-    let n = p.len().min(start.len()).min(topology.vertex_count());
-    (0..n)
+    let n = start.len().min(p.len()).min(topology.vertex_count());
+    let mut out: Vec<Option<JetFit>> = (0..n)
         .into_par_iter()
         .with_min_len(256)
-        .map_init(
-            || (vec![u32::MAX; topology.vertex_count()], 0u32, Vec::new()),
-            |(mark, stamp, ring), v| {
-                let s0 = start[v];
-                if s0 == Vec3::zeros() {
-                    return s0;
-                }
-                for rings in [2, 3] {
-                    *stamp = stamp.wrapping_add(1);
-                    if *stamp == u32::MAX {
-                        mark.fill(u32::MAX);
-                        *stamp = 0;
+        .map_init(Vec::new, |ring, v| {
+            if start[v] == Vec3::zeros() {
+                return None;
+            }
+            for rings in [2, 3] {
+                // breadth first, as `Topology::k_ring_into`, with membership by a scan of the
+                // few dozen vertices found so far (no per-thread buffer over all vertices)
+                ring.clear();
+                ring.push(v as u32);
+                let mut from = 0;
+                for _ in 0..rings {
+                    let to = ring.len();
+                    for i in from..to {
+                        for &y in topology.one_ring.row(ring[i] as usize) {
+                            if !ring.contains(&y) {
+                                ring.push(y);
+                            }
+                        }
                     }
-                    topology.k_ring_into(v as u32, rings, mark, *stamp, ring);
-                    if ring.len() >= JET_MIN_POINTS {
-                        break;
-                    }
+                    from = to;
                 }
-                if ring.len() < JET_MIN_POINTS {
-                    return s0;
+                if ring.len() >= JET_MIN_POINTS {
+                    break;
                 }
-                let mut normal = s0;
-                for _ in 0..2 {
-                    match jet_normal_in_frame(p, v, ring, normal) {
-                        Some(m) => normal = m,
-                        None => return s0,
-                    }
-                }
-                normal
-            },
-        )
-        .collect::<Vec<_>>()
-        .into_iter()
-        .chain(start[n..].iter().copied())
-        .collect()
+            }
+            if ring.len() < JET_MIN_POINTS {
+                return None;
+            }
+            let first = jet_fit_in_frame(p, v, ring, start[v])?;
+            jet_fit_in_frame(p, v, ring, first.normal)
+        })
+        .collect();
+    out.resize(start.len(), None);
+    out
 }
 
 /// One cubic height fit of [`jet_normals`] at `v` over `ring`, in the frame of `normal`; `None`
 /// when the normal equations are not positive definite or the result is not finite.
-fn jet_normal_in_frame(p: &[super::Point3], v: usize, ring: &[u32], normal: Vec3) -> Option<Vec3> {
+fn jet_fit_in_frame(p: &[super::Point3], v: usize, ring: &[u32], normal: Vec3) -> Option<JetFit> {
     let f = super::Frame::from_normal(normal);
     let local = |q: u32| {
         let d: Vec3 = p[q as usize] - p[v];
@@ -220,31 +272,106 @@ fn jet_normal_in_frame(p: &[super::Point3], v: usize, ring: &[u32], normal: Vec3
     if !(s2 > 0.0 && s2.is_finite()) {
         return None;
     }
-    let inv = 1.0 / s2.sqrt();
+    let scale = s2.sqrt();
+    let inv = 1.0 / scale;
+    let row = |q: u32| {
+        let (x, y, z) = local(q);
+        let (x, y) = (x * inv, y * inv);
+        (
+            nalgebra::SVector::<f64, 10>::from([
+                x,
+                y,
+                1.0,
+                x * x,
+                x * y,
+                y * y,
+                x * x * x,
+                x * x * y,
+                x * y * y,
+                y * y * y,
+            ]),
+            z * inv,
+        )
+    };
     let mut ata = nalgebra::SMatrix::<f64, 10, 10>::zeros();
     let mut atb = nalgebra::SVector::<f64, 10>::zeros();
     for &q in ring {
-        let (x, y, z) = local(q);
-        let (x, y, z) = (x * inv, y * inv, z * inv);
-        let row = nalgebra::SVector::<f64, 10>::from([
-            x,
-            y,
-            1.0,
-            x * x,
-            x * y,
-            y * y,
-            x * x * x,
-            x * x * y,
-            x * y * y,
-            y * y * y,
-        ]);
-        ata += row * row.transpose();
-        atb += row * z;
+        let (r, z) = row(q);
+        ata += r * r.transpose();
+        atb += r * z;
     }
     let sol = ata.cholesky()?.solve(&atb);
+    let rss: f64 = ring
+        .iter()
+        .map(|&q| {
+            let (r, z) = row(q);
+            (z - r.dot(&sol)).powi(2)
+        })
+        .sum();
+    let height_sd = scale * (rss / (ring.len() - 10) as f64).sqrt();
     let m = f.n - f.u * sol[0] - f.v * sol[1];
     let len = m.norm();
-    (len > 0.0 && len.is_finite()).then(|| m / len)
+    (len > 0.0 && len.is_finite() && height_sd.is_finite()).then(|| JetFit {
+        normal: m / len,
+        height_sd,
+    })
+}
+
+/// The factor of [`hybrid_normals`]' test: the jet replaces the area-weighted normal where the
+/// angle between them exceeds `HYBRID_FACTOR x height_sd / l` (radians; `l` the RMS length of
+/// the vertex's edges), the 99.7% quantile of that angle under noise alone. Derivation: a
+/// displacement of standard deviation `sigma` along the normal at each of the `k` neighbours of
+/// a regular fan of arm `l` tilts the area-weighted normal by `sum_i z_i (cos t_i, sin t_i) /
+/// (k l / 2)` in the tangent plane, of standard deviation `sigma / (sqrt(k / 2) l)` per
+/// component, `sigma / (sqrt 3 l)` for `k = 6`; the jet's tilt is taken as noisy (measured
+/// 1.15-1.25x at 2-5% noise on the regular meshes, `docs/results/adaptive/normals.txt`, so
+/// this is a round figure, not a bound), and the two as at most independent (they share the
+/// displaced points, so positively correlated), which bounds the difference's per-component
+/// deviation by `sqrt(2 / 3) sigma / l`; its length then has a Rayleigh law, whose 99.7%
+/// quantile is `sqrt(-2 ln 0.003) = 3.41` deviations: `3.41 x 0.816 = 2.78`.
+pub const HYBRID_FACTOR: f64 = 2.78;
+
+/// Vertex normals that take the jet's normal ([`jet_normals`]) only where the area-weighted
+/// normal `area[v]` differs from it by more than noise explains (the `Hybrid` of
+/// [`NormalWeighting`]): with `d` the angle between the two, `s` the jet's
+/// [`JetFit::height_sd`] and `l` the RMS length of the vertex's edges, the jet where
+/// `d > HYBRID_FACTOR s / l`, the area-weighted normal elsewhere.
+///
+/// Why: the face weightings are first order in the spacing on irregular tessellations (the
+/// area-weighted normal of the clean mixed tessellation is off by 1.1-1.8 degrees, median)
+/// while the jet is third order; but under noise the jets of neighbouring vertices share most
+/// of their points and so their errors, which the curvature fits do not average out (measured
+/// 1.0-2.4x worse on the noisy regular meshes). On a noise-free mesh `s` is the cubic's
+/// misfit, far below the tessellation's bias, and the jet is taken; under noise `s` is the
+/// noise, and the jet is taken only where the area-weighted normal's bias stands out of it;
+/// across a crease the cubic misfits, `s` is large, and the area-weighted normal (exact on
+/// the planar faces beside a crease) stays.
+pub fn hybrid_normals(mesh: &TriMesh, topology: &super::Topology, area: &[Vec3]) -> Vec<Vec3> {
+    let p = &mesh.positions;
+    jet_fits(mesh, topology, area)
+        .into_iter()
+        .enumerate()
+        .map(|(v, fit)| {
+            let Some(fit) = fit else {
+                return area[v];
+            };
+            let ring = topology.one_ring.row(v);
+            if ring.is_empty() {
+                return area[v];
+            }
+            let l2 = ring
+                .iter()
+                .map(|&q| (p[q as usize] - p[v]).norm_squared())
+                .sum::<f64>()
+                / ring.len() as f64;
+            let angle = area[v].dot(&fit.normal).clamp(-1.0, 1.0).acos();
+            if angle > HYBRID_FACTOR * fit.height_sd / l2.sqrt() {
+                fit.normal
+            } else {
+                area[v]
+            }
+        })
+        .collect()
 }
 
 #[cfg(test)]
@@ -412,5 +539,67 @@ mod tests {
                 .fold(0.0, f64::max);
             proptest::prop_assert!(worst < 1e-8, "largest difference {}", worst);
         }
+    }
+
+    /// The hybrid's three regimes. Noise-free irregular tessellation: the jet's misfit is far
+    /// below the area-weighted normal's first-order bias, so the hybrid is the jet (8,000
+    /// faces: its 90th percentile within 1.5x the jet's, and below a quarter of area
+    /// weighting's, which is 10-50x the jet's there, `jet_normals_are_higher_order...`). A regular mesh with 5% noise: the angle between the two normals is
+    /// noise, so the hybrid keeps the area-weighted normal at nearly every vertex away from the
+    /// boundary (the test
+    /// exceeds its 99.7% quantile by chance at about 0.3%; asserted: 95%). The chamfered box
+    /// (planar faces, sharp creases), noise-free: on the faces the two normals agree, beside the
+    /// creases the cubic misfits, so the hybrid is the area-weighted normal everywhere.
+    #[test]
+    fn hybrid_normals_take_the_jet_only_where_the_face_weighting_is_biased() {
+        use crate::synthetic::{tessellate, ChamferedBox, Noise, SurfaceKind, Tessellation};
+        let q90 = |e: &[f64]| e[(0.9 * (e.len() - 1) as f64).round() as usize];
+        for kind in [
+            SurfaceKind::Sphere,
+            SurfaceKind::Torus,
+            SurfaceKind::MonkeySaddle,
+        ] {
+            let m = tessellate(kind.surface().as_ref(), Tessellation::Mixed, 8000, 0).unwrap();
+            let [area, jet, hybrid] = [
+                NormalWeighting::Area,
+                NormalWeighting::Jet,
+                NormalWeighting::Hybrid,
+            ]
+            .map(|w| q90(&angle_errors(&m, &vertex_normals(&m.mesh, w))));
+            assert!(
+                hybrid < 1.5 * jet && hybrid < 0.25 * area,
+                "{}: p90 area {area}, jet {jet}, hybrid {hybrid} degrees",
+                kind.name()
+            );
+            let clean =
+                tessellate(kind.surface().as_ref(), Tessellation::Regular, 2000, 0).unwrap();
+            let noisy = clean.with_noise(&Noise::new(0.05, 3).unwrap()).unwrap().0;
+            let a = vertex_normals(&noisy.mesh, NormalWeighting::Area);
+            let h = vertex_normals(&noisy.mesh, NormalWeighting::Hybrid);
+            // (away from the boundary, where the one-sided fans bias the area-weighted normal)
+            let ex = noisy.exclusion_mask();
+            let inner: Vec<usize> = (0..a.len()).filter(|&i| !ex[i]).collect();
+            let kept = inner.iter().filter(|&&i| a[i] == h[i]).count();
+            assert!(
+                kept as f64 >= 0.95 * inner.len() as f64,
+                "{}: area normal kept at {kept} of {} inner vertices",
+                kind.name(),
+                inner.len()
+            );
+        }
+        let b = ChamferedBox::default().mesh().unwrap().synthetic.mesh;
+        let (a, h) = (
+            vertex_normals(&b, NormalWeighting::Area),
+            vertex_normals(&b, NormalWeighting::Hybrid),
+        );
+        let worst = a
+            .iter()
+            .zip(&h)
+            .map(|(x, y)| (x - y).norm())
+            .fold(0.0, f64::max);
+        assert!(
+            worst < 1e-9,
+            "the box's hybrid normals differ from area's by {worst}"
+        );
     }
 }
