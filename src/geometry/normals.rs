@@ -2,7 +2,7 @@
 
 use super::{TriMesh, Vec3};
 
-/// How incident face normals are weighted into a vertex normal.
+/// How vertex normals are computed: a weighted sum of the incident face normals, or a fit.
 ///
 /// With `e1`, `e2` the two edges of a face leaving the vertex and `f = e1 x e2` (twice the area
 /// times the unit face normal), the vertex normal is the normalised sum over incident faces of:
@@ -18,9 +18,9 @@ use super::{TriMesh, Vec3};
 /// `Jet` is not a weighting of the face normals but a fit ([`jet_normals`]): the normal of the
 /// least-squares cubic height function over the vertex's 2-ring (an osculating jet of degree 3,
 /// F. Cazals and M. Pouget, "Estimating differential quantities using polynomial fitting of
-/// osculating jets", CAGD 22(2), 2005), exact to `O(h^3)` on any tessellation where the face
-/// weightings are first order on irregular ones. Measured (docs/accuracy.md, "Fitted
-/// normals"): the better choice on noise-free smooth meshes, worse near creases and under
+/// osculating jets", CAGD 22(2), 2005), accurate to `O(h^3)` on any tessellation, where the
+/// face weightings are only first order on irregular ones. Measured (docs/accuracy.md, "Fitted
+/// vertex normals"): the better choice on noise-free smooth meshes, worse near creases and under
 /// noise. `Hybrid` (the default) takes the jet only where the area-weighted normal differs
 /// from it by more than noise explains ([`hybrid_normals`]).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
@@ -37,7 +37,7 @@ pub enum NormalWeighting {
     Jet,
     /// The jet's normal where the area-weighted one differs from it by more than noise
     /// explains, the area-weighted normal elsewhere ([`hybrid_normals`]); the default since
-    /// session 9 (docs/accuracy.md, "Fitted normals").
+    /// session 9 (docs/accuracy.md, "Fitted vertex normals").
     #[default]
     Hybrid,
 }
