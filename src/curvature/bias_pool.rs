@@ -390,22 +390,27 @@ pub fn least_error(
     max_down: usize,
     agree: impl Fn(&RadiusFit, &RadiusFit) -> bool,
 ) -> usize {
-    let c = &fits[chosen];
-    let mse = |f: &RadiusFit| {
-        parts.iter().try_fold(0.0, |acc, &(part, b2)| {
-            part.std_err(f).map(|s| acc + b2 * f.radius.powi(4) + s * s)
-        })
-    };
-    if c.initial {
+    if fits[chosen].initial {
         return chosen;
     }
     least_in(
         fits,
         chosen,
         chosen.saturating_sub(max_down)..chosen,
-        mse,
+        estimated_mse(parts),
         agree,
     )
+}
+
+/// A fit's estimated mean squared error over `parts` `(part, b2)`: the sum of
+/// `b2 r^4 + s^2`, the part's squared bias slope at the fit's radius and its standard error;
+/// `None` without a standard error.
+fn estimated_mse(parts: &[(Part, f64)]) -> impl Fn(&RadiusFit) -> Option<f64> + '_ {
+    move |f| {
+        parts.iter().try_fold(0.0, |acc, &(part, b2)| {
+            part.std_err(f).map(|s| acc + b2 * f.radius.powi(4) + s * s)
+        })
+    }
 }
 
 /// The fit of least `mse` among `base` and the IRLS fits of `range` that agree with
@@ -446,12 +451,13 @@ pub fn least_error_above(
     parts_upper: &[(Part, f64)],
     agree: impl Fn(&RadiusFit, &RadiusFit) -> bool,
 ) -> usize {
-    let mse = |f: &RadiusFit| {
-        parts_upper.iter().try_fold(0.0, |acc, &(part, b2)| {
-            part.std_err(f).map(|s| acc + b2 * f.radius.powi(4) + s * s)
-        })
-    };
-    least_in(fits, from, from + 1..fits.len(), mse, agree)
+    least_in(
+        fits,
+        from,
+        from + 1..fits.len(),
+        estimated_mse(parts_upper),
+        agree,
+    )
 }
 
 /// The fit `H` is taken from ("The mean's own radius"): among `from` and the IRLS fits at

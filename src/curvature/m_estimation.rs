@@ -545,21 +545,7 @@ where
                         return None;
                     }
                     // the vertex and its rings, breadth first (a few dozen vertices)
-                    seen.clear();
-                    seen.push(v as u32);
-                    let mut ring_start = 0;
-                    for _ in 0..pool.rings {
-                        let ring_end = seen.len();
-                        for i in ring_start..ring_end {
-                            let x = seen[i] as usize;
-                            for &y in graph.row(x) {
-                                if (y as usize) < records.len() && !seen.contains(&y) {
-                                    seen.push(y);
-                                }
-                            }
-                        }
-                        ring_start = ring_end;
-                    }
+                    graph.rings_into(v as u32, pool.rings, seen);
                     slopes.clear();
                     slopes.extend(seen.iter().filter_map(|&u| {
                         let r = records[u as usize].1.as_ref()?;

@@ -57,6 +57,39 @@ impl Csr {
         &self.items[self.offsets[i]..self.offsets[i + 1]]
     }
 
+    /// The rows within `rings` steps of row `v` read as a graph (row `i` lists the neighbours
+    /// of `i`), `v` first, then ring by ring (breadth first), into `out`; neighbours that are
+    /// not rows themselves are left out. Membership is a scan of `out`, so this is for the
+    /// small neighbourhoods of a few rings (a few dozen rows), with no buffer over all rows
+    /// ([`crate::geometry::Topology::k_ring_into`] marks visits in one instead).
+    ///
+    /// ```
+    /// use curvest::geometry::Csr;
+    /// // a path 0 - 1 - 2 - 3
+    /// let g = Csr::from_rows(vec![vec![1], vec![0, 2], vec![1, 3], vec![2]]);
+    /// let mut out = Vec::new();
+    /// g.rings_into(1, 1, &mut out);
+    /// assert_eq!(out, vec![1, 0, 2]);
+    /// g.rings_into(0, 2, &mut out);
+    /// assert_eq!(out, vec![0, 1, 2]);
+    /// ```
+    pub fn rings_into(&self, v: u32, rings: usize, out: &mut Vec<u32>) {
+        out.clear();
+        out.push(v);
+        let mut from = 0;
+        for _ in 0..rings {
+            let to = out.len();
+            for i in from..to {
+                for &y in self.row(out[i] as usize) {
+                    if (y as usize) < self.rows() && !out.contains(&y) {
+                        out.push(y);
+                    }
+                }
+            }
+            from = to;
+        }
+    }
+
     /// Total number of items over all rows.
     pub fn total(&self) -> usize {
         self.items.len()

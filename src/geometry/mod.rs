@@ -48,14 +48,7 @@ impl<'a> MeshGeometry<'a> {
     /// Computes topology, normals (with `weighting`) and areas of `mesh`.
     pub fn new(mesh: &'a TriMesh, weighting: NormalWeighting) -> Self {
         let topology = Topology::new(mesh);
-        let vertex_normals = if matches!(weighting, NormalWeighting::Jet | NormalWeighting::Hybrid)
-        {
-            // the fits need the rings: reuse this topology
-            let area = normals::vertex_normals(mesh, NormalWeighting::Area);
-            normals::fitted_normals(mesh, &topology, &area, weighting)
-        } else {
-            normals::vertex_normals(mesh, weighting)
-        };
+        let vertex_normals = normals::vertex_normals_with(mesh, &topology, weighting);
         Self {
             mesh,
             topology,

@@ -53,6 +53,12 @@ impl NormalWeighting {
         Self::Hybrid,
     ];
 
+    /// Whether the normals are fitted (`Jet`, `Hybrid`: they need the mesh's rings) rather than
+    /// a weighted sum of the face normals.
+    pub fn is_fitted(self) -> bool {
+        matches!(self, Self::Jet | Self::Hybrid)
+    }
+
     /// The name used on the command line and in reports.
     pub fn name(self) -> &'static str {
         match self {
@@ -103,10 +109,37 @@ pub fn face_areas(mesh: &TriMesh) -> Vec<f64> {
 /// assert!((n[0].z - 1.0).abs() < 1e-15);
 /// ```
 pub fn vertex_normals(mesh: &TriMesh, weighting: NormalWeighting) -> Vec<Vec3> {
-    if matches!(weighting, NormalWeighting::Jet | NormalWeighting::Hybrid) {
-        let start = vertex_normals(mesh, NormalWeighting::Area);
-        return fitted_normals(mesh, &super::Topology::new(mesh), &start, weighting);
+    if weighting.is_fitted() {
+        return vertex_normals_with(mesh, &super::Topology::new(mesh), weighting);
     }
+    face_weighted_normals(mesh, weighting)
+}
+
+/// [`vertex_normals`] with the mesh's topology already built (the fitted kinds need its
+/// rings; the face weightings ignore it).
+pub fn vertex_normals_with(
+    mesh: &TriMesh,
+    topology: &super::Topology,
+    weighting: NormalWeighting,
+) -> Vec<Vec3> {
+    match weighting {
+        NormalWeighting::Jet => jet_normals(
+            mesh,
+            topology,
+            &face_weighted_normals(mesh, NormalWeighting::Area),
+        ),
+        NormalWeighting::Hybrid => hybrid_normals(
+            mesh,
+            topology,
+            &face_weighted_normals(mesh, NormalWeighting::Area),
+        ),
+        _ => face_weighted_normals(mesh, weighting),
+    }
+}
+
+/// The normalised weighted sum of the incident face normals ([`NormalWeighting`]'s face
+/// weightings; a fitted kind must not reach it).
+fn face_weighted_normals(mesh: &TriMesh, weighting: NormalWeighting) -> Vec<Vec3> {
     let mut acc = vec![Vec3::zeros(); mesh.vertex_count()];
     for f in 0..mesh.face_count() {
         let t = mesh.triangles[f];
@@ -132,7 +165,7 @@ pub fn vertex_normals(mesh: &TriMesh, weighting: NormalWeighting) -> Vec<Vec3> {
                 }
                 NormalWeighting::Uniform => 1.0 / len,
                 NormalWeighting::Jet | NormalWeighting::Hybrid => {
-                    unreachable!("fitted by fitted_normals")
+                    unreachable!("fitted kinds go through vertex_normals_with")
                 }
             };
             if w.is_finite() {
@@ -149,21 +182,6 @@ pub fn vertex_normals(mesh: &TriMesh, weighting: NormalWeighting) -> Vec<Vec3> {
         };
     }
     acc
-}
-
-/// The normals of the fitted kinds (`Jet`, `Hybrid`) from the area-weighted ones; `area` itself
-/// for the face weightings.
-pub fn fitted_normals(
-    mesh: &TriMesh,
-    topology: &super::Topology,
-    area: &[Vec3],
-    weighting: NormalWeighting,
-) -> Vec<Vec3> {
-    match weighting {
-        NormalWeighting::Jet => jet_normals(mesh, topology, area),
-        NormalWeighting::Hybrid => hybrid_normals(mesh, topology, area),
-        _ => area.to_vec(),
-    }
 }
 
 /// The fewest points (the vertex included) a jet fit takes: the 10 unknowns plus 4, so that the
@@ -222,22 +240,7 @@ pub fn jet_fits(mesh: &TriMesh, topology: &super::Topology, start: &[Vec3]) -> V
                 return None;
             }
             for rings in [2, 3] {
-                // breadth first, as `Topology::k_ring_into`, with membership by a scan of the
-                // few dozen vertices found so far (no per-thread buffer over all vertices)
-                ring.clear();
-                ring.push(v as u32);
-                let mut from = 0;
-                for _ in 0..rings {
-                    let to = ring.len();
-                    for i in from..to {
-                        for &y in topology.one_ring.row(ring[i] as usize) {
-                            if !ring.contains(&y) {
-                                ring.push(y);
-                            }
-                        }
-                    }
-                    from = to;
-                }
+                topology.one_ring.rings_into(v as u32, rings, ring);
                 if ring.len() >= JET_MIN_POINTS {
                     break;
                 }
@@ -324,7 +327,7 @@ fn jet_fit_in_frame(p: &[super::Point3], v: usize, ring: &[u32], normal: Vec3) -
 /// a regular fan of arm `l` tilts the area-weighted normal by `sum_i z_i (cos t_i, sin t_i) /
 /// (k l / 2)` in the tangent plane, of standard deviation `sigma / (sqrt(k / 2) l)` per
 /// component, `sigma / (sqrt 3 l)` for `k = 6`; the jet's tilt is taken as noisy (measured
-/// 1.15-1.25x at 2-5% noise on the regular meshes, `docs/results/adaptive/normals.txt`, so
+/// 1.17-1.35x at 2-5% noise on the regular meshes, `docs/results/adaptive/normals.txt`, so
 /// this is a round figure, not a bound), and the two as at most independent (they share the
 /// displaced points, so positively correlated), which bounds the difference's per-component
 /// deviation by `sqrt(2 / 3) sigma / l`; its length then has a Rayleigh law, whose 99.7%
