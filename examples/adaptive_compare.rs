@@ -757,7 +757,8 @@ fn speed(faces: usize) -> curvest::Result<()> {
         0,
     )?;
     let m = clean.with_noise(&Noise::new(0.02, 1)?)?.0;
-    let g = curvest::geometry::MeshGeometry::new(&m.mesh, NormalWeighting::Area);
+    // the normals of `AD_NORMALS` (default the project's, hybrid); built before the clocks start
+    let g = curvest::geometry::MeshGeometry::new(&m.mesh, geometry_weighting());
     let mut fixed = fixed_estimator();
     // `AD_FTOL`: the fixed fit's IRLS tolerance (for a ratio at equal tolerances)
     if let Some(tol) = std::env::var("AD_FTOL").ok().and_then(|t| t.parse().ok()) {
