@@ -199,6 +199,10 @@ fn adaptive_estimator() -> impl CurvatureEstimator + 'static {
     ));
     // `AD_NONORMALS` (see [`adaptive`]): the support options' guard off too
     m.support.robust_normals = std::env::var("AD_NONORMALS").is_err();
+    // `AD_JOINT`: the joint model ([`curvest::curvature::FitModel::Joint`]) in every IRLS fit
+    if std::env::var("AD_JOINT").is_ok() {
+        m.model = curvest::curvature::FitModel::Joint;
+    }
     m
 }
 
@@ -207,6 +211,10 @@ fn adaptive_estimator() -> impl CurvatureEstimator + 'static {
 fn fixed_estimator() -> MEstimation {
     let mut fixed = MEstimation::default();
     fixed.support.robust_normals = std::env::var("AD_THESISNORMALS").is_err();
+    // `AD_FJOINT`: the fixed fit with the joint model
+    if std::env::var("AD_FJOINT").is_ok() {
+        fixed.model = curvest::curvature::FitModel::Joint;
+    }
     fixed
 }
 

@@ -213,7 +213,55 @@ fn fits(sup: &MeshSupport<'_>, v: usize) -> Option<(f64, f64)> {
     Some((h(x5[0], x5[1], x5[3]), h(x9[0], x9[1], x9[3])))
 }
 
+/// `worst SURFACE TESS FACES`: the adaptive support with the joint model on that noise-free
+/// cell, the ten vertices of largest `|dH|` with their diagnostics.
+fn worst(args: &[String]) -> curvest::Result<()> {
+    use curvest::curvature::{CurvatureEstimator, FitModel, SupportKind, Surface};
+    use curvest::synthetic::{tessellate, SurfaceKind, Tessellation};
+    let kind = SurfaceKind::ALL
+        .into_iter()
+        .find(|k| k.name() == args[0])
+        .unwrap();
+    let tess = [Tessellation::Regular]
+        .into_iter()
+        .chain(Tessellation::IRREGULAR)
+        .find(|t| t.name() == args[1])
+        .unwrap();
+    let m = tessellate(kind.surface().as_ref(), tess, args[2].parse().unwrap(), 0)?;
+    let g = MeshGeometry::new(&m.mesh, NormalWeighting::Hybrid);
+    let keep = m.exclusion_mask();
+    for model in [FitModel::Plain, FitModel::Joint] {
+        let est = MEstimation::default()
+            .with_support_selector(SupportKind::Adaptive)
+            .with_fit_model(model);
+        let f = est.estimate(Surface::Mesh(&g))?;
+        let mut err: Vec<(f64, usize)> = (0..m.vertex_count())
+            .filter(|&i| !keep[i])
+            .filter_map(|i| Some(((f.values[i]?.mean() - m.curvature[i]?.mean()).abs(), i)))
+            .collect();
+        err.sort_by(|a, b| b.0.total_cmp(&a.0));
+        println!("{}:", model.name());
+        for &(e, i) in err.iter().take(10) {
+            let d: Vec<String> = f
+                .diagnostics
+                .iter()
+                .map(|c| format!("{}={:.3e}", c.name, c.values[i].unwrap_or(f64::NAN)))
+                .collect();
+            println!(
+                "  v{i} |dH| {e:.3e} p {:?} {}",
+                m.mesh.positions[i],
+                d.join(" ")
+            );
+        }
+    }
+    Ok(())
+}
+
 fn main() -> curvest::Result<()> {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    if args.first().map(String::as_str) == Some("worst") {
+        return worst(&args[1..]);
+    }
     let levels: Vec<f64> = std::env::args()
         .skip(1)
         .filter_map(|s| s.parse().ok())

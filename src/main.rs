@@ -283,6 +283,11 @@ pub struct EstimateArgs {
     /// sequence of radii chosen per vertex by intersecting confidence intervals; experimental).
     #[arg(long, default_value = "fixed", value_parser = ["fixed", "adaptive"])]
     pub support: String,
+    /// Normal-variation model of the robust fit: `plain` (thesis eq. 4.5, the default) or
+    /// `joint` (the shape operator with its first derivative as unknowns, which removes the
+    /// plain model's first-order bias on asymmetric supports; experimental).
+    #[arg(long, default_value = "plain", value_parser = ["plain", "joint"])]
+    pub fit_model: String,
     /// Prior weight of the robust fit's samples: `softened-inverse-squared-distance`
     /// (2 / (d_i^2 + d_j^2 + 2 (0.25 h)^2), the default), `inverse-squared-distance` (the
     /// thesis's 2 / (d_i^2 + d_j^2)) or `uniform`.
@@ -395,6 +400,7 @@ fn make_estimator(args: &EstimateArgs) -> Result<Option<Box<dyn CurvatureEstimat
             .map(|s| s.with_robust_normals(!args.thesis_normals))
             .map_err(bad)?,
         support_kind: curvest::curvature::SupportKind::from_name(&args.support).map_err(bad)?,
+        fit_model: curvest::curvature::FitModel::from_name(&args.fit_model).map_err(bad)?,
         weight: curvest::curvature::WeightKind::from_name(&args.weight).map_err(bad)?,
         max_iter: args.max_iter as usize,
         tol: args.tol,

@@ -312,6 +312,38 @@ fn estimate_fitted_normals_options_reach_the_estimator() {
     );
 }
 
+/// `--fit-model` reaches the robust fit: on the bumpy grid of the weight test (its curvature
+/// varies, so the derivative unknowns of the joint model are not zero) `joint` runs and gives
+/// other numbers than the default `plain`; an unknown model is a usage error (exit 2) that
+/// names the accepted values.
+#[test]
+fn estimate_fit_model_option_reaches_the_fit() {
+    let obj = grid_obj(12, |i, j| {
+        let (x, y) = (i as f64 / 11.0, j as f64 / 11.0);
+        [x, y, 0.3 * (3.0 * x).sin() * (2.0 * y).cos()]
+    });
+    let f = write("bumpy-model.obj", obj.as_bytes());
+    let mut outputs = Vec::new();
+    for model in ["plain", "joint"] {
+        let out = dir().join(format!("bumpy-model-{model}.csv"));
+        let o = curvest(&[
+            "estimate",
+            &f,
+            "-o",
+            out.to_str().unwrap(),
+            "--fit-model",
+            model,
+            "--quiet",
+        ]);
+        assert_eq!(o.status.code(), Some(0), "{model}: {}", stderr(&o));
+        outputs.push(std::fs::read_to_string(&out).unwrap());
+    }
+    assert_ne!(outputs[0], outputs[1], "the joint model changed nothing");
+    let o = curvest(&["estimate", &f, "--fit-model", "cubic", "--quiet"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("joint"), "{}", stderr(&o));
+}
+
 /// An OBJ of an `n x n` grid of vertices at `pos(i, j)`, two triangles per cell.
 fn grid_obj(n: usize, pos: impl Fn(usize, usize) -> [f64; 3]) -> String {
     let mut obj = String::new();

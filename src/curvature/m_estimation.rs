@@ -4,6 +4,10 @@ use super::adaptive::{
     extrapolated_noise, fit_standard_errors, initial_standard_errors, noise_scale, Decision,
     RadiusFit, StatsScratch, SupportKind, SupportSelector,
 };
+use super::joint::{
+    as_plain, joint_standard_errors, midpoints_into, start_from_plain, variance_inflation,
+    FitModel, JointBatch, JointScratch, JOINT_MAX_INFLATION, JOINT_UNKNOWNS,
+};
 use super::model::CurvatureBatch;
 use super::one_ring::{accumulate_one_ring, for_each_ring_face, ring_edge, TensorSystem};
 use super::{
@@ -71,6 +75,13 @@ pub struct RobustFit {
 ///    plain iteration);
 /// 6. principal curvatures and directions from `[[a, b], [b, d]]`.
 ///
+/// The model of step 5 is thesis eq. 4.5 by default; [`MEstimation::with_fit_model`] with
+/// [`FitModel::Joint`] fits the curvature's first derivative along with it
+/// ([`super::joint`]). With a selector that compares fits
+/// ([`SupportSelector::needs_statistics`]), every fit of a vertex is written in the initial
+/// estimate's principal basis, not the frame's arbitrary one, so that the selector's
+/// entry-by-entry comparisons turn with the mesh.
+///
 /// Swapping the loss is one line:
 /// ```
 /// use curvest::curvature::{CurvatureEstimator, MEstimation, Surface};
@@ -112,7 +123,13 @@ pub struct RobustFit {
 /// RMS of H is 0.157 at `1e-10` and 0.166 at `1e-6` (0.159 at `1e-10` before it); at `1e-10`
 /// no `AD_MID` cell is worse by more than 2%, and the p99 of `|dH|` of 2 cells is better, by
 /// up to 11%. The single fit of [`SupportKind::Fixed`] has no other candidate and keeps its
-/// lowest-cost iterate.
+/// lowest-cost iterate. For the same reason a fit in a sequence is no candidate when its
+/// inlying samples (final weight above half the largest) give fewer equations (two each) than
+/// the model has unknowns: the weights are not exactly zero, so the system is not singular,
+/// but the solution is fixed by a handful of samples. Measured (session 10): with
+/// [`FitModel::Joint`] on the clean polar monkey saddle of 5,000 faces, IRLS at the vertices
+/// beside the pole's fan ended after 50 iterations with 3 of 435 samples inlying, at `|dH|` up
+/// to 6.3.
 #[derive(Clone, Debug)]
 pub struct MEstimation<
     L = GemanMcClure,
@@ -149,6 +166,11 @@ pub struct MEstimation<
     /// Which support radii are fitted and which fit is returned (default [`SupportKind::Fixed`],
     /// the thesis; [`super::adaptive`]).
     pub selector: Sel,
+    /// The normal-variation model of every IRLS fit (default [`FitModel::Plain`], thesis
+    /// eq. 4.5; [`FitModel::Joint`] adds the curvature's derivative as unknowns,
+    /// [`super::joint`]). The initial estimate (the one-ring or `K`-nearest fit) is always the
+    /// plain model's.
+    pub model: FitModel,
 }
 
 impl Default for MEstimation {
@@ -166,6 +188,7 @@ impl Default for MEstimation {
             floor_at_initial: true,
             acceleration: Acceleration::ANDERSON,
             selector: SupportKind::Fixed,
+            model: FitModel::Plain,
         }
     }
 }
@@ -197,6 +220,7 @@ impl<L, S, Sm, W, Sel> MEstimation<L, S, Sm, W, Sel> {
             floor_at_initial: self.floor_at_initial,
             acceleration: self.acceleration,
             selector,
+            model: self.model,
         }
     }
 
@@ -266,6 +290,12 @@ impl<L, S, Sm, W, Sel> MEstimation<L, S, Sm, W, Sel> {
         self
     }
 
+    /// Sets the normal-variation model of the IRLS fits ([`MEstimation::model`]).
+    pub fn with_fit_model(mut self, model: FitModel) -> Self {
+        self.model = model;
+        self
+    }
+
     /// Sets the pruning angle.
     pub fn with_pruning(mut self, pruning: Pruning) -> Self {
         self.pruning = pruning;
@@ -293,6 +323,10 @@ struct Scratch<T> {
     init: SampleBuffer,
     irls: IrlsWorkspace,
     stats: StatsScratch,
+    /// The samples' midpoints and the standard errors' scratch of [`FitModel::Joint`].
+    mid: Vec<[f64; 2]>,
+    joint_batch: JointBatch,
+    joint: JointScratch,
     fits: Vec<RadiusFit>,
     shares: Vec<Option<f64>>,
     reports: Vec<IrlsReport>,
@@ -458,6 +492,9 @@ where
             init: SampleBuffer::new(),
             irls: IrlsWorkspace::new(),
             stats: StatsScratch::default(),
+            mid: Vec::new(),
+            joint_batch: JointBatch::new(),
+            joint: JointScratch::default(),
             fits: Vec::new(),
             shares: Vec::new(),
             reports: Vec::new(),
@@ -689,6 +726,15 @@ where
         };
         let (x0, reduced) = x0.ok_or(Status::InsufficientNeighbours)?;
         let x0: [f64; 5] = x0.into();
+        // A selector that compares fits entry by entry sees them in the frame's tangent basis,
+        // which `Frame::from_normal` picks arbitrarily (a rotated mesh gets another one): make
+        // the basis the initial estimate's principal one, so that its decisions turn with the
+        // mesh (see `principal_basis`).
+        let (frame, x0) = if self.selector.needs_statistics() {
+            principal_basis(&frame, &x0)
+        } else {
+            (frame, x0)
+        };
         s.fits.clear();
         s.shares.clear();
         s.reports.clear();
@@ -721,6 +767,7 @@ where
         let mut inner_scale = None;
         let mut noise = None;
         let mut start = x0;
+        let mut joint_start = start_from_plain(&x0);
         let mut decision = Decision::Continue;
         let mut last_samples = 0;
         for k in 0..steps {
@@ -758,27 +805,75 @@ where
             }
             let n = s.samples.samples.len();
             last_samples = n;
-            // With fewer than 3 samples (6 equations) the 5 unknowns are not determined.
-            if n >= self.selector.min_samples().max(3) {
-                s.batch.load(&s.samples.samples);
-                let mut x = start;
-                if let Ok(report) = irls.solve(&s.batch, &mut x, &mut s.irls) {
-                    // In a sequence, a fit whose weighted system became singular is no
-                    // candidate (`MEstimation`'s docs, "Degenerate fits in a sequence").
-                    let degenerate =
-                        steps > 1 && report.termination == Termination::DegenerateSystem;
+            // With fewer than 3 samples (6 equations) the 5 unknowns are not determined (4
+            // samples for the joint model's 7).
+            let min_n = match self.model {
+                FitModel::Plain => 3,
+                FitModel::Joint => 4,
+            };
+            if n >= self.selector.min_samples().max(min_n) {
+                let sigma_for = |report: &IrlsReport| noise.unwrap_or(report.sigma);
+                // the joint model where its derivative unknowns leave the shape operator well
+                // determined (`JOINT_MAX_INFLATION`), the plain model elsewhere
+                let mut solved = None;
+                if self.model == FitModel::Joint {
+                    midpoints_into(&s.samples.samples, &nb.offsets, &frame, h, &mut s.mid);
+                    s.joint_batch
+                        .load(&s.samples.samples, &s.mid)
+                        .map_err(|_| Status::NotFinite)?;
+                    let model = &s.joint_batch;
+                    let mut y = joint_start;
+                    if let Ok(report) = irls.solve(model, &mut y, &mut s.irls) {
+                        let w = s.irls.final_weights();
+                        if variance_inflation(model, w).is_some_and(|f| f <= JOINT_MAX_INFLATION) {
+                            let se = stats
+                                .then(|| {
+                                    joint_standard_errors(
+                                        model,
+                                        w,
+                                        nb.len(),
+                                        sigma_for(&report),
+                                        &mut s.joint,
+                                    )
+                                })
+                                .flatten();
+                            if y.iter().all(|c| c.is_finite()) {
+                                joint_start = y;
+                            }
+                            solved = Some((report, as_plain(&y), se, JOINT_UNKNOWNS as f64));
+                        }
+                    }
+                }
+                if solved.is_none() {
+                    s.batch.load(&s.samples.samples);
+                    let mut x = start;
+                    solved = irls
+                        .solve(&s.batch, &mut x, &mut s.irls)
+                        .ok()
+                        .map(|report| {
+                            let se = stats
+                                .then(|| {
+                                    fit_standard_errors(
+                                        &s.samples.samples,
+                                        s.irls.final_weights(),
+                                        nb.len(),
+                                        sigma_for(&report),
+                                        &mut s.stats,
+                                    )
+                                })
+                                .flatten();
+                            (report, x, se, 5.0)
+                        });
+                }
+                if let Some((report, x, std_err, unknowns)) = solved {
+                    // In a sequence, a fit whose weighted system became singular, or that
+                    // rests on fewer samples than its unknowns need, is no candidate
+                    // (`MEstimation`'s docs, "Degenerate fits in a sequence").
+                    let carried = 2.0 * effective_samples(s.irls.final_weights());
+                    let degenerate = steps > 1
+                        && (report.termination == Termination::DegenerateSystem
+                            || carried < unknowns);
                     if !degenerate && x.iter().all(|c| c.is_finite()) {
-                        let std_err = if stats {
-                            fit_standard_errors(
-                                &s.samples.samples,
-                                s.irls.final_weights(),
-                                nb.len(),
-                                noise.unwrap_or(report.sigma),
-                                &mut s.stats,
-                            )
-                        } else {
-                            None
-                        };
                         s.fits.push(RadiusFit {
                             factor,
                             radius,
@@ -959,6 +1054,47 @@ fn nearest_graph<I: crate::neighborhood::SpatialIndex>(
 /// exactly the rows [`accumulate_one_ring`] adds; on clouds the centre pairs already in
 /// `s.init`), its scale and standard errors ([`initial_standard_errors`]), and as radius the
 /// largest distance from the centre to a core point. `None` when the errors are undefined.
+/// The effective number of samples of a weighted fit, `(sum w)^2 / sum w^2` (Kish): `n` for
+/// equal weights, 1 when one weight dominates; 0 without weights.
+fn effective_samples(weights: &[f64]) -> f64 {
+    let (s1, s2) = weights
+        .iter()
+        .fold((0.0, 0.0), |(a, b), &w| (a + w, b + w * w));
+    if s2 > 0.0 {
+        s1 * s1 / s2
+    } else {
+        0.0
+    }
+}
+
+/// The frame turned in its tangent plane onto the principal directions of the plain fit `x`
+/// (`x = (a, b, c, d, e)` in `frame`), and `x` written in it.
+///
+/// With `phi = atan2(2 b, a - d) / 2` and `R` the rotation by `phi`, the new tangents are
+/// `u' = cos phi u + sin phi v`, `v' = n x u'`; the shape operator becomes `R^T S R` (so
+/// `b' = 0`) and the normal-component column `(c, e)` becomes `R^T (c, e)`. The principal
+/// basis is fixed by the geometry, so entry-by-entry comparisons in it are equivariant under
+/// rotations of the mesh, up to rounding, except near umbilics (`a - d` and `b` both near
+/// rounding), where no basis is distinguished.
+fn principal_basis(
+    frame: &crate::geometry::Frame,
+    x: &[f64; 5],
+) -> (crate::geometry::Frame, [f64; 5]) {
+    let [a, b, c, d, e] = *x;
+    let phi = 0.5 * (2.0 * b).atan2(a - d);
+    let (sn, cs) = phi.sin_cos();
+    let u = frame.u * cs + frame.v * sn;
+    let v = frame.v * cs - frame.u * sn;
+    let turned = [
+        cs * cs * a + 2.0 * cs * sn * b + sn * sn * d,
+        (d - a) * cs * sn + b * (cs * cs - sn * sn),
+        cs * c + sn * e,
+        sn * sn * a - 2.0 * cs * sn * b + cs * cs * d,
+        -sn * c + cs * e,
+    ];
+    (crate::geometry::Frame { u, v, n: frame.n }, turned)
+}
+
 fn initial_candidate<T>(
     initial: Initial<'_>,
     v: usize,

@@ -7,6 +7,7 @@ pub mod baselines;
 pub mod bias_pool;
 pub mod derivative;
 mod estimator;
+pub mod joint;
 pub mod m_estimation;
 pub mod model;
 pub mod one_ring;
@@ -19,6 +20,7 @@ pub use adaptive::{Adaptive, Fixed, SupportKind, SupportSelector};
 pub use estimator::{
     CloudGeometry, Column, CurvatureDerivative, CurvatureEstimator, CurvatureField, Status, Surface,
 };
+pub use joint::FitModel;
 pub use m_estimation::MEstimation;
 pub use one_ring::OneRing;
 pub use samples::{

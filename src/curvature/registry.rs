@@ -4,7 +4,9 @@
 use super::baselines::{
     CubicFit, IntegralInvariant, Meyer, NormalCycle, NormalSections, Radius, Rusinkiewicz,
 };
-use super::{CurvatureEstimator, MEstimation, OneRing, SamplerKind, SupportKind, WeightKind};
+use super::{
+    CurvatureEstimator, FitModel, MEstimation, OneRing, SamplerKind, SupportKind, WeightKind,
+};
 use crate::neighborhood::SupportOptions;
 use crate::robust::{Acceleration, LossKind, ScaleKind};
 use crate::{Error, Result};
@@ -69,6 +71,8 @@ pub struct MethodOptions {
     pub support: SupportOptions,
     /// Fixed (thesis) or adaptive support radius for the robust fit.
     pub support_kind: SupportKind,
+    /// The robust fit's normal-variation model (default: thesis eq. 4.5, [`FitModel::Plain`]).
+    pub fit_model: FitModel,
     /// Prior (geometric) weight of the robust fit's samples (default: the softened inverse
     /// squared distance; `InverseSquaredDistance` is the thesis's form).
     pub weight: WeightKind,
@@ -93,6 +97,7 @@ impl Default for MethodOptions {
             scale: ScaleKind::default(),
             support: SupportOptions::default(),
             support_kind: SupportKind::Fixed,
+            fit_model: FitModel::Plain,
             weight: WeightKind::default(),
             max_iter: 50,
             tol: 1e-10,
@@ -121,6 +126,7 @@ pub fn create(name: &str, opts: &MethodOptions) -> Result<Box<dyn CurvatureEstim
                 .with_sampler(opts.sampler)
                 .with_support(opts.support)
                 .with_support_selector(opts.support_kind)
+                .with_fit_model(opts.fit_model)
                 .with_weight(opts.weight)
                 .with_max_iter(opts.max_iter)
                 .with_tol(opts.tol)?
@@ -158,7 +164,8 @@ pub fn create(name: &str, opts: &MethodOptions) -> Result<Box<dyn CurvatureEstim
 /// Builds a method from a specification `name`, `name@R` or `m-estimation+OPT[+OPT...]`:
 /// `R` is a ball radius in mean edge lengths for the ball-based baselines (`normal-cycle@2`,
 /// `integral-invariant@5`); an `OPT` of the robust fit is `adaptive` (adaptive support),
-/// `fixed`, `fF` (support factor `F`, radius `F x h`: `m-estimation+f2.25`), `thesis-normals`
+/// `fixed`, `fF` (support factor `F`, radius `F x h`: `m-estimation+f2.25`), `joint` or `plain`
+/// (the fit's model, [`FitModel`]), `thesis-normals`
 /// (the thesis's pruning on the raw normals, without the default outlier guard,
 /// [`crate::neighborhood::SupportOptions::robust_normals`]), `none` (plain
 /// IRLS), `anderson` or `anderson:M` (IRLS acceleration), so that one
@@ -173,6 +180,7 @@ pub fn create(name: &str, opts: &MethodOptions) -> Result<Box<dyn CurvatureEstim
 /// assert!(create_spec("m-estimation+fast", &o).is_err());
 /// assert!(create_spec("m-estimation+f2.25", &o).is_ok());
 /// assert!(create_spec("m-estimation+thesis-normals", &o).is_ok());
+/// assert!(create_spec("m-estimation+adaptive+joint", &o).is_ok());
 /// assert!(create_spec("m-estimation+f-1", &o).is_err());
 /// assert!(create_spec("one-ring+anderson", &o).is_err());
 /// ```
@@ -192,6 +200,7 @@ pub fn create_spec(spec: &str, opts: &MethodOptions) -> Result<Box<dyn Curvature
             }
             match opt {
                 "adaptive" | "fixed" => o.support_kind = SupportKind::from_name(opt)?,
+                "plain" | "joint" => o.fit_model = FitModel::from_name(opt)?,
                 "thesis-normals" => o.support = o.support.with_robust_normals(false),
                 _ => {
                     o.acceleration =
@@ -199,7 +208,7 @@ pub fn create_spec(spec: &str, opts: &MethodOptions) -> Result<Box<dyn Curvature
                             name: "method",
                             reason: format!(
                                 "`{spec}`: unknown option `{opt}` (known: adaptive, fixed, \
-                                 fF, thesis-normals, none, anderson, anderson:M)"
+                                 fF, thesis-normals, plain, joint, none, anderson, anderson:M)"
                             ),
                         })?
                 }

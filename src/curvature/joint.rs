@@ -1,0 +1,568 @@
+//! The normal-variation model with the curvature's first derivative as unknowns (the "joint"
+//! model): a higher-order alternative to thesis eq. 4.5 for the robust fit
+//! ([`FitModel::Joint`]).
+//!
+//! **Why.** Thesis eq. 4.5 models the normal difference of every pair `(p_i, p_j)` of the
+//! support as `S e`, `e = p_j - p_i`, with one shape operator `S` over the whole support. Write
+//! the tangential part of the normal field around the centre, in the centre's frame `(u, v, n)`,
+//! as `n_t(x) = S x + C(x, x) / 2 + O(|x|^3)`, with `C` the symmetric derivative tensor of the
+//! second fundamental form (thesis §4.4: `C_uuu, C_uuv, C_uvv, C_vvv`). Then, exactly up to
+//! `O(r^3)` on a support of radius `r`,
+//!
+//! ```text
+//! n_t(p_j) - n_t(p_i) = S e + (C(p_j, p_j) - C(p_i, p_i)) / 2 = S e + C(m, e),
+//! m = (p_i + p_j) / 2 (the pair's midpoint, tangential coordinates).
+//! ```
+//!
+//! The plain fit therefore estimates `S + C(m_bar, .)`, `m_bar` a weighted mean midpoint: a
+//! first-order bias wherever the support is not symmetric about the centre (irregular
+//! tessellations, a non-uniform parametric spacing, supports reaching a boundary). No choice of
+//! radius removes it. The joint model fits `C` along with `S`, which removes that term.
+//!
+//! **The rows.** Unknowns `y = (a, b, d, C_uuu, C_uuv, C_uvv, C_vvv)`, `S = [[a, b], [b, d]]`;
+//! a sample with `e = (e_u, e_v, e_n)`, midpoint `(m_u, m_v)` and normal difference
+//! `(dn_u, dn_v)` gives
+//!
+//! ```text
+//! [e_u, e_v, 0,   m_u e_u, m_v e_u + m_u e_v, m_v e_v,           0      ] . y = dn_u
+//! [0,   e_u, e_v, 0,       m_u e_u,           m_v e_u + m_u e_v, m_v e_v] . y = dn_v
+//! ```
+//!
+//! The thesis's two normal-component unknowns (the `e_n` columns of eq. 4.5) are left out:
+//! `e_n = m^T S e + O(r^3)` is quadratic in position like the `C` columns, so with both the
+//! normal equations are near singular (measured with all nine unknowns: the clean polar
+//! cylinder 5-35x worse than the plain fit; `examples/joint_fit.rs`).
+//!
+//! **Cost and variance.** Two more unknowns than the plain fit; where `C = 0` or the support is
+//! symmetric they only add variance (measured in docs/accuracy.md, "The fit's model on
+//! asymmetric supports": the sphere at 1-20% noise 1.2-3.7x worse at 3.0 h, the surfaces of
+//! varying curvature and the irregular tessellations better).
+
+use super::samples::NormalVariationSample;
+use crate::error::{Error, Result};
+use crate::geometry::{Frame, Vec3};
+use crate::robust::{LinearModel, NormalEquations};
+use nalgebra::{SMatrix, SVector};
+
+/// The number of unknowns of the joint model.
+pub const JOINT_UNKNOWNS: usize = 7;
+
+/// Which normal-variation model the robust fit solves.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum FitModel {
+    /// Thesis eq. 4.5: the shape operator and the two normal-component unknowns (5 unknowns).
+    #[default]
+    Plain,
+    /// The shape operator and its first derivative `C` (7 unknowns; the module docs).
+    Joint,
+}
+
+impl FitModel {
+    /// Every model.
+    pub const ALL: [FitModel; 2] = [FitModel::Plain, FitModel::Joint];
+
+    /// The model's name: `plain` or `joint`.
+    pub fn name(&self) -> &'static str {
+        match self {
+            FitModel::Plain => "plain",
+            FitModel::Joint => "joint",
+        }
+    }
+
+    /// The model of a name ([`FitModel::name`]).
+    pub fn from_name(name: &str) -> Result<Self> {
+        Self::ALL
+            .into_iter()
+            .find(|m| m.name() == name)
+            .ok_or_else(|| Error::InvalidParameter {
+                name: "fit model",
+                reason: format!("unknown model '{name}' (expected plain or joint)"),
+            })
+    }
+}
+
+/// The tangential coordinates of each sample's midpoint in `frame`, divided by `scale`, for
+/// samples whose [`NormalVariationSample::points`] index `offsets` (a neighbourhood's
+/// `p_k - p_centre`).
+///
+/// **The scale.** With midpoints in units of `scale` (the robust fit passes the local spacing
+/// `h`) the model's `C` columns scale with lengths as its `S` columns do, so the normal
+/// equations' conditioning, and with it every decision the solver takes from it, does not
+/// depend on the mesh's units; the fitted derivative entries are then `scale x C`. A `scale`
+/// that is not positive and finite is taken as 1.
+///
+/// `out` is replaced. Samples whose indices are out of range get the midpoint of nothing
+/// (`[0, 0]`); the region samplers never produce them.
+pub fn midpoints_into(
+    samples: &[NormalVariationSample],
+    offsets: &[Vec3],
+    frame: &Frame,
+    scale: f64,
+    out: &mut Vec<[f64; 2]>,
+) {
+    let inv = if scale > 0.0 && scale.is_finite() {
+        1.0 / scale
+    } else {
+        1.0
+    };
+    out.clear();
+    out.extend(samples.iter().map(|s| {
+        let get = |k: u32| offsets.get(k as usize).map_or(Vec3::zeros(), |o| *o);
+        let m = (0.5 * inv) * (get(s.points[0]) + get(s.points[1]));
+        [m.dot(&frame.u), m.dot(&frame.v)]
+    }));
+}
+
+/// The joint model over a set of samples and their midpoints, laid out for the IRLS solver
+/// (reusable: [`JointBatch::load`] refills it without allocating once its buffers have grown).
+///
+/// **Layout.** Both rows of a sample carry the same five coefficients
+/// `q = (e_u, e_v, m_u e_u, m_v e_u + m_u e_v, m_v e_v)`, on the unknowns `(0, 1, 3, 4, 5)`
+/// (the `u` row) and `(1, 2, 4, 5, 6)` (the `v` row): so `sum w A^T A` is fixed by the 15
+/// distinct sums `sum w q_k q_l`, each added at two places, and the batch stores `q`, the
+/// right-hand sides, the prior weights and the leverage flags per sample.
+#[derive(Clone, Debug, Default)]
+pub struct JointBatch {
+    q: Vec<[f64; 5]>,
+    b: Vec<[f64; 2]>,
+    weight: Vec<f64>,
+    leverage: Vec<bool>,
+    points: Vec<[u32; 2]>,
+}
+
+/// The unknowns of the `u` and the `v` row that the coefficients `q` multiply.
+const U_COLS: [usize; 5] = [0, 1, 3, 4, 5];
+const V_COLS: [usize; 5] = [1, 2, 4, 5, 6];
+
+impl JointBatch {
+    /// An empty batch.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Replaces the content with `samples` and their midpoints `mid` (one per sample,
+    /// [`midpoints_into`]; in units of a scale `l`, the fitted derivative entries are
+    /// `l x C`). Errors if the lengths differ.
+    pub fn load(&mut self, samples: &[NormalVariationSample], mid: &[[f64; 2]]) -> Result<()> {
+        if samples.len() != mid.len() {
+            return Err(Error::InvalidParameter {
+                name: "midpoints",
+                reason: format!("{} midpoints for {} samples", mid.len(), samples.len()),
+            });
+        }
+        self.q.clear();
+        self.b.clear();
+        self.weight.clear();
+        self.leverage.clear();
+        self.points.clear();
+        for (s, &[mu, mv]) in samples.iter().zip(mid) {
+            let (eu, ev) = (s.a.x, s.a.y);
+            self.q.push([eu, ev, mu * eu, mv * eu + mu * ev, mv * ev]);
+            self.b.push([s.b.x, s.b.y]);
+            self.weight.push(s.weight);
+            self.leverage.push(s.leverage_candidate);
+            self.points.push(s.points);
+        }
+        Ok(())
+    }
+
+    /// The number of samples.
+    pub fn len(&self) -> usize {
+        self.q.len()
+    }
+
+    /// Whether the batch holds no sample.
+    pub fn is_empty(&self) -> bool {
+        self.q.is_empty()
+    }
+
+    /// The two rows and right-hand sides of sample `i` (the module docs).
+    #[inline]
+    pub fn rows(&self, i: usize) -> ([[f64; JOINT_UNKNOWNS]; 2], [f64; 2]) {
+        let q = &self.q[i];
+        let mut r = [[0.0; JOINT_UNKNOWNS]; 2];
+        for k in 0..5 {
+            r[0][U_COLS[k]] = q[k];
+            r[1][V_COLS[k]] = q[k];
+        }
+        (r, self.b[i])
+    }
+
+    /// The residual vector of sample `i` at `x`.
+    #[inline]
+    fn residual_vector(&self, i: usize, x: &[f64]) -> (f64, f64) {
+        let q = &self.q[i];
+        let ru = q[0] * x[0] + q[1] * x[1] + q[2] * x[3] + q[3] * x[4] + q[4] * x[5];
+        let rv = q[0] * x[1] + q[1] * x[2] + q[2] * x[4] + q[3] * x[5] + q[4] * x[6];
+        (ru - self.b[i][0], rv - self.b[i][1])
+    }
+}
+
+impl LinearModel for JointBatch {
+    fn parameters(&self) -> usize {
+        JOINT_UNKNOWNS
+    }
+    fn samples(&self) -> usize {
+        self.q.len()
+    }
+    #[inline]
+    fn residual(&self, i: usize, x: &[f64]) -> f64 {
+        let (u, v) = self.residual_vector(i, x);
+        (u * u + v * v).sqrt()
+    }
+    #[inline]
+    fn accumulate(&self, i: usize, weight: f64, ne: &mut NormalEquations) {
+        let (r, y) = self.rows(i);
+        ne.add_row(weight, &r[0], y[0]);
+        ne.add_row(weight, &r[1], y[1]);
+    }
+    fn prior_weight(&self, i: usize) -> f64 {
+        self.weight[i]
+    }
+    fn leverage_candidate(&self, i: usize) -> bool {
+        self.leverage[i]
+    }
+    fn squared_residuals_into(&self, x: &[f64], out: &mut [f64]) -> bool {
+        let mut finite = true;
+        for (i, o) in out.iter_mut().enumerate() {
+            let (u, v) = self.residual_vector(i, x);
+            *o = u * u + v * v;
+            finite &= o.is_finite();
+        }
+        finite
+    }
+    fn residuals_into(&self, x: &[f64], out: &mut [f64]) -> bool {
+        let finite = self.squared_residuals_into(x, out);
+        for o in out.iter_mut() {
+            *o = o.sqrt();
+        }
+        finite
+    }
+    /// The 15 distinct sums `sum w q_k q_l` and the 10 right-hand-side sums, then each placed
+    /// at its entries (the type's docs); equal to the per-row accumulation up to rounding.
+    fn accumulate_weighted(&self, weights: &[f64], ne: &mut NormalEquations) {
+        let mut t = [[0.0f64; 5]; 5];
+        let (mut cu, mut cv) = ([0.0f64; 5], [0.0f64; 5]);
+        for (i, &w) in weights.iter().enumerate() {
+            if w.is_nan() || w <= 0.0 {
+                continue;
+            }
+            let q = &self.q[i];
+            let [bu, bv] = self.b[i];
+            for k in 0..5 {
+                let wq = w * q[k];
+                for l in k..5 {
+                    t[k][l] += wq * q[l];
+                }
+                cu[k] += wq * bu;
+                cv[k] += wq * bv;
+            }
+        }
+        for k in 0..5 {
+            for l in k..5 {
+                for cols in [U_COLS, V_COLS] {
+                    let (i, j) = (cols[k], cols[l]);
+                    *ne.upper_mut(i.min(j), i.max(j)) += t[k][l];
+                }
+            }
+        }
+        let rhs = ne.rhs_mut();
+        for k in 0..5 {
+            rhs[U_COLS[k]] += cu[k];
+            rhs[V_COLS[k]] += cv[k];
+        }
+    }
+}
+
+/// The joint model's start from a plain fit `x = (a, b, c, d, e)`: `(a, b, d, 0, 0, 0, 0)`.
+pub fn start_from_plain(x: &[f64; 5]) -> [f64; JOINT_UNKNOWNS] {
+    [x[0], x[1], x[3], 0.0, 0.0, 0.0, 0.0]
+}
+
+/// The joint solution `y` written in the plain model's slots, `(a, b, 0, d, 0)`, so that
+/// `[x[0], x[1], x[3]]` are the shape-operator entries as for a plain fit.
+pub fn as_plain(y: &[f64; JOINT_UNKNOWNS]) -> [f64; 5] {
+    [y[0], y[1], 0.0, y[2], 0.0]
+}
+
+/// Per-thread scratch of [`joint_standard_errors`].
+#[derive(Clone, Debug, Default)]
+pub struct JointScratch {
+    g: Vec<SMatrix<f64, JOINT_UNKNOWNS, 2>>,
+}
+
+/// Standard errors of `(a, b, d)` of a joint fit with final weights `weights`, by the per-point
+/// sandwich of [`super::adaptive::fit_standard_errors`] written for the 7 unknowns.
+///
+/// With `A_i` the 2x7 rows of sample `i`, `M = sum_i w_i A_i^T A_i` and, for each point `p`,
+/// `G_p = sum_{samples (p, j)} w A^T - sum_{samples (i, p)} w A^T` (a normal perturbation of
+/// point `p` enters the residual of `(i, j)` as `+eps_i`, `-eps_j`):
+/// `Cov(y) = tau^2 M^-1 (sum_p G_p G_p^T) M^-1`, `tau = sigma / (1.7456 sqrt 2)` (the MAD scale
+/// of a pair's residual norm for Gaussian noise of `tau` per point and component). Returns
+/// `None` when the lengths differ, `M` is singular or a result is not finite.
+pub fn joint_standard_errors(
+    model: &JointBatch,
+    weights: &[f64],
+    points: usize,
+    sigma: f64,
+    scratch: &mut JointScratch,
+) -> Option<[f64; 3]> {
+    if weights.len() != model.len() {
+        return None;
+    }
+    let g = &mut scratch.g;
+    g.clear();
+    g.resize(points, SMatrix::zeros());
+    let mut m = SMatrix::<f64, JOINT_UNKNOWNS, JOINT_UNKNOWNS>::zeros();
+    for (i, &w) in weights.iter().enumerate() {
+        if w == 0.0 {
+            continue;
+        }
+        let (r, _) = model.rows(i);
+        let at = SMatrix::<f64, JOINT_UNKNOWNS, 2>::from_fn(|k, c| w * r[c][k]);
+        let rows = SMatrix::<f64, 2, JOINT_UNKNOWNS>::from_fn(|c, k| r[c][k]);
+        m += at * rows;
+        let [p, q] = model.points[i];
+        *g.get_mut(p as usize)? += at;
+        *g.get_mut(q as usize)? -= at;
+    }
+    let minv = m.try_inverse()?;
+    let mut meat = SMatrix::<f64, JOINT_UNKNOWNS, JOINT_UNKNOWNS>::zeros();
+    for gp in g.iter() {
+        meat += gp * gp.transpose();
+    }
+    let tau = sigma / (1.745_6 * std::f64::consts::SQRT_2);
+    let cov = minv * meat * minv * (tau * tau);
+    let se = [cov[(0, 0)], cov[(1, 1)], cov[(2, 2)]].map(|v| v.max(0.0).sqrt());
+    se.iter().all(|v| v.is_finite()).then_some(se)
+}
+
+/// The largest variance inflation the joint fit accepts ([`variance_inflation`]): 10, the
+/// usual rule of thumb for harmful collinearity in regression diagnostics (Belsley, Kuh and
+/// Welsch, "Regression Diagnostics", Wiley 1980; Marquardt, Technometrics 12(3), 1970): the
+/// derivative unknowns then widen the shape operator's standard errors by at most
+/// `sqrt(10) = 3.2x`. Where the midpoints are nearly collinear with the distance vectors (the
+/// slivers of a polar fan, one-sided supports of few points) the inflation is much larger and
+/// the robust fit falls back to the plain model (measured: the clean polar monkey saddle of
+/// 5,000 faces, `|dH|` up to 6.3 beside the pole without the fallback, 0.13 with it).
+pub const JOINT_MAX_INFLATION: f64 = 10.0;
+
+/// The variance inflation of the shape operator's entries `(a, b, d)` in the joint model with
+/// weights `weights`: the largest over the three of `[M^-1]_kk / [M_S^-1]_kk`, `M` the
+/// weighted normal matrix of all 7 unknowns and `M_S` its `(a, b, d)` block, i.e. how much
+/// fitting the derivative too widens each entry's variance (1 when the derivative columns are
+/// orthogonal to the shape operator's). `None` when a matrix is singular or `weights` has the
+/// wrong length.
+pub fn variance_inflation(model: &JointBatch, weights: &[f64]) -> Option<f64> {
+    if weights.len() != model.len() {
+        return None;
+    }
+    let mut ne = NormalEquations::new(JOINT_UNKNOWNS);
+    model.accumulate_weighted(weights, &mut ne);
+    let m = SMatrix::<f64, JOINT_UNKNOWNS, JOINT_UNKNOWNS>::from_fn(|i, j| {
+        ne.matrix(i.min(j), i.max(j))
+    });
+    let ms = SMatrix::<f64, 3, 3>::from_fn(|i, j| m[(i, j)]);
+    let (minv, msinv) = (m.try_inverse()?, ms.try_inverse()?);
+    let f = (0..3)
+        .map(|k| minv[(k, k)] / msinv[(k, k)])
+        .fold(0.0f64, f64::max);
+    f.is_finite().then_some(f)
+}
+
+/// The weighted least-squares solution of the joint model with the samples' prior weights
+/// (`None` if the normal equations are singular).
+pub fn joint_least_squares(model: &JointBatch) -> Option<[f64; JOINT_UNKNOWNS]> {
+    let mut m = SMatrix::<f64, JOINT_UNKNOWNS, JOINT_UNKNOWNS>::zeros();
+    let mut c = SVector::<f64, JOINT_UNKNOWNS>::zeros();
+    for i in 0..model.len() {
+        let w = model.weight[i];
+        let (r, y) = model.rows(i);
+        for k in 0..2 {
+            let row = SVector::<f64, JOINT_UNKNOWNS>::from_column_slice(&r[k]);
+            m += w * row * row.transpose();
+            c += w * y[k] * row;
+        }
+    }
+    let y = m.cholesky()?.solve(&c);
+    y.iter().all(|v| v.is_finite()).then(|| y.into())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::Vector2;
+
+    /// Samples of the exact quadratic normal field `n_t(x) = S x + C(x, x) / 2` over points
+    /// on one side of the centre (an asymmetric support), with all pairs.
+    fn field_samples(s: [f64; 3], c: [f64; 4]) -> (Vec<NormalVariationSample>, Vec<Vec3>) {
+        let pts: Vec<[f64; 2]> = (0..12)
+            .map(|k| {
+                let t = k as f64 * 0.7;
+                [0.3 + 0.5 * t.cos().abs(), 0.8 * t.sin()]
+            })
+            .chain(std::iter::once([0.0, 0.0]))
+            .collect();
+        let [a, b, d] = s;
+        let nt = |x: [f64; 2]| {
+            let (u, v) = (x[0], x[1]);
+            // C(x, x) components: u-row C_uuu u^2 + 2 C_uuv u v + C_uvv v^2, v-row shifted
+            let cu = c[0] * u * u + 2.0 * c[1] * u * v + c[2] * v * v;
+            let cv = c[1] * u * u + 2.0 * c[2] * u * v + c[3] * v * v;
+            Vector2::new(a * u + b * v + 0.5 * cu, b * u + d * v + 0.5 * cv)
+        };
+        let offsets: Vec<Vec3> = pts.iter().map(|p| Vec3::new(p[0], p[1], 0.0)).collect();
+        let mut out = Vec::new();
+        for i in 0..pts.len() {
+            for j in i + 1..pts.len() {
+                let e = offsets[j] - offsets[i];
+                out.push(NormalVariationSample {
+                    a: e,
+                    b: nt(pts[j]) - nt(pts[i]),
+                    points: [i as u32, j as u32],
+                    leverage_candidate: false,
+                    weight: 1.0 / (1.0 + e.norm_squared()),
+                });
+            }
+        }
+        (out, offsets)
+    }
+
+    #[test]
+    fn recovers_shape_and_derivative_of_an_exact_quadratic_field() {
+        let (s, c) = ([0.7, -0.2, 1.3], [0.9, -0.4, 0.25, 1.1]);
+        let (samples, offsets) = field_samples(s, c);
+        let mut mid = Vec::new();
+        midpoints_into(
+            &samples,
+            &offsets,
+            &Frame::from_normal(Vec3::z()),
+            1.0,
+            &mut mid,
+        );
+        let mut model = JointBatch::new();
+        model.load(&samples, &mid).unwrap();
+        let y = joint_least_squares(&model).unwrap();
+        let want = [s[0], s[1], s[2], c[0], c[1], c[2], c[3]];
+        for (got, w) in y.iter().zip(want) {
+            assert!((got - w).abs() < 1e-10, "{y:?} against {want:?}");
+        }
+        // every residual vanishes at the truth
+        for i in 0..samples.len() {
+            assert!(model.residual(i, &want) < 1e-12);
+        }
+    }
+
+    #[test]
+    fn the_plain_model_is_biased_on_the_same_support() {
+        // the same field: the plain fit of thesis eq. 4.5 misses S by about |C| |m_bar|
+        let (s, c) = ([0.7, -0.2, 1.3], [0.9, -0.4, 0.25, 1.1]);
+        let (samples, _) = field_samples(s, c);
+        let mut m = SMatrix::<f64, 5, 5>::zeros();
+        let mut rhs = SVector::<f64, 5>::zeros();
+        for smp in &samples {
+            let (rows, y) = crate::robust::LinearSample::<5, 2>::rows(smp);
+            for k in 0..2 {
+                let row = SVector::<f64, 5>::from_column_slice(&rows[k]);
+                m += smp.weight * row * row.transpose();
+                rhs += smp.weight * y[k] * row;
+            }
+        }
+        // the points are planar (e_n = 0): the normal-component unknowns are undetermined, so
+        // solve the tangential 3x3 block (a, b, d)
+        let idx = [0usize, 1, 3];
+        let m3 = SMatrix::<f64, 3, 3>::from_fn(|i, j| m[(idx[i], idx[j])]);
+        let r3 = SVector::<f64, 3>::from_fn(|i, _| rhs[idx[i]]);
+        let x = m3.cholesky().unwrap().solve(&r3);
+        let err = (x[0] - s[0]).abs().max((x[2] - s[2]).abs());
+        assert!(
+            err > 0.1,
+            "plain fit error {err}: the support should bias it"
+        );
+    }
+
+    #[test]
+    fn standard_errors_are_linear_in_sigma() {
+        let (samples, offsets) = field_samples([0.5, 0.0, 0.5], [0.0; 4]);
+        let mut mid = Vec::new();
+        midpoints_into(
+            &samples,
+            &offsets,
+            &Frame::from_normal(Vec3::z()),
+            1.0,
+            &mut mid,
+        );
+        let mut model = JointBatch::new();
+        model.load(&samples, &mid).unwrap();
+        let w: Vec<f64> = samples.iter().map(|s| s.weight).collect();
+        let mut scratch = JointScratch::default();
+        let a = joint_standard_errors(&model, &w, offsets.len(), 1.0, &mut scratch).unwrap();
+        let b = joint_standard_errors(&model, &w, offsets.len(), 2.0, &mut scratch).unwrap();
+        for k in 0..3 {
+            assert!(a[k] > 0.0);
+            assert!((b[k] - 2.0 * a[k]).abs() < 1e-12 * a[k].max(1.0));
+        }
+        // the lengths must match
+        assert!(joint_standard_errors(&model, &w[1..], offsets.len(), 1.0, &mut scratch).is_none());
+        assert!(model.load(&samples, &mid[1..]).is_err());
+    }
+
+    #[test]
+    fn batched_passes_match_the_per_sample_ones() {
+        let (samples, offsets) = field_samples([0.7, -0.2, 1.3], [0.9, -0.4, 0.25, 1.1]);
+        let mut mid = Vec::new();
+        midpoints_into(
+            &samples,
+            &offsets,
+            &Frame::from_normal(Vec3::z()),
+            0.5,
+            &mut mid,
+        );
+        let mut model = JointBatch::new();
+        model.load(&samples, &mid).unwrap();
+        let x = [0.3, -0.1, 0.8, 0.2, -0.5, 0.4, 0.1];
+        let mut sq = vec![0.0; model.len()];
+        assert!(model.squared_residuals_into(&x, &mut sq));
+        for (i, v) in sq.iter().enumerate() {
+            let r = model.residual(i, &x);
+            assert!((v.sqrt() - r).abs() <= 1e-15 * (1.0 + r));
+        }
+        // weights with a zero and a NaN, which both passes skip
+        let w: Vec<f64> = (0..model.len())
+            .map(|i| match i % 7 {
+                0 => 0.0,
+                3 => f64::NAN,
+                k => k as f64 * 0.3,
+            })
+            .collect();
+        let (mut a, mut b) = (
+            NormalEquations::new(JOINT_UNKNOWNS),
+            NormalEquations::new(JOINT_UNKNOWNS),
+        );
+        model.accumulate_weighted(&w, &mut a);
+        for (i, &wi) in w.iter().enumerate() {
+            if wi > 0.0 {
+                model.accumulate(i, wi, &mut b);
+            }
+        }
+        for i in 0..JOINT_UNKNOWNS {
+            for j in i..JOINT_UNKNOWNS {
+                let (p, q) = (a.matrix(i, j), b.matrix(i, j));
+                assert!(
+                    (p - q).abs() <= 1e-12 * (1.0 + q.abs()),
+                    "({i}, {j}): {p} {q}"
+                );
+            }
+            assert!((a.rhs()[i] - b.rhs()[i]).abs() <= 1e-12 * (1.0 + b.rhs()[i].abs()));
+        }
+    }
+
+    #[test]
+    fn names_round_trip() {
+        for m in FitModel::ALL {
+            assert_eq!(FitModel::from_name(m.name()).unwrap(), m);
+        }
+        let e = FitModel::from_name("cubic").unwrap_err().to_string();
+        assert!(e.contains("cubic"), "{e}");
+    }
+}

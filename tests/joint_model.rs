@@ -1,0 +1,102 @@
+//! The joint normal-variation model ([`FitModel::Joint`], `src/curvature/joint.rs`) inside the
+//! robust fit: its order of accuracy against the plain model of thesis eq. 4.5, and the
+//! similarity invariance of both models under the fixed and the adaptive support.
+
+mod common;
+
+use common::*;
+use curvest::curvature::{Adaptive, CurvatureEstimator, FitModel, MEstimation, Surface};
+use curvest::geometry::{MeshGeometry, NormalWeighting};
+use curvest::synthetic::testing::similarity3;
+use curvest::synthetic::{regular_grid, tessellate, Noise, SurfaceKind, Tessellation, Torus};
+use proptest::prelude::*;
+
+/// RMS of `H - H_true` at the boundary vertices of a regular tessellation of `kind` with about
+/// `faces` faces, with the surface's exact normals (so that only the fit's model is measured,
+/// not the normals' discretisation).
+fn boundary_rms_h(kind: SurfaceKind, faces: usize, est: &dyn CurvatureEstimator) -> f64 {
+    let m = tessellate(kind.surface().as_ref(), Tessellation::Regular, faces, 0).unwrap();
+    let g = MeshGeometry::with_normals(&m.mesh, m.normals.clone()).unwrap();
+    let f = est.estimate(Surface::Mesh(&g)).unwrap();
+    let mut on = vec![false; m.vertex_count()];
+    for e in g.topology.boundary_edges() {
+        on[e.lo as usize] = true;
+        on[e.hi as usize] = true;
+    }
+    let mut sum = 0.0;
+    let mut n = 0usize;
+    for (i, v) in f.values.iter().enumerate() {
+        if let (true, Some(v), Some(t)) = (on[i], v, &m.curvature[i]) {
+            sum += (v.mean() - t.mean()).powi(2);
+            n += 1;
+        }
+    }
+    assert!(n > 50, "{n} boundary vertices");
+    (sum / n as f64).sqrt()
+}
+
+/// Order of accuracy where the support is one-sided: at a boundary vertex the support is a
+/// half disc, its pairs' weighted mean midpoint `m_bar` is a fixed fraction of the radius
+/// `r = 3 h`, and the plain model's estimate is `S + C(m_bar, .)` plus `O(r^2)`: first order in
+/// `h`. The joint model fits `C`, which leaves the `O(r^2)` terms: second order. Refining from
+/// about 2,000 to 8,000 faces halves `h`, so the error falls about 2x for the plain model and
+/// about 4x for the joint one. Asserted: the plain ratio below 3 and the joint ratio above 3
+/// (the midpoint between the two orders), on two surfaces whose `C` does not vanish, and the
+/// joint error below the plain one at both resolutions.
+#[test]
+fn joint_model_is_second_order_on_one_sided_supports() {
+    let plain = MEstimation::default();
+    let joint = MEstimation::default().with_fit_model(FitModel::Joint);
+    for kind in [SurfaceKind::MonkeySaddle, SurfaceKind::Helicoid] {
+        let p = [2000, 8000].map(|f| boundary_rms_h(kind, f, &plain));
+        let j = [2000, 8000].map(|f| boundary_rms_h(kind, f, &joint));
+        let (rp, rj) = (p[0] / p[1], j[0] / j[1]);
+        eprintln!(
+            "{}: plain {:.3e} -> {:.3e} ({rp:.2}), joint {:.3e} -> {:.3e} ({rj:.2})",
+            kind.name(),
+            p[0],
+            p[1],
+            j[0],
+            j[1]
+        );
+        assert!(rp < 3.0, "{}: plain ratio {rp}", kind.name());
+        assert!(rj > 3.0, "{}: joint ratio {rj}", kind.name());
+        assert!(j[0] < p[0] && j[1] < p[1], "{}", kind.name());
+    }
+}
+
+fn run(
+    est: &dyn CurvatureEstimator,
+    m: &curvest::geometry::TriMesh,
+) -> curvest::curvature::CurvatureField {
+    let g = MeshGeometry::new(m, NormalWeighting::Area);
+    est.estimate(Surface::Mesh(&g)).unwrap()
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(8))]
+
+    /// Rotation, translation and scale: the midpoints are taken in the centre's frame in units
+    /// of the local spacing and the radii relative to it, so the joint fit is equivariant up to
+    /// rounding; the tolerance is tests/m_estimation.rs's (1e-7 relative: IRLS runs in two
+    /// coordinate systems may stop one iteration apart at the relative tolerance 1e-10). Both
+    /// models, for the fixed support and for the adaptive one at the same IRLS tolerance (its
+    /// default, 1e-6, would let two runs differ by about that much). The adaptive rule compares
+    /// fits entry by entry, so it needs a tangent basis that turns with the mesh (the initial
+    /// estimate's principal one, `principal_basis` in src/curvature/m_estimation.rs; with the
+    /// frame's arbitrary basis a pure rotation moved a torus vertex's k1 by 1.3e-4).
+    #[test]
+    fn fits_similarity_invariance(t in similarity3()) {
+        let m = regular_grid(&Torus::default(), 20, 10).unwrap();
+        let m = m.with_noise(&Noise::new(0.02, 4).unwrap()).unwrap().0;
+        let tm = t.apply_mesh(&m);
+        for model in FitModel::ALL {
+            let fixed = MEstimation::default().with_fit_model(model);
+            let adaptive = MEstimation::default()
+                .with_support_selector(Adaptive::DEFAULT.with_tolerance(None).unwrap())
+                .with_fit_model(model);
+            check_similarity(&run(&fixed, &m.mesh), &run(&fixed, &tm.mesh), &t, 1e-7)?;
+            check_similarity(&run(&adaptive, &m.mesh), &run(&adaptive, &tm.mesh), &t, 1e-7)?;
+        }
+    }
+}
