@@ -23,6 +23,10 @@
 //! with the estimator's defaults, each from its own least-squares solution (the Richardson
 //! columns then extrapolate the robust plain fits); `docs/results/adaptive/joint-robust.csv`
 //! is that run at noise 0, 0.01, 0.02, 0.05, 0.1, 0.2, read with `joint.py` there.
+//!
+//! `worst SURFACE TESS FACES`: the ten vertices of largest `|dH|` of the adaptive support with
+//! the plain and with the library's joint model ([`curvest::curvature::FitModel`]) on that
+//! noise-free cell, with their diagnostics (how the variance-inflation fallback was found).
 
 use curvest::curvature::model::CurvatureModel;
 use curvest::curvature::{
