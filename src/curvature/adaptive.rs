@@ -95,7 +95,10 @@ pub struct RadiusFit {
     pub factor: f64,
     /// The support radius.
     pub radius: f64,
-    /// The fitted parameters `(a, b, c, d, e)` in the vertex's frame.
+    /// The fitted parameters `(a, b, c, d, e)` in the vertex's frame (for a selector that
+    /// compares fits, the initial estimate's principal basis). A fit of the joint model
+    /// ([`super::FitModel::Joint`]) has `c = e = 0`: the shape operator `(a, b, d)` is kept, its
+    /// derivative unknowns are not.
     pub x: [f64; 5],
     /// Standard errors of `(a, b, d)` ([`fit_standard_errors`]); `None` when they were not
     /// computed ([`SupportSelector::needs_statistics`] is false) or are undefined.

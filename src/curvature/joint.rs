@@ -34,9 +34,13 @@
 //! cylinder 5-35x worse than the plain fit; `examples/joint_fit.rs`).
 //!
 //! **Cost and variance.** Two more unknowns than the plain fit; where `C = 0` or the support is
-//! symmetric they only add variance (measured in docs/accuracy.md, "The fit's model on
-//! asymmetric supports": the sphere at 1-20% noise 1.2-3.7x worse at 3.0 h, the surfaces of
-//! varying curvature and the irregular tessellations better).
+//! symmetric they only add variance. Measured (docs/accuracy.md, "The fit's model on
+//! asymmetric supports"): on the full accuracy bench the fixed fit's RMS of H, joint / plain,
+//! geometric mean 0.947 on the noise suite, 0.824 on the tessellations, 0.902 on the decimated
+//! meshes, single cells up to 1.18-1.56x worse (the sphere at 20% noise, the coarse mixed
+//! cylinder), RMS of k1 1.007 / 0.951 / 0.981; the adaptive support wins 44 of the 84
+//! `AD_MID` cells with it against 39 with the plain model; the fits take 2.0-2.5x the plain
+//! fits' time.
 
 use super::samples::NormalVariationSample;
 use crate::error::{Error, Result};
