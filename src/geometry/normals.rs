@@ -516,9 +516,13 @@ mod tests {
         #![proptest_config(proptest::prelude::ProptestConfig::with_cases(24))]
         /// Similarity transforms (rotation, translation, scale) move the jet normals with the
         /// mesh: the fit is done in the vertex's own frame, with coordinates scaled by their RMS
-        /// distance. Rounding: the normal equations square the condition number of the cubic
-        /// basis, about 1e7 on the one-sided rings of boundary vertices, so 1e-16 x 1e7 x a
-        /// margin of 10.
+        /// distance. Rounding: positions are rounded relative to their magnitude `R` (the
+        /// largest `|p|`, which a translation raises), the fit sees offsets of about the mean
+        /// edge `l`, so the offsets carry a relative error of about `1e-16 R / l`; the normal
+        /// equations square the condition number of the cubic basis, about 1e7 on the
+        /// one-sided rings of boundary vertices. Bound: `1e-16 x 1e7 x (1 + R / l)` for each
+        /// mesh, times a margin of 10 (session 9 asserted `1e-8` without the `R / l` term, and
+        /// a translation by 7 units gave 1.03e-8).
         #[test]
         fn jet_normals_follow_similarity_transforms(t in crate::synthetic::testing::similarity3()) {
             use crate::synthetic::{tessellate, SurfaceKind, Tessellation};
@@ -540,7 +544,20 @@ mod tests {
                 .zip(&b)
                 .map(|(na, nb)| (t.apply_direction(na) - nb).norm())
                 .fold(0.0, f64::max);
-            proptest::prop_assert!(worst < 1e-8, "largest difference {}", worst);
+            let magnitude = |mesh: &TriMesh| {
+                let r = mesh.positions.iter().map(|q| q.coords.norm()).fold(0.0, f64::max);
+                let (mut sum, mut count) = (0.0, 0usize);
+                for tri in &mesh.triangles {
+                    for k in 0..3 {
+                        let (p, q) = (tri[k] as usize, tri[(k + 1) % 3] as usize);
+                        sum += (mesh.positions[p] - mesh.positions[q]).norm();
+                        count += 1;
+                    }
+                }
+                r / (sum / count as f64)
+            };
+            let tol = 1e-8 * (1.0 + magnitude(&m.mesh).max(magnitude(&m2)));
+            proptest::prop_assert!(worst < tol, "largest difference {} (bound {})", worst, tol);
         }
     }
 
