@@ -46,7 +46,7 @@ use super::samples::NormalVariationSample;
 use crate::error::{Error, Result};
 use crate::geometry::{Frame, Vec3};
 use crate::robust::{LinearModel, NormalEquations};
-use nalgebra::{SMatrix, SVector};
+use nalgebra::SMatrix;
 
 /// The number of unknowns of the joint model.
 pub const JOINT_UNKNOWNS: usize = 7;
@@ -235,13 +235,6 @@ impl LinearModel for JointBatch {
         }
         finite
     }
-    fn residuals_into(&self, x: &[f64], out: &mut [f64]) -> bool {
-        let finite = self.squared_residuals_into(x, out);
-        for o in out.iter_mut() {
-            *o = o.sqrt();
-        }
-        finite
-    }
     /// The 15 distinct sums `sum w q_k q_l` and the 10 right-hand-side sums, then each placed
     /// at its entries (the type's docs); equal to the per-row accumulation up to rounding.
     fn accumulate_weighted(&self, weights: &[f64], ne: &mut NormalEquations) {
@@ -289,14 +282,36 @@ pub fn as_plain(y: &[f64; JOINT_UNKNOWNS]) -> [f64; 5] {
     [y[0], y[1], 0.0, y[2], 0.0]
 }
 
-/// Per-thread scratch of [`joint_standard_errors`].
+/// The joint model's weighted normal matrix `M = sum_i w_i A_i^T A_i`.
+pub type JointMatrix = SMatrix<f64, JOINT_UNKNOWNS, JOINT_UNKNOWNS>;
+
+/// Per-thread scratch of [`joint_normal_matrix`] and [`joint_standard_errors`].
 #[derive(Clone, Debug, Default)]
 pub struct JointScratch {
+    ne: NormalEquations,
     g: Vec<SMatrix<f64, JOINT_UNKNOWNS, 2>>,
 }
 
-/// Standard errors of `(a, b, d)` of a joint fit with final weights `weights`, by the per-point
-/// sandwich of [`super::adaptive::fit_standard_errors`] written for the 7 unknowns.
+/// The weighted normal matrix of `model` with weights `weights` (the batched pass of
+/// [`JointBatch`]), computed once per fit for both [`variance_inflation`] and
+/// [`joint_standard_errors`]. `None` when `weights` has the wrong length.
+pub fn joint_normal_matrix(
+    model: &JointBatch,
+    weights: &[f64],
+    scratch: &mut JointScratch,
+) -> Option<JointMatrix> {
+    if weights.len() != model.len() {
+        return None;
+    }
+    scratch.ne.reset(JOINT_UNKNOWNS);
+    model.accumulate_weighted(weights, &mut scratch.ne);
+    let ne = &scratch.ne;
+    Some(JointMatrix::from_fn(|i, j| ne.matrix(i.min(j), i.max(j))))
+}
+
+/// Standard errors of `(a, b, d)` of a joint fit with final weights `weights` and their normal
+/// matrix `m` ([`joint_normal_matrix`]), by the per-point sandwich of
+/// [`super::adaptive::fit_standard_errors`] written for the 7 unknowns.
 ///
 /// With `A_i` the 2x7 rows of sample `i`, `M = sum_i w_i A_i^T A_i` and, for each point `p`,
 /// `G_p = sum_{samples (p, j)} w A^T - sum_{samples (i, p)} w A^T` (a normal perturbation of
@@ -307,6 +322,7 @@ pub struct JointScratch {
 pub fn joint_standard_errors(
     model: &JointBatch,
     weights: &[f64],
+    m: &JointMatrix,
     points: usize,
     sigma: f64,
     scratch: &mut JointScratch,
@@ -317,21 +333,18 @@ pub fn joint_standard_errors(
     let g = &mut scratch.g;
     g.clear();
     g.resize(points, SMatrix::zeros());
-    let mut m = SMatrix::<f64, JOINT_UNKNOWNS, JOINT_UNKNOWNS>::zeros();
     for (i, &w) in weights.iter().enumerate() {
         if w == 0.0 {
             continue;
         }
         let (r, _) = model.rows(i);
         let at = SMatrix::<f64, JOINT_UNKNOWNS, 2>::from_fn(|k, c| w * r[c][k]);
-        let rows = SMatrix::<f64, 2, JOINT_UNKNOWNS>::from_fn(|c, k| r[c][k]);
-        m += at * rows;
         let [p, q] = model.points[i];
         *g.get_mut(p as usize)? += at;
         *g.get_mut(q as usize)? -= at;
     }
     let minv = m.try_inverse()?;
-    let mut meat = SMatrix::<f64, JOINT_UNKNOWNS, JOINT_UNKNOWNS>::zeros();
+    let mut meat = JointMatrix::zeros();
     for gp in g.iter() {
         meat += gp * gp.transpose();
     }
@@ -352,20 +365,11 @@ pub fn joint_standard_errors(
 pub const JOINT_MAX_INFLATION: f64 = 10.0;
 
 /// The variance inflation of the shape operator's entries `(a, b, d)` in the joint model with
-/// weights `weights`: the largest over the three of `[M^-1]_kk / [M_S^-1]_kk`, `M` the
-/// weighted normal matrix of all 7 unknowns and `M_S` its `(a, b, d)` block, i.e. how much
-/// fitting the derivative too widens each entry's variance (1 when the derivative columns are
-/// orthogonal to the shape operator's). `None` when a matrix is singular or `weights` has the
-/// wrong length.
-pub fn variance_inflation(model: &JointBatch, weights: &[f64]) -> Option<f64> {
-    if weights.len() != model.len() {
-        return None;
-    }
-    let mut ne = NormalEquations::new(JOINT_UNKNOWNS);
-    model.accumulate_weighted(weights, &mut ne);
-    let m = SMatrix::<f64, JOINT_UNKNOWNS, JOINT_UNKNOWNS>::from_fn(|i, j| {
-        ne.matrix(i.min(j), i.max(j))
-    });
+/// the weighted normal matrix `m` ([`joint_normal_matrix`]): the largest over the three of
+/// `[M^-1]_kk / [M_S^-1]_kk`, `M_S` the `(a, b, d)` block of `M`, i.e. how much fitting the
+/// derivative too widens each entry's variance (1 when the derivative columns are orthogonal
+/// to the shape operator's). `None` when a matrix is singular.
+pub fn variance_inflation(m: &JointMatrix) -> Option<f64> {
     let ms = SMatrix::<f64, 3, 3>::from_fn(|i, j| m[(i, j)]);
     let (minv, msinv) = (m.try_inverse()?, ms.try_inverse()?);
     let f = (0..3)
@@ -374,28 +378,27 @@ pub fn variance_inflation(model: &JointBatch, weights: &[f64]) -> Option<f64> {
     f.is_finite().then_some(f)
 }
 
-/// The weighted least-squares solution of the joint model with the samples' prior weights
-/// (`None` if the normal equations are singular).
-pub fn joint_least_squares(model: &JointBatch) -> Option<[f64; JOINT_UNKNOWNS]> {
-    let mut m = SMatrix::<f64, JOINT_UNKNOWNS, JOINT_UNKNOWNS>::zeros();
-    let mut c = SVector::<f64, JOINT_UNKNOWNS>::zeros();
-    for i in 0..model.len() {
-        let w = model.weight[i];
-        let (r, y) = model.rows(i);
-        for k in 0..2 {
-            let row = SVector::<f64, JOINT_UNKNOWNS>::from_column_slice(&r[k]);
-            m += w * row * row.transpose();
-            c += w * y[k] * row;
-        }
-    }
-    let y = m.cholesky()?.solve(&c);
-    y.iter().all(|v| v.is_finite()).then(|| y.into())
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-    use nalgebra::Vector2;
+    use crate::robust::IrlsWorkspace;
+    use nalgebra::{SVector, Vector2};
+
+    /// The batch of `samples` with their midpoints over `offsets` at `scale`, in the frame of
+    /// the `z` normal (tangents `x` and `y`, in which the samples are written).
+    fn batch_of(samples: &[NormalVariationSample], offsets: &[Vec3], scale: f64) -> JointBatch {
+        let mut mid = Vec::new();
+        midpoints_into(
+            samples,
+            offsets,
+            &Frame::from_normal(Vec3::z()),
+            scale,
+            &mut mid,
+        );
+        let mut model = JointBatch::new();
+        model.load(samples, &mid).unwrap();
+        model
+    }
 
     /// Samples of the exact quadratic normal field `n_t(x) = S x + C(x, x) / 2` over points
     /// on one side of the centre (an asymmetric support), with all pairs.
@@ -436,17 +439,9 @@ mod tests {
     fn recovers_shape_and_derivative_of_an_exact_quadratic_field() {
         let (s, c) = ([0.7, -0.2, 1.3], [0.9, -0.4, 0.25, 1.1]);
         let (samples, offsets) = field_samples(s, c);
-        let mut mid = Vec::new();
-        midpoints_into(
-            &samples,
-            &offsets,
-            &Frame::from_normal(Vec3::z()),
-            1.0,
-            &mut mid,
-        );
-        let mut model = JointBatch::new();
-        model.load(&samples, &mid).unwrap();
-        let y = joint_least_squares(&model).unwrap();
+        let model = batch_of(&samples, &offsets, 1.0);
+        let mut y = [0.0; JOINT_UNKNOWNS];
+        IrlsWorkspace::new().least_squares(&model, &mut y).unwrap();
         let want = [s[0], s[1], s[2], c[0], c[1], c[2], c[3]];
         for (got, w) in y.iter().zip(want) {
             assert!((got - w).abs() < 1e-10, "{y:?} against {want:?}");
@@ -488,42 +483,28 @@ mod tests {
     #[test]
     fn standard_errors_are_linear_in_sigma() {
         let (samples, offsets) = field_samples([0.5, 0.0, 0.5], [0.0; 4]);
-        let mut mid = Vec::new();
-        midpoints_into(
-            &samples,
-            &offsets,
-            &Frame::from_normal(Vec3::z()),
-            1.0,
-            &mut mid,
-        );
-        let mut model = JointBatch::new();
-        model.load(&samples, &mid).unwrap();
+        let mut model = batch_of(&samples, &offsets, 1.0);
         let w: Vec<f64> = samples.iter().map(|s| s.weight).collect();
         let mut scratch = JointScratch::default();
-        let a = joint_standard_errors(&model, &w, offsets.len(), 1.0, &mut scratch).unwrap();
-        let b = joint_standard_errors(&model, &w, offsets.len(), 2.0, &mut scratch).unwrap();
+        let m = joint_normal_matrix(&model, &w, &mut scratch).unwrap();
+        let n = offsets.len();
+        let a = joint_standard_errors(&model, &w, &m, n, 1.0, &mut scratch).unwrap();
+        let b = joint_standard_errors(&model, &w, &m, n, 2.0, &mut scratch).unwrap();
         for k in 0..3 {
             assert!(a[k] > 0.0);
             assert!((b[k] - 2.0 * a[k]).abs() < 1e-12 * a[k].max(1.0));
         }
         // the lengths must match
-        assert!(joint_standard_errors(&model, &w[1..], offsets.len(), 1.0, &mut scratch).is_none());
-        assert!(model.load(&samples, &mid[1..]).is_err());
+        assert!(joint_standard_errors(&model, &w[1..], &m, n, 1.0, &mut scratch).is_none());
+        assert!(joint_normal_matrix(&model, &w[1..], &mut scratch).is_none());
+        let mid = vec![[0.0; 2]; samples.len() - 1];
+        assert!(model.load(&samples, &mid).is_err());
     }
 
     #[test]
     fn batched_passes_match_the_per_sample_ones() {
         let (samples, offsets) = field_samples([0.7, -0.2, 1.3], [0.9, -0.4, 0.25, 1.1]);
-        let mut mid = Vec::new();
-        midpoints_into(
-            &samples,
-            &offsets,
-            &Frame::from_normal(Vec3::z()),
-            0.5,
-            &mut mid,
-        );
-        let mut model = JointBatch::new();
-        model.load(&samples, &mid).unwrap();
+        let model = batch_of(&samples, &offsets, 0.5);
         let x = [0.3, -0.1, 0.8, 0.2, -0.5, 0.4, 0.1];
         let mut sq = vec![0.0; model.len()];
         assert!(model.squared_residuals_into(&x, &mut sq));

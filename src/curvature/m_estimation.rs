@@ -5,8 +5,8 @@ use super::adaptive::{
     RadiusFit, StatsScratch, SupportKind, SupportSelector,
 };
 use super::joint::{
-    as_plain, joint_standard_errors, midpoints_into, start_from_plain, variance_inflation,
-    FitModel, JointBatch, JointScratch, JOINT_MAX_INFLATION, JOINT_UNKNOWNS,
+    as_plain, joint_normal_matrix, joint_standard_errors, midpoints_into, start_from_plain,
+    variance_inflation, FitModel, JointBatch, JointScratch, JOINT_MAX_INFLATION, JOINT_UNKNOWNS,
 };
 use super::model::CurvatureBatch;
 use super::one_ring::{accumulate_one_ring, for_each_ring_face, ring_edge, TensorSystem};
@@ -825,12 +825,16 @@ where
                     let mut y = joint_start;
                     if let Ok(report) = irls.solve(model, &mut y, &mut s.irls) {
                         let w = s.irls.final_weights();
-                        if variance_inflation(model, w).is_some_and(|f| f <= JOINT_MAX_INFLATION) {
+                        let m = joint_normal_matrix(model, w, &mut s.joint);
+                        if let Some(m) = m.filter(|m| {
+                            variance_inflation(m).is_some_and(|f| f <= JOINT_MAX_INFLATION)
+                        }) {
                             let se = stats
                                 .then(|| {
                                     joint_standard_errors(
                                         model,
                                         w,
+                                        &m,
                                         nb.len(),
                                         sigma_for(&report),
                                         &mut s.joint,
