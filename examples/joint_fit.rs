@@ -28,67 +28,19 @@
 //! the plain and with the library's joint model ([`curvest::curvature::FitModel`]) on that
 //! noise-free cell, with their diagnostics (how the variance-inflation fallback was found).
 
+use curvest::curvature::joint::JointBatch;
 use curvest::curvature::model::CurvatureModel;
 use curvest::curvature::{
-    DenseSampler, MEstimation, NormalVariationSample, SampleBuffer, Sampler, ShapeOperator,
-    SoftenedInverseSquaredDistance,
+    DenseSampler, MEstimation, SampleBuffer, Sampler, ShapeOperator, SoftenedInverseSquaredDistance,
 };
 use curvest::eval::{self, BenchConfig, SuiteKind};
 use curvest::geometry::{MeshGeometry, NormalWeighting};
 use curvest::neighborhood::{MeshSupport, Neighborhood, Pruning, SupportOptions, SupportRegion};
-use curvest::robust::{Irls, IrlsWorkspace, LinearModel, NormalEquations};
+use curvest::robust::{Irls, IrlsWorkspace};
 use nalgebra::{SMatrix, SVector};
 use rayon::prelude::*;
 
 const FACTORS: &[f64] = &[1.5, 2.25, 3.0, 3.375, 4.5];
-
-/// The joint model as a [`LinearModel`] for the IRLS solver: 7 unknowns
-/// `(a, b, d, C_uuu, C_uuv, C_uvv, C_vvv)`, two rows per sample (the module docs).
-struct Joint<'a> {
-    samples: &'a [NormalVariationSample],
-    mid: &'a [[f64; 2]],
-}
-
-impl Joint<'_> {
-    fn rows(&self, i: usize) -> ([[f64; 7]; 2], [f64; 2]) {
-        let s = &self.samples[i];
-        let (eu, ev) = (s.a.x, s.a.y);
-        let [mu, mv] = self.mid[i];
-        let c = mv * eu + mu * ev;
-        (
-            [
-                [eu, ev, 0.0, mu * eu, c, mv * ev, 0.0],
-                [0.0, eu, ev, 0.0, mu * eu, c, mv * ev],
-            ],
-            [s.b.x, s.b.y],
-        )
-    }
-}
-
-impl LinearModel for Joint<'_> {
-    fn parameters(&self) -> usize {
-        7
-    }
-    fn samples(&self) -> usize {
-        self.samples.len()
-    }
-    fn residual(&self, i: usize, x: &[f64]) -> f64 {
-        let (r, y) = self.rows(i);
-        let f = |k: usize| r[k].iter().zip(x).map(|(a, b)| a * b).sum::<f64>() - y[k];
-        f(0).hypot(f(1))
-    }
-    fn accumulate(&self, i: usize, weight: f64, ne: &mut NormalEquations) {
-        let (r, y) = self.rows(i);
-        ne.add_row(weight, &r[0], y[0]);
-        ne.add_row(weight, &r[1], y[1]);
-    }
-    fn prior_weight(&self, i: usize) -> f64 {
-        self.samples[i].weight
-    }
-    fn leverage_candidate(&self, i: usize) -> bool {
-        self.samples[i].leverage_candidate
-    }
-}
 
 /// The robust fits of the library's defaults (Geman-McClure, MAD, leverage cut, Anderson
 /// acceleration), each started from its own model's least-squares solution.
@@ -110,15 +62,9 @@ fn robust_h(
     irls.solve(&CurvatureModel(&buf.samples), &mut p, &mut ws)
         .ok()?;
     let mut j = x7;
-    irls.solve(
-        &Joint {
-            samples: &buf.samples,
-            mid,
-        },
-        &mut j,
-        &mut ws,
-    )
-    .ok()?;
+    let mut joint = JointBatch::new();
+    joint.load(&buf.samples, mid).ok()?;
+    irls.solve(&joint, &mut j, &mut ws).ok()?;
     let h = |a: f64, b: f64, d: f64| ShapeOperator::new(frame, a, b, d).principal().mean();
     Some((h(p[0], p[1], p[3]), h(j[0], j[1], j[2])))
 }
