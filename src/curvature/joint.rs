@@ -39,8 +39,9 @@
 //! geometric mean 0.947 on the noise suite, 0.824 on the tessellations, 0.902 on the decimated
 //! meshes, single cells up to 1.18-1.56x worse (the sphere at 20% noise, the coarse mixed
 //! cylinder), RMS of k1 1.007 / 0.951 / 0.981; the adaptive support wins 44 of the 84
-//! `AD_MID` cells with it against 39 with the plain model; the fits take 2.0-2.5x the plain
-//! fits' time.
+//! `AD_MID` cells with it against 39 with the plain model. With the batch's vector passes
+//! (session 11) the fixed joint fit of the 100K-face torus at 2% noise takes 1.5x the fixed
+//! plain fit's time (2.45 s against 1.59 s, medians of 3; 3.60 s before them).
 
 use super::samples::NormalVariationSample;
 use crate::error::{Error, Result};
@@ -123,12 +124,20 @@ pub fn midpoints_into(
 /// **Layout.** Both rows of a sample carry the same five coefficients
 /// `q = (e_u, e_v, m_u e_u, m_v e_u + m_u e_v, m_v e_v)`, on the unknowns `(0, 1, 3, 4, 5)`
 /// (the `u` row) and `(1, 2, 4, 5, 6)` (the `v` row): so `sum w A^T A` is fixed by the 15
-/// distinct sums `sum w q_k q_l`, each added at two places, and the batch stores `q`, the
-/// right-hand sides, the prior weights and the leverage flags per sample.
+/// distinct sums `sum w q_k q_l`, each added at two places, and `A^T W b` by the 10 sums
+/// `sum w q_k b_u`, `sum w q_k b_v`. The batch stores `q` and the right-hand sides `(b_u, b_v)`
+/// column by column (one vector per coefficient, so the passes run four samples per
+/// instruction), the prior weights and the leverage flags per sample.
+///
+/// **The batched sums.** [`LinearModel::accumulate_weighted`] forms the 25 sums in four
+/// partial sums each (sample `i` into lane `i mod 4`, every term `(w q_k) q_l` added by one
+/// fused multiply-add, lanes added pairwise at the end), with explicit AVX2 instructions where
+/// the CPU has them and the same operations in scalar code otherwise, so both give the same
+/// values bit for bit; they equal the per-row accumulation up to the order of the sums.
 #[derive(Clone, Debug, Default)]
 pub struct JointBatch {
-    q: Vec<[f64; 5]>,
-    b: Vec<[f64; 2]>,
+    /// `q_0 .. q_4`, `b_u`, `b_v`, one column each.
+    cols: [Vec<f64>; 7],
     weight: Vec<f64>,
     leverage: Vec<bool>,
     points: Vec<[u32; 2]>,
@@ -137,6 +146,47 @@ pub struct JointBatch {
 /// The unknowns of the `u` and the `v` row that the coefficients `q` multiply.
 const U_COLS: [usize; 5] = [0, 1, 3, 4, 5];
 const V_COLS: [usize; 5] = [1, 2, 4, 5, 6];
+
+/// The batch's column of `b_u` and of `b_v`.
+const BU: usize = 5;
+const BV: usize = 6;
+
+/// The 25 sums of [`JointBatch::accumulate_weighted`], in this order: the 15 products
+/// `(k, l)`, `k <= l < 5`, of [`PAIRS`], then `q_k b_u` and `q_k b_v` for `k = 0 .. 4`
+/// (the pair `(k, BU)`, `(k, BV)`).
+const SUMS: usize = 25;
+
+/// Every `(k, l)` column pair whose weighted product the batch sums (the order of [`SUMS`]).
+/// The first [`SPLIT`] are those with `k < 2`, the rest those with `k >= 2` (two passes of the
+/// vector code, each with few enough accumulators to stay in registers).
+const PAIRS: [(usize, usize); SUMS] = [
+    (0, 0),
+    (0, 1),
+    (0, 2),
+    (0, 3),
+    (0, 4),
+    (0, BU),
+    (0, BV),
+    (1, 1),
+    (1, 2),
+    (1, 3),
+    (1, 4),
+    (1, BU),
+    (1, BV),
+    (2, 2),
+    (2, 3),
+    (2, 4),
+    (2, BU),
+    (2, BV),
+    (3, 3),
+    (3, 4),
+    (3, BU),
+    (3, BV),
+    (4, 4),
+    (4, BU),
+    (4, BV),
+];
+const SPLIT: usize = 13;
 
 impl JointBatch {
     /// An empty batch.
@@ -154,51 +204,76 @@ impl JointBatch {
                 reason: format!("{} midpoints for {} samples", mid.len(), samples.len()),
             });
         }
-        self.q.clear();
-        self.b.clear();
+        let n = samples.len();
+        for c in &mut self.cols {
+            c.resize(n, 0.0);
+        }
         self.weight.clear();
         self.leverage.clear();
         self.points.clear();
-        for (s, &[mu, mv]) in samples.iter().zip(mid) {
+        let [q0, q1, q2, q3, q4, bu, bv] = &mut self.cols;
+        for (i, (s, &[mu, mv])) in samples.iter().zip(mid).enumerate() {
             let (eu, ev) = (s.a.x, s.a.y);
-            self.q.push([eu, ev, mu * eu, mv * eu + mu * ev, mv * ev]);
-            self.b.push([s.b.x, s.b.y]);
-            self.weight.push(s.weight);
-            self.leverage.push(s.leverage_candidate);
-            self.points.push(s.points);
+            q0[i] = eu;
+            q1[i] = ev;
+            q2[i] = mu * eu;
+            q3[i] = mv * eu + mu * ev;
+            q4[i] = mv * ev;
+            bu[i] = s.b.x;
+            bv[i] = s.b.y;
         }
+        self.weight.extend(samples.iter().map(|s| s.weight));
+        self.leverage
+            .extend(samples.iter().map(|s| s.leverage_candidate));
+        self.points.extend(samples.iter().map(|s| s.points));
         Ok(())
     }
 
     /// The number of samples.
     pub fn len(&self) -> usize {
-        self.q.len()
+        self.weight.len()
     }
 
     /// Whether the batch holds no sample.
     pub fn is_empty(&self) -> bool {
-        self.q.is_empty()
+        self.weight.is_empty()
+    }
+
+    /// The five coefficients `q` of sample `i`.
+    #[inline]
+    fn q(&self, i: usize) -> [f64; 5] {
+        std::array::from_fn(|k| self.cols[k][i])
     }
 
     /// The two rows and right-hand sides of sample `i` (the module docs).
     #[inline]
     pub fn rows(&self, i: usize) -> ([[f64; JOINT_UNKNOWNS]; 2], [f64; 2]) {
-        let q = &self.q[i];
+        let q = self.q(i);
         let mut r = [[0.0; JOINT_UNKNOWNS]; 2];
         for k in 0..5 {
             r[0][U_COLS[k]] = q[k];
             r[1][V_COLS[k]] = q[k];
         }
-        (r, self.b[i])
+        (r, [self.cols[BU][i], self.cols[BV][i]])
     }
 
     /// The residual vector of sample `i` at `x`.
     #[inline]
     fn residual_vector(&self, i: usize, x: &[f64]) -> (f64, f64) {
-        let q = &self.q[i];
+        let q = self.q(i);
         let ru = q[0] * x[0] + q[1] * x[1] + q[2] * x[3] + q[3] * x[4] + q[4] * x[5];
         let rv = q[0] * x[1] + q[1] * x[2] + q[2] * x[4] + q[3] * x[5] + q[4] * x[6];
-        (ru - self.b[i][0], rv - self.b[i][1])
+        (ru - self.cols[BU][i], rv - self.cols[BV][i])
+    }
+
+    /// The sample count, after checking that `weights` and every column have it.
+    fn check_lengths(&self, weights: &[f64]) -> usize {
+        let n = self.weight.len();
+        assert_eq!(weights.len(), n, "one weight per sample");
+        for c in &self.cols {
+            assert_eq!(c.len(), n, "columns of equal length");
+        }
+        n
     }
 }
 
@@ -207,7 +282,7 @@ impl LinearModel for JointBatch {
         JOINT_UNKNOWNS
     }
     fn samples(&self) -> usize {
-        self.q.len()
+        self.weight.len()
     }
     #[inline]
     fn residual(&self, i: usize, x: &[f64]) -> f64 {
@@ -226,48 +301,197 @@ impl LinearModel for JointBatch {
     fn leverage_candidate(&self, i: usize) -> bool {
         self.leverage[i]
     }
+    /// `ru^2 + rv^2` per sample, the same arithmetic as [`JointBatch::residual`] before its
+    /// square root (so the same values), compiled with AVX2 where the CPU has it.
     fn squared_residuals_into(&self, x: &[f64], out: &mut [f64]) -> bool {
-        let mut finite = true;
-        for (i, o) in out.iter_mut().enumerate() {
-            let (u, v) = self.residual_vector(i, x);
-            *o = u * u + v * v;
-            finite &= o.is_finite();
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU supports AVX2 (checked just above).
+            return unsafe { joint_squared_residuals_avx2(self, x, out) };
         }
-        finite
+        joint_squared_residuals(self, x, out)
     }
-    /// The 15 distinct sums `sum w q_k q_l` and the 10 right-hand-side sums, then each placed
-    /// at its entries (the type's docs); equal to the per-row accumulation up to rounding.
+    /// The 25 sums of the type's docs, then each placed at its entries.
     fn accumulate_weighted(&self, weights: &[f64], ne: &mut NormalEquations) {
-        let mut t = [[0.0f64; 5]; 5];
-        let (mut cu, mut cv) = ([0.0f64; 5], [0.0f64; 5]);
-        for (i, &w) in weights.iter().enumerate() {
-            if w.is_nan() || w <= 0.0 {
-                continue;
-            }
-            let q = &self.q[i];
-            let [bu, bv] = self.b[i];
-            for k in 0..5 {
-                let wq = w * q[k];
-                for l in k..5 {
-                    t[k][l] += wq * q[l];
-                }
-                cu[k] += wq * bu;
-                cv[k] += wq * bv;
-            }
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
+        {
+            // SAFETY: the CPU supports AVX2 and FMA (checked just above).
+            let s = unsafe { joint_sums_avx2(self, weights) };
+            return place_sums(&s, ne);
         }
-        for k in 0..5 {
-            for l in k..5 {
-                for cols in [U_COLS, V_COLS] {
-                    let (i, j) = (cols[k], cols[l]);
-                    *ne.upper_mut(i.min(j), i.max(j)) += t[k][l];
-                }
-            }
+        place_sums(&joint_sums(self, weights), ne)
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn joint_squared_residuals_avx2(m: &JointBatch, x: &[f64], out: &mut [f64]) -> bool {
+    joint_squared_residuals(m, x, out)
+}
+
+/// `out[i] = ru^2 + rv^2` for every sample; whether all are finite.
+#[inline(always)]
+fn joint_squared_residuals(m: &JointBatch, x: &[f64], out: &mut [f64]) -> bool {
+    let x: [f64; JOINT_UNKNOWNS] = x[..JOINT_UNKNOWNS].try_into().expect("7 parameters");
+    let n = m.weight.len();
+    assert_eq!(out.len(), n, "one residual per sample");
+    let [q0, q1, q2, q3, q4, bu, bv] = &m.cols;
+    let (q0, q1, q2, q3, q4, bu, bv) = (
+        &q0[..n],
+        &q1[..n],
+        &q2[..n],
+        &q3[..n],
+        &q4[..n],
+        &bu[..n],
+        &bv[..n],
+    );
+    let mut bad = 0usize;
+    for i in 0..n {
+        let ru = q0[i] * x[0] + q1[i] * x[1] + q2[i] * x[3] + q3[i] * x[4] + q4[i] * x[5];
+        let rv = q0[i] * x[1] + q1[i] * x[2] + q2[i] * x[4] + q3[i] * x[5] + q4[i] * x[6];
+        let (u, v) = (ru - bu[i], rv - bv[i]);
+        let s = u * u + v * v;
+        bad += usize::from(!s.is_finite());
+        out[i] = s;
+    }
+    bad == 0
+}
+
+/// The 25 sums (the order of [`PAIRS`]) in scalar code, lane by lane as the vector code.
+fn joint_sums(m: &JointBatch, weights: &[f64]) -> [f64; SUMS] {
+    let n = m.check_lengths(weights);
+    let mut s = [[0.0f64; 4]; SUMS];
+    add_samples(m, weights, 0, n, &mut s);
+    finish_lanes(&s)
+}
+
+/// Samples `from .. to` into the lane partial sums `s`, sample `i` into lane `i mod 4`.
+#[inline(always)]
+fn add_samples(m: &JointBatch, weights: &[f64], from: usize, to: usize, s: &mut [[f64; 4]; SUMS]) {
+    for (i, &w) in weights.iter().enumerate().take(to).skip(from) {
+        // Weights that are not positive (0, negative, NaN) add nothing.
+        let w = if w > 0.0 { w } else { 0.0 };
+        let l = i % 4;
+        for (acc, &(k, c)) in s.iter_mut().zip(PAIRS.iter()) {
+            // One rounding for the weighted coefficient and one per term, as the vector path.
+            acc[l] = (w * m.cols[k][i]).mul_add(m.cols[c][i], acc[l]);
         }
-        let rhs = ne.rhs_mut();
-        for k in 0..5 {
-            rhs[U_COLS[k]] += cu[k];
-            rhs[V_COLS[k]] += cv[k];
+    }
+}
+
+/// Each sum's four lanes added pairwise, `(l0 + l1) + (l2 + l3)`.
+#[inline(always)]
+fn finish_lanes(s: &[[f64; 4]; SUMS]) -> [f64; SUMS] {
+    s.map(|v| (v[0] + v[1]) + (v[2] + v[3]))
+}
+
+/// The 25 sums with explicit 4-wide AVX2 arithmetic: lane `l` of each vector performs exactly
+/// [`add_samples`]'s operations on sample `4 k + l`, in two passes over the samples (the sums
+/// with `k < 2`, then the rest: 13 and 12 accumulators, few enough to stay in registers), so
+/// the two give the same values.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn joint_sums_avx2(m: &JointBatch, weights: &[f64]) -> [f64; SUMS] {
+    let n = m.check_lengths(weights);
+    let full = n - n % 4;
+    let mut lanes = [[0.0f64; 4]; SUMS];
+    // SAFETY (both calls): the CPU supports AVX2 and FMA (this function's contract), and
+    // `full <= n`, the length of every column and of `weights` (check_lengths).
+    unsafe {
+        joint_pass_avx2::<0, SPLIT>(m, weights, full, &mut lanes);
+        joint_pass_avx2::<SPLIT, { SUMS - SPLIT }>(m, weights, full, &mut lanes);
+    }
+    add_samples(m, weights, full, n, &mut lanes);
+    finish_lanes(&lanes)
+}
+
+/// The lanes of sums `LO .. LO + N` over samples `0 .. full` (`full` a multiple of 4, at most
+/// the batch's length), written to `lanes[LO .. LO + N]`.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn joint_pass_avx2<const LO: usize, const N: usize>(
+    m: &JointBatch,
+    weights: &[f64],
+    full: usize,
+    lanes: &mut [[f64; 4]; SUMS],
+) {
+    use std::arch::x86_64::*;
+    let zero = _mm256_setzero_pd();
+    let mut acc = [zero; N];
+    let mut i = 0;
+    while i < full {
+        // SAFETY: i + 4 <= full, at most the length of every slice read (the contract).
+        let ld = |v: &[f64]| unsafe { _mm256_loadu_pd(v.as_ptr().add(i)) };
+        let w = ld(weights);
+        // w if w > 0, else +0 (NaN compares false).
+        let w = _mm256_and_pd(w, _mm256_cmp_pd::<_CMP_GT_OQ>(w, zero));
+        for (j, a) in acc.iter_mut().enumerate() {
+            let (k, c) = PAIRS[LO + j];
+            let wk = _mm256_mul_pd(w, ld(&m.cols[k]));
+            *a = _mm256_fmadd_pd(wk, ld(&m.cols[c]), *a);
         }
+        i += 4;
+    }
+    for (out, a) in lanes[LO..LO + N].iter_mut().zip(acc) {
+        // SAFETY: `out` holds 4 f64.
+        unsafe { _mm256_storeu_pd(out.as_mut_ptr(), a) };
+    }
+}
+
+/// Where each of the 15 matrix sums goes: `(sum, (i, j) of the u rows, (i, j) of the v
+/// rows)`, `i <= j`; and each of the 10 right-hand-side sums: `(sum, entry)`.
+const MATRIX_TARGETS: [(usize, [usize; 2], [usize; 2]); 15] = matrix_targets();
+const RHS_TARGETS: [(usize, usize); 10] = rhs_targets();
+
+const fn upper(a: usize, b: usize) -> [usize; 2] {
+    if a <= b {
+        [a, b]
+    } else {
+        [b, a]
+    }
+}
+
+const fn matrix_targets() -> [(usize, [usize; 2], [usize; 2]); 15] {
+    let mut out = [(0, [0, 0], [0, 0]); 15];
+    let (mut p, mut o) = (0, 0);
+    while p < SUMS {
+        let (k, l) = PAIRS[p];
+        if l < 5 {
+            out[o] = (p, upper(U_COLS[k], U_COLS[l]), upper(V_COLS[k], V_COLS[l]));
+            o += 1;
+        }
+        p += 1;
+    }
+    out
+}
+
+const fn rhs_targets() -> [(usize, usize); 10] {
+    let mut out = [(0, 0); 10];
+    let (mut p, mut o) = (0, 0);
+    while p < SUMS {
+        let (k, l) = PAIRS[p];
+        if l == BU {
+            out[o] = (p, U_COLS[k]);
+            o += 1;
+        } else if l == BV {
+            out[o] = (p, V_COLS[k]);
+            o += 1;
+        }
+        p += 1;
+    }
+    out
+}
+
+/// The sums placed at their entries of `sum w A^T A` and `A^T W b` (the type's docs).
+fn place_sums(s: &[f64; SUMS], ne: &mut NormalEquations) {
+    for (p, [ui, uj], [vi, vj]) in MATRIX_TARGETS {
+        *ne.upper_mut(ui, uj) += s[p];
+        *ne.upper_mut(vi, vj) += s[p];
+    }
+    let rhs = ne.rhs_mut();
+    for (p, r) in RHS_TARGETS {
+        rhs[r] += s[p];
     }
 }
 
@@ -539,6 +763,38 @@ mod tests {
                 );
             }
             assert!((a.rhs()[i] - b.rhs()[i]).abs() <= 1e-12 * (1.0 + b.rhs()[i].abs()));
+        }
+    }
+
+    /// The vector path (where the CPU has AVX2 and FMA) performs the scalar path's operations
+    /// lane by lane, so its 25 sums equal the scalar ones bit for bit, for every sample count
+    /// (the vector body takes multiples of 4, the tail the rest) and with weights that are
+    /// zero, negative or NaN (all skipped by both).
+    #[test]
+    fn vector_sums_equal_the_scalar_sums() {
+        let (samples, offsets) = field_samples([0.7, -0.2, 1.3], [0.9, -0.4, 0.25, 1.1]);
+        for n in (0..12).chain([samples.len()]) {
+            let model = batch_of(&samples[..n], &offsets, 0.5);
+            let w: Vec<f64> = (0..n)
+                .map(|i| match i % 5 {
+                    0 => 0.0,
+                    2 => f64::NAN,
+                    4 => -1.0,
+                    k => 0.7 + k as f64 * 0.3,
+                })
+                .collect();
+            let scalar = joint_sums(&model, &w);
+            assert!(scalar.iter().all(|v| v.is_finite()));
+            #[cfg(target_arch = "x86_64")]
+            if std::arch::is_x86_feature_detected!("avx2")
+                && std::arch::is_x86_feature_detected!("fma")
+            {
+                // SAFETY: the CPU supports AVX2 and FMA (checked just above).
+                let vector = unsafe { joint_sums_avx2(&model, &w) };
+                for (k, (v, s)) in vector.iter().zip(&scalar).enumerate() {
+                    assert_eq!(v.to_bits(), s.to_bits(), "n {n}, sum {k}: {v} {s}");
+                }
+            }
         }
     }
 
