@@ -200,8 +200,9 @@ fn adaptive_estimator() -> impl CurvatureEstimator + 'static {
     // `AD_NONORMALS` (see [`adaptive`]): the support options' guard off too
     m.support.robust_normals = std::env::var("AD_NONORMALS").is_err();
     // `AD_JOINT`: the joint model ([`curvest::curvature::FitModel::Joint`]) in every IRLS fit
-    if std::env::var("AD_JOINT").is_ok() {
-        m.model = curvest::curvature::FitModel::Joint;
+    // (`AD_JOINT=refit`: [`curvest::curvature::FitModel::JointRefit`])
+    if let Some(model) = env_model("AD_JOINT") {
+        m.model = model;
     }
     m
 }
@@ -211,11 +212,23 @@ fn adaptive_estimator() -> impl CurvatureEstimator + 'static {
 fn fixed_estimator() -> MEstimation {
     let mut fixed = MEstimation::default();
     fixed.support.robust_normals = std::env::var("AD_THESISNORMALS").is_err();
-    // `AD_FJOINT`: the fixed fit with the joint model
-    if std::env::var("AD_FJOINT").is_ok() {
-        fixed.model = curvest::curvature::FitModel::Joint;
+    // `AD_FJOINT`: the fixed fit with the joint model (`AD_FJOINT=refit`: the refit)
+    if let Some(model) = env_model("AD_FJOINT") {
+        fixed.model = model;
     }
     fixed
+}
+
+/// The fit model named by the environment variable `var`: unset, none; `refit`,
+/// [`curvest::curvature::FitModel::JointRefit`]; any other value, the joint model.
+fn env_model(var: &str) -> Option<curvest::curvature::FitModel> {
+    use curvest::curvature::FitModel;
+    let v = std::env::var(var).ok()?;
+    Some(if v == "refit" {
+        FitModel::JointRefit
+    } else {
+        FitModel::Joint
+    })
 }
 
 /// The fixed fit, widened where its support holds too few samples: radii `3.0 h x 1.5^k`,
@@ -855,8 +868,11 @@ fn trace(surface: &str, level: f64, n: usize) -> curvest::Result<()> {
         .step_by(m.vertex_count() / n)
         .collect();
     let sub = curvest::geometry::TriMesh::new(m.mesh.positions.clone(), m.mesh.triangles.clone())?;
-    let g = curvest::geometry::MeshGeometry::new(&sub, NormalWeighting::Area);
-    let est = MEstimation::default().with_support_selector(Hooked(adaptive(), traced));
+    let g = curvest::geometry::MeshGeometry::new(&sub, geometry_weighting());
+    let mut est = MEstimation::default().with_support_selector(Hooked(adaptive(), traced));
+    if let Some(model) = env_model("AD_JOINT") {
+        est.model = model;
+    }
     let _ = keep;
     est.estimate(Surface::Mesh(&g))?;
     Ok(())
@@ -947,7 +963,7 @@ fn crease(levels: &[f64]) -> curvest::Result<()> {
         .unwrap_or(1);
     let clean = ChamferedBox::default().mesh()?;
     let methods: Vec<(&str, Box<dyn CurvatureEstimator>)> = vec![
-        ("fixed robust", Box::new(MEstimation::default())),
+        ("fixed robust", Box::new(fixed_estimator())),
         ("adaptive", Box::new(adaptive_estimator())),
         ("one-ring", Box::new(OneRing::default())),
         (

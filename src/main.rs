@@ -283,10 +283,12 @@ pub struct EstimateArgs {
     /// sequence of radii chosen per vertex by intersecting confidence intervals; experimental).
     #[arg(long, default_value = "fixed", value_parser = ["fixed", "adaptive"])]
     pub support: String,
-    /// Normal-variation model of the robust fit: `plain` (thesis eq. 4.5, the default) or
+    /// Normal-variation model of the robust fit: `plain` (thesis eq. 4.5, the default),
     /// `joint` (the shape operator with its first derivative as unknowns, which removes the
-    /// plain model's first-order bias on asymmetric supports; experimental).
-    #[arg(long, default_value = "plain", value_parser = ["plain", "joint"])]
+    /// plain model's first-order bias on asymmetric supports; experimental) or `joint-refit`
+    /// (the plain robust fit, then one weighted least-squares solve of the joint model with
+    /// its final weights; experimental).
+    #[arg(long, default_value = "plain", value_parser = ["plain", "joint", "joint-refit"])]
     pub fit_model: String,
     /// Prior weight of the robust fit's samples: `softened-inverse-squared-distance`
     /// (2 / (d_i^2 + d_j^2 + 2 (0.25 h)^2), the default), `inverse-squared-distance` (the

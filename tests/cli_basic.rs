@@ -313,9 +313,9 @@ fn estimate_fitted_normals_options_reach_the_estimator() {
 }
 
 /// `--fit-model` reaches the robust fit: on the bumpy grid of the weight test (its curvature
-/// varies, so the derivative unknowns of the joint model are not zero) `joint` runs and gives
-/// other numbers than the default `plain`; an unknown model is a usage error (exit 2) that
-/// names the accepted values.
+/// varies, so the derivative unknowns of the joint model are not zero) `joint` and
+/// `joint-refit` run and give other numbers than the default `plain` and than each other; an
+/// unknown model is a usage error (exit 2) that names the accepted values.
 #[test]
 fn estimate_fit_model_option_reaches_the_fit() {
     let obj = grid_obj(12, |i, j| {
@@ -324,7 +324,7 @@ fn estimate_fit_model_option_reaches_the_fit() {
     });
     let f = write("bumpy-model.obj", obj.as_bytes());
     let mut outputs = Vec::new();
-    for model in ["plain", "joint"] {
+    for model in ["plain", "joint", "joint-refit"] {
         let out = dir().join(format!("bumpy-model-{model}.csv"));
         let o = curvest(&[
             "estimate",
@@ -339,9 +339,11 @@ fn estimate_fit_model_option_reaches_the_fit() {
         outputs.push(std::fs::read_to_string(&out).unwrap());
     }
     assert_ne!(outputs[0], outputs[1], "the joint model changed nothing");
+    assert_ne!(outputs[0], outputs[2], "the joint refit changed nothing");
+    assert_ne!(outputs[1], outputs[2], "the refit is the joint IRLS fit");
     let o = curvest(&["estimate", &f, "--fit-model", "cubic", "--quiet"]);
     assert_eq!(o.status.code(), Some(2));
-    assert!(stderr(&o).contains("joint"), "{}", stderr(&o));
+    assert!(stderr(&o).contains("joint-refit"), "{}", stderr(&o));
 }
 
 /// An OBJ of an `n x n` grid of vertices at `pos(i, j)`, two triangles per cell.

@@ -42,26 +42,38 @@ fn boundary_rms_h(kind: SurfaceKind, faces: usize, est: &dyn CurvatureEstimator)
 /// about 2,000 to 8,000 faces halves `h`, so the error falls about 2x for the plain model and
 /// about 4x for the joint one. Asserted: the plain ratio below 3 and the joint ratio above 3
 /// (the midpoint between the two orders), on two surfaces whose `C` does not vanish, and the
-/// joint error below the plain one at both resolutions.
+/// joint error below the plain one at both resolutions. The same for the one-step refit
+/// ([`FitModel::JointRefit`]): a weighted least-squares fit of a model exact to `O(r^2)` in
+/// the normals is second order whatever its (positive, bounded) weights, here the plain
+/// fit's final IRLS weights.
 #[test]
 fn joint_model_is_second_order_on_one_sided_supports() {
     let plain = MEstimation::default();
-    let joint = MEstimation::default().with_fit_model(FitModel::Joint);
     for kind in [SurfaceKind::MonkeySaddle, SurfaceKind::Helicoid] {
         let p = [2000, 8000].map(|f| boundary_rms_h(kind, f, &plain));
-        let j = [2000, 8000].map(|f| boundary_rms_h(kind, f, &joint));
-        let (rp, rj) = (p[0] / p[1], j[0] / j[1]);
-        eprintln!(
-            "{}: plain {:.3e} -> {:.3e} ({rp:.2}), joint {:.3e} -> {:.3e} ({rj:.2})",
-            kind.name(),
-            p[0],
-            p[1],
-            j[0],
-            j[1]
-        );
+        let rp = p[0] / p[1];
         assert!(rp < 3.0, "{}: plain ratio {rp}", kind.name());
-        assert!(rj > 3.0, "{}: joint ratio {rj}", kind.name());
-        assert!(j[0] < p[0] && j[1] < p[1], "{}", kind.name());
+        for model in [FitModel::Joint, FitModel::JointRefit] {
+            let joint = MEstimation::default().with_fit_model(model);
+            let j = [2000, 8000].map(|f| boundary_rms_h(kind, f, &joint));
+            let rj = j[0] / j[1];
+            eprintln!(
+                "{}: plain {:.3e} -> {:.3e} ({rp:.2}), {} {:.3e} -> {:.3e} ({rj:.2})",
+                kind.name(),
+                p[0],
+                p[1],
+                model.name(),
+                j[0],
+                j[1]
+            );
+            assert!(rj > 3.0, "{} {}: ratio {rj}", kind.name(), model.name());
+            assert!(
+                j[0] < p[0] && j[1] < p[1],
+                "{} {}",
+                kind.name(),
+                model.name()
+            );
+        }
     }
 }
 

@@ -611,3 +611,32 @@ fn anderson_depth_is_validated() {
         .solve(&SampleSlice::new(&pts), &mut x, &mut IrlsWorkspace::new())
         .is_err());
 }
+
+/// `IrlsWorkspace::weighted_least_squares` solves with the last solve's final weights, which
+/// are the weights at the returned iterate: so after a converged solve it performs one more
+/// IRLS step from the solution, which moves it by about the last step or less (IRLS
+/// contracts), below the relative tolerance 1e-10 times a small factor; asserted at 1e-8
+/// relative. A model with another sample count is rejected.
+#[test]
+fn weighted_least_squares_reproduces_the_irls_fixed_point() {
+    let norm = |v: &[f64]| v.iter().map(|a| a * a).sum::<f64>().sqrt();
+    let (samples, mask) = line_with_outliers(7);
+    let model = SampleSlice::new(&samples);
+    let irls = Irls::<GemanMcClure, Mad>::default().with_final_weights(true);
+    let mut ws = IrlsWorkspace::new();
+    let mut x = clean_core_start(&samples, &mask);
+    let rep = irls.solve(&model, &mut x, &mut ws).unwrap();
+    assert_eq!(rep.termination, Termination::Converged);
+    // from a start far off: the solve does not depend on it
+    let mut y = [100.0, -50.0];
+    ws.weighted_least_squares(&model, &mut y).unwrap();
+    let d = norm(&[y[0] - x[0], y[1] - x[1]]);
+    assert!(d <= 1e-8 * norm(&x), "refit moved {d:e} from {x:?}");
+    // the outliers carry (almost) no weight in it: the refit is not least squares
+    let ls = least_squares(&samples);
+    assert!(norm(&[ls[0] - y[0], ls[1] - y[1]]) > 5.0);
+    let fewer = SampleSlice::new(&samples[..10]);
+    let mut z = [0.0, 0.0];
+    assert!(ws.weighted_least_squares(&fewer, &mut z).is_err());
+    assert_eq!(z, [0.0, 0.0]);
+}

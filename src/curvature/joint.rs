@@ -43,6 +43,22 @@
 //! (session 11) the fixed joint fit of the 100K-face torus at 2% noise takes 1.5x the fixed
 //! plain fit's time (2.45 s against 1.59 s, medians of 3; 3.60 s before them).
 
+//!
+//! **The refit** ([`FitModel::JointRefit`], session 11). The plain model's robust fit runs as
+//! usual; then the joint model is solved once by weighted least squares with that fit's final
+//! IRLS weights (prior x loss weight at the plain solution, leverage cut applied):
+//! `y = argmin sum_i w_i |A_i y - b_i|^2` (`IrlsWorkspace::weighted_least_squares`). The
+//! plain fit decides which samples are outliers; the refit only removes the derivative's bias
+//! from the shape operator of the inliers, and falls back to the plain fit where the variance
+//! inflation exceeds [`JOINT_MAX_INFLATION`]. A weighted least-squares fit of a model exact to
+//! `O(r^2)` is second order for any bounded positive weights, so the refit keeps the joint
+//! model's order on one-sided supports (tests/joint_model.rs). Measured (docs/accuracy.md,
+//! "The one-step joint refit"): on the full accuracy bench, RMS of H refit / plain 0.936
+//! (noise suite), 0.806 (tessellations), 0.879 (decimated), RMS of k1 0.967 / 0.930 / 0.959,
+//! each better than the joint IRLS fit's; the fixed refit of the 100K-face torus takes 1.20x
+//! the plain fit's time. Beside a sharp crease it smears as the joint fit does (the chamfered
+//! box's ring 1), which is why neither joint model is the default.
+
 use super::samples::NormalVariationSample;
 use crate::error::{Error, Result};
 use crate::geometry::{Frame, Vec3};
@@ -60,17 +76,30 @@ pub enum FitModel {
     Plain,
     /// The shape operator and its first derivative `C` (7 unknowns; the module docs).
     Joint,
+    /// The plain model's robust fit, then one weighted least-squares solve of the joint
+    /// model with the plain fit's final IRLS weights (the module docs, "The refit").
+    JointRefit,
 }
 
 impl FitModel {
     /// Every model.
-    pub const ALL: [FitModel; 2] = [FitModel::Plain, FitModel::Joint];
+    pub const ALL: [FitModel; 3] = [FitModel::Plain, FitModel::Joint, FitModel::JointRefit];
 
-    /// The model's name: `plain` or `joint`.
+    /// The model's name: `plain`, `joint` or `joint-refit`.
     pub fn name(&self) -> &'static str {
         match self {
             FitModel::Plain => "plain",
             FitModel::Joint => "joint",
+            FitModel::JointRefit => "joint-refit",
+        }
+    }
+
+    /// The number of unknowns of the fit whose shape operator the model reports (5 for the
+    /// plain model, 7 for both joint ones).
+    pub fn unknowns(&self) -> usize {
+        match self {
+            FitModel::Plain => 5,
+            FitModel::Joint | FitModel::JointRefit => JOINT_UNKNOWNS,
         }
     }
 
@@ -81,7 +110,7 @@ impl FitModel {
             .find(|m| m.name() == name)
             .ok_or_else(|| Error::InvalidParameter {
                 name: "fit model",
-                reason: format!("unknown model '{name}' (expected plain or joint)"),
+                reason: format!("unknown model '{name}' (expected plain, joint or joint-refit)"),
             })
     }
 }
@@ -513,7 +542,7 @@ pub type JointMatrix = SMatrix<f64, JOINT_UNKNOWNS, JOINT_UNKNOWNS>;
 #[derive(Clone, Debug, Default)]
 pub struct JointScratch {
     ne: NormalEquations,
-    g: Vec<SMatrix<f64, JOINT_UNKNOWNS, 2>>,
+    g: Vec<[f64; 5]>,
 }
 
 /// The weighted normal matrix of `model` with weights `weights` (the batched pass of
@@ -529,8 +558,14 @@ pub fn joint_normal_matrix(
     }
     scratch.ne.reset(JOINT_UNKNOWNS);
     model.accumulate_weighted(weights, &mut scratch.ne);
-    let ne = &scratch.ne;
-    Some(JointMatrix::from_fn(|i, j| ne.matrix(i.min(j), i.max(j))))
+    joint_matrix_of(&scratch.ne)
+}
+
+/// The matrix of normal equations of the joint model (for example those a
+/// [`crate::robust::IrlsWorkspace::weighted_least_squares`] solve assembled), as a
+/// [`JointMatrix`]; `None` when they are not of 7 unknowns.
+pub fn joint_matrix_of(ne: &NormalEquations) -> Option<JointMatrix> {
+    (ne.dim() == JOINT_UNKNOWNS).then(|| JointMatrix::from_fn(|i, j| ne.matrix(i.min(j), i.max(j))))
 }
 
 /// Standard errors of `(a, b, d)` of a joint fit with final weights `weights` and their normal
@@ -554,23 +589,48 @@ pub fn joint_standard_errors(
     if weights.len() != model.len() {
         return None;
     }
+    // Both columns of G_p carry the same five sums g_p = sum (+-) w q, on the rows U_COLS and
+    // V_COLS (the two rows of a sample share q; the batch's docs), so
+    // sum_p G_p G_p^T = U(T) + V(T) with the 5x5 T = sum_p g_p g_p^T placed at U_COLS x U_COLS
+    // and at V_COLS x V_COLS.
     let g = &mut scratch.g;
     g.clear();
-    g.resize(points, SMatrix::zeros());
+    g.resize(points, [0.0; 5]);
     for (i, &w) in weights.iter().enumerate() {
         if w == 0.0 {
             continue;
         }
-        let (r, _) = model.rows(i);
-        let at = SMatrix::<f64, JOINT_UNKNOWNS, 2>::from_fn(|k, c| w * r[c][k]);
-        let [p, q] = model.points[i];
-        *g.get_mut(p as usize)? += at;
-        *g.get_mut(q as usize)? -= at;
+        let q = model.q(i);
+        let [a, b] = model.points[i];
+        let gp = g.get_mut(a as usize)?;
+        for k in 0..5 {
+            gp[k] += w * q[k];
+        }
+        let gq = g.get_mut(b as usize)?;
+        for k in 0..5 {
+            gq[k] -= w * q[k];
+        }
+    }
+    let mut t = [[0.0f64; 5]; 5];
+    for gp in g.iter() {
+        for k in 0..5 {
+            for l in k..5 {
+                t[k][l] += gp[k] * gp[l];
+            }
+        }
     }
     let minv = m.try_inverse()?;
     let mut meat = JointMatrix::zeros();
-    for gp in g.iter() {
-        meat += gp * gp.transpose();
+    for k in 0..5 {
+        for l in k..5 {
+            for cols in [U_COLS, V_COLS] {
+                let (i, j) = (cols[k], cols[l]);
+                meat[(i, j)] += t[k][l];
+                if i != j {
+                    meat[(j, i)] += t[k][l];
+                }
+            }
+        }
     }
     let tau = sigma / (1.745_6 * std::f64::consts::SQRT_2);
     let cov = minv * meat * minv * (tau * tau);

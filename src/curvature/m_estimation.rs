@@ -5,8 +5,9 @@ use super::adaptive::{
     RadiusFit, StatsScratch, SupportKind, SupportSelector,
 };
 use super::joint::{
-    as_plain, joint_normal_matrix, joint_standard_errors, midpoints_into, start_from_plain,
-    variance_inflation, FitModel, JointBatch, JointScratch, JOINT_MAX_INFLATION, JOINT_UNKNOWNS,
+    as_plain, joint_matrix_of, joint_normal_matrix, joint_standard_errors, midpoints_into,
+    start_from_plain, variance_inflation, FitModel, JointBatch, JointScratch, JOINT_MAX_INFLATION,
+    JOINT_UNKNOWNS,
 };
 use super::model::CurvatureBatch;
 use super::one_ring::{accumulate_one_ring, for_each_ring_face, ring_edge, TensorSystem};
@@ -168,8 +169,9 @@ pub struct MEstimation<
     pub selector: Sel,
     /// The normal-variation model of every IRLS fit (default [`FitModel::Plain`], thesis
     /// eq. 4.5; [`FitModel::Joint`] adds the curvature's derivative as unknowns,
-    /// [`super::joint`]). The initial estimate (the one-ring or `K`-nearest fit) is always the
-    /// plain model's.
+    /// [`FitModel::JointRefit`] solves that larger model once with the plain robust fit's final
+    /// weights; [`super::joint`]). The initial estimate (the one-ring or `K`-nearest fit) is
+    /// always the plain model's.
     pub model: FitModel,
 }
 
@@ -809,7 +811,7 @@ where
             // samples for the joint model's 7).
             let min_n = match self.model {
                 FitModel::Plain => 3,
-                FitModel::Joint => 4,
+                FitModel::Joint | FitModel::JointRefit => 4,
             };
             if n >= self.selector.min_samples().max(min_n) {
                 let sigma_for = |report: &IrlsReport| noise.unwrap_or(report.sigma);
@@ -851,10 +853,39 @@ where
                 if solved.is_none() {
                     s.batch.load(&s.samples.samples);
                     let mut x = start;
-                    solved = irls
-                        .solve(&s.batch, &mut x, &mut s.irls)
-                        .ok()
-                        .map(|report| {
+                    let plain = irls.solve(&s.batch, &mut x, &mut s.irls).ok();
+                    // the one-step joint refit (`FitModel::JointRefit`) where it is determined
+                    let refit = plain
+                        .filter(|_| self.model == FitModel::JointRefit)
+                        .and_then(|report| {
+                            midpoints_into(&s.samples.samples, &nb.offsets, &frame, h, &mut s.mid);
+                            s.joint_batch.load(&s.samples.samples, &s.mid).ok()?;
+                            let model = &s.joint_batch;
+                            let mut y = start_from_plain(&x);
+                            s.irls.weighted_least_squares(model, &mut y).ok()?;
+                            let m = joint_matrix_of(s.irls.normal_equations())?;
+                            if !(variance_inflation(&m).is_some_and(|f| f <= JOINT_MAX_INFLATION)
+                                && y.iter().all(|c| c.is_finite()))
+                            {
+                                return None;
+                            }
+                            let se = stats
+                                .then(|| {
+                                    joint_standard_errors(
+                                        model,
+                                        s.irls.final_weights(),
+                                        &m,
+                                        nb.len(),
+                                        sigma_for(&report),
+                                        &mut s.joint,
+                                    )
+                                })
+                                .flatten();
+                            Some((report, as_plain(&y), se, JOINT_UNKNOWNS as f64))
+                        });
+                    // the plain fit's standard errors only where it is the fit kept
+                    solved = refit.or_else(|| {
+                        plain.map(|report| {
                             let se = stats
                                 .then(|| {
                                     fit_standard_errors(
@@ -867,7 +898,8 @@ where
                                 })
                                 .flatten();
                             (report, x, se, 5.0)
-                        });
+                        })
+                    });
                 }
                 if let Some((report, x, std_err, unknowns)) = solved {
                     // In a sequence, a fit whose weighted system became singular, or that

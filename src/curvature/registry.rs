@@ -164,8 +164,8 @@ pub fn create(name: &str, opts: &MethodOptions) -> Result<Box<dyn CurvatureEstim
 /// Builds a method from a specification `name`, `name@R` or `m-estimation+OPT[+OPT...]`:
 /// `R` is a ball radius in mean edge lengths for the ball-based baselines (`normal-cycle@2`,
 /// `integral-invariant@5`); an `OPT` of the robust fit is `adaptive` (adaptive support),
-/// `fixed`, `fF` (support factor `F`, radius `F x h`: `m-estimation+f2.25`), `joint` or `plain`
-/// (the fit's model, [`FitModel`]), `thesis-normals`
+/// `fixed`, `fF` (support factor `F`, radius `F x h`: `m-estimation+f2.25`), `joint`,
+/// `joint-refit` or `plain` (the fit's model, [`FitModel`]), `thesis-normals`
 /// (the thesis's pruning on the raw normals, without the default outlier guard,
 /// [`crate::neighborhood::SupportOptions::robust_normals`]), `none` (plain
 /// IRLS), `anderson` or `anderson:M` (IRLS acceleration), so that one
@@ -200,7 +200,7 @@ pub fn create_spec(spec: &str, opts: &MethodOptions) -> Result<Box<dyn Curvature
             }
             match opt {
                 "adaptive" | "fixed" => o.support_kind = SupportKind::from_name(opt)?,
-                "plain" | "joint" => o.fit_model = FitModel::from_name(opt)?,
+                "plain" | "joint" | "joint-refit" => o.fit_model = FitModel::from_name(opt)?,
                 "thesis-normals" => o.support = o.support.with_robust_normals(false),
                 _ => {
                     o.acceleration =
@@ -208,7 +208,8 @@ pub fn create_spec(spec: &str, opts: &MethodOptions) -> Result<Box<dyn Curvature
                             name: "method",
                             reason: format!(
                                 "`{spec}`: unknown option `{opt}` (known: adaptive, fixed, \
-                                 fF, thesis-normals, plain, joint, none, anderson, anderson:M)"
+                                 fF, thesis-normals, plain, joint, joint-refit, none, anderson, \
+                                 anderson:M)"
                             ),
                         })?
                 }

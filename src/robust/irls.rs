@@ -285,6 +285,32 @@ impl IrlsWorkspace {
         self.solver.solve(&self.ne, x)
     }
 
+    /// The weighted least-squares fit of `model` with the last fit's final weights
+    /// ([`IrlsWorkspace::final_weights`]: prior x loss weight, 0 for cut samples): `x` solves
+    /// `sum_i w_i A_i^T A_i x = sum_i w_i A_i^T b_i`. For a one-step refit of a larger model on
+    /// the samples of a robust fit, with that fit's classification of inliers and outliers
+    /// (the weights are kept, not recomputed). `model` must have the fit's samples in the same
+    /// order; `Err` when the counts differ or the system is singular (`x` then unchanged).
+    pub fn weighted_least_squares<M: LinearModel + ?Sized>(
+        &mut self,
+        model: &M,
+        x: &mut [f64],
+    ) -> std::result::Result<SolveMethod, Singular> {
+        if self.weights.len() != model.samples() {
+            return Err(Singular);
+        }
+        self.ne.reset(model.parameters());
+        model.accumulate_weighted(&self.weights, &mut self.ne);
+        self.solver.solve(&self.ne, x)
+    }
+
+    /// The normal equations the last [`IrlsWorkspace::least_squares`] or
+    /// [`IrlsWorkspace::weighted_least_squares`] call assembled (after an IRLS solve: those of
+    /// its last weighted step).
+    pub fn normal_equations(&self) -> &NormalEquations {
+        &self.ne
+    }
+
     /// The share (in `[0, 1]`) of samples whose final weight exceeds `fraction` times the
     /// largest final weight; `None` without recorded weights or when every weight is 0.
     pub fn weight_share_above(&self, fraction: f64) -> Option<f64> {
