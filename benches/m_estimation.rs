@@ -1,7 +1,7 @@
 //! Dense and edge M-estimation (thesis ch. 5) on regular tori of 10K and 100K faces, the
 //! point-cloud path (dense, thesis §5.1) on 10K and 100K points, and the support selectors
-//! (fixed, the thesis's; adaptive, issue 8) on the 2%-noise torus of 10K and 100K faces, on a
-//! 2-thread rayon pool.
+//! (fixed, the thesis's; adaptive, issue 8) and the fit's models (plain, joint, joint refit) on
+//! the 2%-noise torus of 10K and 100K faces, on a 2-thread rayon pool.
 //!
 //! Run: `cargo bench --bench m_estimation`. Criterion reports time per mesh and, through the
 //! throughput, faces (or points) per second. The measured 1M-face and 1M-point runs, with the
@@ -13,7 +13,8 @@ use std::hint::black_box;
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use curvest::curvature::{
-    CloudGeometry, CurvatureEstimator, MEstimation, Sampler, SamplerKind, SupportKind, Surface,
+    CloudGeometry, CurvatureEstimator, FitModel, MEstimation, Sampler, SamplerKind, SupportKind,
+    Surface,
 };
 use curvest::geometry::{MeshGeometry, NormalWeighting, Point3, PointCloud, Vec3};
 use curvest::synthetic::{regular_grid, tessellate, Noise, SurfaceKind, Tessellation, Torus};
@@ -96,6 +97,31 @@ fn bench(c: &mut Criterion) {
         for support in [SupportKind::Fixed, SupportKind::Adaptive] {
             let est = MEstimation::default().with_support_selector(support);
             let id = BenchmarkId::new(support.name(), m.mesh.face_count());
+            g.bench_with_input(id, &geom, |b, geom| {
+                b.iter(|| pool.install(|| black_box(est.estimate(Surface::Mesh(geom)).unwrap())))
+            });
+        }
+    }
+    g.finish();
+
+    // The fit's models (plain, thesis eq. 4.5; joint; joint refit) on the fixed support, same
+    // noisy mesh, same run: their cost ratios under the same machine load.
+    let mut g = c.benchmark_group("m_estimation_model_2threads");
+    g.sample_size(10);
+    for faces in [10_000usize, 100_000] {
+        let clean = tessellate(
+            SurfaceKind::Torus.surface().as_ref(),
+            Tessellation::Regular,
+            faces,
+            0,
+        )
+        .unwrap();
+        let m = clean.with_noise(&Noise::new(0.02, 1).unwrap()).unwrap().0;
+        let geom = MeshGeometry::new(&m.mesh, NormalWeighting::Area);
+        g.throughput(Throughput::Elements(m.mesh.face_count() as u64));
+        for model in FitModel::ALL {
+            let est = MEstimation::default().with_fit_model(model);
+            let id = BenchmarkId::new(model.name(), m.mesh.face_count());
             g.bench_with_input(id, &geom, |b, geom| {
                 b.iter(|| pool.install(|| black_box(est.estimate(Surface::Mesh(geom)).unwrap())))
             });
