@@ -77,7 +77,8 @@ pub enum FitModel {
     /// The shape operator and its first derivative `C` (7 unknowns; the module docs).
     Joint,
     /// The plain model's robust fit, then one weighted least-squares solve of the joint
-    /// model with the plain fit's final IRLS weights (the module docs, "The refit").
+    /// model with the plain fit's final IRLS weights (the module docs, "The refit"). The
+    /// diagnostics (iterations, termination, sigma, inlier share) are the plain fit's.
     JointRefit,
 }
 
@@ -91,15 +92,6 @@ impl FitModel {
             FitModel::Plain => "plain",
             FitModel::Joint => "joint",
             FitModel::JointRefit => "joint-refit",
-        }
-    }
-
-    /// The number of unknowns of the fit whose shape operator the model reports (5 for the
-    /// plain model, 7 for both joint ones).
-    pub fn unknowns(&self) -> usize {
-        match self {
-            FitModel::Plain => 5,
-            FitModel::Joint | FitModel::JointRefit => JOINT_UNKNOWNS,
         }
     }
 
