@@ -713,7 +713,7 @@ fn main() -> curvest::Result<()> {
 /// Histogram of the chosen radius (in median edge lengths) and the mean and max |dH| per bin.
 #[allow(clippy::needless_range_loop)]
 fn debug(m: &curvest::synthetic::SyntheticMesh, est: &dyn CurvatureEstimator) {
-    let g = curvest::geometry::MeshGeometry::new(&m.mesh, NormalWeighting::Area);
+    let g = curvest::geometry::MeshGeometry::new(&m.mesh, geometry_weighting());
     let f = est.estimate(Surface::Mesh(&g)).unwrap();
     let el = m.mesh.median_edge_length();
     let col = f

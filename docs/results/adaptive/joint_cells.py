@@ -1,6 +1,7 @@
 """Cells won by the adaptive support with the plain and with the joint model (session 10).
 
-Usage: python3 joint_cells.py records-basis.csv records-joint.csv [x [nofj]]
+Usage: python3 joint_cells.py records-basis.csv records-joint.csv [x] [nofj]   (flags in any order;
+  records-refit.csv, the session-11 refit run, reads the same way as records-joint.csv)
   records-basis.csv  an AD_ONLY run (adaptive, fixed, one-ring) with the plain model;
   records-joint.csv  the same with AD_JOINT=1 AD_FJOINT=1 (both supports on the joint model).
 Every other method comes from records-hybrid.csv (session 9, same meshes and normals). A cell
@@ -26,7 +27,7 @@ for metric in ['rms_H','rms_k1','p99_abs_dH']:
     for k in base:
         others={m:v for m,v in base[k][metric].items() if not m.startswith('m-est')}
         others['m-est-fixed']=plain[k][metric]['m-est-fixed']
-        if len(sys.argv)<5: others['m-est-fixed-joint']=joint[k][metric]['m-est-fixed']
+        if 'nofj' not in sys.argv[3:]: others['m-est-fixed-joint']=joint[k][metric]['m-est-fixed']
         b=min(others.values()); bn=min(others,key=others.get)
         n+=1
         tie=lambda a: a<=b or (a<1e-12 and b<1e-12)
@@ -37,6 +38,6 @@ for metric in ['rms_H','rms_k1','p99_abs_dH']:
         if not tie(ja): lost_joint.append((k,ja/b,bn,pa/b))
     g=lambda xs: math.exp(sum(math.log(x) for x in xs)/len(xs))
     print(f"{metric}: cells {n}; adaptive won: session-9 {won['old']}, plain+basis {won['plain']}, joint {won['joint']}; geomean plain-basis/old {g(ratios['plain']):.3f}, joint/plain {g(ratios['joint']):.3f}")
-    if metric=='rms_H' and len(sys.argv)>3:
+    if metric=='rms_H' and 'x' in sys.argv[3:]:
         for k,r,bn,rp in sorted(lost_joint,key=lambda x:-x[1]):
             print(f"   {k[1]:13s} {k[2]:11s} {k[3]:>4s} {k[4]:5.2f} joint {r:5.2f}x  (plain {rp:5.2f}x) vs {bn}")
