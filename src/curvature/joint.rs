@@ -229,11 +229,27 @@ impl JointBatch {
         for c in &mut self.cols {
             c.resize(n, 0.0);
         }
-        self.weight.clear();
-        self.leverage.clear();
-        self.points.clear();
+        self.weight.resize(n, 0.0);
+        self.leverage.resize(n, false);
+        self.points.resize(n, [0, 0]);
         let [q0, q1, q2, q3, q4, bu, bv] = &mut self.cols;
-        for (i, (s, &[mu, mv])) in samples.iter().zip(mid).enumerate() {
+        let (q0, q1, q2, q3, q4, bu, bv) = (
+            &mut q0[..n],
+            &mut q1[..n],
+            &mut q2[..n],
+            &mut q3[..n],
+            &mut q4[..n],
+            &mut bu[..n],
+            &mut bv[..n],
+        );
+        let (weight, leverage, points) = (
+            &mut self.weight[..n],
+            &mut self.leverage[..n],
+            &mut self.points[..n],
+        );
+        for i in 0..n {
+            let s = &samples[i];
+            let [mu, mv] = mid[i];
             let (eu, ev) = (s.a.x, s.a.y);
             q0[i] = eu;
             q1[i] = ev;
@@ -242,11 +258,10 @@ impl JointBatch {
             q4[i] = mv * ev;
             bu[i] = s.b.x;
             bv[i] = s.b.y;
+            weight[i] = s.weight;
+            leverage[i] = s.leverage_candidate;
+            points[i] = s.points;
         }
-        self.weight.extend(samples.iter().map(|s| s.weight));
-        self.leverage
-            .extend(samples.iter().map(|s| s.leverage_candidate));
-        self.points.extend(samples.iter().map(|s| s.points));
         Ok(())
     }
 
@@ -516,6 +531,79 @@ fn place_sums(s: &[f64; SUMS], ne: &mut NormalEquations) {
     }
 }
 
+/// The sample weights of the one-step refit ([`FitModel::JointRefit`]; reusable scratch).
+///
+/// **Points the plain fit does not explain are left out.** For each point `p` of the support
+/// (offset `o_p = p - centre`, normal `n_p`, both in the centre's frame) the plain fit
+/// `x = (a, b, c, d, e)` predicts the tangential normal difference to the centre (thesis
+/// eq. 4.5 for the pair `(centre, p)`); its residual is
+/// `r_p = |(a o_u + b o_v + c o_n - n_u, b o_u + d o_v + e o_n - n_v)|`. With the thesis's
+/// MAD scale of those residuals, `s = 1.4826 median(r_p)`, a point with `r_p > 2 s` (the
+/// thesis's 2-sigma cut, applied to points) is left out with every pair it is in; the other
+/// samples keep the plain fit's final weights. Why: beside a crease the points across it
+/// (their normals off by the crease angle) carry a share of the plain fit's weight, and the
+/// derivative unknowns bend the normal field toward them; measured on the chamfered box at
+/// 1-5% noise, the fixed refit's ring-1 mean `|k1|` falls from 0.170-0.181 to 0.120-0.139
+/// (docs/accuracy.md, "The one-step joint refit"). The refit then checks its conditioning
+/// against the plain fit's samples ([`refit_inflation`]).
+#[derive(Clone, Debug, Default)]
+pub struct RefitWeights {
+    residuals: Vec<f64>,
+    sorted: Vec<f64>,
+    weights: Vec<f64>,
+}
+
+impl RefitWeights {
+    /// The refit's weights for `samples` (whose point indices index `offsets` and `normals`),
+    /// from the plain fit `x` in `frame` and that fit's final weights `weights` (one per
+    /// sample). Samples with an index out of range get weight 0.
+    pub fn compute(
+        &mut self,
+        samples: &[NormalVariationSample],
+        offsets: &[Vec3],
+        normals: &[Vec3],
+        frame: &Frame,
+        x: &[f64; 5],
+        weights: &[f64],
+    ) -> &[f64] {
+        self.residuals.clear();
+        for (o, n) in offsets.iter().zip(normals) {
+            let e = [o.dot(&frame.u), o.dot(&frame.v), o.dot(&frame.n)];
+            let r0 = x[0] * e[0] + x[1] * e[1] + x[2] * e[2] - n.dot(&frame.u);
+            let r1 = x[1] * e[0] + x[3] * e[1] + x[4] * e[2] - n.dot(&frame.v);
+            self.residuals.push((r0 * r0 + r1 * r1).sqrt());
+        }
+        self.sorted.clear();
+        self.sorted.extend_from_slice(&self.residuals);
+        let mid = self.sorted.len() / 2;
+        let median = if self.sorted.is_empty() {
+            0.0
+        } else {
+            *self
+                .sorted
+                .select_nth_unstable_by(mid, |a, b| a.total_cmp(b))
+                .1
+        };
+        let cut = 2.0 * 1.4826 * median;
+        let kept = |k: u32| self.residuals.get(k as usize).is_some_and(|&r| r <= cut);
+        self.weights.clear();
+        self.weights
+            .extend(samples.iter().zip(weights).map(|(smp, &w)| {
+                if kept(smp.points[0]) && kept(smp.points[1]) {
+                    w
+                } else {
+                    0.0
+                }
+            }));
+        &self.weights
+    }
+
+    /// The weights of the last [`RefitWeights::compute`].
+    pub fn weights(&self) -> &[f64] {
+        &self.weights
+    }
+}
+
 /// The joint model's start from a plain fit `x = (a, b, c, d, e)`: `(a, b, d, 0, 0, 0, 0)`.
 pub fn start_from_plain(x: &[f64; 5]) -> [f64; JOINT_UNKNOWNS] {
     [x[0], x[1], x[3], 0.0, 0.0, 0.0, 0.0]
@@ -648,11 +736,73 @@ pub const JOINT_MAX_INFLATION: f64 = 10.0;
 pub fn variance_inflation(m: &JointMatrix) -> Option<f64> {
     let ms = SMatrix::<f64, 3, 3>::from_fn(|i, j| m[(i, j)]);
     let (minv, msinv) = (m.try_inverse()?, ms.try_inverse()?);
-    let f = (0..3)
-        .map(|k| minv[(k, k)] / msinv[(k, k)])
-        .fold(0.0f64, f64::max);
-    f.is_finite().then_some(f)
+    let ratios: [f64; 3] = std::array::from_fn(|k| minv[(k, k)] / msinv[(k, k)]);
+    // Each ratio is at least 1 (by the Schur complement, fitting more unknowns never narrows
+    // a variance); one below 1 means that the inverse is not accurate, i.e. `m` is singular
+    // to working precision even though the solver's pivot test let it through.
+    if !ratios
+        .iter()
+        .all(|r| r.is_finite() && *r >= 1.0 - INFLATION_ROUNDING)
+    {
+        return None;
+    }
+    Some(ratios.into_iter().fold(0.0f64, f64::max))
 }
+
+/// The `(a, b, d)` block of the joint model's weighted normal matrix with weights `weights`:
+/// the shape-operator columns carry `(e_u, e_v)` in the `u` row and in the `v` row (the
+/// batch's docs), so the block is fixed by three sums, `s_uu = sum w e_u^2`,
+/// `s_uv = sum w e_u e_v`, `s_vv = sum w e_v^2`:
+/// `[[s_uu, s_uv, 0], [s_uv, s_uu + s_vv, s_uv], [0, s_uv, s_vv]]`. Weights that are not
+/// positive add nothing. `None` when the lengths differ.
+pub fn shape_block(model: &JointBatch, weights: &[f64]) -> Option<SMatrix<f64, 3, 3>> {
+    if weights.len() != model.len() {
+        return None;
+    }
+    let (mut uu, mut uv, mut vv) = (0.0, 0.0, 0.0);
+    for ((&w, &eu), &ev) in weights.iter().zip(&model.cols[0]).zip(&model.cols[1]) {
+        if w > 0.0 {
+            uu += w * eu * eu;
+            uv += w * eu * ev;
+            vv += w * ev * ev;
+        }
+    }
+    Some(SMatrix::<f64, 3, 3>::new(
+        uu,
+        uv,
+        0.0,
+        uv,
+        uu + vv,
+        uv,
+        0.0,
+        uv,
+        vv,
+    ))
+}
+
+/// The variance inflation of a refit's `(a, b, d)` against the S-only fit on more samples:
+/// the largest over the three of `[M^-1]_kk / [F_S^-1]_kk`, `M` the refit's joint normal
+/// matrix and `F_S` the shape-operator block of the normal matrix with the weights of every
+/// sample the plain fit kept ([`shape_block`]). It is at least [`variance_inflation`]`(m)`
+/// when `M`'s samples are a subset of `F_S`'s. `None` when a matrix is singular or the
+/// inverse is not accurate (a ratio below 1).
+pub fn refit_inflation(m: &JointMatrix, fs: &SMatrix<f64, 3, 3>) -> Option<f64> {
+    let (minv, fsinv) = (m.try_inverse()?, fs.try_inverse()?);
+    variance_inflation(m)?;
+    let ratios: [f64; 3] = std::array::from_fn(|k| minv[(k, k)] / fsinv[(k, k)]);
+    if !ratios
+        .iter()
+        .all(|r| r.is_finite() && *r >= 1.0 - INFLATION_ROUNDING)
+    {
+        return None;
+    }
+    Some(ratios.into_iter().fold(0.0f64, f64::max))
+}
+
+/// How far below 1 a computed variance inflation may fall by rounding alone (in a
+/// well-conditioned 7x7 inverse, rounding moves the ratios by about 1e-13; a singular matrix
+/// gives arbitrary values).
+const INFLATION_ROUNDING: f64 = 1e-6;
 
 #[cfg(test)]
 mod tests {
@@ -848,6 +998,87 @@ mod tests {
                 }
             }
         }
+    }
+
+    /// The refit leaves out a point whose normal the plain fit misses by more than 2 sigma of
+    /// the points' residuals (MAD scale), with every pair it is in, and keeps the plain
+    /// weights of all other samples: 12 points on a plane whose normals deviate from the plain
+    /// fit's prediction by 0.01-0.02 (so the cut is at least 2 x 1.4826 x 0.01 = 0.03) and one
+    /// point whose normal is turned by 30 degrees (residual 0.5).
+    #[test]
+    fn refit_weights_leave_out_unexplained_points() {
+        let frame = Frame::from_normal(Vec3::z());
+        let (u, v) = (frame.u, frame.v);
+        let x = [0.4, 0.1, 0.0, -0.2, 0.0];
+        // the centre, then 13 points; normals unnormalised (the residual reads only their
+        // tangential components): the plain prediction plus a deviation along u
+        let mut offsets = vec![Vec3::zeros()];
+        let mut normals = vec![Vec3::z()];
+        for k in 1..=13 {
+            let t = k as f64 * 0.5;
+            let o = u * t.cos() + v * (0.7 * t.sin());
+            let (ou, ov) = (o.dot(&u), o.dot(&v));
+            let dev = if k == 8 { 0.5 } else { 0.01 + 0.001 * k as f64 };
+            normals
+                .push(u * (x[0] * ou + x[1] * ov + dev) + v * (x[1] * ou + x[3] * ov) + Vec3::z());
+            offsets.push(o);
+        }
+        let samples: Vec<NormalVariationSample> = (0..offsets.len() as u32)
+            .flat_map(|i| (i + 1..offsets.len() as u32).map(move |j| (i, j)))
+            .map(|(i, j)| NormalVariationSample {
+                a: Vec3::zeros(),
+                b: Vector2::zeros(),
+                points: [i, j],
+                leverage_candidate: false,
+                weight: 1.0,
+            })
+            .collect();
+        let w: Vec<f64> = (0..samples.len()).map(|i| 1.0 + i as f64).collect();
+        let mut refit = RefitWeights::default();
+        let out = refit
+            .compute(&samples, &offsets, &normals, &frame, &x, &w)
+            .to_vec();
+        assert_eq!(out.len(), samples.len());
+        for (i, smp) in samples.iter().enumerate() {
+            if smp.points.contains(&8) {
+                assert_eq!(out[i], 0.0, "pair {:?}", smp.points);
+            } else {
+                assert_eq!(out[i], w[i], "pair {:?}", smp.points);
+            }
+        }
+        assert_eq!(refit.weights(), &out[..]);
+    }
+
+    /// `refit_inflation` against the same samples is the plain variance inflation; against a
+    /// superset it is larger (fewer samples widen the variances); with a singular refit
+    /// matrix (one pair left) it is `None`, not an arbitrary number.
+    #[test]
+    fn refit_inflation_counts_the_samples_left_out() {
+        let (samples, offsets) = field_samples([0.7, -0.2, 1.3], [0.9, -0.4, 0.25, 1.1]);
+        let model = batch_of(&samples, &offsets, 0.5);
+        let mut scratch = JointScratch::default();
+        let all = vec![1.0; model.len()];
+        let full = joint_normal_matrix(&model, &all, &mut scratch).unwrap();
+        let fs = shape_block(&model, &all).unwrap();
+        for i in 0..3 {
+            for j in 0..3 {
+                let (a, b) = (fs[(i, j)], full[(i, j)]);
+                assert!(
+                    (a - b).abs() <= 1e-12 * (1.0 + b.abs()),
+                    "({i}, {j}): {a} {b}"
+                );
+            }
+        }
+        let same = refit_inflation(&full, &fs).unwrap();
+        let plain = variance_inflation(&full).unwrap();
+        assert!((same - plain).abs() <= 1e-9 * plain, "{same} {plain}");
+        let half: Vec<f64> = (0..model.len()).map(|i| (i % 2) as f64).collect();
+        let m = joint_normal_matrix(&model, &half, &mut scratch).unwrap();
+        let f = refit_inflation(&m, &fs).unwrap();
+        assert!(f > variance_inflation(&m).unwrap(), "{f}");
+        let one: Vec<f64> = (0..model.len()).map(|i| f64::from(i == 3)).collect();
+        let m = joint_normal_matrix(&model, &one, &mut scratch).unwrap();
+        assert_eq!(refit_inflation(&m, &fs), None);
     }
 
     #[test]

@@ -6,8 +6,8 @@ use super::adaptive::{
 };
 use super::joint::{
     as_plain, joint_matrix_of, joint_normal_matrix, joint_standard_errors, midpoints_into,
-    start_from_plain, variance_inflation, FitModel, JointBatch, JointScratch, JOINT_MAX_INFLATION,
-    JOINT_UNKNOWNS,
+    refit_inflation, shape_block, start_from_plain, variance_inflation, FitModel, JointBatch,
+    JointScratch, RefitWeights, JOINT_MAX_INFLATION, JOINT_UNKNOWNS,
 };
 use super::model::CurvatureBatch;
 use super::one_ring::{accumulate_one_ring, for_each_ring_face, ring_edge, TensorSystem};
@@ -329,6 +329,8 @@ struct Scratch<T> {
     mid: Vec<[f64; 2]>,
     joint_batch: JointBatch,
     joint: JointScratch,
+    /// The refit's sample weights ([`FitModel::JointRefit`]).
+    refit: RefitWeights,
     fits: Vec<RadiusFit>,
     shares: Vec<Option<f64>>,
     reports: Vec<IrlsReport>,
@@ -497,6 +499,7 @@ where
             mid: Vec::new(),
             joint_batch: JointBatch::new(),
             joint: JointScratch::default(),
+            refit: RefitWeights::default(),
             fits: Vec::new(),
             shares: Vec::new(),
             reports: Vec::new(),
@@ -862,9 +865,24 @@ where
                             s.joint_batch.load(&s.samples.samples, &s.mid).ok()?;
                             let model = &s.joint_batch;
                             let mut y = start_from_plain(&x);
-                            s.irls.weighted_least_squares(model, &mut y).ok()?;
+                            let w = s.refit.compute(
+                                &s.samples.samples,
+                                &nb.offsets,
+                                &nb.normals,
+                                &frame,
+                                &x,
+                                s.irls.final_weights(),
+                            );
+                            if 2.0 * effective_samples(w) < JOINT_UNKNOWNS as f64 {
+                                return None;
+                            }
+                            s.irls.least_squares_with(model, w, &mut y).ok()?;
                             let m = joint_matrix_of(s.irls.normal_equations())?;
-                            if !(variance_inflation(&m).is_some_and(|f| f <= JOINT_MAX_INFLATION)
+                            // the shape operator's variances against those of the S-only fit
+                            // with every sample the plain fit kept: the derivative unknowns and
+                            // the points left out together widen them at most 10x
+                            let fs = shape_block(model, s.irls.final_weights())?;
+                            if !(refit_inflation(&m, &fs).is_some_and(|f| f <= JOINT_MAX_INFLATION)
                                 && y.iter().all(|c| c.is_finite()))
                             {
                                 return None;
@@ -873,7 +891,7 @@ where
                                 .then(|| {
                                     joint_standard_errors(
                                         model,
-                                        s.irls.final_weights(),
+                                        s.refit.weights(),
                                         &m,
                                         nb.len(),
                                         sigma_for(&report),

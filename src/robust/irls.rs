@@ -304,6 +304,22 @@ impl IrlsWorkspace {
         self.solver.solve(&self.ne, x)
     }
 
+    /// [`IrlsWorkspace::weighted_least_squares`] with the weights `weights` (one per sample)
+    /// instead of the last fit's.
+    pub fn least_squares_with<M: LinearModel + ?Sized>(
+        &mut self,
+        model: &M,
+        weights: &[f64],
+        x: &mut [f64],
+    ) -> std::result::Result<SolveMethod, Singular> {
+        if weights.len() != model.samples() {
+            return Err(Singular);
+        }
+        self.ne.reset(model.parameters());
+        model.accumulate_weighted(weights, &mut self.ne);
+        self.solver.solve(&self.ne, x)
+    }
+
     /// The normal equations the last [`IrlsWorkspace::least_squares`] or
     /// [`IrlsWorkspace::weighted_least_squares`] call assembled (after an IRLS solve: those of
     /// its last weighted step).

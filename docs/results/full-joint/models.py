@@ -1,8 +1,11 @@
 """The fixed fit's models on the full accuracy bench (session 11): joint and joint-refit against plain.
 
-Usage: python3 docs/results/full-joint/models.py. Reads summary.csv here (the run of
-`curvest bench accuracy --methods m-estimation,m-estimation+joint,m-estimation+joint-refit`)
-and ../full/summary.csv (every other method). Per suite and metric: the geometric mean of
+Usage: python3 docs/results/full-joint/models.py. Reads summary.csv here and
+../full/summary.csv (every other method). summary.csv here: the plain and joint rows from
+`curvest bench accuracy --methods m-estimation,m-estimation+joint,m-estimation+joint-refit`, the
+joint-refit rows from the rerun of `--methods m-estimation,m-estimation+joint-refit` with the
+final refit (its point cut), whose plain rows equal the first run's and ../full's (summary.md is
+that rerun's). Per suite and metric: the geometric mean of
 variant / plain over the cells (exact cells below 1e-12 left out), the cells better or worse by
 more than 2%, the worst cell; and the RMS-of-H cells at or below every other method.
 """
