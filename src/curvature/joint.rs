@@ -45,19 +45,22 @@
 
 //!
 //! **The refit** ([`FitModel::JointRefit`], session 11). The plain model's robust fit runs as
-//! usual; then the joint model is solved once by weighted least squares with that fit's final
-//! IRLS weights (prior x loss weight at the plain solution, leverage cut applied):
-//! `y = argmin sum_i w_i |A_i y - b_i|^2` (`IrlsWorkspace::weighted_least_squares`). The
-//! plain fit decides which samples are outliers; the refit only removes the derivative's bias
-//! from the shape operator of the inliers, and falls back to the plain fit where the variance
-//! inflation exceeds [`JOINT_MAX_INFLATION`]. A weighted least-squares fit of a model exact to
-//! `O(r^2)` is second order for any bounded positive weights, so the refit keeps the joint
-//! model's order on one-sided supports (tests/joint_model.rs). Measured (docs/accuracy.md,
-//! "The one-step joint refit"): on the full accuracy bench, RMS of H refit / plain 0.936
-//! (noise suite), 0.806 (tessellations), 0.879 (decimated), RMS of k1 0.967 / 0.930 / 0.959,
-//! each better than the joint IRLS fit's; the fixed refit of the 100K-face torus takes 1.20x
-//! the plain fit's time. Beside a sharp crease it smears as the joint fit does (the chamfered
-//! box's ring 1), which is why neither joint model is the default.
+//! usual; then the joint model is solved once by weighted least squares,
+//! `y = argmin sum_i w_i |A_i y - b_i|^2`, with that fit's final IRLS weights (prior x loss
+//! weight at the plain solution, leverage cut applied), except that samples with a point the
+//! plain fit does not explain get weight 0 ([`RefitWeights`]). The plain fit decides which
+//! samples are outliers; the refit only removes the derivative's bias from the shape operator
+//! of the others. It falls back to the plain fit where the derivative unknowns and the points
+//! left out together widen the variances of `(a, b, d)` more than [`JOINT_MAX_INFLATION`]
+//! times against the S-only fit on the plain fit's samples ([`refit_inflation`]). A weighted
+//! least-squares fit of a model exact to `O(r^2)` is second order for any bounded positive
+//! weights, so the refit keeps the joint model's order on one-sided supports
+//! (tests/joint_model.rs). Measured (docs/accuracy.md, "The one-step joint refit"): on the full
+//! accuracy bench, RMS of H refit / plain 0.937 (noise suite), 0.795 (tessellations), 0.891
+//! (decimated), RMS of k1 0.965 / 0.913 / 0.965, each better than the joint IRLS fit's; the
+//! fixed refit costs 1.1-1.2x the plain fit. Beside a sharp crease its ring 1 still smears
+//! (the chamfered box at 1-5% noise: mean `|k1|` 0.12-0.14 against the plain fit's 0.06),
+//! which is why neither joint model is the default.
 
 use super::samples::NormalVariationSample;
 use crate::error::{Error, Result};
