@@ -41,6 +41,19 @@ fn torus_cloud(n: usize) -> PointCloud {
     PointCloud::new(pts, Some(nrm)).unwrap()
 }
 
+/// The regular torus of about `faces` faces with 2% noise (seed 1), the mesh of the support
+/// and model groups.
+fn noisy_torus(faces: usize) -> curvest::synthetic::SyntheticMesh {
+    let clean = tessellate(
+        SurfaceKind::Torus.surface().as_ref(),
+        Tessellation::Regular,
+        faces,
+        0,
+    )
+    .unwrap();
+    clean.with_noise(&Noise::new(0.02, 1).unwrap()).unwrap().0
+}
+
 fn bench(c: &mut Criterion) {
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(THREADS)
@@ -84,14 +97,7 @@ fn bench(c: &mut Criterion) {
     let mut g = c.benchmark_group("m_estimation_support_2threads");
     g.sample_size(10);
     for faces in [10_000usize, 100_000] {
-        let clean = tessellate(
-            SurfaceKind::Torus.surface().as_ref(),
-            Tessellation::Regular,
-            faces,
-            0,
-        )
-        .unwrap();
-        let m = clean.with_noise(&Noise::new(0.02, 1).unwrap()).unwrap().0;
+        let m = noisy_torus(faces);
         let geom = MeshGeometry::new(&m.mesh, NormalWeighting::Area);
         g.throughput(Throughput::Elements(m.mesh.face_count() as u64));
         for support in [SupportKind::Fixed, SupportKind::Adaptive] {
@@ -109,14 +115,7 @@ fn bench(c: &mut Criterion) {
     let mut g = c.benchmark_group("m_estimation_model_2threads");
     g.sample_size(10);
     for faces in [10_000usize, 100_000] {
-        let clean = tessellate(
-            SurfaceKind::Torus.surface().as_ref(),
-            Tessellation::Regular,
-            faces,
-            0,
-        )
-        .unwrap();
-        let m = clean.with_noise(&Noise::new(0.02, 1).unwrap()).unwrap().0;
+        let m = noisy_torus(faces);
         let geom = MeshGeometry::new(&m.mesh, NormalWeighting::Area);
         g.throughput(Throughput::Elements(m.mesh.face_count() as u64));
         for model in FitModel::ALL {

@@ -737,12 +737,23 @@ pub const JOINT_MAX_INFLATION: f64 = 10.0;
 /// derivative too widens each entry's variance (1 when the derivative columns are orthogonal
 /// to the shape operator's). `None` when a matrix is singular.
 pub fn variance_inflation(m: &JointMatrix) -> Option<f64> {
-    let ms = SMatrix::<f64, 3, 3>::from_fn(|i, j| m[(i, j)]);
-    let (minv, msinv) = (m.try_inverse()?, ms.try_inverse()?);
-    let ratios: [f64; 3] = std::array::from_fn(|k| minv[(k, k)] / msinv[(k, k)]);
-    // Each ratio is at least 1 (by the Schur complement, fitting more unknowns never narrows
-    // a variance); one below 1 means that the inverse is not accurate, i.e. `m` is singular
-    // to working precision even though the solver's pivot test let it through.
+    largest_ratio(&m.try_inverse()?, &shape_part(m))
+}
+
+/// The `(a, b, d)` block of a joint matrix.
+fn shape_part(m: &JointMatrix) -> SMatrix<f64, 3, 3> {
+    SMatrix::<f64, 3, 3>::from_fn(|i, j| m[(i, j)])
+}
+
+/// The largest of `[M^-1]_kk / [B^-1]_kk` over `k` in `(a, b, d)`, given `minv = M^-1` and a
+/// shape-operator block `B` (of `M` itself or of a fit on more samples), so that each ratio is
+/// at least 1: by the Schur complement, fitting more unknowns (or fewer samples) never narrows
+/// a variance. A ratio below 1 means that an inverse is not accurate (a matrix singular to
+/// working precision that the solver's pivot test let through): `None`, as for a singular
+/// `B`.
+fn largest_ratio(minv: &JointMatrix, block: &SMatrix<f64, 3, 3>) -> Option<f64> {
+    let binv = block.try_inverse()?;
+    let ratios: [f64; 3] = std::array::from_fn(|k| minv[(k, k)] / binv[(k, k)]);
     if !ratios
         .iter()
         .all(|r| r.is_finite() && *r >= 1.0 - INFLATION_ROUNDING)
@@ -790,16 +801,9 @@ pub fn shape_block(model: &JointBatch, weights: &[f64]) -> Option<SMatrix<f64, 3
 /// when `M`'s samples are a subset of `F_S`'s. `None` when a matrix is singular or the
 /// inverse is not accurate (a ratio below 1).
 pub fn refit_inflation(m: &JointMatrix, fs: &SMatrix<f64, 3, 3>) -> Option<f64> {
-    let (minv, fsinv) = (m.try_inverse()?, fs.try_inverse()?);
-    variance_inflation(m)?;
-    let ratios: [f64; 3] = std::array::from_fn(|k| minv[(k, k)] / fsinv[(k, k)]);
-    if !ratios
-        .iter()
-        .all(|r| r.is_finite() && *r >= 1.0 - INFLATION_ROUNDING)
-    {
-        return None;
-    }
-    Some(ratios.into_iter().fold(0.0f64, f64::max))
+    let minv = m.try_inverse()?;
+    largest_ratio(&minv, &shape_part(m))?;
+    largest_ratio(&minv, fs)
 }
 
 /// How far below 1 a computed variance inflation may fall by rounding alone (in a

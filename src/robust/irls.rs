@@ -296,12 +296,7 @@ impl IrlsWorkspace {
         model: &M,
         x: &mut [f64],
     ) -> std::result::Result<SolveMethod, Singular> {
-        if self.weights.len() != model.samples() {
-            return Err(Singular);
-        }
-        self.ne.reset(model.parameters());
-        model.accumulate_weighted(&self.weights, &mut self.ne);
-        self.solver.solve(&self.ne, x)
+        solve_weighted(&mut self.ne, &mut self.solver, model, &self.weights, x)
     }
 
     /// [`IrlsWorkspace::weighted_least_squares`] with the weights `weights` (one per sample)
@@ -312,12 +307,7 @@ impl IrlsWorkspace {
         weights: &[f64],
         x: &mut [f64],
     ) -> std::result::Result<SolveMethod, Singular> {
-        if weights.len() != model.samples() {
-            return Err(Singular);
-        }
-        self.ne.reset(model.parameters());
-        model.accumulate_weighted(weights, &mut self.ne);
-        self.solver.solve(&self.ne, x)
+        solve_weighted(&mut self.ne, &mut self.solver, model, weights, x)
     }
 
     /// The normal equations the last [`IrlsWorkspace::least_squares`] or
@@ -337,6 +327,24 @@ impl IrlsWorkspace {
         let above = self.weights.iter().filter(|&&w| w > fraction * max).count();
         Some(above as f64 / self.weights.len() as f64)
     }
+}
+
+/// `x` solves `sum_i w_i A_i^T A_i x = sum_i w_i A_i^T b_i`, assembled in `ne` with the model's
+/// batched pass ([`LinearModel::accumulate_weighted`]); `Err` when `weights` has another
+/// length than the model's samples or the system is singular (`x` then unchanged).
+fn solve_weighted<M: LinearModel + ?Sized>(
+    ne: &mut NormalEquations,
+    solver: &mut LinearSolver,
+    model: &M,
+    weights: &[f64],
+    x: &mut [f64],
+) -> std::result::Result<SolveMethod, Singular> {
+    if weights.len() != model.samples() {
+        return Err(Singular);
+    }
+    ne.reset(model.parameters());
+    model.accumulate_weighted(weights, ne);
+    solver.solve(ne, x)
 }
 
 /// IRLS M-estimation of a [`LinearModel`] (see the module docs for the algorithm).
