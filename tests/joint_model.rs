@@ -112,3 +112,49 @@ proptest! {
         }
     }
 }
+
+/// The refit's trust region ([`curvest::curvature::joint::refit_within_trust`]): a change of
+/// the shape operator up to half of the plain fit's Frobenius norm passes, beyond it fails; the
+/// verdict does not depend on the units (both operators scaled) nor on the tangent basis (both
+/// rotated, `S -> R S R^T`), since `a^2 + 2 b^2 + d^2 = k1^2 + k2^2`; a plain fit of 0 admits no
+/// change, and a non-finite refit none.
+#[test]
+fn refit_trust_region_is_relative_and_basis_free() {
+    use curvest::curvature::joint::{refit_within_trust, REFIT_MAX_CHANGE};
+    let plain = [1.0, 0.5, -2.0];
+    let norm = |s: [f64; 3]| (s[0] * s[0] + 2.0 * s[1] * s[1] + s[2] * s[2]).sqrt();
+    let dir = [0.3, -0.2, 0.6];
+    let step = |t: f64| {
+        let f = t * REFIT_MAX_CHANGE * norm(plain) / norm(dir);
+        [
+            plain[0] + f * dir[0],
+            plain[1] + f * dir[1],
+            plain[2] + f * dir[2],
+        ]
+    };
+    let rotate = |s: [f64; 3], th: f64| {
+        let (c, n) = (th.cos(), th.sin());
+        // R S R^T for S = [[a, b], [b, d]] and R the rotation by th
+        let a = c * c * s[0] - 2.0 * c * n * s[1] + n * n * s[2];
+        let b = c * n * (s[0] - s[2]) + (c * c - n * n) * s[1];
+        let d = n * n * s[0] + 2.0 * c * n * s[1] + c * c * s[2];
+        [a, b, d]
+    };
+    for (t, inside) in [(0.0, true), (0.98, true), (1.02, false), (3.0, false)] {
+        let refit = step(t);
+        assert_eq!(refit_within_trust(plain, refit), inside, "t {t}");
+        let scaled = |s: [f64; 3]| s.map(|x| 7.5 * x);
+        assert_eq!(refit_within_trust(scaled(plain), scaled(refit)), inside);
+        for th in [0.3, 1.1, 2.9] {
+            assert_eq!(
+                refit_within_trust(rotate(plain, th), rotate(refit, th)),
+                inside,
+                "t {t}, rotation {th}"
+            );
+        }
+    }
+    assert!(refit_within_trust([0.0; 3], [0.0; 3]));
+    assert!(!refit_within_trust([0.0; 3], [1e-12, 0.0, 0.0]));
+    assert!(!refit_within_trust(plain, [f64::NAN, 0.5, -2.0]));
+    assert!(!refit_within_trust(plain, [f64::INFINITY, 0.5, -2.0]));
+}

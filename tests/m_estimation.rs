@@ -446,6 +446,50 @@ fn contamination(m: &curvest::synthetic::CreaseMesh, i: usize) -> f64 {
     out as f64 / all as f64
 }
 
+/// The fixed refit ([`FitModel::JointRefit`]) beside the chamfered box's creases, 2% normal
+/// noise: every vertex's shape operator is within the refit's trust region of the plain fit's
+/// ([`curvest::curvature::joint::REFIT_MAX_CHANGE`] = 0.5), so by the triangle inequality its
+/// Frobenius norm `sqrt(k1^2 + k2^2)` is at most 1.5 times the plain fit's (rounding aside: the
+/// principal curvatures are the eigenvalues of the same entries). The refit runs the plain fit's
+/// IRLS unchanged, so the bound holds vertex by vertex; it is asserted on rings 1 and 2, where
+/// without the trust region the refit's derivative unknowns absorbed the crease (measured:
+/// ring-1 mean `|k1|` 0.129 median edges against the plain fit's 0.061; with it 0.063; ring 2
+/// 0.0043 against 0.0025, with it 0.0025; docs/accuracy.md).
+#[test]
+fn the_refit_keeps_to_its_trust_region_beside_a_crease() {
+    use curvest::curvature::FitModel;
+    let clean = curvest::synthetic::ChamferedBox::default().mesh().unwrap();
+    let n = Noise::new(0.02, 17)
+        .unwrap()
+        .with_direction(NoiseDirection::Normal);
+    let m = clean.with_noise(&n).unwrap().0;
+    let g = MeshGeometry::new(&m.synthetic.mesh, NormalWeighting::Area);
+    let plain = MEstimation::default().estimate(Surface::Mesh(&g)).unwrap();
+    let refit = MEstimation::default()
+        .with_fit_model(FitModel::JointRefit)
+        .estimate(Surface::Mesh(&g))
+        .unwrap();
+    let mut checked = 0;
+    let mut changed = 0;
+    for i in (0..clean.vertex_count()).filter(|&i| (1..=2).contains(&clean.ring[i])) {
+        let (Some(p), Some(r)) = (plain.values[i], refit.values[i]) else {
+            continue;
+        };
+        let (np, nr) = (p.k1.hypot(p.k2), r.k1.hypot(r.k2));
+        assert!(
+            nr <= 1.5 * np * (1.0 + 1e-9) + 1e-12,
+            "vertex {i} (ring {}): refit |S| {nr} against plain {np}",
+            clean.ring[i]
+        );
+        checked += 1;
+        changed += usize::from((r.k1 - p.k1).abs() + (r.k2 - p.k2).abs() > 1e-9 * np);
+    }
+    eprintln!("rings 1-2: {checked} vertices, the refit kept at {changed}");
+    assert!(checked > 1000, "{checked} vertices checked");
+    // the refit is kept somewhere (else the bound would hold for want of a refit)
+    assert!(changed > 0, "the refit was kept nowhere on rings 1-2");
+}
+
 /// The chamfered box with normal noise of 1% and 2% of the median edge (the same seed, so the
 /// displacements exactly double): the robust fixed fit keeps the creases out where they are a
 /// minority of its support, the least-squares fit over the same support smears them.

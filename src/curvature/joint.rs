@@ -52,15 +52,19 @@
 //! samples are outliers; the refit only removes the derivative's bias from the shape operator
 //! of the others. It falls back to the plain fit where the derivative unknowns and the points
 //! left out together widen the variances of `(a, b, d)` more than [`JOINT_MAX_INFLATION`]
-//! times against the S-only fit on the plain fit's samples ([`refit_inflation`]). A weighted
-//! least-squares fit of a model exact to `O(r^2)` is second order for any bounded positive
-//! weights, so the refit keeps the joint model's order on one-sided supports
-//! (tests/joint_model.rs). Measured (docs/accuracy.md, "The one-step joint refit"): on the full
-//! accuracy bench, RMS of H refit / plain 0.937 (noise suite), 0.795 (tessellations), 0.891
-//! (decimated), RMS of k1 0.965 / 0.913 / 0.965, each better than the joint IRLS fit's; the
-//! fixed refit costs 1.1-1.2x the plain fit. Beside a sharp crease its ring 1 still smears
-//! (the chamfered box at 1-5% noise: mean `|k1|` 0.12-0.14 against the plain fit's 0.06),
-//! which is why neither joint model is the default.
+//! times against the S-only fit on the plain fit's samples ([`refit_inflation`]), and where it
+//! would change the shape operator by more than half of the plain fit's (the trust region,
+//! [`REFIT_MAX_CHANGE`], session 12: beside a crease the derivative unknowns absorb the
+//! crease's normals as a steep ramp of curvature). A weighted least-squares fit of a model
+//! exact to `O(r^2)` is second order for any bounded positive weights, so the refit keeps the
+//! joint model's order on one-sided supports (tests/joint_model.rs). Measured
+//! (docs/accuracy.md, "The one-step joint refit" and "The refit's trust region"): on the full
+//! accuracy bench, RMS of H refit / plain 0.944 (noise suite), 0.813 (tessellations), 0.897
+//! (decimated), RMS of k1 0.967 / 0.941 / 0.966 (without the trust region 0.937 / 0.795 /
+//! 0.891 and 0.965 / 0.913 / 0.965), each better than the joint IRLS fit's; the fixed refit
+//! costs 1.1-1.2x the plain fit. Beside the chamfered box's creases at 1-5% noise its ring-1
+//! mean `|k1|` is 0.062-0.067 median edges against the plain fit's 0.061-0.065 (without the
+//! trust region 0.12-0.14).
 
 use super::samples::NormalVariationSample;
 use crate::error::{Error, Result};
@@ -730,6 +734,37 @@ pub fn joint_standard_errors(
 /// the robust fit falls back to the plain model (measured: the clean polar monkey saddle of
 /// 5,000 faces, `|dH|` up to 6.3 beside the pole without the fallback, 0.13 with it).
 pub const JOINT_MAX_INFLATION: f64 = 10.0;
+
+/// The largest change of the shape operator the refit may make ([`FitModel::JointRefit`],
+/// [`refit_within_trust`]), relative to the plain fit's: 0.5.
+///
+/// Why: the plain fit estimates `S + C(m_bar, .)` (the module docs), and the refit removes
+/// that term, so its change is `|C(m_bar, .)|`, about `|S| |m_bar| / L` for a curvature that
+/// changes by its own size over a length `L`. The expansion `S + C x` the refit rests on holds
+/// while `L` is long against the support; a change of more than half the curvature itself means
+/// it does not, and the common cause is not a smooth surface at all but a crease in the
+/// support, whose normals the derivative unknowns absorb as a steep ramp of curvature.
+/// Measured (the fixed refit's change `|y_S - x_S| / |x_S|` per vertex, Frobenius norms;
+/// examples/adaptive_compare.rs): above 0.5 at 0-2.8% of the vertices of the regular sphere,
+/// torus, monkey saddle and elliptic cone (2,000 faces, 0% and 2% noise) and 0.1-1.4% of the
+/// clean mixed, non-uniform and aspect-3 tori and monkey saddles (5,000 faces, every radius of
+/// the adaptive sequence); on the chamfered box at 2% noise at 95% of ring 1 (97% of those
+/// whose refit `|k|` exceeded 0.2 median edges) and 72% of ring 2.
+pub const REFIT_MAX_CHANGE: f64 = 0.5;
+
+/// Whether the refit's shape operator `(a', b', d')` stays within [`REFIT_MAX_CHANGE`] of the
+/// plain fit's `(a, b, d)`: `|S' - S| <= REFIT_MAX_CHANGE |S|`, with the rotation-invariant
+/// Frobenius norm `|S|^2 = a^2 + 2 b^2 + d^2`. False for a non-finite change; a plain fit of
+/// `S = 0` admits no change.
+pub fn refit_within_trust(plain: [f64; 3], refit: [f64; 3]) -> bool {
+    let norm = |a: f64, b: f64, d: f64| (a * a + 2.0 * b * b + d * d).sqrt();
+    let change = norm(
+        refit[0] - plain[0],
+        refit[1] - plain[1],
+        refit[2] - plain[2],
+    );
+    change <= REFIT_MAX_CHANGE * norm(plain[0], plain[1], plain[2])
+}
 
 /// The variance inflation of the shape operator's entries `(a, b, d)` in the joint model with
 /// the weighted normal matrix `m` ([`joint_normal_matrix`]): the largest over the three of

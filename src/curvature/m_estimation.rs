@@ -6,8 +6,8 @@ use super::adaptive::{
 };
 use super::joint::{
     as_plain, joint_matrix_of, joint_normal_matrix, joint_standard_errors, midpoints_into,
-    refit_inflation, shape_block, start_from_plain, variance_inflation, FitModel, JointBatch,
-    JointScratch, RefitWeights, JOINT_MAX_INFLATION, JOINT_UNKNOWNS,
+    refit_inflation, refit_within_trust, shape_block, start_from_plain, variance_inflation,
+    FitModel, JointBatch, JointScratch, RefitWeights, JOINT_MAX_INFLATION, JOINT_UNKNOWNS,
 };
 use super::model::CurvatureBatch;
 use super::one_ring::{accumulate_one_ring, for_each_ring_face, ring_edge, TensorSystem};
@@ -882,8 +882,11 @@ where
                             // with every sample the plain fit kept: the derivative unknowns and
                             // the points left out together widen them at most 10x
                             let fs = shape_block(model, s.irls.final_weights())?;
+                            // and it corrects the plain fit's shape operator, not replaces it
+                            // (`REFIT_MAX_CHANGE`: beside a crease it would)
                             if !(refit_inflation(&m, &fs).is_some_and(|f| f <= JOINT_MAX_INFLATION)
-                                && y.iter().all(|c| c.is_finite()))
+                                && y.iter().all(|c| c.is_finite())
+                                && refit_within_trust([x[0], x[1], x[3]], [y[0], y[1], y[2]]))
                             {
                                 return None;
                             }

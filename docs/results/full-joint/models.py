@@ -1,6 +1,8 @@
 """The fixed fit's models on the full accuracy bench (session 11): joint and joint-refit against plain.
 
-Usage: python3 docs/results/full-joint/models.py. Reads summary.csv here and
+Usage: python3 docs/results/full-joint/models.py [SUMMARY_CSV [VARIANT ...]]. Reads
+SUMMARY_CSV (default: summary.csv here; session 12's refit with its trust region:
+docs/results/full-refit-trust/summary.csv, variant m-estimation+joint-refit) and
 ../full/summary.csv (every other method). summary.csv here: the plain and joint rows from
 `curvest bench accuracy --methods m-estimation,m-estimation+joint,m-estimation+joint-refit`, the
 joint-refit rows from the rerun of `--methods m-estimation,m-estimation+joint-refit` with the
@@ -18,8 +20,9 @@ def load(p):
     return d
 import os
 here=os.path.dirname(os.path.abspath(__file__))
-new=load(os.path.join(here,'summary.csv')); base=load(os.path.join(here,'..','full','summary.csv'))
-for variant in ['m-estimation+joint','m-estimation+joint-refit']:
+new=load(sys.argv[1] if len(sys.argv)>1 else os.path.join(here,'summary.csv'))
+base=load(os.path.join(here,'..','full','summary.csv'))
+for variant in sys.argv[2:] or ['m-estimation+joint','m-estimation+joint-refit']:
     print(variant)
     for suite in ['noise','tessellation','reduced']:
         out=[]
