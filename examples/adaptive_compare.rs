@@ -200,7 +200,8 @@ fn adaptive_estimator() -> impl CurvatureEstimator + 'static {
     // `AD_NONORMALS` (see [`adaptive`]): the support options' guard off too
     m.support.robust_normals = std::env::var("AD_NONORMALS").is_err();
     // `AD_JOINT`: the joint model ([`curvest::curvature::FitModel::Joint`]) in every IRLS fit
-    // (`AD_JOINT=refit`: [`curvest::curvature::FitModel::JointRefit`])
+    // (`AD_JOINT=refit`: [`curvest::curvature::FitModel::JointRefit`]; `AD_JOINT=plain`: thesis
+    // eq. 4.5, the default)
     if let Some(model) = env_model("AD_JOINT") {
         m.model = model;
     }
@@ -212,22 +213,25 @@ fn adaptive_estimator() -> impl CurvatureEstimator + 'static {
 fn fixed_estimator() -> MEstimation {
     let mut fixed = MEstimation::default();
     fixed.support.robust_normals = std::env::var("AD_THESISNORMALS").is_err();
-    // `AD_FJOINT`: the fixed fit with the joint model (`AD_FJOINT=refit`: the refit)
+    // `AD_FJOINT`: the fixed fit with the joint model (`AD_FJOINT=refit`: the refit, `plain`:
+    // thesis eq. 4.5)
     if let Some(model) = env_model("AD_FJOINT") {
         fixed.model = model;
     }
     fixed
 }
 
-/// The fit model named by the environment variable `var`: unset, none; `refit`,
-/// [`curvest::curvature::FitModel::JointRefit`]; any other value, the joint model.
+/// The fit model named by the environment variable `var`: unset, none (the estimator's
+/// default); `refit`,
+/// [`curvest::curvature::FitModel::JointRefit`]; `plain`, thesis eq. 4.5; any other value,
+/// the joint model.
 fn env_model(var: &str) -> Option<curvest::curvature::FitModel> {
     use curvest::curvature::FitModel;
     let v = std::env::var(var).ok()?;
-    Some(if v == "refit" {
-        FitModel::JointRefit
-    } else {
-        FitModel::Joint
+    Some(match v.as_str() {
+        "refit" => FitModel::JointRefit,
+        "plain" => FitModel::Plain,
+        _ => FitModel::Joint,
     })
 }
 

@@ -116,6 +116,18 @@ fn cylinder_with_cone_cap_keeps_the_crease() {
         &noisy,
         NormalWeighting::Area,
     );
+    // The one-step refit ([`FitModel::JointRefit`]), fixed and adaptive, is held to the same
+    // bound. It smears more than the plain model beside this curved crease, which its trust
+    // region (relative to |S|, here about 1) does not catch: measured row 1 |k2| 0.079 against
+    // 0.041 (fixed) and 0.12 against 0.032 (adaptive), row 0 |dk1| 0.53 against 0.16 and 1.38
+    // against 0.19 (docs/accuracy.md, "The refit's trust region"); why it is not the default.
+    let refit = |sel: SupportKind| {
+        let est = MEstimation::default()
+            .with_support_selector(sel)
+            .with_fit_model(curvest::curvature::FitModel::JointRefit);
+        run(&est, &noisy, NormalWeighting::Area)
+    };
+    let (refit, adaptive_refit) = (refit(SupportKind::Fixed), refit(SupportKind::Adaptive));
     // rows[k] = vertices of the k-th ring below the crease
     for (k, row) in rows.iter().enumerate() {
         let stat = |f: &CurvatureField| {
@@ -130,9 +142,11 @@ fn cylinder_with_cone_cap_keeps_the_crease() {
         let (r1, r2) = stat(&robust);
         let (f1, f2) = stat(&fixed);
         let (a1, a2) = stat(&adaptive);
+        let (j1, j2) = stat(&refit);
+        let (b1, b2) = stat(&adaptive_refit);
         eprintln!(
             "row {k}: robust |dk1| {r1:.4} |k2| {r2:.4}; fixed {f1:.4} {f2:.4}; \
-             adaptive {a1:.4} {a2:.4}"
+             adaptive {a1:.4} {a2:.4}; refit {j1:.4} {j2:.4}; adaptive refit {b1:.4} {b2:.4}"
         );
         if k == 0 {
             // The first ring below the crease shares edges with the rim, whose (area-weighted)
@@ -142,6 +156,11 @@ fn cylinder_with_cone_cap_keeps_the_crease() {
         }
         assert!(r1 < 0.15 && r2 < 0.15, "row {k}: robust ({r1}, {r2})");
         assert!(a1 < 0.15 && a2 < 0.15, "row {k}: adaptive ({a1}, {a2})");
+        assert!(j1 < 0.15 && j2 < 0.15, "row {k}: refit ({j1}, {j2})");
+        assert!(
+            b1 < 0.15 && b2 < 0.15,
+            "row {k}: adaptive refit ({b1}, {b2})"
+        );
         // the fixed-region fit smears the crease into k2 over rows 1-3 (measured 0.76, 0.52,
         // 0.23 against the robust 0.04, 0.02, 0.014): require it to be at least twice as far off
         if k <= 3 {

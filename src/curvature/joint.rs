@@ -64,7 +64,10 @@
 //! 0.891 and 0.965 / 0.913 / 0.965), each better than the joint IRLS fit's; the fixed refit
 //! costs 1.1-1.2x the plain fit. Beside the chamfered box's creases at 1-5% noise its ring-1
 //! mean `|k1|` is 0.062-0.067 median edges against the plain fit's 0.061-0.065 (without the
-//! trust region 0.12-0.14).
+//! trust region 0.12-0.14). Beside a crease between curved faces the trust region, relative to
+//! `|S|`, does not act: on the capped cylinder of thesis Fig. 5.6 (2% noise) the first row
+//! below the rim has mean `|k2|` 0.079 against the plain fit's 0.041, which is why the refit
+//! is not the default.
 
 use super::samples::NormalVariationSample;
 use crate::error::{Error, Result};
@@ -743,7 +746,10 @@ pub const JOINT_MAX_INFLATION: f64 = 10.0;
 /// changes by its own size over a length `L`. The expansion `S + C x` the refit rests on holds
 /// while `L` is long against the support; a change of more than half the curvature itself means
 /// it does not, and the common cause is not a smooth surface at all but a crease in the
-/// support, whose normals the derivative unknowns absorb as a steep ramp of curvature.
+/// support, whose normals the derivative unknowns absorb as a steep ramp of curvature. Where the
+/// faces beside the crease are themselves curved, `|S|` is large and a smear of a tenth of it
+/// passes (the capped cylinder of thesis Fig. 5.6; docs/accuracy.md, "The refit's trust
+/// region").
 /// Measured (the fixed refit's change `|y_S - x_S| / |x_S|` per vertex, Frobenius norms;
 /// examples/adaptive_compare.rs): above 0.5 at 0-2.8% of the vertices of the regular sphere,
 /// torus, monkey saddle and elliptic cone (2,000 faces, 0% and 2% noise) and 0.1-1.4% of the

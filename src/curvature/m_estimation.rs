@@ -811,10 +811,11 @@ where
             let n = s.samples.samples.len();
             last_samples = n;
             // With fewer than 3 samples (6 equations) the 5 unknowns are not determined (4
-            // samples for the joint model's 7).
+            // samples for the joint model's 7; the refit corrects the plain fit and keeps it
+            // where the 7 are not determined, so it fits from 3 samples as the plain model does).
             let min_n = match self.model {
-                FitModel::Plain => 3,
-                FitModel::Joint | FitModel::JointRefit => 4,
+                FitModel::Plain | FitModel::JointRefit => 3,
+                FitModel::Joint => 4,
             };
             if n >= self.selector.min_samples().max(min_n) {
                 let sigma_for = |report: &IrlsReport| noise.unwrap_or(report.sigma);
