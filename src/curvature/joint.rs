@@ -750,6 +750,7 @@ pub const JOINT_MAX_INFLATION: f64 = 10.0;
 /// faces beside the crease are themselves curved, `|S|` is large and a smear of a tenth of it
 /// passes (the capped cylinder of thesis Fig. 5.6; docs/accuracy.md, "The refit's trust
 /// region").
+///
 /// Measured (the fixed refit's change `|y_S - x_S| / |x_S|` per vertex, Frobenius norms;
 /// examples/adaptive_compare.rs): above 0.5 at 0-2.8% of the vertices of the regular sphere,
 /// torus, monkey saddle and elliptic cone (2,000 faces, 0% and 2% noise) and 0.1-1.4% of the
