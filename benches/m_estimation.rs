@@ -94,33 +94,32 @@ fn bench(c: &mut Criterion) {
 
     // Issue 8 item 4 (adaptive within 3x the fixed fit): both selectors on the same noisy
     // mesh in the same run, so that their ratio is measured under the same machine load.
-    let mut g = c.benchmark_group("m_estimation_support_2threads");
-    g.sample_size(10);
-    for faces in [10_000usize, 100_000] {
-        let m = noisy_torus(faces);
-        let geom = MeshGeometry::new(&m.mesh, NormalWeighting::Area);
-        g.throughput(Throughput::Elements(m.mesh.face_count() as u64));
-        for support in [SupportKind::Fixed, SupportKind::Adaptive] {
-            let est = MEstimation::default().with_support_selector(support);
-            let id = BenchmarkId::new(support.name(), m.mesh.face_count());
-            g.bench_with_input(id, &geom, |b, geom| {
-                b.iter(|| pool.install(|| black_box(est.estimate(Surface::Mesh(geom)).unwrap())))
-            });
-        }
-    }
-    g.finish();
+    let supports = [SupportKind::Fixed, SupportKind::Adaptive]
+        .map(|s| (s.name(), MEstimation::default().with_support_selector(s)));
+    noisy_torus_group(c, &pool, "m_estimation_support_2threads", &supports);
 
     // The fit's models (plain, thesis eq. 4.5; joint; joint refit) on the fixed support, same
     // noisy mesh, same run: their cost ratios under the same machine load.
-    let mut g = c.benchmark_group("m_estimation_model_2threads");
+    let models = FitModel::ALL.map(|m| (m.name(), MEstimation::default().with_fit_model(m)));
+    noisy_torus_group(c, &pool, "m_estimation_model_2threads", &models);
+}
+
+/// A benchmark group `name` of the estimators `variants` (their ids) on the 2%-noise torus of
+/// 10K and 100K faces ([`noisy_torus`]), each run on `pool`.
+fn noisy_torus_group(
+    c: &mut Criterion,
+    pool: &rayon::ThreadPool,
+    name: &str,
+    variants: &[(&str, MEstimation)],
+) {
+    let mut g = c.benchmark_group(name);
     g.sample_size(10);
     for faces in [10_000usize, 100_000] {
         let m = noisy_torus(faces);
         let geom = MeshGeometry::new(&m.mesh, NormalWeighting::Area);
         g.throughput(Throughput::Elements(m.mesh.face_count() as u64));
-        for model in FitModel::ALL {
-            let est = MEstimation::default().with_fit_model(model);
-            let id = BenchmarkId::new(model.name(), m.mesh.face_count());
+        for (id, est) in variants {
+            let id = BenchmarkId::new(*id, m.mesh.face_count());
             g.bench_with_input(id, &geom, |b, geom| {
                 b.iter(|| pool.install(|| black_box(est.estimate(Surface::Mesh(geom)).unwrap())))
             });
