@@ -53,7 +53,8 @@ impl<E: CurvatureEstimator + ?Sized> CurvatureEstimator for Named<E> {
 /// The adaptive selector: [`Adaptive::DEFAULT`], with `Γ` from `AD_GAMMA`, the number of radii
 /// from `AD_STEPS`, the guard off if `AD_NOGUARD` is set and the robust consensus over the
 /// initial candidate off if `AD_NOCONSENSUS` is set, the scale-jump stop off if `AD_NOJUMP` is
-/// set, the spacing floor off if `AD_NOFLOOR` is set (for measurements).
+/// set, the spacing floor off if `AD_NOFLOOR` is set, the local check's ratio from `AD_CHECK`
+/// (`none`: off) (for measurements).
 fn adaptive() -> Adaptive {
     let mut a = Adaptive::DEFAULT;
     if let Some(g) = std::env::var("AD_GAMMA").ok().and_then(|g| g.parse().ok()) {
@@ -97,6 +98,10 @@ fn adaptive() -> Adaptive {
                 std::env::var("AD_NOCORR").is_err(),
             ),
         ));
+    }
+    // `AD_CHECK=λ`: the local check's ratio (`none`: off)
+    if let Ok(r) = std::env::var("AD_CHECK") {
+        a = a.with_local_check(r.parse().ok()).unwrap();
     }
     // `AD_NONORMALS`: the thesis's pruning normals, without the outlier guard
     a.with_robust_normals(std::env::var("AD_NONORMALS").is_err())
@@ -163,6 +168,12 @@ impl<F: Fn(&Adaptive, &Fits, bool) -> Decision + Send + Sync> SupportSelector fo
     }
     fn decide(&self, fits: &Fits, last: bool) -> Decision {
         (self.1)(&self.0, fits, last)
+    }
+    fn local_check(&self) -> bool {
+        self.0.local_check()
+    }
+    fn recheck(&self, fits: &Fits, chosen: usize, medians: &[f64]) -> usize {
+        self.0.recheck(fits, chosen, medians)
     }
 }
 

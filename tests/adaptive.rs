@@ -902,3 +902,159 @@ fn the_normal_guard_helps_the_fixed_fit_too() {
     eprintln!("RMS H {f:?}, p99 {p:?}");
     assert!(f[1] < f[0] && p[1] < p[0], "{f:?} {p:?}");
 }
+
+/// The local check on hand-made candidates shaped like the chamfered box's ring 1 at 2% noise
+/// (traced: the one-ring, 1.5 h and 2.25 h fits bent towards the crease vertex, the 3.375 h fit
+/// near the plane's 0, with the medians of their residuals on the one-ring's centre pairs 0.14,
+/// 0.12, 0.10 and 0.03). The rule returns the larger fit of least median exactly when its
+/// conditions hold: a median below `λ = 0.5` times the chosen fit's, standard errors at most
+/// the chosen fit's, and (for the initial candidate) the chosen support the smallest.
+#[test]
+fn the_local_check_takes_the_larger_fit_only_when_its_conditions_hold() {
+    let a = Adaptive::DEFAULT;
+    assert_eq!(Adaptive::LOCAL_CHECK_RATIO, 0.5);
+    let at = |k: i32, x: f64, se: f64| RadiusFit {
+        factor: 1.5 * 1.5f64.powi(k),
+        ..fit(x, se)
+    };
+    let init = RadiusFit {
+        initial: true,
+        factor: 1.25,
+        ..fit(0.35, 0.0025)
+    };
+    let fits = vec![
+        init,
+        at(0, 0.31, 0.0024),
+        at(1, 0.25, 0.0014),
+        at(2, 0.03, 0.0008),
+    ];
+    let medians = [0.14, 0.12, 0.10, 0.03];
+    assert!(a.local_check());
+    assert_eq!(a.recheck(&fits, 0, &medians), 3);
+    assert_eq!(a.recheck(&fits, 1, &medians), 3);
+    // the best larger fit is not twice as good: kept (0.071 > 0.5 x 0.14)
+    assert_eq!(a.recheck(&fits, 0, &[0.14, 0.12, 0.10, 0.071]), 0);
+    // just below the ratio: taken
+    assert_eq!(a.recheck(&fits, 0, &[0.14, 0.12, 0.10, 0.069]), 3);
+    // of two that qualify, the one of least median
+    assert_eq!(a.recheck(&fits, 0, &[0.14, 0.12, 0.05, 0.06]), 2);
+    // a larger fit less precise than the chosen one in one entry does not qualify
+    let mut vague = fits.clone();
+    vague[3].std_err = Some([0.0008, 0.0030, 0.0008]);
+    assert_eq!(a.recheck(&vague, 0, &medians), 0);
+    // nor one without standard errors
+    vague[3].std_err = None;
+    assert_eq!(a.recheck(&vague, 0, &medians), 0);
+    // an initial candidate whose support is wider than an IRLS fit's: kept
+    let mut wide = fits.clone();
+    wide[0].factor = 2.0;
+    assert_eq!(a.recheck(&wide, 0, &medians), 0);
+    // but an IRLS fit may still be rechecked in that sequence
+    assert_eq!(a.recheck(&wide, 1, &medians), 3);
+    // a chosen fit that explains its pairs exactly, or medians not evaluated: kept
+    assert_eq!(a.recheck(&fits, 0, &[0.0, 0.0, 0.0, 0.0]), 0);
+    assert_eq!(a.recheck(&fits, 0, &[f64::NAN; 4]), 0);
+    assert_eq!(a.recheck(&fits, 0, &[]), 0);
+    // the check off, and the fixed support: the choice stands
+    let off = a.with_local_check(None).unwrap();
+    assert!(!off.local_check());
+    assert_eq!(off.recheck(&fits, 0, &medians), 0);
+    assert!(!Fixed.local_check());
+    assert_eq!(Fixed.recheck(&fits, 0, &medians), 0);
+    assert!(SupportKind::Adaptive.local_check() && !SupportKind::Fixed.local_check());
+    assert_eq!(SupportKind::Adaptive.recheck(&fits, 0, &medians), 3);
+    // the ratio is validated
+    for bad in [0.0, -0.5, 1.5, f64::NAN, f64::INFINITY] {
+        assert!(a.with_local_check(Some(bad)).is_err(), "{bad}");
+    }
+    assert!(a.with_local_check(Some(1.0)).is_ok());
+}
+
+/// The residual medians of the local check on an exact field: samples `b = S a_t` of the shape
+/// operator `S = [[1, 0.5], [0.5, -2]]` (the tilt component `a_w` set, and ignored). The fit
+/// `S` has median 0; the fit `S + t I` has residuals `t |a_t|`, whose median over the lengths
+/// 1, 2, 3, 4, 5 is `3 t`; the fits' tilt unknowns `c, e` do not enter.
+#[test]
+fn the_local_check_residuals_are_the_shape_operators_own() {
+    use curvest::curvature::adaptive::shape_residual_medians;
+    let s = [1.0, 0.5, -2.0];
+    let samples: Vec<NormalVariationSample> = (1..=5)
+        .map(|k| {
+            let (u, v) = (0.6 * k as f64, 0.8 * k as f64);
+            NormalVariationSample {
+                a: Vec3::new(u, v, 0.3),
+                b: nalgebra::Vector2::new(s[0] * u + s[1] * v, s[1] * u + s[2] * v),
+                weight: 1.0,
+                points: [0, k],
+                leverage_candidate: false,
+            }
+        })
+        .collect();
+    let with = |a: f64, b: f64, d: f64, tilt: f64| RadiusFit {
+        x: [a, b, tilt, d, tilt],
+        ..fit(0.0, 0.01)
+    };
+    let t = 0.1;
+    let fits = [
+        with(s[0], s[1], s[2], 0.0),
+        with(s[0] + t, s[1], s[2] + t, 0.0),
+        with(s[0], s[1], s[2], 7.0),
+    ];
+    let (mut scratch, mut out) = (Vec::new(), Vec::new());
+    shape_residual_medians(&samples, &fits, &mut scratch, &mut out);
+    assert_eq!(out.len(), 3);
+    assert!(out[0].abs() < 1e-12, "{out:?}");
+    assert!((out[1] - 3.0 * t).abs() < 1e-12, "{out:?}");
+    assert!(out[2].abs() < 1e-12, "{out:?}");
+    shape_residual_medians(&[], &fits, &mut scratch, &mut out);
+    assert!(out.iter().all(|m| m.is_nan()));
+}
+
+/// Beside a crease (issue 8 item 3): on the chamfered box of
+/// [`curvest::synthetic::ChamferedBox`] (planar faces, true curvature 0 off the creases) with
+/// normal noise of 1% and 2% of the median edge, the adaptive support's mean `|k1|` over ring 1
+/// (the vertices next to a crease) is at most the fixed robust fit's, the thesis's. That is the
+/// issue's criterion itself ("does not smear curvature across the crease" more than the fit it
+/// would replace), not a tolerance. Ring 1 is where the crease vertex, whose normal averages
+/// the two faces, is one of the few points of the small supports. Without the local check
+/// ([`Adaptive::recheck_rule`]) it fails (measured, area-weighted normals, seed 17: at 1%
+/// 0.087 against the fixed fit's 0.063, with the check 0.044; at 2% 0.108 against 0.064, with
+/// it 0.044; docs/accuracy.md, adaptive section, "The local check").
+#[test]
+fn the_adaptive_support_does_not_smear_a_crease_more_than_the_fixed_fit() {
+    let clean = curvest::synthetic::ChamferedBox::default().mesh().unwrap();
+    let el = clean.synthetic.mesh.median_edge_length();
+    let ring1: Vec<usize> = (0..clean.vertex_count())
+        .filter(|&i| clean.ring[i] == 1)
+        .collect();
+    let mean_k1 = |f: &CurvatureField| {
+        ring1
+            .iter()
+            .map(|&i| f.values[i].expect("every ring-1 vertex is fitted").k1.abs() * el)
+            .sum::<f64>()
+            / ring1.len() as f64
+    };
+    for level in [0.01, 0.02] {
+        let n = Noise::new(level, 17)
+            .unwrap()
+            .with_direction(curvest::synthetic::NoiseDirection::Normal);
+        let m = clean.with_noise(&n).unwrap().0;
+        let g = MeshGeometry::new(&m.synthetic.mesh, NormalWeighting::Area);
+        let fixed = MEstimation::default().estimate(Surface::Mesh(&g)).unwrap();
+        let adaptive = MEstimation::default()
+            .with_support_selector(SupportKind::Adaptive)
+            .estimate(Surface::Mesh(&g))
+            .unwrap();
+        let unchecked = MEstimation::default()
+            .with_support_selector(Adaptive::DEFAULT.with_local_check(None).unwrap())
+            .estimate(Surface::Mesh(&g))
+            .unwrap();
+        let (f, a, u) = (mean_k1(&fixed), mean_k1(&adaptive), mean_k1(&unchecked));
+        eprintln!(
+            "noise {level}: ring 1 ({} vertices) mean |k1| x edge: fixed {f:.4}, adaptive {a:.4}, \
+             without the local check {u:.4}",
+            ring1.len()
+        );
+        assert!(a <= f, "noise {level}: adaptive {a} against fixed {f}");
+    }
+}

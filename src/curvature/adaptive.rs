@@ -224,6 +224,21 @@ pub trait SupportSelector: Send + Sync {
         true
     }
 
+    /// Whether the choice is checked on its own support's centre pairs once it is made
+    /// ([`SupportSelector::recheck`]). Default false.
+    fn local_check(&self) -> bool {
+        false
+    }
+
+    /// The local check: given the fits, the chosen one (an unguarded choice with larger fits
+    /// after it) and `medians[j]`, the median over the chosen fit's centre pairs of fit `j`'s
+    /// shape-operator residual ([`shape_residual_medians`]; NaN where not evaluated), the fit
+    /// to return. Called only when [`SupportSelector::local_check`] is true. Default: `chosen`.
+    fn recheck(&self, fits: &[RadiusFit], chosen: usize, medians: &[f64]) -> usize {
+        let _ = (fits, medians);
+        chosen
+    }
+
     /// Given the fits so far (`fits`, at least one; radii whose fit failed are left out) and
     /// whether the last radius has been fitted, decides. Default: continue, and select the
     /// largest radius at the end. A `Continue` after the last radius counts as selecting it.
@@ -284,6 +299,8 @@ pub struct Adaptive {
     /// the module docs, "Outlier normals"): on, the guard holds whatever the support options
     /// say; off, the support options decide (their default is the guard too).
     pub robust_normals: bool,
+    /// The local check's ratio `λ` ([`Adaptive::recheck_rule`]); `None`: off.
+    pub local_check: Option<f64>,
 }
 
 impl Adaptive {
@@ -369,6 +386,17 @@ impl Adaptive {
     /// let one clean polar-cylinder vertex drift to `|H| = 1.6e5`, see
     /// [`crate::curvature::MEstimation`], "Degenerate fits in a sequence").
     pub const DEFAULT_TOL: f64 = 1e-6;
+    /// The local check's ratio ([`Adaptive::recheck_rule`]): a larger fit replaces the chosen
+    /// one only when its median residual on the chosen fit's own centre pairs is below half
+    /// the chosen fit's. Why a half: where the chosen fit explains its support, a fit of
+    /// another support cannot do much better on it. Over `n` pairs a fit of `p` unknowns
+    /// lowers its residuals below the noise by a factor of about `sqrt(1 - p / n)` (at least
+    /// 0.8 for the `n >= 15` pairs of a candidate), so a ratio of 0.5 is far outside what noise
+    /// gives, while a fit pulled by a crease vertex has all its other residuals off by the
+    /// curvature it invented (measured on the chamfered box at 2% noise: 0.14 against 0.03-0.05,
+    /// a ratio of 0.2-0.35). Measured with 0.3: the crease's ring-1 mean `|k1|` 0.049 against
+    /// 0.037 with 0.5 (docs/accuracy.md, adaptive section, "The local check").
+    pub const LOCAL_CHECK_RATIO: f64 = 0.5;
     /// The defaults above, guard on.
     pub const DEFAULT: Self = Self {
         min_factor: Self::DEFAULT_MIN_FACTOR,
@@ -385,6 +413,7 @@ impl Adaptive {
         pooling: Some(super::bias_pool::BiasPooling::DEFAULT),
         tol: Some(Self::DEFAULT_TOL),
         robust_normals: true,
+        local_check: Some(Self::LOCAL_CHECK_RATIO),
     };
 
     /// Validated constructor: `min_factor > 0`, `ratio > 1`, `steps >= 1`, `gamma > 0`, all
@@ -507,6 +536,19 @@ impl Adaptive {
     pub fn with_robust_normals(mut self, on: bool) -> Self {
         self.robust_normals = on;
         self
+    }
+
+    /// Sets the local check's ratio `λ` ([`Adaptive::recheck_rule`]; `None`: off); `λ` must
+    /// be in `(0, 1]`, else [`Error::InvalidParameter`].
+    pub fn with_local_check(mut self, ratio: Option<f64>) -> Result<Self> {
+        if let Some(r) = ratio.filter(|r| !(r.is_finite() && *r > 0.0 && *r <= 1.0)) {
+            return Err(Error::InvalidParameter {
+                name: "local check ratio",
+                reason: format!("must be in (0, 1], got {r}"),
+            });
+        }
+        self.local_check = ratio;
+        Ok(self)
     }
 
     /// The support factor of step `k`: `min_factor ratio^k`.
@@ -735,6 +777,91 @@ impl Adaptive {
     }
 }
 
+impl Adaptive {
+    /// The local check (issue 8 item 3, creases): after the decision, whether a larger fit
+    /// explains the chosen fit's own data much better than the chosen fit does; if so, the
+    /// larger fit that explains them best.
+    ///
+    /// Rule: with `m_j` the median over the chosen fit `c`'s centre pairs (the pairs `(centre,
+    /// p)` for every point `p` within `c`'s radius) of fit `j`'s residual
+    /// `|(n_p - n_centre) - S_j (p - centre)|` (tangent components; [`shape_residual_medians`]),
+    /// return the `j > c` of least `m_j` among those with `m_j < λ m_c` (`λ` =
+    /// [`Adaptive::LOCAL_CHECK_RATIO`]) whose standard errors are at most `c`'s in every entry
+    /// of `(a, b, d)` (when `c` has them); `c` when there is none, when the check is off, or
+    /// when `c` is the initial candidate and its support is not the smallest of the sequence
+    /// (the high-valence centre of a polar tessellation, whose one-ring reaches several `h`:
+    /// the centre pairs within it are not the data it was fitted to).
+    ///
+    /// Why: the ICI rule, and the consensus rules after it, read a disagreement between a small
+    /// and a larger fit as the larger fit's bias. Beside a crease the small fits are the biased
+    /// ones: the crease vertex, whose normal averages the two faces, is too large a share of
+    /// their few points for the redescending loss to reject, and the fit bends to it, so that
+    /// its residuals on the other points of its own support are of the order of the curvature
+    /// it invented. A larger fit, which rejects the crease, leaves those points with residuals
+    /// at the noise level. The consensus rules need two agreeing large fits and a residual scale
+    /// condition that the crease's many crossing pairs defeat (traced on the chamfered box at 2%
+    /// noise: the one-ring and 1.5 h fits at `|a|` 0.31-0.35, the 3.375 h fit at 0.03, no
+    /// 5.06 h fit); this check compares the fits on the one set of data where the choice must
+    /// be right. The median makes it blind to the crease pairs themselves, a minority. The
+    /// precision condition keeps an IRLS fit that ended in a wrong local minimum at a large
+    /// radius (wide standard errors) from replacing a small one (traced on the clean polar
+    /// helicoid of 5,000 faces: without it one vertex went from `|dH|` 0.007 to 0.76). Measured
+    /// in docs/accuracy.md (adaptive section, "The local check").
+    pub fn recheck_rule(&self, fits: &[RadiusFit], chosen: usize, medians: &[f64]) -> usize {
+        let Some(lambda) = self.local_check else {
+            return chosen;
+        };
+        let Some(c) = fits.get(chosen) else {
+            return chosen;
+        };
+        if c.initial && fits.iter().any(|f| !f.initial && f.factor < c.factor) {
+            return chosen;
+        }
+        let mc = medians.get(chosen).copied().unwrap_or(f64::NAN);
+        if !(mc.is_finite() && mc > 0.0) {
+            return chosen;
+        }
+        let mut best = (chosen, lambda * mc);
+        for (j, f) in fits.iter().enumerate().skip(chosen + 1) {
+            let precise = match (c.std_err, f.std_err) {
+                (Some(sc), Some(sj)) => (0..3).all(|i| sj[i] <= sc[i]),
+                (Some(_), None) => false,
+                (None, _) => true,
+            };
+            let mj = medians.get(j).copied().unwrap_or(f64::NAN);
+            if precise && mj < best.1 {
+                best = (j, mj);
+            }
+        }
+        best.0
+    }
+}
+
+/// For each fit `j`, the median over `samples` of the shape-operator residual
+/// `|b - S_j a_t|`, with `a_t = (a_u, a_v)` the tangent part of the sample's distance vector,
+/// `b` its normal difference and `S_j = [[a, b], [b, d]]` the fit's shape operator; the tilt
+/// unknowns `c, e` are left out, so that fits of the plain and the joint models (which carry
+/// `c = e = 0`, [`RadiusFit::x`]) are compared alike. `out` gets one value per fit, NaN where
+/// there are no samples. For [`Adaptive::recheck_rule`].
+pub fn shape_residual_medians(
+    samples: &[super::NormalVariationSample],
+    fits: &[RadiusFit],
+    scratch: &mut Vec<f64>,
+    out: &mut Vec<f64>,
+) {
+    out.clear();
+    for f in fits {
+        let [a, b, d] = f.shape_entries();
+        scratch.clear();
+        scratch.extend(samples.iter().map(|s| {
+            let ru = a * s.a.x + b * s.a.y - s.b.x;
+            let rv = b * s.a.x + d * s.a.y - s.b.y;
+            (ru * ru + rv * rv).sqrt()
+        }));
+        out.push(crate::geometry::median_in_place(scratch).unwrap_or(f64::NAN));
+    }
+}
+
 impl Default for Adaptive {
     fn default() -> Self {
         Self::DEFAULT
@@ -783,6 +910,12 @@ impl SupportSelector for Adaptive {
     }
     fn decide(&self, fits: &[RadiusFit], last: bool) -> Decision {
         self.decide_with_top(fits, last)
+    }
+    fn local_check(&self) -> bool {
+        self.local_check.is_some()
+    }
+    fn recheck(&self, fits: &[RadiusFit], chosen: usize, medians: &[f64]) -> usize {
+        self.recheck_rule(fits, chosen, medians)
     }
 }
 
@@ -991,6 +1124,18 @@ impl SupportSelector for SupportKind {
         match self {
             Self::Fixed => Fixed.robust_normals(),
             Self::Adaptive => Adaptive::DEFAULT.robust_normals(),
+        }
+    }
+    fn local_check(&self) -> bool {
+        match self {
+            Self::Fixed => Fixed.local_check(),
+            Self::Adaptive => Adaptive::DEFAULT.local_check(),
+        }
+    }
+    fn recheck(&self, fits: &[RadiusFit], chosen: usize, medians: &[f64]) -> usize {
+        match self {
+            Self::Fixed => Fixed.recheck(fits, chosen, medians),
+            Self::Adaptive => Adaptive::DEFAULT.recheck(fits, chosen, medians),
         }
     }
 }

@@ -332,6 +332,9 @@ struct Scratch<T> {
     /// The refit's sample weights ([`FitModel::JointRefit`]).
     refit: RefitWeights,
     fits: Vec<RadiusFit>,
+    /// The local check's residuals and per-fit medians ([`SupportSelector::recheck`]).
+    residuals: Vec<f64>,
+    medians: Vec<f64>,
     shares: Vec<Option<f64>>,
     reports: Vec<IrlsReport>,
     /// The region's spacing floor ([`SupportOptions::min_spacing`]; 0 for none).
@@ -501,6 +504,8 @@ where
             joint: JointScratch::default(),
             refit: RefitWeights::default(),
             fits: Vec::new(),
+            residuals: Vec::new(),
+            medians: Vec::new(),
             shares: Vec::new(),
             reports: Vec::new(),
             spacing_floor: floor,
@@ -977,6 +982,26 @@ where
             }
         };
         let index = index.min(s.fits.len() - 1);
+        // the local check (`SupportSelector::recheck`): the fits' residuals on the centre pairs
+        // within the chosen fit's radius
+        let index = if !guarded && index + 1 < s.fits.len() && self.selector.local_check() {
+            subset_within(&s.nb, s.fits[index].radius, &mut s.sub);
+            CentrePairSampler { core_only: false }.sample(
+                &s.sub,
+                &frame,
+                &self.weight,
+                &mut s.samples,
+            );
+            super::adaptive::shape_residual_medians(
+                &s.samples.samples,
+                &s.fits,
+                &mut s.residuals,
+                &mut s.medians,
+            );
+            self.selector.recheck(&s.fits, index, &s.medians)
+        } else {
+            index
+        };
         let candidate = |k: usize, guarded: bool| {
             // the initial candidate has no IRLS report
             let report = k.checked_sub(offset).map(|i| s.reports[i]);
