@@ -72,7 +72,7 @@
 //! then comes from the centre's pairs with its core, since the one-ring fit would use the
 //! outlier). Measured in docs/accuracy.md (adaptive section, "Outlier normals").
 //!
-//! **Creases** (issue 8 item 3): two rules keep a crease out of the chosen fit. The robust
+//! **Creases** (issue 8 item 3): five rules keep a crease out of the chosen fit. The robust
 //! consensus ([`Adaptive::consensus`]): where the ICI rule would keep the one-ring candidate but
 //! the IRLS radii agree with each other and the one-ring fit's own residuals are the larger, the
 //! one-ring holds an outlier (a crease vertex) and the IRLS radii win. The scale jump
@@ -82,7 +82,10 @@
 //! largest fits agree with each other, are more precise and fit their samples better, the small
 //! fit holds the crease vertex as too large a share of its points, and the largest wins. And the
 //! noise scale no longer collapses to 0 when a crease enters its outer support
-//! ([`MISFIT_EXPONENT_MAX`]). Measured
+//! ([`MISFIT_EXPONENT_MAX`]). And the local check ([`Adaptive::recheck_rule`], session 13):
+//! once the choice is made, a larger, at least as precise fit replaces it when it explains the
+//! chosen fit's own centre pairs at less than half the chosen fit's median residual, as where
+//! the small fits bent to a crease vertex and no two large fits agreed. Measured
 //! on the chamfered box of [`crate::synthetic::ChamferedBox`] and the capped cylinder of thesis
 //! Fig. 5.6 (docs/accuracy.md, adaptive section).
 
