@@ -53,8 +53,8 @@ impl<E: CurvatureEstimator + ?Sized> CurvatureEstimator for Named<E> {
 /// The adaptive selector: [`Adaptive::DEFAULT`], with `Γ` from `AD_GAMMA`, the number of radii
 /// from `AD_STEPS`, the guard off if `AD_NOGUARD` is set and the robust consensus over the
 /// initial candidate off if `AD_NOCONSENSUS` is set, the scale-jump stop off if `AD_NOJUMP` is
-/// set, the spacing floor off if `AD_NOFLOOR` is set, the local check's ratio from `AD_CHECK`
-/// (`none`: off) (for measurements).
+/// set, the spacing floor off if `AD_NOFLOOR` is set, the local check's ratios from `AD_CHECK`
+/// and `AD_CHECKDOWN` (`none`: off) (for measurements).
 fn adaptive() -> Adaptive {
     let mut a = Adaptive::DEFAULT;
     if let Some(g) = std::env::var("AD_GAMMA").ok().and_then(|g| g.parse().ok()) {
@@ -102,6 +102,10 @@ fn adaptive() -> Adaptive {
     // `AD_CHECK=λ`: the local check's ratio (`none`: off)
     if let Ok(r) = std::env::var("AD_CHECK") {
         a = a.with_local_check(r.parse().ok()).unwrap();
+    }
+    // `AD_CHECKDOWN=μ`: the downward half's ratio (`none`: off)
+    if let Ok(r) = std::env::var("AD_CHECKDOWN") {
+        a = a.with_local_check_down(r.parse().ok()).unwrap();
     }
     // `AD_NONORMALS`: the thesis's pruning normals, without the outlier guard
     a.with_robust_normals(std::env::var("AD_NONORMALS").is_err())
@@ -174,6 +178,12 @@ impl<F: Fn(&Adaptive, &Fits, bool) -> Decision + Send + Sync> SupportSelector fo
     }
     fn recheck(&self, fits: &Fits, chosen: usize, medians: &[f64]) -> usize {
         self.0.recheck(fits, chosen, medians)
+    }
+    fn recheck_down_support(&self, fits: &Fits, chosen: usize) -> Option<usize> {
+        self.0.recheck_down_support(fits, chosen)
+    }
+    fn recheck_down(&self, fits: &Fits, chosen: usize, small: usize, medians: &[f64]) -> usize {
+        self.0.recheck_down(fits, chosen, small, medians)
     }
 }
 

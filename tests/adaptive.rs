@@ -957,8 +957,10 @@ fn the_local_check_takes_the_larger_fit_only_when_its_conditions_hold() {
     assert_eq!(a.recheck(&fits, 0, &[]), 0);
     // the check off, and the fixed support: the choice stands
     let off = a.with_local_check(None).unwrap();
-    assert!(!off.local_check());
     assert_eq!(off.recheck(&fits, 0, &medians), 0);
+    // (the downward half, on by default, keeps `local_check` true; both off: false)
+    assert!(off.local_check());
+    assert!(!off.with_local_check_down(None).unwrap().local_check());
     assert!(!Fixed.local_check());
     assert_eq!(Fixed.recheck(&fits, 0, &medians), 0);
     assert!(SupportKind::Adaptive.local_check() && !SupportKind::Fixed.local_check());
@@ -1057,4 +1059,110 @@ fn the_adaptive_support_does_not_smear_a_crease_more_than_the_fixed_fit() {
         );
         assert!(a <= f, "noise {level}: adaptive {a} against fixed {f}");
     }
+}
+
+/// The local check's downward half on hand-made candidates shaped like a ring-3 vertex of the
+/// noise-free chamfered box: the 1.5 h and 2.25 h fits miss the crease (IRLS scale 1e-3), the
+/// 3.375 h and 5.06 h fits hold it (scale 0.3-0.7) and are bent. The rule examines the smallest
+/// IRLS fit's centre pairs exactly when the chosen fit's scale exceeds 10 times its own, and
+/// returns the largest fit that explains those pairs within `1 / μ` (`μ = 0.3`) of the smallest
+/// fit's own median, when the chosen fit does not.
+#[test]
+fn the_local_checks_downward_half_takes_the_smaller_fit_only_when_its_conditions_hold() {
+    let a = Adaptive::DEFAULT;
+    assert_eq!(Adaptive::LOCAL_CHECK_DOWN_RATIO, 0.3);
+    assert_eq!(Adaptive::LOCAL_CHECK_SCALE_GROWTH, 10.0);
+    let at = |k: i32, x: f64, sigma: f64| RadiusFit {
+        factor: 1.5 * 1.5f64.powi(k),
+        sigma,
+        ..fit(x, 0.01)
+    };
+    let init = RadiusFit {
+        initial: true,
+        factor: 1.25,
+        ..fit(0.0, 0.01)
+    };
+    let fits = vec![
+        init,
+        at(0, 0.0, 1e-3),
+        at(1, 0.001, 1e-3),
+        at(2, 0.02, 0.3),
+        at(3, 0.05, 0.7),
+    ];
+    // the smallest IRLS fit is 1 (the initial candidate is not an IRLS fit)
+    assert_eq!(a.recheck_down_support(&fits, 4), Some(1));
+    assert_eq!(a.recheck_down_support(&fits, 3), Some(1));
+    // a chosen scale within 10 times the smallest fit's: no check
+    assert_eq!(a.recheck_down_support(&fits, 2), None);
+    // the initial candidate or the smallest fit itself chosen: no check
+    assert_eq!(a.recheck_down_support(&fits, 0), None);
+    assert_eq!(a.recheck_down_support(&fits, 1), None);
+    // medians on fit 1's pairs: 1e-4 (its own), 2e-4, 1e-3, 4e-3 (the chosen fit 4)
+    let medians = [5e-4, 1e-4, 2e-4, 1e-3, 4e-3];
+    // 1e-4 < 0.3 x 4e-3; the largest j < 4 with 0.3 m_j <= 1e-4 is 2 (0.3 x 1e-3 > 1e-4)
+    assert_eq!(a.recheck_down(&fits, 4, 1, &medians), 2);
+    // with fit 2 bent too, the smallest fit itself
+    assert_eq!(
+        a.recheck_down(&fits, 4, 1, &[5e-4, 1e-4, 5e-4, 1e-3, 4e-3]),
+        1
+    );
+    // the chosen fit explains the pairs within 1 / 0.3 of the smallest fit (0.3 x 3.3e-4 < 1e-4): kept
+    assert_eq!(
+        a.recheck_down(&fits, 4, 1, &[5e-4, 1e-4, 2e-4, 1e-3, 3.3e-4]),
+        4
+    );
+    // medians not evaluated: kept
+    assert_eq!(a.recheck_down(&fits, 4, 1, &[f64::NAN; 5]), 4);
+    assert_eq!(a.recheck_down(&fits, 4, 1, &[]), 4);
+    // off, and the fixed support: no check
+    let off = a.with_local_check_down(None).unwrap();
+    assert_eq!(off.recheck_down_support(&fits, 4), None);
+    assert_eq!(off.recheck_down(&fits, 4, 1, &medians), 4);
+    assert!(off.local_check(), "the upward half is still on");
+    assert!(!off.with_local_check(None).unwrap().local_check());
+    assert_eq!(Fixed.recheck_down_support(&fits, 4), None);
+    assert_eq!(Fixed.recheck_down(&fits, 4, 1, &medians), 4);
+    assert_eq!(
+        SupportKind::Adaptive.recheck_down_support(&fits, 4),
+        Some(1)
+    );
+    assert_eq!(SupportKind::Adaptive.recheck_down(&fits, 4, 1, &medians), 2);
+    for bad in [0.0, -0.5, 1.5, f64::NAN] {
+        assert!(a.with_local_check_down(Some(bad)).is_err(), "{bad}");
+    }
+}
+
+/// The noise-free chamfered box (issue 8 item 3, creases): beyond ring 3 from a crease, the
+/// adaptive support is exact, as the fixed fit is (`tests/m_estimation.rs`,
+/// `chamfered_box_clean_faces_are_exact_beyond_the_support`). On exact planar data every fit
+/// whose support misses the crease is exact to rounding, and at ring 4 and beyond the smallest
+/// robust support (1.5 h) does. Before the local check's downward half the ICI rule let bent
+/// large supports through there (measured: ring 4 mean `|k1|` 0.007 median edges, p90 0.037),
+/// their IRLS scale swollen by the crease's pairs; the downward half returns a fit that
+/// explains the small support's pairs. Bound: `1e-9` per median edge, rounding on coordinates
+/// of order 30 edges.
+#[test]
+fn the_adaptive_support_is_exact_beyond_the_crease_on_clean_planes() {
+    let clean = curvest::synthetic::ChamferedBox::default().mesh().unwrap();
+    let el = clean.synthetic.mesh.median_edge_length();
+    let g = MeshGeometry::new(&clean.synthetic.mesh, NormalWeighting::Area);
+    let f = MEstimation::default()
+        .with_support_selector(SupportKind::Adaptive)
+        .estimate(Surface::Mesh(&g))
+        .unwrap();
+    let (mut n, mut worst) = (0, (0.0f64, 0usize));
+    for i in (0..clean.vertex_count()).filter(|&i| clean.ring[i] >= 4) {
+        let p = f.values[i].expect("every face vertex is fitted");
+        let e = p.k1.abs().max(p.k2.abs()) * el;
+        if e > worst.0 {
+            worst = (e, i);
+        }
+        n += 1;
+    }
+    eprintln!(
+        "rings 4+: {n} vertices, largest |k| x edge {:.3e} at vertex {}",
+        worst.0, worst.1
+    );
+    assert!(n > 2000, "{n} vertices");
+    assert!(worst.0 < 1e-9, "vertex {}: |k| x edge {}", worst.1, worst.0);
 }

@@ -72,7 +72,7 @@
 //! then comes from the centre's pairs with its core, since the one-ring fit would use the
 //! outlier). Measured in docs/accuracy.md (adaptive section, "Outlier normals").
 //!
-//! **Creases** (issue 8 item 3): five rules keep a crease out of the chosen fit. The robust
+//! **Creases** (issue 8 item 3): six rules keep a crease out of the chosen fit. The robust
 //! consensus ([`Adaptive::consensus`]): where the ICI rule would keep the one-ring candidate but
 //! the IRLS radii agree with each other and the one-ring fit's own residuals are the larger, the
 //! one-ring holds an outlier (a crease vertex) and the IRLS radii win. The scale jump
@@ -85,7 +85,10 @@
 //! ([`MISFIT_EXPONENT_MAX`]). And the local check ([`Adaptive::recheck_rule`], session 13):
 //! once the choice is made, a larger, at least as precise fit replaces it when it explains the
 //! chosen fit's own centre pairs at less than half the chosen fit's median residual, as where
-//! the small fits bent to a crease vertex and no two large fits agreed. Measured
+//! the small fits bent to a crease vertex and no two large fits agreed; its downward half
+//! ([`Adaptive::recheck_down_rule`]) returns a smaller fit where the chosen one's IRLS scale
+//! has grown tenfold and the smallest fit explains its own pairs over three times better, as
+//! where a noise-free crease entered the large supports. Measured
 //! on the chamfered box of [`crate::synthetic::ChamferedBox`] and the capped cylinder of thesis
 //! Fig. 5.6 (docs/accuracy.md, adaptive section).
 
@@ -242,6 +245,29 @@ pub trait SupportSelector: Send + Sync {
         chosen
     }
 
+    /// The local check's downward half: for the fit `chosen` that [`SupportSelector::recheck`]
+    /// left in place, the smaller fit whose own centre pairs are to be examined, or `None` (no
+    /// downward check). Called only when [`SupportSelector::local_check`] is true. Default:
+    /// `None`.
+    fn recheck_down_support(&self, fits: &[RadiusFit], chosen: usize) -> Option<usize> {
+        let _ = (fits, chosen);
+        None
+    }
+
+    /// The downward half: given `medians[j]`, the median over the centre pairs of fit `small`
+    /// ([`SupportSelector::recheck_down_support`]) of fit `j`'s shape-operator residual, for
+    /// `j` in `0..=chosen`, the fit to return. Default: `chosen`.
+    fn recheck_down(
+        &self,
+        fits: &[RadiusFit],
+        chosen: usize,
+        small: usize,
+        medians: &[f64],
+    ) -> usize {
+        let _ = (fits, small, medians);
+        chosen
+    }
+
     /// Given the fits so far (`fits`, at least one; radii whose fit failed are left out) and
     /// whether the last radius has been fitted, decides. Default: continue, and select the
     /// largest radius at the end. A `Continue` after the last radius counts as selecting it.
@@ -304,6 +330,9 @@ pub struct Adaptive {
     pub robust_normals: bool,
     /// The local check's ratio `λ` ([`Adaptive::recheck_rule`]); `None`: off.
     pub local_check: Option<f64>,
+    /// The ratio `μ` of the local check's downward half ([`Adaptive::recheck_down_rule`]);
+    /// `None`: off.
+    pub local_check_down: Option<f64>,
 }
 
 impl Adaptive {
@@ -400,6 +429,19 @@ impl Adaptive {
     /// a ratio of 0.2-0.35). Measured with 0.3: the crease's ring-1 mean `|k1|` 0.049 against
     /// 0.037 with 0.5 (docs/accuracy.md, adaptive section, "The local check").
     pub const LOCAL_CHECK_RATIO: f64 = 0.5;
+    /// The downward half's ratio ([`Adaptive::recheck_down_rule`]): the smallest fit must
+    /// explain its own centre pairs at under 0.3 times the chosen fit's median residual there.
+    /// Stricter than the upward 0.5 because the smallest fit has the fewest pairs (about 7 to
+    /// 20), so it fits their noise the most. Measured: with 0.5 the clean polar helicoid of
+    /// 1,000 faces was 3.1% worse (docs/accuracy.md, "The local check").
+    pub const LOCAL_CHECK_DOWN_RATIO: f64 = 0.3;
+    /// The downward half acts only where the chosen fit's IRLS scale exceeds 10 times the
+    /// smallest fit's ([`Adaptive::recheck_down_rule`]). Noise gives both about the same scale;
+    /// a crease inside the chosen support adds its crossing pairs to the chosen fit's
+    /// residuals. Measured: with 3, seven noisy regular cells were up to 1.10x worse (the
+    /// smallest fit fitting its pairs' noise). A smooth clean surface's misfit can grow by
+    /// that much too (about `1.5^3` per step), and there the ratio condition decides.
+    pub const LOCAL_CHECK_SCALE_GROWTH: f64 = 10.0;
     /// The defaults above, guard on.
     pub const DEFAULT: Self = Self {
         min_factor: Self::DEFAULT_MIN_FACTOR,
@@ -417,6 +459,7 @@ impl Adaptive {
         tol: Some(Self::DEFAULT_TOL),
         robust_normals: true,
         local_check: Some(Self::LOCAL_CHECK_RATIO),
+        local_check_down: Some(Self::LOCAL_CHECK_DOWN_RATIO),
     };
 
     /// Validated constructor: `min_factor > 0`, `ratio > 1`, `steps >= 1`, `gamma > 0`, all
@@ -551,6 +594,19 @@ impl Adaptive {
             });
         }
         self.local_check = ratio;
+        Ok(self)
+    }
+
+    /// Sets the downward half's ratio `μ` ([`Adaptive::recheck_down_rule`]; `None`: off); `μ`
+    /// must be in `(0, 1]`, else [`Error::InvalidParameter`].
+    pub fn with_local_check_down(mut self, ratio: Option<f64>) -> Result<Self> {
+        if let Some(r) = ratio.filter(|r| !(r.is_finite() && *r > 0.0 && *r <= 1.0)) {
+            return Err(Error::InvalidParameter {
+                name: "local check downward ratio",
+                reason: format!("must be in (0, 1], got {r}"),
+            });
+        }
+        self.local_check_down = ratio;
         Ok(self)
     }
 
@@ -838,6 +894,56 @@ impl Adaptive {
         }
         best.0
     }
+
+    /// The downward half of the local check: for the IRLS fit `chosen` (left in place by
+    /// [`Adaptive::recheck_rule`]), the smallest IRLS fit `s` of the sequence whose pairs it
+    /// examines, when the chosen fit's IRLS scale exceeds
+    /// [`Adaptive::LOCAL_CHECK_SCALE_GROWTH`] times `s`'s; else `None`.
+    pub fn recheck_down_support_rule(&self, fits: &[RadiusFit], chosen: usize) -> Option<usize> {
+        self.local_check_down?;
+        let c = fits.get(chosen)?;
+        if c.initial {
+            return None;
+        }
+        let s = fits.iter().position(|f| !f.initial)?;
+        (s < chosen && c.sigma > Self::LOCAL_CHECK_SCALE_GROWTH * fits[s].sigma).then_some(s)
+    }
+
+    /// The downward half's decision (issue 8 item 3, creases; measured on the noise-free
+    /// chamfered box and CGAL's fandisk, docs/accuracy.md, "The local check"): with `m_j` the
+    /// median over the centre pairs of the smallest IRLS fit `s` of fit `j`'s residual
+    /// ([`shape_residual_medians`]), when `m_s < μ m_c` (`μ` =
+    /// [`Adaptive::LOCAL_CHECK_DOWN_RATIO`]) return the largest `j` in `s..c` with
+    /// `μ m_j <= m_s` (at worst `s` itself); else `c`.
+    ///
+    /// Why: the ICI rule lets a large support through where its intervals are wide or the
+    /// noise scale is small; where that support holds a crease at a share the loss does not
+    /// reject, the chosen fit is bent, and its IRLS scale, swollen by the crossing pairs, is
+    /// many times the small fits'. The smallest fit, whose support misses the crease, then
+    /// explains its own pairs far better than the chosen fit does. The largest fit that still
+    /// explains them nearly as well keeps as much of the variance reduction as the crease
+    /// allows.
+    pub fn recheck_down_rule(
+        &self,
+        fits: &[RadiusFit],
+        chosen: usize,
+        small: usize,
+        medians: &[f64],
+    ) -> usize {
+        let Some(mu) = self.local_check_down else {
+            return chosen;
+        };
+        let (Some(&ms), Some(&mc)) = (medians.get(small), medians.get(chosen)) else {
+            return chosen;
+        };
+        if !(small < chosen && chosen < fits.len() && ms.is_finite() && ms < mu * mc) {
+            return chosen;
+        }
+        (small..chosen)
+            .rev()
+            .find(|&j| medians.get(j).is_some_and(|&mj| mu * mj <= ms))
+            .unwrap_or(small)
+    }
 }
 
 /// For each fit `j`, the median over `samples` of the shape-operator residual
@@ -915,10 +1021,22 @@ impl SupportSelector for Adaptive {
         self.decide_with_top(fits, last)
     }
     fn local_check(&self) -> bool {
-        self.local_check.is_some()
+        self.local_check.is_some() || self.local_check_down.is_some()
     }
     fn recheck(&self, fits: &[RadiusFit], chosen: usize, medians: &[f64]) -> usize {
         self.recheck_rule(fits, chosen, medians)
+    }
+    fn recheck_down_support(&self, fits: &[RadiusFit], chosen: usize) -> Option<usize> {
+        self.recheck_down_support_rule(fits, chosen)
+    }
+    fn recheck_down(
+        &self,
+        fits: &[RadiusFit],
+        chosen: usize,
+        small: usize,
+        medians: &[f64],
+    ) -> usize {
+        self.recheck_down_rule(fits, chosen, small, medians)
     }
 }
 
@@ -1139,6 +1257,24 @@ impl SupportSelector for SupportKind {
         match self {
             Self::Fixed => Fixed.recheck(fits, chosen, medians),
             Self::Adaptive => Adaptive::DEFAULT.recheck(fits, chosen, medians),
+        }
+    }
+    fn recheck_down_support(&self, fits: &[RadiusFit], chosen: usize) -> Option<usize> {
+        match self {
+            Self::Fixed => Fixed.recheck_down_support(fits, chosen),
+            Self::Adaptive => Adaptive::DEFAULT.recheck_down_support(fits, chosen),
+        }
+    }
+    fn recheck_down(
+        &self,
+        fits: &[RadiusFit],
+        chosen: usize,
+        small: usize,
+        medians: &[f64],
+    ) -> usize {
+        match self {
+            Self::Fixed => Fixed.recheck_down(fits, chosen, small, medians),
+            Self::Adaptive => Adaptive::DEFAULT.recheck_down(fits, chosen, small, medians),
         }
     }
 }

@@ -984,23 +984,21 @@ where
         let index = index.min(s.fits.len() - 1);
         // the local check (`SupportSelector::recheck`): the fits' residuals on the centre pairs
         // within the chosen fit's radius
-        let index = if !guarded && index + 1 < s.fits.len() && self.selector.local_check() {
-            subset_within(&s.nb, s.fits[index].radius, &mut s.sub);
-            CentrePairSampler { core_only: false }.sample(
-                &s.sub,
-                &frame,
-                &self.weight,
-                &mut s.samples,
-            );
-            super::adaptive::shape_residual_medians(
-                &s.samples.samples,
-                &s.fits,
-                &mut s.residuals,
-                &mut s.medians,
-            );
+        let local = !guarded && self.selector.local_check();
+        let checked = if local && index + 1 < s.fits.len() {
+            self.centre_pair_medians(&frame, index, s.fits.len(), s);
             self.selector.recheck(&s.fits, index, &s.medians)
         } else {
             index
+        };
+        // its downward half, where the upward one left the choice in place
+        let index = match self.selector.recheck_down_support(&s.fits, index) {
+            Some(small) if local && checked == index => {
+                self.centre_pair_medians(&frame, small, index + 1, s);
+                self.selector
+                    .recheck_down(&s.fits, index, small, &s.medians)
+            }
+            _ => checked,
         };
         let candidate = |k: usize, guarded: bool| {
             // the initial candidate has no IRLS report
@@ -1046,6 +1044,26 @@ where
             });
         }
         Ok(candidate(index, guarded).robust_fit(frame))
+    }
+
+    /// The local check's statistic ([`SupportSelector::recheck`]): into `s.medians`, for the
+    /// fits `0..count`, the median shape-operator residual over the centre pairs of the points
+    /// within fit `of`'s radius ([`super::adaptive::shape_residual_medians`]).
+    fn centre_pair_medians<T>(
+        &self,
+        frame: &crate::geometry::Frame,
+        of: usize,
+        count: usize,
+        s: &mut Scratch<T>,
+    ) {
+        subset_within(&s.nb, s.fits[of].radius, &mut s.sub);
+        CentrePairSampler { core_only: false }.sample(&s.sub, frame, &self.weight, &mut s.samples);
+        super::adaptive::shape_residual_medians(
+            &s.samples.samples,
+            &s.fits[..count],
+            &mut s.residuals,
+            &mut s.medians,
+        );
     }
 
     /// The per-vertex robust fits (shape operator and solver report) on a mesh.
