@@ -1048,7 +1048,12 @@ fn the_adaptive_support_does_not_smear_a_crease_more_than_the_fixed_fit() {
             .estimate(Surface::Mesh(&g))
             .unwrap();
         let unchecked = MEstimation::default()
-            .with_support_selector(Adaptive::DEFAULT.with_local_check(None).unwrap())
+            .with_support_selector(
+                Adaptive::DEFAULT
+                    .with_local_check(None)
+                    .and_then(|a| a.with_local_check_down(None))
+                    .unwrap(),
+            )
             .estimate(Surface::Mesh(&g))
             .unwrap();
         let (f, a, u) = (mean_k1(&fixed), mean_k1(&adaptive), mean_k1(&unchecked));
