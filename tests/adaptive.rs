@@ -1137,15 +1137,16 @@ fn the_local_checks_downward_half_takes_the_smaller_fit_only_when_its_conditions
     }
 }
 
-/// The noise-free chamfered box (issue 8 item 3, creases): beyond ring 3 from a crease, the
-/// adaptive support is exact, as the fixed fit is (`tests/m_estimation.rs`,
+/// The noise-free chamfered box (issue 8 item 3, creases): from ring 2 on, the adaptive
+/// support is exact, as the fixed fit is from ring 3 on (`tests/m_estimation.rs`,
 /// `chamfered_box_clean_faces_are_exact_beyond_the_support`). On exact planar data every fit
-/// whose support misses the crease is exact to rounding, and at ring 4 and beyond the smallest
-/// robust support (1.5 h) does. Before the local check's downward half the ICI rule let bent
-/// large supports through there (measured: ring 4 mean `|k1|` 0.007 median edges, p90 0.037),
-/// their IRLS scale swollen by the crease's pairs; the downward half returns a fit that
-/// explains the small support's pairs. Bound: `1e-9` per median edge, rounding on coordinates
-/// of order 30 edges.
+/// whose support misses the crease is exact to rounding, and from ring 2 on (at least `sqrt 3`
+/// edges from the nearest crease vertex on these lattices) the smallest robust support, 1.5 h,
+/// does. Measured before the local check's downward half: ring 2 / 3 / 4 mean `|k1|` 0.094 /
+/// 0.018 / 0.007 median edges, the ICI rule having let bent large supports through; with it but
+/// only for unguarded choices, 0.015 / 0.0095 / 0 (the guard had fallen back to a bent 5.06 h
+/// fit where the exact small fits, of scale 0, have no standard errors). Bound: `1e-9` per
+/// median edge, rounding on coordinates of order 30 edges.
 #[test]
 fn the_adaptive_support_is_exact_beyond_the_crease_on_clean_planes() {
     let clean = curvest::synthetic::ChamferedBox::default().mesh().unwrap();
@@ -1156,7 +1157,7 @@ fn the_adaptive_support_is_exact_beyond_the_crease_on_clean_planes() {
         .estimate(Surface::Mesh(&g))
         .unwrap();
     let (mut n, mut worst) = (0, (0.0f64, 0usize));
-    for i in (0..clean.vertex_count()).filter(|&i| clean.ring[i] >= 4) {
+    for i in (0..clean.vertex_count()).filter(|&i| clean.ring[i] >= 2) {
         let p = f.values[i].expect("every face vertex is fitted");
         let e = p.k1.abs().max(p.k2.abs()) * el;
         if e > worst.0 {
@@ -1165,9 +1166,9 @@ fn the_adaptive_support_is_exact_beyond_the_crease_on_clean_planes() {
         n += 1;
     }
     eprintln!(
-        "rings 4+: {n} vertices, largest |k| x edge {:.3e} at vertex {}",
+        "rings 2+: {n} vertices, largest |k| x edge {:.3e} at vertex {}",
         worst.0, worst.1
     );
-    assert!(n > 2000, "{n} vertices");
+    assert!(n > 3000, "{n} vertices");
     assert!(worst.0 < 1e-9, "vertex {}: |k| x edge {}", worst.1, worst.0);
 }

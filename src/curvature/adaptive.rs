@@ -236,10 +236,12 @@ pub trait SupportSelector: Send + Sync {
         false
     }
 
-    /// The local check: given the fits, the chosen one (an unguarded choice with larger fits
-    /// after it) and `medians[j]`, the median over the chosen fit's centre pairs of fit `j`'s
-    /// shape-operator residual ([`shape_residual_medians`]; NaN where not evaluated), the fit
-    /// to return. Called only when [`SupportSelector::local_check`] is true. Default: `chosen`.
+    /// The local check: given the fits, the chosen one (the decision's, a guarded fallback
+    /// included, with larger fits after it) and `medians[j]`, the median over the chosen fit's
+    /// centre pairs of fit `j`'s shape-operator residual ([`shape_residual_medians`]; NaN where
+    /// not evaluated), the fit to return. Called only when [`SupportSelector::local_check`] is
+    /// true. A choice the check changes is final: the pooled-bias pass
+    /// ([`SupportSelector::bias_pooling`]) neither moves nor corrects it. Default: `chosen`.
     fn recheck(&self, fits: &[RadiusFit], chosen: usize, medians: &[f64]) -> usize {
         let _ = (fits, medians);
         chosen

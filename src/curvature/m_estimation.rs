@@ -984,7 +984,11 @@ where
         let index = index.min(s.fits.len() - 1);
         // the local check (`SupportSelector::recheck`): the fits' residuals on the centre pairs
         // within the chosen fit's radius
-        let local = !guarded && self.selector.local_check();
+        let decided = index;
+        // (a guarded fallback too: where the small fits are exact, their scale is 0 and they
+        // have no standard errors, the guard sees only the large fits and may fall back to a
+        // bent one)
+        let local = self.selector.local_check();
         let checked = if local && index + 1 < s.fits.len() {
             self.centre_pair_medians(&frame, index, s.fits.len(), s);
             self.selector.recheck(&s.fits, index, &s.medians)
@@ -1017,7 +1021,9 @@ where
         };
         if let Some(pool) = self.selector.bias_pooling() {
             // the pooled-bias pass may move an unguarded IRLS choice down (bias_pool docs)
-            let fixed = guarded || s.fits[index].initial;
+            // a choice the local check made is final: the pass's slopes come from the 2-ring,
+            // which beside a crease holds the crease, while the check read the vertex's own data
+            let fixed = guarded || s.fits[index].initial || index != decided;
             let lower = if fixed {
                 Vec::new()
             } else {
