@@ -1020,8 +1020,8 @@ fn the_local_check_residuals_are_the_shape_operators_own() {
 /// would replace), not a tolerance. Ring 1 is where the crease vertex, whose normal averages
 /// the two faces, is one of the few points of the small supports. Without the local check
 /// ([`Adaptive::recheck_rule`]) it fails (measured, area-weighted normals, seed 17: at 1%
-/// 0.087 against the fixed fit's 0.063, with the check 0.044; at 2% 0.108 against 0.064, with
-/// it 0.044; docs/accuracy.md, adaptive section, "The local check").
+/// 0.087 against the fixed fit's 0.063, with the check 0.040; at 2% 0.108 against 0.064, with
+/// it 0.041; docs/accuracy.md, "The local check").
 #[test]
 fn the_adaptive_support_does_not_smear_a_crease_more_than_the_fixed_fit() {
     let clean = curvest::synthetic::ChamferedBox::default().mesh().unwrap();
