@@ -903,6 +903,25 @@ fn the_normal_guard_helps_the_fixed_fit_too() {
     assert!(f[1] < f[0] && p[1] < p[0], "{f:?} {p:?}");
 }
 
+/// A hand-made IRLS fit at step `k` of the default sequence (factor `1.5 x 1.5^k`) with entries
+/// `a = d = x`, standard errors `se` and IRLS scale `sigma`.
+fn at_step(k: i32, x: f64, se: f64, sigma: f64) -> RadiusFit {
+    RadiusFit {
+        factor: 1.5 * 1.5f64.powi(k),
+        sigma,
+        ..fit(x, se)
+    }
+}
+
+/// A hand-made initial (one-ring) candidate of factor 1.25.
+fn initial_at(x: f64, se: f64) -> RadiusFit {
+    RadiusFit {
+        initial: true,
+        factor: 1.25,
+        ..fit(x, se)
+    }
+}
+
 /// The local check on hand-made candidates shaped like the chamfered box's ring 1 at 2% noise
 /// (traced: the one-ring, 1.5 h and 2.25 h fits bent towards the crease vertex, the 3.375 h fit
 /// near the plane's 0, with the medians of their residuals on the one-ring's centre pairs 0.14,
@@ -913,17 +932,9 @@ fn the_normal_guard_helps_the_fixed_fit_too() {
 fn the_local_check_takes_the_larger_fit_only_when_its_conditions_hold() {
     let a = Adaptive::DEFAULT;
     assert_eq!(Adaptive::LOCAL_CHECK_RATIO, 0.5);
-    let at = |k: i32, x: f64, se: f64| RadiusFit {
-        factor: 1.5 * 1.5f64.powi(k),
-        ..fit(x, se)
-    };
-    let init = RadiusFit {
-        initial: true,
-        factor: 1.25,
-        ..fit(0.35, 0.0025)
-    };
+    let at = |k: i32, x: f64, se: f64| at_step(k, x, se, 1.0);
     let fits = vec![
-        init,
+        initial_at(0.35, 0.0025),
         at(0, 0.31, 0.0024),
         at(1, 0.25, 0.0014),
         at(2, 0.03, 0.0008),
@@ -1003,13 +1014,16 @@ fn the_local_check_residuals_are_the_shape_operators_own() {
         with(s[0], s[1], s[2], 7.0),
     ];
     let (mut scratch, mut out) = (Vec::new(), Vec::new());
-    shape_residual_medians(&samples, &fits, &mut scratch, &mut out);
+    shape_residual_medians(&samples, &fits, 0..3, &mut scratch, &mut out);
     assert_eq!(out.len(), 3);
     assert!(out[0].abs() < 1e-12, "{out:?}");
     assert!((out[1] - 3.0 * t).abs() < 1e-12, "{out:?}");
     assert!(out[2].abs() < 1e-12, "{out:?}");
-    shape_residual_medians(&[], &fits, &mut scratch, &mut out);
+    shape_residual_medians(&[], &fits, 0..3, &mut scratch, &mut out);
     assert!(out.iter().all(|m| m.is_nan()));
+    // the fits outside the wanted range are not evaluated
+    shape_residual_medians(&samples, &fits, 1..2, &mut scratch, &mut out);
+    assert!(out[0].is_nan() && out[2].is_nan() && (out[1] - 3.0 * t).abs() < 1e-12);
 }
 
 /// Beside a crease (issue 8 item 3): on the chamfered box of
@@ -1077,18 +1091,9 @@ fn the_local_checks_downward_half_takes_the_smaller_fit_only_when_its_conditions
     let a = Adaptive::DEFAULT;
     assert_eq!(Adaptive::LOCAL_CHECK_DOWN_RATIO, 0.3);
     assert_eq!(Adaptive::LOCAL_CHECK_SCALE_GROWTH, 10.0);
-    let at = |k: i32, x: f64, sigma: f64| RadiusFit {
-        factor: 1.5 * 1.5f64.powi(k),
-        sigma,
-        ..fit(x, 0.01)
-    };
-    let init = RadiusFit {
-        initial: true,
-        factor: 1.25,
-        ..fit(0.0, 0.01)
-    };
+    let at = |k: i32, x: f64, sigma: f64| at_step(k, x, 0.01, sigma);
     let fits = vec![
-        init,
+        initial_at(0.0, 0.01),
         at(0, 0.0, 1e-3),
         at(1, 0.001, 1e-3),
         at(2, 0.02, 0.3),

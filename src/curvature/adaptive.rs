@@ -589,26 +589,14 @@ impl Adaptive {
     /// Sets the local check's ratio `λ` ([`Adaptive::recheck_rule`]; `None`: off); `λ` must
     /// be in `(0, 1]`, else [`Error::InvalidParameter`].
     pub fn with_local_check(mut self, ratio: Option<f64>) -> Result<Self> {
-        if let Some(r) = ratio.filter(|r| !(r.is_finite() && *r > 0.0 && *r <= 1.0)) {
-            return Err(Error::InvalidParameter {
-                name: "local check ratio",
-                reason: format!("must be in (0, 1], got {r}"),
-            });
-        }
-        self.local_check = ratio;
+        self.local_check = unit_ratio("local check ratio", ratio)?;
         Ok(self)
     }
 
     /// Sets the downward half's ratio `μ` ([`Adaptive::recheck_down_rule`]; `None`: off); `μ`
     /// must be in `(0, 1]`, else [`Error::InvalidParameter`].
     pub fn with_local_check_down(mut self, ratio: Option<f64>) -> Result<Self> {
-        if let Some(r) = ratio.filter(|r| !(r.is_finite() && *r > 0.0 && *r <= 1.0)) {
-            return Err(Error::InvalidParameter {
-                name: "local check downward ratio",
-                reason: format!("must be in (0, 1], got {r}"),
-            });
-        }
-        self.local_check_down = ratio;
+        self.local_check_down = unit_ratio("local check downward ratio", ratio)?;
         Ok(self)
     }
 
@@ -948,20 +936,37 @@ impl Adaptive {
     }
 }
 
+/// `ratio` when it is `None` or in `(0, 1]`, else [`Error::InvalidParameter`] for `name`.
+fn unit_ratio(name: &'static str, ratio: Option<f64>) -> Result<Option<f64>> {
+    match ratio {
+        Some(r) if !(r.is_finite() && r > 0.0 && r <= 1.0) => Err(Error::InvalidParameter {
+            name,
+            reason: format!("must be in (0, 1], got {r}"),
+        }),
+        _ => Ok(ratio),
+    }
+}
+
 /// For each fit `j`, the median over `samples` of the shape-operator residual
 /// `|b - S_j a_t|`, with `a_t = (a_u, a_v)` the tangent part of the sample's distance vector,
 /// `b` its normal difference and `S_j = [[a, b], [b, d]]` the fit's shape operator; the tilt
 /// unknowns `c, e` are left out, so that fits of the plain and the joint models (which carry
 /// `c = e = 0`, [`RadiusFit::x`]) are compared alike. `out` gets one value per fit, NaN where
-/// there are no samples. For [`Adaptive::recheck_rule`].
+/// there are no samples and for the fits outside `wanted` (not evaluated). For
+/// [`Adaptive::recheck_rule`] and [`Adaptive::recheck_down_rule`].
 pub fn shape_residual_medians(
     samples: &[super::NormalVariationSample],
     fits: &[RadiusFit],
+    wanted: std::ops::Range<usize>,
     scratch: &mut Vec<f64>,
     out: &mut Vec<f64>,
 ) {
     out.clear();
-    for f in fits {
+    for (j, f) in fits.iter().enumerate() {
+        if !wanted.contains(&j) {
+            out.push(f64::NAN);
+            continue;
+        }
         let [a, b, d] = f.shape_entries();
         scratch.clear();
         scratch.extend(samples.iter().map(|s| {

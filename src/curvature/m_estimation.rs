@@ -990,7 +990,7 @@ where
         // bent one)
         let local = self.selector.local_check();
         let checked = if local && index + 1 < s.fits.len() {
-            self.centre_pair_medians(&frame, index, s.fits.len(), s);
+            self.centre_pair_medians(&frame, index, index..s.fits.len(), s);
             self.selector.recheck(&s.fits, index, &s.medians)
         } else {
             index
@@ -998,7 +998,7 @@ where
         // its downward half, where the upward one left the choice in place
         let index = match self.selector.recheck_down_support(&s.fits, index) {
             Some(small) if local && checked == index => {
-                self.centre_pair_medians(&frame, small, index + 1, s);
+                self.centre_pair_medians(&frame, small, small..index + 1, s);
                 self.selector
                     .recheck_down(&s.fits, index, small, &s.medians)
             }
@@ -1053,20 +1053,22 @@ where
     }
 
     /// The local check's statistic ([`SupportSelector::recheck`]): into `s.medians`, for the
-    /// fits `0..count`, the median shape-operator residual over the centre pairs of the points
-    /// within fit `of`'s radius ([`super::adaptive::shape_residual_medians`]).
+    /// fits `wanted` (NaN for the others), the median shape-operator residual over the centre
+    /// pairs of the points within fit `of`'s radius
+    /// ([`super::adaptive::shape_residual_medians`]).
     fn centre_pair_medians<T>(
         &self,
         frame: &crate::geometry::Frame,
         of: usize,
-        count: usize,
+        wanted: std::ops::Range<usize>,
         s: &mut Scratch<T>,
     ) {
         subset_within(&s.nb, s.fits[of].radius, &mut s.sub);
         CentrePairSampler { core_only: false }.sample(&s.sub, frame, &self.weight, &mut s.samples);
         super::adaptive::shape_residual_medians(
             &s.samples.samples,
-            &s.fits[..count],
+            &s.fits,
+            wanted,
             &mut s.residuals,
             &mut s.medians,
         );

@@ -27,7 +27,7 @@ def spread(fs):
     m=unit(tuple(sum(fn[f][i] for f in fs) for i in range(3)))
     return max(math.degrees(math.acos(max(-1,min(1,dot(fn[f],m))))) for f in fs)
 crease=[spread(vf[v])>20 for v in range(len(V))]
-planar=[all(spread(vf[v]+[f for u in nb[v] for f in vf[u]])<0.5 for _ in [0]) for v in range(len(V))]
+planar=[spread(vf[v]+[f for u in nb[v] for f in vf[u]])<0.5 for v in range(len(V))]
 # graph distance to the nearest crease vertex
 dist=[None]*len(V); q=collections.deque()
 for v in range(len(V)):
