@@ -13,9 +13,9 @@ use std::hint::black_box;
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use curvest::curvature::{
-    CloudGeometry, CurvatureEstimator, FitModel, MEstimation, Sampler, SamplerKind, SupportKind,
-    Surface,
+    CurvatureEstimator, FitModel, MEstimation, Sampler, SamplerKind, SupportKind, Surface,
 };
+use curvest::geometry::CloudGeometry;
 use curvest::geometry::{MeshGeometry, NormalWeighting, Point3, PointCloud, Vec3};
 use curvest::synthetic::{regular_grid, tessellate, Noise, SurfaceKind, Tessellation, Torus};
 use rand::rngs::StdRng;

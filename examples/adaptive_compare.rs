@@ -28,10 +28,9 @@ const OTHERS: &[&str] = &[
     "integral-invariant",
     "normal-sections",
 ];
-use curvest::curvature::{
-    Adaptive, CurvatureEstimator, CurvatureField, MEstimation, SupportSelector, Surface,
-};
+use curvest::curvature::{Adaptive, CurvatureEstimator, MEstimation, SupportSelector, Surface};
 use curvest::eval::{self, evaluate_mesh, BenchConfig, BenchMesh, SuiteKind};
+use curvest::field::CurvatureField;
 use curvest::geometry::NormalWeighting;
 use curvest::synthetic::{tessellate, Noise, SurfaceKind, Tessellation};
 
@@ -760,7 +759,7 @@ fn debug(m: &curvest::synthetic::SyntheticMesh, est: &dyn CurvatureEstimator) {
         b.0 += 1;
         b.1 += d;
         b.2 = b.2.max(d);
-        b.3 += (f.status[i] == curvest::curvature::Status::Fallback) as usize;
+        b.3 += (f.status[i] == curvest::field::Status::Fallback) as usize;
     }
     let mut worst: Vec<(f64, usize)> = (0..m.vertex_count())
         .filter(|&i| !ex[i])

@@ -1,4 +1,4 @@
-//! Experiment (session 10): the curvature fit of thesis eq. 4.5 with the curvature's first
+//! Experiment: the curvature fit of thesis eq. 4.5 with the curvature's first
 //! derivative as unknowns, against the plain fit, by weighted least squares (no IRLS) at the
 //! support factors 1.5, 2.25, 3.0, 3.375 and 4.5, on the cells of `adaptive_compare`'s
 //! `AD_MID` set (`cargo run --release --example joint_fit [NOISE ...]`; default noise 0).
@@ -31,9 +31,10 @@
 use curvest::curvature::joint::JointBatch;
 use curvest::curvature::model::CurvatureModel;
 use curvest::curvature::{
-    DenseSampler, MEstimation, SampleBuffer, Sampler, ShapeOperator, SoftenedInverseSquaredDistance,
+    DenseSampler, MEstimation, SampleBuffer, Sampler, SoftenedInverseSquaredDistance,
 };
 use curvest::eval::{self, BenchConfig, SuiteKind};
+use curvest::field::ShapeOperator;
 use curvest::geometry::{MeshGeometry, NormalWeighting};
 use curvest::neighborhood::{MeshSupport, Neighborhood, Pruning, SupportOptions, SupportRegion};
 use curvest::robust::{Irls, IrlsWorkspace};

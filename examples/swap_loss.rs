@@ -4,7 +4,8 @@
 //! thesis's Geman-McClure loss and with Huber's, and prints the RMS error of H and the mean
 //! number of IRLS iterations of each.
 
-use curvest::curvature::{CurvatureEstimator, CurvatureField, MEstimation, Surface};
+use curvest::curvature::{CurvatureEstimator, MEstimation, Surface};
+use curvest::field::CurvatureField;
 use curvest::geometry::{MeshGeometry, NormalWeighting};
 use curvest::robust::Huber;
 use curvest::synthetic::{regular_grid, Noise, Torus};

@@ -32,9 +32,11 @@ use curvest::cloud::{prepare_cloud, CloudNormalOptions, KdTree};
 use curvest::curvature::model::CurvatureBatch;
 use curvest::curvature::one_ring::{accumulate_one_ring, TensorSystem};
 use curvest::curvature::{
-    CentrePairSampler, CloudGeometry, CurvatureEstimator, CurvatureField, InverseSquaredDistance,
-    MEstimation, OneRing, SampleBuffer, Sampler, SamplerKind, Surface,
+    CentrePairSampler, CurvatureEstimator, InverseSquaredDistance, MEstimation, OneRing,
+    SampleBuffer, Sampler, SamplerKind, Surface,
 };
+use curvest::field::CurvatureField;
+use curvest::geometry::CloudGeometry;
 use curvest::geometry::{MeshGeometry, NormalWeighting, Point3, PointCloud, Topology, Vec3};
 use curvest::neighborhood::{
     CloudSupport, MeshSupport, Neighborhood, Pruning, SupportOptions, SupportRegion,
@@ -237,7 +239,7 @@ fn split_run<R: SupportRegion>(
                             }
                         }
                         sp.irls += t3.elapsed();
-                        let s = curvest::curvature::ShapeOperator::new(frame, x[0], x[1], x[3]);
+                        let s = curvest::field::ShapeOperator::new(frame, x[0], x[1], x[3]);
                         k1 = s.principal().k1;
                     }
                 }

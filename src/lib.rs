@@ -7,11 +7,13 @@
 //! Data flows one way: geometry -> neighbourhoods -> samples -> fit -> curvature. Each stage is
 //! a module:
 //! * [`io`]: OBJ, PLY, OFF and XYZ readers with located errors; CSV and PLY writers;
+//! * [`field`]: the output quantities: shape operator, principal curvatures, derivative tensor,
+//!   the per-vertex field and its status;
 //! * [`geometry`]: [`geometry::TriMesh`], [`geometry::PointCloud`], topology, normals, areas;
 //! * [`neighborhood`]: support regions around each vertex or point, local geodesics, pruning;
 //! * [`robust`]: the geometry-free M-estimation framework (losses, scales, IRLS);
-//! * [`curvature`]: the shape operator, samples and samplers, geometric weights, the estimator
-//!   trait and the estimators;
+//! * [`curvature`]: samples and samplers, geometric weights, the estimator trait and the
+//!   estimators;
 //! * [`cloud`]: the kd-tree of a point cloud and its oriented normals;
 //! * [`synthetic`]: test surfaces with analytic curvature, meshes of them, noise;
 //! * [`eval`]: the accuracy bench (thesis ch. 6).
@@ -25,6 +27,7 @@ pub mod cloud;
 pub mod curvature;
 pub mod error;
 pub mod eval;
+pub mod field;
 pub mod geometry;
 pub mod io;
 pub mod neighborhood;

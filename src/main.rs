@@ -11,7 +11,8 @@ use clap::{Args, Parser, Subcommand, ValueEnum};
 use curvest::cloud::{
     prepare_cloud, CloudNormalOptions, NormalReport, NormalSource, DEFAULT_NORMAL_K,
 };
-use curvest::curvature::{derivative, Column, CurvatureEstimator, CurvatureField, Surface};
+use curvest::curvature::{derivative, CurvatureEstimator, Surface};
+use curvest::field::{Column, CurvatureField};
 use curvest::geometry::validate::{validate_cloud, validate_mesh};
 use curvest::geometry::{MeshGeometry, NormalWeighting, Point3, PointCloud, Topology, Vec3};
 use curvest::io::{self, LoadOptions, Loaded, PlyEncoding, PlyGeometry, Shape};
@@ -817,7 +818,7 @@ fn main() -> ExitCode {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use curvest::curvature::{PrincipalCurvatures, Status};
+    use curvest::field::{PrincipalCurvatures, Status};
 
     /// A stand-in estimator: k1 = vertex index, k2 = 0, no estimate at the last vertex; it
     /// records the number of threads it ran on.

@@ -4,10 +4,11 @@
 use curvest::curvature::adaptive::{noise_scale, thin_samples, Decision, RadiusFit, StatsScratch};
 use curvest::curvature::registry::{create_spec, MethodOptions};
 use curvest::curvature::{
-    Adaptive, CurvatureEstimator, CurvatureField, Fixed, MEstimation, NormalVariationSample,
-    SupportKind, SupportSelector, Surface,
+    Adaptive, CurvatureEstimator, Fixed, MEstimation, NormalVariationSample, SupportKind,
+    SupportSelector, Surface,
 };
 use curvest::eval::{evaluate_mesh, BenchMesh};
+use curvest::field::CurvatureField;
 use curvest::geometry::{Frame, MeshGeometry, NormalWeighting, Vec3};
 use curvest::synthetic::{icosphere, tessellate, Noise, SurfaceKind, Tessellation};
 
@@ -499,7 +500,7 @@ fn clean_meshes_keep_the_small_support() {
     for (kind, near_one_ring) in [
         (SurfaceKind::Sphere, true),
         (SurfaceKind::Cylinder, true),
-        // with the pooled-bias pass (session 5: 0.0023 against the one-ring's 0.0033)
+        // with the pooled-bias pass (0.0023 against the one-ring's 0.0033)
         (SurfaceKind::Torus, true),
         (SurfaceKind::MonkeySaddle, false),
         (SurfaceKind::EllipticCone, false),
@@ -548,7 +549,7 @@ fn a_degenerate_radius_does_not_drift_the_sequence() {
 /// the rule picks, and every point gets an estimate.
 #[test]
 fn exact_on_a_sphere_cloud() {
-    use curvest::curvature::CloudGeometry;
+    use curvest::geometry::CloudGeometry;
     use curvest::geometry::PointCloud;
     let m = icosphere(3, 1.0).unwrap();
     let cloud = PointCloud::new(m.mesh.positions.clone(), None).unwrap();
@@ -756,7 +757,7 @@ fn principal_error(
 /// keeps radii whose bias exceeds their noise, and the pass brings the principal-curvature
 /// error below both the rule without it and the thesis's fixed support (measured
 /// `sqrt(rms_k1^2 + rms_k2^2)` 0.057 -> 0.028 against 0.035 on the torus, 0.179 -> 0.096 against
-/// 0.108 on the saddle, with the deviator's bias correction of session 6; 0.032 and 0.104
+/// 0.108 on the saddle, with the deviator's bias correction; 0.032 and 0.104
 /// without it); on the cylinder, whose quadratic model is exact (no bias to find), the
 /// adaptive support keeps its lead over the fixed fit (0.0064 against 0.0163; 0.0063 without
 /// the pass).

@@ -11,7 +11,8 @@ use common::*;
 use curvest::curvature::baselines::{
     CubicFit, IntegralInvariant, Meyer, NormalCycle, NormalSections, Radius, Rusinkiewicz,
 };
-use curvest::curvature::{CurvatureEstimator, CurvatureField, Status, Surface};
+use curvest::curvature::{CurvatureEstimator, Surface};
+use curvest::field::{CurvatureField, Status};
 use curvest::geometry::{MeshGeometry, NormalWeighting, Point3, TriMesh};
 use curvest::synthetic::{
     icosphere, regular_grid, within_rings, Cylinder, Helicoid, MonkeySaddle, SyntheticMesh, Torus,

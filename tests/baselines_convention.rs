@@ -5,7 +5,9 @@ mod common;
 
 use common::*;
 use curvest::curvature::baselines;
-use curvest::curvature::{CloudGeometry, Status, Surface};
+use curvest::curvature::Surface;
+use curvest::field::Status;
+use curvest::geometry::CloudGeometry;
 use curvest::geometry::{MeshGeometry, NormalWeighting, Point3, PointCloud, TriMesh};
 use curvest::synthetic::testing::similarity3;
 use curvest::synthetic::{icosphere, regular_grid, MonkeySaddle, Torus};

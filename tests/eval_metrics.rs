@@ -1,8 +1,8 @@
 //! Laws of the bench's metrics: invariance under a permutation of the vertices, homogeneity
 //! under a uniform scaling of every curvature, and thread safety of the oracle.
 
-use curvest::curvature::{CurvatureField, PrincipalCurvatures};
 use curvest::eval::{mesh_metrics, Oracle};
+use curvest::field::{CurvatureField, PrincipalCurvatures};
 use curvest::geometry::Vec3;
 use proptest::prelude::*;
 

@@ -1,8 +1,9 @@
 //! The bench scores the analytic values as exactly zero error, and a known bias as exactly that
 //! error: the metrics can both pass and fail.
 
-use curvest::curvature::{CurvatureEstimator, CurvatureField, PrincipalCurvatures, Surface};
+use curvest::curvature::{CurvatureEstimator, Surface};
 use curvest::eval::{evaluate_mesh, BenchMesh, Oracle};
+use curvest::field::{CurvatureField, PrincipalCurvatures};
 use curvest::geometry::NormalWeighting;
 use curvest::synthetic::{regular_grid, Noise, SurfaceKind};
 use curvest::Result;

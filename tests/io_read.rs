@@ -1,9 +1,7 @@
 //! Readers: numbering (row i is the file's i-th vertex), every format and encoding, clouds,
 //! polygons, the drop-non-finite option, and writer round trips.
 
-use curvest::curvature::{
-    Column, CurvatureDerivative, CurvatureField, PrincipalCurvatures, Status,
-};
+use curvest::field::{Column, CurvatureDerivative, CurvatureField, PrincipalCurvatures, Status};
 use curvest::geometry::{Point3, PointCloud, TriMesh, Vec3};
 use curvest::io::{
     load, load_bytes, write_csv, write_ply, Format, LoadOptions, Loaded, PlyEncoding, PlyGeometry,

@@ -80,7 +80,7 @@ fn joint_model_is_second_order_on_one_sided_supports() {
 fn run(
     est: &dyn CurvatureEstimator,
     m: &curvest::geometry::TriMesh,
-) -> curvest::curvature::CurvatureField {
+) -> curvest::field::CurvatureField {
     let g = MeshGeometry::new(m, NormalWeighting::Area);
     est.estimate(Surface::Mesh(&g)).unwrap()
 }

@@ -5,8 +5,9 @@ mod common;
 
 use common::*;
 use curvest::curvature::{
-    Adaptive, CurvatureEstimator, CurvatureField, MEstimation, OneRing, SupportKind, Surface,
+    Adaptive, CurvatureEstimator, MEstimation, OneRing, SupportKind, Surface,
 };
+use curvest::field::CurvatureField;
 use curvest::geometry::{MeshGeometry, NormalWeighting, Point3, TriMesh};
 use curvest::robust::{Huber, LeastSquares};
 use curvest::synthetic::testing::similarity3;

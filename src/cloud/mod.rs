@@ -5,7 +5,7 @@
 //!   k-nearest table ([`KnnTable`]) in one parallel call.
 //! * [`prepare_cloud`]: a cloud's tree and unit normals, given or computed by PCA and oriented
 //!   consistently (Hoppe et al. 1992), as a [`PreparedCloud`] holding the
-//!   [`CloudGeometry`](crate::curvature::CloudGeometry) the estimators take.
+//!   [`CloudGeometry`](crate::geometry::CloudGeometry) the estimators take.
 //!
 //! # Normals: method
 //! 1. **PCA** (Hoppe, DeRose, Duchamp, McDonald, Stuetzle, "Surface reconstruction from

@@ -11,8 +11,8 @@ use nalgebra::{Matrix3, SymmetricEigen};
 use rayon::prelude::*;
 
 use super::kdtree::{KdTree, KnnTable};
-use crate::curvature::CloudGeometry;
 use crate::error::{Error, Result};
+use crate::geometry::CloudGeometry;
 use crate::geometry::{Point3, PointCloud, Vec3};
 
 /// Relative size of the middle covariance eigenvalue below which a neighbourhood counts as

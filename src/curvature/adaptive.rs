@@ -60,7 +60,7 @@
 //!
 //! **The gross-error guard** (issue 8 item 2), part of [`Adaptive`]: see [`Adaptive::guard`].
 //!
-//! **Outlier normals** (issue 8 item 2; session 7): the thesis prunes every point whose normal,
+//! **Outlier normals** (issue 8 item 2): the thesis prunes every point whose normal,
 //! or one of whose incident face normals, is more than 90 degrees from the centre's (§5.1). At
 //! 20% noise on the UV sphere's polar rows (sliver faces) noise flips faces and tilts vertex
 //! normals, and that rule removed nearly every point of those vertices' regions: no radius had
@@ -82,7 +82,7 @@
 //! largest fits agree with each other, are more precise and fit their samples better, the small
 //! fit holds the crease vertex as too large a share of its points, and the largest wins. And the
 //! noise scale no longer collapses to 0 when a crease enters its outer support
-//! ([`MISFIT_EXPONENT_MAX`]). And the local check ([`Adaptive::recheck_rule`], session 13):
+//! ([`MISFIT_EXPONENT_MAX`]). And the local check ([`Adaptive::recheck_rule`]):
 //! once the choice is made, a larger, at least as precise fit replaces it when it explains the
 //! chosen fit's own centre pairs at less than half the chosen fit's median residual, as where
 //! the small fits bent to a crease vertex and no two large fits agreed; its downward half
@@ -133,7 +133,7 @@ pub enum Decision {
     Continue,
     /// Return fit `index` (an index into the fits seen so far).
     Select(usize),
-    /// Return fit `index`, flagged as a fallback ([`super::Status::Fallback`]): the guard
+    /// Return fit `index`, flagged as a fallback ([`crate::field::Status::Fallback`]): the guard
     /// rejected the estimate the rule would have chosen.
     Fallback(usize),
 }
@@ -790,7 +790,7 @@ impl Adaptive {
     /// with none of them: an IRLS run that ended far from every other radius's answer. (The
     /// ICI choice always agrees with the smaller radii it intersected, so in practice the guard
     /// acts when the ICI stops at the smallest radius.) On rejection the selector falls back
-    /// (with [`super::Status::Fallback`]) to the other fit with the smallest largest standard
+    /// (with [`crate::field::Status::Fallback`]) to the other fit with the smallest largest standard
     /// error. The initial estimate is not an IRLS run and is never rejected: where the rule
     /// keeps it, the radii disagree with it because of their bias (clean meshes, where the
     /// noise scale is tiny), not because it failed.

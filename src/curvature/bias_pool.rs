@@ -44,7 +44,7 @@
 //! initial one-ring candidate is never chosen by this rule, and a guarded (fallback) choice is
 //! kept.
 //!
-//! The correction (session 6; [`BiasPooling::correct_deviator`], on by default, and
+//! The correction ([`BiasPooling::correct_deviator`], on by default, and
 //! [`BiasPooling::correct_mean`], off): the chosen fit's deviator, `D_k`, has its estimated
 //! bias removed, `D' = max(0, D_k - m_D' r_k^2)`, where `m_D' = m_D max(0, 1 - c V_D / m_D^2)`
 //! is the pooled median slope shrunk by its noise as `b^2` is ([`Pooled::shrunk`]), and the
@@ -61,7 +61,7 @@
 //! (the clean aspect-3 torus of 5,000 faces 0.0011 -> 0.0017: on anisotropic tessellations the
 //! bias is not `beta r^2`), cells won in RMS of H 16 / 13 -> 16 / 11.
 //!
-//! The mean's own radius (session 8; [`BiasPooling::mean_lift`], 1 by default): the choice
+//! The mean's own radius ([`BiasPooling::mean_lift`], 1 by default): the choice
 //! above weighs the bias of `D` with that of `H`, and where `D` has a bias and `H` has almost
 //! none (the helicoid, a minimal surface: `H = 0` everywhere, so a support symmetric about the
 //! centre sees little bias in it, while `k1 - k2` varies across the support) it picks a radius
@@ -88,7 +88,7 @@
 //! worse, 1.12x), k1 0.988 and p99 0.980 (none worse); the chamfered box's crease table and
 //! the 20%-noise tail unchanged.
 //!
-//! Reaching up (session 8; [`BiasPooling::reach_up`], 1 by default): where the ICI rule
+//! Reaching up ([`BiasPooling::reach_up`], 1 by default): where the ICI rule
 //! stopped because the next radius's fit disagreed, that fit has been computed, and the pass
 //! may take it, whole, instead of the chosen one (when the downward choice kept the chosen
 //! one): the least `(b_up,H^2 + b_up,D^2) r^4 + s_H^2 + s_D^2` of the two, with both parts'
@@ -99,7 +99,7 @@
 //! degrees (traced on the mixed cylinder of 5,000 faces: `|dH|` 2.9-3.7 for the chosen fit,
 //! 0.01-0.02 at 6.75 h), while the neighbours' pooled slopes show no bias that would explain
 //! the difference. Pessimistic, as for the mean's own radius, because the move goes up. It
-//! differs from the reach-up of session 7 that was measured worse (docs/accuracy.md): that one
+//! differs from an unconditional reach-up that was measured worse (docs/accuracy.md): that one
 //! fitted radii beyond the sequence's end and trusted the shrunk slope `b^2`; this one takes
 //! only the radius already fitted and needs even `b_up` to allow it. Measured against
 //! `with_reach_up(0)`: `AD_MID` cells RMS of H geometric mean 0.980 (7 better by more than 2%,

@@ -1,7 +1,7 @@
 //! The curvature-derivative tensor by a one-ring least-squares fit (thesis §4.4).
 
 use super::one_ring::{for_each_ring_face, ring_edge, solve_spd};
-use super::{CurvatureDerivative, ShapeOperator};
+use crate::field::{CurvatureDerivative, ShapeOperator};
 use crate::geometry::{Frame, MeshGeometry};
 use nalgebra::{SMatrix, SVector};
 use rayon::prelude::*;
@@ -145,7 +145,7 @@ fn fit_vertex_derivative(
 /// vertices without an estimate or a normal take no part.
 pub fn fit_derivatives_from_field(
     geom: &MeshGeometry<'_>,
-    field: &super::CurvatureField,
+    field: &crate::field::CurvatureField,
 ) -> Vec<Option<CurvatureDerivative>> {
     let ops: Vec<Option<ShapeOperator>> = field
         .values

@@ -40,11 +40,11 @@
 //! meshes, single cells up to 1.18-1.56x worse (the sphere at 20% noise, the coarse mixed
 //! cylinder), RMS of k1 1.007 / 0.951 / 0.981; the adaptive support wins 44 of the 84
 //! `AD_MID` cells with it against 39 with the plain model. With the batch's vector passes
-//! (session 11) the fixed joint fit of the 100K-face torus at 2% noise takes 1.5x the fixed
+//! the fixed joint fit of the 100K-face torus at 2% noise takes 1.5x the fixed
 //! plain fit's time (2.45 s against 1.59 s, medians of 3; 3.60 s before them).
 
 //!
-//! **The refit** ([`FitModel::JointRefit`], session 11). The plain model's robust fit runs as
+//! **The refit** ([`FitModel::JointRefit`]). The plain model's robust fit runs as
 //! usual; then the joint model is solved once by weighted least squares,
 //! `y = argmin sum_i w_i |A_i y - b_i|^2`, with that fit's final IRLS weights (prior x loss
 //! weight at the plain solution, leverage cut applied), except that samples with a point the
@@ -54,7 +54,7 @@
 //! left out together widen the variances of `(a, b, d)` more than [`JOINT_MAX_INFLATION`]
 //! times against the S-only fit on the plain fit's samples ([`refit_inflation`]), and where it
 //! would change the shape operator by more than half of the plain fit's (the trust region,
-//! [`REFIT_MAX_CHANGE`], session 12: beside a crease the derivative unknowns absorb the
+//! [`REFIT_MAX_CHANGE`]: beside a crease the derivative unknowns absorb the
 //! crease's normals as a steep ramp of curvature). A weighted least-squares fit of a model
 //! exact to `O(r^2)` is second order for any bounded positive weights, so the refit keeps the
 //! joint model's order on one-sided supports (tests/joint_model.rs). Measured

@@ -12,10 +12,10 @@ use super::joint::{
 use super::model::CurvatureBatch;
 use super::one_ring::{accumulate_one_ring, for_each_ring_face, ring_edge, TensorSystem};
 use super::{
-    CentrePairSampler, Column, CurvatureEstimator, CurvatureField, GeometricWeight,
-    NormalVariationSample, SampleBuffer, Sampler, SamplerKind, ShapeOperator, Status, Surface,
-    WeightKind,
+    CentrePairSampler, CurvatureEstimator, GeometricWeight, NormalVariationSample, SampleBuffer,
+    Sampler, SamplerKind, Surface, WeightKind,
 };
+use crate::field::{Column, CurvatureField, ShapeOperator, Status};
 use crate::geometry::Vec3;
 use crate::neighborhood::{Neighborhood, Pruning, SupportOptions, SupportRegion};
 use crate::robust::{
@@ -127,7 +127,7 @@ pub struct RobustFit {
 /// lowest-cost iterate. For the same reason a fit in a sequence is no candidate when its
 /// inlying samples (final weight above half the largest) give fewer equations (two each) than
 /// the model has unknowns: the weights are not exactly zero, so the system is not singular,
-/// but the solution is fixed by a handful of samples. Measured (session 10): with
+/// but the solution is fixed by a handful of samples. Measured: with
 /// [`FitModel::Joint`] on the clean polar monkey saddle of 5,000 faces, IRLS at the vertices
 /// beside the pole's fan ended after 50 iterations with 3 of 435 samples inlying, at `|dH|` up
 /// to 6.3.
@@ -1095,7 +1095,7 @@ where
     /// `K` nearest.
     pub fn fits_cloud(
         &self,
-        cloud: &super::CloudGeometry<'_>,
+        cloud: &crate::geometry::CloudGeometry<'_>,
     ) -> Result<Vec<std::result::Result<(RobustFit, Status), Status>>> {
         if cloud.cloud.is_empty() {
             // No tree for no points; the checks are those of `fits_cloud_with`.
@@ -1113,7 +1113,7 @@ where
     /// answers the queries, nor on its [`crate::neighborhood::SpatialIndex::locality_order`].
     pub fn fits_cloud_with<I: crate::neighborhood::SpatialIndex>(
         &self,
-        cloud: &super::CloudGeometry<'_>,
+        cloud: &crate::geometry::CloudGeometry<'_>,
         index: &I,
     ) -> Result<Vec<std::result::Result<(RobustFit, Status), Status>>> {
         self.sampler.check_weight(&self.weight)?;
@@ -1352,7 +1352,7 @@ where
 
     fn estimate_cloud_with_tree(
         &self,
-        cloud: &super::CloudGeometry<'_>,
+        cloud: &crate::geometry::CloudGeometry<'_>,
         tree: &crate::cloud::KdTree,
     ) -> Result<CurvatureField> {
         if tree.len() != cloud.cloud.len() {

@@ -1,4 +1,5 @@
-//! Curvature: the shape operator, the estimator interface, and the estimators.
+//! Curvature: the estimator interface, the pieces a fit is made of, and the estimators. The
+//! quantities they produce live in [`crate::field`].
 //!
 //! [`baselines`]: the six comparison methods of the thesis (ch. 3, 6).
 
@@ -13,13 +14,10 @@ pub mod model;
 pub mod one_ring;
 pub mod registry;
 mod samples;
-mod shape_operator;
 mod weights;
 
 pub use adaptive::{Adaptive, Fixed, SupportKind, SupportSelector};
-pub use estimator::{
-    CloudGeometry, Column, CurvatureDerivative, CurvatureEstimator, CurvatureField, Status, Surface,
-};
+pub use estimator::{CurvatureEstimator, Surface};
 pub use joint::FitModel;
 pub use m_estimation::MEstimation;
 pub use one_ring::OneRing;
@@ -27,7 +25,6 @@ pub use samples::{
     CentrePairSampler, DenseSampler, EdgeSampler, NormalVariationSample, OneRingSampler,
     SampleBuffer, Sampler, SamplerKind,
 };
-pub use shape_operator::{rotate_tangents_onto, PrincipalCurvatures, ShapeOperator};
 pub use weights::{
     GeometricWeight, InverseSquaredDistance, PairGeometry, SoftenedInverseSquaredDistance, Uniform,
     VoronoiOverLengthSquared, WeightKind,

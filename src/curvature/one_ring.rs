@@ -1,8 +1,7 @@
 //! The one-ring least-squares fit of the shape operator (thesis ch. 4).
 
-use super::{
-    CurvatureEstimator, CurvatureField, PrincipalCurvatures, ShapeOperator, Status, Surface,
-};
+use super::{CurvatureEstimator, Surface};
+use crate::field::{CurvatureField, PrincipalCurvatures, ShapeOperator, Status};
 use crate::geometry::{Frame, MeshGeometry, Vec3};
 use crate::{Error, Result};
 use nalgebra::{SMatrix, SVector};

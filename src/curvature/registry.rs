@@ -259,14 +259,14 @@ impl CurvatureEstimator for Labelled {
     fn supports_clouds(&self) -> bool {
         self.inner.supports_clouds()
     }
-    fn estimate(&self, surface: super::Surface<'_>) -> Result<super::CurvatureField> {
+    fn estimate(&self, surface: super::Surface<'_>) -> Result<crate::field::CurvatureField> {
         self.inner.estimate(surface)
     }
     fn estimate_cloud_with_tree(
         &self,
-        cloud: &super::CloudGeometry<'_>,
+        cloud: &crate::geometry::CloudGeometry<'_>,
         tree: &crate::cloud::KdTree,
-    ) -> Result<super::CurvatureField> {
+    ) -> Result<crate::field::CurvatureField> {
         self.inner.estimate_cloud_with_tree(cloud, tree)
     }
 }

@@ -1,6 +1,6 @@
 //! Error metrics of one estimate against the analytic truth on one mesh (thesis ch. 6).
 
-use crate::curvature::{CurvatureField, PrincipalCurvatures};
+use crate::field::{CurvatureField, PrincipalCurvatures};
 use crate::{Error, Result};
 
 /// Share of the largest analytic curvature magnitude below which the principal directions are
@@ -73,7 +73,7 @@ pub struct MetricsScratch {
 /// finite.
 ///
 /// ```
-/// use curvest::curvature::{CurvatureField, PrincipalCurvatures};
+/// use curvest::field::{CurvatureField, PrincipalCurvatures};
 /// use curvest::eval::mesh_metrics;
 /// use curvest::geometry::Vec3;
 /// let t = PrincipalCurvatures { k1: 2.0, k2: 1.0, d1: Vec3::x(), d2: Vec3::y() };
@@ -330,7 +330,7 @@ impl Metric {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::curvature::Status;
+    use crate::field::Status;
     use crate::geometry::Vec3;
 
     fn pc(k1: f64, k2: f64, d1: Vec3) -> PrincipalCurvatures {

@@ -1,6 +1,7 @@
 //! An estimator that returns the analytic values: the bench's own zero-error reference.
 
-use crate::curvature::{CurvatureEstimator, CurvatureField, PrincipalCurvatures, Status, Surface};
+use crate::curvature::{CurvatureEstimator, Surface};
+use crate::field::{CurvatureField, PrincipalCurvatures, Status};
 use crate::{Error, Result};
 
 /// Returns given per-vertex values (the analytic truth of a synthetic mesh) whatever the

@@ -41,3 +41,13 @@ impl PointCloud {
         self.positions.is_empty()
     }
 }
+
+/// Per-point data of a point cloud that the estimators need: the cloud and unit normals (given
+/// or computed; zero where none could be had).
+#[derive(Clone, Debug)]
+pub struct CloudGeometry<'a> {
+    /// The cloud.
+    pub cloud: &'a PointCloud,
+    /// Unit normals, one per point.
+    pub normals: Vec<Vec3>,
+}

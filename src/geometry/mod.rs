@@ -13,7 +13,7 @@ pub mod normals;
 mod topology;
 pub mod validate;
 
-pub use cloud::PointCloud;
+pub use cloud::{CloudGeometry, PointCloud};
 pub use csr::Csr;
 pub use frame::Frame;
 pub use mesh::TriMesh;

@@ -7,7 +7,7 @@ use super::{TriMesh, Vec3};
 /// With `e1`, `e2` the two edges of a face leaving the vertex and `f = e1 x e2` (twice the area
 /// times the unit face normal), the vertex normal is the normalised sum over incident faces of:
 /// * `Area`: `f` (area weighting; stable under noise, DESIGN.md §1, and the default until
-///   session 9);
+///   the hybrid normals replaced it);
 /// * `Max`: `f / (|e1|^2 |e2|^2)` (N. Max, "Weights for computing vertex normals from facet
 ///   normals", JGT 1999; exact for meshes inscribed in a sphere, used by the thesis §4.1 and by
 ///   Rusinkiewicz 2004);
@@ -36,8 +36,8 @@ pub enum NormalWeighting {
     /// The normal of a cubic height fit over the 2-ring ([`jet_normals`]).
     Jet,
     /// The jet's normal where the area-weighted one differs from it by more than noise
-    /// explains, the area-weighted normal elsewhere ([`hybrid_normals`]); the default since
-    /// session 9 (docs/accuracy.md, "Fitted vertex normals").
+    /// explains, the area-weighted normal elsewhere ([`hybrid_normals`]); the default
+    /// (docs/accuracy.md, "Fitted vertex normals").
     #[default]
     Hybrid,
 }
@@ -521,8 +521,8 @@ mod tests {
         /// edge `l`, so the offsets carry a relative error of about `1e-16 R / l`; the normal
         /// equations square the condition number of the cubic basis, about 1e7 on the
         /// one-sided rings of boundary vertices. Bound: `1e-16 x 1e7 x (1 + R / l)` for each
-        /// mesh, times a margin of 10 (session 9 asserted `1e-8` without the `R / l` term, and
-        /// a translation by 7 units gave 1.03e-8).
+        /// mesh, times a margin of 10 (a bound of `1e-8` without the `R / l` term fails: a
+        /// translation by 7 units gives 1.03e-8).
         #[test]
         fn jet_normals_follow_similarity_transforms(t in crate::synthetic::testing::similarity3()) {
             use crate::synthetic::{tessellate, SurfaceKind, Tessellation};

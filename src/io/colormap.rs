@@ -7,7 +7,7 @@
 //! normal, as a sphere with outward normals does, DESIGN.md §1), linearly in between. Vertices
 //! without an estimate are mid grey. If `s = 0` (a flat surface) every estimated vertex is white.
 
-use crate::curvature::CurvatureField;
+use crate::field::CurvatureField;
 
 /// Colour of vertices without an estimate.
 pub const MISSING: [u8; 3] = [128, 128, 128];

@@ -1,7 +1,7 @@
 //! The CSV writer (DESIGN.md §2).
 
 use super::error::WriteError;
-use crate::curvature::CurvatureField;
+use crate::field::CurvatureField;
 use std::io::{self, Write};
 use std::path::Path;
 
@@ -44,7 +44,7 @@ fn check_len(name: &str, len: usize, rows: usize) -> io::Result<()> {
 /// Numbers round-trip exactly (`"{}"`-style shortest representation of the `f64`).
 ///
 /// ```
-/// use curvest::curvature::{CurvatureField, PrincipalCurvatures, Status};
+/// use curvest::field::{CurvatureField, PrincipalCurvatures, Status};
 /// use curvest::geometry::Vec3;
 /// let p = PrincipalCurvatures { k1: 1.0, k2: 0.5, d1: Vec3::x(), d2: Vec3::y() };
 /// let field = CurvatureField::from_results(vec![Ok(p), Err(Status::NoNormal)]);

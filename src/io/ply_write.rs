@@ -3,7 +3,7 @@
 use super::colormap::mean_curvature_colors;
 use super::csv::{CONTRACT_COLUMNS, DERIVATIVE_COLUMNS};
 use super::error::WriteError;
-use crate::curvature::CurvatureField;
+use crate::field::CurvatureField;
 use crate::geometry::{Point3, PointCloud, TriMesh, Vec3};
 use std::io::{self, Write};
 use std::path::Path;

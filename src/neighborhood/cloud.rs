@@ -3,8 +3,8 @@
 use super::{
     replaced_centre_normal, Hit, Neighborhood, SpatialIndex, SupportOptions, SupportRegion,
 };
-use crate::curvature::CloudGeometry;
 use crate::error::{Error, Result};
+use crate::geometry::CloudGeometry;
 use crate::geometry::{Point3, Vec3};
 
 /// Support regions on a point cloud (thesis §5.1.3, §5.1.4; DESIGN.md §4), built from the two

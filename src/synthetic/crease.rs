@@ -31,7 +31,7 @@
 
 use super::mesh::{ring_distance, SyntheticMesh};
 use super::noise::Noise;
-use crate::curvature::{CurvatureDerivative, PrincipalCurvatures};
+use crate::field::{CurvatureDerivative, PrincipalCurvatures};
 use crate::geometry::{Point3, Topology, TriMesh, Vec3};
 use crate::{Error, Result};
 use std::collections::HashMap;

@@ -2,7 +2,7 @@
 //! parameter rectangle, the icosphere, and the exclusion mask of the accuracy protocol.
 
 use super::surface::{AnalyticSurface, Domain, Sphere};
-use crate::curvature::{CurvatureDerivative, PrincipalCurvatures};
+use crate::field::{CurvatureDerivative, PrincipalCurvatures};
 use crate::geometry::{Point3, Topology, TriMesh, Vec3};
 use crate::{Error, Result};
 use rayon::prelude::*;

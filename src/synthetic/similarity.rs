@@ -8,7 +8,7 @@
 
 use super::mesh::SyntheticMesh;
 use super::noise::GaussianStream;
-use crate::curvature::{CurvatureDerivative, PrincipalCurvatures};
+use crate::field::{CurvatureDerivative, PrincipalCurvatures};
 use crate::geometry::{Point3, Vec3};
 use crate::{Error, Result};
 use nalgebra::{Quaternion, UnitQuaternion};

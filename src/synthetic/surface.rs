@@ -11,7 +11,7 @@
 //! `L = -n . x_uu`, `M = -n . x_uv`, `N = -n . x_vv`: the opposite of the sign most textbooks
 //! print, because they take `II = n . d^2 x`.
 
-use crate::curvature::{CurvatureDerivative, PrincipalCurvatures, ShapeOperator};
+use crate::field::{CurvatureDerivative, PrincipalCurvatures, ShapeOperator};
 use crate::geometry::{Frame, Point3, Vec3};
 use nalgebra::Matrix3;
 use std::f64::consts::{FRAC_PI_2, PI, TAU};

@@ -2,7 +2,7 @@
 //! and checks of the invariances.
 #![allow(dead_code, clippy::needless_range_loop)]
 
-use curvest::curvature::CurvatureField;
+use curvest::field::CurvatureField;
 use curvest::geometry::{TriMesh, Vec3};
 use curvest::synthetic::{Similarity, SyntheticMesh};
 use proptest::test_runner::TestCaseError;

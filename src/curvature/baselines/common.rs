@@ -3,7 +3,8 @@
 
 use rayon::prelude::*;
 
-use crate::curvature::{CurvatureField, PrincipalCurvatures, Status, Surface};
+use crate::curvature::Surface;
+use crate::field::{CurvatureField, PrincipalCurvatures, Status};
 use crate::geometry::{MeshGeometry, Vec3};
 use crate::{Error, Result};
 

@@ -3,7 +3,8 @@
 use nalgebra::{SMatrix, SVector};
 
 use super::common::{field, gather, mesh_of, solve_spd, Marks};
-use crate::curvature::{CurvatureEstimator, CurvatureField, ShapeOperator, Status, Surface};
+use crate::curvature::{CurvatureEstimator, Surface};
+use crate::field::{CurvatureField, ShapeOperator, Status};
 use crate::geometry::MeshGeometry;
 use crate::{Error, Result};
 
@@ -73,7 +74,7 @@ struct Scratch {
     ring: Vec<u32>,
 }
 
-type Fit = std::result::Result<(crate::curvature::PrincipalCurvatures, bool), Status>;
+type Fit = std::result::Result<(crate::field::PrincipalCurvatures, bool), Status>;
 
 fn vertex(g: &MeshGeometry<'_>, rings: usize, v: usize, s: &mut Scratch) -> Fit {
     let fr = g.frame(v).ok_or(Status::NoNormal)?;

@@ -4,7 +4,8 @@ use nalgebra::Matrix2;
 
 use super::common::{field, gather, mesh_of, pos, Radius};
 use super::patch::{ball_patch, PatchScratch};
-use crate::curvature::{CurvatureEstimator, CurvatureField, PrincipalCurvatures, Status, Surface};
+use crate::curvature::{CurvatureEstimator, Surface};
+use crate::field::{CurvatureField, PrincipalCurvatures, Status};
 use crate::Result;
 
 /// Integral invariants of the surface patch: H. Pottmann, J. Wallner, Y.-L. Yang, Y.-K. Lai,

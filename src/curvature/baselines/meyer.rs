@@ -3,9 +3,8 @@
 use nalgebra::{Matrix2, Vector2};
 
 use super::common::{field, gather, mesh_of, pos};
-use crate::curvature::{
-    CurvatureEstimator, CurvatureField, PrincipalCurvatures, ShapeOperator, Status, Surface,
-};
+use crate::curvature::{CurvatureEstimator, Surface};
+use crate::field::{CurvatureField, PrincipalCurvatures, ShapeOperator, Status};
 use crate::geometry::{MeshGeometry, Vec3};
 use crate::Result;
 

@@ -13,7 +13,7 @@
 //! vertex normals of the [`Surface`] (so that a comparison uses the same normals for every
 //! method, thesis ch. 6), follow DESIGN.md §1 (`k1 >= k2` signed, positive on a sphere with
 //! outward normals, `d1 x d2 = n`), and report vertices they cannot estimate with a
-//! [`crate::curvature::Status`] and `None`, never NaN. Per-vertex work runs under rayon by
+//! [`crate::field::Status`] and `None`, never NaN. Per-vertex work runs under rayon by
 //! gathering with per-thread scratch, so results are identical for any thread count.
 //!
 //! [`all`] returns every method at its default for the registry.

@@ -4,7 +4,8 @@ use nalgebra::Matrix3;
 
 use super::common::{field, gather, mesh_of, EdgeTable, Marks, Radius};
 use super::patch::{ball_patch, segment_length_in_ball, PatchScratch};
-use crate::curvature::{CurvatureEstimator, CurvatureField, ShapeOperator, Status, Surface};
+use crate::curvature::{CurvatureEstimator, Surface};
+use crate::field::{CurvatureField, ShapeOperator, Status};
 use crate::geometry::MeshGeometry;
 use crate::Result;
 

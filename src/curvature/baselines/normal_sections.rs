@@ -3,7 +3,8 @@
 use nalgebra::{Matrix3, Vector3};
 
 use super::common::{field, gather, mesh_of, pos, solve_spd, Marks};
-use crate::curvature::{CurvatureEstimator, CurvatureField, ShapeOperator, Status, Surface};
+use crate::curvature::{CurvatureEstimator, Surface};
+use crate::field::{CurvatureField, ShapeOperator, Status};
 use crate::geometry::{Frame, MeshGeometry, Point3, Vec3};
 use crate::{Error, Result};
 
@@ -362,7 +363,7 @@ fn vertex(
     cfg: &NormalSections,
     v: usize,
     s: &mut Scratch,
-) -> Result<crate::curvature::PrincipalCurvatures, Status> {
+) -> Result<crate::field::PrincipalCurvatures, Status> {
     let n = g.frame(v).ok_or(Status::NoNormal)?.n;
     // the directions start at the neighbour of smallest index, so that they follow the mesh
     // under rotations (a frame from the normal alone would not) and under flipping the faces

@@ -3,9 +3,10 @@
 use nalgebra::{Matrix3, Matrix4, Vector3, Vector4};
 
 use super::common::{field, gather, mesh_of, pos};
-use crate::curvature::{
-    rotate_tangents_onto, CurvatureDerivative, CurvatureEstimator, CurvatureField,
-    PrincipalCurvatures, ShapeOperator, Status, Surface,
+use crate::curvature::{CurvatureEstimator, Surface};
+use crate::field::{
+    rotate_tangents_onto, CurvatureDerivative, CurvatureField, PrincipalCurvatures, ShapeOperator,
+    Status,
 };
 use crate::geometry::{Frame, MeshGeometry, Vec3};
 use crate::Result;

@@ -118,7 +118,7 @@ impl ShapeOperator {
     /// + b^2)`, and `d1 = cos(t) u + sin(t) v` with `t = atan2(2b, a - d) / 2`; `d2 = n x d1`.
     ///
     /// ```
-    /// use curvest::curvature::ShapeOperator;
+    /// use curvest::field::ShapeOperator;
     /// use curvest::geometry::{Frame, Vec3};
     /// let s = ShapeOperator::new(Frame::from_normal(Vec3::z()), 0.0, 0.0, 2.0);
     /// let p = s.principal();

@@ -1,0 +1,129 @@
+//! The per-vertex output of an estimator: the field of principal curvatures, each vertex's
+//! status, curvature derivatives and named diagnostic columns.
+
+use super::PrincipalCurvatures;
+
+/// Why a vertex has (or lacks) an estimate.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default)]
+#[non_exhaustive]
+pub enum Status {
+    /// Estimated normally.
+    #[default]
+    Ok,
+    /// Too few usable neighbours for the fit (the system was singular): no estimate.
+    InsufficientNeighbours,
+    /// The vertex has no normal (isolated, or all its faces degenerate): no estimate.
+    NoNormal,
+    /// The fit produced non-finite numbers: no estimate.
+    NotFinite,
+    /// Estimated by a fallback (for example fewer terms or the initial guess), still valid.
+    Fallback,
+}
+
+impl Status {
+    /// Name used in CSV diagnostics and warnings.
+    pub fn name(self) -> &'static str {
+        match self {
+            Status::Ok => "ok",
+            Status::InsufficientNeighbours => "insufficient-neighbours",
+            Status::NoNormal => "no-normal",
+            Status::NotFinite => "not-finite",
+            Status::Fallback => "fallback",
+        }
+    }
+
+    /// Whether the vertex has an estimate.
+    pub fn has_estimate(self) -> bool {
+        matches!(self, Status::Ok | Status::Fallback)
+    }
+}
+
+/// The derivative of the shape operator at a vertex, a symmetric 2x2x2 tensor (thesis §4.4,
+/// Rusinkiewicz 2004 §4), stored by its four distinct entries in the principal frame
+/// `(d1, d2)` of the vertex:
+/// `c[0] = C111`, `c[1] = C112`, `c[2] = C122`, `c[3] = C222`, where
+/// `C_ijk = (D_{e_k} II)(e_i, e_j)` (with `e_1 = d1`, `e_2 = d2`). In particular `C111` is the
+/// derivative of `k1` along `d1` and `C222` that of `k2` along `d2`. Units: 1/length^2.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CurvatureDerivative {
+    /// `[C111, C112, C122, C222]` in the principal frame.
+    pub c: [f64; 4],
+}
+
+/// A named per-vertex numeric column (fit diagnostics and other extras), written after the
+/// contract's columns; `None` is written as an empty field.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Column {
+    /// Header name.
+    pub name: String,
+    /// One value per vertex.
+    pub values: Vec<Option<f64>>,
+}
+
+/// The result of an estimator: one entry per vertex or point, in input order.
+#[derive(Clone, Debug, Default)]
+pub struct CurvatureField {
+    /// Principal curvatures, `None` where [`CurvatureField::status`] says there is no estimate.
+    pub values: Vec<Option<PrincipalCurvatures>>,
+    /// Per-vertex status.
+    pub status: Vec<Status>,
+    /// Curvature derivatives, when requested and supported.
+    pub derivatives: Option<Vec<Option<CurvatureDerivative>>>,
+    /// Extra per-vertex columns (diagnostics).
+    pub diagnostics: Vec<Column>,
+}
+
+impl CurvatureField {
+    /// A field from per-vertex results, deriving the status from the option (`Ok` / given
+    /// `missing` status) and turning any non-finite estimate into `NotFinite`.
+    pub fn from_results(results: Vec<std::result::Result<PrincipalCurvatures, Status>>) -> Self {
+        let mut values = Vec::with_capacity(results.len());
+        let mut status = Vec::with_capacity(results.len());
+        for r in results {
+            match r {
+                Ok(p) if p.is_finite() => {
+                    values.push(Some(p));
+                    status.push(Status::Ok);
+                }
+                Ok(_) => {
+                    values.push(None);
+                    status.push(Status::NotFinite);
+                }
+                Err(s) => {
+                    values.push(None);
+                    status.push(s);
+                }
+            }
+        }
+        Self {
+            values,
+            status,
+            derivatives: None,
+            diagnostics: Vec::new(),
+        }
+    }
+
+    /// Number of rows.
+    pub fn len(&self) -> usize {
+        self.values.len()
+    }
+
+    /// Whether the field has no rows.
+    pub fn is_empty(&self) -> bool {
+        self.values.is_empty()
+    }
+
+    /// Count of vertices without an estimate, by status (for warnings).
+    pub fn missing_counts(&self) -> Vec<(Status, usize)> {
+        let mut out: Vec<(Status, usize)> = Vec::new();
+        for (s, v) in self.status.iter().zip(&self.values) {
+            if v.is_none() {
+                match out.iter_mut().find(|(t, _)| t == s) {
+                    Some((_, n)) => *n += 1,
+                    None => out.push((*s, 1)),
+                }
+            }
+        }
+        out
+    }
+}
