@@ -12,9 +12,8 @@ use std::f64::consts::PI;
 use std::hint::black_box;
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
-use curvest::curvature::{
-    CurvatureEstimator, FitModel, MEstimation, Sampler, SamplerKind, SupportKind, Surface,
-};
+use curvest::curvature::{CurvatureEstimator, MEstimation, SupportKind, Surface};
+use curvest::fit::{FitModel, Sampler, SamplerKind};
 use curvest::geometry::CloudGeometry;
 use curvest::geometry::{MeshGeometry, NormalWeighting, Point3, PointCloud, Vec3};
 use curvest::synthetic::{regular_grid, tessellate, Noise, SurfaceKind, Tessellation, Torus};

@@ -219,8 +219,8 @@ fn adaptive_estimator() -> impl CurvatureEstimator + 'static {
     ));
     // `AD_NONORMALS` (see [`adaptive`]): the support options' guard off too
     m.support.robust_normals = std::env::var("AD_NONORMALS").is_err();
-    // `AD_JOINT`: the joint model ([`curvest::curvature::FitModel::Joint`]) in every IRLS fit
-    // (`AD_JOINT=refit`: [`curvest::curvature::FitModel::JointRefit`]; `AD_JOINT=plain`: thesis
+    // `AD_JOINT`: the joint model ([`curvest::fit::FitModel::Joint`]) in every IRLS fit
+    // (`AD_JOINT=refit`: [`curvest::fit::FitModel::JointRefit`]; `AD_JOINT=plain`: thesis
     // eq. 4.5, the default)
     if let Some(model) = env_model("AD_JOINT") {
         m.model = model;
@@ -243,10 +243,10 @@ fn fixed_estimator() -> MEstimation {
 
 /// The fit model named by the environment variable `var`: unset, none (the estimator's
 /// default); `refit`,
-/// [`curvest::curvature::FitModel::JointRefit`]; `plain`, thesis eq. 4.5; any other value,
+/// [`curvest::fit::FitModel::JointRefit`]; `plain`, thesis eq. 4.5; any other value,
 /// the joint model.
-fn env_model(var: &str) -> Option<curvest::curvature::FitModel> {
-    use curvest::curvature::FitModel;
+fn env_model(var: &str) -> Option<curvest::fit::FitModel> {
+    use curvest::fit::FitModel;
     let v = std::env::var(var).ok()?;
     Some(match v.as_str() {
         "refit" => FitModel::JointRefit,
@@ -906,8 +906,9 @@ fn trace(surface: &str, level: f64, n: usize) -> curvest::Result<()> {
 /// adaptive sequence, against the IRLS-free truth: quantiles of `sigma_k / sigma_2`
 /// (`cargo run --release --example adaptive_compare -- scales SURFACE LEVEL`).
 fn scales(surface: &str, level: f64) -> curvest::Result<()> {
-    use curvest::curvature::adaptive::{noise_scale, thin_samples, StatsScratch};
-    use curvest::curvature::{InverseSquaredDistance, SampleBuffer, Sampler, SamplerKind};
+    use curvest::curvature::adaptive::{noise_scale, StatsScratch};
+    use curvest::fit::thin_samples;
+    use curvest::fit::{InverseSquaredDistance, SampleBuffer, Sampler, SamplerKind};
     use curvest::neighborhood::{MeshSupport, Neighborhood, SupportOptions, SupportRegion};
     let kind = SurfaceKind::ALL
         .into_iter()

@@ -25,16 +25,15 @@
 //! is that run at noise 0, 0.01, 0.02, 0.05, 0.1, 0.2, read with `joint.py` there.
 //!
 //! `worst SURFACE TESS FACES`: the ten vertices of largest `|dH|` of the adaptive support with
-//! the plain and with the library's joint model ([`curvest::curvature::FitModel`]) on that
+//! the plain and with the library's joint model ([`curvest::fit::FitModel`]) on that
 //! noise-free cell, with their diagnostics (how the variance-inflation fallback was found).
 
-use curvest::curvature::joint::JointBatch;
-use curvest::curvature::model::CurvatureModel;
-use curvest::curvature::{
-    DenseSampler, MEstimation, SampleBuffer, Sampler, SoftenedInverseSquaredDistance,
-};
+use curvest::curvature::MEstimation;
 use curvest::eval::{self, BenchConfig, SuiteKind};
 use curvest::field::ShapeOperator;
+use curvest::fit::joint::JointBatch;
+use curvest::fit::model::CurvatureModel;
+use curvest::fit::{DenseSampler, SampleBuffer, Sampler, SoftenedInverseSquaredDistance};
 use curvest::geometry::{MeshGeometry, NormalWeighting};
 use curvest::neighborhood::{MeshSupport, Neighborhood, Pruning, SupportOptions, SupportRegion};
 use curvest::robust::{Irls, IrlsWorkspace};
@@ -167,7 +166,8 @@ fn fits(sup: &MeshSupport<'_>, v: usize) -> Option<(f64, f64)> {
 /// `worst SURFACE TESS FACES`: the adaptive support with the joint model on that noise-free
 /// cell, the ten vertices of largest `|dH|` with their diagnostics.
 fn worst(args: &[String]) -> curvest::Result<()> {
-    use curvest::curvature::{CurvatureEstimator, FitModel, SupportKind, Surface};
+    use curvest::curvature::{CurvatureEstimator, SupportKind, Surface};
+    use curvest::fit::FitModel;
     use curvest::synthetic::{tessellate, SurfaceKind, Tessellation};
     let kind = SurfaceKind::ALL
         .into_iter()

@@ -29,13 +29,11 @@ use std::f64::consts::PI;
 use std::time::{Duration, Instant};
 
 use curvest::cloud::{prepare_cloud, CloudNormalOptions, KdTree};
-use curvest::curvature::model::CurvatureBatch;
-use curvest::curvature::one_ring::{accumulate_one_ring, TensorSystem};
-use curvest::curvature::{
-    CentrePairSampler, CurvatureEstimator, InverseSquaredDistance, MEstimation, OneRing,
-    SampleBuffer, Sampler, SamplerKind, Surface,
-};
+use curvest::curvature::{CurvatureEstimator, MEstimation, OneRing, Surface};
 use curvest::field::CurvatureField;
+use curvest::fit::model::CurvatureBatch;
+use curvest::fit::ring::{accumulate_one_ring, TensorSystem};
+use curvest::fit::{CentrePairSampler, InverseSquaredDistance, SampleBuffer, Sampler, SamplerKind};
 use curvest::geometry::CloudGeometry;
 use curvest::geometry::{MeshGeometry, NormalWeighting, Point3, PointCloud, Topology, Vec3};
 use curvest::neighborhood::{

@@ -12,8 +12,10 @@
 //! * [`geometry`]: [`geometry::TriMesh`], [`geometry::PointCloud`], topology, normals, areas;
 //! * [`neighborhood`]: support regions around each vertex or point, local geodesics, pruning;
 //! * [`robust`]: the geometry-free M-estimation framework (losses, scales, IRLS);
-//! * [`curvature`]: samples and samplers, geometric weights, the estimator trait and the
-//!   estimators;
+//! * [`fit`]: the pieces a curvature fit is made of: samples and samplers, geometric weights,
+//!   the linear models, the one-ring system;
+//! * [`curvature`]: the estimator trait and the estimators (one-ring, M-estimation with its
+//!   support selection, the comparison methods);
 //! * [`cloud`]: the kd-tree of a point cloud and its oriented normals;
 //! * [`synthetic`]: test surfaces with analytic curvature, meshes of them, noise;
 //! * [`eval`]: the accuracy bench (thesis ch. 6).
@@ -28,6 +30,7 @@ pub mod curvature;
 pub mod error;
 pub mod eval;
 pub mod field;
+pub mod fit;
 pub mod geometry;
 pub mod io;
 pub mod neighborhood;

@@ -387,8 +387,8 @@ fn make_estimator(args: &EstimateArgs) -> Result<Option<Box<dyn CurvatureEstimat
     let bad = |e: curvest::Error| usage(e.to_string());
     let opts = MethodOptions {
         sampler: match args.sampler {
-            SamplerKind::Dense => curvest::curvature::SamplerKind::Dense,
-            SamplerKind::Edge => curvest::curvature::SamplerKind::Edge,
+            SamplerKind::Dense => curvest::fit::SamplerKind::Dense,
+            SamplerKind::Edge => curvest::fit::SamplerKind::Edge,
         },
         loss: LossKind::from_name(&value_name(args.loss), args.loss_param).map_err(bad)?,
         scale: match args.scale {
@@ -403,8 +403,8 @@ fn make_estimator(args: &EstimateArgs) -> Result<Option<Box<dyn CurvatureEstimat
             .map(|s| s.with_robust_normals(!args.thesis_normals))
             .map_err(bad)?,
         support_kind: curvest::curvature::SupportKind::from_name(&args.support).map_err(bad)?,
-        fit_model: curvest::curvature::FitModel::from_name(&args.fit_model).map_err(bad)?,
-        weight: curvest::curvature::WeightKind::from_name(&args.weight).map_err(bad)?,
+        fit_model: curvest::fit::FitModel::from_name(&args.fit_model).map_err(bad)?,
+        weight: curvest::fit::WeightKind::from_name(&args.weight).map_err(bad)?,
         max_iter: args.max_iter as usize,
         tol: args.tol,
         acceleration: curvest::robust::Acceleration::from_name(&args.irls_acceleration)

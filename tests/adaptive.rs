@@ -1,14 +1,14 @@
 //! Adaptive support for the robust fit (issue 8): the selector's rule, the runtime names,
 //! determinism, exactness on a sphere, and the 20%-noise tail against every other method.
 
-use curvest::curvature::adaptive::{noise_scale, thin_samples, Decision, RadiusFit, StatsScratch};
+use curvest::curvature::adaptive::{noise_scale, Decision, RadiusFit, StatsScratch};
 use curvest::curvature::registry::{create_spec, MethodOptions};
 use curvest::curvature::{
-    Adaptive, CurvatureEstimator, Fixed, MEstimation, NormalVariationSample, SupportKind,
-    SupportSelector, Surface,
+    Adaptive, CurvatureEstimator, Fixed, MEstimation, SupportKind, SupportSelector, Surface,
 };
 use curvest::eval::{evaluate_mesh, BenchMesh};
 use curvest::field::CurvatureField;
+use curvest::fit::{thin_samples, NormalVariationSample};
 use curvest::geometry::{Frame, MeshGeometry, NormalWeighting, Vec3};
 use curvest::synthetic::{icosphere, tessellate, Noise, SurfaceKind, Tessellation};
 

@@ -8,8 +8,9 @@ mod common;
 
 use common::{check_permutation, check_similarity};
 use curvest::cloud::{prepare_cloud, CloudNormalOptions, DEFAULT_NORMAL_K};
-use curvest::curvature::{CurvatureEstimator, InverseSquaredDistance, MEstimation, Surface};
+use curvest::curvature::{CurvatureEstimator, MEstimation, Surface};
 use curvest::field::{CurvatureField, PrincipalCurvatures};
+use curvest::fit::InverseSquaredDistance;
 use curvest::geometry::CloudGeometry;
 use curvest::geometry::{Point3, PointCloud, Vec3};
 use curvest::synthetic::testing::similarity3;

@@ -5,7 +5,8 @@
 mod common;
 
 use common::*;
-use curvest::curvature::{Adaptive, CurvatureEstimator, FitModel, MEstimation, Surface};
+use curvest::curvature::{Adaptive, CurvatureEstimator, MEstimation, Surface};
+use curvest::fit::FitModel;
 use curvest::geometry::{MeshGeometry, NormalWeighting};
 use curvest::synthetic::testing::similarity3;
 use curvest::synthetic::{regular_grid, tessellate, Noise, SurfaceKind, Tessellation, Torus};
@@ -113,14 +114,14 @@ proptest! {
     }
 }
 
-/// The refit's trust region ([`curvest::curvature::joint::refit_within_trust`]): a change of
+/// The refit's trust region ([`curvest::fit::joint::refit_within_trust`]): a change of
 /// the shape operator up to half of the plain fit's Frobenius norm passes, beyond it fails; the
 /// verdict does not depend on the units (both operators scaled) nor on the tangent basis (both
 /// rotated, `S -> R S R^T`), since `a^2 + 2 b^2 + d^2 = k1^2 + k2^2`; a plain fit of 0 admits no
 /// change, and a non-finite refit none.
 #[test]
 fn refit_trust_region_is_relative_and_basis_free() {
-    use curvest::curvature::joint::{refit_within_trust, REFIT_MAX_CHANGE};
+    use curvest::fit::joint::{refit_within_trust, REFIT_MAX_CHANGE};
     let plain = [1.0, 0.5, -2.0];
     let norm = |s: [f64; 3]| (s[0] * s[0] + 2.0 * s[1] * s[1] + s[2] * s[2]).sqrt();
     let dir = [0.3, -0.2, 0.6];

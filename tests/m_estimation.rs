@@ -125,7 +125,7 @@ fn cylinder_with_cone_cap_keeps_the_crease() {
     let refit = |sel: SupportKind| {
         let est = MEstimation::default()
             .with_support_selector(sel)
-            .with_fit_model(curvest::curvature::FitModel::JointRefit);
+            .with_fit_model(curvest::fit::FitModel::JointRefit);
         run(&est, &noisy, NormalWeighting::Area)
     };
     let (refit, adaptive_refit) = (refit(SupportKind::Fixed), refit(SupportKind::Adaptive));
@@ -468,7 +468,7 @@ fn contamination(m: &curvest::synthetic::CreaseMesh, i: usize) -> f64 {
 
 /// The fixed refit ([`FitModel::JointRefit`]) beside the chamfered box's creases, 2% normal
 /// noise: every vertex's shape operator is within the refit's trust region of the plain fit's
-/// ([`curvest::curvature::joint::REFIT_MAX_CHANGE`] = 0.5), so by the triangle inequality its
+/// ([`curvest::fit::joint::REFIT_MAX_CHANGE`] = 0.5), so by the triangle inequality its
 /// Frobenius norm `sqrt(k1^2 + k2^2)` is at most 1.5 times the plain fit's (rounding aside: the
 /// principal curvatures are the eigenvalues of the same entries). The refit runs the plain fit's
 /// IRLS unchanged, so the bound holds vertex by vertex; it is asserted on rings 1 and 2, where
@@ -477,7 +477,7 @@ fn contamination(m: &curvest::synthetic::CreaseMesh, i: usize) -> f64 {
 /// 0.0043 against 0.0025, with it 0.0025; docs/accuracy.md).
 #[test]
 fn the_refit_keeps_to_its_trust_region_beside_a_crease() {
-    use curvest::curvature::FitModel;
+    use curvest::fit::FitModel;
     let clean = curvest::synthetic::ChamferedBox::default().mesh().unwrap();
     let n = Noise::new(0.02, 17)
         .unwrap()

@@ -92,39 +92,8 @@
 //! on the chamfered box of [`crate::synthetic::ChamferedBox`] and the capped cylinder of thesis
 //! Fig. 5.6 (docs/accuracy.md, adaptive section).
 
+pub use super::radius_fit::RadiusFit;
 use crate::error::{Error, Result};
-
-/// One robust fit at one support radius, as a [`SupportSelector`] sees it.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct RadiusFit {
-    /// The support factor (radius in units of `h`).
-    pub factor: f64,
-    /// The support radius.
-    pub radius: f64,
-    /// The fitted parameters `(a, b, c, d, e)` in the vertex's frame (for a selector that
-    /// compares fits, the initial estimate's principal basis). A fit of the joint model
-    /// ([`super::FitModel::Joint`]) has `c = e = 0`: the shape operator `(a, b, d)` is kept, its
-    /// derivative unknowns are not.
-    pub x: [f64; 5],
-    /// Standard errors of `(a, b, d)` ([`fit_standard_errors`]); `None` when they were not
-    /// computed ([`SupportSelector::needs_statistics`] is false) or are undefined.
-    pub std_err: Option<[f64; 3]>,
-    /// The final IRLS scale.
-    pub sigma: f64,
-    /// Number of samples of the fit.
-    pub samples: usize,
-    /// Whether this is the initial least-squares estimate ([`SupportSelector::uses_initial`]),
-    /// not an IRLS fit.
-    pub initial: bool,
-}
-
-impl RadiusFit {
-    /// The shape-operator entries `(a, b, d)`.
-    #[inline]
-    pub fn shape_entries(&self) -> [f64; 3] {
-        [self.x[0], self.x[1], self.x[3]]
-    }
-}
 
 /// What a [`SupportSelector`] decides after a radius has been fitted.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -955,7 +924,7 @@ fn unit_ratio(name: &'static str, ratio: Option<f64>) -> Result<Option<f64>> {
 /// there are no samples and for the fits outside `wanted` (not evaluated). For
 /// [`Adaptive::recheck_rule`] and [`Adaptive::recheck_down_rule`].
 pub fn shape_residual_medians(
-    samples: &[super::NormalVariationSample],
+    samples: &[crate::fit::NormalVariationSample],
     fits: &[RadiusFit],
     wanted: std::ops::Range<usize>,
     scratch: &mut Vec<f64>,
@@ -1286,32 +1255,6 @@ impl SupportSelector for SupportKind {
     }
 }
 
-/// Thins `samples` to about `budget` when there are more: with `s = ceil(len / budget)`, keeps
-/// the samples whose two entry indices `[i, j]` differ by a multiple of `s`. For the dense
-/// sampler's pairs of `n` points (about `n^2 / 2`) that keeps about `n^2 / (2 s)` pairs, every
-/// point paired with about `n / s` partners spread over the whole support (entries are in
-/// breadth-first order, near to far), so the long baselines that carry the curvature stay and
-/// every point's noise still enters. Deterministic; in place, order kept. Returns `s`.
-pub fn thin_samples(samples: &mut Vec<super::NormalVariationSample>, budget: usize) -> usize {
-    let stride = thinning_stride(samples.len(), budget);
-    if stride > 1 {
-        let s32 = stride as u32;
-        samples.retain(|s| s.points[1].abs_diff(s.points[0]) % s32 == 0);
-    }
-    stride
-}
-
-/// The stride of [`thin_samples`] for `len` samples and a `budget` (at least 1):
-/// `ceil(len / budget)`, or 1 when `len <= budget`.
-pub fn thinning_stride(len: usize, budget: usize) -> usize {
-    let budget = budget.max(1);
-    if len <= budget {
-        1
-    } else {
-        len.div_ceil(budget)
-    }
-}
-
 /// The running intersection of the confidence intervals `t_c +- gamma se_c` of the shape
 /// entries `(a, b, d)` (Katkovnik's ICI), shared by [`Adaptive::ici`] and
 /// [`Adaptive::consensus`].
@@ -1384,7 +1327,7 @@ const MAD_OF_NORM_PER_COMPONENT: f64 = 1.745_6;
 /// indices); `weights` are the final weights ([`crate::robust::IrlsWorkspace::final_weights`]).
 /// Returns `None` when `M` is singular or a result is not finite.
 pub fn fit_standard_errors(
-    samples: &[super::NormalVariationSample],
+    samples: &[crate::fit::NormalVariationSample],
     weights: &[f64],
     points: usize,
     sigma: f64,
@@ -1408,7 +1351,7 @@ pub fn fit_standard_errors(
 /// [`fit_standard_errors`] with the prior weights as the final weights. Returns `None` when
 /// `m <= p`, or as [`fit_standard_errors`] does.
 pub fn initial_standard_errors(
-    samples: &[super::NormalVariationSample],
+    samples: &[crate::fit::NormalVariationSample],
     x: &[f64; 5],
     reduced: bool,
     points: usize,
@@ -1435,7 +1378,7 @@ pub fn initial_standard_errors(
 /// The standard errors of [`fit_standard_errors`] for a least-squares fit with the samples'
 /// prior weights (the initial estimate) at scale `sigma`.
 pub fn prior_standard_errors(
-    samples: &[super::NormalVariationSample],
+    samples: &[crate::fit::NormalVariationSample],
     points: usize,
     sigma: f64,
     scratch: &mut StatsScratch,
@@ -1451,7 +1394,7 @@ pub fn prior_standard_errors(
 
 /// The sandwich covariance of [`fit_standard_errors`] for the weights `weights` (one per sample).
 fn sandwich(
-    samples: &[super::NormalVariationSample],
+    samples: &[crate::fit::NormalVariationSample],
     weights: impl Iterator<Item = f64>,
     points: usize,
     sigma: f64,
@@ -1540,11 +1483,11 @@ const NOISE_UNKNOWNS: usize = 14;
 /// `offsets` are the entries' `p - p_centre` (a [`crate::neighborhood::Neighborhood`]'s),
 /// `samples[i].points = [i, j]` index them, and each sample's `A` must be
 /// `local(offsets[j]) - local(offsets[i])` in `frame` (as every sampler of this crate forms it:
-/// the fit takes `A` from the offsets, see [`SampleBuffer`](super::SampleBuffer)); the prior
+/// the fit takes `A` from the offsets, see [`SampleBuffer`](crate::fit::SampleBuffer)); the prior
 /// weights weigh the fit. `None` when `m <= 28` (too
 /// few equations to estimate a scale), the system is singular, or a value is not finite.
 pub fn noise_scale(
-    samples: &[super::NormalVariationSample],
+    samples: &[crate::fit::NormalVariationSample],
     offsets: &[crate::geometry::Vec3],
     frame: &crate::geometry::Frame,
     h: f64,
@@ -1585,7 +1528,7 @@ pub fn noise_scale(
 }
 
 fn quartic_residual_scale(
-    samples: &[super::NormalVariationSample],
+    samples: &[crate::fit::NormalVariationSample],
     values: &[[f64; 10]],
     m_eq: usize,
     r: &mut Vec<f64>,
@@ -1604,7 +1547,7 @@ fn quartic_residual_scale(
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 unsafe fn quartic_residual_scale_avx2(
-    samples: &[super::NormalVariationSample],
+    samples: &[crate::fit::NormalVariationSample],
     values: &[[f64; 10]],
     m_eq: usize,
     r: &mut Vec<f64>,
@@ -1623,7 +1566,7 @@ unsafe fn quartic_residual_scale_avx2(
 /// products `P_i . x`.
 #[inline(always)]
 fn quartic_residual_scale_portable(
-    samples: &[super::NormalVariationSample],
+    samples: &[crate::fit::NormalVariationSample],
     values: &[[f64; 10]],
     m_eq: usize,
     r: &mut Vec<f64>,

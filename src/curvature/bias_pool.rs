@@ -123,7 +123,7 @@
 //! helicoid at 1-10% noise, up to 1.35x) and of k1 0.832 (51 better, 4 worse);
 //! docs/accuracy.md has the cells.
 
-use super::adaptive::RadiusFit;
+use super::radius_fit::RadiusFit;
 use crate::{Error, Result};
 
 /// The parameters of the pooled-bias choice (module docs).

@@ -1,7 +1,7 @@
 //! The curvature-derivative tensor by a one-ring least-squares fit (thesis §4.4).
 
-use super::one_ring::{for_each_ring_face, ring_edge, solve_spd};
 use crate::field::{CurvatureDerivative, ShapeOperator};
+use crate::fit::ring::{for_each_ring_face, ring_edge, solve_spd};
 use crate::geometry::{Frame, MeshGeometry};
 use nalgebra::{SMatrix, SVector};
 use rayon::prelude::*;

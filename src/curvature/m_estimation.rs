@@ -4,18 +4,19 @@ use super::adaptive::{
     extrapolated_noise, fit_standard_errors, initial_standard_errors, noise_scale, Decision,
     RadiusFit, StatsScratch, SupportKind, SupportSelector,
 };
-use super::joint::{
+use super::{CurvatureEstimator, Surface};
+use crate::field::{Column, CurvatureField, ShapeOperator, Status};
+use crate::fit::joint::{
     as_plain, joint_matrix_of, joint_normal_matrix, joint_standard_errors, midpoints_into,
     refit_inflation, refit_within_trust, shape_block, start_from_plain, variance_inflation,
     FitModel, JointBatch, JointScratch, RefitWeights, JOINT_MAX_INFLATION, JOINT_UNKNOWNS,
 };
-use super::model::CurvatureBatch;
-use super::one_ring::{accumulate_one_ring, for_each_ring_face, ring_edge, TensorSystem};
-use super::{
-    CentrePairSampler, CurvatureEstimator, GeometricWeight, NormalVariationSample, SampleBuffer,
-    Sampler, SamplerKind, Surface, WeightKind,
+use crate::fit::model::CurvatureBatch;
+use crate::fit::ring::{accumulate_one_ring, for_each_ring_face, ring_edge, TensorSystem};
+use crate::fit::{
+    CentrePairSampler, GeometricWeight, NormalVariationSample, SampleBuffer, Sampler, SamplerKind,
+    WeightKind,
 };
-use crate::field::{Column, CurvatureField, ShapeOperator, Status};
 use crate::geometry::Vec3;
 use crate::neighborhood::{Neighborhood, Pruning, SupportOptions, SupportRegion};
 use crate::robust::{
@@ -47,7 +48,7 @@ pub struct RobustFit {
 /// 1. initial estimate `x_0 = (a, b, c, d, e)`: the one-ring fit of ch. 4 on meshes
 ///    ([`super::OneRing`]); on point clouds the least-squares fit of the pairs `(i, j)` for the
 ///    `K` nearest `j`, weighted by the [`GeometricWeight`] (§5.1.4 weights by
-///    `1 / |p_j - p_i|^2`, which [`super::InverseSquaredDistance`] gives up to a factor 2; the
+///    `1 / |p_j - p_i|^2`, which [`crate::fit::InverseSquaredDistance`] gives up to a factor 2; the
 ///    default softens it, see step 4);
 /// 2. support region: every point within `factor x h` of `p_i` (`h` the mean distance to the
 ///    `K = 6` nearest points, `factor = 3.0`), plus the one-ring on meshes (§5.1.3;
@@ -60,8 +61,8 @@ pub struct RobustFit {
 ///    with its one-ring; off, the thesis's rule on the raw normals);
 /// 4. normal-variation samples from the [`Sampler`] (dense: all pairs, the default; or edges),
 ///    each with the prior weight of the [`GeometricWeight`]: the thesis's `2 / (d_a^2 + d_b^2)`
-///    (§5.1.2, [`super::InverseSquaredDistance`]) softened by default to
-///    `2 / (d_a^2 + d_b^2 + 2 (0.25 h)^2)` ([`super::SoftenedInverseSquaredDistance`]: a point
+///    (§5.1.2, [`crate::fit::InverseSquaredDistance`]) softened by default to
+///    `2 / (d_a^2 + d_b^2 + 2 (0.25 h)^2)` ([`crate::fit::SoftenedInverseSquaredDistance`]: a point
 ///    nearly coincident with the centre no longer dominates the fit; on meshes the change is
 ///    within a few percent either way, on clouds with estimated normals it removes the gross
 ///    errors);
@@ -78,7 +79,7 @@ pub struct RobustFit {
 ///
 /// The model of step 5 is thesis eq. 4.5 by default; [`MEstimation::with_fit_model`] with
 /// [`FitModel::Joint`] fits the curvature's first derivative along with it
-/// ([`super::joint`]). With a selector that compares fits
+/// ([`crate::fit::joint`]). With a selector that compares fits
 /// ([`SupportSelector::needs_statistics`]), every fit of a vertex is written in the initial
 /// estimate's principal basis, not the frame's arbitrary one, so that the selector's
 /// entry-by-entry comparisons turn with the mesh.
@@ -170,7 +171,7 @@ pub struct MEstimation<
     /// The normal-variation model of every IRLS fit (default [`FitModel::Plain`], thesis
     /// eq. 4.5; [`FitModel::Joint`] adds the curvature's derivative as unknowns,
     /// [`FitModel::JointRefit`] solves that larger model once with the plain robust fit's final
-    /// weights; [`super::joint`]). The initial estimate (the one-ring or `K`-nearest fit) is
+    /// weights; [`crate::fit::joint`]). The initial estimate (the one-ring or `K`-nearest fit) is
     /// always the plain model's.
     pub model: FitModel,
 }

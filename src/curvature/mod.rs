@@ -1,5 +1,7 @@
-//! Curvature: the estimator interface, the pieces a fit is made of, and the estimators. The
-//! quantities they produce live in [`crate::field`].
+//! The curvature estimators and their common interface: the one-ring fit (thesis ch. 4), the
+//! robust M-estimation with its support selection (ch. 5), and the comparison methods. The
+//! pieces a fit is made of live in [`crate::fit`]; the quantities they produce in
+//! [`crate::field`].
 //!
 //! [`baselines`]: the six comparison methods of the thesis (ch. 3, 6).
 
@@ -8,24 +10,12 @@ pub mod baselines;
 pub mod bias_pool;
 pub mod derivative;
 mod estimator;
-pub mod joint;
 pub mod m_estimation;
-pub mod model;
 pub mod one_ring;
+mod radius_fit;
 pub mod registry;
-mod samples;
-mod weights;
 
 pub use adaptive::{Adaptive, Fixed, SupportKind, SupportSelector};
 pub use estimator::{CurvatureEstimator, Surface};
-pub use joint::FitModel;
 pub use m_estimation::MEstimation;
 pub use one_ring::OneRing;
-pub use samples::{
-    CentrePairSampler, DenseSampler, EdgeSampler, NormalVariationSample, OneRingSampler,
-    SampleBuffer, Sampler, SamplerKind,
-};
-pub use weights::{
-    GeometricWeight, InverseSquaredDistance, PairGeometry, SoftenedInverseSquaredDistance, Uniform,
-    VoronoiOverLengthSquared, WeightKind,
-};

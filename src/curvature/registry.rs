@@ -4,9 +4,8 @@
 use super::baselines::{
     CubicFit, IntegralInvariant, Meyer, NormalCycle, NormalSections, Radius, Rusinkiewicz,
 };
-use super::{
-    CurvatureEstimator, FitModel, MEstimation, OneRing, SamplerKind, SupportKind, WeightKind,
-};
+use super::{CurvatureEstimator, MEstimation, OneRing, SupportKind};
+use crate::fit::{FitModel, SamplerKind, WeightKind};
 use crate::neighborhood::SupportOptions;
 use crate::robust::{Acceleration, LossKind, ScaleKind};
 use crate::{Error, Result};

@@ -31,5 +31,7 @@ pub use metrics::{
 pub use oracle::Oracle;
 pub use report::{markdown_summary, write_all, WrittenFiles};
 pub use results::{BenchResults, Condition, Record, Summary};
-pub use runner::{evaluate_mesh, run, run_plans, BenchMesh, MethodOutcome, Plan};
-pub use suites::{bench_mesh, clean_mesh, plans, tessellation_is_seeded, DECIMATED};
+pub use runner::{evaluate_mesh, run, run_plans, MethodOutcome};
+pub use suites::{
+    bench_mesh, clean_mesh, plans, tessellation_is_seeded, BenchMesh, Plan, DECIMATED,
+};

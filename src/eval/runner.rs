@@ -4,25 +4,13 @@
 use super::config::BenchConfig;
 use super::metrics::{mesh_metrics_with, MeshMetrics, MetricsScratch};
 use super::results::{BenchResults, Condition, Record};
+use super::suites::{BenchMesh, Plan};
 use super::Oracle;
 use crate::curvature::{CurvatureEstimator, Surface};
-use crate::field::PrincipalCurvatures;
-use crate::geometry::{MeshGeometry, NormalWeighting, TriMesh};
+use crate::geometry::{MeshGeometry, NormalWeighting};
 use crate::synthetic::SyntheticMesh;
 use crate::{Error, Result};
 use std::time::Instant;
-
-/// A mesh to evaluate on: the (possibly noisy) mesh, the analytic values at its vertices and
-/// the exclusion mask (`true`: left out of the errors).
-#[derive(Clone, Debug)]
-pub struct BenchMesh {
-    /// The mesh the methods run on.
-    pub mesh: TriMesh,
-    /// Analytic principal curvatures per vertex (`None` where undefined).
-    pub truth: Vec<Option<PrincipalCurvatures>>,
-    /// `true` for vertices excluded from the errors.
-    pub exclude: Vec<bool>,
-}
 
 /// The result of one method on one [`BenchMesh`].
 #[derive(Clone, Debug, PartialEq)]
@@ -162,15 +150,6 @@ pub fn run<P: FnMut(usize, usize)>(
     let mut results = run_plans(config, &plans, methods, build, progress)?;
     results.notes = notes;
     Ok(results)
-}
-
-/// One mesh-building plan: a condition and the seeds it runs with.
-#[derive(Clone, Debug, PartialEq)]
-pub struct Plan {
-    /// The condition.
-    pub condition: Condition,
-    /// The seeds (one if the mesh does not depend on the seed).
-    pub seeds: Vec<u64>,
 }
 
 /// Runs `plans` with `methods`, building each mesh with `build(condition, seed)`; calls

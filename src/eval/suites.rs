@@ -3,9 +3,31 @@
 
 use super::config::{BenchConfig, SuiteKind};
 use super::results::Condition;
-use super::runner::{BenchMesh, Plan};
+use crate::field::PrincipalCurvatures;
+use crate::geometry::TriMesh;
 use crate::synthetic::{tessellate, Noise, SurfaceKind, SyntheticMesh, Tessellation};
 use crate::{Error, Result};
+
+/// A mesh to evaluate on: the (possibly noisy) mesh, the analytic values at its vertices and
+/// the exclusion mask (`true`: left out of the errors).
+#[derive(Clone, Debug)]
+pub struct BenchMesh {
+    /// The mesh the methods run on.
+    pub mesh: TriMesh,
+    /// Analytic principal curvatures per vertex (`None` where undefined).
+    pub truth: Vec<Option<PrincipalCurvatures>>,
+    /// `true` for vertices excluded from the errors.
+    pub exclude: Vec<bool>,
+}
+
+/// One mesh-building plan: a condition and the seeds it runs with.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Plan {
+    /// The condition.
+    pub condition: Condition,
+    /// The seeds (one if the mesh does not depend on the seed).
+    pub seeds: Vec<u64>,
+}
 
 /// Whether the mesh of `condition` depends on the seed beyond its noise: the jittered
 /// [`Tessellation::Mixed`] does.

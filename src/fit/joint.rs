@@ -660,7 +660,7 @@ pub fn joint_matrix_of(ne: &NormalEquations) -> Option<JointMatrix> {
 
 /// Standard errors of `(a, b, d)` of a joint fit with final weights `weights` and their normal
 /// matrix `m` ([`joint_normal_matrix`]), by the per-point sandwich of
-/// [`super::adaptive::fit_standard_errors`] written for the 7 unknowns.
+/// [`crate::curvature::adaptive::fit_standard_errors`] written for the 7 unknowns.
 ///
 /// With `A_i` the 2x7 rows of sample `i`, `M = sum_i w_i A_i^T A_i` and, for each point `p`,
 /// `G_p = sum_{samples (p, j)} w A^T - sum_{samples (i, p)} w A^T` (a normal perturbation of

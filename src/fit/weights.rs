@@ -47,7 +47,7 @@ pub trait GeometricWeight: Send + Sync {
 /// the thesis found more accurate and stable).
 ///
 /// ```
-/// use curvest::curvature::{GeometricWeight, PairGeometry, VoronoiOverLengthSquared};
+/// use curvest::fit::{GeometricWeight, PairGeometry, VoronoiOverLengthSquared};
 /// let pair = PairGeometry {
 ///     length_squared: 4.0, distances: [0.0, 2.0], voronoi_area: Some(1.0), spacing: 1.0,
 /// };
@@ -82,7 +82,7 @@ impl GeometricWeight for VoronoiOverLengthSquared {
 ///   pair has `e = 0` and carries no information about the derivative of the normal.
 ///
 /// ```
-/// use curvest::curvature::{GeometricWeight, InverseSquaredDistance, PairGeometry};
+/// use curvest::fit::{GeometricWeight, InverseSquaredDistance, PairGeometry};
 /// let pair = |di, dj| PairGeometry {
 ///     length_squared: 1.0, distances: [di, dj], voronoi_area: None, spacing: 1.0,
 /// };
@@ -125,7 +125,7 @@ impl GeometricWeight for InverseSquaredDistance {
 /// With `spacing = 0` (unknown) it is exactly [`InverseSquaredDistance`].
 ///
 /// ```
-/// use curvest::curvature::{GeometricWeight, PairGeometry, SoftenedInverseSquaredDistance};
+/// use curvest::fit::{GeometricWeight, PairGeometry, SoftenedInverseSquaredDistance};
 /// let w = SoftenedInverseSquaredDistance::DEFAULT; // fraction 0.25
 /// let pair = |di, dj| PairGeometry {
 ///     length_squared: 1.0, distances: [di, dj], voronoi_area: None, spacing: 4.0,
@@ -222,7 +222,7 @@ impl WeightKind {
     /// The kind with this [`GeometricWeight::name`].
     ///
     /// ```
-    /// use curvest::curvature::WeightKind;
+    /// use curvest::fit::WeightKind;
     /// assert_eq!(WeightKind::from_name("uniform")?, WeightKind::Uniform);
     /// assert!(WeightKind::from_name("nope").is_err());
     /// # Ok::<(), curvest::Error>(())

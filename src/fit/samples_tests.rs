@@ -6,7 +6,7 @@ use nalgebra::{Rotation3, Unit};
 use proptest::prelude::*;
 
 use super::*;
-use crate::curvature::weights::{InverseSquaredDistance, Uniform, VoronoiOverLengthSquared};
+use crate::fit::weights::{InverseSquaredDistance, Uniform, VoronoiOverLengthSquared};
 use crate::geometry::{MeshGeometry, NormalWeighting, Point3, TriMesh};
 use crate::neighborhood::test_meshes::{hex_grid, uv_sphere};
 use crate::neighborhood::{
@@ -39,7 +39,7 @@ fn thinned_sampling_at_source_equals_sampling_then_thinning() {
         for sampler in [SamplerKind::Dense, SamplerKind::Edge] {
             sampler.sample(&nb, &frame, &InverseSquaredDistance, &mut all);
             assert_eq!(all.dropped, 0);
-            let s_all = crate::curvature::adaptive::thin_samples(&mut all.samples, budget);
+            let s_all = crate::fit::thin_samples(&mut all.samples, budget);
             let s_direct =
                 sampler.sample_thinned(&nb, &frame, &InverseSquaredDistance, &mut direct, budget);
             assert_eq!(s_all, s_direct, "{} budget {budget}", sampler.name());
@@ -186,7 +186,7 @@ fn voronoi_weight_needs_the_one_ring_sampler() {
     assert_send_sync::<SampleBuffer>();
 }
 
-use crate::curvature::weights::WeightKind as WeightKindAlias;
+use crate::fit::weights::WeightKind as WeightKindAlias;
 
 /// On a sphere of radius `R` with the exact normals `n = (p - c) / R`, every pair satisfies
 /// `n_j - n_i = (p_j - p_i) / R` exactly, so `B = A_t / R` and the model

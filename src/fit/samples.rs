@@ -10,7 +10,7 @@
 //! [`CloudSupport`](crate::neighborhood::CloudSupport)):
 //!
 //! ```
-//! use curvest::curvature::{EdgeSampler, InverseSquaredDistance, SampleBuffer, Sampler};
+//! use curvest::fit::{EdgeSampler, InverseSquaredDistance, SampleBuffer, Sampler};
 //! use curvest::geometry::{MeshGeometry, NormalWeighting, Point3, TriMesh};
 //! use curvest::neighborhood::{MeshSupport, Neighborhood, Pruning, SupportOptions, SupportRegion};
 //! // a bent strip: two triangles flat, two folded up by 60 degrees
@@ -213,7 +213,7 @@ pub trait Sampler: Send + Sync {
     );
 
     /// The samples of [`Sampler::sample`] thinned to about `budget` by
-    /// [`super::adaptive::thin_samples`]'s rule (keep the pairs whose entry indices differ by a
+    /// [`thin_samples`]'s rule (keep the pairs whose entry indices differ by a
     /// multiple of a stride `s`); returns `s`. The default samples everything and thins; a
     /// sampler that knows its pair count beforehand generates only the kept pairs (the dense
     /// sampler does: `s = ceil(P / budget)` with `P = n (n - 1) / 2` its candidate pairs, which
@@ -227,7 +227,7 @@ pub trait Sampler: Send + Sync {
         budget: usize,
     ) -> usize {
         self.sample(nb, frame, weight, out);
-        super::adaptive::thin_samples(&mut out.samples, budget)
+        thin_samples(&mut out.samples, budget)
     }
 
     /// Whether the sampler gives its pairs a [`PairGeometry::voronoi_area`]. The samplers of
@@ -260,7 +260,7 @@ pub trait Sampler: Send + Sync {
 /// noisy meshes).
 ///
 /// ```
-/// use curvest::curvature::{DenseSampler, SampleBuffer, Sampler, Uniform};
+/// use curvest::fit::{DenseSampler, SampleBuffer, Sampler, Uniform};
 /// use curvest::geometry::{MeshGeometry, NormalWeighting, Point3, TriMesh};
 /// use curvest::neighborhood::{MeshSupport, Neighborhood, SupportOptions, SupportRegion};
 /// let m = TriMesh::new(
@@ -311,7 +311,7 @@ impl Sampler for DenseSampler {
     ) -> usize {
         let n = nb.len();
         let pairs = n * n.saturating_sub(1) / 2;
-        let stride = super::adaptive::thinning_stride(pairs, budget);
+        let stride = thinning_stride(pairs, budget);
         out.prepare(nb, frame);
         out.samples.reserve(pairs / stride + n);
         for i in 0..n {
@@ -418,7 +418,7 @@ impl SamplerKind {
     /// The kind with this [`Sampler::name`].
     ///
     /// ```
-    /// use curvest::curvature::SamplerKind;
+    /// use curvest::fit::SamplerKind;
     /// assert_eq!(SamplerKind::from_name("edge")?, SamplerKind::Edge);
     /// assert!(SamplerKind::from_name("sparse").is_err());
     /// # Ok::<(), curvest::Error>(())
@@ -487,7 +487,7 @@ impl Sampler for SamplerKind {
 /// leverage candidate; the distances given to the weight are Euclidean distances to `c`.
 ///
 /// ```
-/// use curvest::curvature::{OneRingSampler, SampleBuffer, VoronoiOverLengthSquared};
+/// use curvest::fit::{OneRingSampler, SampleBuffer, VoronoiOverLengthSquared};
 /// use curvest::geometry::{MeshGeometry, NormalWeighting, Point3, TriMesh};
 /// // one right isosceles triangle with the right angle at vertex 0 (Voronoi area 1/4 there)
 /// let m = TriMesh::new(
@@ -581,6 +581,32 @@ impl<'g> OneRingSampler<'g> {
                 sample(x as usize, y as usize, va, out);
             }
         }
+    }
+}
+
+/// Thins `samples` to about `budget` when there are more: with `s = ceil(len / budget)`, keeps
+/// the samples whose two entry indices `[i, j]` differ by a multiple of `s`. For the dense
+/// sampler's pairs of `n` points (about `n^2 / 2`) that keeps about `n^2 / (2 s)` pairs, every
+/// point paired with about `n / s` partners spread over the whole support (entries are in
+/// breadth-first order, near to far), so the long baselines that carry the curvature stay and
+/// every point's noise still enters. Deterministic; in place, order kept. Returns `s`.
+pub fn thin_samples(samples: &mut Vec<NormalVariationSample>, budget: usize) -> usize {
+    let stride = thinning_stride(samples.len(), budget);
+    if stride > 1 {
+        let s32 = stride as u32;
+        samples.retain(|s| s.points[1].abs_diff(s.points[0]) % s32 == 0);
+    }
+    stride
+}
+
+/// The stride of [`thin_samples`] for `len` samples and a `budget` (at least 1):
+/// `ceil(len / budget)`, or 1 when `len <= budget`.
+pub fn thinning_stride(len: usize, budget: usize) -> usize {
+    let budget = budget.max(1);
+    if len <= budget {
+        1
+    } else {
+        len.div_ceil(budget)
     }
 }
 
