@@ -51,11 +51,42 @@ enum BenchCommand {
     /// The accuracy bench of thesis ch. 6: analytic surfaces, noise and tessellation suites,
     /// every method, CSV + markdown + plots in --out.
     Accuracy(AccuracyCliArgs),
+    /// Writes the accuracy bench's meshes (OFF, named by a hash of their content) and a
+    /// manifest into OUT/meshes, for other tools to run on (scripts/peers.py); their values in
+    /// OUT/peers/NAME are then scored by `bench accuracy --peers OUT`.
+    Export(ExportCliArgs),
+}
+
+#[derive(Args, Debug)]
+struct ExportCliArgs {
+    /// Suite: noise, tessellation, reduced, density, all (or a comma list).
+    #[arg(long, default_value = "all")]
+    suite: String,
+    /// Seeds per noisy condition (default 10; 2 with --quick).
+    #[arg(long)]
+    seeds: Option<usize>,
+    /// The quick configuration's levels, seeds and sizes.
+    #[arg(long)]
+    quick: bool,
+    /// Output folder (the meshes go to OUT/meshes).
+    #[arg(long)]
+    out: PathBuf,
+}
+
+fn bench_export(a: &ExportCliArgs) -> Result<()> {
+    let config = curvest::eval::BenchConfig::from_cli(Some(&a.suite), a.seeds, a.quick)
+        .map_err(|e| usage(e.to_string()))?;
+    let n = curvest::eval::peers::export_meshes(&config, &a.out)?;
+    println!(
+        "bench export: {n} meshes in {}",
+        a.out.join("meshes").display()
+    );
+    Ok(())
 }
 
 #[derive(Args, Debug)]
 struct AccuracyCliArgs {
-    /// Suite: noise, tessellation, reduced, all (or a comma list).
+    /// Suite: noise, tessellation, reduced, density, all (or a comma list).
     #[arg(long, default_value = "all")]
     suite: String,
     /// Comma-separated methods (registry names, `name@R` for a ball radius of R mean edge
@@ -77,6 +108,10 @@ struct AccuracyCliArgs {
     /// Vertex normals shared by every method (meshes).
     #[arg(long, value_enum, default_value_t = NormalsName::Hybrid)]
     normals: NormalsName,
+    /// Other tools' values for the bench's meshes (`bench export`, then scripts/peers.py):
+    /// every folder in DIR/peers is scored as one more method.
+    #[arg(long)]
+    peers: Option<PathBuf>,
     /// No progress bar.
     #[arg(long, short)]
     quiet: bool,
@@ -92,6 +127,7 @@ fn bench_accuracy(a: &AccuracyCliArgs) -> Result<()> {
         quick: a.quick,
         out: a.out.clone(),
         normals: Some(a.normals.into()),
+        peers: a.peers.clone(),
     };
     let pb = if a.quiet || !std::io::stderr().is_terminal() {
         ProgressBar::hidden()
@@ -800,6 +836,7 @@ fn main() -> ExitCode {
         Command::Estimate(a) => estimate(a),
         Command::Demo => demo::run(),
         Command::Bench(BenchCommand::Accuracy(a)) => bench_accuracy(a),
+        Command::Bench(BenchCommand::Export(a)) => bench_export(a),
     };
     match r {
         Ok(()) => ExitCode::SUCCESS,

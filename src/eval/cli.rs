@@ -11,6 +11,7 @@
 //!     quick: true,
 //!     out: "bench-out".into(),
 //!     normals: None,
+//!     peers: None,
 //! };
 //! let by_name = |name: &str| -> curvest::Result<Box<dyn CurvatureEstimator>> {
 //!     match name {
@@ -46,6 +47,9 @@ pub struct AccuracyArgs {
     /// `--normals`: the vertex normals every method shares; `None` keeps the configuration's
     /// ([`BenchConfig::normal_weighting`]).
     pub normals: Option<crate::geometry::NormalWeighting>,
+    /// `--peers DIR`: other tools' values for the bench's meshes, each subfolder of
+    /// `DIR/peers` scored as one more method ([`crate::eval::peers`]).
+    pub peers: Option<PathBuf>,
 }
 
 /// Errors of [`bench_accuracy`]: bad arguments or a failing estimator constructor (usage
@@ -73,7 +77,7 @@ pub struct BenchOutcome {
 }
 
 /// Parses `args` into a [`BenchConfig`] and the method names; builds every method with
-/// `build(name)` (the caller's registry); runs the bench ([`run`], `progress(done, total)` after
+/// `build(name)` (the caller's registry), plus one method per peer folder with `--peers`; runs the bench ([`run`], `progress(done, total)` after
 /// each mesh and method); writes the outputs into `args.out` ([`write_all`]).
 pub fn bench_accuracy<B, P>(
     args: &AccuracyArgs,
@@ -90,11 +94,16 @@ where
     if let Some(w) = args.normals {
         config = config.with_normal_weighting(w);
     }
-    let methods = list
+    let mut methods = list
         .names
         .iter()
         .map(|n| build(n))
         .collect::<crate::Result<Vec<_>>>()?;
+    if let Some(dir) = &args.peers {
+        for p in super::peers::peer_methods(dir)? {
+            methods.push(Box::new(p));
+        }
+    }
     let results = run(&config, &methods, progress)?;
     let files = write_all(&results, &args.out)?;
     Ok(BenchOutcome {

@@ -5,7 +5,7 @@ use crate::geometry::NormalWeighting;
 use crate::synthetic::{SurfaceKind, Tessellation};
 use crate::{Error, Result};
 
-/// The three suites of the protocol (DESIGN.md §5, thesis §6.1-6.3).
+/// The suites: the three of the protocol (DESIGN.md §5, thesis §6.1-6.3) and the density suite.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub enum SuiteKind {
     /// Regular tessellations with noise from 0 to 5% (thesis §6.1), plus 10% and 20%.
@@ -14,14 +14,20 @@ pub enum SuiteKind {
     Tessellation,
     /// Decimated (irregular, coarse) meshes with 2% noise (thesis §6.3).
     Reduced,
+    /// Sampling density that varies against the noise: polar tessellations (whose rings near
+    /// the pole are many times denser than the median edge) and half-refined meshes, with
+    /// noise from 0.5% to 10% of the median edge, so that near the pole the noise exceeds the
+    /// local spacing. Not in the thesis.
+    Density,
 }
 
 impl SuiteKind {
     /// Every suite, in run order.
-    pub const ALL: [SuiteKind; 3] = [
+    pub const ALL: [SuiteKind; 4] = [
         SuiteKind::Noise,
         SuiteKind::Tessellation,
         SuiteKind::Reduced,
+        SuiteKind::Density,
     ];
 
     /// The name on the command line and in the outputs.
@@ -30,6 +36,7 @@ impl SuiteKind {
             SuiteKind::Noise => "noise",
             SuiteKind::Tessellation => "tessellation",
             SuiteKind::Reduced => "reduced",
+            SuiteKind::Density => "density",
         }
     }
 
@@ -39,6 +46,7 @@ impl SuiteKind {
             SuiteKind::Noise => "Noisy regular tessellations (thesis §6.1)",
             SuiteKind::Tessellation => "Irregular noise-free tessellations (thesis §6.2)",
             SuiteKind::Reduced => "Decimated meshes with 2% noise (thesis §6.3)",
+            SuiteKind::Density => "Sampling density against noise: polar and half-refined meshes",
         }
     }
 
@@ -50,18 +58,18 @@ impl SuiteKind {
             .ok_or_else(|| Error::InvalidParameter {
                 name: "suite",
                 reason: format!(
-                    "unknown suite `{s}` (expected noise, tessellation, reduced or all)"
+                    "unknown suite `{s}` (expected noise, tessellation, reduced, density or all)"
                 ),
             })
     }
 }
 
-/// Parses the `--suite` value: `noise`, `tessellation`, `reduced`, `all`, or a comma-separated
+/// Parses the `--suite` value: `noise`, `tessellation`, `reduced`, `density`, `all`, or a comma-separated
 /// list of them (duplicates removed, run order kept as in [`SuiteKind::ALL`]).
 ///
 /// ```
 /// use curvest::eval::{parse_suites, SuiteKind};
-/// assert_eq!(parse_suites("all").unwrap().len(), 3);
+/// assert_eq!(parse_suites("all").unwrap().len(), 4);
 /// assert_eq!(parse_suites("reduced,noise").unwrap(), vec![SuiteKind::Noise, SuiteKind::Reduced]);
 /// assert!(parse_suites("bogus").is_err());
 /// ```
@@ -151,6 +159,13 @@ pub struct BenchConfig {
     pub reductions: Vec<f64>,
     /// Noise level of the reduced suite (thesis §6.3: 2%).
     pub reduced_noise: f64,
+    /// Tessellations of the density suite ([`Tessellation::PolarDistortion`] and
+    /// [`Tessellation::HalfRefined`]).
+    pub density_tessellations: Vec<Tessellation>,
+    /// Noise levels of the density suite, as fractions of the median edge length.
+    pub density_levels: Vec<f64>,
+    /// Approximate face count of the density suite's meshes.
+    pub density_faces: usize,
     /// The vertex normals every method gets (computed once per mesh).
     pub normal_weighting: NormalWeighting,
     /// Rings around boundary vertices and the cone's apex excluded from the errors (thesis: 2).
@@ -175,7 +190,8 @@ impl BenchConfig {
     /// The protocol of DESIGN.md §5: every suite on the six surfaces; noise 0 to 5% in 0.25%
     /// steps plus 10% and 20% on regular meshes of about 2,000 faces, 10 seeds; the four
     /// irregular tessellations from 200 to 25,000 faces; the reduced suite at 30% to 90%
-    /// reduction of about 8,000 faces with 2% noise; area-weighted normals; 2 exclusion rings.
+    /// reduction of about 8,000 faces with 2% noise; the density suite's polar and half-refined
+    /// meshes of about 5,000 faces at 0.5% to 10% noise; hybrid normals; 2 exclusion rings.
     /// The sizes keep the full run with every method near 25 minutes on 2 cores
     /// (docs/accuracy-bench.md).
     pub fn full() -> Self {
@@ -194,6 +210,9 @@ impl BenchConfig {
             reduced_faces: 8000,
             reductions: vec![0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9],
             reduced_noise: 0.02,
+            density_tessellations: vec![Tessellation::PolarDistortion, Tessellation::HalfRefined],
+            density_levels: vec![0.005, 0.01, 0.02, 0.05, 0.10],
+            density_faces: 5000,
             normal_weighting: NormalWeighting::Hybrid,
             exclusion_rings: 2,
             oracle: false,
@@ -201,7 +220,8 @@ impl BenchConfig {
     }
 
     /// The quick configuration: noise 0, 1, 2, 5 and 20%, 2 seeds, smaller meshes (800 faces for
-    /// the noise suite, 200 to 3200 for the tessellation suite, 3200 decimated by 50% and 90%).
+    /// the noise suite, 200 to 3200 for the tessellation suite, 3200 decimated by 50% and 90%,
+    /// 2000 for the density suite at 1% and 5%).
     pub fn quick() -> Self {
         Self {
             seeds: 2,
@@ -211,6 +231,8 @@ impl BenchConfig {
             tessellation_faces: vec![200, 800, 3200],
             reduced_faces: 3200,
             reductions: vec![0.5, 0.9],
+            density_levels: vec![0.01, 0.05],
+            density_faces: 2000,
             ..Self::full()
         }
     }
@@ -323,7 +345,12 @@ impl BenchConfig {
         if self.surfaces.is_empty() {
             return bad("surfaces", "no surface selected".into());
         }
-        for &p in self.noise_levels.iter().chain([&self.reduced_noise]) {
+        for &p in self
+            .noise_levels
+            .iter()
+            .chain(&self.density_levels)
+            .chain([&self.reduced_noise])
+        {
             if !(p.is_finite() && (0.0..=1.0).contains(&p)) {
                 return bad("noise", format!("level {p} is not in [0, 1]"));
             }
@@ -341,7 +368,17 @@ impl BenchConfig {
                 );
             }
         }
-        if self.noise_faces < 8 || self.reduced_faces < 8 {
+        if self
+            .density_tessellations
+            .iter()
+            .any(|t| matches!(t, Tessellation::Reduced(_)))
+        {
+            return bad(
+                "tessellation",
+                "decimated meshes belong to the reduced suite (set `reductions`)".into(),
+            );
+        }
+        if self.noise_faces < 8 || self.reduced_faces < 8 || self.density_faces < 8 {
             return bad("faces", "meshes need at least 8 faces".into());
         }
         if self.tessellation_faces.iter().any(|&f| f < 8) {

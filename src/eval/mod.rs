@@ -8,6 +8,8 @@
 //! * [`runner`]: [`run`] builds the meshes and runs the methods;
 //! * [`results`], [`report`], [`plot`]: aggregation over seeds, CSV, markdown, SVG/PNG plots;
 //! * [`Oracle`]: an estimator that returns the analytic values (a test of the bench);
+//! * [`peers`]: the bench's meshes written out for other tools, and their values read back as
+//!   methods;
 //! * [`cli`]: [`cli::bench_accuracy`], the whole `curvest bench accuracy` command but the
 //!   argument parser, the method registry and the progress bar.
 //!
@@ -17,6 +19,7 @@ pub mod cli;
 pub mod config;
 pub mod metrics;
 mod oracle;
+pub mod peers;
 pub mod plot;
 pub mod report;
 pub mod results;

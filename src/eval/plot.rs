@@ -127,7 +127,7 @@ fn to_io<E: std::fmt::Display>(e: E) -> io::Error {
 fn x_of(results: &BenchResults, suite: SuiteKind, c: usize) -> f64 {
     let cond = &results.conditions[c];
     match suite {
-        SuiteKind::Noise => cond.noise * 100.0,
+        SuiteKind::Noise | SuiteKind::Density => cond.noise * 100.0,
         SuiteKind::Tessellation => {
             let s = results.summary(c, 0, Metric::Vertices);
             if s.faces > 0.0 {
@@ -228,6 +228,12 @@ fn figure(
             format!("{surface}: RMS error against resolution ({tess} tessellation)"),
             "faces".to_string(),
             true,
+        ),
+        SuiteKind::Density => (
+            format!("density_{tess}_{surface}{suffix}"),
+            format!("{surface}: RMS error against noise ({tess} tessellation)"),
+            "noise (% of median edge length)".to_string(),
+            false,
         ),
         SuiteKind::Reduced => (
             format!("reduced_{surface}{suffix}"),

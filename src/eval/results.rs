@@ -33,6 +33,9 @@ impl Condition {
             SuiteKind::Noise => format!("{}%", fmt_trim(self.noise * 100.0)),
             SuiteKind::Tessellation => format!("{} faces", self.target_faces),
             SuiteKind::Reduced => format!("{}% reduced", fmt_trim(self.reduction * 100.0)),
+            SuiteKind::Density => {
+                format!("{} {}%", self.tessellation, fmt_trim(self.noise * 100.0))
+            }
         }
     }
 }

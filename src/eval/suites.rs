@@ -93,6 +93,22 @@ pub fn plans(config: &BenchConfig) -> Result<(Vec<Plan>, Vec<String>)> {
                     }
                 }
             }
+            SuiteKind::Density => {
+                for t in &config.density_tessellations {
+                    for &s in &config.surfaces {
+                        for &p in &config.density_levels {
+                            push(Condition {
+                                suite,
+                                surface: s.name().into(),
+                                tessellation: t.name(),
+                                target_faces: config.density_faces,
+                                noise: p,
+                                reduction: 0.0,
+                            });
+                        }
+                    }
+                }
+            }
             SuiteKind::Reduced => {
                 for &s in &config.surfaces {
                     for &r in &config.reductions {
@@ -119,8 +135,8 @@ pub const DECIMATED: &str = "decimated";
 /// The noise-free mesh of a condition, with its ground truth, from
 /// [`crate::synthetic::tessellate`]:
 /// * noise suite: [`Tessellation::Regular`] with about `target_faces` faces;
-/// * tessellation suite: the condition's tessellation (by [`Tessellation::name`]) with about
-///   `target_faces` faces, `seed` driving the jitter of [`Tessellation::Mixed`];
+/// * tessellation and density suites: the condition's tessellation (by [`Tessellation::name`])
+///   with about `target_faces` faces, `seed` driving the jitter of [`Tessellation::Mixed`];
 /// * reduced suite: a regular mesh of about `target_faces` faces decimated by `reduction`
 ///   ([`Tessellation::Reduced`]), so about `target_faces (1 - reduction)` faces remain: every
 ///   reduction of a surface starts from the same dense mesh, as in thesis §6.3.
@@ -130,7 +146,7 @@ pub fn clean_mesh(condition: &Condition, seed: u64) -> Result<SyntheticMesh> {
     let s = surface.as_ref();
     match condition.suite {
         SuiteKind::Noise => tessellate(s, Tessellation::Regular, condition.target_faces, seed),
-        SuiteKind::Tessellation => {
+        SuiteKind::Tessellation | SuiteKind::Density => {
             let t: Tessellation = condition.tessellation.parse()?;
             tessellate(s, t, condition.target_faces, seed)
         }

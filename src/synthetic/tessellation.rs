@@ -52,6 +52,14 @@ pub enum Tessellation {
     /// on the surface (its face normal more than 60 degrees from a corner's analytic normal)
     /// are skipped.
     Mixed,
+    /// "Half refined": the regular grid with every triangle whose centroid has `s < 1/2` split
+    /// 1 to 4 at its edge midpoints (in parameters), so that half of the surface carries four
+    /// times the faces (twice the linear density) of the other half. The triangles beside the
+    /// refined half whose edges gained a midpoint are split conformingly (1 to 2 across one
+    /// midpoint, 1 to 3 across two), so the mesh stays manifold with no T-junction. A
+    /// sampling density that changes by 2 across a line, as a scan's overlap or a locally
+    /// refined model has: the density suite's second case.
+    HalfRefined,
     /// Decimation of a dense regular mesh by quadric error (meshopt's `simplify`, after
     /// Garland and Heckbert 1997; standing for Matlab's `reducePatch` of thesis §6.3): the
     /// dense mesh has `approx_faces / (1 - reduction)` faces and is reduced to `approx_faces`.
@@ -71,7 +79,7 @@ impl Tessellation {
     ];
 
     /// The name on the command line: `regular`, `non-uniform`, `aspect-3`, `polar`, `mixed`,
-    /// `reduced-50` (the percentage removed, rounded).
+    /// `half-refined`, `reduced-50` (the percentage removed, rounded).
     pub fn name(&self) -> String {
         match self {
             Tessellation::Regular => "regular".into(),
@@ -79,6 +87,7 @@ impl Tessellation {
             Tessellation::AspectRatio3 => "aspect-3".into(),
             Tessellation::PolarDistortion => "polar".into(),
             Tessellation::Mixed => "mixed".into(),
+            Tessellation::HalfRefined => "half-refined".into(),
             Tessellation::Reduced(r) => format!("reduced-{}", (r * 100.0).round() as i64),
         }
     }
@@ -100,7 +109,7 @@ impl std::str::FromStr for Tessellation {
             name: "tessellation",
             reason: format!(
                 "unknown tessellation `{s}` (expected regular, non-uniform, aspect-3, polar, \
-                 mixed or reduced-PERCENT)"
+                 mixed, half-refined or reduced-PERCENT)"
             ),
         };
         Ok(match s.as_str() {
@@ -109,6 +118,7 @@ impl std::str::FromStr for Tessellation {
             "aspect-3" | "aspect3" | "aspect-ratio-3" => Tessellation::AspectRatio3,
             "polar" | "polar-distortion" => Tessellation::PolarDistortion,
             "mixed" => Tessellation::Mixed,
+            "half-refined" => Tessellation::HalfRefined,
             other => {
                 let r = other.strip_prefix("reduced-").ok_or_else(bad)?;
                 let x: f64 = r.parse().map_err(|_| bad())?;
@@ -243,6 +253,72 @@ impl Planar {
         }
         self.tris = out;
         kept
+    }
+
+    /// Splits every triangle whose centroid has `s < 1/2` into four at its edge midpoints (in
+    /// parameters), then every other triangle conformingly across the midpoints its edges
+    /// gained: one midpoint on edge `(a, b)` of `(a, b, c)` gives `(a, m, c)` and `(m, b, c)`;
+    /// two or three midpoints give the 1-to-3 or 1-to-4 split. Winding is kept. Edges are
+    /// matched after the welding of `domain`'s seams and poles.
+    fn refine_half(&mut self, domain: &Domain) {
+        // edges are keyed by their welded end points, so that an edge on a seam and its twin
+        // on the other side share one midpoint, and an edge that welding collapses (along a
+        // pole) gets none
+        let welded: Vec<(i64, i64)> = self.st.iter().map(|&p| key(canonical(domain, p))).collect();
+        let mut mid: HashMap<((i64, i64), (i64, i64)), u32> = HashMap::new();
+        let tris = std::mem::take(&mut self.tris);
+        let edge = |a: u32, b: u32| {
+            let (x, y) = (welded[a as usize], welded[b as usize]);
+            (x.min(y), x.max(y))
+        };
+        for &[a, b, c] in &tris {
+            let g =
+                (self.st[a as usize][0] + self.st[b as usize][0] + self.st[c as usize][0]) / 3.0;
+            if g < 0.5 {
+                for (p, q) in [(a, b), (b, c), (c, a)] {
+                    let e = edge(p, q);
+                    if e.0 == e.1 {
+                        continue;
+                    }
+                    mid.entry(e).or_insert_with(|| {
+                        let (sp, sq) = (self.st[p as usize], self.st[q as usize]);
+                        self.st.push([0.5 * (sp[0] + sq[0]), 0.5 * (sp[1] + sq[1])]);
+                        (self.st.len() - 1) as u32
+                    });
+                }
+            }
+        }
+        let mut out = Vec::with_capacity(tris.len() * 3);
+        for t in tris {
+            // rotate so that the split edges come first in a fixed pattern
+            let m: [Option<u32>; 3] =
+                std::array::from_fn(|k| mid.get(&edge(t[k], t[(k + 1) % 3])).copied());
+            match m.iter().filter(|x| x.is_some()).count() {
+                0 => out.push(t),
+                1 => {
+                    let k = m.iter().position(Option::is_some).unwrap_or(0);
+                    let (a, b, c) = (t[k], t[(k + 1) % 3], t[(k + 2) % 3]);
+                    let x = m[k].unwrap_or(a);
+                    out.extend_from_slice(&[[a, x, c], [x, b, c]]);
+                }
+                2 => {
+                    // the edge without a midpoint is (t[k+2], t[k]) for the k whose edges k and
+                    // k + 1 are split
+                    let k = (0..3)
+                        .find(|&k| m[k].is_some() && m[(k + 1) % 3].is_some())
+                        .unwrap_or(0);
+                    let (a, b, c) = (t[k], t[(k + 1) % 3], t[(k + 2) % 3]);
+                    let (x, y) = (m[k].unwrap_or(a), m[(k + 1) % 3].unwrap_or(b));
+                    out.extend_from_slice(&[[a, x, c], [x, y, c], [x, b, y]]);
+                }
+                _ => {
+                    let [a, b, c] = t;
+                    let (x, y, z) = (m[0].unwrap_or(a), m[1].unwrap_or(b), m[2].unwrap_or(c));
+                    out.extend_from_slice(&[[a, x, z], [x, b, y], [z, y, c], [x, y, z]]);
+                }
+            }
+        }
+        self.tris = out;
     }
 
     /// Moves every vertex strictly inside the square, in index order, by a uniform random
@@ -535,6 +611,14 @@ pub fn tessellate(
             p.prune(&surface.domain());
             p.jitter(surface, 0.15, &mut g);
             p.split_half(surface);
+            p.finish(surface)
+        }
+        Tessellation::HalfRefined => {
+            // faces: 2 N cells, half of them split 1 to 4: about 5 N
+            let (nu, nv) = grid_counts(surface, f / 5.0, 1.0);
+            let mut p = Planar::grid(nu, nv);
+            p.prune(&surface.domain());
+            p.refine_half(&surface.domain());
             p.finish(surface)
         }
         Tessellation::Reduced(r) => {

@@ -600,6 +600,7 @@ fn all_tessellations() -> Vec<Tessellation> {
         Tessellation::AspectRatio3,
         Tessellation::PolarDistortion,
         Tessellation::Mixed,
+        Tessellation::HalfRefined,
         Tessellation::Reduced(0.3),
         Tessellation::Reduced(0.9),
     ]
@@ -716,6 +717,34 @@ fn tessellations_differ_as_described() {
         .max()
         .unwrap();
     assert_eq!(max, 88);
+    // half refined: the faces of the refined half (s < 1/2, from the vertices' parameters) have
+    // about half the edge length of the others, and about 4 times their number. The torus's
+    // metric varies with v, not with u, so the two halves in u are alike but for the split;
+    // the conforming strip's bisected triangles (one column of cells) blur the ratios by about
+    // a cell per half-width: with 2000 faces, about 14 columns per half, allow 20%.
+    let m = tessellate(&torus, Tessellation::HalfRefined, 2000, 0).unwrap();
+    let d = torus.domain();
+    let s_of = |i: u32| (m.params[i as usize][0] - d.u[0]) / (d.u[1] - d.u[0]);
+    let (mut fine, mut coarse) = (Vec::new(), Vec::new());
+    for (f, t) in m.mesh.triangles.iter().enumerate() {
+        let ss: Vec<f64> = t.iter().map(|&i| s_of(i)).collect();
+        // faces across the seam u = 0 = 2 pi have parameters on both ends: skip them
+        if ss.iter().any(|&x| x < 0.05) && ss.iter().any(|&x| x > 0.95) {
+            continue;
+        }
+        let [a, b, _] = m.mesh.corners(f);
+        let g = ss.iter().sum::<f64>() / 3.0;
+        if g < 0.45 {
+            fine.push((b - a).norm());
+        } else if g > 0.55 {
+            coarse.push((b - a).norm());
+        }
+    }
+    let mean = |x: &[f64]| x.iter().sum::<f64>() / x.len() as f64;
+    let count_ratio = fine.len() as f64 / coarse.len() as f64;
+    let length_ratio = mean(&coarse) / mean(&fine);
+    assert!((count_ratio / 4.0 - 1.0).abs() < 0.2, "{count_ratio}");
+    assert!((length_ratio / 2.0 - 1.0).abs() < 0.2, "{length_ratio}");
     // mixed: reproducible from the seed, different for another seed
     let a = tessellate(&torus, Tessellation::Mixed, 1500, 3).unwrap();
     let b = tessellate(&torus, Tessellation::Mixed, 1500, 3).unwrap();
