@@ -67,7 +67,7 @@ fn bench(c: &mut Criterion) {
         let geom = MeshGeometry::new(&m.mesh, NormalWeighting::Area);
         g.throughput(Throughput::Elements(faces as u64));
         for sampler in [SamplerKind::Dense, SamplerKind::Edge] {
-            let est = MEstimation::default().with_sampler(sampler);
+            let est = MEstimation::thesis().with_sampler(sampler);
             g.bench_with_input(BenchmarkId::new(sampler.name(), faces), &geom, |b, geom| {
                 b.iter(|| pool.install(|| black_box(est.estimate(Surface::Mesh(geom)).unwrap())))
             });
@@ -84,7 +84,7 @@ fn bench(c: &mut Criterion) {
             normals: cloud.normals.clone().unwrap(),
         };
         g.throughput(Throughput::Elements(n as u64));
-        let est = MEstimation::default();
+        let est = MEstimation::thesis();
         g.bench_with_input(BenchmarkId::new("dense", n), &geom, |b, geom| {
             b.iter(|| pool.install(|| black_box(est.estimate(Surface::Cloud(geom)).unwrap())))
         });
@@ -94,12 +94,12 @@ fn bench(c: &mut Criterion) {
     // Issue 8 item 4 (adaptive within 3x the fixed fit): both selectors on the same noisy
     // mesh in the same run, so that their ratio is measured under the same machine load.
     let supports = [SupportKind::Fixed, SupportKind::Adaptive]
-        .map(|s| (s.name(), MEstimation::default().with_support_selector(s)));
+        .map(|s| (s.name(), MEstimation::thesis().with_support_selector(s)));
     noisy_torus_group(c, &pool, "m_estimation_support_2threads", &supports);
 
     // The fit's models (plain, thesis eq. 4.5; joint; joint refit) on the fixed support, same
     // noisy mesh, same run: their cost ratios under the same machine load.
-    let models = FitModel::ALL.map(|m| (m.name(), MEstimation::default().with_fit_model(m)));
+    let models = FitModel::ALL.map(|m| (m.name(), MEstimation::thesis().with_fit_model(m)));
     noisy_torus_group(c, &pool, "m_estimation_model_2threads", &models);
 }
 

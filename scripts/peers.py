@@ -46,32 +46,32 @@ def libigl(k):
     return run
 
 
-def meshlab_sdq():
+def meshlab_sdq(v, f, path):
     import pymeshlab
 
-    def run(v, f, path):
-        ms = pymeshlab.MeshSet()
-        ms.add_mesh(pymeshlab.Mesh(vertex_matrix=v, face_matrix=f.astype(np.int32)))
-        out = {}
-        for which in ("Max Curvature", "Min Curvature"):
-            ms.compute_curvature_principal_directions_per_vertex(
-                method="Scale Dependent Quadric Fitting", curvcolormethod=which, autoclean=False
-            )
-            out[which] = np.array(ms.current_mesh().vertex_scalar_array())
-        m = ms.current_mesh()
-        d1 = np.array(m.vertex_curvature_principal_dir1_matrix())
-        d2 = np.array(m.vertex_curvature_principal_dir2_matrix())
-        if m.vertex_number() != len(v):
-            raise RuntimeError(f"{path}: MeshLab changed the vertex count")
-        return out["Max Curvature"], out["Min Curvature"], d1, d2
+    ms = pymeshlab.MeshSet()
+    ms.add_mesh(pymeshlab.Mesh(vertex_matrix=v, face_matrix=f.astype(np.int32)))
+    out = {}
+    for which in ("Max Curvature", "Min Curvature"):
+        ms.compute_curvature_principal_directions_per_vertex(
+            method="Scale Dependent Quadric Fitting", curvcolormethod=which, autoclean=False
+        )
+        out[which] = np.array(ms.current_mesh().vertex_scalar_array())
+    m = ms.current_mesh()
+    d1 = np.array(m.vertex_curvature_principal_dir1_matrix())
+    d2 = np.array(m.vertex_curvature_principal_dir2_matrix())
+    if m.vertex_number() != len(v):
+        raise RuntimeError(f"{path}: MeshLab changed the vertex count")
+    return out["Max Curvature"], out["Min Curvature"], d1, d2
 
-    return run
 
+# peers whose native code can crash the interpreter: run in a child process
+ISOLATED = {"meshlab-sdq"}
 
 PEERS = {
     "libigl-k2": libigl(2),
     "libigl-k5": libigl(5),
-    "meshlab-sdq": meshlab_sdq(),
+    "meshlab-sdq": meshlab_sdq,
 }
 
 
@@ -126,6 +126,25 @@ def write(path, k1, k2, d1, d2):
     os.replace(tmp, path)
 
 
+def run_isolated(run, v, f, key):
+    """Runs `run` in a child process, so that a tool that crashes the interpreter (MeshLab
+    aborts with a double free on some small open meshes) loses that mesh only."""
+    import concurrent.futures as cf
+    import multiprocessing as mp
+
+    global _POOL
+    if _POOL is None:
+        _POOL = cf.ProcessPoolExecutor(max_workers=1, mp_context=mp.get_context("fork"))
+    try:
+        return _POOL.submit(run, v, f, key).result()
+    except cf.process.BrokenProcessPool:
+        _POOL = None
+        raise RuntimeError("the tool crashed on this mesh")
+
+
+_POOL = None
+
+
 def main():
     if len(sys.argv) != 2:
         print(__doc__)
@@ -144,7 +163,7 @@ def main():
                 continue
             v, f = read_off(os.path.join(root, "meshes", key + ".off"))
             try:
-                k1, k2, d1, d2 = run(v, f, key)
+                k1, k2, d1, d2 = run_isolated(run, v, f, key) if name in ISOLATED else run(v, f, key)
             except Exception as e:  # a tool that fails on a mesh leaves the file out
                 print(f"{name}: {key}: {e}", file=sys.stderr)
                 failed += 1

@@ -90,10 +90,12 @@ struct AccuracyCliArgs {
     #[arg(long, default_value = "all")]
     suite: String,
     /// Comma-separated methods (registry names, `name@R` for a ball radius of R mean edge
-    /// lengths, `oracle` for the analytic reference).
+    /// lengths, `m-estimation+OPT` for a variant such as `+fixed`, the thesis's support,
+    /// `oracle` for the analytic reference). The default is every method at its default, the
+    /// thesis's fixed support, and the ball methods at 2 and 5 mean edges.
     #[arg(
         long,
-        default_value = "m-estimation,one-ring,rusinkiewicz,meyer,normal-cycle,cubic-fit,integral-invariant,normal-sections"
+        default_value = "m-estimation,m-estimation+fixed,one-ring,rusinkiewicz,meyer,normal-cycle,normal-cycle@2,normal-cycle@5,cubic-fit,integral-invariant,integral-invariant@2,integral-invariant@5,normal-sections"
     )]
     methods: String,
     /// Seeds per noisy condition (default 10; 2 with --quick).
@@ -316,9 +318,10 @@ pub struct EstimateArgs {
     /// Support radius as a multiple of the mean distance to the K nearest points.
     #[arg(long, value_parser = positive_f64, default_value_t = 3.0)]
     pub support_factor: f64,
-    /// Support region of the robust fit: `fixed` (the thesis: one radius) or `adaptive` (a
-    /// sequence of radii chosen per vertex by intersecting confidence intervals; experimental).
-    #[arg(long, default_value = "fixed", value_parser = ["fixed", "adaptive"])]
+    /// Support region of the robust fit: `adaptive` (the default: a sequence of radii chosen
+    /// per vertex by intersecting confidence intervals) or `fixed` (the thesis: one radius of
+    /// `--support-factor` times the local spacing).
+    #[arg(long, default_value = "adaptive", value_parser = ["fixed", "adaptive"])]
     pub support: String,
     /// Normal-variation model of the robust fit: `plain` (thesis eq. 4.5, the default),
     /// `joint` (the shape operator with its first derivative as unknowns, which removes the

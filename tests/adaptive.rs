@@ -24,6 +24,28 @@ fn fit(a: f64, se: f64) -> RadiusFit {
     }
 }
 
+/// The default robust fit is the adaptive support, in the library and by name: the registry's
+/// `m-estimation` and `MEstimation::default()` give the same bits as the explicit adaptive
+/// selector, and differ from the thesis's fixed radius (`+fixed`, `MEstimation::thesis()`) on
+/// a noisy torus, where the two rules choose different radii.
+#[test]
+fn the_default_is_the_adaptive_support() {
+    let m = noisy_regular(SurfaceKind::Torus, 800, 0.02, 1);
+    let g = MeshGeometry::new(&m.mesh, NormalWeighting::Area);
+    let opts = MethodOptions::default();
+    let by_name = create_spec("m-estimation", &opts).unwrap();
+    let fixed = create_spec("m-estimation+fixed", &opts).unwrap();
+    let run = |e: &dyn CurvatureEstimator| bits(&e.estimate(Surface::Mesh(&g)).unwrap());
+    let default = run(&MEstimation::default());
+    assert_eq!(default, run(by_name.as_ref()));
+    assert_eq!(
+        default,
+        run(&MEstimation::thesis().with_support_selector(SupportKind::Adaptive))
+    );
+    assert_eq!(run(fixed.as_ref()), run(&MEstimation::thesis()));
+    assert_ne!(default, run(&MEstimation::thesis()));
+}
+
 #[test]
 fn names_parse() {
     assert_eq!(SupportKind::from_name("fixed").unwrap(), SupportKind::Fixed);
@@ -32,7 +54,7 @@ fn names_parse() {
         SupportKind::Adaptive
     );
     assert!(SupportKind::from_name("wide").is_err());
-    assert_eq!(SupportKind::default(), SupportKind::Fixed);
+    assert_eq!(SupportKind::default(), SupportKind::Adaptive);
     assert!(Adaptive::new(1.5, 1.0, 4, 2.0).is_err());
     assert!(Adaptive::new(1.5, 1.5, 0, 2.0).is_err());
     assert!(Adaptive::DEFAULT.with_gamma(f64::NAN).is_err());
@@ -74,10 +96,10 @@ fn the_selector_tolerance_reaches_the_fits() {
     };
     let tight = Adaptive::DEFAULT.with_tolerance(None).unwrap();
     let at_default =
-        mean_iterations(&MEstimation::default().with_support_selector(Adaptive::DEFAULT));
-    let at_tight = mean_iterations(&MEstimation::default().with_support_selector(tight));
+        mean_iterations(&MEstimation::thesis().with_support_selector(Adaptive::DEFAULT));
+    let at_tight = mean_iterations(&MEstimation::thesis().with_support_selector(tight));
     let at_loose = mean_iterations(
-        &MEstimation::default()
+        &MEstimation::thesis()
             .with_support_selector(Adaptive::DEFAULT)
             .with_tol(1e-2)
             .unwrap(),
@@ -156,7 +178,7 @@ fn deterministic_across_thread_counts() {
     .unwrap();
     let m = m.with_noise(&Noise::new(0.05, 3).unwrap()).unwrap().0;
     let g = MeshGeometry::new(&m.mesh, NormalWeighting::Area);
-    let est = MEstimation::default().with_support_selector(SupportKind::Adaptive);
+    let est = MEstimation::thesis().with_support_selector(SupportKind::Adaptive);
     let run = |t| {
         rayon::ThreadPoolBuilder::new()
             .num_threads(t)
@@ -176,7 +198,7 @@ fn deterministic_across_thread_counts() {
 fn exact_on_a_sphere_and_reports_the_radius() {
     let m = icosphere(3, 1.0).unwrap();
     let g = MeshGeometry::new(&m.mesh, NormalWeighting::Max);
-    let f = MEstimation::default()
+    let f = MEstimation::thesis()
         .with_support_selector(Adaptive::DEFAULT)
         .estimate(Surface::Mesh(&g))
         .unwrap();
@@ -198,8 +220,8 @@ fn exact_on_a_sphere_and_reports_the_radius() {
         assert!(r >= 0.7 * h && r <= 5.07 * 1.3 * h, "{r} vs h {h}");
     }
     // Fixed is the thesis: the same output as the default estimator
-    let a = MEstimation::default().estimate(Surface::Mesh(&g)).unwrap();
-    let b = MEstimation::default()
+    let a = MEstimation::thesis().estimate(Surface::Mesh(&g)).unwrap();
+    let b = MEstimation::thesis()
         .with_support_selector(Fixed)
         .estimate(Surface::Mesh(&g))
         .unwrap();
@@ -215,7 +237,7 @@ fn exact_on_a_sphere_and_reports_the_radius() {
 ///
 /// Measured (adaptive / best other, seed 1): sphere 0.63 / 0.96 (integral-invariant@5), torus
 /// 0.16 / 0.26, cylinder 0.22 / 0.61 (the fixed fit), monkey saddle 0.56 / 1.02, elliptic cone
-/// 10.7 / 12.2 (the fixed fit), helicoid 0.31 / 0.34. Over seeds 1-5 (examples/adaptive_compare.rs `tail`, `AD_SEED`) 29
+/// 10.7 / 12.2 (the fixed fit), helicoid 0.31 / 0.34. Over seeds 1-5 (examples/adaptive_compare.rs of commit cc2b691 `tail`, `AD_SEED`) 29
 /// of the 30 (surface, seed) pairs are won; lost: the elliptic cone at seed 4 (12.0 / 10.8).
 /// The sphere and the cone were lost at every seed before the pruning's normals were guarded
 /// against outliers ([`Adaptive::robust_normals`]): at the UV sphere's polar rows noise flips
@@ -242,12 +264,12 @@ fn heavy_noise_tail_no_worse_than_the_best_other_method() {
     ] {
         others.push(create_spec(name, &opts).unwrap());
     }
-    let adaptive = MEstimation::default().with_support_selector(SupportKind::Adaptive);
+    let adaptive = MEstimation::thesis().with_support_selector(SupportKind::Adaptive);
     // the guard is on when the support options or the selector ask for it: both off
     let mut unguarded =
-        MEstimation::default().with_support_selector(Adaptive::DEFAULT.with_robust_normals(false));
+        MEstimation::thesis().with_support_selector(Adaptive::DEFAULT.with_robust_normals(false));
     unguarded.support = unguarded.support.with_robust_normals(false);
-    let fixed = MEstimation::default();
+    let fixed = MEstimation::thesis();
     for kind in SurfaceKind::ALL {
         let m = noisy_regular(kind, 5000, 0.2, 1);
         let bm = BenchMesh {
@@ -467,7 +489,7 @@ fn bench_metrics(
 
 /// The adaptive M-estimation with its pooled-bias pass set to `pooling`.
 fn adaptive_pooled(pooling: curvest::curvature::bias_pool::BiasPooling) -> impl CurvatureEstimator {
-    MEstimation::default().with_support_selector(Adaptive::DEFAULT.with_bias_pooling(Some(pooling)))
+    MEstimation::thesis().with_support_selector(Adaptive::DEFAULT.with_bias_pooling(Some(pooling)))
 }
 
 /// A regular mesh of about `faces` faces of `kind` with noise `level` (seed `seed`).
@@ -495,8 +517,8 @@ fn rms_h(
 #[test]
 fn clean_meshes_keep_the_small_support() {
     let one_ring = create_spec("one-ring", &MethodOptions::default()).unwrap();
-    let adaptive = MEstimation::default().with_support_selector(SupportKind::Adaptive);
-    let fixed = MEstimation::default();
+    let adaptive = MEstimation::thesis().with_support_selector(SupportKind::Adaptive);
+    let fixed = MEstimation::thesis();
     for (kind, near_one_ring) in [
         (SurfaceKind::Sphere, true),
         (SurfaceKind::Cylinder, true),
@@ -538,7 +560,7 @@ fn a_degenerate_radius_does_not_drift_the_sequence() {
         0,
     )
     .unwrap();
-    let adaptive = MEstimation::default().with_support_selector(SupportKind::Adaptive);
+    let adaptive = MEstimation::thesis().with_support_selector(SupportKind::Adaptive);
     let rms = rms_h(&m, &[&adaptive]);
     assert!(rms[0] < 0.5, "RMS of H {}", rms[0]);
 }
@@ -557,7 +579,7 @@ fn exact_on_a_sphere_cloud() {
         cloud: &cloud,
         normals: m.mesh.positions.iter().map(|p| p.coords).collect(),
     };
-    let f = MEstimation::default()
+    let f = MEstimation::thesis()
         .with_support_selector(SupportKind::Adaptive)
         .estimate(Surface::Cloud(&g))
         .unwrap();
@@ -763,10 +785,10 @@ fn principal_error(
 /// the pass).
 #[test]
 fn pooled_bias_moves_down_where_the_curvature_varies() {
-    let with = MEstimation::default().with_support_selector(Adaptive::DEFAULT);
+    let with = MEstimation::thesis().with_support_selector(Adaptive::DEFAULT);
     let without =
-        MEstimation::default().with_support_selector(Adaptive::DEFAULT.with_bias_pooling(None));
-    let fixed = MEstimation::default();
+        MEstimation::thesis().with_support_selector(Adaptive::DEFAULT.with_bias_pooling(None));
+    let fixed = MEstimation::thesis();
     for kind in [
         SurfaceKind::Torus,
         SurfaceKind::MonkeySaddle,
@@ -798,7 +820,7 @@ fn pooled_bias_moves_down_where_the_curvature_varies() {
 #[test]
 fn the_deviator_correction_lowers_the_principal_error_and_keeps_h() {
     use curvest::curvature::bias_pool::BiasPooling;
-    let with = MEstimation::default().with_support_selector(Adaptive::DEFAULT);
+    let with = MEstimation::thesis().with_support_selector(Adaptive::DEFAULT);
     let without = adaptive_pooled(BiasPooling::DEFAULT.with_correction(false, false));
     for kind in [
         SurfaceKind::Torus,
@@ -834,7 +856,7 @@ fn the_deviator_correction_lowers_the_principal_error_and_keeps_h() {
 #[test]
 fn the_mean_taken_one_radius_up_lowers_its_error_where_it_has_no_bias() {
     use curvest::curvature::bias_pool::BiasPooling;
-    let with = MEstimation::default().with_support_selector(Adaptive::DEFAULT);
+    let with = MEstimation::thesis().with_support_selector(Adaptive::DEFAULT);
     assert_eq!(BiasPooling::DEFAULT.mean_lift, 1);
     let without = adaptive_pooled(BiasPooling::DEFAULT.with_mean_lift(0));
     let m = noisy_regular(SurfaceKind::Helicoid, 2000, 0.02, 1);
@@ -854,7 +876,7 @@ fn the_mean_taken_one_radius_up_lowers_its_error_where_it_has_no_bias() {
 #[test]
 fn reaching_up_lowers_the_gross_errors_of_a_mixed_tessellation() {
     use curvest::curvature::bias_pool::BiasPooling;
-    let with = MEstimation::default().with_support_selector(Adaptive::DEFAULT);
+    let with = MEstimation::thesis().with_support_selector(Adaptive::DEFAULT);
     assert_eq!(BiasPooling::DEFAULT.reach_up, 1);
     let without = adaptive_pooled(BiasPooling::DEFAULT.with_reach_up(0));
     let m = tessellate(
@@ -876,11 +898,15 @@ fn reaching_up_lowers_the_gross_errors_of_a_mixed_tessellation() {
 #[test]
 fn the_thesis_normals_variant_is_the_unguarded_fixed_fit() {
     let m = noisy_regular(SurfaceKind::Sphere, 2000, 0.2, 1);
-    let variant = create_spec("m-estimation+thesis-normals", &MethodOptions::default()).unwrap();
-    assert_eq!(variant.name(), "m-estimation+thesis-normals");
-    let mut thesis = MEstimation::default();
+    let variant = create_spec(
+        "m-estimation+fixed+thesis-normals",
+        &MethodOptions::default(),
+    )
+    .unwrap();
+    assert_eq!(variant.name(), "m-estimation+fixed+thesis-normals");
+    let mut thesis = MEstimation::thesis();
     thesis.support = thesis.support.with_robust_normals(false);
-    let default = MEstimation::default();
+    let default = MEstimation::thesis();
     let h = rms_h(&m, &[variant.as_ref(), &thesis, &default]);
     assert_eq!(h[0], h[1], "{h:?}");
     assert_ne!(h[0], h[2], "{h:?}");
@@ -894,9 +920,9 @@ fn the_thesis_normals_variant_is_the_unguarded_fixed_fit() {
 #[test]
 fn the_normal_guard_helps_the_fixed_fit_too() {
     let m = noisy_regular(SurfaceKind::Sphere, 2000, 0.2, 1);
-    let mut thesis = MEstimation::default();
+    let mut thesis = MEstimation::thesis();
     thesis.support = thesis.support.with_robust_normals(false);
-    let guarded = MEstimation::default();
+    let guarded = MEstimation::thesis();
     assert!(guarded.support.robust_normals, "the guard is the default");
     let f = bench_metrics(&m, &[&thesis, &guarded], |x| x.rms_h.unwrap());
     let p = bench_metrics(&m, &[&thesis, &guarded], |x| x.p99_abs_dh.unwrap());
@@ -1057,12 +1083,12 @@ fn the_adaptive_support_does_not_smear_a_crease_more_than_the_fixed_fit() {
             .with_direction(curvest::synthetic::NoiseDirection::Normal);
         let m = clean.with_noise(&n).unwrap().0;
         let g = MeshGeometry::new(&m.synthetic.mesh, NormalWeighting::Area);
-        let fixed = MEstimation::default().estimate(Surface::Mesh(&g)).unwrap();
-        let adaptive = MEstimation::default()
+        let fixed = MEstimation::thesis().estimate(Surface::Mesh(&g)).unwrap();
+        let adaptive = MEstimation::thesis()
             .with_support_selector(SupportKind::Adaptive)
             .estimate(Surface::Mesh(&g))
             .unwrap();
-        let unchecked = MEstimation::default()
+        let unchecked = MEstimation::thesis()
             .with_support_selector(
                 Adaptive::DEFAULT
                     .with_local_check(None)
@@ -1158,7 +1184,7 @@ fn the_adaptive_support_is_exact_beyond_the_crease_on_clean_planes() {
     let clean = curvest::synthetic::ChamferedBox::default().mesh().unwrap();
     let el = clean.synthetic.mesh.median_edge_length();
     let g = MeshGeometry::new(&clean.synthetic.mesh, NormalWeighting::Area);
-    let f = MEstimation::default()
+    let f = MEstimation::thesis()
         .with_support_selector(SupportKind::Adaptive)
         .estimate(Surface::Mesh(&g))
         .unwrap();

@@ -245,7 +245,16 @@ fn estimate_thesis_normals_option_reaches_the_pruning() {
     let mut outputs = Vec::new();
     for flag in [None, Some("--thesis-normals")] {
         let out = dir().join(format!("folded-{}.csv", flag.is_some()));
-        let mut args = vec!["estimate", &f, "-o", out.to_str().unwrap(), "--quiet"];
+        // the option acts on the thesis's fixed support (the adaptive default always guards)
+        let mut args = vec![
+            "estimate",
+            &f,
+            "-o",
+            out.to_str().unwrap(),
+            "--quiet",
+            "--support",
+            "fixed",
+        ];
         args.extend(flag);
         let o = curvest(&args);
         assert_eq!(o.status.code(), Some(0), "{flag:?}: {}", stderr(&o));

@@ -217,7 +217,7 @@ fn noisy(s: &Sampled, level: f64, seed: u64) -> Vec<Point3> {
 
 fn estimate(points: Vec<Point3>, normals: Normals, truth_normals: &[Vec3]) -> CurvatureField {
     let cloud = PointCloud::new(points, None).unwrap();
-    let est = MEstimation::default();
+    let est = MEstimation::thesis();
     match normals {
         Normals::Analytic => {
             let g = CloudGeometry {
@@ -374,11 +374,11 @@ fn sphere_cloud_thesis_weights_are_dominated_by_near_pairs() {
     let smp = sample(&Sphere::default(), 3000, false, 17);
     let cloud = PointCloud::new(noisy(&smp, 0.0, 29), None).unwrap();
     let p = prepare_cloud(&cloud, &CloudNormalOptions::default()).unwrap();
-    let thesis = MEstimation::default().with_weight(InverseSquaredDistance);
+    let thesis = MEstimation::thesis().with_weight(InverseSquaredDistance);
     let e = rms(&smp, &thesis.estimate(Surface::Cloud(&p.geometry)).unwrap());
     let soft = rms(
         &smp,
-        &MEstimation::default()
+        &MEstimation::thesis()
             .estimate(Surface::Cloud(&p.geometry))
             .unwrap(),
     );
@@ -429,7 +429,7 @@ fn noisy_torus_orientation_through_the_curvature_path() {
         .filter(|(a, b)| a.dot(b) > 0.0)
         .count() as f64;
     assert!(agree >= 0.999 * n, "{agree} of {n} normals outward");
-    let f = MEstimation::default()
+    let f = MEstimation::thesis()
         .estimate(Surface::Cloud(&p.geometry))
         .unwrap();
     let e = rms(&smp, &f);
@@ -504,7 +504,7 @@ fn cloud_fits_do_not_depend_on_the_visit_order() {
         order.windows(2).any(|w| w[1] != w[0] + 1),
         "the leaf order is not the index order"
     );
-    let est = MEstimation::default();
+    let est = MEstimation::thesis();
     let a = est.fits_cloud_with(&p.geometry, &tree).unwrap();
     let b = est
         .fits_cloud_with(&p.geometry, &BruteForceIndex::new(&cloud.positions))
@@ -532,7 +532,7 @@ fn reusing_the_normals_tree_changes_nothing() {
     let pts = small_torus();
     let cloud = PointCloud::new(pts.clone(), None).unwrap();
     let p = prepare_cloud(&cloud, &CloudNormalOptions::default()).unwrap();
-    let est = MEstimation::default();
+    let est = MEstimation::thesis();
     let a = est.estimate(Surface::Cloud(&p.geometry)).unwrap();
     let b = est.estimate_cloud_with_tree(&p.geometry, &p.tree).unwrap();
     assert_eq!(a.values, b.values);

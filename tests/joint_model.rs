@@ -49,13 +49,13 @@ fn boundary_rms_h(kind: SurfaceKind, faces: usize, est: &dyn CurvatureEstimator)
 /// fit's final IRLS weights.
 #[test]
 fn joint_model_is_second_order_on_one_sided_supports() {
-    let plain = MEstimation::default();
+    let plain = MEstimation::thesis();
     for kind in [SurfaceKind::MonkeySaddle, SurfaceKind::Helicoid] {
         let p = [2000, 8000].map(|f| boundary_rms_h(kind, f, &plain));
         let rp = p[0] / p[1];
         assert!(rp < 3.0, "{}: plain ratio {rp}", kind.name());
         for model in [FitModel::Joint, FitModel::JointRefit] {
-            let joint = MEstimation::default().with_fit_model(model);
+            let joint = MEstimation::thesis().with_fit_model(model);
             let j = [2000, 8000].map(|f| boundary_rms_h(kind, f, &joint));
             let rj = j[0] / j[1];
             eprintln!(
@@ -104,8 +104,8 @@ proptest! {
         let m = m.with_noise(&Noise::new(0.02, 4).unwrap()).unwrap().0;
         let tm = t.apply_mesh(&m);
         for model in FitModel::ALL {
-            let fixed = MEstimation::default().with_fit_model(model);
-            let adaptive = MEstimation::default()
+            let fixed = MEstimation::thesis().with_fit_model(model);
+            let adaptive = MEstimation::thesis()
                 .with_support_selector(Adaptive::DEFAULT.with_tolerance(None).unwrap())
                 .with_fit_model(model);
             check_similarity(&run(&fixed, &m.mesh), &run(&fixed, &tm.mesh), &t, 1e-7)?;

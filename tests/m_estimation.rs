@@ -35,7 +35,7 @@ fn clean_sphere_and_cylinder_as_accurate_as_one_ring() {
     for (name, m) in [("sphere", &sphere), ("cylinder", &cyl)] {
         for w in [NormalWeighting::Max, NormalWeighting::Area] {
             let a = errors(m, &run(&OneRing::default(), &m.mesh, w));
-            let b = errors(m, &run(&MEstimation::default(), &m.mesh, w));
+            let b = errors(m, &run(&MEstimation::thesis(), &m.mesh, w));
             eprintln!("{name} ({}): one-ring {a:?}\n  m-est {b:?}", w.name());
             assert_eq!(b.missing, 0);
             for (x, y, l) in [(a.k1, b.k1, "k1"), (a.k2, b.k2, "k2"), (a.h, b.h, "H")] {
@@ -69,7 +69,7 @@ fn heavy_normal_noise_torus_halves_one_ring_error() {
     );
     let b = errors(
         &m,
-        &run(&MEstimation::default(), &m.mesh, NormalWeighting::Area),
+        &run(&MEstimation::thesis(), &m.mesh, NormalWeighting::Area),
     );
     eprintln!("one-ring {a:?}\nm-est {b:?}");
     assert!(
@@ -103,8 +103,8 @@ fn cylinder_with_cone_cap_keeps_the_crease() {
         5,
     )
     .unwrap();
-    let robust = run(&MEstimation::default(), &noisy, NormalWeighting::Area);
-    let fixed = MEstimation::default()
+    let robust = run(&MEstimation::thesis(), &noisy, NormalWeighting::Area);
+    let fixed = MEstimation::thesis()
         .with_loss(LeastSquares)
         .with_leverage(None);
     let fixed = run(&fixed, &noisy, NormalWeighting::Area);
@@ -113,7 +113,7 @@ fn cylinder_with_cone_cap_keeps_the_crease() {
     // Before its scale-jump stop (`Adaptive::scale_jump`) it smeared row 1 (measured |k2| 0.29
     // against 0.04 for the fixed robust fit); docs/accuracy.md, adaptive section.
     let adaptive = run(
-        &MEstimation::default().with_support_selector(SupportKind::Adaptive),
+        &MEstimation::thesis().with_support_selector(SupportKind::Adaptive),
         &noisy,
         NormalWeighting::Area,
     );
@@ -123,7 +123,7 @@ fn cylinder_with_cone_cap_keeps_the_crease() {
     // 0.041 (fixed) and 0.12 against 0.032 (adaptive), row 0 |dk1| 0.53 against 0.16 and 1.38
     // against 0.19 (docs/accuracy.md, "The refit's trust region"); why it is not the default.
     let refit = |sel: SupportKind| {
-        let est = MEstimation::default()
+        let est = MEstimation::thesis()
             .with_support_selector(sel)
             .with_fit_model(curvest::fit::FitModel::JointRefit);
         run(&est, &noisy, NormalWeighting::Area)
@@ -222,7 +222,7 @@ fn capped_cylinder(n: usize, rows: usize, r: f64) -> (TriMesh, Vec<Vec<usize>>) 
 #[test]
 fn huber_swap_is_one_line() {
     let m = regular_grid(&Torus::default(), 40, 20).unwrap();
-    let huber = MEstimation::default().with_loss(Huber::DEFAULT);
+    let huber = MEstimation::thesis().with_loss(Huber::DEFAULT);
     let e = errors(&m, &run(&huber, &m.mesh, NormalWeighting::Max));
     // a clean torus at this resolution: the one-ring fit is within 1e-2; any sane robust fit
     // starting from it stays within 5e-2 (the support's O(h^2) bias at h about 0.2)
@@ -235,7 +235,7 @@ fn deterministic_across_thread_counts() {
     let m = regular_grid(&Torus::default(), 30, 15).unwrap();
     let m = m.with_noise(&Noise::new(0.03, 1).unwrap()).unwrap().0;
     let geom = MeshGeometry::new(&m.mesh, NormalWeighting::Area);
-    let est = MEstimation::default();
+    let est = MEstimation::thesis();
     let run = |threads| {
         let pool = rayon::ThreadPoolBuilder::new()
             .num_threads(threads)
@@ -259,8 +259,8 @@ proptest! {
         let m = regular_grid(&Torus::default(), 20, 10).unwrap();
         let m = m.with_noise(&Noise::new(0.02, 4).unwrap()).unwrap().0;
         let tm = t.apply_mesh(&m);
-        let a = run(&MEstimation::default(), &m.mesh, NormalWeighting::Area);
-        let b = run(&MEstimation::default(), &tm.mesh, NormalWeighting::Area);
+        let a = run(&MEstimation::thesis(), &m.mesh, NormalWeighting::Area);
+        let b = run(&MEstimation::thesis(), &tm.mesh, NormalWeighting::Area);
         check_similarity(&a, &b, &t, 1e-7)?;
     }
 
@@ -269,8 +269,8 @@ proptest! {
     fn permutation_permutes_output(seed in any::<u64>()) {
         let m = regular_grid(&Torus::default(), 16, 8).unwrap();
         let (pm, perm) = permuted(&m.mesh, seed);
-        let a = run(&MEstimation::default(), &m.mesh, NormalWeighting::Area);
-        let b = run(&MEstimation::default(), &pm, NormalWeighting::Area);
+        let a = run(&MEstimation::thesis(), &m.mesh, NormalWeighting::Area);
+        let b = run(&MEstimation::thesis(), &pm, NormalWeighting::Area);
         check_permutation(&a, &b, &perm, 1e-7)?;
     }
 }
@@ -292,8 +292,8 @@ fn anderson_default_matches_the_plain_iteration() {
     use curvest::robust::Acceleration;
     let clean = regular_grid(&Torus::default(), 60, 30).unwrap();
     let (m, _) = clean.with_noise(&Noise::new(0.02, 5).unwrap()).unwrap();
-    let fast = run(&MEstimation::default(), &m.mesh, NormalWeighting::Area);
-    let plain_est = MEstimation::default()
+    let fast = run(&MEstimation::thesis(), &m.mesh, NormalWeighting::Area);
+    let plain_est = MEstimation::thesis()
         .with_acceleration(Acceleration::None)
         .unwrap();
     let plain = run(&plain_est, &m.mesh, NormalWeighting::Area);
@@ -349,16 +349,16 @@ fn anderson_default_matches_the_plain_iteration() {
 /// leverage cut).
 fn crease_methods() -> Vec<(&'static str, Box<dyn CurvatureEstimator>)> {
     vec![
-        ("fixed robust", Box::new(MEstimation::default())),
+        ("fixed robust", Box::new(MEstimation::thesis())),
         (
             "adaptive",
-            Box::new(MEstimation::default().with_support_selector(SupportKind::Adaptive)),
+            Box::new(MEstimation::thesis().with_support_selector(SupportKind::Adaptive)),
         ),
         ("one-ring", Box::new(OneRing::default())),
         (
             "fixed least-squares",
             Box::new(
-                MEstimation::default()
+                MEstimation::thesis()
                     .with_loss(LeastSquares)
                     .with_leverage(None),
             ),
@@ -484,8 +484,8 @@ fn the_refit_keeps_to_its_trust_region_beside_a_crease() {
         .with_direction(NoiseDirection::Normal);
     let m = clean.with_noise(&n).unwrap().0;
     let g = MeshGeometry::new(&m.synthetic.mesh, NormalWeighting::Area);
-    let plain = MEstimation::default().estimate(Surface::Mesh(&g)).unwrap();
-    let refit = MEstimation::default()
+    let plain = MEstimation::thesis().estimate(Surface::Mesh(&g)).unwrap();
+    let refit = MEstimation::thesis()
         .with_fit_model(FitModel::JointRefit)
         .estimate(Surface::Mesh(&g))
         .unwrap();

@@ -31,7 +31,7 @@
 //! (larger `Γ` smooths more) when the standard errors are exact. Ours are a model (per-point
 //! Gaussian normal noise, [`fit_standard_errors`]) that underestimates the spread at high noise,
 //! where position noise also moves the distance vectors and neighbouring normals share faces.
-//! [`Adaptive::DEFAULT_GAMMA`] = 4.0 was chosen by measurement (examples/adaptive_compare.rs, regular
+//! [`Adaptive::DEFAULT_GAMMA`] = 4.0 was chosen by measurement (examples/adaptive_compare.rs of commit cc2b691, regular
 //! meshes of the six surfaces with about 5,000 faces at 20% noise): with `Γ = 2.5` and 3 too many
 //! vertices stop at the small radii (torus p99 of `|dH|` 1.13 / 0.50 against 0.18 at `Γ = 4`).
 //!
@@ -56,7 +56,8 @@
 //! other method (the best other: 0.26, 0.65, 1.02, 0.34; with [`Adaptive::MIN_SAMPLES`]). The scale from step 2 alone gives the
 //! same 20%-noise figures with clean meshes 1.2-11x the one-ring fit; from the first radius
 //! alone (about 10 points for the unknowns) it is underestimated at 20% noise (torus p99 1.39).
-//! [`SupportKind::Fixed`] stays the estimator's default (docs/accuracy.md, adaptive section).
+//! [`SupportKind::Adaptive`] is the estimator's default; [`SupportKind::Fixed`] keeps the
+//! thesis's rule one option away (docs/accuracy.md).
 //!
 //! **The gross-error guard** (issue 8 item 2), part of [`Adaptive`]: see [`Adaptive::guard`].
 //!
@@ -335,7 +336,7 @@ impl Adaptive {
     /// The robust consensus ([`Adaptive::consensus`]) overrules the initial candidate only when
     /// the initial fit's residual scale exceeds the chosen IRLS fit's: a one-ring fit that fits
     /// its own samples worse than the robust fit fits a larger support holds something the
-    /// quadratic model cannot explain at the one-ring. Measured (examples/adaptive_compare.rs
+    /// quadratic model cannot explain at the one-ring. Measured (examples/adaptive_compare.rs of commit cc2b691
     /// `crease` and `tail`): with 0 the clean elliptic cone's RMS of H rose 6%; with 2 most of the
     /// crease gain was lost (ring 1 mean `|k1|` at 2% noise 0.149 against 0.139 with 1 and 0.324
     /// without the consensus).
@@ -347,7 +348,7 @@ impl Adaptive {
     /// rose from 0.0150 to 0.0358).
     pub const CONSENSUS_MAX_RATIO: f64 = 1e3;
     /// The scale jump that stops the sequence ([`Adaptive::scale_jump`]): 3, below the `q^3 = 3.4`
-    /// a smooth surface's misfit can grow by per step. Measured with 3 (examples/adaptive_compare.rs,
+    /// a smooth surface's misfit can grow by per step. Measured with 3 (examples/adaptive_compare.rs of commit cc2b691,
     /// `tail` on the six 5,000-face surfaces at 0-20% noise): only the elliptic cone's p99 of
     /// `|dH|` changed, clean 0.671 to 0.695 and at 1% 2.20 to 2.37 (RMS unchanged). Without the
     /// minimum sample count, the chamfered box's far-field error at 2% noise tripled (jumps
@@ -363,7 +364,7 @@ impl Adaptive {
     /// points to average it. The sequence is extended, not rescaled: the small radii stay for
     /// the ICI rule to keep where the curvature varies fast (rescaling them, `h = max(h, 0.75
     /// median)`, doubled the elliptic cone's RMS of H on the non-uniform and aspect-3
-    /// tessellations). Measured (examples/adaptive_compare.rs, against no floor, with the
+    /// tessellations). Measured (examples/adaptive_compare.rs of commit cc2b691, against no floor, with the
     /// initial-candidate agreement of [`Adaptive::top_consensus`]): `AD_MID` cells, RMS of H
     /// geometric mean 0.843 on the noise suite (8 cells better by more than 2%, 4 worse, by at
     /// most 12%: the elliptic cone at 10%) and 0.940 on the tessellations (18 better, 2
@@ -380,7 +381,7 @@ impl Adaptive {
     /// the relative step of `x = (a, b, c, d, e)`; the error it leaves in the curvature is
     /// of that order, while the smallest errors the bench measures are `1e-3` of the curvature
     /// (clean meshes, discretisation) and the standard errors at 1% noise `1e-2`: `1e-6` leaves
-    /// three decades of margin. Measured (examples/adaptive_compare.rs; 2%-noise torus of
+    /// three decades of margin. Measured (examples/adaptive_compare.rs of commit cc2b691; 2%-noise torus of
     /// 100K faces): 14.2 -> 10.0 iterations per radius on average, IRLS work (samples x
     /// iterations) 924M -> 643M (the fixed fit: 365M); `AD_MID` cells: 1e-7 and 1e-6 within 3.1%
     /// and 4.6% of 1e-10 in every cell's RMS of H, p99 of `|dH|` and RMS of `k1` (1e-5, tried
@@ -717,7 +718,7 @@ impl Adaptive {
     /// the 2,000-face sphere at 1% noise kept its one-ring fit at `H = -0.18` (truth 1,
     /// `a, b, d = 0.59 ± 0.19, -0.87 ± 0.23, -0.96 ± 0.42`, scale 0.039) against large fits at
     /// `H = 1.05 ± 0.01` with the larger scales 0.05-0.06: the one-ring fit its 15 samples well
-    /// and was wrong, which its wide intervals allow. Measured (examples/adaptive_compare.rs,
+    /// and was wrong, which its wide intervals allow. Measured (examples/adaptive_compare.rs of commit cc2b691,
     /// against the selector without this rule):
     /// the chamfered box's ring-1 mean `|k1|` at 2% noise 0.139 to 0.110; the bench's noise and
     /// tessellation suites at 2,000 / 1,000 / 5,000 faces (`AD_MID`, 81 cells), RMS of H better
@@ -1102,10 +1103,10 @@ impl Adaptive {
 /// and config files; dispatches to [`Fixed`] and [`Adaptive::DEFAULT`].
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum SupportKind {
-    /// [`Fixed`], the thesis.
-    #[default]
+    /// [`Fixed`], the thesis's rule: one radius of `3.0 h`.
     Fixed,
-    /// [`Adaptive::DEFAULT`].
+    /// [`Adaptive::DEFAULT`], the default.
+    #[default]
     Adaptive,
 }
 
@@ -1662,7 +1663,7 @@ pub const MISFIT_EXPONENT: f64 = 3.0;
 /// are 2.9-3.6 ([`MISFIT_EXPONENT`]); 4 leaves a margin above them. Faster growth is not misfit
 /// but a feature entering the outer support (a crease, whose residuals are of the order of the
 /// normal jump whatever the radius), where the extrapolation would return a noise of 0 and
-/// make every interval a point. Measured (examples/adaptive_compare.rs): on the chamfered box
+/// make every interval a point. Measured (examples/adaptive_compare.rs of commit cc2b691): on the chamfered box
 /// at 2% noise, ring 3's mean `|k1|` 0.0052 to 0.0029 and ring 1's 0.119 to 0.110; on the quick
 /// bench's 130 adaptive cells no RMS of H worse by more than 2%. With 3 (the extrapolation's own
 /// exponent) the crease gains were larger (ring 1 0.082) but the clean 800-face monkey saddle's
@@ -1672,7 +1673,7 @@ pub const MISFIT_EXPONENT_MAX: f64 = 4.0;
 /// The factor on the extrapolated scale of [`extrapolated_noise`] before it is capped at the
 /// outer scale: with 2 the extrapolation takes effect only where it falls below half the outer
 /// scale, i.e. where `inner / outer < 0.56` (for `q = 1.5`, `p = 3`). Measured `inner / outer`
-/// (examples/adaptive_compare.rs `scales`, regular 5,000-face torus and monkey saddle): with 1-20%
+/// (examples/adaptive_compare.rs of commit cc2b691 `scales`, regular 5,000-face torus and monkey saddle): with 1-20%
 /// noise 5% quantile 0.60-0.72, median 0.81-0.97; clean, median 0.31. With 1.5 the 20%-noise
 /// cylinder's p99 of `|dH|` rose from 0.27 to 0.35 and with 1.0 to 0.88; with 2 no 20%-noise
 /// figure changed against the outer scale alone.

@@ -113,7 +113,7 @@
 //! 0.0047, fixed 0.0084). Not taking an upper fit past a scale jump
 //! ([`super::Adaptive::scale_jump`]) kept ring 2 as it was but lost the mixed cylinder's gain.
 //!
-//! Measured (examples/adaptive_compare.rs, `AD_MID=1 AD_ONLY=1 ... bench quick` against
+//! Measured (examples/adaptive_compare.rs of commit cc2b691, `AD_MID=1 AD_ONLY=1 ... bench quick` against
 //! `AD_NOPOOL=1`; regular 2,000-face meshes, without -> with the pass, the fixed `3.0 h` fit in
 //! brackets): on the torus at 2% noise RMS of H 0.0251 -> 0.0167 (0.0171) and of k1 0.0357 ->
 //! 0.0171 (0.0228); on the monkey saddle at 2% k1 0.129 -> 0.074 (0.077) but H 0.0705 -> 0.0539

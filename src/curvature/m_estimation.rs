@@ -107,9 +107,10 @@ pub struct RobustFit {
 /// radius").
 ///
 /// The support selector ([`MEstimation::with_support_selector`], [`super::adaptive`]): the
-/// default [`SupportKind::Fixed`] is the thesis's single `factor x h` support;
-/// `MEstimation::default().with_support_selector(SupportKind::Adaptive)` fits 4 radii from
-/// `1.5 h` to `5.06 h` and picks one per vertex by the ICI rule.
+/// default [`SupportKind::Adaptive`] fits 4 radii from `1.5 h` to `5.06 h` (more where the
+/// vertex is denser than the mesh) and picks one per vertex by the ICI rule;
+/// `MEstimation::default().with_support_selector(SupportKind::Fixed)` is the thesis's single
+/// `factor x h` support.
 ///
 /// Degenerate fits in a sequence: when a selector fits several radii, a radius whose IRLS
 /// stopped with [`Termination::DegenerateSystem`] is not a candidate, and the next radius
@@ -117,7 +118,7 @@ pub struct RobustFit {
 /// well-placed samples than the 5 unknowns need (on clean meshes, where the scale is tiny,
 /// most samples can fall beyond the leverage cut), so the returned iterate is not determined
 /// by that radius's samples: it is the warm start unchanged, or it has drifted along the
-/// undetermined direction. Measured (examples/adaptive_compare.rs, clean polar cylinder of
+/// undetermined direction. Measured (examples/adaptive_compare.rs of commit cc2b691, clean polar cylinder of
 /// 5,000 faces): at one vertex near the dense pole the 2.25 h and 3.375 h fits stopped
 /// degenerate at the warm start and still counted as candidates that agreed with it; at the
 /// tolerance `1e-6` the 5.06 h fit drifted to `|x|` about 3e6 over 25 iterations and the next
@@ -165,8 +166,9 @@ pub struct MEstimation<
     /// the thesis's convergence test in about 40% of the plain iteration's solves;
     /// [`Acceleration::None`] is the thesis's plain iteration).
     pub acceleration: Acceleration,
-    /// Which support radii are fitted and which fit is returned (default [`SupportKind::Fixed`],
-    /// the thesis; [`super::adaptive`]).
+    /// Which support radii are fitted and which fit is returned (default
+    /// [`SupportKind::Adaptive`]; [`SupportKind::Fixed`] is the thesis's single radius,
+    /// [`MEstimation::thesis`]; [`super::adaptive`]).
     pub selector: Sel,
     /// The normal-variation model of every IRLS fit (default [`FitModel::Plain`], thesis
     /// eq. 4.5; [`FitModel::Joint`] adds the curvature's derivative as unknowns,
@@ -190,8 +192,25 @@ impl Default for MEstimation {
             leverage: Some(LeverageCut::DEFAULT),
             floor_at_initial: true,
             acceleration: Acceleration::ANDERSON,
-            selector: SupportKind::Fixed,
+            selector: SupportKind::Adaptive,
             model: FitModel::Plain,
+        }
+    }
+}
+
+impl MEstimation {
+    /// The thesis's fit (ch. 5): the default configuration with the single support radius
+    /// `3.0 h` of [`SupportKind::Fixed`] instead of the adaptive selection.
+    ///
+    /// ```
+    /// use curvest::curvature::{MEstimation, SupportKind};
+    /// assert_eq!(MEstimation::thesis().selector, SupportKind::Fixed);
+    /// assert_eq!(MEstimation::default().selector, SupportKind::Adaptive);
+    /// ```
+    pub fn thesis() -> Self {
+        Self {
+            selector: SupportKind::Fixed,
+            ..Self::default()
         }
     }
 }
@@ -1383,7 +1402,7 @@ mod tests {
         // reach 5.0625 x 2: 7.59 h fits, 11.39 h does not
         assert_eq!(adaptive.vertex_steps(1.0, base, 2.0), 5);
         assert_eq!(adaptive.vertex_steps(1.0, base, 100.0), 4 + MAX_EXTRA_STEPS);
-        let fixed = MEstimation::default();
+        let fixed = MEstimation::thesis();
         assert_eq!(fixed.vertex_steps(1.0, base, 100.0), 1);
     }
 }

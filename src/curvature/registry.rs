@@ -24,7 +24,7 @@ pub const METHODS: &[MethodInfo] = &[
     MethodInfo {
         name: "m-estimation",
         description:
-            "robust IRLS fit (Geman-McClure, MAD scale, leverage cut) over a support of 3x the local spacing (Kalogerakis thesis ch. 5; the default)",
+            "robust IRLS fit (Geman-McClure, MAD scale, leverage cut; Kalogerakis thesis ch. 5) over a support radius chosen per vertex by intersecting confidence intervals (the default; `+fixed`: the thesis's 3x the local spacing)",
     },
     MethodInfo {
         name: "one-ring",
@@ -95,7 +95,7 @@ impl Default for MethodOptions {
             loss: LossKind::default(),
             scale: ScaleKind::default(),
             support: SupportOptions::default(),
-            support_kind: SupportKind::Fixed,
+            support_kind: SupportKind::Adaptive,
             fit_model: FitModel::Plain,
             weight: WeightKind::default(),
             max_iter: 50,

@@ -31,7 +31,7 @@
 //! The thesis's two normal-component unknowns (the `e_n` columns of eq. 4.5) are left out:
 //! `e_n = m^T S e + O(r^3)` is quadratic in position like the `C` columns, so with both the
 //! normal equations are near singular (measured with all nine unknowns: the clean polar
-//! cylinder 5-35x worse than the plain fit; `examples/joint_fit.rs`).
+//! cylinder 5-35x worse than the plain fit; `examples/joint_fit.rs` of commit cc2b691).
 //!
 //! **Cost and variance.** Two more unknowns than the plain fit; where `C = 0` or the support is
 //! symmetric they only add variance. Measured (docs/accuracy.md, "The fit's model on
@@ -752,7 +752,7 @@ pub const JOINT_MAX_INFLATION: f64 = 10.0;
 /// region").
 ///
 /// Measured (the fixed refit's change `|y_S - x_S| / |x_S|` per vertex, Frobenius norms;
-/// examples/adaptive_compare.rs): above 0.5 at 0-2.8% of the vertices of the regular sphere,
+/// examples/adaptive_compare.rs of commit cc2b691): above 0.5 at 0-2.8% of the vertices of the regular sphere,
 /// torus, monkey saddle and elliptic cone (2,000 faces, 0% and 2% noise) and 0.1-1.4% of the
 /// clean mixed, non-uniform and aspect-3 tori and monkey saddles (5,000 faces, every radius of
 /// the adaptive sequence); on the chamfered box at 2% noise at 95% of ring 1 (97% of those

@@ -252,7 +252,7 @@ pub trait SupportRegion: Sync {
 /// normal of its core: `1 / sqrt 2`, 45 degrees. The core (the one-ring, or the `K` nearest on
 /// a cloud) lies within about `h` of the centre, where a smooth surface turns by about
 /// `kappa h`, a few degrees on any mesh that resolves its curvature, so 45 degrees between the
-/// centre's normal and the core's is an outlier, not curvature. Measured (examples/adaptive_compare.rs, `tail
+/// centre's normal and the core's is an outlier, not curvature. Measured (examples/adaptive_compare.rs of commit cc2b691, `tail
 /// 5000 0.2` over seeds 1-5, `crease`, `AD_MID` bench): at 90 degrees the 20%-noise UV
 /// sphere's tilted polar normals stay (p99 of `|dH|` 1.03 at seed 1, the best other method
 /// 0.96); at 60 degrees the sphere is won at 3 of 5 seeds; at 45 degrees at all 5 (0.62-0.83
