@@ -16,7 +16,8 @@
 //!   estimators;
 //! * [`cloud`]: the kd-tree of a point cloud and its oriented normals;
 //! * [`synthetic`]: test surfaces with analytic curvature, meshes of them, noise;
-//! * [`eval`]: the accuracy bench (thesis ch. 6).
+//! * [`eval`]: the accuracy bench (thesis ch. 6);
+//! * [`render`]: pictures of curvature (a software rasteriser, colour map and bar, PNG).
 //!
 //! Conventions (DESIGN.md §1): a sphere of radius `R` with outward normals has
 //! `k1 = k2 = +1/R`; `k1 >= k2`; `H = (k1 + k2) / 2`; `K = k1 k2`; `d1 x d2 = n`.
@@ -31,6 +32,7 @@ pub mod field;
 pub mod geometry;
 pub mod io;
 pub mod neighborhood;
+pub mod render;
 pub mod robust;
 pub mod synthetic;
 
