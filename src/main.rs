@@ -1,10 +1,11 @@
-//! The `curvest` command line: `info`, `estimate`, `demo`.
+//! The `curvest` command line: `info`, `estimate`, `render`, `demo`, `bench`.
 //!
 //! Exit codes: 0 success, 1 bad input (the message names the file, the line or element, and the
 //! problem) or another runtime failure, 2 bad usage (clap's own errors, unsupported option
 //! combinations, no estimator available for the chosen method).
 
 mod demo;
+mod render_cmd;
 
 use anyhow::{Context, Result};
 use clap::{Args, Parser, Subcommand, ValueEnum};
@@ -40,7 +41,9 @@ enum Command {
     /// Estimate curvature per vertex and write it as CSV or PLY.
     Estimate(EstimateArgs),
     /// Run the built-in demonstration (no input file needed).
-    Demo,
+    Demo(demo::DemoArgs),
+    /// Draw a shaded picture of a mesh or point cloud coloured by curvature (PNG).
+    Render(render_cmd::RenderArgs),
     /// Benchmarks of the project.
     #[command(subcommand)]
     Bench(BenchCommand),
@@ -80,6 +83,10 @@ struct AccuracyCliArgs {
     /// No progress bar.
     #[arg(long, short)]
     quiet: bool,
+    /// Also write comparison sheets (sheet-SURFACE.png: methods x noise levels, one colour
+    /// scale per sheet) into --out.
+    #[arg(long)]
+    sheets: bool,
 }
 
 fn bench_accuracy(a: &AccuracyCliArgs) -> Result<()> {
@@ -92,6 +99,7 @@ fn bench_accuracy(a: &AccuracyCliArgs) -> Result<()> {
         quick: a.quick,
         out: a.out.clone(),
         normals: Some(a.normals.into()),
+        sheets: a.sheets,
     };
     let pb = if a.quiet || !std::io::stderr().is_terminal() {
         ProgressBar::hidden()
@@ -119,6 +127,9 @@ fn bench_accuracy(a: &AccuracyCliArgs) -> Result<()> {
         outcome.results.elapsed_seconds,
         outcome.files.markdown.display()
     );
+    for s in &outcome.sheets {
+        println!("  sheet {}", s.display());
+    }
     Ok(())
 }
 
@@ -665,13 +676,40 @@ fn run_estimate(
     kind: OutputKind,
     estimator: &dyn CurvatureEstimator,
 ) -> Result<()> {
+    let computed = compute_estimate(args, estimator)?;
+    write_estimate(args, kind, &computed)
+}
+
+/// What the estimate path computes before writing (also the input of `render`).
+struct Computed {
+    /// The file as read.
+    loaded: Loaded,
+    /// The cloud of a mesh file's vertices under `--as-cloud`.
+    as_cloud: Option<PointCloud>,
+    /// The curvature.
+    field: CurvatureField,
+    /// The normals of the cloud path.
+    cloud_normals: Option<Vec<Vec3>>,
+}
+
+impl Computed {
+    /// The cloud the cloud path ran on, if it did.
+    fn cloud(&self) -> Option<&PointCloud> {
+        match (&self.as_cloud, &self.loaded.shape) {
+            (Some(c), _) | (None, Shape::Cloud(c)) => Some(c),
+            _ => None,
+        }
+    }
+}
+
+/// Load, compute normals, estimate in a local thread pool, warn about missing estimates.
+fn compute_estimate(args: &EstimateArgs, estimator: &dyn CurvatureEstimator) -> Result<Computed> {
     let (loaded, _) = load_with_progress(&args.input, args.drop_non_finite, args.quiet)?;
     if !args.quiet {
         eprint!("{}", loaded.notes);
     }
-    let as_cloud;
-    let cloud: Option<&PointCloud> = match &loaded.shape {
-        Shape::Cloud(c) => Some(c),
+    let as_cloud: Option<PointCloud> = match &loaded.shape {
+        Shape::Cloud(_) => None,
         Shape::Mesh(m) if args.as_cloud => {
             if !args.quiet {
                 eprintln!(
@@ -681,8 +719,7 @@ fn run_estimate(
                     m.positions.len()
                 );
             }
-            as_cloud = PointCloud::new(m.positions.clone(), None)?;
-            Some(&as_cloud)
+            Some(PointCloud::new(m.positions.clone(), None)?)
         }
         Shape::Mesh(_) => {
             let given = cloud_only_options(args);
@@ -697,6 +734,10 @@ fn run_estimate(
             }
             None
         }
+    };
+    let cloud: Option<&PointCloud> = match (&as_cloud, &loaded.shape) {
+        (Some(c), _) | (None, Shape::Cloud(c)) => Some(c),
+        _ => None,
     };
     if cloud.is_some() && !estimator.supports_clouds() {
         return Err(usage(format!(
@@ -768,11 +809,24 @@ fn run_estimate(
             values: kept.iter().map(|&i| Some(i as f64)).collect(),
         });
     }
+    Ok(Computed {
+        loaded,
+        as_cloud,
+        field,
+        cloud_normals,
+    })
+}
+
+/// Writes what [`compute_estimate`] computed as CSV or PLY.
+fn write_estimate(args: &EstimateArgs, kind: OutputKind, computed: &Computed) -> Result<()> {
+    let (loaded, field, cloud_normals) =
+        (&computed.loaded, &computed.field, &computed.cloud_normals);
+    let cloud = computed.cloud();
     let pb = spinner(args.quiet, format!("writing {}", args.output.display()));
     match kind {
-        OutputKind::Csv => io::write_csv_path(&args.output, &field)?,
+        OutputKind::Csv => io::write_csv_path(&args.output, field)?,
         OutputKind::Ply => {
-            let geometry = match (&loaded.shape, cloud, &cloud_normals) {
+            let geometry = match (&loaded.shape, cloud, cloud_normals) {
                 (_, Some(c), Some(normals)) => PlyGeometry {
                     positions: &c.positions,
                     triangles: &[],
@@ -786,7 +840,7 @@ fn run_estimate(
             } else {
                 PlyEncoding::BinaryLittleEndian
             };
-            io::write_ply_path(&args.output, &geometry, Some(&field), enc)?
+            io::write_ply_path(&args.output, &geometry, Some(field), enc)?
         }
     }
     pb.finish_and_clear();
@@ -798,7 +852,8 @@ fn main() -> ExitCode {
     let r = match &cli.command {
         Command::Info(a) => info(a),
         Command::Estimate(a) => estimate(a),
-        Command::Demo => demo::run(),
+        Command::Demo(a) => demo::run(a),
+        Command::Render(a) => render_cmd::run(a),
         Command::Bench(BenchCommand::Accuracy(a)) => bench_accuracy(a),
     };
     match r {

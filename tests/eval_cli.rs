@@ -21,6 +21,7 @@ fn args(suite: &str, methods: &str, seeds: Option<usize>) -> AccuracyArgs {
         quick: true,
         out: std::env::temp_dir().join(format!("curvest-eval-cli-{}", std::process::id())),
         normals: None,
+        sheets: false,
     }
 }
 

@@ -11,6 +11,7 @@
 //!     quick: true,
 //!     out: "bench-out".into(),
 //!     normals: None,
+//!     sheets: false,
 //! };
 //! let by_name = |name: &str| -> curvest::Result<Box<dyn CurvatureEstimator>> {
 //!     match name {
@@ -30,7 +31,7 @@ use crate::curvature::CurvatureEstimator;
 use std::path::PathBuf;
 
 /// The arguments of `curvest bench accuracy [--suite noise|tessellation|reduced|all]
-/// [--methods LIST] [--seeds N] [--quick] [--normals W] --out DIR`, as strings and plain values.
+/// [--methods LIST] [--seeds N] [--quick] [--normals W] [--sheets] --out DIR`, as strings and plain values.
 #[derive(Clone, Debug, PartialEq, Eq, Default)]
 pub struct AccuracyArgs {
     /// `--suite`: `noise`, `tessellation`, `reduced`, `all` or a comma list; `None` is `all`.
@@ -46,6 +47,8 @@ pub struct AccuracyArgs {
     /// `--normals`: the vertex normals every method shares; `None` keeps the configuration's
     /// ([`BenchConfig::normal_weighting`]).
     pub normals: Option<crate::geometry::NormalWeighting>,
+    /// `--sheets`: also write the comparison sheets ([`super::sheets::write_sheets`]).
+    pub sheets: bool,
 }
 
 /// Errors of [`bench_accuracy`]: bad arguments or a failing estimator constructor (usage
@@ -70,11 +73,14 @@ pub struct BenchOutcome {
     pub results: BenchResults,
     /// The files written.
     pub files: WrittenFiles,
+    /// The comparison sheets written (with `--sheets`).
+    pub sheets: Vec<PathBuf>,
 }
 
 /// Parses `args` into a [`BenchConfig`] and the method names; builds every method with
 /// `build(name)` (the caller's registry); runs the bench ([`run`], `progress(done, total)` after
-/// each mesh and method); writes the outputs into `args.out` ([`write_all`]).
+/// each mesh and method); writes the outputs into `args.out` ([`write_all`]) and, with
+/// `args.sheets`, the comparison sheets ([`super::sheets::write_sheets`], default options).
 pub fn bench_accuracy<B, P>(
     args: &AccuracyArgs,
     mut build: B,
@@ -97,9 +103,22 @@ where
         .collect::<crate::Result<Vec<_>>>()?;
     let results = run(&config, &methods, progress)?;
     let files = write_all(&results, &args.out)?;
+    let sheets = if args.sheets {
+        super::sheets::write_sheets(&config, &methods, &args.out, &Default::default()).map_err(
+            |e| match e {
+                crate::Error::Write(w) => {
+                    BenchError::Io(std::io::Error::new(w.error.kind(), w.to_string()))
+                }
+                e => BenchError::Config(e),
+            },
+        )?
+    } else {
+        Vec::new()
+    };
     Ok(BenchOutcome {
         config,
         results,
         files,
+        sheets,
     })
 }

@@ -8,6 +8,7 @@
 //! * [`runner`]: [`run`] builds the meshes and runs the methods;
 //! * [`results`], [`report`], [`plot`]: aggregation over seeds, CSV, markdown, SVG/PNG plots;
 //! * [`Oracle`]: an estimator that returns the analytic values (a test of the bench);
+//! * [`sheets`]: comparison sheets, pictures of every method against noise levels per surface;
 //! * [`cli`]: [`cli::bench_accuracy`], the whole `curvest bench accuracy` command but the
 //!   argument parser, the method registry and the progress bar.
 //!
@@ -21,6 +22,7 @@ pub mod plot;
 pub mod report;
 pub mod results;
 pub mod runner;
+pub mod sheets;
 pub mod suites;
 
 pub use config::{parse_method_list, parse_suites, BenchConfig, MethodList, SuiteKind};

@@ -36,6 +36,7 @@
 
 pub mod colormap;
 mod csv;
+mod csv_read;
 mod error;
 mod obj;
 mod off;
@@ -45,6 +46,7 @@ mod text;
 mod xyz;
 
 pub use csv::{write_csv, write_csv_path};
+pub use csv_read::{read_csv_path, read_csv_str, CsvTable};
 pub use error::{Location, ReadError, ReadErrorKind, WriteError};
 pub use ply_write::{write_ply, write_ply_path, PlyEncoding, PlyGeometry};
 

@@ -109,7 +109,7 @@ pub fn draw(img: &mut Image, layout: &BarLayout, scale: &ColourScale, label: &st
             INK,
         );
     }
-    let label_y = layout.y - (GLYPH_HEIGHT as i64 + 6) * fs;
+    let label_y = layout.y - (GLYPH_HEIGHT as i64 + 10) * fs;
     draw_text(img, label, layout.x, label_y, layout.font_scale, INK);
 }
 

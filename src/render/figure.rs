@@ -36,7 +36,8 @@ pub struct Figure {
 
 impl Figure {
     /// A figure of `panels` in `columns` columns with the default font scale (chosen from the
-    /// panel height: one font pixel per 256 panel pixels, at least 1).
+    /// panel height `h`: `(h + 100) / 250` rounded down, at least 1; 2 at 400 pixels, 4 at
+    /// 1024).
     pub fn new(panels: Vec<Panel>, columns: usize, scale: ColourScale, label: &str) -> Self {
         let h = panels.first().map_or(256, |p| p.image.height);
         Self {
@@ -45,7 +46,7 @@ impl Figure {
             scale,
             label: label.to_string(),
             heading: None,
-            font_scale: (h / 256).max(1),
+            font_scale: ((h + 100) / 250).max(1),
         }
     }
 
@@ -103,12 +104,12 @@ impl Figure {
             draw_text(&mut img, &p.title, tx, y + 4 * fs as i64, fs, INK);
             img.blit(&p.image, x, y + line);
         }
-        // the bar: 60% of the grid's height (at most 70% of the picture), leaving room above
-        // for its label
-        let bar_h = (grid_h * 6 / 10).max(40).min(height - 2 * line);
+        // the bar: 60% of the grid's height, leaving at least three text rows for its label
+        // and end ticks
+        let bar_h = (grid_h * 6 / 10).max(40).min(height - 3 * line);
         let layout = BarLayout {
             x: cols * pw + 2 * fs as i64,
-            y: heading_h + (grid_h - bar_h) / 2 + line / 2,
+            y: heading_h + (grid_h - bar_h) / 2 + line,
             width: bar_w,
             height: bar_h,
             font_scale: fs,
