@@ -72,12 +72,12 @@ pub fn strip_width(scale: &ColourScale, label: &str, bar_width: i64, font_scale:
         .map(|&v| text_width(&tick_label(v), font_scale) as i64)
         .max()
         .unwrap_or(0);
-    let labels = bar_width + 5 * fs + widest + 4 * fs;
+    let labels = bar_width + 3 * fs + widest + 4 * fs;
     labels.max(text_width(label, font_scale) as i64 + 4 * fs) + 4 * fs
 }
 
-/// Draws the bar: the gradient, a frame, ticks with labels to its right and `label` (the
-/// quantity and unit) above it.
+/// Draws the bar: the gradient, a frame, tick notches on the gradient with labels to its
+/// right, and `label` (the quantity and unit) above it.
 pub fn draw(img: &mut Image, layout: &BarLayout, scale: &ColourScale, label: &str) {
     let fs = layout.font_scale as i64;
     for r in 0..layout.height {
@@ -95,19 +95,16 @@ pub fn draw(img: &mut Image, layout: &BarLayout, scale: &ColourScale, label: &st
     img.fill_rect(x0, y0 + h - 1, w, 1, INK);
     img.fill_rect(x0, y0, 1, h, INK);
     img.fill_rect(x0 + w - 1, y0, 1, h, INK);
+    // ticks are notches across the right third of the gradient (a mark outside the bar would
+    // read as a minus sign before its label)
+    let notch = (layout.width / 3).max(2);
     for v in ticks(scale) {
         let row = tick_row(layout, scale, v);
         let x = layout.x + layout.width;
-        img.fill_rect(x, row - fs / 2, 3 * fs, fs.max(1), INK);
+        img.fill_rect(x - notch, row - fs / 2, notch, fs.max(1), INK);
         let text_y = row - (GLYPH_HEIGHT as i64 * fs) / 2;
-        draw_text(
-            img,
-            &tick_label(v),
-            x + 5 * fs,
-            text_y,
-            layout.font_scale,
-            INK,
-        );
+        let text = tick_label(v);
+        draw_text(img, &text, x + 3 * fs, text_y, layout.font_scale, INK);
     }
     let label_y = layout.y - (GLYPH_HEIGHT as i64 + 10) * fs;
     draw_text(img, label, layout.x, label_y, layout.font_scale, INK);
@@ -152,12 +149,15 @@ mod tests {
         for (a, b) in img.get(14, 69).iter().zip(STOPS[5]) {
             assert!((*a as i32 - b as i32).abs() <= 2);
         }
-        // ticks at value 4 (row 20), 0 (row 70) and -2 (row 120): marks right of the gradient
+        // ticks at value 4 (row 20), 0 (row 70) and -2 (row 120): notches over the gradient's
+        // right third (columns 16 and 17), the gradient untouched left of them and between
         assert_eq!(tick_row(&layout, &scale, 4.0), 20);
         assert_eq!(tick_row(&layout, &scale, 0.0), 70);
         assert_eq!(tick_row(&layout, &scale, -1.0), 95);
-        assert_eq!(img.get(19, 70), INK);
-        assert_eq!(img.get(19, 95), INK);
+        assert_eq!(img.get(17, 70), INK);
+        assert_eq!(img.get(16, 95), INK);
+        assert_eq!(img.get(15, 95), diverging(1.0 - 2.0 * 75.5 / 100.0));
+        assert_eq!(img.get(17, 60), diverging(1.0 - 2.0 * 40.5 / 100.0));
         assert_eq!(img.get(19, 60), [255; 3]);
         // the frame
         assert_eq!(img.get(9, 50), INK);

@@ -25,8 +25,9 @@ pub const STOPS: [[u8; 3]; 11] = [
     [0x67, 0x00, 0x1f],
 ];
 
-/// The colour of vertices or points without a value.
-pub const MISSING: [u8; 3] = [150, 150, 150];
+/// The colour of vertices or points without a value: a dark grey, distinct from the shaded
+/// near-white of values close to zero.
+pub const MISSING: [u8; 3] = [80, 80, 80];
 
 /// The default quantile of `|value|` a robust scale saturates at.
 pub const ROBUST_QUANTILE: f64 = 0.98;

@@ -88,8 +88,8 @@ pub struct SceneOptions {
     /// Approximate spacing in (final) pixels between direction segments; each segment is
     /// `0.8` of it long.
     pub direction_spacing: f64,
-    /// Splat radius of point clouds in length units; `None`: the median distance from a point
-    /// to its nearest other point.
+    /// Splat radius of point clouds in length units; `None`: [`SPLAT_FACTOR`] times the median
+    /// distance from a point to its nearest other point.
     pub splat_radius: Option<f64>,
 }
 
@@ -186,13 +186,21 @@ impl SceneOptions {
     }
 }
 
+/// The automatic splat radius over the median nearest-neighbour distance `d`. Points spread
+/// at random with density `rho` per unit area have a mean nearest-neighbour distance of
+/// `1 / (2 sqrt rho)` and leave gaps between discs smaller than about `1 / sqrt rho = 2 d`;
+/// on a regular grid of spacing `d` discs of radius `d / sqrt 2` suffice. 1.5 covers random
+/// samplings nearly gap-free without blurring a regular one much (discs are depth-tested, so
+/// overlap only hides points behind nearer ones).
+pub const SPLAT_FACTOR: f64 = 1.5;
+
 /// Principal directions per vertex, `(d1, d2)` unit tangents, `None` where unknown.
 pub type Directions<'a> = &'a [Option<(Vec3, Vec3)>];
 
 /// The colour of `d1` segments (the direction of the larger curvature `k1`).
 pub const D1_COLOUR: [u8; 3] = [20, 20, 20];
 /// The colour of `d2` segments.
-pub const D2_COLOUR: [u8; 3] = [95, 95, 95];
+pub const D2_COLOUR: [u8; 3] = [140, 140, 140];
 
 /// Shades `albedo` with intensity `i`.
 fn shade(albedo: [u8; 3], i: f64) -> [u8; 3] {
@@ -359,7 +367,7 @@ pub fn render(
         Geometry::Cloud { normals: pn, .. } => {
             let r_world = options
                 .splat_radius
-                .unwrap_or_else(|| median_spacing(geometry.positions()));
+                .unwrap_or_else(|| SPLAT_FACTOR * median_spacing(geometry.positions()));
             let r_px = (r_world * cam.scale).max(0.75 * f as f64);
             for (i, s) in screen.iter().enumerate() {
                 let albedo = scale.colour(value(i));
