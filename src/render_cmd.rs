@@ -15,7 +15,7 @@ use curvest::geometry::{PointCloud, Vec3};
 use curvest::io::{self, CsvTable, LoadOptions, Shape};
 use curvest::render::{
     colour::ROBUST_QUANTILE, render, ColourScale, Figure, Geometry, Panel, Quantity, SceneOptions,
-    View,
+    Shading, View,
 };
 use std::path::{Path, PathBuf};
 
@@ -57,6 +57,9 @@ pub struct RenderArgs {
     /// Draw short principal-direction segments (d1 dark, d2 grey).
     #[arg(long)]
     pub directions: bool,
+    /// Shading: gouraud (light interpolated from the vertex normals) or flat (face normals).
+    #[arg(long, default_value = "gouraud", value_parser = ["gouraud", "flat"])]
+    pub shading: String,
     /// Colour range LO,HI (must contain 0); default: symmetric at the 98th percentile of
     /// |value| (shape index: -1,1).
     #[arg(long, value_name = "LO,HI", allow_hyphen_values = true)]
@@ -307,7 +310,12 @@ pub fn run(a: &RenderArgs) -> Result<()> {
     let options = SceneOptions::default()
         .with_size(size, size)?
         .with_view(view)
-        .with_directions(a.directions);
+        .with_directions(a.directions)
+        .with_shading(if a.shading == "flat" {
+            Shading::Flat
+        } else {
+            Shading::Gouraud
+        });
     let image = match &loaded.shape {
         Shape::Mesh(mesh) if cloud_normals.is_none() => render(
             Geometry::Mesh {

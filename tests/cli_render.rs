@@ -162,3 +162,24 @@ fn error_is_the_estimate_minus_the_truth() {
         "the centre shows the surface, not the background"
     );
 }
+
+#[test]
+fn without_values_render_estimates_with_the_default_method() {
+    let mesh = write("octa4.obj", OCTA);
+    let out = dir().join("est.png");
+    let o = curvest(&[
+        "render",
+        &mesh,
+        "-o",
+        out.to_str().unwrap(),
+        "--size",
+        "64",
+        "--quantity",
+        "curvedness",
+        "--shading",
+        "flat",
+        "-q",
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert!(curvest::render::Image::from_png(&std::fs::read(&out).unwrap()).is_ok());
+}

@@ -12,8 +12,9 @@
 //!
 //! The colour scale of a sheet is symmetric: `[-m, m]` with `m` the 98th percentile of the
 //! analytic `|H|` (the truth's range, so that a noisy method's spikes saturate instead of
-//! washing out the others); where the truth is zero everywhere (the box) `m` is the 98th
-//! percentile of `|H|` over all the sheet's estimates.
+//! washing out the others); where the truth is zero everywhere (the box) `m` is the median,
+//! over the sheet's estimated panels, of each panel's 98th percentile of `|H|` (so that one
+//! method's blow-up does not set the scale for all).
 
 use super::config::{BenchConfig, SuiteKind};
 use super::results::Condition;
@@ -39,10 +40,11 @@ pub struct SheetOptions {
 }
 
 impl Default for SheetOptions {
-    /// 160-pixel panels, the default view (azimuth 30, elevation 35).
+    /// 144-pixel panels (a sheet of 5 x 5 panels stays under 300 KB), the default view
+    /// (azimuth 30, elevation 35).
     fn default() -> Self {
         Self {
-            panel: 160,
+            panel: 144,
             view: View::default(),
         }
     }
@@ -113,13 +115,18 @@ fn sheet(
     );
     let truth_is_flat = rows[0].1.iter().flatten().flatten().all(|&v| v == 0.0);
     let scale = if truth_is_flat {
-        ColourScale::robust(
-            rows[1..]
-                .iter()
-                .flat_map(|r| r.1.iter().flatten().flatten().copied()),
-            ROBUST_QUANTILE,
-            true,
-        )
+        let mut m: Vec<f64> = rows[1..]
+            .iter()
+            .flat_map(|r| r.1.iter())
+            .map(|v| ColourScale::robust(v.iter().flatten().copied(), ROBUST_QUANTILE, true).hi)
+            .collect();
+        if m.is_empty() {
+            truth_scale
+        } else {
+            let mid = m.len() / 2;
+            let hi = *m.select_nth_unstable_by(mid, f64::total_cmp).1;
+            ColourScale::new(-hi, hi)?
+        }
     } else {
         truth_scale
     };

@@ -68,6 +68,5 @@ pub use figure::{Figure, Panel};
 pub use image::Image;
 pub use quantity::Quantity;
 pub use scene::{
-    render, render_shape, Directions, Geometry, SceneOptions, Shading, D1_COLOUR, D2_COLOUR,
-    SPLAT_FACTOR,
+    render, Directions, Geometry, SceneOptions, Shading, D1_COLOUR, D2_COLOUR, SPLAT_FACTOR,
 };

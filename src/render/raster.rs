@@ -61,7 +61,7 @@ fn owns_edge(dx: f64, dy: f64) -> bool {
 fn centre_range(lo: f64, hi: f64, n: usize) -> std::ops::Range<usize> {
     let first = (lo - 0.5).ceil().max(0.0);
     let last = (hi - 0.5).floor().min(n as f64 - 1.0);
-    if !(first <= last) {
+    if first.is_nan() || last.is_nan() || first > last {
         return 0..0;
     }
     first as usize..last as usize + 1

@@ -441,19 +441,6 @@ fn draw_directions(
     }
 }
 
-/// Draws a picture in which every vertex without a value would be [`MISSING`](crate::render::colour::MISSING): a helper for
-/// callers that only want the shape (all values `None`).
-pub fn render_shape(geometry: Geometry<'_>, options: &SceneOptions) -> Result<Image> {
-    let none = vec![None; geometry.len()];
-    render(
-        geometry,
-        &none,
-        &ColourScale { lo: -1.0, hi: 1.0 },
-        None,
-        options,
-    )
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
