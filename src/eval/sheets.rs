@@ -225,6 +225,42 @@ pub fn write_sheets(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::curvature::OneRing;
+    use crate::render::Image;
+    use crate::synthetic::SurfaceKind;
+
+    #[test]
+    fn a_sheet_per_surface_and_one_of_the_box() {
+        let config = BenchConfig {
+            surfaces: vec![SurfaceKind::Sphere],
+            noise_levels: vec![0.0, 0.05],
+            noise_faces: 200,
+            ..BenchConfig::quick()
+        };
+        let methods: Vec<Box<dyn CurvatureEstimator>> = vec![Box::new(OneRing::default())];
+        let out = std::env::temp_dir().join(format!("curvest-sheets-{}", std::process::id()));
+        std::fs::create_dir_all(&out).unwrap();
+        let options = SheetOptions {
+            panel: 48,
+            ..Default::default()
+        };
+        let files = write_sheets(&config, &methods, &out, &options).unwrap();
+        assert_eq!(
+            files,
+            vec![
+                out.join("sheet-sphere.png"),
+                out.join("sheet-chamfered-box.png")
+            ]
+        );
+        for f in &files {
+            let img = Image::from_png(&std::fs::read(f).unwrap()).unwrap();
+            // two columns of 48-pixel panels and the bar's strip; a heading row and two rows
+            // (analytic, one-ring) of a 14-pixel title row over a 48-pixel panel
+            assert!(img.width > 2 * 48, "{}", img.width);
+            assert_eq!(img.height, 14 + 2 * (14 + 48));
+        }
+        std::fs::remove_dir_all(&out).ok();
+    }
 
     #[test]
     fn sheet_levels_keep_the_ends() {
