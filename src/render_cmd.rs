@@ -51,7 +51,8 @@ pub struct RenderArgs {
         default_value = "30,35"
     )]
     pub view: String,
-    /// Picture height in pixels (and the surface panel's width; the colour bar adds a strip).
+    /// Side of the square surface panel in pixels (a title row and the colour bar's strip are
+    /// added).
     #[arg(long, default_value_t = 1024, value_parser = clap::value_parser!(u32).range(64..=8192))]
     pub size: u32,
     /// Draw short principal-direction segments (d1 dark, d2 grey).
