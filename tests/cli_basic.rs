@@ -161,15 +161,19 @@ fn estimate_writes_the_contract_for_every_method() {
 
 #[test]
 fn help_version_and_demo_exit_0() {
+    // the demo writes its picture into the temporary folder, not the working directory
+    let demo_png = dir().join("demo.png");
+    let demo_png = demo_png.to_str().unwrap();
     for args in [
         vec!["--help"],
         vec!["--version"],
         vec!["estimate", "--help"],
-        vec!["demo"],
+        vec!["demo", "-o", demo_png],
     ] {
         let o = curvest(&args);
         assert_eq!(o.status.code(), Some(0), "{args:?}");
     }
+    assert!(std::fs::read(demo_png).unwrap().starts_with(b"\x89PNG"));
     let o = curvest(&["estimate", "--help"]);
     let help = String::from_utf8(o.stdout).unwrap();
     for opt in [
