@@ -241,6 +241,10 @@ pub fn run(a: &RenderArgs) -> Result<()> {
         };
         (loaded, values, dirs, None)
     } else {
+        // The estimate's defaults live in the clap attributes of `EstimateArgs`: parsing an
+        // `estimate` command line gives exactly them (plus the few options render passes on),
+        // so the picture shows what `curvest estimate` would write. The output name is never
+        // written: only `compute_estimate` runs.
         let mut v = vec![
             "curvest".to_string(),
             "estimate".into(),
