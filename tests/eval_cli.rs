@@ -22,6 +22,7 @@ fn args(suite: &str, methods: &str, seeds: Option<usize>) -> AccuracyArgs {
         out: std::env::temp_dir().join(format!("curvest-eval-cli-{}", std::process::id())),
         normals: None,
         peers: None,
+        sheets: false,
     }
 }
 

@@ -12,6 +12,7 @@
 //!     out: "bench-out".into(),
 //!     normals: None,
 //!     peers: None,
+//!     sheets: false,
 //! };
 //! let by_name = |name: &str| -> curvest::Result<Box<dyn CurvatureEstimator>> {
 //!     match name {
@@ -31,7 +32,7 @@ use crate::curvature::CurvatureEstimator;
 use std::path::PathBuf;
 
 /// The arguments of `curvest bench accuracy [--suite noise|tessellation|reduced|all]
-/// [--methods LIST] [--seeds N] [--quick] [--normals W] --out DIR`, as strings and plain values.
+/// [--methods LIST] [--seeds N] [--quick] [--normals W] [--sheets] --out DIR`, as strings and plain values.
 #[derive(Clone, Debug, PartialEq, Eq, Default)]
 pub struct AccuracyArgs {
     /// `--suite`: `noise`, `tessellation`, `reduced`, `all` or a comma list; `None` is `all`.
@@ -50,6 +51,8 @@ pub struct AccuracyArgs {
     /// `--peers DIR`: other tools' values for the bench's meshes, each subfolder of
     /// `DIR/peers` scored as one more method ([`crate::eval::peers`]).
     pub peers: Option<PathBuf>,
+    /// `--sheets`: also write the comparison sheets ([`super::sheets::write_sheets`]).
+    pub sheets: bool,
 }
 
 /// Errors of [`bench_accuracy`]: bad arguments or a failing estimator constructor (usage
@@ -74,11 +77,15 @@ pub struct BenchOutcome {
     pub results: BenchResults,
     /// The files written.
     pub files: WrittenFiles,
+    /// The comparison sheets written (with `--sheets`).
+    pub sheets: Vec<PathBuf>,
 }
 
 /// Parses `args` into a [`BenchConfig`] and the method names; builds every method with
-/// `build(name)` (the caller's registry), plus one method per peer folder with `--peers`; runs the bench ([`run`], `progress(done, total)` after
-/// each mesh and method); writes the outputs into `args.out` ([`write_all`]).
+/// `build(name)` (the caller's registry), plus one method per peer folder with `--peers`; runs
+/// the bench ([`run`], `progress(done, total)` after each mesh and method); writes the outputs
+/// into `args.out` ([`write_all`]) and, with `args.sheets`, the comparison sheets
+/// ([`super::sheets::write_sheets`], default options).
 pub fn bench_accuracy<B, P>(
     args: &AccuracyArgs,
     mut build: B,
@@ -106,9 +113,22 @@ where
     }
     let results = run(&config, &methods, progress)?;
     let files = write_all(&results, &args.out)?;
+    let sheets = if args.sheets {
+        super::sheets::write_sheets(&config, &methods, &args.out, &Default::default()).map_err(
+            |e| match e {
+                crate::Error::Write(w) => {
+                    BenchError::Io(std::io::Error::new(w.error.kind(), w.to_string()))
+                }
+                e => BenchError::Config(e),
+            },
+        )?
+    } else {
+        Vec::new()
+    };
     Ok(BenchOutcome {
         config,
         results,
         files,
+        sheets,
     })
 }

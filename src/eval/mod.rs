@@ -10,6 +10,7 @@
 //! * [`Oracle`]: an estimator that returns the analytic values (a test of the bench);
 //! * [`peers`]: the bench's meshes written out for other tools, and their values read back as
 //!   methods;
+//! * [`sheets`]: comparison sheets, pictures of every method against noise levels per surface;
 //! * [`cli`]: [`cli::bench_accuracy`], the whole `curvest bench accuracy` command but the
 //!   argument parser, the method registry and the progress bar.
 //!
@@ -24,6 +25,7 @@ pub mod plot;
 pub mod report;
 pub mod results;
 pub mod runner;
+pub mod sheets;
 pub mod suites;
 
 pub use config::{parse_method_list, parse_suites, BenchConfig, MethodList, SuiteKind};
