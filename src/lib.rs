@@ -32,6 +32,7 @@ pub mod geometry;
 pub mod io;
 pub mod neighborhood;
 pub mod robust;
+pub mod smoothing;
 pub mod synthetic;
 
 pub use error::{Error, Result};

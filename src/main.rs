@@ -1,10 +1,11 @@
-//! The `curvest` command line: `info`, `estimate`, `demo`.
+//! The `curvest` command line: `info`, `estimate`, `normals`, `smooth`, `demo`.
 //!
 //! Exit codes: 0 success, 1 bad input (the message names the file, the line or element, and the
 //! problem) or another runtime failure, 2 bad usage (clap's own errors, unsupported option
 //! combinations, no estimator available for the chosen method).
 
 mod demo;
+mod denoise_cli;
 
 use anyhow::{Context, Result};
 use clap::{Args, Parser, Subcommand, ValueEnum};
@@ -39,6 +40,11 @@ enum Command {
     Info(InfoArgs),
     /// Estimate curvature per vertex and write it as CSV or PLY.
     Estimate(EstimateArgs),
+    /// Robust vertex normals of a mesh (rejecting the faces beyond a crease), as CSV or PLY.
+    Normals(denoise_cli::NormalsArgs),
+    /// Feature-preserving smoothing of a mesh (robust face-normal filtering, then a vertex
+    /// update), written as PLY.
+    Smooth(denoise_cli::SmoothArgs),
     /// Run the built-in demonstration (no input file needed).
     Demo,
     /// Benchmarks of the project.
@@ -206,6 +212,8 @@ pub enum NormalsName {
     /// The jet where the area-weighted normal differs from it by more than noise explains
     /// (default).
     Hybrid,
+    /// A robust (IRLS) fit of the 2-ring's face normals that rejects the faces beyond a crease.
+    Robust,
 }
 
 impl From<NormalsName> for NormalWeighting {
@@ -217,6 +225,7 @@ impl From<NormalsName> for NormalWeighting {
             NormalsName::Uniform => NormalWeighting::Uniform,
             NormalsName::Jet => NormalWeighting::Jet,
             NormalsName::Hybrid => NormalWeighting::Hybrid,
+            NormalsName::Robust => NormalWeighting::Robust,
         }
     }
 }
@@ -798,6 +807,8 @@ fn main() -> ExitCode {
     let r = match &cli.command {
         Command::Info(a) => info(a),
         Command::Estimate(a) => estimate(a),
+        Command::Normals(a) => denoise_cli::normals(a),
+        Command::Smooth(a) => denoise_cli::smooth(a),
         Command::Demo => demo::run(),
         Command::Bench(BenchCommand::Accuracy(a)) => bench_accuracy(a),
     };

@@ -22,7 +22,9 @@ use super::{TriMesh, Vec3};
 /// face weightings are only first order on irregular ones. Measured (docs/accuracy.md, "Fitted
 /// vertex normals"): the better choice on noise-free smooth meshes, worse near creases and under
 /// noise. `Hybrid` (the default) takes the jet only where the area-weighted normal differs
-/// from it by more than noise explains ([`hybrid_normals`]).
+/// from it by more than noise explains ([`hybrid_normals`]). `Robust` is a robust location fit
+/// of the 2-ring's face normals whose weights reject the faces beyond a crease
+/// ([`super::robust_normals`]; issue 25).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
 pub enum NormalWeighting {
     /// Area weighting.
@@ -40,23 +42,28 @@ pub enum NormalWeighting {
     /// (docs/accuracy.md, "Fitted vertex normals").
     #[default]
     Hybrid,
+    /// An M-estimate (IRLS, Geman-McClure, MAD) of the normal from the 2-ring's face normals,
+    /// started at their L1 medoid ([`super::robust_normals::robust_normals`]): it rejects the
+    /// faces beyond a crease.
+    Robust,
 }
 
 impl NormalWeighting {
     /// All weightings, for tests and option parsing.
-    pub const ALL: [NormalWeighting; 6] = [
+    pub const ALL: [NormalWeighting; 7] = [
         Self::Area,
         Self::Max,
         Self::Angle,
         Self::Uniform,
         Self::Jet,
         Self::Hybrid,
+        Self::Robust,
     ];
 
-    /// Whether the normals are fitted (`Jet`, `Hybrid`: they need the mesh's rings) rather than
-    /// a weighted sum of the face normals.
+    /// Whether the normals are fitted (`Jet`, `Hybrid`, `Robust`: they need the mesh's rings)
+    /// rather than a weighted sum of the face normals.
     pub fn is_fitted(self) -> bool {
-        matches!(self, Self::Jet | Self::Hybrid)
+        matches!(self, Self::Jet | Self::Hybrid | Self::Robust)
     }
 
     /// The name used on the command line and in reports.
@@ -68,6 +75,7 @@ impl NormalWeighting {
             Self::Uniform => "uniform",
             Self::Jet => "jet",
             Self::Hybrid => "hybrid",
+            Self::Robust => "robust",
         }
     }
 }
@@ -133,6 +141,7 @@ pub fn vertex_normals_with(
             topology,
             &face_weighted_normals(mesh, NormalWeighting::Area),
         ),
+        NormalWeighting::Robust => super::robust_normals::robust_normals(mesh, topology),
         _ => face_weighted_normals(mesh, weighting),
     }
 }
@@ -164,7 +173,7 @@ fn face_weighted_normals(mesh: &TriMesh, weighting: NormalWeighting) -> Vec<Vec3
                     s.atan2(c) / len
                 }
                 NormalWeighting::Uniform => 1.0 / len,
-                NormalWeighting::Jet | NormalWeighting::Hybrid => {
+                NormalWeighting::Jet | NormalWeighting::Hybrid | NormalWeighting::Robust => {
                     unreachable!("fitted kinds go through vertex_normals_with")
                 }
             };

@@ -13,6 +13,8 @@
 //! * [`crease`]: [`ChamferedBox`], a CAD-like shape of planar faces meeting at sharp creases
 //!   (dihedral angles 90 and 135 degrees), with flat truth inside faces and each vertex's
 //!   distance (in rings and in length) to the nearest crease ([`CreaseMesh`]).
+//! * [`capped_cylinder`]: [`CappedCylinder`], a cylinder closed by flat caps (a smooth side, two
+//!   planes, two circular creases).
 //! * [`similarity`]: similarity transforms with the matching transform of the ground truth.
 //! * `testing` (with the `proptest-support` feature): the `similarity3()` proptest strategy.
 //!
@@ -27,6 +29,7 @@
 //! assert!(excluded.iter().all(|&e| !e)); // a torus has no boundary
 //! ```
 
+pub mod capped_cylinder;
 pub mod crease;
 pub mod mesh;
 pub mod noise;
@@ -39,6 +42,7 @@ pub mod testing;
 #[cfg(test)]
 mod tests;
 
+pub use capped_cylinder::{CappedCylinder, CappedCylinderMesh, CylinderPart};
 pub use crease::{ChamferedBox, Crease, CreaseMesh};
 pub use mesh::{icosphere, regular_grid, ring_distance, within_rings, Grid, SyntheticMesh};
 pub use noise::{displace, GaussianStream, Noise, NoiseDirection};
