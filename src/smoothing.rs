@@ -450,3 +450,164 @@ pub fn enclosed_volume(mesh: &TriMesh) -> f64 {
         })
         .sum()
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::robust::{Huber, LeastSquares, LossKind};
+    use crate::synthetic::{CappedCylinder, ChamferedBox, CylinderPart, Noise};
+
+    fn angle(a: &Vec3, b: &Vec3) -> f64 {
+        a.dot(b).clamp(-1.0, 1.0).acos()
+    }
+
+    #[test]
+    fn strategies_are_send_and_sync() {
+        fn check<T: Send + Sync>() {}
+        check::<FeatureSmoothing>();
+        check::<FeatureSmoothing<LossKind>>();
+    }
+
+    #[test]
+    fn options_are_validated() {
+        let s = FeatureSmoothing::default();
+        assert!(s.clone().with_iterations(0).is_err());
+        assert!(s.clone().with_normal_iterations(0).is_err());
+        assert!(s.clone().with_vertex_iterations(0).is_err());
+        assert!(s.clone().with_range_factor(0.0).is_err());
+        assert!(s.clone().with_range_factor(f64::NAN).is_err());
+        assert!(s.clone().with_range_scale(Some(-1.0)).is_err());
+        assert!(s.with_range_scale(Some(0.3)).is_ok());
+        let empty = TriMesh::new(vec![Point3::origin()], vec![]).unwrap();
+        assert!(FeatureSmoothing::default().smooth(&empty).is_err());
+    }
+
+    /// A noise-free CAD shape is returned unchanged (its range scale is 0: more than half the
+    /// neighbouring face pairs are coplanar).
+    #[test]
+    fn a_clean_mesh_is_unchanged() {
+        let m = ChamferedBox::new(6, 5, 4, 2, 1.0).unwrap().mesh().unwrap();
+        let out = FeatureSmoothing::default().smooth(&m.synthetic.mesh).unwrap();
+        assert_eq!(out.report.range_scale, 0.0);
+        assert_eq!(out.mesh, m.synthetic.mesh);
+    }
+
+    /// Errors of `mesh` against the clean box `clean`: RMS distance of the vertices inside the
+    /// faces to their clean planes (in L), the mean face-normal angle over all faces and over
+    /// the faces with a corner on a crease (radians).
+    fn errors(clean: &crate::synthetic::CreaseMesh, mesh: &TriMesh) -> (f64, f64, f64) {
+        let l = clean.synthetic.mesh.median_edge_length();
+        let inside: Vec<usize> = (0..mesh.vertex_count()).filter(|&v| clean.ring[v] > 0).collect();
+        let d2: f64 = inside
+            .iter()
+            .map(|&v| {
+                let n = clean.synthetic.normals[v];
+                ((mesh.positions[v] - clean.synthetic.mesh.positions[v]).dot(&n) / l).powi(2)
+            })
+            .sum();
+        let (n0, n1) = (face_normals(&clean.synthetic.mesh), face_normals(mesh));
+        let (mut all, mut crease, mut nc) = (0.0, 0.0, 0usize);
+        for f in 0..n0.len() {
+            let e = angle(&n0[f], &n1[f]);
+            all += e;
+            if mesh.triangles[f].iter().any(|&v| clean.ring[v as usize] == 0) {
+                crease += e;
+                nc += 1;
+            }
+        }
+        (
+            (d2 / inside.len() as f64).sqrt(),
+            all / n0.len() as f64,
+            crease / nc as f64,
+        )
+    }
+
+    /// The chamfered box at 5% noise. Noise of `sigma = 0.05 L` per axis puts the vertices
+    /// `0.05 L` (RMS) off their planes and tilts the faces by about `2 sigma / L` = 0.1 rad
+    /// (two independent heights over a leg of length L). MeshLab's best smoother on this shape
+    /// (docs/results/denoise) leaves 0.037 L and 0.046 rad (2.6 degrees); the issue asks for at
+    /// most half of each: `0.5 x 0.037 L` and `0.5 x 0.046 rad`; the faces at the creases must
+    /// not get worse than in the noisy input. Least squares as the range kernel blurs the
+    /// creases (each crease face then averages normals 45 or 90 degrees apart): its crease
+    /// faces must come out worse than the robust loss's, so the test sees the robustness.
+    #[test]
+    fn the_chamfered_box_at_five_percent_noise() {
+        let clean = ChamferedBox::new(12, 10, 8, 4, 1.0).unwrap().mesh().unwrap();
+        let (noisy, _) = clean.with_noise(&Noise::new(0.05, 2).unwrap()).unwrap();
+        let before = errors(&clean, &noisy.synthetic.mesh);
+        let out = FeatureSmoothing::default().smooth(&noisy.synthetic.mesh).unwrap();
+        let after = errors(&clean, &out.mesh);
+        assert!(after.0 <= 0.5 * 0.037, "plane distance {after:?}");
+        assert!(after.1 <= 0.5 * 0.046, "face normals {after:?}");
+        assert!(after.2 <= before.2, "crease faces {after:?} {before:?}");
+        let ls = FeatureSmoothing::default()
+            .with_loss(LeastSquares)
+            .smooth(&noisy.synthetic.mesh)
+            .unwrap();
+        let blurred = errors(&clean, &ls.mesh);
+        assert!(blurred.2 > 2.0 * after.2, "{blurred:?} {after:?}");
+        // A swapped loss runs through the same code (one line).
+        let huber = FeatureSmoothing::default().with_loss(Huber::DEFAULT);
+        assert!(huber.smooth(&noisy.synthetic.mesh).is_ok());
+    }
+
+    /// No shrinkage. The vertex update moves each vertex along its faces' filtered normals,
+    /// with no systematic inward component; the volume change is then the sum of the noise's
+    /// leftover normal offsets times their areas. Bound: a quarter of the volume between the
+    /// surface and its offset by one noise sigma, `0.25 sigma A` (A the area), which a shift of
+    /// every vertex inward by sigma / 4 would remove. The noise's own volume fluctuation has the
+    /// standard deviation `sigma sqrt(sum_v a_v^2)`, about `sigma A / sqrt(N)` for `N` vertices
+    /// of similar area `a_v`: with the mesh's N = 242 the bound is `sqrt(N) / 4`, 3.9 such
+    /// deviations, and the smoothing removes most of the noise. The clean volume is the
+    /// reference.
+    #[test]
+    fn the_volume_is_kept_on_the_capped_cylinder() {
+        let clean = CappedCylinder::new(4.0, 6.0, 24, 6, 4).unwrap().mesh().unwrap();
+        assert_eq!(clean.vertex_count(), 242);
+        let v0 = enclosed_volume(&clean.synthetic.mesh);
+        let area: f64 = face_areas(&clean.synthetic.mesh).iter().sum();
+        for level in [0.05, 0.10] {
+            let (noisy, sigma) = clean.with_noise(&Noise::new(level, 1).unwrap()).unwrap();
+            let out = FeatureSmoothing::default().smooth(&noisy.synthetic.mesh).unwrap();
+            let dv = out.report.volume_after - v0;
+            assert!(dv.abs() <= 0.25 * sigma * area, "{level}: {dv} vs {}", 0.25 * sigma * area);
+            // The caps come out flatter than the noise left them.
+            let cap_rms = |m: &TriMesh| {
+                let d: Vec<f64> = (0..m.vertex_count())
+                    .filter_map(|v| match clean.part[v] {
+                        p @ (CylinderPart::Top | CylinderPart::Bottom) => {
+                            clean.distance_to_part(p, &m.positions[v])
+                        }
+                        _ => None,
+                    })
+                    .collect();
+                (d.iter().map(|x| x * x).sum::<f64>() / d.len() as f64).sqrt()
+            };
+            let (b, a) = (cap_rms(&noisy.synthetic.mesh), cap_rms(&out.mesh));
+            assert!(a <= 0.5 * b, "{level}: caps {a} vs noisy {b}");
+        }
+    }
+
+    /// Boundary vertices stay where they are (by default), and move when freed.
+    #[test]
+    fn boundary_vertices_are_fixed() {
+        let clean = ChamferedBox::new(6, 5, 4, 0, 1.0).unwrap().mesh().unwrap();
+        let (noisy, _) = clean.with_noise(&Noise::new(0.1, 4).unwrap()).unwrap();
+        // Open the box: drop the faces of the top (z = 4) cap.
+        let mut m = noisy.synthetic.mesh.clone();
+        let z = |v: u32| clean.synthetic.mesh.positions[v as usize].z;
+        m.triangles.retain(|t| !t.iter().all(|&v| z(v) == 4.0));
+        let m = TriMesh::new(m.positions, m.triangles).unwrap();
+        let boundary = Topology::new(&m).boundary_vertex;
+        assert!(boundary.iter().any(|&b| b));
+        let fixed = FeatureSmoothing::default().smooth(&m).unwrap();
+        let free = FeatureSmoothing::default().with_fixed_boundary(false).smooth(&m).unwrap();
+        assert_eq!(fixed.report.fixed_vertices, boundary.iter().filter(|&&b| b).count());
+        let mut moved = 0;
+        for v in (0..m.vertex_count()).filter(|&v| boundary[v]) {
+            assert_eq!(fixed.mesh.positions[v], m.positions[v]);
+            moved += usize::from(free.mesh.positions[v] != m.positions[v]);
+        }
+        assert!(moved > 0);
+    }
+}
