@@ -83,11 +83,11 @@ fn normals_table() -> curvest::Result<String> {
                 let mesh = &m.synthetic.mesh;
                 for k in 0..2 {
                     let n = normals_of(mesh, k)?;
-                    for v in 0..mesh.vertex_count() {
+                    for (v, nv) in n.iter().enumerate() {
                         if m.ring[v] == 0 {
                             continue;
                         }
-                        let e = angle_deg(&n[v], &m.synthetic.normals[v]);
+                        let e = angle_deg(nv, &m.synthetic.normals[v]);
                         if m.ring[v] <= 3 {
                             &mut near[k]
                         } else {
@@ -119,11 +119,9 @@ fn normals_table() -> curvest::Result<String> {
             } else {
                 clean.with_noise(&Noise::new(level, seed)?)?.0
             };
-            for k in 0..2 {
+            for (k, ek) in e.iter_mut().enumerate() {
                 let n = normals_of(&m.mesh, k)?;
-                for v in 0..m.vertex_count() {
-                    e[k].push(angle_deg(&n[v], &m.normals[v]));
-                }
+                ek.extend(n.iter().zip(&m.normals).map(|(a, b)| angle_deg(a, b)));
             }
         }
         let (a, r) = (mean(&e[0]), mean(&e[1]));

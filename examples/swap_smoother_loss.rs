@@ -19,7 +19,10 @@ fn errors(clean: &CreaseMesh, mesh: &TriMesh) -> (f64, f64) {
     for f in 0..n0.len() {
         let e = n0[f].dot(&n1[f]).clamp(-1.0, 1.0).acos().to_degrees();
         all += e;
-        if mesh.triangles[f].iter().any(|&v| clean.ring[v as usize] == 0) {
+        if mesh.triangles[f]
+            .iter()
+            .any(|&v| clean.ring[v as usize] == 0)
+        {
             crease += e;
             nc += 1;
         }
@@ -44,12 +47,30 @@ fn main() -> curvest::Result<()> {
     let (noisy, _) = clean.with_noise(&Noise::new(0.05, 1)?)?;
     let noisy = &noisy.synthetic.mesh;
     let (all, crease) = errors(&clean, noisy);
-    println!("{:<14} all faces {all:6.3} deg   crease faces {crease:6.3} deg", "noisy input");
+    println!(
+        "{:<14} all faces {all:6.3} deg   crease faces {crease:6.3} deg",
+        "noisy input"
+    );
     let smoother = FeatureSmoothing::default();
     report("geman-mcclure", smoother.clone(), &clean, noisy)?;
     // The swap: one line each.
-    report("tukey", smoother.clone().with_loss(Tukey::DEFAULT), &clean, noisy)?;
-    report("huber", smoother.clone().with_loss(Huber::DEFAULT), &clean, noisy)?;
-    report("least-squares", smoother.with_loss(LeastSquares), &clean, noisy)?;
+    report(
+        "tukey",
+        smoother.clone().with_loss(Tukey::DEFAULT),
+        &clean,
+        noisy,
+    )?;
+    report(
+        "huber",
+        smoother.clone().with_loss(Huber::DEFAULT),
+        &clean,
+        noisy,
+    )?;
+    report(
+        "least-squares",
+        smoother.with_loss(LeastSquares),
+        &clean,
+        noisy,
+    )?;
     Ok(())
 }

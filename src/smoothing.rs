@@ -363,7 +363,9 @@ fn filter_face<L: Loss>(
     let inv = 1.0 / (2.0 * spatial_scale * spatial_scale);
     for &g in neighbours.row(f) {
         let g = g as usize;
-        if normals[g] == Vec3::zeros() || !(areas[g] > 0.0) {
+        if normals[g] == Vec3::zeros()
+            || areas[g].partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater)
+        {
             continue;
         }
         let d2 = (centroids[f] - centroids[g]).norm_squared();
@@ -487,7 +489,9 @@ mod tests {
     #[test]
     fn a_clean_mesh_is_unchanged() {
         let m = ChamferedBox::new(6, 5, 4, 2, 1.0).unwrap().mesh().unwrap();
-        let out = FeatureSmoothing::default().smooth(&m.synthetic.mesh).unwrap();
+        let out = FeatureSmoothing::default()
+            .smooth(&m.synthetic.mesh)
+            .unwrap();
         assert_eq!(out.report.range_scale, 0.0);
         assert_eq!(out.mesh, m.synthetic.mesh);
     }
@@ -497,7 +501,9 @@ mod tests {
     /// the faces with a corner on a crease (radians).
     fn errors(clean: &crate::synthetic::CreaseMesh, mesh: &TriMesh) -> (f64, f64, f64) {
         let l = clean.synthetic.mesh.median_edge_length();
-        let inside: Vec<usize> = (0..mesh.vertex_count()).filter(|&v| clean.ring[v] > 0).collect();
+        let inside: Vec<usize> = (0..mesh.vertex_count())
+            .filter(|&v| clean.ring[v] > 0)
+            .collect();
         let d2: f64 = inside
             .iter()
             .map(|&v| {
@@ -510,7 +516,10 @@ mod tests {
         for f in 0..n0.len() {
             let e = angle(&n0[f], &n1[f]);
             all += e;
-            if mesh.triangles[f].iter().any(|&v| clean.ring[v as usize] == 0) {
+            if mesh.triangles[f]
+                .iter()
+                .any(|&v| clean.ring[v as usize] == 0)
+            {
                 crease += e;
                 nc += 1;
             }
@@ -532,10 +541,15 @@ mod tests {
     /// faces must come out worse than the robust loss's, so the test sees the robustness.
     #[test]
     fn the_chamfered_box_at_five_percent_noise() {
-        let clean = ChamferedBox::new(12, 10, 8, 4, 1.0).unwrap().mesh().unwrap();
+        let clean = ChamferedBox::new(12, 10, 8, 4, 1.0)
+            .unwrap()
+            .mesh()
+            .unwrap();
         let (noisy, _) = clean.with_noise(&Noise::new(0.05, 2).unwrap()).unwrap();
         let before = errors(&clean, &noisy.synthetic.mesh);
-        let out = FeatureSmoothing::default().smooth(&noisy.synthetic.mesh).unwrap();
+        let out = FeatureSmoothing::default()
+            .smooth(&noisy.synthetic.mesh)
+            .unwrap();
         let after = errors(&clean, &out.mesh);
         assert!(after.0 <= 0.5 * 0.037, "plane distance {after:?}");
         assert!(after.1 <= 0.5 * 0.046, "face normals {after:?}");
@@ -562,15 +576,24 @@ mod tests {
     /// reference.
     #[test]
     fn the_volume_is_kept_on_the_capped_cylinder() {
-        let clean = CappedCylinder::new(4.0, 6.0, 24, 6, 4).unwrap().mesh().unwrap();
+        let clean = CappedCylinder::new(4.0, 6.0, 24, 6, 4)
+            .unwrap()
+            .mesh()
+            .unwrap();
         assert_eq!(clean.vertex_count(), 242);
         let v0 = enclosed_volume(&clean.synthetic.mesh);
         let area: f64 = face_areas(&clean.synthetic.mesh).iter().sum();
         for level in [0.05, 0.10] {
             let (noisy, sigma) = clean.with_noise(&Noise::new(level, 1).unwrap()).unwrap();
-            let out = FeatureSmoothing::default().smooth(&noisy.synthetic.mesh).unwrap();
+            let out = FeatureSmoothing::default()
+                .smooth(&noisy.synthetic.mesh)
+                .unwrap();
             let dv = out.report.volume_after - v0;
-            assert!(dv.abs() <= 0.25 * sigma * area, "{level}: {dv} vs {}", 0.25 * sigma * area);
+            assert!(
+                dv.abs() <= 0.25 * sigma * area,
+                "{level}: {dv} vs {}",
+                0.25 * sigma * area
+            );
             // The caps come out flatter than the noise left them.
             let cap_rms = |m: &TriMesh| {
                 let d: Vec<f64> = (0..m.vertex_count())
@@ -601,8 +624,14 @@ mod tests {
         let boundary = Topology::new(&m).boundary_vertex;
         assert!(boundary.iter().any(|&b| b));
         let fixed = FeatureSmoothing::default().smooth(&m).unwrap();
-        let free = FeatureSmoothing::default().with_fixed_boundary(false).smooth(&m).unwrap();
-        assert_eq!(fixed.report.fixed_vertices, boundary.iter().filter(|&&b| b).count());
+        let free = FeatureSmoothing::default()
+            .with_fixed_boundary(false)
+            .smooth(&m)
+            .unwrap();
+        assert_eq!(
+            fixed.report.fixed_vertices,
+            boundary.iter().filter(|&&b| b).count()
+        );
         let mut moved = 0;
         for v in (0..m.vertex_count()).filter(|&v| boundary[v]) {
             assert_eq!(fixed.mesh.positions[v], m.positions[v]);

@@ -540,10 +540,10 @@ mod tests {
         }
         let c = CappedCylinder::default().mesh().unwrap();
         let n = robust_normals(&c.synthetic.mesh, &Topology::new(&c.synthetic.mesh));
-        for v in 0..c.vertex_count() {
+        for (v, nv) in n.iter().enumerate() {
             if matches!(c.part[v], CylinderPart::Top | CylinderPart::Bottom) {
                 assert!(
-                    (n[v] - c.synthetic.normals[v]).norm() < 1e-12,
+                    (nv - c.synthetic.normals[v]).norm() < 1e-12,
                     "cap vertex {v}"
                 );
             }
@@ -571,7 +571,7 @@ mod tests {
             crate::geometry::normals::face_normals(mesh),
             crate::geometry::normals::face_areas(mesh),
         );
-        for v in 0..mesh.vertex_count() {
+        for (v, fit) in fits.iter().enumerate() {
             let mut faces: Vec<u32> = t.vertex_faces.row(v).to_vec();
             for &u in t.one_ring.row(v) {
                 faces.extend_from_slice(t.vertex_faces.row(u as usize));
@@ -582,11 +582,8 @@ mod tests {
                 .iter()
                 .map(|&f| fnorm[f as usize] * area[f as usize])
                 .sum();
-            assert!(
-                (fits[v].normal - s.normalize()).norm() < 1e-12,
-                "vertex {v}"
-            );
-            assert_eq!(fits[v].faces, faces.len());
+            assert!((fit.normal - s.normalize()).norm() < 1e-12, "vertex {v}");
+            assert_eq!(fit.faces, faces.len());
         }
     }
 
