@@ -9,7 +9,7 @@
 //! `E(x) = sum_f a_f rho(|x - m_f| / sigma)`,
 //!
 //! a robust mean of the face normals (residual `r_f = |x - m_f|`, three rows `I x ~ m_f` per
-//! sample in the crate's [`LinearModel`](crate::robust::LinearModel) terms), solved by the
+//! sample in the crate's [`LinearModel`] terms), solved by the
 //! crate's [`Irls`] with its loss and scale estimator (default Geman-McClure and the MAD, as the
 //! curvature fit; thesis §5.2), and normalised: `n = x / |x|`. With `rho = t^2 / 2` this is the
 //! area-weighted mean of the `k`-ring's face normals; a redescending loss instead gives the faces
