@@ -42,8 +42,8 @@ pub enum NormalWeighting {
     /// (docs/accuracy.md, "Fitted vertex normals").
     #[default]
     Hybrid,
-    /// An M-estimate (IRLS, Geman-McClure, MAD) of the normal from the 2-ring's face normals,
-    /// started at their L1 medoid ([`super::robust_normals::robust_normals`]): it rejects the
+    /// A first-order M-estimate (IRLS, Geman-McClure, MAD) of the normal field from the 2-ring's
+    /// face normals, started at the L1 medoid of the incident faces' normals ([`super::robust_normals::robust_normals`]): it rejects the
     /// faces beyond a crease.
     Robust,
 }

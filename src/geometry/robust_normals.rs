@@ -105,7 +105,8 @@ pub fn l1_medoid(samples: &[NormalSample], priors: &[f64], candidates: &[usize])
 ///     .map(|i| NormalSample { normal: Vec3::new(0.01 * (i as f64 - 2.5), 0.0, 1.0).normalize().into() })
 ///     .collect();
 /// s.extend((0..3).map(|_| NormalSample { normal: [1.0, 0.0, 0.0] }));
-/// let fit = fit_direction(&Irls::default(), &s, &[1.0; 9], Vec3::z(), &mut IrlsWorkspace::new())?;
+/// let irls: Irls = Irls::default();
+/// let fit = fit_direction(&irls, &s, &[1.0; 9], Vec3::z(), &mut IrlsWorkspace::new())?;
 /// // The far plane is rejected: the result is the near plane's normal.
 /// assert!(fit.direction.angle(&Vec3::z()) < 1e-3, "{:?}", fit);
 /// # Ok::<(), curvest::Error>(())
@@ -631,6 +632,30 @@ mod tests {
             let (a, r) = errors(&m, 3..=usize::MAX - 1);
             assert!(r <= a, "{level}: inside the faces robust {r} area {a}");
         }
+    }
+
+    /// A smooth surface under noise: the torus (c = 2, a = 1) on a 64 x 32 grid at 5% noise.
+    /// The area-weighted normal's error is noise only (its discretisation error is under 0.1
+    /// degree on a regular grid); the robust fit averages about four times as many faces, which
+    /// halves the noise's part, and adds the second-order variation of the normal over a
+    /// 2-ring, which the first-order model leaves (0.23 degrees on the clean 96 x 48 torus,
+    /// growing as the square of the spacing: about 0.5 degrees here), against an area-weighted
+    /// error of about 2 degrees. No worse than area weighting is the line.
+    #[test]
+    fn no_worse_than_area_weighted_on_a_noisy_torus() {
+        let clean =
+            crate::synthetic::regular_grid(&crate::synthetic::Torus::default(), 64, 32).unwrap();
+        let (m, _) = clean.with_noise(&Noise::new(0.05, 1).unwrap()).unwrap();
+        let mean = |w| {
+            let n = vertex_normals(&m.mesh, w);
+            n.iter()
+                .zip(&m.normals)
+                .map(|(a, b)| angle(a, b))
+                .sum::<f64>()
+                / n.len() as f64
+        };
+        let (a, r) = (mean(NormalWeighting::Area), mean(NormalWeighting::Robust));
+        assert!(r <= a, "robust {r} area {a}");
     }
 
     #[test]
