@@ -37,6 +37,7 @@ pub mod io;
 pub mod neighborhood;
 pub mod render;
 pub mod robust;
+pub mod smoothing;
 pub mod synthetic;
 
 pub use error::{Error, Result};

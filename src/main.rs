@@ -1,10 +1,12 @@
-//! The `curvest` command line: `info`, `estimate`, `render`, `demo`, `bench`.
+//! The `curvest` command line: `info`, `estimate`, `normals`, `smooth`, `render`, `demo`,
+//! `bench`.
 //!
 //! Exit codes: 0 success, 1 bad input (the message names the file, the line or element, and the
 //! problem) or another runtime failure, 2 bad usage (clap's own errors, unsupported option
 //! combinations, no estimator available for the chosen method).
 
 mod demo;
+mod denoise_cli;
 mod render_cmd;
 
 use anyhow::{Context, Result};
@@ -40,6 +42,11 @@ enum Command {
     Info(InfoArgs),
     /// Estimate curvature per vertex and write it as CSV or PLY.
     Estimate(EstimateArgs),
+    /// Robust vertex normals of a mesh (rejecting the faces beyond a crease), as CSV or PLY.
+    Normals(denoise_cli::NormalsArgs),
+    /// Feature-preserving smoothing of a mesh (robust face-normal filtering, then a vertex
+    /// update), written as PLY.
+    Smooth(denoise_cli::SmoothArgs),
     /// Run the built-in demonstration (no input file needed).
     Demo(demo::DemoArgs),
     /// Draw a shaded picture of a mesh or point cloud coloured by curvature (PNG).
@@ -255,6 +262,8 @@ pub enum NormalsName {
     /// The jet where the area-weighted normal differs from it by more than noise explains
     /// (default).
     Hybrid,
+    /// A robust (IRLS) fit of the 2-ring's face normals that rejects the faces beyond a crease.
+    Robust,
 }
 
 impl From<NormalsName> for NormalWeighting {
@@ -266,6 +275,7 @@ impl From<NormalsName> for NormalWeighting {
             NormalsName::Uniform => NormalWeighting::Uniform,
             NormalsName::Jet => NormalWeighting::Jet,
             NormalsName::Hybrid => NormalWeighting::Hybrid,
+            NormalsName::Robust => NormalWeighting::Robust,
         }
     }
 }
@@ -893,6 +903,8 @@ fn main() -> ExitCode {
         Command::Estimate(a) => estimate(a),
         Command::Demo(a) => demo::run(a),
         Command::Render(a) => render_cmd::run(a),
+        Command::Normals(a) => denoise_cli::normals(a),
+        Command::Smooth(a) => denoise_cli::smooth(a),
         Command::Bench(BenchCommand::Accuracy(a)) => bench_accuracy(a),
         Command::Bench(BenchCommand::Export(a)) => bench_export(a),
     };
