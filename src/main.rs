@@ -12,7 +12,8 @@ use curvest::cloud::{
     prepare_cloud, CloudNormalOptions, NormalReport, NormalSource, DEFAULT_NORMAL_K,
 };
 use curvest::curvature::{derivative, CurvatureEstimator, Surface};
-use curvest::field::{Column, CurvatureField};
+use curvest::field::{Column, CurvatureField, Status};
+use curvest::geometry::orient::{local_fan_normal, orient};
 use curvest::geometry::validate::{validate_cloud, validate_mesh};
 use curvest::geometry::{MeshGeometry, NormalWeighting, Point3, PointCloud, Topology, Vec3};
 use curvest::io::{self, LoadOptions, Loaded, PlyEncoding, PlyGeometry, Shape};
@@ -350,6 +351,11 @@ pub struct EstimateArgs {
     /// Skip vertices with NaN or infinite coordinates (and their faces) instead of failing.
     #[arg(long)]
     pub drop_non_finite: bool,
+    /// Meshes: keep the file's winding. By default every connected component is oriented
+    /// coherently (closed ones outward, open ones by the majority of the file's winding; see
+    /// `curvest::geometry::orient`), with a note counting the faces flipped.
+    #[arg(long)]
+    pub keep_orientation: bool,
     /// Write PLY output as ASCII instead of binary little endian.
     #[arg(long)]
     pub ascii: bool,
@@ -460,8 +466,11 @@ fn info(args: &InfoArgs) -> Result<()> {
             let topo = Topology::new(m);
             topology_time = Some(t.elapsed());
             let report = validate_mesh(m, &topo);
+            let oriented = orient(m, &topo);
             pb.finish_and_clear();
             print!("{report}");
+            println!("orientation (applied by estimate unless --keep-orientation)");
+            println!("  {}", oriented.report);
         }
         Shape::Cloud(c) => {
             let report = validate_cloud(c);
@@ -715,19 +724,56 @@ fn run_estimate(
         pool = pool.num_threads(n as usize);
     }
     let pool = pool.build().context("cannot start the worker threads")?;
+    // Meshes are oriented coherently unless --keep-orientation (DESIGN.md §2).
+    let oriented = match (&loaded.shape, cloud) {
+        (Shape::Mesh(m), None) if !args.keep_orientation => {
+            let o = orient(m, &Topology::new(m));
+            if !args.quiet {
+                eprintln!(
+                    "note: orientation: {} (--keep-orientation keeps the file's winding)",
+                    o.report
+                );
+            }
+            if o.report.non_orientable_components > 0 {
+                let flagged = o.non_orientable_vertex.iter().filter(|&&b| b).count();
+                eprintln!(
+                    "warning: {} non-orientable component{} ({} seam edge{}): the sign of the \
+                     curvature of its {flagged} vertices follows a local orientation (status \
+                     non-orientable)",
+                    o.report.non_orientable_components,
+                    if o.report.non_orientable_components == 1 {
+                        ""
+                    } else {
+                        "s"
+                    },
+                    o.report.seam_edges,
+                    if o.report.seam_edges == 1 { "" } else { "s" },
+                );
+            }
+            Some(o)
+        }
+        _ => None,
+    };
     let (field, cloud_normals) = match (&loaded.shape, cloud) {
         (_, Some(c)) => {
             let run = estimate_cloud(args, c, estimator, &pool)?;
             (run.field, Some(run.normals))
         }
         (Shape::Mesh(m), None) => {
+            let m = oriented.as_ref().map_or(m, |o| &o.mesh);
             let pb = spinner(
                 args.quiet,
                 format!("estimating curvature ({})", estimator.name()),
             );
             let field = pool.install(|| -> Result<CurvatureField> {
-                let g = MeshGeometry::new(m, args.normals.into());
+                let mut g = MeshGeometry::new(m, args.normals.into());
+                if let Some(o) = &oriented {
+                    align_seam_normals(&mut g, &o.seam_vertex);
+                }
                 let mut field = estimator.estimate(Surface::Mesh(&g))?;
+                if let Some(o) = &oriented {
+                    field.flag(&o.non_orientable_vertex, Status::NonOrientable);
+                }
                 if args.derivatives && field.derivatives.is_none() {
                     field.derivatives = Some(derivative::fit_derivatives_from_field(&g, &field));
                 }
@@ -778,7 +824,9 @@ fn run_estimate(
                     triangles: &[],
                     normals: Some(normals),
                 },
-                (Shape::Mesh(m), _, _) => PlyGeometry::mesh(m),
+                (Shape::Mesh(m), _, _) => {
+                    PlyGeometry::mesh(oriented.as_ref().map_or(m, |o| &o.mesh))
+                }
                 (Shape::Cloud(c), _, _) => PlyGeometry::cloud(c),
             };
             let enc = if args.ascii {
@@ -791,6 +839,17 @@ fn run_estimate(
     }
     pb.finish_and_clear();
     Ok(())
+}
+
+/// On a non-orientable component, the vertices of a seam edge take the normal of their own fan
+/// oriented locally ([`curvest::geometry::orient::local_fan_normal`]), with the sign of the
+/// normal they had where it is not zero.
+fn align_seam_normals(g: &mut MeshGeometry<'_>, seam: &[bool]) {
+    for (v, _) in seam.iter().enumerate().filter(|(_, &s)| s) {
+        let n = local_fan_normal(g.mesh, &g.topology, v);
+        let old = g.vertex_normals[v];
+        g.vertex_normals[v] = if n.dot(&old) < 0.0 { -n } else { n };
+    }
 }
 
 fn main() -> ExitCode {
@@ -818,7 +877,7 @@ fn main() -> ExitCode {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use curvest::field::{PrincipalCurvatures, Status};
+    use curvest::field::PrincipalCurvatures;
 
     /// A stand-in estimator: k1 = vertex index, k2 = 0, no estimate at the last vertex; it
     /// records the number of threads it ran on.
@@ -891,11 +950,14 @@ mod tests {
         let rows: Vec<&str> = text.lines().collect();
         assert_eq!(
             rows[0],
-            "k1,k2,mean,gauss,d1x,d1y,d1z,d2x,d2y,d2z,file_vertex"
+            "k1,k2,mean,gauss,d1x,d1y,d1z,d2x,d2y,d2z,status,file_vertex"
         );
         assert_eq!(rows.len(), 5, "4 kept vertices");
-        assert!(rows[3].starts_with("2,0,1,0,1,0,0,0,1,0,2"));
-        assert_eq!(rows[4], ",,,,,,,,,,4", "the last kept row is file vertex 4");
+        assert!(rows[3].starts_with("2,0,1,0,1,0,0,0,1,0,ok,2"));
+        assert_eq!(
+            rows[4], ",,,,,,,,,,no-normal,4",
+            "the last kept row is file vertex 4"
+        );
 
         let ply = dir.join("out.ply");
         run_estimate(

@@ -149,8 +149,21 @@ fn estimate_writes_the_contract_for_every_method() {
         let rows: Vec<&str> = lines.collect();
         assert_eq!(rows.len(), 8, "{method}: one row per cube vertex");
         let cols = header.split(',').count();
+        let status = header
+            .split(',')
+            .position(|h| h == "status")
+            .unwrap_or_else(|| panic!("{method}: no status column in {header}"));
         for r in &rows {
             assert_eq!(r.split(',').count(), cols, "{method}: {r}");
+            // Every row has a status; an empty value only where the status says why.
+            let st = r.split(',').nth(status).unwrap();
+            assert!(
+                curvest::field::Status::ALL.iter().any(|s| s.name() == st),
+                "{method}: status `{st}` in {r}"
+            );
+            if r.split(',').any(str::is_empty) {
+                assert_ne!(st, "ok", "{method}: an empty value with status ok: {r}");
+            }
             assert!(
                 !r.to_ascii_lowercase().contains("nan") && !r.contains("inf"),
                 "{method}: {r}"

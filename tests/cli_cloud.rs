@@ -77,10 +77,13 @@ fn ply_without_faces(points: &[[f64; 3]]) -> String {
 
 const CONTRACT: &str = "k1,k2,mean,gauss,d1x,d1y,d1z,d2x,d2y,d2z";
 
-/// A parsed output CSV: the header and the rows, every field empty or a finite number.
+/// A parsed output CSV: the header and the rows, every field empty or a finite number, except
+/// the `status` column (kept as text in `status`); a row with empty contract fields has a
+/// status other than `ok`.
 struct Csv {
     header: Vec<String>,
     rows: Vec<Vec<Option<f64>>>,
+    status: Vec<String>,
 }
 
 impl Csv {
@@ -93,13 +96,25 @@ impl Csv {
             .split(',')
             .map(String::from)
             .collect();
+        let s = header
+            .iter()
+            .position(|h| h == "status")
+            .expect("a status column");
+        let mut status = Vec::new();
         let rows = lines
             .enumerate()
             .map(|(i, l)| {
+                let st = l.split(',').nth(s).unwrap_or_default().to_string();
+                assert!(!st.is_empty(), "row {i}: no status in `{l}`");
+                if l.split(',').take(10).any(str::is_empty) {
+                    assert_ne!(st, "ok", "row {i}: empty fields with status ok: `{l}`");
+                }
+                status.push(st);
                 let fields: Vec<Option<f64>> = l
                     .split(',')
-                    .map(|f| {
-                        (!f.is_empty()).then(|| {
+                    .enumerate()
+                    .map(|(j, f)| {
+                        (j != s && !f.is_empty()).then(|| {
                             let x: f64 = f.parse().unwrap_or_else(|_| {
                                 panic!("row {i}: `{f}` is not a number in `{l}`")
                             });
@@ -112,7 +127,11 @@ impl Csv {
                 fields
             })
             .collect();
-        Csv { header, rows }
+        Csv {
+            header,
+            rows,
+            status,
+        }
     }
 
     fn column(&self, name: &str) -> Vec<Option<f64>> {
@@ -152,6 +171,11 @@ fn estimate_ok(input: &str, out: &str, extra: &[&str], points: usize) -> (Csv, S
     }
     assert_eq!(csv.rows.len(), points, "one row per point");
     assert_eq!(csv.rms("k1", 1.0).1, 0, "every point is estimated");
+    assert!(
+        csv.status.iter().all(|s| s == "ok" || s == "fallback"),
+        "an estimated point's status: {:?}",
+        csv.status
+    );
     (csv, stderr(&o))
 }
 

@@ -348,6 +348,8 @@ fn ply_writer_round_trips_geometry_in_both_encodings() {
             "float iterations",
             "float bad_value",
             "uchar estimated",
+            "uchar status",
+            "comment status 0 ok 1 insufficient-neighbours 2 no-normal",
             "uchar red",
         ] {
             assert!(head.contains(prop), "{prop} missing in {head}");
@@ -375,21 +377,25 @@ fn csv_contract_header_rows_and_empty_fields() {
     let lines: Vec<&str> = text.lines().collect();
     assert_eq!(
         lines[0],
-        "k1,k2,mean,gauss,d1x,d1y,d1z,d2x,d2y,d2z,dk_111,dk_112,dk_122,dk_222,iterations,bad value"
+        "k1,k2,mean,gauss,d1x,d1y,d1z,d2x,d2y,d2z,dk_111,dk_112,dk_122,dk_222,status,iterations,bad value"
     );
     assert_eq!(lines.len(), 4, "one row per vertex");
     for l in &lines[1..] {
-        assert_eq!(l.split(',').count(), 16);
+        assert_eq!(l.split(',').count(), 17);
         assert!(!l.contains("NaN") && !l.contains("inf"));
     }
     // row 2 (index 1): estimated, no derivative, missing iterations, NaN written empty
     let r1: Vec<&str> = lines[2].split(',').collect();
-    assert_eq!(&r1[10..], &["", "", "", "", "", ""]);
+    assert_eq!(&r1[10..], &["", "", "", "", "ok", "", ""]);
     // row 3 (index 2): no estimate
     let r2: Vec<&str> = lines[3].split(',').collect();
     assert!(r2[..10].iter().all(|s| s.is_empty()));
     assert_eq!(r2[10..14], ["1e-20", "2.5", "-3", "1e300"]);
-    assert_eq!(r2[14], "2");
+    assert_eq!(
+        r2[14], "no-normal",
+        "the status says why the fields are empty"
+    );
+    assert_eq!(r2[15], "2");
     // values round-trip exactly
     let r0: Vec<f64> = lines[1]
         .split(',')

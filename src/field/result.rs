@@ -18,6 +18,10 @@ pub enum Status {
     NotFinite,
     /// Estimated by a fallback (for example fewer terms or the initial guess), still valid.
     Fallback,
+    /// Estimated on a non-orientable component (a Möbius strip): the normal follows a local
+    /// orientation of the vertex's neighbourhood, so the sign of `k1`, `k2` and `H` has no
+    /// global meaning (see [`crate::geometry::orient`]).
+    NonOrientable,
 }
 
 impl Status {
@@ -29,12 +33,29 @@ impl Status {
             Status::NoNormal => "no-normal",
             Status::NotFinite => "not-finite",
             Status::Fallback => "fallback",
+            Status::NonOrientable => "non-orientable",
         }
     }
 
     /// Whether the vertex has an estimate.
     pub fn has_estimate(self) -> bool {
-        matches!(self, Status::Ok | Status::Fallback)
+        matches!(self, Status::Ok | Status::Fallback | Status::NonOrientable)
+    }
+
+    /// Every status, in the order of [`Status::code`].
+    pub const ALL: [Status; 6] = [
+        Status::Ok,
+        Status::InsufficientNeighbours,
+        Status::NoNormal,
+        Status::NotFinite,
+        Status::Fallback,
+        Status::NonOrientable,
+    ];
+
+    /// A small stable number for formats without text fields (the PLY writer's `status`
+    /// property): the position in [`Status::ALL`], `ok` being 0.
+    pub fn code(self) -> u8 {
+        Status::ALL.iter().position(|&s| s == self).unwrap_or(0) as u8
     }
 }
 
@@ -111,6 +132,17 @@ impl CurvatureField {
     /// Whether the field has no rows.
     pub fn is_empty(&self) -> bool {
         self.values.is_empty()
+    }
+
+    /// Sets the status of every vertex `v` with `which[v]` that has an estimate to `status`
+    /// (vertices without an estimate keep the status that says why). `which` has one entry per
+    /// row; rows past its end are left alone.
+    pub fn flag(&mut self, which: &[bool], status: Status) {
+        for ((s, v), &w) in self.status.iter_mut().zip(&self.values).zip(which) {
+            if w && v.is_some() {
+                *s = status;
+            }
+        }
     }
 
     /// Count of vertices without an estimate, by status (for warnings).

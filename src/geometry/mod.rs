@@ -10,6 +10,7 @@ mod csr;
 mod frame;
 mod mesh;
 pub mod normals;
+pub mod orient;
 mod topology;
 pub mod validate;
 

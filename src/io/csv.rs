@@ -37,10 +37,15 @@ fn check_len(name: &str, len: usize, rows: usize) -> io::Result<()> {
     Ok(())
 }
 
+/// The name of the per-vertex status column ([`crate::field::Status::name`] per row).
+pub const STATUS_COLUMN: &str = "status";
+
 /// Writes `field` as CSV: the header
 /// `k1,k2,mean,gauss,d1x,d1y,d1z,d2x,d2y,d2z`, then `dk_111,dk_112,dk_122,dk_222` when the field
-/// has derivatives, then every diagnostics column by name; then one row per vertex in input
-/// order. A vertex without an estimate (and any missing or non-finite value) has empty fields.
+/// has derivatives, then `status` (the vertex's [`crate::field::Status::name`]: `ok`, or why
+/// it has no estimate or how it got one), then every diagnostics column by name; then one row
+/// per vertex in input order. A vertex without an estimate (and any missing or non-finite
+/// value) has empty fields.
 /// Numbers round-trip exactly (`"{}"`-style shortest representation of the `f64`).
 ///
 /// ```
@@ -52,8 +57,9 @@ fn check_len(name: &str, len: usize, rows: usize) -> io::Result<()> {
 /// curvest::io::write_csv(&mut out, &field).unwrap();
 /// let text = String::from_utf8(out).unwrap();
 /// let rows: Vec<&str> = text.lines().collect();
-/// assert_eq!(rows[1], "1,0.5,0.75,0.5,1,0,0,0,1,0");
-/// assert_eq!(rows[2], ",,,,,,,,,");
+/// assert_eq!(rows[0], "k1,k2,mean,gauss,d1x,d1y,d1z,d2x,d2y,d2z,status");
+/// assert_eq!(rows[1], "1,0.5,0.75,0.5,1,0,0,0,1,0,ok");
+/// assert_eq!(rows[2], ",,,,,,,,,,no-normal");
 /// ```
 pub fn write_csv(w: impl Write, field: &CurvatureField) -> io::Result<()> {
     let rows = field.len();
@@ -75,6 +81,7 @@ pub fn write_csv(w: impl Write, field: &CurvatureField) -> io::Result<()> {
     if field.derivatives.is_some() {
         header.extend(DERIVATIVE_COLUMNS);
     }
+    header.push(STATUS_COLUMN);
     header.extend(field.diagnostics.iter().map(|c| c.name.as_str()));
     writeln!(w, "{}", header.join(","))?;
     for i in 0..rows {
@@ -112,6 +119,7 @@ pub fn write_csv(w: impl Write, field: &CurvatureField) -> io::Result<()> {
                 None => w.write_all(b",,,,")?,
             }
         }
+        write!(w, ",{}", field.status[i].name())?;
         for c in &field.diagnostics {
             w.write_all(b",")?;
             if let Some(x) = c.values[i] {

@@ -3,7 +3,7 @@
 use super::colormap::mean_curvature_colors;
 use super::csv::{CONTRACT_COLUMNS, DERIVATIVE_COLUMNS};
 use super::error::WriteError;
-use crate::field::CurvatureField;
+use crate::field::{CurvatureField, Status};
 use crate::geometry::{Point3, PointCloud, TriMesh, Vec3};
 use std::io::{self, Write};
 use std::path::Path;
@@ -75,7 +75,9 @@ fn property_name(name: &str) -> String {
 /// when a field is given, `float` `k1 k2 mean gauss d1x d1y d1z d2x d2y d2z`, then
 /// `dk_111 dk_112 dk_122 dk_222` when it has derivatives, then each diagnostics column by name
 /// (whitespace replaced by `_`), then `uchar estimated` (1 where the vertex has an estimate, 0
-/// where it has none: its values are then written as 0, PLY having no empty field) and
+/// where it has none: its values are then written as 0, PLY having no empty field),
+/// `uchar status` ([`crate::field::Status::code`]; a header comment
+/// `comment status 0 ok 1 insufficient-neighbours ...` names the codes) and
 /// `uchar red green blue` from [`super::colormap`]. Faces as `list uchar int vertex_indices`.
 /// Missing or non-finite values are written as 0; nothing written is NaN or infinite.
 ///
@@ -124,6 +126,12 @@ pub fn write_ply(
                 f.len()
             )));
         }
+        if f.status.len() != nv {
+            return Err(invalid(format!(
+                "{} status rows for {nv} vertices",
+                f.status.len()
+            )));
+        }
         names.extend(CONTRACT_COLUMNS.iter().map(|s| s.to_string()));
         if let Some(d) = &f.derivatives {
             if d.len() != nv {
@@ -154,6 +162,13 @@ pub fn write_ply(
         "comment written by curvest {}",
         env!("CARGO_PKG_VERSION")
     )?;
+    if field.is_some() {
+        let codes: Vec<String> = Status::ALL
+            .iter()
+            .map(|s| format!("{} {}", s.code(), s.name()))
+            .collect();
+        writeln!(w, "comment status {}", codes.join(" "))?;
+    }
     writeln!(w, "element vertex {nv}")?;
     for c in ["x", "y", "z"] {
         writeln!(w, "property double {c}")?;
@@ -167,7 +182,7 @@ pub fn write_ply(
         writeln!(w, "property float {n}")?;
     }
     if field.is_some() {
-        for c in ["estimated", "red", "green", "blue"] {
+        for c in ["estimated", "status", "red", "green", "blue"] {
             writeln!(w, "property uchar {c}")?;
         }
     }
@@ -181,7 +196,9 @@ pub fn write_ply(
     for i in 0..nv {
         row.clear();
         let mut estimated = 0u8;
+        let mut status = 0u8;
         if let Some(f) = field {
+            status = f.status[i].code();
             match &f.values[i] {
                 Some(p) => {
                     estimated = 1;
@@ -235,7 +252,7 @@ pub fn write_ply(
                 }
                 if field.is_some() {
                     let c = colors[i];
-                    write!(w, " {estimated} {} {} {}", c[0], c[1], c[2])?;
+                    write!(w, " {estimated} {status} {} {} {}", c[0], c[1], c[2])?;
                 }
                 w.write_all(b"\n")?;
             }
@@ -253,7 +270,7 @@ pub fn write_ply(
                 }
                 if field.is_some() {
                     let c = colors[i];
-                    w.write_all(&[estimated, c[0], c[1], c[2]])?;
+                    w.write_all(&[estimated, status, c[0], c[1], c[2]])?;
                 }
             }
         }
