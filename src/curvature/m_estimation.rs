@@ -41,6 +41,14 @@ pub struct RobustFit {
     pub radius: f64,
 }
 
+/// The most pairs a support gives the fit when the support selector sets no budget of its own
+/// ([`crate::curvature::SupportSelector::sample_budget`]): past it the pairs are thinned deterministically to
+/// about this many (the rule of [`super::adaptive::thin_samples`]). A regular mesh's support at
+/// the default factor holds 40 to 100 points (800 to 5,000 pairs), so this only applies where
+/// a support holds more than 362 points, as the hub of a fan of thousands of triangles does;
+/// without it such a vertex would form `n^2 / 2` samples (5e9 bytes at `n` = 10,000).
+pub const MAX_SUPPORT_PAIRS: usize = 1 << 16;
+
 /// Robust curvature by M-estimation (E. Kalogerakis, thesis ch. 5; §5.3.1 lists the steps).
 ///
 /// For every vertex (or point) `i`:
@@ -790,7 +798,13 @@ where
                 &s.sub
             };
             let radius = if steps == 1 { nb.radius } else { factor * h };
-            match self.selector.sample_budget() {
+            // The selector's budget; with none, the dense pairs of a support of more than
+            // MAX_SUPPORT_PAIRS are thinned all the same (a fan's hub of high valence).
+            let budget = self.selector.sample_budget().or_else(|| {
+                let n = nb.len();
+                (n * n.saturating_sub(1) / 2 > MAX_SUPPORT_PAIRS).then_some(MAX_SUPPORT_PAIRS)
+            });
+            match budget {
                 Some(budget) => {
                     self.sampler
                         .sample_thinned(nb, &frame, &self.weight, &mut s.samples, budget);

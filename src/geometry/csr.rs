@@ -59,9 +59,11 @@ impl Csr {
 
     /// The rows within `rings` steps of row `v` read as a graph (row `i` lists the neighbours
     /// of `i`), `v` first, then ring by ring (breadth first), into `out`; neighbours that are
-    /// not rows themselves are left out. Membership is a scan of `out`, so this is for the
-    /// small neighbourhoods of a few rings (a few dozen rows), with no buffer over all rows
-    /// ([`crate::geometry::Topology::k_ring_into`] marks visits in one instead).
+    /// not rows themselves are left out. Membership is a scan of `out` while it holds at most
+    /// [`Csr::SCAN_LIMIT`] rows (the few dozen of a regular mesh's rings, with no buffer over
+    /// all rows; [`crate::geometry::Topology::k_ring_into`] marks visits in one instead), and
+    /// a hash set beyond, so that the cost stays linear in the rows visited where a vertex of
+    /// high valence lies within reach.
     ///
     /// ```
     /// use curvest::geometry::Csr;
@@ -74,20 +76,50 @@ impl Csr {
     /// assert_eq!(out, vec![0, 1, 2]);
     /// ```
     pub fn rings_into(&self, v: u32, rings: usize, out: &mut Vec<u32>) {
+        self.rings_into_capped(v, rings, usize::MAX, out);
+    }
+
+    /// Rows up to which [`Csr::rings_into`] tests membership by scanning its output.
+    pub const SCAN_LIMIT: usize = 64;
+
+    /// [`Csr::rings_into`], stopping once `out` holds `cap` rows: returns `false` if it
+    /// stopped there (then `out` holds the first `cap` rows in breadth-first order), `true`
+    /// if the rings are complete.
+    pub fn rings_into_capped(&self, v: u32, rings: usize, cap: usize, out: &mut Vec<u32>) -> bool {
         out.clear();
         out.push(v);
+        let mut seen: Option<std::collections::HashSet<u32>> = None;
         let mut from = 0;
         for _ in 0..rings {
             let to = out.len();
             for i in from..to {
-                for &y in self.row(out[i] as usize) {
-                    if (y as usize) < self.rows() && !out.contains(&y) {
+                let row = self.row(out[i] as usize);
+                // A row's items are distinct, so a row longer than the cap overflows it.
+                if row.len() > cap {
+                    return false;
+                }
+                for &y in row {
+                    if (y as usize) >= self.rows() {
+                        continue;
+                    }
+                    if seen.is_none() && out.len() > Self::SCAN_LIMIT {
+                        seen = Some(out.iter().copied().collect());
+                    }
+                    let new = match &mut seen {
+                        Some(s) => s.insert(y),
+                        None => !out.contains(&y),
+                    };
+                    if new {
+                        if out.len() >= cap {
+                            return false;
+                        }
                         out.push(y);
                     }
                 }
             }
             from = to;
         }
+        true
     }
 
     /// Total number of items over all rows.

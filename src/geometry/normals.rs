@@ -188,6 +188,12 @@ fn face_weighted_normals(mesh: &TriMesh, weighting: NormalWeighting) -> Vec<Vec3
 /// residual has some freedom; a 2-ring with fewer is widened to the 3-ring.
 pub const JET_MIN_POINTS: usize = 14;
 
+/// The most points a jet fit ([`jet_normals`]) takes: a vertex whose 2-ring (or 3-ring) holds
+/// more keeps its starting normal. A regular mesh's 3-ring has 37 points; only a vertex beside
+/// one of very high valence (the hub of a fan of thousands of triangles) reaches this, where
+/// a fit over every point of the hub's ring would make the pass quadratic in the valence.
+pub const JET_MAX_POINTS: usize = 1024;
+
 /// Vertex normals of cubic height fits (the `Jet` of [`NormalWeighting`]).
 ///
 /// At vertex `v`, in the frame `(u, w, n)` of its starting normal `n = start[v]`, the points
@@ -201,7 +207,7 @@ pub const JET_MIN_POINTS: usize = 14;
 /// is exact to `O(h^3)` on a smooth surface sampled at spacing `h`, whatever the tessellation).
 ///
 /// A vertex keeps `start[v]` when it is zero, when fewer than [`JET_MIN_POINTS`] points are
-/// within 3 rings, or when the normal equations are not positive definite (points on a line or
+/// within 3 rings, when more than [`JET_MAX_POINTS`] are within the rings it needs, or when the normal equations are not positive definite (points on a line or
 /// a conic of the plane). Creases: the cubic cannot follow a normal jump, so near a sharp edge
 /// these normals turn towards the other side (measured on the chamfered box in
 /// docs/accuracy.md); noise: the fits of neighbouring vertices share most of their points, so
@@ -240,7 +246,12 @@ pub fn jet_fits(mesh: &TriMesh, topology: &super::Topology, start: &[Vec3]) -> V
                 return None;
             }
             for rings in [2, 3] {
-                topology.one_ring.rings_into(v as u32, rings, ring);
+                if !topology
+                    .one_ring
+                    .rings_into_capped(v as u32, rings, JET_MAX_POINTS, ring)
+                {
+                    return None;
+                }
                 if ring.len() >= JET_MIN_POINTS {
                     break;
                 }

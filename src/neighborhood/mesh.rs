@@ -66,7 +66,15 @@ pub struct MeshScratch {
     nearest: Vec<u32>,
     dijkstra: LocalDijkstra,
     geodesic: Vec<f64>,
+    faces: Vec<u32>,
 }
+
+/// The valence above which [`MeshSupport`]'s search for the `K` nearest vertices does not grow
+/// through a vertex other than the centre (a regular mesh's valence is about 6; only the hub
+/// of a fan of over a thousand triangles reaches this). The hub stays a candidate; its ring is
+/// not scanned from every one of its neighbours, and where it lies in another centre's region
+/// its edges and faces are found from the other region points (see `gather`).
+pub const MAX_GROWN_VALENCE: usize = 1024;
 
 impl<'g> MeshSupport<'g> {
     /// A provider over `geometry` (its vertex normals, face normals and topology are used).
@@ -104,7 +112,14 @@ impl<'g> MeshSupport<'g> {
             let had_enough = ring_end > k; // ring_end - 1 vertices besides the centre
             for i in ring_start..ring_end {
                 let x = s.queue[i] as usize;
-                for &y in topo.one_ring.row(x) {
+                let row = topo.one_ring.row(x);
+                // The candidates grow through a vertex of very high valence only from the
+                // centre: otherwise every neighbour of a fan's hub would scan the hub's whole
+                // ring, a pass quadratic in its valence (the hub itself is still a candidate).
+                if x != c && row.len() > MAX_GROWN_VALENCE {
+                    continue;
+                }
+                for &y in row {
                     if s.seen.insert(y as usize) {
                         s.queue.push(y);
                     }
@@ -153,6 +168,7 @@ impl SupportRegion for MeshSupport<'_> {
             nearest: Vec::new(),
             dijkstra: LocalDijkstra::new(),
             geodesic: Vec::new(),
+            faces: Vec::new(),
         }
     }
 
@@ -231,14 +247,22 @@ impl SupportRegion for MeshSupport<'_> {
                 out.centre_normal_replaced = true;
             }
         }
+        // A point of very high valence (a fan's hub) other than the centre is not scanned:
+        // its edges to region points are found from their side, and its faces are those of
+        // the other region points that contain it, so that each centre costs its region's
+        // size, not the hub's valence.
+        let high = |x: usize| x != centre && topo.one_ring.row(x).len() > MAX_GROWN_VALENCE;
         for a in 0..out.points.len() {
             let x = out.points[a] as usize;
-            for &y in topo.one_ring.row(x) {
-                let yu = y as usize;
-                if s.seen.contains(yu) {
-                    let b = s.local[yu];
-                    if b != u32::MAX && b as usize > a {
-                        out.edges.push([a as u32, b]);
+            let x_high = high(x);
+            if !x_high {
+                for &y in topo.one_ring.row(x) {
+                    let yu = y as usize;
+                    if s.seen.contains(yu) {
+                        let b = s.local[yu];
+                        if b != u32::MAX && (b as usize > a || high(yu)) {
+                            out.edges.push([a as u32, b]);
+                        }
                     }
                 }
             }
@@ -248,7 +272,22 @@ impl SupportRegion for MeshSupport<'_> {
             } else {
                 nx.dot(&nc)
             };
-            for &f in topo.vertex_faces.row(x) {
+            s.faces.clear();
+            if x_high {
+                for &y in &out.points {
+                    if y as usize != x && !high(y as usize) {
+                        s.faces.extend(
+                            topo.vertex_faces
+                                .row(y as usize)
+                                .iter()
+                                .filter(|&&f| g.mesh.triangles[f as usize].contains(&(x as u32))),
+                        );
+                    }
+                }
+            } else {
+                s.faces.extend_from_slice(topo.vertex_faces.row(x));
+            }
+            for &f in &s.faces {
                 if g.face_ok(f as usize) {
                     let nf = g.face_normals[f as usize];
                     let c = nf.dot(&nc);

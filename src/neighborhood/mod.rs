@@ -32,7 +32,7 @@ mod tests;
 
 pub use cloud::{CloudScratch, CloudSupport};
 pub use geodesic::LocalDijkstra;
-pub use mesh::{MeshScratch, MeshSupport};
+pub use mesh::{MeshScratch, MeshSupport, MAX_GROWN_VALENCE};
 pub use options::SupportOptions;
 pub use prune::Pruning;
 pub use region::{replaced_centre_normal, Neighborhood, SupportRegion, CENTRE_NORMAL_MIN_COS};
