@@ -774,6 +774,10 @@ fn run_estimate(
                 if let Some(o) = &oriented {
                     field.flag(&o.non_orientable_vertex, Status::NonOrientable);
                 }
+                // Non-manifold vertices: the estimate mixes the sheets that meet there.
+                let non_manifold: Vec<bool> =
+                    g.topology.manifold_vertex.iter().map(|m| !m).collect();
+                field.flag(&non_manifold, Status::NonManifold);
                 if args.derivatives && field.derivatives.is_none() {
                     field.derivatives = Some(derivative::fit_derivatives_from_field(&g, &field));
                 }

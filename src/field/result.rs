@@ -22,6 +22,10 @@ pub enum Status {
     /// orientation of the vertex's neighbourhood, so the sign of `k1`, `k2` and `H` has no
     /// global meaning (see [`crate::geometry::orient`]).
     NonOrientable,
+    /// Estimated at a non-manifold vertex: its faces form several fans, or it lies on an edge
+    /// shared by more than two faces. The support mixes the sheets that meet there, so the
+    /// value describes none of them alone (see docs/robustness.md, "Non-manifold input").
+    NonManifold,
 }
 
 impl Status {
@@ -34,22 +38,27 @@ impl Status {
             Status::NotFinite => "not-finite",
             Status::Fallback => "fallback",
             Status::NonOrientable => "non-orientable",
+            Status::NonManifold => "non-manifold",
         }
     }
 
     /// Whether the vertex has an estimate.
     pub fn has_estimate(self) -> bool {
-        matches!(self, Status::Ok | Status::Fallback | Status::NonOrientable)
+        matches!(
+            self,
+            Status::Ok | Status::Fallback | Status::NonOrientable | Status::NonManifold
+        )
     }
 
     /// Every status, in the order of [`Status::code`].
-    pub const ALL: [Status; 6] = [
+    pub const ALL: [Status; 7] = [
         Status::Ok,
         Status::InsufficientNeighbours,
         Status::NoNormal,
         Status::NotFinite,
         Status::Fallback,
         Status::NonOrientable,
+        Status::NonManifold,
     ];
 
     /// A small stable number for formats without text fields (the PLY writer's `status`
