@@ -778,6 +778,18 @@ fn run_estimate(
                 let non_manifold: Vec<bool> =
                     g.topology.manifold_vertex.iter().map(|m| !m).collect();
                 field.flag(&non_manifold, Status::NonManifold);
+                let flagged = field
+                    .status
+                    .iter()
+                    .filter(|&&s| s == Status::NonManifold)
+                    .count();
+                if flagged > 0 {
+                    eprintln!(
+                        "warning: {flagged} estimated vertices are non-manifold (several fans, or \
+                         on an edge of more than two faces): their estimate mixes the sheets that \
+                         meet there (status non-manifold)"
+                    );
+                }
                 if args.derivatives && field.derivatives.is_none() {
                     field.derivatives = Some(derivative::fit_derivatives_from_field(&g, &field));
                 }

@@ -199,17 +199,21 @@ fn extreme_scale(s: f64) {
         *p = Point3::from(p.coords * s);
     }
     for (name, f) in run(&m, &[]) {
+        let missing = f.missing_counts();
+        eprintln!("  scale {s:e}, {name}: without an estimate {missing:?}");
         for (v, (p, st)) in f.values.iter().zip(&f.status).enumerate() {
             // Either the curvature of the scaled sphere, to the accuracy of the method on the
             // level-2 icosphere (the worst baseline errs by tens of percent there, so 0.5 only
-            // rules out a wrong power of s), or no estimate with a status saying why.
+            // rules out a wrong power of s), or no estimate with the status no-normal.
             match p {
                 Some(p) => assert!(
                     (p.mean() * s - 1.0).abs() < 0.5,
                     "{name} at scale {s:e}: vertex {v}: H = {:e}",
                     p.mean()
                 ),
-                None => assert!(!st.has_estimate(), "{name}"),
+                // The face cross products overflow (1e+300) or underflow (1e-300), so no
+                // face has a usable area and the vertex has no normal.
+                None => assert_eq!(*st, Status::NoNormal, "{name}: vertex {v}"),
             }
         }
     }
