@@ -13,6 +13,7 @@ use curvest::cloud::{
 };
 use curvest::curvature::{derivative, CurvatureEstimator, Surface};
 use curvest::field::{Column, CurvatureField, Status};
+use curvest::geometry::fans::non_manifold_vertices;
 use curvest::geometry::orient::{local_fan_normal, orient};
 use curvest::geometry::validate::{validate_cloud, validate_mesh};
 use curvest::geometry::{MeshGeometry, NormalWeighting, Point3, PointCloud, Topology, Vec3};
@@ -775,8 +776,7 @@ fn run_estimate(
                     field.flag(&o.non_orientable_vertex, Status::NonOrientable);
                 }
                 // Non-manifold vertices: the estimate mixes the sheets that meet there.
-                let non_manifold: Vec<bool> =
-                    g.topology.manifold_vertex.iter().map(|m| !m).collect();
+                let non_manifold = non_manifold_vertices(g.mesh, &g.topology);
                 field.flag(&non_manifold, Status::NonManifold);
                 let flagged = field
                     .status

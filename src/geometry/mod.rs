@@ -7,6 +7,7 @@
 pub mod areas;
 mod cloud;
 mod csr;
+pub mod fans;
 mod frame;
 mod mesh;
 pub mod normals;
