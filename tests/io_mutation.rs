@@ -79,6 +79,19 @@ fn every_seed_loads_and_estimates() {
     }
 }
 
+/// Inputs the fuzz targets found crashing, kept as regression tests (docs/robustness.md).
+#[test]
+fn fuzz_crashers_are_rejected_cleanly() {
+    // estimate_mesh, 2026-12-23: vertex and face counts whose sum overflows u64 (the OFF
+    // reader added them for its error message).
+    let crasher = b"5 000000000000000000000000000000000000000000000018446744073709551615";
+    let mut off = b"OFF\n".to_vec();
+    off.extend_from_slice(crasher);
+    for bytes in [&crasher[..], &off[..]] {
+        assert!(checks::check_read(bytes, Format::Off).is_none());
+    }
+}
+
 proptest! {
     // 1,000 cases of 1 to 5 edits over the five seed files: under a second in the test
     // profile (each case reads a file of a few hundred bytes and estimates a mesh of at most

@@ -70,7 +70,7 @@ pub(crate) fn read(bytes: &[u8], b: &mut Builder) -> Result<(), Fail> {
     if needed > remaining as u128 + 1 {
         return Err(at(ReadErrorKind::CountExceedsData {
             element: "vertex and face".into(),
-            count: nv + nf,
+            count: nv.saturating_add(nf),
             needed,
             remaining,
         }));
