@@ -15,7 +15,9 @@ use curvest::cloud::{
     prepare_cloud, CloudNormalOptions, NormalReport, NormalSource, DEFAULT_NORMAL_K,
 };
 use curvest::curvature::{derivative, CurvatureEstimator, Surface};
-use curvest::field::{Column, CurvatureField};
+use curvest::field::{Column, CurvatureField, Status};
+use curvest::geometry::fans::non_manifold_vertices;
+use curvest::geometry::orient::{local_fan_normal, orient};
 use curvest::geometry::validate::{validate_cloud, validate_mesh};
 use curvest::geometry::{MeshGeometry, NormalWeighting, Point3, PointCloud, Topology, Vec3};
 use curvest::io::{self, LoadOptions, Loaded, PlyEncoding, PlyGeometry, Shape};
@@ -410,6 +412,11 @@ pub struct EstimateArgs {
     /// Skip vertices with NaN or infinite coordinates (and their faces) instead of failing.
     #[arg(long)]
     pub drop_non_finite: bool,
+    /// Meshes: keep the file's winding. By default every connected component is oriented
+    /// coherently (closed ones outward, open ones by the majority of the file's winding; see
+    /// `curvest::geometry::orient`), with a note counting the faces flipped.
+    #[arg(long)]
+    pub keep_orientation: bool,
     /// Write PLY output as ASCII instead of binary little endian.
     #[arg(long)]
     pub ascii: bool,
@@ -520,8 +527,11 @@ fn info(args: &InfoArgs) -> Result<()> {
             let topo = Topology::new(m);
             topology_time = Some(t.elapsed());
             let report = validate_mesh(m, &topo);
+            let oriented = orient(m, &topo);
             pb.finish_and_clear();
             print!("{report}");
+            println!("orientation (applied by estimate unless --keep-orientation)");
+            println!("  {}", oriented.report);
         }
         Shape::Cloud(c) => {
             let report = validate_cloud(c);
@@ -739,6 +749,8 @@ struct Computed {
     field: CurvatureField,
     /// The normals of the cloud path.
     cloud_normals: Option<Vec<Vec3>>,
+    /// The coherently oriented mesh (unless `--keep-orientation`), which the PLY output writes.
+    oriented: Option<curvest::geometry::orient::Oriented>,
 }
 
 impl Computed {
@@ -805,19 +817,71 @@ fn compute_estimate(args: &EstimateArgs, estimator: &dyn CurvatureEstimator) -> 
         pool = pool.num_threads(n as usize);
     }
     let pool = pool.build().context("cannot start the worker threads")?;
+    // Meshes are oriented coherently unless --keep-orientation (DESIGN.md §2).
+    let oriented = match (&loaded.shape, cloud) {
+        (Shape::Mesh(m), None) if !args.keep_orientation => {
+            let o = orient(m, &Topology::new(m));
+            if !args.quiet {
+                eprintln!(
+                    "note: orientation: {} (--keep-orientation keeps the file's winding)",
+                    o.report
+                );
+            }
+            if o.report.non_orientable_components > 0 {
+                let flagged = o.non_orientable_vertex.iter().filter(|&&b| b).count();
+                eprintln!(
+                    "warning: {} non-orientable component{} ({} seam edge{}): the sign of the \
+                     curvature of its {flagged} vertices follows a local orientation (status \
+                     non-orientable)",
+                    o.report.non_orientable_components,
+                    if o.report.non_orientable_components == 1 {
+                        ""
+                    } else {
+                        "s"
+                    },
+                    o.report.seam_edges,
+                    if o.report.seam_edges == 1 { "" } else { "s" },
+                );
+            }
+            Some(o)
+        }
+        _ => None,
+    };
     let (field, cloud_normals) = match (&loaded.shape, cloud) {
         (_, Some(c)) => {
             let run = estimate_cloud(args, c, estimator, &pool)?;
             (run.field, Some(run.normals))
         }
         (Shape::Mesh(m), None) => {
+            let m = oriented.as_ref().map_or(m, |o| &o.mesh);
             let pb = spinner(
                 args.quiet,
                 format!("estimating curvature ({})", estimator.name()),
             );
             let field = pool.install(|| -> Result<CurvatureField> {
-                let g = MeshGeometry::new(m, args.normals.into());
+                let mut g = MeshGeometry::new(m, args.normals.into());
+                if let Some(o) = &oriented {
+                    align_seam_normals(&mut g, &o.seam_vertex);
+                }
                 let mut field = estimator.estimate(Surface::Mesh(&g))?;
+                if let Some(o) = &oriented {
+                    field.flag(&o.non_orientable_vertex, Status::NonOrientable);
+                }
+                // Non-manifold vertices: the estimate mixes the sheets that meet there.
+                let non_manifold = non_manifold_vertices(g.mesh, &g.topology);
+                field.flag(&non_manifold, Status::NonManifold);
+                let flagged = field
+                    .status
+                    .iter()
+                    .filter(|&&s| s == Status::NonManifold)
+                    .count();
+                if flagged > 0 {
+                    eprintln!(
+                        "warning: {flagged} estimated vertices are non-manifold (several fans, or \
+                         on an edge of more than two faces): their estimate mixes the sheets that \
+                         meet there (status non-manifold)"
+                    );
+                }
                 if args.derivatives && field.derivatives.is_none() {
                     field.derivatives = Some(derivative::fit_derivatives_from_field(&g, &field));
                 }
@@ -863,13 +927,18 @@ fn compute_estimate(args: &EstimateArgs, estimator: &dyn CurvatureEstimator) -> 
         as_cloud,
         field,
         cloud_normals,
+        oriented,
     })
 }
 
 /// Writes what [`compute_estimate`] computed as CSV or PLY.
 fn write_estimate(args: &EstimateArgs, kind: OutputKind, computed: &Computed) -> Result<()> {
-    let (loaded, field, cloud_normals) =
-        (&computed.loaded, &computed.field, &computed.cloud_normals);
+    let (loaded, field, cloud_normals, oriented) = (
+        &computed.loaded,
+        &computed.field,
+        &computed.cloud_normals,
+        &computed.oriented,
+    );
     let cloud = computed.cloud();
     let pb = spinner(args.quiet, format!("writing {}", args.output.display()));
     match kind {
@@ -881,7 +950,9 @@ fn write_estimate(args: &EstimateArgs, kind: OutputKind, computed: &Computed) ->
                     triangles: &[],
                     normals: Some(normals),
                 },
-                (Shape::Mesh(m), _, _) => PlyGeometry::mesh(m),
+                (Shape::Mesh(m), _, _) => {
+                    PlyGeometry::mesh(oriented.as_ref().map_or(m, |o| &o.mesh))
+                }
                 (Shape::Cloud(c), _, _) => PlyGeometry::cloud(c),
             };
             let enc = if args.ascii {
@@ -894,6 +965,17 @@ fn write_estimate(args: &EstimateArgs, kind: OutputKind, computed: &Computed) ->
     }
     pb.finish_and_clear();
     Ok(())
+}
+
+/// On a non-orientable component, the vertices of a seam edge take the normal of their own fan
+/// oriented locally ([`curvest::geometry::orient::local_fan_normal`]), with the sign of the
+/// normal they had where it is not zero.
+fn align_seam_normals(g: &mut MeshGeometry<'_>, seam: &[bool]) {
+    for (v, _) in seam.iter().enumerate().filter(|(_, &s)| s) {
+        let n = local_fan_normal(g.mesh, &g.topology, v);
+        let old = g.vertex_normals[v];
+        g.vertex_normals[v] = if n.dot(&old) < 0.0 { -n } else { n };
+    }
 }
 
 fn main() -> ExitCode {
@@ -925,7 +1007,7 @@ fn main() -> ExitCode {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use curvest::field::{PrincipalCurvatures, Status};
+    use curvest::field::PrincipalCurvatures;
 
     /// A stand-in estimator: k1 = vertex index, k2 = 0, no estimate at the last vertex; it
     /// records the number of threads it ran on.
@@ -998,11 +1080,14 @@ mod tests {
         let rows: Vec<&str> = text.lines().collect();
         assert_eq!(
             rows[0],
-            "k1,k2,mean,gauss,d1x,d1y,d1z,d2x,d2y,d2z,file_vertex"
+            "k1,k2,mean,gauss,d1x,d1y,d1z,d2x,d2y,d2z,status,file_vertex"
         );
         assert_eq!(rows.len(), 5, "4 kept vertices");
-        assert!(rows[3].starts_with("2,0,1,0,1,0,0,0,1,0,2"));
-        assert_eq!(rows[4], ",,,,,,,,,,4", "the last kept row is file vertex 4");
+        assert!(rows[3].starts_with("2,0,1,0,1,0,0,0,1,0,ok,2"));
+        assert_eq!(
+            rows[4], ",,,,,,,,,,no-normal,4",
+            "the last kept row is file vertex 4"
+        );
 
         let ply = dir.join("out.ply");
         run_estimate(

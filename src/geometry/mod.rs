@@ -7,9 +7,11 @@
 pub mod areas;
 mod cloud;
 mod csr;
+pub mod fans;
 mod frame;
 mod mesh;
 pub mod normals;
+pub mod orient;
 pub mod robust_normals;
 mod topology;
 pub mod validate;
