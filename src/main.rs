@@ -9,10 +9,10 @@ mod demo;
 use anyhow::{Context, Result};
 use clap::{Args, Parser, Subcommand, ValueEnum};
 use curvest::cloud::{
-    prepare_cloud, CloudNormalOptions, NormalReport, NormalSource, DEFAULT_NORMAL_K,
+    prepare_cloud, CloudNormalOptions, NormalMethod, NormalReport, NormalSource, DEFAULT_NORMAL_K,
 };
 use curvest::curvature::{derivative, CurvatureEstimator, Surface};
-use curvest::field::{Column, CurvatureField};
+use curvest::field::{Column, CurvatureField, Status};
 use curvest::geometry::validate::{validate_cloud, validate_mesh};
 use curvest::geometry::{MeshGeometry, NormalWeighting, Point3, PointCloud, Topology, Vec3};
 use curvest::io::{self, LoadOptions, Loaded, PlyEncoding, PlyGeometry, Shape};
@@ -51,6 +51,63 @@ enum BenchCommand {
     /// The accuracy bench of thesis ch. 6: analytic surfaces, noise and tessellation suites,
     /// every method, CSV + markdown + plots in --out.
     Accuracy(AccuracyCliArgs),
+    /// The cloud suite (issue 24): scan-like clouds of five surfaces, the pipeline's RMS H with
+    /// PCA and jet normals against plain jet fits at k = 20, 50, 150; CSV + markdown + SVG in
+    /// --out.
+    Clouds(CloudsCliArgs),
+}
+
+#[derive(Args, Debug)]
+struct CloudsCliArgs {
+    /// Surface points per cloud.
+    #[arg(long, default_value_t = 20_000)]
+    points: usize,
+    /// Seeds per condition.
+    #[arg(long, default_value_t = 2)]
+    seeds: usize,
+    /// Also run the pipeline with jet normals and the adaptive support.
+    #[arg(long)]
+    adaptive: bool,
+    /// Output folder.
+    #[arg(long)]
+    out: PathBuf,
+    /// No progress lines.
+    #[arg(long, short)]
+    quiet: bool,
+}
+
+/// `curvest bench clouds`.
+fn bench_clouds(a: &CloudsCliArgs) -> Result<()> {
+    use curvest::eval::clouds::{
+        run_cloud_suite, write_cloud_results, CloudMethod, CloudSuiteConfig,
+    };
+    let mut config = CloudSuiteConfig {
+        points: a.points,
+        seeds: a.seeds.max(1),
+        ..Default::default()
+    };
+    if a.adaptive {
+        config.methods.insert(2, CloudMethod::PipelineAdaptive);
+    }
+    let t = std::time::Instant::now();
+    let records = run_cloud_suite(&config, |msg| {
+        if !a.quiet {
+            eprintln!("{msg} ({:.0} s)", t.elapsed().as_secs_f64());
+        }
+    })?;
+    let files = write_cloud_results(&records, &a.out)
+        .with_context(|| format!("cannot write to {}", a.out.display()))?;
+    println!(
+        "bench clouds: {} records in {:.1} s; wrote {}",
+        records.len(),
+        t.elapsed().as_secs_f64(),
+        files
+            .iter()
+            .map(|f| f.display().to_string())
+            .collect::<Vec<_>>()
+            .join(", ")
+    );
+    Ok(())
 }
 
 #[derive(Args, Debug)]
@@ -344,6 +401,11 @@ pub struct EstimateArgs {
     /// normals; at least 3. Default 12 (see `curvest::cloud::DEFAULT_NORMAL_K`).
     #[arg(long, value_parser = clap::value_parser!(u32).range(3..), value_name = "K")]
     pub normal_k: Option<u32>,
+    /// Point clouds: how computed normals are estimated: `jet` (a robust osculating jet at a
+    /// scale chosen per point; points far off their fitted surface get the status `outlier`)
+    /// or `pca` (PCA of the --normal-k nearest points). See `curvest::cloud::NormalMethod`.
+    #[arg(long, value_name = "METHOD")]
+    pub cloud_normals: Option<String>,
     /// Also estimate the derivatives of curvature (columns dk_111 ... dk_222).
     #[arg(long)]
     pub derivatives: bool,
@@ -535,6 +597,10 @@ fn cloud_normal_options(args: &EstimateArgs) -> Result<CloudNormalOptions> {
         .with_k(args.normal_k.map_or(DEFAULT_NORMAL_K, |k| k as usize))
         .and_then(|o| o.with_viewpoint(args.viewpoint))
         .map(|o| o.with_recompute(args.recompute_normals))
+        .and_then(|o| match &args.cloud_normals {
+            Some(name) => NormalMethod::from_name(name).map(|m| o.with_method(m)),
+            None => Ok(o),
+        })
         .map_err(bad)
 }
 
@@ -550,6 +616,9 @@ fn cloud_only_options(args: &EstimateArgs) -> Vec<&'static str> {
     if args.normal_k.is_some() {
         v.push("--normal-k");
     }
+    if args.cloud_normals.is_some() {
+        v.push("--cloud-normals");
+    }
     v
 }
 
@@ -562,10 +631,16 @@ fn normal_note(report: &NormalReport, options: &CloudNormalOptions, points: usiz
             report.degenerate
         ),
         NormalSource::Computed => format!(
-            "note: normals: computed by PCA of the {} nearest points and oriented by propagation \
+            "note: normals: computed by {} and oriented by propagation \
              over {} connected component{}, {} flipped to {}; {} degenerate (coincident or \
-             collinear neighbours)\n",
-            options.k,
+             collinear neighbours){}\n",
+            match options.method {
+                NormalMethod::Pca => format!("PCA of the {} nearest points", options.k),
+                NormalMethod::Jet => format!(
+                    "a robust jet on {:?} nearest points (chosen per point)",
+                    options.jet.ladder
+                ),
+            },
             report.components,
             if report.components == 1 { "" } else { "s" },
             report.flipped_components,
@@ -574,7 +649,12 @@ fn normal_note(report: &NormalReport, options: &CloudNormalOptions, points: usiz
             } else {
                 "point outward"
             },
-            report.degenerate
+            report.degenerate,
+            if options.method == NormalMethod::Jet {
+                format!("; {} outliers", report.outliers)
+            } else {
+                String::new()
+            }
         ),
     }
 }
@@ -596,13 +676,13 @@ fn estimate_cloud(
     pool: &rayon::ThreadPool,
 ) -> Result<CloudRun> {
     let options = cloud_normal_options(args)?;
-    if (cloud.normals.is_none() || options.recompute) && cloud.len() < options.k {
+    if (cloud.normals.is_none() || options.recompute) && cloud.len() < options.needed_k() {
         return Err(usage(format!(
             "{}: {} points, fewer than the {} nearest points that computed normals need \
              (lower --normal-k)",
             args.input.display(),
             cloud.len(),
-            options.k
+            options.needed_k()
         )));
     }
     let pb = spinner(args.quiet, "estimating normals".into());
@@ -633,6 +713,7 @@ fn estimate_cloud(
         pool.install(|| estimator.estimate_cloud_with_tree(&prepared.geometry, &prepared.tree));
     pb.finish_and_clear();
     let mut field = field?;
+    field.mark(&prepared.outliers, Status::Outlier);
     if args.derivatives && field.derivatives.is_none() {
         eprintln!(
             "warning: method `{}` gives no curvature derivatives on point clouds; \
@@ -800,6 +881,7 @@ fn main() -> ExitCode {
         Command::Estimate(a) => estimate(a),
         Command::Demo => demo::run(),
         Command::Bench(BenchCommand::Accuracy(a)) => bench_accuracy(a),
+        Command::Bench(BenchCommand::Clouds(a)) => bench_clouds(a),
     };
     match r {
         Ok(()) => ExitCode::SUCCESS,
@@ -818,7 +900,7 @@ fn main() -> ExitCode {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use curvest::field::{PrincipalCurvatures, Status};
+    use curvest::field::PrincipalCurvatures;
 
     /// A stand-in estimator: k1 = vertex index, k2 = 0, no estimate at the last vertex; it
     /// records the number of threads it ran on.

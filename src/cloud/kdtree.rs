@@ -243,7 +243,7 @@ fn sort_results(out: &mut [(u32, f64)]) {
 /// Makes `i` the first entry of a sorted k-nearest row of point `i`: moves it to the front if
 /// present; otherwise (more than `k` coincident points) drops the last entry and puts `i`
 /// first. The rest keeps its `(distance, index)` order.
-fn self_first(i: u32, row: &mut Vec<(u32, f64)>, k: usize) {
+pub(super) fn self_first(i: u32, row: &mut Vec<(u32, f64)>, k: usize) {
     match row.iter().position(|r| r.0 == i) {
         Some(pos) => row[..=pos].rotate_right(1),
         None => {

@@ -10,6 +10,7 @@ use std::collections::BinaryHeap;
 use nalgebra::{Matrix3, SymmetricEigen};
 use rayon::prelude::*;
 
+use super::jet::{jet_normals, JetOptions};
 use super::kdtree::{KdTree, KnnTable};
 use crate::error::{Error, Result};
 use crate::geometry::CloudGeometry;
@@ -35,9 +36,49 @@ pub const DEGENERATE_RATIO: f64 = 1e-10;
 /// the middle of that range, and its graph is well connected for the propagation.
 pub const DEFAULT_NORMAL_K: usize = 12;
 
+/// How computed normals are estimated.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum NormalMethod {
+    /// PCA of the `k` nearest points (Hoppe et al. 1992).
+    #[default]
+    Pca,
+    /// A robust osculating jet at a scale chosen per point, with outlier flags
+    /// ([`crate::cloud#jet-normals`]).
+    Jet,
+}
+
+impl NormalMethod {
+    /// The name on the command line: `pca`, `jet`.
+    pub fn name(self) -> &'static str {
+        match self {
+            NormalMethod::Pca => "pca",
+            NormalMethod::Jet => "jet",
+        }
+    }
+
+    /// Parses `pca` or `jet`.
+    ///
+    /// # Errors
+    /// [`Error::InvalidParameter`] for any other name.
+    pub fn from_name(name: &str) -> Result<Self> {
+        match name {
+            "pca" => Ok(NormalMethod::Pca),
+            "jet" => Ok(NormalMethod::Jet),
+            _ => Err(Error::InvalidParameter {
+                name: "cloud normals",
+                reason: format!("unknown method `{name}` (pca or jet)"),
+            }),
+        }
+    }
+}
+
 /// Options for [`estimate_normals`] and [`prepare_cloud`].
 #[derive(Clone, Debug, PartialEq)]
 pub struct CloudNormalOptions {
+    /// How normals are computed. Default [`NormalMethod::Pca`].
+    pub method: NormalMethod,
+    /// The jet's options (used by [`NormalMethod::Jet`]).
+    pub jet: JetOptions,
     /// Number of nearest points (the point itself included) for PCA and for the orientation
     /// graph; at least 3. Default [`DEFAULT_NORMAL_K`].
     pub k: usize,
@@ -51,6 +92,8 @@ pub struct CloudNormalOptions {
 impl Default for CloudNormalOptions {
     fn default() -> Self {
         Self {
+            method: NormalMethod::default(),
+            jet: JetOptions::default(),
             k: DEFAULT_NORMAL_K,
             viewpoint: None,
             recompute: false,
@@ -91,6 +134,31 @@ impl CloudNormalOptions {
         Ok(self)
     }
 
+    /// Sets the normal method.
+    pub fn with_method(mut self, method: NormalMethod) -> Self {
+        self.method = method;
+        self
+    }
+
+    /// Sets the jet's options.
+    ///
+    /// # Errors
+    /// [`Error::InvalidParameter`] if they are invalid ([`JetOptions::validate`]).
+    pub fn with_jet(mut self, jet: JetOptions) -> Result<Self> {
+        jet.validate()?;
+        self.jet = jet;
+        Ok(self)
+    }
+
+    /// The number of nearest points the normals need: `k`, or the jet ladder's largest size
+    /// when that is larger and the method is the jet.
+    pub fn needed_k(&self) -> usize {
+        match self.method {
+            NormalMethod::Pca => self.k,
+            NormalMethod::Jet => self.k.max(self.jet.max_k()),
+        }
+    }
+
     /// Sets the recompute flag.
     pub fn with_recompute(mut self, recompute: bool) -> Self {
         self.recompute = recompute;
@@ -122,9 +190,14 @@ pub enum NormalSource {
 pub struct NormalReport {
     /// Given or computed.
     pub source: NormalSource,
+    /// The method of computed normals (`None` for given ones).
+    pub method: Option<NormalMethod>,
     /// Points left with a zero normal: degenerate PCA neighbourhoods (all coincident or
-    /// collinear), or given normals that were zero or not finite.
+    /// collinear), or given normals that were zero or not finite. Outliers are not counted
+    /// here.
     pub degenerate: usize,
+    /// Points the jet flagged as outliers (zero normal, see [`PreparedCloud::outliers`]).
+    pub outliers: usize,
     /// Connected components of the k-nearest graph over the points with a normal (0 for given
     /// normals).
     pub components: usize,
@@ -164,7 +237,7 @@ fn check_sizes(points: usize, rows: usize, normals: usize) -> Result<()> {
 
 /// The PCA normal of a neighbourhood, `None` if degenerate. Coordinates are taken relative to
 /// the first point, so the result does not lose digits to a large translation.
-fn pca_normal(points: &[Point3], nbrs: &[u32]) -> Option<Vec3> {
+pub(super) fn pca_normal(points: &[Point3], nbrs: &[u32]) -> Option<Vec3> {
     let origin = points[nbrs[0] as usize];
     let inv = 1.0 / nbrs.len() as f64;
     let mean = nbrs
@@ -339,9 +412,12 @@ fn component_score(
 }
 
 /// Unit normals for the points of `tree` (a cloud without normals): PCA of the `options.k`
-/// nearest points, oriented by propagation and flipped per component (see the
-/// [`cloud` module documentation](crate::cloud#normals-method)). Ignores `options.recompute` and any normals the cloud has. Returns the normals (zero where the
-/// neighbourhood is degenerate), the k-nearest table used, and the report.
+/// nearest points or the jet ([`NormalMethod`]), oriented by propagation over the `options.k`
+/// nearest graph and flipped per component (see the
+/// [`cloud` module documentation](crate::cloud#normals-method)). Ignores `options.recompute`
+/// and any normals the cloud has. Returns the normals (zero where the neighbourhood is
+/// degenerate and for outliers), the k-nearest table of the orientation, the outlier flags and
+/// the report.
 ///
 /// ```
 /// use curvest::cloud::{estimate_normals, CloudNormalOptions, KdTree};
@@ -355,34 +431,64 @@ fn component_score(
 /// let opts = CloudNormalOptions::default()
 ///     .with_viewpoint(Some(Point3::new(3.0, 4.0, 10.0)))
 ///     .unwrap();
-/// let (normals, knn, report) = estimate_normals(&tree, &opts).unwrap();
-/// assert_eq!((report.degenerate, report.components), (0, 1));
-/// assert!(normals.iter().all(|n| (n.z - 1.0).abs() < 1e-12));
-/// assert_eq!(knn.k(), 12);
+/// let c = estimate_normals(&tree, &opts).unwrap();
+/// assert_eq!((c.report.degenerate, c.report.components), (0, 1));
+/// assert!(c.normals.iter().all(|n| (n.z - 1.0).abs() < 1e-12));
+/// assert_eq!(c.knn.k(), 12);
 /// ```
 ///
 /// # Errors
 /// [`Error::InvalidParameter`] if `options.k < 3` or `options.k > #P` (the tree's size).
-pub fn estimate_normals(
-    tree: &KdTree,
-    options: &CloudNormalOptions,
-) -> Result<(Vec<Vec3>, KnnTable, NormalReport)> {
+pub fn estimate_normals(tree: &KdTree, options: &CloudNormalOptions) -> Result<ComputedNormals> {
     check_k(options.k)?;
-    let knn = tree.all_k_nearest(options.k)?;
     let points: Vec<Point3> = (0..tree.len()).map(|i| tree.point(i)).collect();
-    let (mut normals, degenerate) = pca_normals(&points, &knn)?;
+    let (mut normals, degenerate, outliers) = match options.method {
+        NormalMethod::Pca => {
+            let knn = tree.all_k_nearest(options.k)?;
+            let (normals, degenerate) = pca_normals(&points, &knn)?;
+            (normals, degenerate, Vec::new())
+        }
+        NormalMethod::Jet => {
+            let jets = jet_normals(&points, tree, &options.jet)?;
+            let outliers: Vec<bool> = jets.iter().map(|j| j.outlier).collect();
+            let normals: Vec<Vec3> = jets.iter().map(|j| j.normal).collect();
+            let degenerate = jets
+                .iter()
+                .filter(|j| !j.outlier && j.normal == Vec3::zeros())
+                .count();
+            (normals, degenerate, outliers)
+        }
+    };
+    let knn = tree.all_k_nearest(options.k)?;
     let (components, flipped_components) =
         orient_normals(&points, &knn, &mut normals, options.viewpoint)?;
-    Ok((
+    let report = NormalReport {
+        source: NormalSource::Computed,
+        method: Some(options.method),
+        degenerate,
+        outliers: outliers.iter().filter(|&&o| o).count(),
+        components,
+        flipped_components,
+    };
+    Ok(ComputedNormals {
         normals,
         knn,
-        NormalReport {
-            source: NormalSource::Computed,
-            degenerate,
-            components,
-            flipped_components,
-        },
-    ))
+        outliers,
+        report,
+    })
+}
+
+/// What [`estimate_normals`] computes.
+#[derive(Debug)]
+pub struct ComputedNormals {
+    /// Unit normals, oriented; zero where none could be had and for outliers.
+    pub normals: Vec<Vec3>,
+    /// The k-nearest table of the orientation graph (`options.k` per row).
+    pub knn: KnnTable,
+    /// Per point, whether the jet flagged it as an outlier (empty for PCA).
+    pub outliers: Vec<bool>,
+    /// What was done.
+    pub report: NormalReport,
 }
 
 /// A cloud ready for the estimators: its [`CloudGeometry`] (the cloud and unit normals), the
@@ -396,6 +502,9 @@ pub struct PreparedCloud<'a> {
     /// The k-nearest table (row `i`: point `i`, then its `k - 1` nearest), when normals were
     /// computed.
     pub knn: Option<KnnTable>,
+    /// Per point, whether it is an outlier (the jet normals flag points far off their fitted
+    /// surface; they have a zero normal); empty when no point was tested.
+    pub outliers: Vec<bool>,
     /// What was done.
     pub report: NormalReport,
 }
@@ -460,21 +569,28 @@ pub fn prepare_cloud<'a>(
                 geometry: CloudGeometry { cloud, normals },
                 tree,
                 knn: None,
+                outliers: Vec::new(),
                 report: NormalReport {
                     source: NormalSource::Given,
+                    method: None,
                     degenerate,
+                    outliers: 0,
                     components: 0,
                     flipped_components: 0,
                 },
             })
         }
         _ => {
-            let (normals, knn, report) = estimate_normals(&tree, options)?;
+            let c = estimate_normals(&tree, options)?;
             Ok(PreparedCloud {
-                geometry: CloudGeometry { cloud, normals },
+                geometry: CloudGeometry {
+                    cloud,
+                    normals: c.normals,
+                },
                 tree,
-                knn: Some(knn),
-                report,
+                knn: Some(c.knn),
+                outliers: c.outliers,
+                report: c.report,
             })
         }
     }

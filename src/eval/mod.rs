@@ -14,6 +14,7 @@
 //! The protocol and its differences from the thesis are described in docs/accuracy-bench.md.
 
 pub mod cli;
+pub mod clouds;
 pub mod config;
 pub mod metrics;
 mod oracle;

@@ -18,6 +18,9 @@ pub enum Status {
     NotFinite,
     /// Estimated by a fallback (for example fewer terms or the initial guess), still valid.
     Fallback,
+    /// A point of a cloud that lies farther from the surface its neighbours define than their
+    /// noise explains (a stray scanner return): no estimate.
+    Outlier,
 }
 
 impl Status {
@@ -29,6 +32,7 @@ impl Status {
             Status::NoNormal => "no-normal",
             Status::NotFinite => "not-finite",
             Status::Fallback => "fallback",
+            Status::Outlier => "outlier",
         }
     }
 
@@ -111,6 +115,22 @@ impl CurvatureField {
     /// Whether the field has no rows.
     pub fn is_empty(&self) -> bool {
         self.values.is_empty()
+    }
+
+    /// Gives every row `i` with `mask[i]` the status `status` and no estimate (nor derivative).
+    /// An empty mask changes nothing; otherwise its length must be the field's (rows past the
+    /// shorter of the two are left alone).
+    pub fn mark(&mut self, mask: &[bool], status: Status) {
+        for (i, _) in mask.iter().enumerate().filter(|(_, &m)| m) {
+            if i >= self.values.len() {
+                break;
+            }
+            self.values[i] = None;
+            self.status[i] = status;
+            if let Some(d) = self.derivatives.as_mut() {
+                d[i] = None;
+            }
+        }
     }
 
     /// Count of vertices without an estimate, by status (for warnings).

@@ -30,6 +30,7 @@
 pub mod crease;
 pub mod mesh;
 pub mod noise;
+pub mod scan;
 pub mod similarity;
 pub mod surface;
 pub mod tessellation;
@@ -42,6 +43,7 @@ mod tests;
 pub use crease::{ChamferedBox, Crease, CreaseMesh};
 pub use mesh::{icosphere, regular_grid, ring_distance, within_rings, Grid, SyntheticMesh};
 pub use noise::{displace, GaussianStream, Noise, NoiseDirection};
+pub use scan::{scan_cloud, ScanCloud, ScanOptions};
 pub use similarity::Similarity;
 pub use surface::{
     ambient_tensor, numerical_curvature_derivative, AnalyticSurface, Cylinder, Derivatives, Domain,
