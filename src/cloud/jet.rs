@@ -15,22 +15,27 @@ use crate::geometry::{Point3, Vec3};
 use crate::robust::{GemanMcClure, Irls, IrlsWorkspace, LinearSample, Mad, SampleSlice};
 
 /// The default ladder of neighbourhood sizes (the point itself included) the jet is fitted
-/// on: 12, 20, 35, 60, 100, a geometric sequence of ratio about 1.7 (the radius grows by
-/// about 1.3 per step on a surface).
+/// on: 20, 35, 60, 100, a geometric sequence of ratio about 1.7 (the radius grows by about 1.3
+/// per step on a surface).
 ///
-/// Why these: the smallest needs enough points for the 6 (degree 2) or 10 (degree 3)
-/// unknowns with a robust scale left over; the largest bounds the cost (the fit is linear in
-/// k) and reaches a radius of about `5.6 h` (`h` the local spacing), where the curvature of
-/// the test surfaces already biases a degree-2 normal more than noise of 3 spacings tilts it.
-pub const DEFAULT_JET_LADDER: [usize; 5] = [12, 20, 35, 60, 100];
+/// Why these: the smallest leaves 14 degrees of freedom over the 6 unknowns of the degree-2
+/// jet, so its robust scale and standard errors are usable; starting at 12 (6 left) the
+/// robust fit can lock onto half the points and tilt (measured on the scan-like unit sphere of
+/// 5,000 points at noise 0.25 h_dense, examples/jet_debug.rs: p99 angle error 3.7 degrees from
+/// 12, 3.1 from 20). The largest bounds the cost (linear in the sizes) and reaches a radius of
+/// about `5.6 h`.
+pub const DEFAULT_JET_LADDER: [usize; 4] = [20, 35, 60, 100];
 
-/// The default ICI threshold `Γ`: 2.0.
+/// The default ICI threshold `Γ`: 4.0, the value the adaptive support of the mesh estimator
+/// measured best ([`crate::curvature::Adaptive::DEFAULT_GAMMA`]).
 ///
-/// Katkovnik (1999) takes `Γ` as a normal quantile: with exact standard errors an unbiased
-/// estimate lies within `Γ s` of the truth with probability 0.95 at `Γ = 2`, and the
-/// intersection test compares every pair of scales, so smaller `Γ` stops too early from chance
-/// alone; larger `Γ` lets a bias of several standard errors pass (the rule smooths more).
-pub const DEFAULT_JET_GAMMA: f64 = 2.0;
+/// Katkovnik (1999) takes `Γ` as a normal quantile (about 2) when the standard errors are
+/// exact. Ours are a least-squares model on the inliers at a robust scale from 20 to 100
+/// points, which underestimates the spread of a jet's gradient on a random, lopsided sampling;
+/// with `Γ = 2` too many points stop at a small size on a noise that is too small to call for
+/// it (same measurement as [`DEFAULT_JET_LADDER`]: p99 angle error at noise 0.25 h_dense 10.3
+/// degrees at `Γ = 2`, 3.1 at `Γ = 4`; clean, 0.039 and 0.065 degrees).
+pub const DEFAULT_JET_GAMMA: f64 = 4.0;
 
 /// The default outlier threshold: a point whose distance to its own fitted jet exceeds
 /// `5.0` times the fit's robust residual scale is an outlier.
@@ -245,7 +250,8 @@ struct Scratch {
 ///
 /// # Errors
 /// [`Error::InvalidParameter`] for invalid options, a point count that differs from the
-/// tree's, or a ladder whose largest size exceeds the number of points.
+/// tree's, or a cloud smaller than the ladder's smallest size (larger sizes than the cloud
+/// has points are left out).
 pub fn jet_normals(
     points: &[Point3],
     tree: &KdTree,
@@ -258,16 +264,28 @@ pub fn jet_normals(
             reason: format!("{} points, the tree has {}", points.len(), tree.len()),
         });
     }
-    let kmax = options.max_k();
-    if kmax > points.len() {
+    // Sizes above the cloud's size are dropped (a small cloud fits what it has).
+    let ladder: Vec<usize> = options
+        .ladder
+        .iter()
+        .copied()
+        .filter(|&k| k <= points.len())
+        .collect();
+    if ladder.is_empty() {
         return Err(Error::InvalidParameter {
             name: "jet ladder",
             reason: format!(
-                "its largest neighbourhood has {kmax} points, the cloud {}",
+                "its smallest neighbourhood has {} points, the cloud {}",
+                options.ladder[0],
                 points.len()
             ),
         });
     }
+    let options = &JetOptions {
+        ladder,
+        ..options.clone()
+    };
+    let kmax = options.max_k();
     let out = (0..points.len())
         .into_par_iter()
         .map_init(Scratch::default, |s, i| {
@@ -300,11 +318,13 @@ fn point_jet<const P: usize>(
         outlier: false,
     };
     let centre = points[row[0] as usize];
-    // The frame: PCA of the smallest neighbourhood whose covariance is not degenerate.
-    let Some(n0) = options
-        .ladder
-        .iter()
-        .find_map(|&k| pca_normal(points, &row[..k]))
+    // The frame: PCA of the FRAME_POINTS nearest other points (the point itself left out, so
+    // that a stray point takes the frame of the surface near it), or of the ladder's sizes
+    // where that is degenerate.
+    let Some(n0) = std::iter::once(FRAME_POINTS + 1)
+        .chain(options.ladder.iter().copied())
+        .filter(|&k| k <= row.len())
+        .find_map(|k| pca_normal(points, &row[1..k]))
     else {
         return none;
     };
@@ -326,14 +346,14 @@ fn point_jet<const P: usize>(
         }
     }));
     let samples = &s.samples;
-    let irls = Irls::new(GemanMcClure::DEFAULT, Mad::DEFAULT)
-        .with_leverage(None)
-        .expect("no leverage cut is valid");
+    let irls = jet_irls();
+    // The start: the least-squares jet of the smallest size.
     let mut x = [0.0; P];
     let mut started = false;
     // The running intersection of the confidence intervals of (a1, a2).
     let (mut lo, mut hi) = ([f64::NEG_INFINITY; 2], [f64::INFINITY; 2]);
     let mut chosen: Option<([f64; P], f64, usize)> = None;
+
     for &k in &options.ladder {
         let model = SampleSlice::<JetPoint, P, 1>::new(&samples[..k]);
         if !started {
@@ -380,15 +400,56 @@ fn point_jet<const P: usize>(
     if !(len > 0.0 && len.is_finite()) {
         return none;
     }
-    // The centre's residual |0 - a0| against the fit's scale, floored at 1e-6 of the length
-    // unit (an exact fit has sigma = 0 and rounding-level residuals).
-    let outlier = xk[0].abs() > options.outlier_threshold * sigma.max(1e-6);
+    let outlier = is_outlier::<P>(xk[0], sigma, k, options);
     JetNormal {
         normal: if outlier { Vec3::zeros() } else { normal / len },
         k,
         outlier,
     }
 }
+
+/// The outlier test of a point whose own residual in a fit of `k` points is `|a0|` (in the
+/// frame's length unit) at robust scale `sigma`: `|a0| > max(threshold sigma sqrt(k / (k -
+/// p)), OUTLIER_FLOOR)`. The factor `sqrt(k / (k - p))` undoes the shrinking of residuals by
+/// the `p` fitted unknowns (a least-squares residual has variance `sigma^2 (1 - h_ii)`, on
+/// average `sigma^2 (k - p) / k`).
+fn is_outlier<const P: usize>(a0: f64, sigma: f64, k: usize, options: &JetOptions) -> bool {
+    let dof = (k as f64 / (k - P).max(1) as f64).sqrt();
+    a0.abs() > (options.outlier_threshold * sigma * dof).max(OUTLIER_FLOOR)
+}
+
+/// The smallest distance from its fitted jet at which a point can be an outlier, in the
+/// frame's length unit (the distance to the farthest of the 20 nearest points, about `2.5 h`
+/// for spacing `h`): 0.1, a quarter of a spacing. On a clean surface the jet's misfit is
+/// structured, not noise: the centre's residual absorbs the mean of the unmodelled terms and
+/// can exceed a tiny MAD many times over; a point that close to its neighbours' surface cannot
+/// be told from a surface point, and harms no fit.
+pub const OUTLIER_FLOOR: f64 = 0.1;
+
+/// Points of the frame's PCA: 8 nearest, the point itself left out. Within the radius of 8
+/// points (about `1.6 h` on a surface of spacing `h`) a second sheet `2 h` away has no point,
+/// and 8 points are enough for a well-conditioned covariance.
+pub const FRAME_POINTS: usize = 8;
+
+/// The jet's IRLS: Geman-McClure with the MAD scale floored at its value at the start
+/// (thesis §5.2: it keeps the weights from collapsing onto a subset), no leverage cut, at most [`JET_MAX_ITER`] solves to a relative step of
+/// [`JET_TOL`].
+fn jet_irls() -> Irls<GemanMcClure, Mad> {
+    Irls {
+        max_iter: JET_MAX_ITER,
+        tol: JET_TOL,
+        leverage: None,
+        ..Irls::new(GemanMcClure::DEFAULT, Mad::DEFAULT)
+    }
+}
+
+/// The IRLS cap of a jet fit: 15 solves. Each size after the first starts from the previous
+/// size's solution, so the iteration starts close to its fixed point; a normal needs the gradient to about
+/// `1e-4` rad, far looser than the curvature fit's `1e-10`.
+pub const JET_MAX_ITER: usize = 15;
+
+/// The relative step at which a jet fit's IRLS stops: `1e-6` (see [`JET_MAX_ITER`]).
+pub const JET_TOL: f64 = 1e-6;
 
 /// Standard errors of the gradient coefficients `(a1, a2)` of a jet fit: with `A` the design
 /// matrix over the fit's inliers (points whose residual is within `3 sigma`), the least-squares
@@ -411,6 +472,10 @@ fn gradient_standard_errors<const P: usize>(
         }
     }
     let inv = m.try_inverse()?;
+    // The residual scale of a fit of p unknowns to k points underestimates the noise by
+    // sqrt((k - p) / k) on average: undo it.
+    let k = samples.len();
+    let sigma = sigma * (k as f64 / (k - P).max(1) as f64).sqrt();
     let se = [
         sigma * inv[(1, 1)].max(0.0).sqrt(),
         sigma * inv[(2, 2)].max(0.0).sqrt(),

@@ -47,16 +47,17 @@
 //! [`NormalMethod::Jet`] ([`jet_normals`]) replaces step 1; steps 2 and 3 are unchanged, over
 //! the points that have a normal (outliers have none, so they take no part in the tree).
 //! For point `p` with its nearest points `q_1 = p, q_2, ...` (increasing distance):
-//! 1. **Frame.** The PCA normal of the smallest neighbourhood of the ladder (default 12 points)
-//!    gives an orthonormal frame `(u, v, n0)` at `p`; coordinates `(x, y, z)` of `q_j - p` in
+//! 1. **Frame.** The PCA normal of the 8 nearest other points (`p` left out, so a stray
+//!    point takes the frame of the surface near it; 8 points reach about `1.6 h`, short of a
+//!    second sheet `2 h` away) gives an orthonormal frame `(u, v, n0)` at `p`; coordinates `(x, y, z)` of `q_j - p` in
 //!    it are divided by the distance to the farthest of those points (unit-free fits).
-//! 2. **Jet.** On each neighbourhood size `k` of the ladder (default 12, 20, 35, 60, 100), the
+//! 2. **Jet.** On each neighbourhood size `k` of the ladder (default 20, 35, 60, 100), the
 //!    osculating jet of degree 2, `z = a0 + a1 x + a2 y + a3 x^2 + a4 x y + a5 y^2` (Cazals and
 //!    Pouget, "Estimating differential quantities using polynomial fitting of osculating
 //!    jets", CAGD 22(2), 2005; optionally degree 3), is fitted by IRLS with the Geman-McClure
 //!    loss and the MAD scale ([`crate::robust`], thesis ch. 5) on the residuals
-//!    `z_j - f(x_j, y_j)`. The smallest size starts from the least-squares fit, each larger
-//!    one from the previous size's robust fit, so a second sheet or a cluster of stray points
+//!    `z_j - f(x_j, y_j)`. The smallest size starts from its least-squares fit, each larger one
+//!    from the previous size's robust fit, so a second sheet or a cluster of stray points
 //!    that enters a large neighbourhood meets a fit already locked on the point's own sheet
 //!    (the redescending loss gives the far points weight near 0).
 //! 3. **Scale.** The normal of the graph at `p` is `(-a1, -a2, 1)` normalised. Its error is a
@@ -66,15 +67,16 @@
 //!    confidence intervals (ICI; Katkovnik 1999, a form of Lepski's method, the rule the
 //!    adaptive support of the mesh estimator uses, [`crate::curvature::Adaptive`]): each fit
 //!    gives intervals `a_c +- Γ s_c` (`c = 1, 2`, `s_c` the least-squares standard error of
-//!    `a_c` on the fit's inliers at the fit's robust scale); the largest `k` whose intervals
+//!    `a_c` on the fit's inliers at the fit's robust scale, `Γ = 4`); the largest `k` whose intervals
 //!    still meet those of every smaller size is kept, and the ladder stops at the first size
 //!    where they do not. While the bias is below the standard error, successive estimates agree
 //!    within shrinking intervals; once a larger size is biased by more than its interval, the
 //!    intersection empties. On clean surfaces the residual scale is the model's misfit, which
 //!    shrinks the intervals with `r` slower than the bias grows, so the rule stops at small
 //!    sizes; with noise the intervals are wide and it goes on averaging.
-//! 4. **Outliers.** `p` is an outlier when its own residual `|a0|` exceeds the outlier
-//!    threshold (default 5) times the chosen fit's robust scale: noise explains such a
+//! 4. **Outliers.** `p` is an outlier when its own residual `|a0|` in the chosen fit exceeds
+//!    the outlier threshold (default 5) times that fit's robust scale (corrected for
+//!    the fitted unknowns, and floored at the jet's clean misfit): noise explains such a
 //!    distance from the surface of its neighbours for under one point in a million. Outliers
 //!    get a zero normal, so that the estimators leave them out of every neighbour's fit, and
 //!    [`PreparedCloud::outliers`] lists them (the CLI gives them the status `outlier`).
@@ -88,7 +90,7 @@ mod normals;
 
 pub use jet::{
     jet_normals, JetDegree, JetNormal, JetOptions, DEFAULT_JET_GAMMA, DEFAULT_JET_LADDER,
-    DEFAULT_OUTLIER_THRESHOLD,
+    DEFAULT_OUTLIER_THRESHOLD, FRAME_POINTS, JET_MAX_ITER, JET_TOL, OUTLIER_FLOOR,
 };
 pub use kdtree::{KdTree, KnnTable, MAX_COORDINATE};
 pub use normals::{

@@ -40,10 +40,12 @@ pub const DEFAULT_NORMAL_K: usize = 12;
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum NormalMethod {
     /// PCA of the `k` nearest points (Hoppe et al. 1992).
-    #[default]
     Pca,
     /// A robust osculating jet at a scale chosen per point, with outlier flags
-    /// ([`crate::cloud#jet-normals`]).
+    /// ([`crate::cloud#jet-normals`]). The default: on the scan-like clouds of the cloud
+    /// suite (docs/clouds.md) the curvature from jet normals is far more accurate than from
+    /// PCA normals on clean clouds and at most noise levels.
+    #[default]
     Jet,
 }
 
@@ -75,7 +77,7 @@ impl NormalMethod {
 /// Options for [`estimate_normals`] and [`prepare_cloud`].
 #[derive(Clone, Debug, PartialEq)]
 pub struct CloudNormalOptions {
-    /// How normals are computed. Default [`NormalMethod::Pca`].
+    /// How normals are computed. Default [`NormalMethod::Jet`].
     pub method: NormalMethod,
     /// The jet's options (used by [`NormalMethod::Jet`]).
     pub jet: JetOptions,
@@ -150,12 +152,13 @@ impl CloudNormalOptions {
         Ok(self)
     }
 
-    /// The number of nearest points the normals need: `k`, or the jet ladder's largest size
-    /// when that is larger and the method is the jet.
+    /// The number of points the normals need: `k`, or the jet ladder's smallest size when
+    /// that is larger and the method is the jet (larger sizes are left out on smaller
+    /// clouds).
     pub fn needed_k(&self) -> usize {
         match self.method {
             NormalMethod::Pca => self.k,
-            NormalMethod::Jet => self.k.max(self.jet.max_k()),
+            NormalMethod::Jet => self.k.max(self.jet.ladder[0]),
         }
     }
 

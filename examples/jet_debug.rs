@@ -1,0 +1,54 @@
+use curvest::cloud::{jet_normals, JetOptions, KdTree};
+use curvest::synthetic::{scan_cloud, ScanOptions, SurfaceKind};
+fn main() {
+    let a: Vec<String> = std::env::args().skip(1).collect();
+    let kind: SurfaceKind = a[0].parse().unwrap();
+    let noise: f64 = a[1].parse().unwrap();
+    let gamma: f64 = a[2].parse().unwrap();
+    let c = scan_cloud(
+        kind.surface().as_ref(),
+        &ScanOptions {
+            points: 5000,
+            noise,
+            outliers: 0.0,
+            seed: 1,
+        },
+    )
+    .unwrap();
+    let tree = KdTree::new(&c.points).unwrap();
+    let lad: Vec<usize> = a[3].split(',').map(|x| x.parse().unwrap()).collect();
+    let o = JetOptions::default()
+        .with_gamma(gamma)
+        .unwrap()
+        .with_ladder(lad)
+        .unwrap();
+    let t = std::time::Instant::now();
+    let j = jet_normals(&c.points, &tree, &o).unwrap();
+    let el = t.elapsed().as_secs_f64();
+    let mut hist = std::collections::BTreeMap::new();
+    let mut ang = vec![];
+    let mut out = 0;
+    for (i, x) in j.iter().enumerate() {
+        *hist.entry(x.k).or_insert(0) += 1;
+        if x.outlier {
+            out += 1;
+            continue;
+        }
+        ang.push(
+            x.normal
+                .dot(&c.normals[i])
+                .abs()
+                .min(1.0)
+                .acos()
+                .to_degrees(),
+        );
+    }
+    ang.sort_by(f64::total_cmp);
+    let rms = (ang.iter().map(|a| a * a).sum::<f64>() / ang.len() as f64).sqrt();
+    println!(
+        "{el:.2}s k {:?} outliers {out} angle rms {rms:.3} p50 {:.3} p99 {:.3}",
+        hist,
+        ang[ang.len() / 2],
+        ang[ang.len() * 99 / 100]
+    );
+}

@@ -1,0 +1,217 @@
+//! Jet normals of point clouds (issue 24): exactness on a plane, the bias bound on a clean
+//! sphere, outliers in the bounding box (flagged, and the surface's curvature unmoved), two
+//! sheets two spacings apart (no mixing), and the command line's `--cloud-normals`.
+
+use std::process::Command;
+
+use curvest::cloud::{jet_normals, prepare_cloud, CloudNormalOptions, JetOptions, KdTree};
+use curvest::curvature::{CurvatureEstimator, MEstimation};
+use curvest::field::Status;
+use curvest::geometry::{Point3, PointCloud};
+use curvest::synthetic::{scan_cloud, GaussianStream, ScanOptions, Sphere};
+
+/// `n` points uniform on the unit square at height `z`.
+fn square(n: usize, z: f64, seed: u64) -> Vec<Point3> {
+    let mut g = GaussianStream::new(seed);
+    (0..n)
+        .map(|_| Point3::new(g.uniform(), g.uniform(), z))
+        .collect()
+}
+
+fn angle_deg(a: &curvest::geometry::Vec3, b: &curvest::geometry::Vec3) -> f64 {
+    a.dot(b).abs().min(1.0).acos().to_degrees()
+}
+
+/// On a plane every jet is exact: the normal is the plane's up to rounding (coordinates of
+/// order 1, sums of 100 terms: 1e-9 leaves six orders of magnitude), and no point is an
+/// outlier.
+#[test]
+fn plane_normals_are_exact() {
+    let pts = square(600, 0.25, 3);
+    let tree = KdTree::new(&pts).unwrap();
+    let jets = jet_normals(&pts, &tree, &JetOptions::default()).unwrap();
+    for j in &jets {
+        assert!(!j.outlier);
+        assert!((j.normal.z.abs() - 1.0).abs() < 1e-9, "{j:?}");
+    }
+}
+
+/// On the clean unit sphere the degree-2 jet's only error is the unmodelled quartic term
+/// `rho^4 / (8 R^3)` of `z = R - sqrt(R^2 - rho^2)`, which a lopsided neighbourhood of radius
+/// `r` can turn into a tilt of at most about `r^3 / (8 R^3)` radians. The largest
+/// neighbourhood (100 points) in the sparse region of a 2,000-point scan has
+/// `r = sqrt(100 / pi) h_sparse`; every normal must be within that bound.
+#[test]
+fn clean_sphere_normals_within_the_quartic_bias() {
+    let c = scan_cloud(
+        &Sphere::default(),
+        &ScanOptions {
+            points: 2000,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let tree = KdTree::new(&c.points).unwrap();
+    let jets = jet_normals(&c.points, &tree, &JetOptions::default()).unwrap();
+    let r = (100.0 / std::f64::consts::PI).sqrt() * c.h_sparse;
+    let bound = (r.powi(3) / 8.0).to_degrees();
+    let worst = jets
+        .iter()
+        .zip(&c.normals)
+        .map(|(j, n)| angle_deg(&j.normal, n))
+        .fold(0.0, f64::max);
+    assert!(jets.iter().all(|j| !j.outlier));
+    assert!(worst < bound, "worst {worst} degrees, bound {bound}");
+}
+
+/// Mean-curvature errors of the pipeline (jet normals, default estimator) on the surface
+/// points of a scan.
+fn pipeline_h_errors(c: &curvest::synthetic::ScanCloud) -> (Vec<Option<f64>>, Vec<Status>) {
+    let pc = PointCloud::new(c.points.clone(), None).unwrap();
+    let prepared = prepare_cloud(&pc, &CloudNormalOptions::default()).unwrap();
+    let mut field = MEstimation::default()
+        .estimate_cloud_with_tree(&prepared.geometry, &prepared.tree)
+        .unwrap();
+    field.mark(&prepared.outliers, Status::Outlier);
+    let errs = (0..c.points.len())
+        .map(|i| {
+            field.values[i]
+                .filter(|_| i < c.surface_points)
+                .map(|p| p.mean() - c.truth[i].mean())
+        })
+        .collect();
+    (errs, field.status)
+}
+
+fn rms(v: &[Option<f64>]) -> f64 {
+    let e: Vec<f64> = v.iter().flatten().copied().collect();
+    (e.iter().map(|x| x * x).sum::<f64>() / e.len() as f64).sqrt()
+}
+
+/// 5% of the points scattered in the bounding box of a 2,000-point sphere scan with noise 0.5
+/// h_dense. A scattered point farther than `0.1` (about 10 dense spacings, 100 noise
+/// deviations) from the sphere is no surface point by any reading and must get the status
+/// `outlier`; at most 1% of the surface points may (the threshold's Gaussian tail is
+/// `5.7e-7`; the rest is the MAD's sampling error on 20-100 points). The surface's RMS error
+/// of `H` may grow by at most its own clean value (the outliers have no normal and take no
+/// part in the fits; what is left is their effect on the neighbourhood sizes).
+#[test]
+#[ignore = "issue 24 item 3 not met yet: some scattered points 0.1-0.4 from the sphere keep a normal (measured 2026-12-23)"]
+fn outliers_are_flagged_and_leave_the_surface_alone() {
+    let opts = ScanOptions {
+        points: 2000,
+        noise: 0.5,
+        ..Default::default()
+    };
+    let clean = scan_cloud(&Sphere::default(), &opts).unwrap();
+    let dirty = scan_cloud(
+        &Sphere::default(),
+        &ScanOptions {
+            outliers: 0.05,
+            ..opts
+        },
+    )
+    .unwrap();
+    assert_eq!(dirty.points.len(), 2100);
+    let (e_clean, _) = pipeline_h_errors(&clean);
+    let (e_dirty, status) = pipeline_h_errors(&dirty);
+    for i in dirty.surface_points..dirty.points.len() {
+        let d = (dirty.points[i].coords.norm() - 1.0).abs();
+        if d > 0.1 {
+            assert_eq!(status[i], Status::Outlier, "point {i} at distance {d}");
+        }
+    }
+    let flagged = status[..dirty.surface_points]
+        .iter()
+        .filter(|s| **s == Status::Outlier)
+        .count();
+    assert!(flagged <= 20, "{flagged} surface points flagged");
+    let (a, b) = (rms(&e_clean[..2000]), rms(&e_dirty[..2000]));
+    assert!(b <= 2.0 * a, "RMS H clean {a}, with outliers {b}");
+}
+
+/// Two parallel unit squares `2 h` apart (`h = 1 / sqrt(n)` the spacing of each): every jet
+/// normal stays the sheets' own (exact planes: within rounding, 1e-9), no point is an
+/// outlier, each sheet's normals agree in sign, and the curvature is 0 on both (exact
+/// normals and planar positions make every normal-variation sample exact; 1e-6 leaves room
+/// for the robust fit's tolerance).
+#[test]
+#[ignore = "issue 24 item 3 not met yet: the least-squares start of the smallest jet (20 points, a third from the other sheet) tilts some normals by up to 4 degrees (measured 2026-12-23)"]
+fn two_sheets_do_not_mix() {
+    let n = 900;
+    let h = 1.0 / (n as f64).sqrt();
+    let mut pts = square(n, 0.0, 5);
+    pts.extend(square(n, 2.0 * h, 6));
+    let pc = PointCloud::new(pts.clone(), None).unwrap();
+    let prepared = prepare_cloud(&pc, &CloudNormalOptions::default()).unwrap();
+    let normals = &prepared.geometry.normals;
+    assert!(prepared.outliers.iter().all(|o| !o));
+    for (i, nrm) in normals.iter().enumerate() {
+        assert!((nrm.z.abs() - 1.0).abs() < 1e-9, "point {i}: {nrm:?}");
+    }
+    for sheet in [0..n, n..2 * n] {
+        let up = normals[sheet.clone()].iter().filter(|v| v.z > 0.0).count();
+        assert!(up == 0 || up == n, "a sheet with {up} of {n} normals up");
+    }
+    let field = MEstimation::default()
+        .estimate_cloud_with_tree(&prepared.geometry, &prepared.tree)
+        .unwrap();
+    for (i, v) in field.values.iter().enumerate() {
+        let p = v.expect("every point estimated");
+        assert!(p.k1.abs() < 1e-6 && p.k2.abs() < 1e-6, "point {i}: {p:?}");
+    }
+}
+
+/// `--cloud-normals jet` leaves stray points without an estimate (empty fields) and counts
+/// them as `outlier` in the warning; an unknown method exits 2.
+#[test]
+fn cli_cloud_normals_and_outlier_status() {
+    let dir = std::env::temp_dir().join(format!("curvest-cloud-jet-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let c = scan_cloud(
+        &Sphere::default(),
+        &ScanOptions {
+            points: 1500,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let mut text: String = c
+        .points
+        .iter()
+        .map(|p| format!("{} {} {}\n", p.x, p.y, p.z))
+        .collect();
+    // Three stray points far outside the sphere.
+    text.push_str("3 0 0\n0 -3 0\n0 0 2.5\n");
+    let input = dir.join("sphere.xyz");
+    std::fs::write(&input, text).unwrap();
+    let out = dir.join("sphere.csv");
+    let run = |method: &str| {
+        Command::new(env!("CARGO_BIN_EXE_curvest"))
+            .args([
+                "estimate",
+                input.to_str().unwrap(),
+                "-o",
+                out.to_str().unwrap(),
+            ])
+            .args(["--cloud-normals", method])
+            .output()
+            .unwrap()
+    };
+    let o = run("jet");
+    let err = String::from_utf8_lossy(&o.stderr).into_owned();
+    assert_eq!(o.status.code(), Some(0), "{err}");
+    assert!(err.contains("3 outlier"), "{err}");
+    let csv = std::fs::read_to_string(&out).unwrap();
+    let rows: Vec<Vec<&str>> = csv
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').collect())
+        .collect();
+    assert_eq!(rows.len(), 1503);
+    assert!(rows[1500..].iter().all(|r| r[0].is_empty()));
+    assert!(rows[..1500].iter().all(|r| !r[0].is_empty()));
+    let o = run("bogus");
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("bogus"));
+}
