@@ -1,3 +1,10 @@
+//! Jet normals on one scan-like cloud (5,000 points, seed 1): time, the distribution of the
+//! chosen neighbourhood sizes, the outlier count and the angle to the true normals (RMS, p50,
+//! p99, degrees). The measurement behind the defaults of [`curvest::cloud::JetOptions`].
+//!
+//! Run: `cargo run --release --example jet_debug -- SURFACE NOISE GAMMA LADDER`, for example
+//! `sphere 0.25 4 20,35,60,100` (`NOISE` in units of the dense region's spacing).
+
 use curvest::cloud::{jet_normals, JetOptions, KdTree};
 use curvest::synthetic::{scan_cloud, ScanOptions, SurfaceKind};
 fn main() {

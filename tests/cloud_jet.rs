@@ -115,10 +115,11 @@ fn outliers_are_flagged_and_leave_the_surface_alone() {
     assert_eq!(dirty.points.len(), 2100);
     let (e_clean, _) = pipeline_h_errors(&clean);
     let (e_dirty, status) = pipeline_h_errors(&dirty);
-    for i in dirty.surface_points..dirty.points.len() {
-        let d = (dirty.points[i].coords.norm() - 1.0).abs();
+    let strays = dirty.points.iter().zip(&status).skip(dirty.surface_points);
+    for (i, (p, s)) in strays.enumerate() {
+        let d = (p.coords.norm() - 1.0).abs();
         if d > 0.1 {
-            assert_eq!(status[i], Status::Outlier, "point {i} at distance {d}");
+            assert_eq!(*s, Status::Outlier, "stray point {i} at distance {d}");
         }
     }
     let flagged = status[..dirty.surface_points]

@@ -182,7 +182,7 @@ impl JetOptions {
                 format!("must be finite and positive, got {}", self.gamma),
             );
         }
-        if !(self.outlier_threshold > 0.0) {
+        if self.outlier_threshold.is_nan() || self.outlier_threshold <= 0.0 {
             return bad(
                 "outlier threshold",
                 format!("must be positive, got {}", self.outlier_threshold),
