@@ -169,7 +169,7 @@ fn xyz_with_three_columns_takes_the_cloud_path_with_computed_normals() {
     let pts = fibonacci(SPIRAL);
     let f = write("s3.xyz", &xyz(&pts, false));
     let out = path("s3.csv");
-    let (csv, err) = estimate_ok(&f, &out, &[], SPIRAL);
+    let (csv, err) = estimate_ok(&f, &out, &["--cloud-normals", "pca"], SPIRAL);
     assert!(
         err.contains("normals: computed by PCA of the 12 nearest points"),
         "{err}"
@@ -201,7 +201,12 @@ fn xyz_with_six_columns_uses_the_given_normals_unless_recomputed() {
         let (rms, _) = csv.rms(c, 1.0);
         assert!(rms < 1e-9, "{c}: RMS {rms} with exact normals");
     }
-    let (csv, err) = estimate_ok(&f, &out, &["--recompute-normals"], SPIRAL);
+    let (csv, err) = estimate_ok(
+        &f,
+        &out,
+        &["--recompute-normals", "--cloud-normals", "pca"],
+        SPIRAL,
+    );
     assert!(err.contains("computed by PCA"), "{err}");
     let (rms, _) = csv.rms("mean", 1.0);
     assert!(
@@ -218,6 +223,8 @@ fn xyz_with_six_columns_uses_the_given_normals_unless_recomputed() {
             "0,0,0",
             "--normal-k",
             "16",
+            "--cloud-normals",
+            "pca",
         ],
         SPIRAL,
     );
@@ -236,7 +243,7 @@ fn xyz_with_six_columns_uses_the_given_normals_unless_recomputed() {
 fn ply_without_faces_takes_the_cloud_path() {
     let pts = fibonacci(SPIRAL);
     let f = write("s.ply", &ply_without_faces(&pts));
-    let (csv, err) = estimate_ok(&f, &path("sply.csv"), &[], SPIRAL);
+    let (csv, err) = estimate_ok(&f, &path("sply.csv"), &["--cloud-normals", "pca"], SPIRAL);
     assert!(err.contains("computed by PCA"), "{err}");
     let (rms, _) = csv.rms("mean", 1.0);
     assert!(rms < 1.0 / 3.0, "H RMS {rms}");
@@ -266,7 +273,12 @@ fn a_mesh_with_as_cloud_ignores_its_faces() {
     }
     let f = write("ico.obj", &obj);
     let nv = m.positions.len();
-    let (cloud, err) = estimate_ok(&f, &path("ico-cloud.csv"), &["--as-cloud"], nv);
+    let (cloud, err) = estimate_ok(
+        &f,
+        &path("ico-cloud.csv"),
+        &["--as-cloud", "--cloud-normals", "pca"],
+        nv,
+    );
     assert!(
         err.contains("--as-cloud: the 1280 faces are ignored"),
         "{err}"
@@ -332,7 +344,7 @@ fn degenerate_normals_are_counted_in_the_warning() {
     pts.extend((0..20).map(|i| [10.0 + i as f64, 10.0, 10.0]));
     let f = write("line.xyz", &xyz(&pts, false));
     let out = path("line.csv");
-    let o = curvest(&["estimate", &f, "-o", &out]);
+    let o = curvest(&["estimate", &f, "-o", &out, "--cloud-normals", "pca"]);
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     let err = stderr(&o);
     assert!(err.contains("20 degenerate"), "{err}");
