@@ -7,7 +7,7 @@
 mod common;
 
 use common::{check_permutation, check_similarity};
-use curvest::cloud::{prepare_cloud, CloudNormalOptions, DEFAULT_NORMAL_K};
+use curvest::cloud::{prepare_cloud, CloudNormalOptions, NormalMethod, DEFAULT_NORMAL_K};
 use curvest::curvature::{CurvatureEstimator, InverseSquaredDistance, MEstimation, Surface};
 use curvest::field::{CurvatureField, PrincipalCurvatures};
 use curvest::geometry::CloudGeometry;
@@ -18,6 +18,12 @@ use curvest::synthetic::{
     Torus,
 };
 use proptest::prelude::*;
+
+/// The options of these tests: PCA normals (their tolerances are PCA's; the jet, the default
+/// method, has its own tests in tests/cloud_jet.rs).
+fn pca() -> CloudNormalOptions {
+    CloudNormalOptions::default().with_method(NormalMethod::Pca)
+}
 
 /// A cloud sampled from an analytic surface, with its ground truth.
 struct Sampled {
@@ -226,7 +232,7 @@ fn estimate(points: Vec<Point3>, normals: Normals, truth_normals: &[Vec3]) -> Cu
             est.estimate(Surface::Cloud(&g)).unwrap()
         }
         Normals::Computed => {
-            let p = prepare_cloud(&cloud, &CloudNormalOptions::default()).unwrap();
+            let p = prepare_cloud(&cloud, &pca()).unwrap();
             est.estimate(Surface::Cloud(&p.geometry)).unwrap()
         }
     }
@@ -372,7 +378,7 @@ fn sphere_cloud_thesis_weights_are_dominated_by_near_pairs() {
     // The cloud of `check` above (same seeds).
     let smp = sample(&Sphere::default(), 3000, false, 17);
     let cloud = PointCloud::new(noisy(&smp, 0.0, 29), None).unwrap();
-    let p = prepare_cloud(&cloud, &CloudNormalOptions::default()).unwrap();
+    let p = prepare_cloud(&cloud, &pca()).unwrap();
     let thesis = MEstimation::default().with_weight(InverseSquaredDistance);
     let e = rms(&smp, &thesis.estimate(Surface::Cloud(&p.geometry)).unwrap());
     let soft = rms(
@@ -418,7 +424,7 @@ fn monkey_saddle_cloud_accuracy() {
 fn noisy_torus_orientation_through_the_curvature_path() {
     let smp = sample(&Torus::default(), 4000, false, 5);
     let cloud = PointCloud::new(noisy(&smp, 0.05, 6), None).unwrap();
-    let p = prepare_cloud(&cloud, &CloudNormalOptions::default()).unwrap();
+    let p = prepare_cloud(&cloud, &pca()).unwrap();
     let n = smp.points.len() as f64;
     let agree = p
         .geometry
@@ -496,7 +502,7 @@ fn cloud_fits_do_not_depend_on_the_visit_order() {
     use curvest::neighborhood::{BruteForceIndex, SpatialIndex};
     let pts = small_torus();
     let cloud = PointCloud::new(pts, None).unwrap();
-    let p = prepare_cloud(&cloud, &CloudNormalOptions::default()).unwrap();
+    let p = prepare_cloud(&cloud, &pca()).unwrap();
     let tree = KdTree::new(&cloud.positions).unwrap();
     let order = tree.locality_order().unwrap();
     assert!(
@@ -530,7 +536,7 @@ fn reusing_the_normals_tree_changes_nothing() {
     use curvest::cloud::KdTree;
     let pts = small_torus();
     let cloud = PointCloud::new(pts.clone(), None).unwrap();
-    let p = prepare_cloud(&cloud, &CloudNormalOptions::default()).unwrap();
+    let p = prepare_cloud(&cloud, &pca()).unwrap();
     let est = MEstimation::default();
     let a = est.estimate(Surface::Cloud(&p.geometry)).unwrap();
     let b = est.estimate_cloud_with_tree(&p.geometry, &p.tree).unwrap();

@@ -6,13 +6,21 @@
 
 use std::f64::consts::PI;
 
-use curvest::cloud::{prepare_cloud, CloudNormalOptions, NormalSource, DEFAULT_NORMAL_K};
+use curvest::cloud::{
+    prepare_cloud, CloudNormalOptions, NormalMethod, NormalSource, DEFAULT_NORMAL_K,
+};
 use curvest::geometry::{Frame, Point3, PointCloud, Vec3};
 use nalgebra::{Matrix2, Quaternion, UnitQuaternion};
 use proptest::prelude::*;
 use rand::rngs::StdRng;
 use rand::{RngExt, SeedableRng};
 use rand_distr::{Distribution, StandardNormal};
+
+/// The options of these tests: PCA normals (their tolerances are PCA's; the jet, the default
+/// method, has its own tests in tests/cloud_jet.rs).
+fn pca() -> CloudNormalOptions {
+    CloudNormalOptions::default().with_method(NormalMethod::Pca)
+}
 
 /// Points with their true unit normals (outward for closed surfaces).
 struct Sample {
@@ -166,7 +174,7 @@ fn sphere_pca_normals_within_chord_bound() {
     let r = 1.0;
     let s = sphere(4000, r, 1);
     let cloud = PointCloud::new(s.points.clone(), None).unwrap();
-    let prepared = prepare_cloud(&cloud, &CloudNormalOptions::default()).unwrap();
+    let prepared = prepare_cloud(&cloud, &pca()).unwrap();
     let knn = prepared.knn.as_ref().unwrap();
     assert_eq!(knn.k(), DEFAULT_NORMAL_K);
     assert_eq!(prepared.report.degenerate, 0);
@@ -226,7 +234,7 @@ fn noisy_torus_orientation() {
         let mut s = torus(20_000, 1.0, 0.35, seed);
         add_noise(&mut s.points, noise * s.spacing, seed + 100);
         let cloud = PointCloud::new(s.points.clone(), None).unwrap();
-        let prepared = prepare_cloud(&cloud, &CloudNormalOptions::default()).unwrap();
+        let prepared = prepare_cloud(&cloud, &pca()).unwrap();
         let share = agreement(&prepared.geometry.normals, &s.normals);
         assert!(share >= 0.999, "noise {noise}: agreement {share}");
         assert_eq!(prepared.report.degenerate, 0);
@@ -242,13 +250,13 @@ fn outward_rule_is_not_fooled_by_position() {
     let s = torus(8000, 1.0, 0.3, 4);
     let pts: Vec<Point3> = s.points.iter().map(|p| q * p + t).collect();
     let truth: Vec<Vec3> = s.normals.iter().map(|n| q * n).collect();
-    let n = computed_normals(pts, &CloudNormalOptions::default());
+    let n = computed_normals(pts, &pca());
     assert!(agreement(&n, &truth) >= 0.999);
 
     // An open cylinder has no volume, but its lateral flux sum a (p - c) . n = 2 pi r^2 h > 0
     // still selects the outward side.
     let s = cylinder(6000, 1.0, 2.0, 5);
-    let n = computed_normals(s.points.clone(), &CloudNormalOptions::default());
+    let n = computed_normals(s.points.clone(), &pca());
     assert!(agreement(&n, &s.normals) >= 0.999);
 }
 
@@ -257,7 +265,7 @@ fn outward_rule_is_not_fooled_by_position() {
 #[test]
 fn viewpoint_rule() {
     let s = cylinder(6000, 1.0, 2.0, 6);
-    let opts = CloudNormalOptions::default()
+    let opts = pca()
         .with_viewpoint(Some(Point3::new(0.0, 0.0, 0.1)))
         .unwrap();
     let n = computed_normals(s.points.clone(), &opts);
@@ -270,9 +278,7 @@ fn viewpoint_rule() {
         (Point3::new(0.3, -0.2, 5.0), 1.0),
         (Point3::new(0.0, 0.5, -3.0), -1.0),
     ] {
-        let opts = CloudNormalOptions::default()
-            .with_viewpoint(Some(eye))
-            .unwrap();
+        let opts = pca().with_viewpoint(Some(eye)).unwrap();
         let n = computed_normals(s.points.clone(), &opts);
         let truth: Vec<Vec3> = s.normals.iter().map(|n| n * sign).collect();
         let share = agreement(&n, &truth);
@@ -289,7 +295,7 @@ fn given_normals_and_recompute() {
     given[7] = Vec3::zeros();
     given[8] = Vec3::new(f64::NAN, 0.0, 1.0);
     let cloud = PointCloud::new(s.points.clone(), Some(given)).unwrap();
-    let p = prepare_cloud(&cloud, &CloudNormalOptions::default()).unwrap();
+    let p = prepare_cloud(&cloud, &pca()).unwrap();
     assert_eq!(p.report.source, NormalSource::Given);
     assert_eq!(p.report.degenerate, 2);
     assert!(p.knn.is_none());
@@ -300,7 +306,7 @@ fn given_normals_and_recompute() {
             assert!((n + t).norm() < 1e-15, "given normal changed at {i}");
         }
     }
-    let p = prepare_cloud(&cloud, &CloudNormalOptions::default().with_recompute(true)).unwrap();
+    let p = prepare_cloud(&cloud, &pca().with_recompute(true)).unwrap();
     assert_eq!(p.report.source, NormalSource::Computed);
     assert!(agreement(&p.geometry.normals, &s.normals) == 1.0);
 
@@ -309,7 +315,7 @@ fn given_normals_and_recompute() {
         positions: s.points.clone(),
         normals: Some(vec![Vec3::z(); 3]),
     };
-    assert!(prepare_cloud(&bad, &CloudNormalOptions::default()).is_err());
+    assert!(prepare_cloud(&bad, &pca()).is_err());
 }
 
 /// Bad input: typed errors, never a panic; degenerate neighbourhoods get zero normals and are
@@ -317,22 +323,22 @@ fn given_normals_and_recompute() {
 #[test]
 fn errors_and_degenerate_neighbourhoods() {
     let empty = PointCloud::default();
-    assert!(prepare_cloud(&empty, &CloudNormalOptions::default()).is_err());
-    assert!(CloudNormalOptions::default().with_k(2).is_err());
-    assert!(CloudNormalOptions::default()
+    assert!(prepare_cloud(&empty, &pca()).is_err());
+    assert!(pca().with_k(2).is_err());
+    assert!(pca()
         .with_viewpoint(Some(Point3::new(f64::NAN, 0.0, 0.0)))
         .is_err());
     let few = PointCloud::new(sphere(10, 1.0, 10).points, None).unwrap();
-    assert!(prepare_cloud(&few, &CloudNormalOptions::default()).is_err()); // k = 12 > 10
+    assert!(prepare_cloud(&few, &pca()).is_err()); // k = 12 > 10
     let nan = PointCloud::new(vec![Point3::new(0.0, f64::NAN, 0.0); 20], None).unwrap();
-    assert!(prepare_cloud(&nan, &CloudNormalOptions::default()).is_err());
+    assert!(prepare_cloud(&nan, &pca()).is_err());
 
     // All on a line: every neighbourhood is collinear.
     let line: Vec<Point3> = (0..50)
         .map(|i| Point3::new(i as f64 * 0.1, 2.0 * i as f64, -1.0))
         .collect();
     let cloud = PointCloud::new(line, None).unwrap();
-    let p = prepare_cloud(&cloud, &CloudNormalOptions::default()).unwrap();
+    let p = prepare_cloud(&cloud, &pca()).unwrap();
     assert_eq!(p.report.degenerate, 50);
     assert_eq!(p.report.components, 0);
     assert!(p.geometry.normals.iter().all(|n| *n == Vec3::zeros()));
@@ -344,7 +350,7 @@ fn errors_and_degenerate_neighbourhoods() {
     let mut pts = s.points.clone();
     pts.extend(std::iter::repeat_n(Point3::origin(), 1000));
     let cloud = PointCloud::new(pts, None).unwrap();
-    let p = prepare_cloud(&cloud, &CloudNormalOptions::default()).unwrap();
+    let p = prepare_cloud(&cloud, &pca()).unwrap();
     assert_eq!(p.report.degenerate, 1000);
     assert_eq!(p.report.components, 1);
     assert!(agreement(&p.geometry.normals[..3000], &s.normals) == 1.0);
@@ -358,12 +364,12 @@ fn errors_and_degenerate_neighbourhoods() {
 fn thread_count_independent() {
     let mut s = torus(5000, 1.0, 0.3, 12);
     add_noise(&mut s.points, 0.1 * s.spacing, 13);
-    let a = computed_normals(s.points.clone(), &CloudNormalOptions::default());
+    let a = computed_normals(s.points.clone(), &pca());
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(1)
         .build()
         .unwrap();
-    let b = pool.install(|| computed_normals(s.points.clone(), &CloudNormalOptions::default()));
+    let b = pool.install(|| computed_normals(s.points.clone(), &pca()));
     assert_eq!(a, b);
 }
 
@@ -399,7 +405,7 @@ proptest! {
     #[test]
     fn normals_invariant_under_similarity((q, t, s) in similarity(), seed in 0u64..1000) {
         let sample = torus(1500, 1.0, 0.4, seed);
-        let opts = CloudNormalOptions::default();
+        let opts = pca();
         let base = computed_normals(sample.points.clone(), &opts);
         let moved: Vec<Point3> = sample.points.iter().map(|p| Point3::from((q * p.coords) * s) + t).collect();
         let after = computed_normals(moved, &opts);
@@ -420,7 +426,7 @@ proptest! {
             let j = rng.random_range(0..=i);
             perm.swap(i, j);
         }
-        let opts = CloudNormalOptions::default();
+        let opts = pca();
         let base = computed_normals(sample.points.clone(), &opts);
         let shuffled: Vec<Point3> = perm.iter().map(|&i| sample.points[i]).collect();
         let after = computed_normals(shuffled, &opts);
