@@ -21,8 +21,8 @@ use crate::robust::{GemanMcClure, Irls, IrlsWorkspace, LinearSample, Mad, Sample
 /// Why these: the smallest leaves 14 degrees of freedom over the 6 unknowns of the degree-2
 /// jet, so its robust scale and standard errors are usable; starting at 12 (6 left) the
 /// robust fit can lock onto half the points and tilt (measured on the scan-like unit sphere of
-/// 5,000 points at noise 0.25 h_dense, examples/jet_debug.rs: p99 angle error 3.7 degrees from
-/// 12, 3.1 from 20). The largest bounds the cost (linear in the sizes) and reaches a radius of
+/// 5,000 points at noise 0.25 h_dense, examples/jet_debug.rs, with the frame then taken from
+/// the smallest size: p99 angle error 3.7 degrees from 12, 3.1 from 20). The largest bounds the cost (linear in the sizes) and reaches a radius of
 /// about `5.6 h`.
 pub const DEFAULT_JET_LADDER: [usize; 4] = [20, 35, 60, 100];
 
