@@ -26,6 +26,9 @@ pub enum Status {
     /// shared by more than two faces. The support mixes the sheets that meet there, so the
     /// value describes none of them alone (see docs/robustness.md, "Non-manifold input").
     NonManifold,
+    /// A point of a cloud that lies farther from the surface its neighbours define than their
+    /// noise explains (a stray scanner return): no estimate.
+    Outlier,
 }
 
 impl Status {
@@ -39,6 +42,7 @@ impl Status {
             Status::Fallback => "fallback",
             Status::NonOrientable => "non-orientable",
             Status::NonManifold => "non-manifold",
+            Status::Outlier => "outlier",
         }
     }
 
@@ -150,6 +154,22 @@ impl CurvatureField {
         for ((s, v), &w) in self.status.iter_mut().zip(&self.values).zip(which) {
             if w && v.is_some() {
                 *s = status;
+            }
+        }
+    }
+
+    /// Gives every row `i` with `mask[i]` the status `status` and no estimate (nor derivative).
+    /// An empty mask changes nothing; otherwise its length must be the field's (rows past the
+    /// shorter of the two are left alone).
+    pub fn mark(&mut self, mask: &[bool], status: Status) {
+        for (i, _) in mask.iter().enumerate().filter(|(_, &m)| m) {
+            if i >= self.values.len() {
+                break;
+            }
+            self.values[i] = None;
+            self.status[i] = status;
+            if let Some(d) = self.derivatives.as_mut() {
+                d[i] = None;
             }
         }
     }
