@@ -15,6 +15,8 @@
 //! * [`curvature`]: samples and samplers, geometric weights, the estimator trait and the
 //!   estimators;
 //! * [`cloud`]: the kd-tree of a point cloud and its oriented normals;
+//! * [`tile`]: estimation at the core of a tile given a halo, equal to the whole surface's
+//!   run there (for distributed engines);
 //! * [`synthetic`]: test surfaces with analytic curvature, meshes of them, noise;
 //! * [`eval`]: the accuracy bench (thesis ch. 6).
 //!
@@ -33,5 +35,6 @@ pub mod io;
 pub mod neighborhood;
 pub mod robust;
 pub mod synthetic;
+pub mod tile;
 
 pub use error::{Error, Result};

@@ -1,0 +1,441 @@
+//! Tiles: curvature at the *core* vertices of a piece of a larger surface, given the piece and
+//! a *halo* around it, equal to what a run over the whole surface gives at those vertices.
+//!
+//! This is what lets a distributed engine (Dask, Ray, Spark; docs/scaling.md) split a surface
+//! too large for one machine: each task gets a tile (its core) plus the halo the method's
+//! support reaches into, estimates, and keeps the core's rows.
+//!
+//! # What the halo must hold
+//! An estimate at a vertex `c` reads a bounded part of the surface, its *dependency*:
+//! * **Clouds**, m-estimation with the fixed support (thesis §5.1.3, [`SupportOptions`]): the
+//!   `K` nearest points of `c` (their mean distance is `h`) and every point within
+//!   `r = factor x h`; the fit reads their positions and normals only. So the estimate is the
+//!   whole cloud's if the tile holds every point within `R_c = max(r, d_K)` of `c`, `d_K` the
+//!   distance to the `K`-th nearest. A cloud tile is given with its halo width `W`: the
+//!   promise that every point of the whole cloud within `W` of a core point is in the tile.
+//!   [`estimate_cloud_tile`] computes `R_c` on the tile (exact wherever `R_c <= W`, because
+//!   then the tile holds all points that could be nearer) and fails, naming the width needed,
+//!   unless `R_c <= W` at every core point. The normals must be given: computed normals are
+//!   oriented by propagation over the whole cloud (Hoppe et al. 1992, §3.3), which no tile sees.
+//! * **Meshes**: the support is grown over mesh edges (the rings of `c` up to the one after
+//!   the first that holds `K` vertices, for `h`; then the ball of radius `factor x h` grown
+//!   along edges; [`crate::neighborhood::MeshSupport`]), and every region vertex's normal
+//!   reads up to its 3-ring (the jet of the `Hybrid` and `Jet` weightings) or its one-ring
+//!   (the face weightings). A mesh tile is given with a flag per vertex, *complete*: all of
+//!   that vertex's faces in the whole mesh are in the tile. With `dist(x)` the ring distance
+//!   from `x` to the nearest incomplete vertex, the estimate at `c` is the whole mesh's when
+//!   `dist(c) > d` (`d` the last ring the spacing search expands) and `dist(x) >= q` for every
+//!   region vertex `x`, `q` = 3 for fitted normals and 1 otherwise: then every ring, face and
+//!   normal the estimate reads is the whole mesh's. The one-ring methods read the rings up to
+//!   `k` ([`TileSupport::Rings`]) and need `dist(c) >= k + q`. [`cut_mesh_tile`] cuts a tile
+//!   with a halo of a given number of rings and computes the flags.
+//!
+//! # Bitwise equality
+//! The tile's points must keep the whole surface's relative order (increasing global index)
+//! and a mesh tile its faces in the whole mesh's order: ties in the support's orderings break
+//! by index, and sums run in region order, so the same order gives the same bits
+//! ([`cut_mesh_tile`] does this). Tested in tests/tile.rs on meshes and clouds.
+
+use crate::cloud::{prepare_cloud, CloudNormalOptions, KdTree};
+use crate::curvature::registry::MethodOptions;
+use crate::curvature::{CurvatureEstimator, SupportKind, Surface};
+use crate::field::{Column, CurvatureField};
+use crate::geometry::{MeshGeometry, PointCloud, TriMesh};
+use crate::neighborhood::{CloudSupport, MeshSupport, Neighborhood, SupportOptions, SupportRegion};
+use crate::{Error, Result};
+
+/// The part of the surface an estimate at a vertex depends on, by method.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum TileSupport {
+    /// The fixed support ball of the robust fit (m-estimation, thesis §5.1.3).
+    Ball(SupportOptions),
+    /// The rings up to `k` of the vertex (meshes only).
+    Rings(usize),
+}
+
+impl TileSupport {
+    /// The dependency of method `name` (a [`crate::curvature::registry::METHODS`] name) with
+    /// `opts`: [`TileSupport::Ball`] for `m-estimation` with the fixed support;
+    /// [`TileSupport::Rings`] 1 for `one-ring`, `meyer` and `rusinkiewicz` (2 with derivatives:
+    /// they average the neighbours' per-face fits) and 2 for `cubic-fit`. The others
+    /// (adaptive support: radii chosen per vertex up to a pooled pass over all vertices; ball
+    /// radii in units of the whole mesh's mean edge length; grown normal sections) have no
+    /// local bound here: [`Error::Unsupported`].
+    pub fn for_method(name: &str, opts: &MethodOptions) -> Result<Self> {
+        match name {
+            "m-estimation" if opts.support_kind == SupportKind::Fixed => {
+                Ok(Self::Ball(opts.support))
+            }
+            "one-ring" | "meyer" => Ok(Self::Rings(1 + usize::from(opts.derivatives))),
+            "rusinkiewicz" => Ok(Self::Rings(1 + usize::from(opts.derivatives))),
+            "cubic-fit" => Ok(Self::Rings(2)),
+            _ => Err(Error::Unsupported(format!(
+                "tiles of method `{name}`{}: its estimate has no local bound on what it reads \
+                 (tiles take m-estimation with the fixed support, one-ring, meyer, \
+                 rusinkiewicz, cubic-fit)",
+                if name == "m-estimation" {
+                    " with the adaptive support"
+                } else {
+                    ""
+                }
+            ))),
+        }
+    }
+}
+
+/// The estimate at a tile's core vertices.
+#[derive(Clone, Debug)]
+pub struct TileField {
+    /// One row per core vertex, in the order of `core`.
+    pub field: CurvatureField,
+    /// Clouds: the largest dependency radius `R_c` over the core (the least halo width the
+    /// tile needs); meshes: `None`.
+    pub needed_halo: Option<f64>,
+}
+
+/// The rows `rows` of `field`, in that order.
+fn rows_of(field: &CurvatureField, rows: &[u32]) -> CurvatureField {
+    let pick = |i: &u32| *i as usize;
+    CurvatureField {
+        values: rows.iter().map(|i| field.values[pick(i)]).collect(),
+        status: rows.iter().map(|i| field.status[pick(i)]).collect(),
+        derivatives: field
+            .derivatives
+            .as_ref()
+            .map(|d| rows.iter().map(|i| d[pick(i)]).collect()),
+        diagnostics: field
+            .diagnostics
+            .iter()
+            .map(|c| Column {
+                name: c.name.clone(),
+                values: rows.iter().map(|i| c.values[pick(i)]).collect(),
+            })
+            .collect(),
+    }
+}
+
+fn check_core(core: &[u32], n: usize) -> Result<()> {
+    for (k, w) in core.iter().enumerate() {
+        if *w as usize >= n {
+            return Err(Error::InvalidParameter {
+                name: "core",
+                reason: format!("core[{k}] = {w} is outside the tile's {n} vertices"),
+            });
+        }
+        if k > 0 && core[k - 1] >= *w {
+            return Err(Error::InvalidParameter {
+                name: "core",
+                reason: format!(
+                    "core[{k}] = {w} is not above core[{}]: not increasing",
+                    k - 1
+                ),
+            });
+        }
+    }
+    Ok(())
+}
+
+/// Estimates with `estimator` on the cloud tile `cloud` (core and halo points, with given
+/// normals, in the whole cloud's relative order) and returns the rows of the `core` points
+/// (tile indices, increasing). `halo` is the tile's promise: every point of the whole cloud
+/// within `halo` of a core point is in `cloud`. The rows equal the whole cloud's run (with the
+/// same given normals) bit for bit.
+///
+/// # Errors
+/// [`Error::InvalidParameter`] (`halo`) when a core point's dependency radius exceeds `halo`
+/// (the message gives the width needed), (`core`) for bad indices; [`Error::Unsupported`] for
+/// a cloud without normals or a support other than [`TileSupport::Ball`].
+pub fn estimate_cloud_tile(
+    estimator: &dyn CurvatureEstimator,
+    support: &TileSupport,
+    cloud: &PointCloud,
+    core: &[u32],
+    halo: f64,
+) -> Result<TileField> {
+    let TileSupport::Ball(options) = support else {
+        return Err(Error::Unsupported(
+            "a cloud tile needs the m-estimation's support ball (ring supports are for meshes)"
+                .into(),
+        ));
+    };
+    if cloud.normals.is_none() {
+        return Err(Error::Unsupported(
+            "a cloud tile needs given normals: computed normals are oriented by propagation \
+             over the whole cloud, which a tile does not see (compute them once for the whole \
+             cloud, or take the scanner's)"
+                .into(),
+        ));
+    }
+    if !(halo.is_finite() && halo >= 0.0) {
+        return Err(Error::InvalidParameter {
+            name: "halo",
+            reason: format!("{halo} is not a finite width >= 0"),
+        });
+    }
+    check_core(core, cloud.len())?;
+    let prepared = prepare_cloud(cloud, &CloudNormalOptions::default())?;
+    let needed = cloud_dependency(
+        &prepared.geometry.normals,
+        cloud,
+        &prepared.tree,
+        options,
+        core,
+    )?;
+    if needed > halo {
+        return Err(Error::InvalidParameter {
+            name: "halo",
+            reason: format!(
+                "a core point's support reaches {needed} from it, beyond the tile's halo of \
+                 {halo}: cut the tile with a halo of at least {needed}"
+            ),
+        });
+    }
+    let field = estimator.estimate_cloud_with_tree(&prepared.geometry, &prepared.tree)?;
+    Ok(TileField {
+        field: rows_of(&field, core),
+        needed_halo: Some(needed),
+    })
+}
+
+/// The largest dependency radius `max(r, d_K)` over `core` (module docs).
+fn cloud_dependency(
+    normals: &[crate::geometry::Vec3],
+    cloud: &PointCloud,
+    tree: &KdTree,
+    options: &SupportOptions,
+    core: &[u32],
+) -> Result<f64> {
+    use rayon::prelude::*;
+    let support = CloudSupport::new(&cloud.positions, normals, tree, *options)?;
+    Ok(core
+        .par_iter()
+        .map_init(
+            || (support.scratch(), Neighborhood::new()),
+            |(s, nb), &c| {
+                support.gather(c as usize, s, nb);
+                let d_k = nb
+                    .distances
+                    .iter()
+                    .zip(&nb.core)
+                    .filter(|(_, &k)| k)
+                    .map(|(d, _)| *d)
+                    .fold(0.0, f64::max);
+                nb.radius.max(d_k)
+            },
+        )
+        .reduce(|| 0.0, f64::max))
+}
+
+/// The ring distance from every vertex to the nearest vertex that is not `complete`
+/// (`usize::MAX` where none is reachable).
+fn distance_to_incomplete(g: &MeshGeometry<'_>, complete: &[bool]) -> Vec<usize> {
+    let n = g.vertex_count();
+    let mut dist = vec![usize::MAX; n];
+    let mut queue: std::collections::VecDeque<usize> = (0..n).filter(|&v| !complete[v]).collect();
+    for &v in &queue {
+        dist[v] = 0;
+    }
+    while let Some(v) = queue.pop_front() {
+        for &w in g.topology.one_ring.row(v) {
+            let w = w as usize;
+            if dist[w] == usize::MAX {
+                dist[w] = dist[v] + 1;
+                queue.push_back(w);
+            }
+        }
+    }
+    dist
+}
+
+/// The last ring the spacing search of [`MeshSupport`] expands from `c`: the first ring by
+/// which at least `k` vertices besides `c` have been reached (or the last ring of the
+/// component).
+fn spacing_rings(g: &MeshGeometry<'_>, c: usize, k: usize) -> usize {
+    let mut seen = std::collections::HashSet::from([c]);
+    let mut ring = vec![c];
+    let mut depth = 0;
+    loop {
+        if seen.len() > k {
+            return depth;
+        }
+        let mut next = Vec::new();
+        for &x in &ring {
+            for &y in g.topology.one_ring.row(x) {
+                if seen.insert(y as usize) {
+                    next.push(y as usize);
+                }
+            }
+        }
+        if next.is_empty() {
+            return depth;
+        }
+        ring = next;
+        depth += 1;
+    }
+}
+
+/// Estimates with `estimator` on the mesh tile `geometry` (its vertices and faces in the whole
+/// mesh's relative order, as [`cut_mesh_tile`] gives them) and returns the rows of the `core`
+/// vertices (tile indices, increasing). `complete[v]`: every face of `v` in the whole mesh is
+/// in the tile. The rows equal the whole mesh's run bit for bit.
+///
+/// # Errors
+/// [`Error::InvalidParameter`] (`halo`) when a core vertex's dependency reaches an incomplete
+/// vertex (the message names it: cut the tile with more rings), (`core`, `complete`) for bad
+/// indices or lengths.
+pub fn estimate_mesh_tile(
+    estimator: &dyn CurvatureEstimator,
+    support: &TileSupport,
+    geometry: &MeshGeometry<'_>,
+    core: &[u32],
+    complete: &[bool],
+) -> Result<TileField> {
+    let n = geometry.vertex_count();
+    if complete.len() != n {
+        return Err(Error::InvalidParameter {
+            name: "complete",
+            reason: format!("{} flags for the tile's {n} vertices", complete.len()),
+        });
+    }
+    check_core(core, n)?;
+    let dist = distance_to_incomplete(geometry, complete);
+    let q = if geometry.normal_weighting.is_fitted() {
+        3
+    } else {
+        1
+    };
+    let short = |c: u32, what: String| Error::InvalidParameter {
+        name: "halo",
+        reason: format!(
+            "core vertex {c} (tile index): {what}; the halo is too narrow, cut the tile with \
+             more rings"
+        ),
+    };
+    match support {
+        TileSupport::Rings(k) => {
+            for &c in core {
+                let need = k + q;
+                if dist[c as usize] < need {
+                    return Err(short(
+                        c,
+                        format!(
+                            "its estimate reads its {need}-ring, and a vertex {} rings away \
+                             lacks faces",
+                            dist[c as usize]
+                        ),
+                    ));
+                }
+            }
+        }
+        TileSupport::Ball(options) => {
+            let ms = MeshSupport::new(geometry, *options);
+            let (mut s, mut nb) = (ms.scratch(), Neighborhood::new());
+            for &c in core {
+                let d = spacing_rings(geometry, c as usize, options.knn);
+                if dist[c as usize] <= d {
+                    return Err(short(
+                        c,
+                        format!(
+                            "its spacing search expands {d} rings, and a vertex {} rings away \
+                             lacks faces",
+                            dist[c as usize]
+                        ),
+                    ));
+                }
+                ms.gather(c as usize, &mut s, &mut nb);
+                if let Some(&x) = nb.points.iter().find(|&&x| dist[x as usize] < q) {
+                    return Err(short(
+                        c,
+                        format!(
+                            "its support holds vertex {x}, whose normal reads its {q}-ring, \
+                             and a vertex {} rings from it lacks faces",
+                            dist[x as usize]
+                        ),
+                    ));
+                }
+            }
+        }
+    }
+    let field = estimator.estimate(Surface::Mesh(geometry))?;
+    Ok(TileField {
+        field: rows_of(&field, core),
+        needed_halo: None,
+    })
+}
+
+/// A tile of a mesh, cut by [`cut_mesh_tile`].
+#[derive(Clone, Debug)]
+pub struct MeshTile {
+    /// The tile: the faces with a vertex within the halo's rings of the core, in the whole
+    /// mesh's order, over their vertices and the core's in increasing global index.
+    pub mesh: TriMesh,
+    /// The global index of each tile vertex (increasing).
+    pub global: Vec<u32>,
+    /// The tile indices of the core vertices (increasing).
+    pub core: Vec<u32>,
+    /// Per tile vertex: whether all its faces of the whole mesh are in the tile.
+    pub complete: Vec<bool>,
+}
+
+/// Cuts the tile of `core` (global vertex indices, increasing) with a halo of `rings` rings
+/// from `mesh` (whose topology is `topology`): the vertices within `rings` rings of the core
+/// (breadth-first over mesh edges), the faces with a vertex among them, and the flags
+/// [`estimate_mesh_tile`] needs. Memory and time are linear in the tile, plus one pass over
+/// the faces.
+pub fn cut_mesh_tile(
+    mesh: &TriMesh,
+    topology: &crate::geometry::Topology,
+    core: &[u32],
+    rings: usize,
+) -> Result<MeshTile> {
+    let n = mesh.vertex_count();
+    check_core(core, n)?;
+    let mut within = vec![false; n];
+    let mut frontier: Vec<u32> = core.to_vec();
+    for &c in core {
+        within[c as usize] = true;
+    }
+    for _ in 0..rings {
+        let mut next = Vec::new();
+        for &v in &frontier {
+            for &w in topology.one_ring.row(v as usize) {
+                if !within[w as usize] {
+                    within[w as usize] = true;
+                    next.push(w);
+                }
+            }
+        }
+        frontier = next;
+    }
+    let faces: Vec<usize> = (0..mesh.face_count())
+        .filter(|&f| mesh.triangles[f].iter().any(|&v| within[v as usize]))
+        .collect();
+    let mut in_tile = within.clone();
+    let mut tile_faces_of = vec![0u32; n];
+    for &f in &faces {
+        for &v in &mesh.triangles[f] {
+            in_tile[v as usize] = true;
+            tile_faces_of[v as usize] += 1;
+        }
+    }
+    let global: Vec<u32> = (0..n as u32).filter(|&v| in_tile[v as usize]).collect();
+    let mut local = vec![u32::MAX; n];
+    for (i, &v) in global.iter().enumerate() {
+        local[v as usize] = i as u32;
+    }
+    let positions = global.iter().map(|&v| mesh.positions[v as usize]).collect();
+    let triangles = faces
+        .iter()
+        .map(|&f| mesh.triangles[f].map(|v| local[v as usize]))
+        .collect();
+    let complete = global
+        .iter()
+        .map(|&v| tile_faces_of[v as usize] as usize == topology.vertex_faces.row(v as usize).len())
+        .collect();
+    Ok(MeshTile {
+        mesh: TriMesh::new(positions, triangles)?,
+        core: core.iter().map(|&c| local[c as usize]).collect(),
+        global,
+        complete,
+    })
+}

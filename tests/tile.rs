@@ -1,0 +1,173 @@
+//! Tiles (src/tile.rs): on a noisy non-uniform torus mesh and on clouds of its vertices, the
+//! estimate at a tile's core equals the whole surface's run there bit for bit, for every
+//! method tiles take; a halo narrower than the support is refused.
+//!
+//! The tolerance is zero on purpose: a tile holds everything the core's estimates read, in the
+//! same relative order, so every floating-point operation is the same one.
+
+use curvest::curvature::registry::{create, MethodOptions};
+use curvest::curvature::SupportKind;
+use curvest::field::CurvatureField;
+use curvest::geometry::{MeshGeometry, NormalWeighting, PointCloud, Topology};
+use curvest::synthetic::{tessellate, Noise, SyntheticMesh, Tessellation, Torus};
+use curvest::tile::{cut_mesh_tile, estimate_cloud_tile, estimate_mesh_tile, TileSupport};
+use curvest::Error;
+
+/// A 1,500-face non-uniform torus (ring radius 2, tube 1) with 2% noise: irregular spacing and
+/// valences, so that supports differ from vertex to vertex.
+/// The core's bound on `x`.
+const CORE_X: f64 = -1.5;
+
+fn torus() -> SyntheticMesh {
+    let clean = tessellate(&Torus::default(), Tessellation::NonUniform, 1500, 3).unwrap();
+    clean.with_noise(&Noise::new(0.02, 5).unwrap()).unwrap().0
+}
+
+/// Asserts that row `k` of `tile` is row `rows[k]` of `whole`, bit for bit.
+fn assert_rows_equal(tile: &CurvatureField, whole: &CurvatureField, rows: &[u32], what: &str) {
+    assert_eq!(tile.len(), rows.len(), "{what}: row count");
+    let bits = |x: f64| x.to_bits();
+    for (k, &g) in rows.iter().enumerate() {
+        let g = g as usize;
+        assert_eq!(tile.status[k], whole.status[g], "{what}: status of {g}");
+        match (&tile.values[k], &whole.values[g]) {
+            (Some(a), Some(b)) => {
+                let fa = [a.k1, a.k2, a.d1.x, a.d1.y, a.d1.z, a.d2.x, a.d2.y, a.d2.z];
+                let fb = [b.k1, b.k2, b.d1.x, b.d1.y, b.d1.z, b.d2.x, b.d2.y, b.d2.z];
+                assert_eq!(fa.map(bits), fb.map(bits), "{what}: vertex {g}");
+            }
+            (None, None) => {}
+            _ => panic!("{what}: vertex {g}: estimate on one side only"),
+        }
+        for (ca, cb) in tile.diagnostics.iter().zip(&whole.diagnostics) {
+            assert_eq!(ca.name, cb.name);
+            assert_eq!(
+                ca.values[k].map(bits),
+                cb.values[g].map(bits),
+                "{what}: {} of {g}",
+                ca.name
+            );
+        }
+    }
+    assert_eq!(tile.diagnostics.len(), whole.diagnostics.len());
+}
+
+/// The vertices with `x < -1.5`: the far end of the ring (`x` in [-3, 3]), a tile whose
+/// border crosses the tube twice.
+fn end(m: &SyntheticMesh) -> Vec<u32> {
+    (0..m.vertex_count() as u32)
+        .filter(|&v| m.mesh.positions[v as usize].x < CORE_X)
+        .collect()
+}
+
+#[test]
+fn mesh_tiles_equal_the_whole_mesh_for_every_tiled_method() {
+    let m = torus();
+    let topo = Topology::new(&m.mesh);
+    let core = end(&m);
+    for (method, weighting, rings) in [
+        ("m-estimation", NormalWeighting::Hybrid, 9),
+        ("m-estimation", NormalWeighting::Area, 7),
+        ("one-ring", NormalWeighting::Hybrid, 4),
+        ("meyer", NormalWeighting::Area, 2),
+        ("rusinkiewicz", NormalWeighting::Hybrid, 4),
+        ("cubic-fit", NormalWeighting::Hybrid, 5),
+    ] {
+        let what = format!("{method} ({})", weighting.name());
+        let opts = MethodOptions::default();
+        let est = create(method, &opts).unwrap();
+        let whole = est
+            .estimate(curvest::curvature::Surface::Mesh(&MeshGeometry::new(
+                &m.mesh, weighting,
+            )))
+            .unwrap();
+        let support = TileSupport::for_method(method, &opts).unwrap();
+        let tile = cut_mesh_tile(&m.mesh, &topo, &core, rings).unwrap();
+        assert!(
+            tile.mesh.vertex_count() < m.vertex_count(),
+            "{what}: a real tile"
+        );
+        let g = MeshGeometry::new(&tile.mesh, weighting);
+        let got = estimate_mesh_tile(est.as_ref(), &support, &g, &tile.core, &tile.complete)
+            .unwrap_or_else(|e| panic!("{what}: {e}"));
+        assert_rows_equal(&got.field, &whole, &core, &what);
+
+        // one ring of halo is too few for any of them with fitted normals
+        if weighting.is_fitted() {
+            let thin = cut_mesh_tile(&m.mesh, &topo, &core, 1).unwrap();
+            let g = MeshGeometry::new(&thin.mesh, weighting);
+            let err = estimate_mesh_tile(est.as_ref(), &support, &g, &thin.core, &thin.complete)
+                .unwrap_err();
+            assert!(
+                matches!(err, Error::InvalidParameter { name: "halo", .. }),
+                "{what}: {err}"
+            );
+        }
+    }
+}
+
+#[test]
+fn cloud_tiles_equal_the_whole_cloud_and_refuse_a_narrow_halo() {
+    let m = torus();
+    // The mesh's vertices as a cloud with the analytic normals (given normals: tiles take
+    // those).
+    let whole_cloud = PointCloud::new(m.mesh.positions.clone(), Some(m.normals.clone())).unwrap();
+    let opts = MethodOptions::default();
+    let est = create("m-estimation", &opts).unwrap();
+    let prepared =
+        curvest::cloud::prepare_cloud(&whole_cloud, &curvest::cloud::CloudNormalOptions::default())
+            .unwrap();
+    let whole = est
+        .estimate_cloud_with_tree(&prepared.geometry, &prepared.tree)
+        .unwrap();
+    let support = TileSupport::for_method("m-estimation", &opts).unwrap();
+    let core = end(&m);
+    // Halo `w`: the points with x < CORE_X + w, a superset of the points within w of the core, in global order.
+    const W: f64 = 2.5;
+    let cut = |w: f64| {
+        let global: Vec<u32> = (0..m.vertex_count() as u32)
+            .filter(|&v| m.mesh.positions[v as usize].x < CORE_X + w)
+            .collect();
+        let positions = global
+            .iter()
+            .map(|&v| m.mesh.positions[v as usize])
+            .collect();
+        let normals = global.iter().map(|&v| m.normals[v as usize]).collect();
+        let local_core: Vec<u32> = (0..global.len() as u32)
+            .filter(|&i| m.mesh.positions[global[i as usize] as usize].x < CORE_X)
+            .collect();
+        (
+            PointCloud::new(positions, Some(normals)).unwrap(),
+            local_core,
+        )
+    };
+    // The torus's spacing is about 0.3 (750 vertices over an area of 8 pi^2 = 79), up to
+    // about twice that where the non-uniform tessellation is sparse; the support is 3 mean
+    // 6-nearest distances, about 2 at most, so 2.5 holds it.
+    let (tile, local_core) = cut(W);
+    assert!(tile.len() < whole_cloud.len());
+    let got = estimate_cloud_tile(est.as_ref(), &support, &tile, &local_core, W).unwrap();
+    let needed = got.needed_halo.unwrap();
+    assert!(needed > 0.0 && needed < W, "needed halo {needed}");
+    assert_rows_equal(&got.field, &whole, &core, "cloud tile");
+
+    // A halo narrower than the support is refused, with the width it needs.
+    let (thin, thin_core) = cut(needed / 2.0);
+    let err =
+        estimate_cloud_tile(est.as_ref(), &support, &thin, &thin_core, needed / 2.0).unwrap_err();
+    assert!(
+        matches!(&err, Error::InvalidParameter { name: "halo", reason } if reason.contains("at least")),
+        "{err}"
+    );
+    // Without normals, and with the adaptive support, tiles are refused.
+    let bare = PointCloud::new(tile.positions.clone(), None).unwrap();
+    assert!(matches!(
+        estimate_cloud_tile(est.as_ref(), &support, &bare, &local_core, W),
+        Err(Error::Unsupported(_))
+    ));
+    let adaptive = MethodOptions {
+        support_kind: SupportKind::Adaptive,
+        ..MethodOptions::default()
+    };
+    assert!(TileSupport::for_method("m-estimation", &adaptive).is_err());
+}
