@@ -1,0 +1,106 @@
+"""Type stubs of the curvest package (see __init__.py for the documentation)."""
+
+from collections.abc import Mapping
+from os import PathLike
+from typing import Any, Iterator, Literal, Optional, Sequence, TypedDict, Union
+
+import numpy as np
+import numpy.typing as npt
+
+__version__: str
+OPTIONS: tuple[str, ...]
+
+ArrayLike = npt.ArrayLike
+Method = Literal[
+    "m-estimation",
+    "one-ring",
+    "rusinkiewicz",
+    "meyer",
+    "normal-cycle",
+    "cubic-fit",
+    "integral-invariant",
+    "normal-sections",
+]
+
+class Curvature(Mapping[str, Any]):
+    """Per-vertex results; attribute and key access."""
+
+    k1: npt.NDArray[np.float64]
+    k2: npt.NDArray[np.float64]
+    mean: npt.NDArray[np.float64]
+    gauss: npt.NDArray[np.float64]
+    d1: npt.NDArray[np.float64]
+    d2: npt.NDArray[np.float64]
+    status: npt.NDArray[np.str_]
+    derivatives: Optional[npt.NDArray[np.float64]]
+    diagnostics: dict[str, npt.NDArray[np.float64]]
+    needed_halo: Optional[float]
+    def __init__(self, data: dict[str, Any]) -> None: ...
+    def __getitem__(self, key: str) -> Any: ...
+    def __iter__(self) -> Iterator[str]: ...
+    def __len__(self) -> int: ...
+    @property
+    def n(self) -> int: ...
+
+class Mesh(Mapping[str, Any]):
+    """What read() gives; unpacks as (vertices, faces)."""
+
+    vertices: npt.NDArray[np.float64]
+    faces: Optional[npt.NDArray[np.int64]]
+    normals: Optional[npt.NDArray[np.float64]]
+    kind: Literal["mesh", "cloud"]
+    format: str
+    notes: str
+    kept_vertices: Optional[npt.NDArray[np.int64]]
+    def __getitem__(self, key: str) -> Any: ...
+    def __iter__(self) -> Iterator[Any]: ...
+    def __len__(self) -> int: ...
+
+class MeshTile(TypedDict):
+    vertices: npt.NDArray[np.float64]
+    faces: npt.NDArray[np.int64]
+    # `global` is a keyword: reach it as tile["global"]
+    core: npt.NDArray[np.int64]
+    complete: npt.NDArray[np.bool_]
+
+def estimate(
+    vertices: ArrayLike,
+    faces: Optional[ArrayLike] = None,
+    method: Union[Method, str] = "m-estimation",
+    normals: Optional[ArrayLike] = None,
+    *,
+    sampler: Literal["dense", "edge"] = ...,
+    loss: str = ...,
+    loss_param: Optional[float] = ...,
+    scale: Literal["mad", "fixed"] = ...,
+    sigma: Optional[float] = ...,
+    support_factor: float = ...,
+    support: Literal["fixed", "adaptive"] = ...,
+    fit_model: Literal["plain", "joint", "joint-refit"] = ...,
+    weight: str = ...,
+    thesis_normals: bool = ...,
+    knn: int = ...,
+    max_iter: int = ...,
+    tol: float = ...,
+    irls_acceleration: str = ...,
+    threads: Optional[int] = ...,
+    normal_weighting: Literal["area", "max", "angle", "uniform", "jet", "hybrid"] = ...,
+    as_cloud: bool = ...,
+    recompute_normals: bool = ...,
+    viewpoint: Optional[Sequence[float]] = ...,
+    normal_k: Optional[int] = ...,
+    derivatives: bool = ...,
+) -> Curvature: ...
+def read(path: Union[str, PathLike[str]], drop_non_finite: bool = False) -> Mesh: ...
+def methods() -> list[tuple[str, str]]: ...
+def estimate_tile(
+    vertices: ArrayLike,
+    core: ArrayLike,
+    faces: Optional[ArrayLike] = None,
+    method: Union[Method, str] = "m-estimation",
+    normals: Optional[ArrayLike] = None,
+    halo: Optional[float] = None,
+    complete: Optional[ArrayLike] = None,
+    **options: Any,
+) -> Curvature: ...
+def mesh_tile(vertices: ArrayLike, faces: ArrayLike, core: ArrayLike, rings: int) -> dict[str, Any]: ...

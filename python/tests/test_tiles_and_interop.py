@@ -1,0 +1,87 @@
+"""Tiles (curvest.estimate_tile, curvest.mesh_tile) equal the whole run at their core, bit for
+bit; trimesh and Open3D arrays go in as they are (where those packages import)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import curvest
+from conftest import same_bits, torus
+
+FIELDS = ("k1", "k2", "mean", "gauss", "d1", "d2")
+
+
+def assert_rows(tile: curvest.Curvature, whole: curvest.Curvature, rows) -> None:
+    for name in FIELDS:
+        assert same_bits(tile[name], whole[name][rows]), name
+    assert list(tile.status) == list(whole.status[rows])
+    for name, col in tile.diagnostics.items():
+        assert same_bits(col, whole.diagnostics[name][rows]), name
+
+
+def test_mesh_tile_equals_the_whole_mesh():
+    v, f = torus(nu=40, nv=16)
+    whole = curvest.estimate(v, f)
+    core = np.flatnonzero(v[:, 0] < -1.5)
+    t = curvest.mesh_tile(v, f, core, rings=9)
+    assert len(t["vertices"]) < len(v)
+    got = curvest.estimate_tile(t["vertices"], t["core"], faces=t["faces"], complete=t["complete"])
+    assert np.array_equal(t["global"][t["core"]], core)
+    assert_rows(got, whole, core)
+    thin = curvest.mesh_tile(v, f, core, rings=1)
+    with pytest.raises(ValueError, match="halo is too narrow"):
+        curvest.estimate_tile(thin["vertices"], thin["core"], faces=thin["faces"],
+                              complete=thin["complete"])
+
+
+def test_cloud_tile_equals_the_whole_cloud():
+    v, _ = torus(nu=40, nv=16, noise=0.005)
+    n = v - np.stack([2 * v[:, 0], 2 * v[:, 1], 0 * v[:, 2]], axis=1) / np.hypot(
+        v[:, 0], v[:, 1]
+    )[:, None]  # the torus's outward normal direction (normalised by curvest)
+    whole = curvest.estimate(v, normals=n)
+    halo = 2.0
+    inside = np.flatnonzero(v[:, 0] < -1.5 + halo)  # every point within `halo` of the core
+    tv, tn = v[inside], n[inside]
+    core = np.flatnonzero(tv[:, 0] < -1.5)
+    got = curvest.estimate_tile(tv, core, normals=tn, halo=halo)
+    assert 0 < got.needed_halo <= halo
+    assert_rows(got, _without_normals(whole), inside[core])
+    with pytest.raises(ValueError, match="at least"):
+        curvest.estimate_tile(tv, core, normals=tn, halo=got.needed_halo / 2)
+    with pytest.raises(ValueError, match="needs given normals"):
+        curvest.estimate_tile(tv, core, halo=halo)
+    with pytest.raises(ValueError, match="strictly increasing"):
+        curvest.estimate_tile(tv, core[::-1], normals=tn, halo=halo)
+
+
+def _without_normals(r: curvest.Curvature) -> curvest.Curvature:
+    """The whole run without its nx, ny, nz columns (the tile's field has the estimator's
+    columns only)."""
+    d = dict(r._data)
+    d["diagnostics"] = {k: c for k, c in r.diagnostics.items() if k not in ("nx", "ny", "nz")}
+    return curvest.Curvature(d)
+
+
+def test_trimesh_round_trip():
+    trimesh = pytest.importorskip("trimesh")
+    v, f = torus(nu=24, nv=12)
+    m = trimesh.Trimesh(vertices=v, faces=f, process=False)
+    r = curvest.estimate(m.vertices, m.faces)
+    direct = curvest.estimate(v, f)
+    for name in FIELDS:
+        assert same_bits(r[name], direct[name]), name
+    # trimesh's own vertex normals, as given normals
+    g = curvest.estimate(m.vertices, m.faces, normals=m.vertex_normals)
+    assert np.all(np.isfinite(g.k1))
+
+
+def test_open3d_round_trip():
+    o3d = pytest.importorskip("open3d")
+    v, _ = torus(nu=24, nv=12)
+    pc = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(v))
+    r = curvest.estimate(np.asarray(pc.points))
+    direct = curvest.estimate(v)
+    for name in FIELDS:
+        assert same_bits(r[name], direct[name]), name
