@@ -2,7 +2,7 @@
 
 from collections.abc import Mapping
 from os import PathLike
-from typing import Any, Iterator, Literal, Optional, Sequence, TypedDict, Union
+from typing import Any, Iterator, Literal, Optional, Sequence, Union
 
 import numpy as np
 import numpy.typing as npt
@@ -55,13 +55,6 @@ class Mesh(Mapping[str, Any]):
     def __getitem__(self, key: str) -> Any: ...
     def __iter__(self) -> Iterator[Any]: ...
     def __len__(self) -> int: ...
-
-class MeshTile(TypedDict):
-    vertices: npt.NDArray[np.float64]
-    faces: npt.NDArray[np.int64]
-    # `global` is a keyword: reach it as tile["global"]
-    core: npt.NDArray[np.int64]
-    complete: npt.NDArray[np.bool_]
 
 def estimate(
     vertices: ArrayLike,
