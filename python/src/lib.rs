@@ -216,7 +216,9 @@ fn estimate<'py>(
 #[pyo3(signature = (path, drop_non_finite=false))]
 fn read<'py>(py: Python<'py>, path: &str, drop_non_finite: bool) -> PyResult<Bound<'py, PyDict>> {
     let opts = LoadOptions::default().with_drop_non_finite(drop_non_finite);
-    let loaded = py.detach(|| io::load(path, &opts)).map_err(read_error)?;
+    let loaded = py
+        .detach(|| io::load(path, &opts).map_err(Box::new))
+        .map_err(|e| read_error(*e))?;
     let out = PyDict::new(py);
     match &loaded.shape {
         Shape::Mesh(m) => {
