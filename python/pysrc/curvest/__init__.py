@@ -122,7 +122,7 @@ class Curvature(Mapping):
         return f"<curvest.Curvature: {self.n} rows, {ok} estimated; fields {list(self._data)}>"
 
 
-class Mesh(Mapping):
+class Mesh:
     """What :func:`read` gives: ``vertices`` (n, 3) float64, ``faces`` ((m, 3) int64 or None for
     a point cloud), ``normals`` ((n, 3) or None: a PLY's nx ny nz, an XYZ file's 6 columns),
     ``kind`` ("mesh" or "cloud"), ``format``, ``notes`` (what loading changed, as the CLI
@@ -148,7 +148,8 @@ class Mesh(Mapping):
         # unpacking gives the arrays: vertices, faces
         return iter((self._data["vertices"], self._data["faces"]))
 
-    def keys(self):  # type: ignore[override]
+    def keys(self):
+        """The field names."""
         return self._data.keys()
 
     def __len__(self) -> int:

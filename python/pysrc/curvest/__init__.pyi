@@ -42,7 +42,7 @@ class Curvature(Mapping[str, Any]):
     @property
     def n(self) -> int: ...
 
-class Mesh(Mapping[str, Any]):
+class Mesh:
     """What read() gives; unpacks as (vertices, faces)."""
 
     vertices: npt.NDArray[np.float64]
@@ -55,6 +55,7 @@ class Mesh(Mapping[str, Any]):
     def __getitem__(self, key: str) -> Any: ...
     def __iter__(self) -> Iterator[Any]: ...
     def __len__(self) -> int: ...
+    def keys(self) -> Any: ...
 
 def estimate(
     vertices: ArrayLike,
