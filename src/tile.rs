@@ -56,8 +56,8 @@ pub enum TileSupport {
 impl TileSupport {
     /// The dependency of method `name` (a [`crate::curvature::registry::METHODS`] name) with
     /// `opts`: [`TileSupport::Ball`] for `m-estimation` with the fixed support;
-    /// [`TileSupport::Rings`] 1 for `one-ring`, `meyer` and `rusinkiewicz` (2 with derivatives:
-    /// they average the neighbours' per-face fits) and 2 for `cubic-fit`. The others
+    /// [`TileSupport::Rings`] 1 for `one-ring`, `meyer` and `rusinkiewicz` (2 with
+    /// `opts.derivatives`, which read the neighbours' fits) and 2 for `cubic-fit`. The others
     /// (adaptive support: radii chosen per vertex up to a pooled pass over all vertices; ball
     /// radii in units of the whole mesh's mean edge length; grown normal sections) have no
     /// local bound here: [`Error::Unsupported`].
@@ -66,8 +66,9 @@ impl TileSupport {
             "m-estimation" if opts.support_kind == SupportKind::Fixed => {
                 Ok(Self::Ball(opts.support))
             }
-            "one-ring" | "meyer" => Ok(Self::Rings(1 + usize::from(opts.derivatives))),
-            "rusinkiewicz" => Ok(Self::Rings(1 + usize::from(opts.derivatives))),
+            "one-ring" | "meyer" | "rusinkiewicz" => {
+                Ok(Self::Rings(1 + usize::from(opts.derivatives)))
+            }
             "cubic-fit" => Ok(Self::Rings(2)),
             _ => Err(Error::Unsupported(format!(
                 "tiles of method `{name}`{}: its estimate has no local bound on what it reads \

@@ -39,6 +39,13 @@ fn assert_rows_equal(tile: &CurvatureField, whole: &CurvatureField, rows: &[u32]
             (None, None) => {}
             _ => panic!("{what}: vertex {g}: estimate on one side only"),
         }
+        if let (Some(da), Some(db)) = (&tile.derivatives, &whole.derivatives) {
+            assert_eq!(
+                da[k].map(|d| d.c.map(bits)),
+                db[g].map(|d| d.c.map(bits)),
+                "{what}: derivatives of {g}"
+            );
+        }
         for (ca, cb) in tile.diagnostics.iter().zip(&whole.diagnostics) {
             assert_eq!(ca.name, cb.name);
             assert_eq!(
@@ -50,6 +57,7 @@ fn assert_rows_equal(tile: &CurvatureField, whole: &CurvatureField, rows: &[u32]
         }
     }
     assert_eq!(tile.diagnostics.len(), whole.diagnostics.len());
+    assert_eq!(tile.derivatives.is_some(), whole.derivatives.is_some());
 }
 
 /// The vertices with `x < -1.5`: the far end of the ring (`x` in [-3, 3]), a tile whose
@@ -65,16 +73,20 @@ fn mesh_tiles_equal_the_whole_mesh_for_every_tiled_method() {
     let m = torus();
     let topo = Topology::new(&m.mesh);
     let core = end(&m);
-    for (method, weighting, rings) in [
-        ("m-estimation", NormalWeighting::Hybrid, 9),
-        ("m-estimation", NormalWeighting::Area, 7),
-        ("one-ring", NormalWeighting::Hybrid, 4),
-        ("meyer", NormalWeighting::Area, 2),
-        ("rusinkiewicz", NormalWeighting::Hybrid, 4),
-        ("cubic-fit", NormalWeighting::Hybrid, 5),
+    for (method, weighting, derivatives, rings) in [
+        ("m-estimation", NormalWeighting::Hybrid, false, 9),
+        ("m-estimation", NormalWeighting::Area, false, 7),
+        ("one-ring", NormalWeighting::Hybrid, false, 4),
+        ("one-ring", NormalWeighting::Hybrid, true, 5),
+        ("meyer", NormalWeighting::Area, false, 2),
+        ("rusinkiewicz", NormalWeighting::Hybrid, true, 5),
+        ("cubic-fit", NormalWeighting::Hybrid, false, 5),
     ] {
-        let what = format!("{method} ({})", weighting.name());
-        let opts = MethodOptions::default();
+        let what = format!("{method} ({}, derivatives {derivatives})", weighting.name());
+        let opts = MethodOptions {
+            derivatives,
+            ..MethodOptions::default()
+        };
         let est = create(method, &opts).unwrap();
         let whole = est
             .estimate(curvest::curvature::Surface::Mesh(&MeshGeometry::new(
