@@ -131,3 +131,5 @@ def test_methods_and_read(tmp_path):
     write_xyz(tmp_path / "c.xyz", v, v / np.linalg.norm(v, axis=1)[:, None])
     c = curvest.read(tmp_path / "c.xyz")
     assert c.faces is None and c.normals.shape == v.shape and c.kind == "cloud"
+    points, normals = c
+    assert same_bits(points, v) and normals is c.normals

@@ -127,8 +127,9 @@ class Mesh:
     a point cloud), ``normals`` ((n, 3) or None: a PLY's nx ny nz, an XYZ file's 6 columns),
     ``kind`` ("mesh" or "cloud"), ``format``, ``notes`` (what loading changed, as the CLI
     prints it) and ``kept_vertices`` (the file index of each kept vertex when
-    ``drop_non_finite`` dropped some, else None). Attribute and key access both work, and
-    ``vertices, faces = curvest.read(path)`` unpacks the first two."""
+    ``drop_non_finite`` dropped some, else None). Attribute and key access both work;
+    ``vertices, faces = curvest.read(path)`` unpacks a mesh, ``points, normals =
+    curvest.read(path)`` a cloud (``normals`` None when the file has none)."""
 
     def __init__(self, data: dict):
         self._data = dict(data)
@@ -145,8 +146,9 @@ class Mesh:
             raise AttributeError(name) from None
 
     def __iter__(self) -> Iterator[Any]:
-        # unpacking gives the arrays: vertices, faces
-        return iter((self._data["vertices"], self._data["faces"]))
+        # unpacking gives the arrays: vertices, faces for a mesh; points, normals for a cloud
+        second = "normals" if self._data["kind"] == "cloud" else "faces"
+        return iter((self._data["vertices"], self._data[second]))
 
     def keys(self):
         """The field names."""
@@ -247,8 +249,9 @@ def estimate(
 def read(path: Any, drop_non_finite: bool = False) -> Mesh:
     """Reads an OBJ, PLY, OFF or XYZ file (the formats of the CLI, with its checks).
 
-    Returns a :class:`Mesh`: ``vertices, faces = curvest.read("bunny.ply")`` (``faces`` is None
-    for a point cloud), and ``.normals`` for the normals a file gives. ``drop_non_finite``
+    Returns a :class:`Mesh`: ``vertices, faces = curvest.read("bunny.ply")`` for a mesh,
+    ``points, normals = curvest.read("scan.xyz")`` for a point cloud (``.kind`` tells which;
+    ``.normals`` also holds a mesh file's vertex normals). ``drop_non_finite``
     skips vertices with NaN or infinite coordinates (and their faces) instead of failing.
 
     Raises ``OSError`` when the file cannot be opened and ``ValueError`` for a malformed file;
