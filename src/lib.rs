@@ -17,6 +17,8 @@
 //! * [`curvature`]: the estimator trait and the estimators (one-ring, M-estimation with its
 //!   support selection, the comparison methods);
 //! * [`cloud`]: the kd-tree of a point cloud and its oriented normals;
+//! * [`tile`]: estimation at the core of a tile given a halo, equal to the whole surface's
+//!   run there (for distributed engines);
 //! * [`synthetic`]: test surfaces with analytic curvature, meshes of them, noise;
 //! * [`eval`]: the accuracy bench (thesis ch. 6);
 //! * [`render`]: pictures of curvature (a software rasteriser, colour map and bar, PNG).
@@ -39,5 +41,6 @@ pub mod render;
 pub mod robust;
 pub mod smoothing;
 pub mod synthetic;
+pub mod tile;
 
 pub use error::{Error, Result};
