@@ -83,8 +83,10 @@ fn mesh_tiles_equal_the_whole_mesh_for_every_tiled_method() {
         ("cubic-fit", NormalWeighting::Hybrid, false, 5),
     ] {
         let what = format!("{method} ({}, derivatives {derivatives})", weighting.name());
+        // tiles cover the thesis's fixed support, not the adaptive default (src/tile.rs)
         let opts = MethodOptions {
             derivatives,
+            support_kind: SupportKind::Fixed,
             ..MethodOptions::default()
         };
         let est = create(method, &opts).unwrap();
@@ -124,7 +126,10 @@ fn cloud_tiles_equal_the_whole_cloud_and_refuse_a_narrow_halo() {
     // The mesh's vertices as a cloud with the analytic normals (given normals: tiles take
     // those).
     let whole_cloud = PointCloud::new(m.mesh.positions.clone(), Some(m.normals.clone())).unwrap();
-    let opts = MethodOptions::default();
+    let opts = MethodOptions {
+        support_kind: SupportKind::Fixed,
+        ..MethodOptions::default()
+    };
     let est = create("m-estimation", &opts).unwrap();
     let prepared =
         curvest::cloud::prepare_cloud(&whole_cloud, &curvest::cloud::CloudNormalOptions::default())

@@ -70,7 +70,7 @@ def tile_task(folder: str, cell: tuple, halo: float, threads: int) -> dict:
     n = np.stack([d["nx"][inside], d["ny"][inside], d["nz"][inside]], axis=1)
     t = time.perf_counter()
     try:
-        r = curvest.estimate_tile(v, core, normals=n, halo=halo, threads=threads)
+        r = curvest.estimate_tile(v, core, normals=n, halo=halo, threads=threads, support="fixed")
     except ValueError as e:
         msg = str(e)
         if "at least" not in msg:
@@ -162,7 +162,7 @@ def main() -> None:
         v = np.stack([d["x"], d["y"], d["z"]], axis=1)
         n = np.stack([d["nx"], d["ny"], d["nz"]], axis=1)
         t0 = time.perf_counter()
-        whole = curvest.estimate(v, normals=n, threads=args.workers)
+        whole = curvest.estimate(v, normals=n, threads=args.workers, support="fixed")
         single = time.perf_counter() - t0
         sample = np.random.default_rng(1).choice(args.points, args.sample, replace=False)
         for name, arr in (("k1", k1), ("k2", k2)):

@@ -22,17 +22,19 @@ def assert_rows(tile: curvest.Curvature, whole: curvest.Curvature, rows) -> None
 
 def test_mesh_tile_equals_the_whole_mesh():
     v, f = torus(nu=40, nv=16)
-    whole = curvest.estimate(v, f)
+    # tiles cover the thesis's fixed support, not the adaptive default (src/tile.rs)
+    whole = curvest.estimate(v, f, support="fixed")
     core = np.flatnonzero(v[:, 0] < -1.5)
     t = curvest.mesh_tile(v, f, core, rings=9)
     assert len(t["vertices"]) < len(v)
-    got = curvest.estimate_tile(t["vertices"], t["core"], faces=t["faces"], complete=t["complete"])
+    got = curvest.estimate_tile(t["vertices"], t["core"], faces=t["faces"], complete=t["complete"],
+                                support="fixed")
     assert np.array_equal(t["global"][t["core"]], core)
     assert_rows(got, whole, core)
     thin = curvest.mesh_tile(v, f, core, rings=1)
     with pytest.raises(ValueError, match="halo is too narrow"):
         curvest.estimate_tile(thin["vertices"], thin["core"], faces=thin["faces"],
-                              complete=thin["complete"])
+                              complete=thin["complete"], support="fixed")
 
 
 def test_cloud_tile_equals_the_whole_cloud():
@@ -40,20 +42,20 @@ def test_cloud_tile_equals_the_whole_cloud():
     n = v - np.stack([2 * v[:, 0], 2 * v[:, 1], 0 * v[:, 2]], axis=1) / np.hypot(
         v[:, 0], v[:, 1]
     )[:, None]  # the torus's outward normal direction (normalised by curvest)
-    whole = curvest.estimate(v, normals=n)
+    whole = curvest.estimate(v, normals=n, support="fixed")
     halo = 2.0
     inside = np.flatnonzero(v[:, 0] < -1.5 + halo)  # every point within `halo` of the core
     tv, tn = v[inside], n[inside]
     core = np.flatnonzero(tv[:, 0] < -1.5)
-    got = curvest.estimate_tile(tv, core, normals=tn, halo=halo)
+    got = curvest.estimate_tile(tv, core, normals=tn, halo=halo, support="fixed")
     assert 0 < got.needed_halo <= halo
     assert_rows(got, _without_normals(whole), inside[core])
     with pytest.raises(ValueError, match="at least"):
-        curvest.estimate_tile(tv, core, normals=tn, halo=got.needed_halo / 2)
+        curvest.estimate_tile(tv, core, normals=tn, halo=got.needed_halo / 2, support="fixed")
     with pytest.raises(ValueError, match="needs given normals"):
-        curvest.estimate_tile(tv, core, halo=halo)
+        curvest.estimate_tile(tv, core, halo=halo, support="fixed")
     with pytest.raises(ValueError, match="strictly increasing"):
-        curvest.estimate_tile(tv, core[::-1], normals=tn, halo=halo)
+        curvest.estimate_tile(tv, core[::-1], normals=tn, halo=halo, support="fixed")
 
 
 def _without_normals(r: curvest.Curvature) -> curvest.Curvature:

@@ -293,7 +293,8 @@ def estimate_tile(
       tile) is required; :func:`mesh_tile` cuts such a tile. A halo too narrow for the
       method's support (and the normals' rings) is a ``ValueError``.
 
-    ``core`` holds tile indices, increasing. Methods: ``m-estimation`` with the fixed support;
+    ``core`` holds tile indices, increasing. Methods: ``m-estimation`` with the fixed support
+    (``support="fixed"``: the adaptive default is not tiled yet);
     on meshes also ``one-ring``, ``meyer``, ``rusinkiewicz``, ``cubic-fit``. Options as in
     :func:`estimate`. Rows come back in the order of ``core``.
     """
