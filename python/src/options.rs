@@ -5,7 +5,8 @@
 
 use curvest::cloud::{CloudNormalOptions, DEFAULT_NORMAL_K};
 use curvest::curvature::registry::MethodOptions;
-use curvest::curvature::{FitModel, SamplerKind, SupportKind, WeightKind};
+use curvest::curvature::SupportKind;
+use curvest::fit::{FitModel, SamplerKind, WeightKind};
 use curvest::geometry::{NormalWeighting, Point3};
 use curvest::neighborhood::SupportOptions;
 use curvest::robust::{Acceleration, FixedScale, LossKind, Mad, ScaleKind};
