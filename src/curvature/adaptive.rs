@@ -157,7 +157,7 @@ pub trait SupportSelector: Send + Sync {
     }
 
     /// The most samples a fit may use: when a radius's sampler gives more, they are thinned
-    /// deterministically to about this many ([`thin_samples`]). Default `None` (no limit).
+    /// deterministically to about this many ([`thin_samples`](crate::fit::thin_samples)). Default `None` (no limit).
     fn sample_budget(&self) -> Option<usize> {
         None
     }

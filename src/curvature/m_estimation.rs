@@ -44,7 +44,7 @@ pub struct RobustFit {
 
 /// The most pairs a support gives the fit when the support selector sets no budget of its own
 /// ([`crate::curvature::SupportSelector::sample_budget`]): past it the pairs are thinned deterministically to
-/// about this many (the rule of [`super::adaptive::thin_samples`]). A regular mesh's support at
+/// about this many (the rule of [`crate::fit::thin_samples`]). A regular mesh's support at
 /// the default factor holds 40 to 100 points (800 to 5,000 pairs), so this only applies where
 /// a support holds more than 362 points, as the hub of a fan of thousands of triangles does;
 /// without it such a vertex would form `n^2 / 2` samples (5e9 bytes at `n` = 10,000).

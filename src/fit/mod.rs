@@ -1,6 +1,6 @@
 //! The pieces a curvature fit is made of, between the neighbourhoods and the estimators:
 //! normal-variation samples and the samplers that draw them from a support region
-//! ([`samples`]), their geometric prior weights ([`weights`]), the linear models the robust
+//! ([`Sampler`]), their geometric prior weights ([`GeometricWeight`]), the linear models the robust
 //! framework fits to them ([`model`] for thesis eq. 4.5, [`joint`] for the model with the
 //! curvature's first derivative), and the one-ring system of thesis ch. 4 ([`ring`]).
 //!

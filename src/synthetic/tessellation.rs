@@ -140,6 +140,9 @@ fn check_reduction(r: f64) -> Result<()> {
     Ok(())
 }
 
+/// An edge by its two end points' welded keys ([`key`] of [`canonical`]), smaller first.
+type WeldedEdge = ((i64, i64), (i64, i64));
+
 /// A triangulation of the unit square of normalised parameters, before welding.
 #[derive(Clone, Debug, Default)]
 struct Planar {
@@ -265,7 +268,7 @@ impl Planar {
         // on the other side share one midpoint, and an edge that welding collapses (along a
         // pole) gets none
         let welded: Vec<(i64, i64)> = self.st.iter().map(|&p| key(canonical(domain, p))).collect();
-        let mut mid: HashMap<((i64, i64), (i64, i64)), u32> = HashMap::new();
+        let mut mid: HashMap<WeldedEdge, u32> = HashMap::new();
         let tris = std::mem::take(&mut self.tris);
         let edge = |a: u32, b: u32| {
             let (x, y) = (welded[a as usize], welded[b as usize]);
