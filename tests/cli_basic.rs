@@ -161,7 +161,10 @@ fn estimate_writes_the_contract_for_every_method() {
                 curvest::field::Status::ALL.iter().any(|s| s.name() == st),
                 "{method}: status `{st}` in {r}"
             );
-            if r.split(',').any(str::is_empty) {
+            // the contract's and the derivatives' columns (before `status`); a diagnostic
+            // column may be empty where it does not apply (no IRLS ran: the adaptive support
+            // chose the initial least-squares fit)
+            if r.split(',').take(status).any(str::is_empty) {
                 assert_ne!(st, "ok", "{method}: an empty value with status ok: {r}");
             }
             assert!(

@@ -75,14 +75,17 @@ fn quick_suite_on_two_surfaces() {
     assert!(md.contains(results.normal_weighting.name()) && md.contains("sphere"));
     assert_eq!(results.normal_weighting.name(), "hybrid");
     // noise: two figures per surface (0-5%, and the extended range with 20%); tessellation: one
-    // per type and surface; reduced: one per surface
+    // per type and surface; reduced: one per surface; density: one per type and surface
     let svgs = written
         .plots
         .files
         .iter()
         .filter(|f| f.extension().is_some_and(|e| e == "svg"))
         .count();
-    assert_eq!(svgs, 2 * 2 + config.tessellations.len() * 2 + 2);
+    assert_eq!(
+        svgs,
+        2 * 2 + config.tessellations.len() * 2 + 2 + config.density_tessellations.len() * 2
+    );
     if std::env::var_os("CURVEST_KEEP").is_none() {
         std::fs::remove_dir_all(&dir).unwrap();
     }
