@@ -77,7 +77,7 @@ impl Default for EstimateOptions {
             scale: "mad".into(),
             sigma: None,
             support_factor: SupportOptions::DEFAULT_FACTOR,
-            support: "fixed".into(),
+            support: SupportKind::default().name().into(),
             fit_model: "plain".into(),
             weight: "softened-inverse-squared-distance".into(),
             thesis_normals: false,

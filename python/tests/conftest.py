@@ -59,14 +59,20 @@ def write_xyz(path: pathlib.Path, points, normals=None) -> None:
 
 
 def read_csv(path: pathlib.Path) -> dict:
-    """The CLI's CSV as a dict of float columns, empty fields as NaN."""
+    """The CLI's CSV as a dict of float columns, empty fields as NaN; the `status` column as
+    an array of names."""
     lines = path.read_text().splitlines()
     header = lines[0].split(",")
     cols = {h: [] for h in header}
     for line in lines[1:]:
         for h, x in zip(header, line.split(",")):
-            cols[h].append(float(x) if x else np.nan)
-    return {h: np.array(v, dtype=np.float64) for h, v in cols.items()}
+            if h == "status":
+                cols[h].append(x)
+            else:
+                cols[h].append(float(x) if x else np.nan)
+    return {
+        h: np.array(v, dtype=object if h == "status" else np.float64) for h, v in cols.items()
+    }
 
 
 def same_bits(a, b) -> bool:

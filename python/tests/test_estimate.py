@@ -25,7 +25,10 @@ def assert_matches_csv(r: curvest.Curvature, csv: dict) -> None:
     if r.derivatives is not None:
         for a, name in enumerate(("dk_111", "dk_112", "dk_122", "dk_222")):
             assert same_bits(r.derivatives[:, a], csv[name]), name
-    extra = [c for c in csv if c not in CONTRACT and c[:2] not in ("d1", "d2", "dk")]
+    assert list(r.status) == list(csv["status"])
+    extra = [
+        c for c in csv if c not in CONTRACT and c[:2] not in ("d1", "d2", "dk") and c != "status"
+    ]
     assert sorted(extra) == sorted(r.diagnostics), (extra, list(r.diagnostics))
     for name in extra:
         assert same_bits(r.diagnostics[name], csv[name]), name
