@@ -1,29 +1,18 @@
 //! The built binary: exit codes 0 / 1 / 2 and messages naming the file, line and problem.
 
 use std::path::PathBuf;
-use std::process::{Command, Output};
+mod cli_support;
 
-fn curvest(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_curvest"))
-        .args(args)
-        .output()
-        .expect("run curvest")
-}
+use cli_support::{curvest, stderr, temp_dir};
 
 fn dir() -> PathBuf {
-    let d = std::env::temp_dir().join(format!("curvest-cli-{}", std::process::id()));
-    std::fs::create_dir_all(&d).unwrap();
-    d
+    temp_dir("cli")
 }
 
 fn write(name: &str, content: &[u8]) -> String {
     let p = dir().join(name);
     std::fs::write(&p, content).unwrap();
     p.to_string_lossy().into_owned()
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
 }
 
 const CUBE_OBJ: &str = "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nv 0 0 1\nv 1 0 1\nv 1 1 1\nv 0 1 1\n\

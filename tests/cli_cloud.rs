@@ -7,21 +7,14 @@
 //! every point has an estimate and `k1 = k2 = 1` is known.
 
 use std::path::PathBuf;
-use std::process::{Command, Output};
+mod cli_support;
+
+use cli_support::{curvest, stderr, temp_dir};
 
 use curvest::synthetic::icosphere;
 
-fn curvest(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_curvest"))
-        .args(args)
-        .output()
-        .expect("run curvest")
-}
-
 fn dir() -> PathBuf {
-    let d = std::env::temp_dir().join(format!("curvest-cli-cloud-{}", std::process::id()));
-    std::fs::create_dir_all(&d).unwrap();
-    d
+    temp_dir("cli-cloud")
 }
 
 fn path(name: &str) -> String {
@@ -32,10 +25,6 @@ fn write(name: &str, content: &str) -> String {
     let p = path(name);
     std::fs::write(&p, content).unwrap();
     p
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
 }
 
 /// `n` points of the Fibonacci spiral on the unit sphere (the outward normal is the point).

@@ -5,19 +5,12 @@ use curvest::geometry::Vec3;
 use curvest::io::{load, write_ply_path, LoadOptions, PlyEncoding, PlyGeometry, Shape};
 use curvest::synthetic::{ChamferedBox, Noise};
 use std::path::PathBuf;
-use std::process::{Command, Output};
+mod cli_support;
 
-fn curvest(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_curvest"))
-        .args(args)
-        .output()
-        .expect("run curvest")
-}
+use cli_support::{curvest, temp_dir};
 
 fn dir() -> PathBuf {
-    let d = std::env::temp_dir().join(format!("curvest-cli-denoise-{}", std::process::id()));
-    std::fs::create_dir_all(&d).unwrap();
-    d
+    temp_dir("cli-denoise")
 }
 
 fn path(name: &str) -> String {

@@ -1,29 +1,18 @@
 //! `curvest render` and `curvest demo`'s picture through the built binary.
 
 use std::path::PathBuf;
-use std::process::{Command, Output};
+mod cli_support;
 
-fn curvest(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_curvest"))
-        .args(args)
-        .output()
-        .expect("run curvest")
-}
+use cli_support::{curvest, stderr, temp_dir};
 
 fn dir() -> PathBuf {
-    let d = std::env::temp_dir().join(format!("curvest-cli-render-{}", std::process::id()));
-    std::fs::create_dir_all(&d).unwrap();
-    d
+    temp_dir("cli-render")
 }
 
 fn write(name: &str, content: &str) -> String {
     let p = dir().join(name);
     std::fs::write(&p, content).unwrap();
     p.to_string_lossy().into_owned()
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
 }
 
 /// An octahedron (6 vertices, 8 faces, outward winding).
