@@ -1204,3 +1204,75 @@ fn the_adaptive_support_is_exact_beyond_the_crease_on_clean_planes() {
     assert!(n > 3000, "{n} vertices");
     assert!(worst.0 < 1e-9, "vertex {}: |k| x edge {}", worst.1, worst.0);
 }
+
+/// Every vertex's `K`-nearest spacing and their median, as the M-estimation computes them.
+fn spacings_of(g: &MeshGeometry) -> (Vec<f64>, f64) {
+    use curvest::neighborhood::{MeshSupport, SupportOptions, SupportRegion};
+    let support = MeshSupport::new(g, SupportOptions::default());
+    let mut s = support.scratch();
+    let h: Vec<f64> = (0..g.vertex_count())
+        .map(|v| support.spacing(v, &mut s))
+        .collect();
+    let mut sorted = h.clone();
+    sorted.sort_by(f64::total_cmp);
+    let median = sorted[sorted.len() / 2];
+    (h, median)
+}
+
+/// The noise anchor (`curvest::neighborhood::anchor`) examines no vertex of a regular mesh:
+/// none is denser than half the median spacing, so the rule changes nothing there.
+#[test]
+fn the_noise_anchor_leaves_a_regular_mesh_alone() {
+    use curvest::neighborhood::{anchor_mesh, NoiseAnchor};
+    let m = noisy_regular(SurfaceKind::Torus, 2000, 0.05, 3);
+    let g = MeshGeometry::new(&m.mesh, NormalWeighting::Area);
+    let (h, median) = spacings_of(&g);
+    let a = anchor_mesh(&g, &h, median, &NoiseAnchor::DEFAULT);
+    assert_eq!((a.examined, a.anchored()), (0, 0));
+}
+
+/// On a polar tessellation of the unit sphere the rings crowd at the poles. With Gaussian
+/// noise of 2% of the median edge along the normals, the mesh's noise estimate is that sigma:
+/// the median of about a thousand MAD scales has a sampling error of a few percent, and the
+/// removal of a linearly growing misfit lowers it by at most a third of the squared quartic
+/// misfit of a quadric over the inner disk, which at 5 median edges on the unit sphere is below
+/// half the noise (so at most 5%): [0.8, 1.2] sigma. The dense polar vertices, where sigma
+/// exceeds a tenth of their spacing, are anchored at `sigma / 0.1`, capped at the median
+/// spacing. On the clean mesh nothing is anchored (its misfit is no noise), and on the noisy
+/// one the default fit's RMS of H is below that of the same fit without the anchor.
+#[test]
+fn the_noise_anchor_finds_the_noise_at_a_dense_pole() {
+    use curvest::neighborhood::{anchor_mesh, NoiseAnchor};
+    let clean = tessellate(
+        SurfaceKind::Sphere.surface().as_ref(),
+        Tessellation::PolarDistortion,
+        2000,
+        0,
+    )
+    .unwrap();
+    let g = MeshGeometry::new(&clean.mesh, NormalWeighting::Area);
+    let (h, median) = spacings_of(&g);
+    let a = anchor_mesh(&g, &h, median, &NoiseAnchor::DEFAULT);
+    assert!(a.examined > 0, "the poles are denser than the mesh");
+    assert_eq!(a.anchored(), 0, "clean: mesh noise {}", a.mesh_noise);
+
+    let (noisy, sigma) = clean.with_noise(&Noise::new(0.02, 5).unwrap()).unwrap();
+    let g = MeshGeometry::new(&noisy.mesh, NormalWeighting::Area);
+    let (h, median) = spacings_of(&g);
+    let a = anchor_mesh(&g, &h, median, &NoiseAnchor::DEFAULT);
+    let ratio = a.mesh_noise / sigma;
+    assert!((0.8..=1.2).contains(&ratio), "mesh noise / sigma = {ratio}");
+    assert!(a.anchored() > 0);
+    for &(v, n) in &a.normals {
+        let (s, hv) = (a.spacing[v as usize], h[v as usize]);
+        assert!(s > hv && s <= median, "vertex {v}: {s} against h {hv}");
+        assert!((n.norm() - 1.0).abs() < 1e-12);
+    }
+    let without = MEstimation::default().with_support_selector(Adaptive {
+        anchor: None,
+        ..Adaptive::DEFAULT
+    });
+    let rms = rms_h(&noisy, &[&MEstimation::default(), &without]);
+    eprintln!("RMS H with / without the anchor: {rms:?}");
+    assert!(rms[0] < rms[1], "{rms:?}");
+}

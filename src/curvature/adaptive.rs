@@ -10,7 +10,18 @@
 //!
 //! * candidate 0 is the initial estimate itself (the one-ring least-squares fit of thesis ch. 4
 //!   on meshes, the `K`-nearest fit on clouds; [`SupportSelector::uses_initial`]), so that where
-//!   nothing larger is consistent with it (clean meshes) the rule can keep it;
+//!   nothing larger is consistent with it (clean meshes) the rule can keep it. It is a
+//!   candidate only where it is the smallest support: not where its ring reaches beyond the
+//!   first radius `f_0 h` (sliver rings of polar tessellations, whose long edges make the ring
+//!   wider than the ball), and not where the spacing is noise-anchored (below). Its standard
+//!   errors use the larger of the vertex's noise scale and its own residual scale: a sliver
+//!   ring's normals are noisier than the supports' median sample. Measured on the density
+//!   suite (5,000 faces, one seed, RMS of H, with the noise anchor): the own scale takes the
+//!   polar sphere at 0.5% noise from 0.113 to 0.011 and changes no clean tessellation cell
+//!   (quick sizes) by 2%; the order rule takes the polar cylinder at 1% from 0.379 to 0.017
+//!   and the polar monkey saddle at 0.5% from 0.294 to 0.046, and moves the clean tessellation
+//!   suite's geometric mean by +0.5% (12 cells worse, by up to 1.30x on the torus's aspect-3
+//!   tessellation of 800 faces; 10 better);
 //! * then fit robustly on a geometric sequence of radii `r_k = f_0 q^k h`, `k = 0..m` (defaults
 //!   `f_0 = 1.5`, about the one-ring on regular meshes; `q = 1.5`; `m + 1 = 4` radii, cap
 //!   `5.06 h`), each radius starting IRLS from the previous radius's solution;
@@ -58,6 +69,17 @@
 //! alone (about 10 points for the unknowns) it is underestimated at 20% noise (torus p99 1.39).
 //! [`SupportKind::Adaptive`] is the estimator's default; [`SupportKind::Fixed`] keeps the
 //! thesis's rule one option away (docs/accuracy.md).
+//!
+//! **The noise-anchored spacing** ([`SupportSelector::noise_anchor`],
+//! [`crate::neighborhood::anchor`]): where a vertex is much denser than the mesh and the local
+//! noise exceeds a tenth of its spacing (the poles of polar tessellations under noise sized by
+//! the median edge), the spacing `h` of the ladder is raised to ten times the noise (at most
+//! the median spacing) and the vertex normal is replaced by a robust jet's at twice the median
+//! spacing. Measured on the density suite (5,000 faces, one seed, RMS of H, before / after):
+//! polar sphere at 5% noise 0.909 -> 0.048, torus at 2% 0.294 -> 0.031, cylinder at 5% 3.45
+//! -> 0.123, monkey saddle at 2% 1.995 -> 0.061, elliptic cone at 1% 1.158 -> 0.349, helicoid
+//! at 2% 1.319 -> 0.041 (docs/accuracy.md, density suite); on the clean tessellation suite no
+//! cell moves by more than 10% (the cap by the mesh's own noise keeps a clean cone's apex out).
 //!
 //! **The gross-error guard** (issue 8 item 2), part of [`Adaptive`]: see [`Adaptive::guard`].
 //!
@@ -178,6 +200,13 @@ pub trait SupportSelector: Send + Sync {
         None
     }
 
+    /// The noise-anchored spacing ([`crate::neighborhood::anchor`]): where the local noise
+    /// exceeds the local spacing, the support is sized from the noise and the normals are the
+    /// jets' at the mesh's scale. `None` (the default): the spacing alone.
+    fn noise_anchor(&self) -> Option<crate::neighborhood::NoiseAnchor> {
+        None
+    }
+
     /// The IRLS tolerance for this selector's fits, when looser than the estimator's own
     /// ([`crate::curvature::MEstimation::with_tol`]): the fits use `max(tol, this)`. `None`
     /// (the default): the estimator's tolerance.
@@ -291,6 +320,8 @@ pub struct Adaptive {
     pub jump: bool,
     /// The spacing floor ([`SupportSelector::spacing_floor`]).
     pub floor: Option<f64>,
+    /// The noise-anchored spacing ([`SupportSelector::noise_anchor`]).
+    pub anchor: Option<crate::neighborhood::NoiseAnchor>,
     /// The pooled-bias second look ([`SupportSelector::bias_pooling`], [`super::bias_pool`]).
     pub pooling: Option<super::bias_pool::BiasPooling>,
     /// The IRLS tolerance of the fits ([`SupportSelector::tolerance`]; `None`: the
@@ -427,6 +458,7 @@ impl Adaptive {
         consensus: true,
         jump: true,
         floor: Some(Self::SPACING_FLOOR),
+        anchor: Some(crate::neighborhood::NoiseAnchor::DEFAULT),
         pooling: Some(super::bias_pool::BiasPooling::DEFAULT),
         tol: Some(Self::DEFAULT_TOL),
         robust_normals: true,
@@ -982,6 +1014,9 @@ impl SupportSelector for Adaptive {
     fn spacing_floor(&self) -> Option<f64> {
         self.floor
     }
+    fn noise_anchor(&self) -> Option<crate::neighborhood::NoiseAnchor> {
+        self.anchor
+    }
     fn bias_pooling(&self) -> Option<super::bias_pool::BiasPooling> {
         self.pooling
     }
@@ -1198,6 +1233,12 @@ impl SupportSelector for SupportKind {
         match self {
             Self::Fixed => Fixed.spacing_floor(),
             Self::Adaptive => Adaptive::DEFAULT.spacing_floor(),
+        }
+    }
+    fn noise_anchor(&self) -> Option<crate::neighborhood::NoiseAnchor> {
+        match self {
+            Self::Fixed => Fixed.noise_anchor(),
+            Self::Adaptive => Adaptive::DEFAULT.noise_anchor(),
         }
     }
     fn bias_pooling(&self) -> Option<super::bias_pool::BiasPooling> {

@@ -488,21 +488,23 @@ where
         n
     }
 
-    /// The spacing floor of the selector ([`SupportSelector::spacing_floor`]) on `region`:
-    /// its fraction of the median spacing over the centres; `None` without a floor (or for a
-    /// single radius, or a median of 0).
-    fn spacing_floor<R: SupportRegion>(&self, region: &R) -> Option<f64> {
+    /// The spacing floor of the selector ([`SupportSelector::spacing_floor`]) given the
+    /// median spacing over the centres: its fraction of that median; `None` without a floor
+    /// (or for a single radius, or a median of 0).
+    fn spacing_floor(&self, median: Option<f64>) -> Option<f64> {
         let c = self
             .selector
             .spacing_floor()
             .filter(|_| self.selector.steps() > 1)?;
-        let mut h: Vec<f64> = (0..region.len())
-            .into_par_iter()
-            .with_min_len(256)
-            .map_init(|| region.scratch(), |s, v| region.spacing(v, s))
-            .collect();
-        let median = crate::geometry::median_in_place(&mut h)?;
+        let median = median?;
         (median > 0.0 && median.is_finite()).then_some(c * median)
+    }
+
+    /// Whether the fit needs every centre's spacing before it starts (for the spacing floor or
+    /// the noise anchor).
+    fn needs_spacings(&self) -> bool {
+        (self.selector.spacing_floor().is_some() && self.selector.steps() > 1)
+            || self.selector.noise_anchor().is_some()
     }
 
     /// The robust fit at every vertex of a region provider, in parallel.
@@ -778,8 +780,11 @@ where
         s.reports.clear();
         // candidate 0: the initial fit itself, with its own standard errors (before pruning,
         // as the initial fit sees the unpruned ring)
+        // (not where the spacing is noise-anchored: the one-ring is then far smaller than the
+        // scale at which the noise averages out)
         let offset = usize::from(
             self.selector.uses_initial()
+                && !s.nb.noise_anchored
                 && initial_candidate(
                     initial,
                     v,
@@ -789,6 +794,9 @@ where
                     self.selector.min_initial_samples(),
                     s,
                 )
+                // a candidate in the order of support size only: not where the ring reaches
+                // beyond the first radius (slivers, long edges)
+                .filter(|f| f.factor <= self.selector.factor(0, self.support.factor))
                 .map(|f| s.fits.push(f))
                 .is_some(),
         );
@@ -842,7 +850,10 @@ where
                     let sigma = extrapolated_noise(inner_scale, outer, q);
                     noise = Some(sigma);
                     for f in s.fits.iter_mut().filter(|f| f.sigma > 0.0) {
-                        let ratio = sigma / f.sigma;
+                        // the initial candidate keeps its own scale where that is the larger
+                        // (its ring noisier than the supports' median sample: slivers)
+                        let target = if f.initial { sigma.max(f.sigma) } else { sigma };
+                        let ratio = target / f.sigma;
                         f.std_err = f.std_err.map(|se| se.map(|x| x * ratio));
                     }
                 }
@@ -1117,10 +1128,37 @@ where
         let options = self.gather_options()?;
         let support = crate::neighborhood::MeshSupport::new(geom, options);
         let edges = || std::borrow::Cow::Borrowed(&geom.topology.one_ring);
-        let Some(floor) = self.spacing_floor(&support) else {
+        if !self.needs_spacings() {
             return Ok(self.fit_all(&support, Initial::OneRing(geom), 0.0, edges));
+        }
+        let h = spacings(&support);
+        let median = crate::geometry::median_in_place(&mut h.clone());
+        let floor = self.spacing_floor(median).unwrap_or(0.0);
+        // the noise anchor (`crate::neighborhood::anchor`): the anchored vertices' spacing and
+        // their normals, in a copy of the geometry made only where some vertex is anchored
+        let anchored = self
+            .selector
+            .noise_anchor()
+            .zip(median)
+            .map(|(a, m)| crate::neighborhood::anchor_mesh(geom, &h, m, &a))
+            .filter(|a| a.anchored() > 0);
+        let renormed;
+        let geom = match &anchored {
+            Some(a) => {
+                let mut g = geom.clone();
+                for &(v, n) in &a.normals {
+                    g.vertex_normals[v as usize] = n;
+                }
+                renormed = g;
+                &renormed
+            }
+            None => geom,
         };
-        let support = crate::neighborhood::MeshSupport::new(geom, options.with_min_spacing(floor)?);
+        let mut support =
+            crate::neighborhood::MeshSupport::new(geom, options.with_min_spacing(floor)?);
+        if let Some(a) = &anchored {
+            support = support.with_anchored_spacing(&a.spacing);
+        }
         Ok(self.fit_all(&support, Initial::OneRing(geom), floor, edges))
     }
 
@@ -1158,9 +1196,16 @@ where
         let support = crate::neighborhood::CloudSupport::from_geometry(cloud, index, options)?;
         let knn =
             || std::borrow::Cow::Owned(nearest_graph(&cloud.cloud.positions, index, options.knn));
-        let Some(floor) = self.spacing_floor(&support) else {
+        let floor = self
+            .spacing_floor(
+                self.needs_spacings()
+                    .then(|| crate::geometry::median_in_place(&mut spacings(&support)))
+                    .flatten(),
+            )
+            .unwrap_or(0.0);
+        if floor == 0.0 {
             return Ok(self.fit_all(&support, Initial::KNearest, 0.0, knn));
-        };
+        }
         let support = crate::neighborhood::CloudSupport::from_geometry(
             cloud,
             index,
@@ -1168,6 +1213,15 @@ where
         )?;
         Ok(self.fit_all(&support, Initial::KNearest, floor, knn))
     }
+}
+
+/// Every centre's spacing `h` ([`SupportRegion::spacing`]), in parallel.
+fn spacings<R: SupportRegion>(region: &R) -> Vec<f64> {
+    (0..region.len())
+        .into_par_iter()
+        .with_min_len(256)
+        .map_init(|| region.scratch(), |s, v| region.spacing(v, s))
+        .collect()
 }
 
 /// The `k` nearest other points of every point (rows of a [`crate::geometry::Csr`]), the

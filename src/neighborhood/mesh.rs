@@ -53,6 +53,7 @@ use crate::geometry::{MeshGeometry, Vec3};
 pub struct MeshSupport<'g> {
     geometry: &'g MeshGeometry<'g>,
     options: SupportOptions,
+    anchored: Option<&'g [f64]>,
 }
 
 /// Per-thread working memory of [`MeshSupport`]: two `#V`-long arrays (stamp marks and the
@@ -79,7 +80,28 @@ pub const MAX_GROWN_VALENCE: usize = 1024;
 impl<'g> MeshSupport<'g> {
     /// A provider over `geometry` (its vertex normals, face normals and topology are used).
     pub fn new(geometry: &'g MeshGeometry<'g>, options: SupportOptions) -> Self {
-        Self { geometry, options }
+        Self {
+            geometry,
+            options,
+            anchored: None,
+        }
+    }
+
+    /// The same provider with a noise-anchored spacing per vertex ([`super::anchor`]; 0 where a
+    /// vertex is not anchored): a region's spacing is `max(h, spacing[centre])`, and
+    /// [`Neighborhood::noise_anchored`] says where it was raised. [`SupportRegion::spacing`]
+    /// stays the `K`-nearest distance.
+    ///
+    /// # Panics
+    /// If `spacing.len()` is not the vertex count.
+    pub fn with_anchored_spacing(mut self, spacing: &'g [f64]) -> Self {
+        assert_eq!(
+            spacing.len(),
+            self.geometry.vertex_count(),
+            "one spacing per vertex"
+        );
+        self.anchored = Some(spacing);
+        self
     }
 
     /// The options.
@@ -188,7 +210,9 @@ impl SupportRegion for MeshSupport<'_> {
         out.clear();
         out.centre = centre as u32;
         out.has_edges = true;
-        let h = self.nearest(centre, s);
+        let nearest = self.nearest(centre, s);
+        let h = self.anchored.map_or(nearest, |a| a[centre].max(nearest));
+        out.noise_anchored = h > nearest;
         let r = self.options.factor * h.max(self.options.min_spacing);
         out.mean_knn_distance = h;
         out.radius = r;

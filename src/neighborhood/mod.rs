@@ -18,6 +18,7 @@
 //! ([`SupportRegion::scratch`]), for `rayon`'s `map_init`, and the [`Neighborhood`] itself is
 //! reused across vertices.
 
+pub mod anchor;
 mod cloud;
 mod geodesic;
 mod mesh;
@@ -30,6 +31,7 @@ pub(crate) mod test_meshes;
 #[cfg(test)]
 mod tests;
 
+pub use anchor::{anchor_mesh, AnchoredSpacing, NoiseAnchor};
 pub use cloud::{CloudScratch, CloudSupport};
 pub use geodesic::LocalDijkstra;
 pub use mesh::{MeshScratch, MeshSupport, MAX_GROWN_VALENCE};

@@ -44,8 +44,12 @@ pub struct Neighborhood {
     /// Whether the provider knows edges (meshes) or not (clouds).
     pub has_edges: bool,
     /// `h`, the mean Euclidean distance from the centre to its `K` nearest points (0 if it has
-    /// none).
+    /// none), or the noise-anchored spacing where that is larger ([`super::anchor`],
+    /// [`Neighborhood::noise_anchored`]).
     pub mean_knn_distance: f64,
+    /// Whether `mean_knn_distance` is the noise-anchored spacing, larger than the `K`-nearest
+    /// distance: the local noise exceeds the local spacing ([`super::anchor`]).
+    pub noise_anchored: bool,
     /// The radius `factor x h` of the support ball.
     pub radius: f64,
     /// Whether the centre's normal was replaced by its core's mean normal
@@ -100,6 +104,7 @@ impl Neighborhood {
         self.edges.clear();
         self.has_edges = false;
         self.centre_normal_replaced = false;
+        self.noise_anchored = false;
         self.mean_knn_distance = 0.0;
         self.radius = 0.0;
     }
@@ -123,6 +128,7 @@ impl Neighborhood {
         self.centre = src.centre;
         self.has_edges = src.has_edges;
         self.mean_knn_distance = src.mean_knn_distance;
+        self.noise_anchored = src.noise_anchored;
         self.radius = src.radius;
         self.centre_normal_replaced = src.centre_normal_replaced;
         self.remap.clear();

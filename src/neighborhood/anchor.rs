@@ -1,0 +1,330 @@
+//! The noise-anchored spacing: where the noise of a mesh exceeds its local spacing (dense
+//! poles, polar and locally refined tessellations), the spacing the support is sized with is
+//! raised to a multiple of the local noise, and the vertex normals there are re-estimated at the
+//! scale of the mesh.
+//!
+//! Why: the robust fit sizes its support in units of the local spacing `h` (the mean distance
+//! to the `K = 6` nearest vertices). A scanner's or the bench's noise has a size in length
+//! units, `σ`, that does not shrink with `h`: where the rings of a polar tessellation crowd
+//! together, `σ` exceeds `h`, the vertex normals (normals of faces of size `h`, tilted by `σ`)
+//! are random, and no radius of the spacing's ladder holds enough data to average them out.
+//! Measured (docs/accuracy.md, density suite): the elliptic cone's polar tessellation at 1% of
+//! the median edge was 7.7 (fixed) and 24 (adaptive) in RMS of H against 0.033 for a
+//! quadric fit at the mesh's scale.
+//!
+//! The rule ([`NoiseAnchor`]). Step 0, the mesh's noise `σ_M`: the median of the noise `σ_v`
+//! of steps 1 to 3 at up to 1,000 of the vertices as dense as the mesh (`h_v >= τ median(h)`),
+//! fitted at the larger radius `5 median(h)` so that the inner fit has its points. Then at
+//! every vertex `v` denser than the mesh (`h_v < τ median(h)`):
+//! 1. gather the vertices within the Euclidean radius `R = c median(h)` (grown over edges);
+//! 2. fit the height function `z = a0 + a1 x + a2 y + a3 x^2 + a4 x y + a5 y^2` (a degree-2
+//!    jet, Cazals and Pouget, "Estimating differential quantities using polynomial fitting of
+//!    osculating jets", SGP 2003) robustly (Geman-McClure IRLS with the MAD scale), in the
+//!    frame of the points' principal axes, on the points within `R` and on those within `R / 2`;
+//! 3. the local noise `σ_v` from the two fits' residual scales `s_R` and `s_{R/2}` (each
+//!    corrected for the 6 fitted unknowns by `sqrt(n / (n - 6))`): with `s_r^2 = σ^2 + (m r)^2`,
+//!    noise plus a misfit that grows linearly with the radius (a cone's apex, a crease; the
+//!    misfit of a smooth surface grows as `r^3`, faster, and is removed with room to spare),
+//!    `σ_v^2 = max(0, (4 s_{R/2}^2 - s_R^2) / 3)`; pure noise gives `s_{R/2} = s_R = σ`, pure
+//!    misfit `σ_v = 0`;
+//! 4. with `σ_v` capped at `σ_M` (noise that varies little across the mesh, as a scanner's
+//!    or the bench's; the cap keeps a clean mesh's dense singular points, such as a cone's
+//!    apex, whose misfit no quadric removes, from being taken for noise), where `σ_v > ρ h_v`
+//!    the vertex is *noise-anchored*: its spacing becomes
+//!    `h'_v = min(median(h), σ_v / ρ)` and its normal the jet's, `(-a1, -a2, 1)` normalised
+//!    and turned to agree with the sum of the gathered vertices' normals.
+//!
+//! `ρ = 0.1` puts the anchored vertex where the noise is 10% of its spacing, the middle of the
+//! regular meshes' noise range on which the fit is measured (0.5% to 20% of the mean edge); the
+//! cap `median(h)` makes it no coarser than the mesh's typical vertex. Vertices as dense as the
+//! mesh (`h_v >= τ median(h)`, every vertex of a regular tessellation) are not examined, so the
+//! rule changes nothing there.
+
+use nalgebra::{Matrix3, SymmetricEigen};
+
+use crate::geometry::{Frame, MeshGeometry, Vec3};
+use crate::robust::{GemanMcClure, Irls, IrlsWorkspace, LinearSample, Mad, SampleSlice};
+
+/// The noise-anchored spacing's parameters (module docs).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct NoiseAnchor {
+    /// `τ`: the vertices examined are those with `h_v < τ median(h)`. Default 0.5.
+    pub dense_ratio: f64,
+    /// `ρ`: a vertex is anchored where `σ_v > ρ h_v`, at `h'_v = σ_v / ρ`. Default 0.1.
+    pub noise_ratio: f64,
+    /// `c`: the noise fit's radius `R = c median(h)`. Default 2.0 (about 12 to 20 vertices of
+    /// a regular mesh's density, and two rings of faces of the median size).
+    pub reach: f64,
+    /// The most points a noise fit uses; beyond, every `n / max_points`-th gathered point (in
+    /// the gathering's deterministic order). Default 400.
+    pub max_points: usize,
+}
+
+impl Default for NoiseAnchor {
+    fn default() -> Self {
+        Self::DEFAULT
+    }
+}
+
+impl NoiseAnchor {
+    /// The defaults: `τ = 0.5`, `ρ = 0.1`, `c = 2`, 400 points.
+    pub const DEFAULT: Self = Self {
+        dense_ratio: 0.5,
+        noise_ratio: 0.1,
+        reach: 2.0,
+        max_points: 400,
+    };
+
+    /// The fewest points a noise fit is made from: 15, nine equations more than the 6 unknowns.
+    pub const MIN_POINTS: usize = 15;
+    /// The radius of the mesh-noise fits of step 0, `G median(h)`: `G = 5`, so that the inner
+    /// fit (radius `2.5 median(h)`) holds about 20 vertices of the mesh's typical density.
+    pub const GLOBAL_REACH: f64 = 5.0;
+    /// The most vertices step 0 fits at (every `n / 1000`-th vertex as dense as the mesh).
+    pub const GLOBAL_SAMPLES: usize = 1000;
+}
+
+/// The result of [`anchor_mesh`]: per vertex, the anchored spacing (0 where the vertex is not
+/// anchored) and the anchored vertices' jet normals.
+#[derive(Clone, Debug, Default)]
+pub struct AnchoredSpacing {
+    /// `h'_v` at anchored vertices, 0 elsewhere.
+    pub spacing: Vec<f64>,
+    /// The jet normal of every anchored vertex, by vertex index.
+    pub normals: Vec<(u32, Vec3)>,
+    /// How many vertices were examined (denser than `τ median(h)`).
+    pub examined: usize,
+    /// The mesh's noise `σ_M` (step 0; 0 where it could not be estimated).
+    pub mesh_noise: f64,
+}
+
+impl AnchoredSpacing {
+    /// The number of anchored vertices.
+    pub fn anchored(&self) -> usize {
+        self.normals.len()
+    }
+}
+
+/// One point of a noise fit, in the fit's frame and length unit.
+#[derive(Clone, Copy, Debug)]
+struct JetPoint {
+    x: f64,
+    y: f64,
+    z: f64,
+}
+
+impl LinearSample<6, 1> for JetPoint {
+    fn rows(&self) -> ([[f64; 6]; 1], [f64; 1]) {
+        let (x, y) = (self.x, self.y);
+        ([[1.0, x, y, x * x, x * y, y * y]], [self.z])
+    }
+}
+
+/// A robust degree-2 jet: its residual scale (in the fit's length unit, corrected for the
+/// unknowns) and its coefficients; `None` with too few points or a singular system.
+fn robust_jet(
+    points: &[JetPoint],
+    irls: &Irls<GemanMcClure, Mad>,
+    ws: &mut IrlsWorkspace,
+) -> Option<(f64, [f64; 6])> {
+    let n = points.len();
+    if n < NoiseAnchor::MIN_POINTS {
+        return None;
+    }
+    let model = SampleSlice::<JetPoint, 6, 1>::new(points);
+    let mut x = [0.0; 6];
+    ws.least_squares(&model, &mut x).ok()?;
+    let report = irls.solve(&model, &mut x, ws).ok()?;
+    let dof = (n as f64 / (n - 6) as f64).sqrt();
+    let sigma = report.sigma * dof;
+    (sigma.is_finite() && x.iter().all(|c| c.is_finite())).then_some((sigma, x))
+}
+
+/// The noise-anchored spacing of every vertex of `geom` (module docs), given each vertex's
+/// spacing `h` (the mean distance to its `K` nearest) and their median.
+pub fn anchor_mesh(
+    geom: &MeshGeometry<'_>,
+    h: &[f64],
+    median: f64,
+    anchor: &NoiseAnchor,
+) -> AnchoredSpacing {
+    use rayon::prelude::*;
+    let n = geom.vertex_count();
+    let mut out = AnchoredSpacing {
+        spacing: vec![0.0; n],
+        normals: Vec::new(),
+        examined: 0,
+        mesh_noise: 0.0,
+    };
+    if !(median > 0.0 && median.is_finite()) || h.len() != n {
+        return out;
+    }
+    let dense: Vec<u32> = (0..n as u32)
+        .filter(|&v| h[v as usize] < anchor.dense_ratio * median)
+        .collect();
+    out.examined = dense.len();
+    if dense.is_empty() {
+        return out;
+    }
+    // step 0: the mesh's noise, the median of the noise fits at a sample of the vertices as
+    // dense as the mesh, at the scale `G median(h)` where they hold enough points
+    let ordinary: Vec<u32> = (0..n as u32)
+        .filter(|&v| h[v as usize] >= anchor.dense_ratio * median)
+        .collect();
+    let stride = ordinary.len().div_ceil(NoiseAnchor::GLOBAL_SAMPLES).max(1);
+    let mut global: Vec<f64> = ordinary
+        .par_iter()
+        .step_by(stride)
+        .with_min_len(16)
+        .map_init(
+            || Gather::new(n),
+            |g, &v| {
+                g.noise_fit(geom, v as usize, NoiseAnchor::GLOBAL_REACH * median, anchor)
+                    .map(|(sigma, _)| sigma)
+            },
+        )
+        .flatten()
+        .collect();
+    let Some(global) = crate::geometry::median_in_place(&mut global) else {
+        return out;
+    };
+    out.mesh_noise = global;
+    let found: Vec<Option<(u32, f64, Vec3)>> = dense
+        .par_iter()
+        .with_min_len(16)
+        .map_init(
+            || Gather::new(n),
+            |g, &v| {
+                let (sigma, normal) =
+                    g.noise_fit(geom, v as usize, anchor.reach * median, anchor)?;
+                let sigma = sigma.min(global);
+                let hv = h[v as usize];
+                (sigma > anchor.noise_ratio * hv).then(|| {
+                    let spacing = (sigma / anchor.noise_ratio).min(median).max(hv);
+                    (v, spacing, normal)
+                })
+            },
+        )
+        .collect();
+    for (v, spacing, normal) in found.into_iter().flatten() {
+        out.spacing[v as usize] = spacing;
+        out.normals.push((v, normal));
+    }
+    out
+}
+
+/// Per-thread scratch of [`anchor_mesh`].
+struct Gather {
+    seen: super::StampSet,
+    points: Vec<u32>,
+    jet: Vec<JetPoint>,
+    inner: Vec<JetPoint>,
+    ws: IrlsWorkspace,
+    irls: Irls<GemanMcClure, Mad>,
+}
+
+impl Gather {
+    fn new(n: usize) -> Self {
+        let mut irls = Irls::new(GemanMcClure::DEFAULT, Mad::DEFAULT);
+        irls.max_iter = 30;
+        irls.tol = 1e-8;
+        Self {
+            seen: super::StampSet::new(n),
+            points: Vec::new(),
+            jet: Vec::new(),
+            inner: Vec::new(),
+            ws: IrlsWorkspace::new(),
+            irls,
+        }
+    }
+
+    /// Steps 1 to 3 of the rule at vertex `v` and radius `r`: the local noise `σ_v` and the jet
+    /// normal.
+    fn noise_fit(
+        &mut self,
+        geom: &MeshGeometry<'_>,
+        v: usize,
+        r: f64,
+        anchor: &NoiseAnchor,
+    ) -> Option<(f64, Vec3)> {
+        let pos = &geom.mesh.positions;
+        let ring = &geom.topology.one_ring;
+        let r2 = r * r;
+        let pc = pos[v];
+        // step 1: the vertices within `R`, grown over edges through vertices inside the ball
+        self.seen.clear();
+        self.seen.insert(v);
+        self.points.clear();
+        self.points.push(v as u32);
+        let mut next = 0;
+        while next < self.points.len() {
+            let x = self.points[next] as usize;
+            next += 1;
+            for &y in ring.row(x) {
+                let yu = y as usize;
+                if self.seen.insert(yu) && (pos[yu] - pc).norm_squared() <= r2 {
+                    self.points.push(y);
+                }
+            }
+        }
+        let stride = self.points.len().div_ceil(anchor.max_points.max(1)).max(1);
+        // the frame: principal axes of the (thinned) points about their mean; the normal's
+        // sign from the sum of their vertex normals
+        let kept = || self.points.iter().step_by(stride).map(|&p| pos[p as usize]);
+        let count = kept().count();
+        if count < NoiseAnchor::MIN_POINTS {
+            return None;
+        }
+        let mean = kept().fold(Vec3::zeros(), |a, p| a + p.coords) / count as f64;
+        let mut cov = Matrix3::zeros();
+        for p in kept() {
+            let d = p.coords - mean;
+            cov += d * d.transpose();
+        }
+        let eig = SymmetricEigen::new(cov);
+        let (imin, _) = eig
+            .eigenvalues
+            .iter()
+            .enumerate()
+            .min_by(|a, b| a.1.total_cmp(b.1))?;
+        let mut axis: Vec3 = eig.eigenvectors.column(imin).into_owned();
+        let sign: Vec3 = self
+            .points
+            .iter()
+            .map(|&p| geom.vertex_normals[p as usize])
+            .sum();
+        if axis.dot(&sign) < 0.0 {
+            axis = -axis;
+        }
+        if !(axis.norm() > 0.5 && axis.iter().all(|c| c.is_finite())) {
+            return None;
+        }
+        let frame = Frame::from_normal(axis);
+        // step 2: the jets within R and within R / 2, in units of R
+        self.jet.clear();
+        self.inner.clear();
+        for &p in self.points.iter().step_by(stride) {
+            let l = frame.local(&(pos[p as usize] - pc)) / r;
+            let q = JetPoint {
+                x: l.x,
+                y: l.y,
+                z: l.z,
+            };
+            self.jet.push(q);
+            if l.x * l.x + l.y * l.y + l.z * l.z <= 0.25 {
+                self.inner.push(q);
+            }
+        }
+        let (outer, x) = robust_jet(&self.jet, &self.irls, &mut self.ws)?;
+        // step 3: the noise left once a misfit falling linearly with the radius is removed
+        let (inner, _) = robust_jet(&self.inner, &self.irls, &mut self.ws)?;
+        let sigma = r
+            * ((4.0 * inner * inner - outer * outer) / 3.0)
+                .max(0.0)
+                .sqrt();
+        let local = Vec3::new(-x[1], -x[2], 1.0);
+        let normal = frame.u * local.x + frame.v * local.y + frame.n * local.z;
+        let len = normal.norm();
+        (len > 0.0 && len.is_finite() && sigma.is_finite()).then(|| (sigma, normal / len))
+    }
+}
