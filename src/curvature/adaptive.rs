@@ -15,13 +15,14 @@
 //!   first radius `f_0 h` (sliver rings of polar tessellations, whose long edges make the ring
 //!   wider than the ball), and not where the spacing is noise-anchored (below). Its standard
 //!   errors use the larger of the vertex's noise scale and its own residual scale: a sliver
-//!   ring's normals are noisier than the supports' median sample. Measured on the density
-//!   suite (5,000 faces, one seed, RMS of H, with the noise anchor): the own scale takes the
-//!   polar sphere at 0.5% noise from 0.113 to 0.011 and changes no clean tessellation cell
-//!   (quick sizes) by 2%; the order rule takes the polar cylinder at 1% from 0.379 to 0.017
-//!   and the polar monkey saddle at 0.5% from 0.294 to 0.046, and moves the clean tessellation
-//!   suite's geometric mean by +0.5% (12 cells worse, by up to 1.30x on the torus's aspect-3
-//!   tessellation of 800 faces; 10 better);
+//!   ring's normals are noisier than the supports' median sample. A ring wider than the first
+//!   radius stays a candidate where the mesh shows no noise at all (the noise anchor's mesh
+//!   noise is 0, [`crate::neighborhood::AnchoredSpacing::mesh_noise`]): on a clean UV sphere
+//!   its fit is the most accurate at the sliver rings by the poles (RMS of H 0.0150, against
+//!   0.0358 without it). Measured on the density suite (5,000 faces, one seed, RMS of H, with
+//!   the noise anchor): the own scale takes the polar sphere at 0.5% noise from 0.113 to
+//!   0.011; the order rule takes the polar cylinder at 1% from 0.379 to 0.019 and the polar
+//!   monkey saddle at 0.5% from 0.294 to 0.046;
 //! * then fit robustly on a geometric sequence of radii `r_k = f_0 q^k h`, `k = 0..m` (defaults
 //!   `f_0 = 1.5`, about the one-ring on regular meshes; `q = 1.5`; `m + 1 = 4` radii, cap
 //!   `5.06 h`), each radius starting IRLS from the previous radius's solution;

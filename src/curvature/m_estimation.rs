@@ -367,6 +367,8 @@ struct Scratch<T> {
     reports: Vec<IrlsReport>,
     /// The region's spacing floor ([`SupportOptions::min_spacing`]; 0 for none).
     spacing_floor: f64,
+    /// The mesh's noise ([`crate::neighborhood::AnchoredSpacing::mesh_noise`]; 0 for none).
+    mesh_noise: f64,
     /// The last vertex's record for the pooled-bias pass (with [`SupportSelector::bias_pooling`]).
     pool: Option<PoolRecord>,
 }
@@ -517,6 +519,7 @@ where
         region: &R,
         initial: Initial<'_>,
         floor: f64,
+        mesh_noise: f64,
         neighbours: impl FnOnce() -> std::borrow::Cow<'g, crate::geometry::Csr>,
     ) -> Vec<std::result::Result<(RobustFit, Status), Status>> {
         let irls = self.irls();
@@ -539,6 +542,7 @@ where
             shares: Vec::new(),
             reports: Vec::new(),
             spacing_floor: floor,
+            mesh_noise,
             pool: None,
         };
         let one = |s: &mut Scratch<R::Scratch>, v: usize| {
@@ -794,9 +798,12 @@ where
                     self.selector.min_initial_samples(),
                     s,
                 )
-                // a candidate in the order of support size only: not where the ring reaches
-                // beyond the first radius (slivers, long edges)
-                .filter(|f| f.factor <= self.selector.factor(0, self.support.factor))
+                // a candidate in the order of support sizes only: a ring wider than the first
+                // radius (slivers, long edges) is kept only where the mesh shows no noise at
+                // all (on a clean mesh its fit is there the most accurate)
+                .filter(|f| {
+                    f.factor <= self.selector.factor(0, self.support.factor) || s.mesh_noise == 0.0
+                })
                 .map(|f| s.fits.push(f))
                 .is_some(),
         );
@@ -1129,7 +1136,7 @@ where
         let support = crate::neighborhood::MeshSupport::new(geom, options);
         let edges = || std::borrow::Cow::Borrowed(&geom.topology.one_ring);
         if !self.needs_spacings() {
-            return Ok(self.fit_all(&support, Initial::OneRing(geom), 0.0, edges));
+            return Ok(self.fit_all(&support, Initial::OneRing(geom), 0.0, 0.0, edges));
         }
         let h = spacings(&support);
         let median = crate::geometry::median_in_place(&mut h.clone());
@@ -1140,8 +1147,9 @@ where
             .selector
             .noise_anchor()
             .zip(median)
-            .map(|(a, m)| crate::neighborhood::anchor_mesh(geom, &h, m, &a))
-            .filter(|a| a.anchored() > 0);
+            .map(|(a, m)| crate::neighborhood::anchor_mesh(geom, &h, m, &a));
+        let mesh_noise = anchored.as_ref().map_or(0.0, |a| a.mesh_noise);
+        let anchored = anchored.filter(|a| a.anchored() > 0);
         let renormed;
         let geom = match &anchored {
             Some(a) => {
@@ -1159,7 +1167,7 @@ where
         if let Some(a) = &anchored {
             support = support.with_anchored_spacing(&a.spacing);
         }
-        Ok(self.fit_all(&support, Initial::OneRing(geom), floor, edges))
+        Ok(self.fit_all(&support, Initial::OneRing(geom), floor, mesh_noise, edges))
     }
 
     /// The per-point robust fits on a point cloud (thesis §5.1): core = the `K` nearest, support
@@ -1204,14 +1212,14 @@ where
             )
             .unwrap_or(0.0);
         if floor == 0.0 {
-            return Ok(self.fit_all(&support, Initial::KNearest, 0.0, knn));
+            return Ok(self.fit_all(&support, Initial::KNearest, 0.0, 0.0, knn));
         }
         let support = crate::neighborhood::CloudSupport::from_geometry(
             cloud,
             index,
             options.with_min_spacing(floor)?,
         )?;
-        Ok(self.fit_all(&support, Initial::KNearest, floor, knn))
+        Ok(self.fit_all(&support, Initial::KNearest, floor, 0.0, knn))
     }
 }
 

@@ -14,19 +14,22 @@
 //!
 //! The rule ([`NoiseAnchor`]). Step 0, the mesh's noise `σ_M`: the median of the noise `σ_v`
 //! of steps 1 to 3 at up to 1,000 of the vertices as dense as the mesh (`h_v >= τ median(h)`),
-//! fitted at the larger radius `5 median(h)` so that the inner fit has its points. Then at
-//! every vertex `v` denser than the mesh (`h_v < τ median(h)`):
+//! fitted at the larger radius `5 median(h)` so that the inner fit has its points, with the
+//! misfit of step 3 taken to grow as `r^3` (a smooth surface's against its quadric: `p = 3`
+//! below; with `p = 1` the monkey saddle's misfit at that radius cancelled its noise and the
+//! polar saddle at 1% noise had `σ_M = 0`). Then at every vertex `v` denser than the mesh
+//! (`h_v < τ median(h)`):
 //! 1. gather the vertices within the Euclidean radius `R = c median(h)` (grown over edges);
 //! 2. fit the height function `z = a0 + a1 x + a2 y + a3 x^2 + a4 x y + a5 y^2` (a degree-2
 //!    jet, Cazals and Pouget, "Estimating differential quantities using polynomial fitting of
 //!    osculating jets", SGP 2003) robustly (Geman-McClure IRLS with the MAD scale), in the
 //!    frame of the points' principal axes, on the points within `R` and on those within `R / 2`;
 //! 3. the local noise `σ_v` from the two fits' residual scales `s_R` and `s_{R/2}` (each
-//!    corrected for the 6 fitted unknowns by `sqrt(n / (n - 6))`): with `s_r^2 = σ^2 + (m r)^2`,
-//!    noise plus a misfit that grows linearly with the radius (a cone's apex, a crease; the
-//!    misfit of a smooth surface grows as `r^3`, faster, and is removed with room to spare),
-//!    `σ_v^2 = max(0, (4 s_{R/2}^2 - s_R^2) / 3)`; pure noise gives `s_{R/2} = s_R = σ`, pure
-//!    misfit `σ_v = 0`;
+//!    corrected for the 6 fitted unknowns by `sqrt(n / (n - 6))`): with `s_r^2 = σ^2 + (m
+//!    r^p)^2`, noise plus a misfit that grows as `r^p`, `σ_v^2 = max(0, (4^p s_{R/2}^2 - s_R^2)
+//!    / (4^p - 1))`; pure noise gives `s_{R/2} = s_R = σ`, pure misfit `σ_v = 0`. At the dense
+//!    vertices `p = 1`, a misfit that grows linearly (a cone's apex, a crease), which removes a
+//!    faster-growing smooth misfit with room to spare;
 //! 4. with `σ_v` capped at `σ_M` (noise that varies little across the mesh, as a scanner's
 //!    or the bench's; the cap keeps a clean mesh's dense singular points, such as a cone's
 //!    apex, whose misfit no quadric removes, from being taken for noise), where `σ_v > ρ h_v`
@@ -179,8 +182,14 @@ pub fn anchor_mesh(
         .map_init(
             || Gather::new(n),
             |g, &v| {
-                g.noise_fit(geom, v as usize, NoiseAnchor::GLOBAL_REACH * median, anchor)
-                    .map(|(sigma, _)| sigma)
+                g.noise_fit(
+                    geom,
+                    v as usize,
+                    NoiseAnchor::GLOBAL_REACH * median,
+                    3,
+                    anchor,
+                )
+                .map(|(sigma, _)| sigma)
             },
         )
         .flatten()
@@ -196,7 +205,7 @@ pub fn anchor_mesh(
             || Gather::new(n),
             |g, &v| {
                 let (sigma, normal) =
-                    g.noise_fit(geom, v as usize, anchor.reach * median, anchor)?;
+                    g.noise_fit(geom, v as usize, anchor.reach * median, 1, anchor)?;
                 let sigma = sigma.min(global);
                 let hv = h[v as usize];
                 (sigma > anchor.noise_ratio * hv).then(|| {
@@ -245,6 +254,7 @@ impl Gather {
         geom: &MeshGeometry<'_>,
         v: usize,
         r: f64,
+        misfit_order: i32,
         anchor: &NoiseAnchor,
     ) -> Option<(f64, Vec3)> {
         let pos = &geom.mesh.positions;
@@ -318,8 +328,10 @@ impl Gather {
         let (outer, x) = robust_jet(&self.jet, &self.irls, &mut self.ws)?;
         // step 3: the noise left once a misfit falling linearly with the radius is removed
         let (inner, _) = robust_jet(&self.inner, &self.irls, &mut self.ws)?;
+        // s_r^2 = σ^2 + (m r^p)^2 with p = 1 or 3: σ^2 = (4^p s_{R/2}^2 - s_R^2) / (4^p - 1)
+        let w = 4f64.powi(misfit_order);
         let sigma = r
-            * ((4.0 * inner * inner - outer * outer) / 3.0)
+            * ((w * inner * inner - outer * outer) / (w - 1.0))
                 .max(0.0)
                 .sqrt();
         let local = Vec3::new(-x[1], -x[2], 1.0);
