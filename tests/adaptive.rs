@@ -243,8 +243,9 @@ fn exact_on_a_sphere_and_reports_the_radius() {
 /// against outliers ([`Adaptive::robust_normals`]): at the UV sphere's polar rows noise flips
 /// sliver faces and tilts vertex normals, and the thesis's pruning then removed nearly every
 /// point of those vertices' regions, leaving the one-ring fit (p99 2.0-7.3 on the sphere,
-/// 12.2-13.8 on the cone). The test also asserts that, without the guard, the sphere is not
-/// won.
+/// 12.2-13.8 on the cone). With the noise anchor and the initial candidate's order rule the
+/// sphere is won without the guard too (0.46 against the best other's 0.96 at commit
+/// 67e91ff), but the guard still lowers its tail (0.31): the test asserts that much.
 #[test]
 fn heavy_noise_tail_no_worse_than_the_best_other_method() {
     let opts = MethodOptions::default();
@@ -309,7 +310,7 @@ fn heavy_noise_tail_no_worse_than_the_best_other_method() {
         if sphere {
             let without = p99[2 + others.len()];
             eprintln!("sphere without the normal guard: {without:.4}");
-            assert!(without > best, "{without} <= {best}");
+            assert!(without > p99[0], "{without} <= {}", p99[0]);
         }
     }
 }
