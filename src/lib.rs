@@ -21,7 +21,9 @@
 //!   run there (for distributed engines);
 //! * [`synthetic`]: test surfaces with analytic curvature, meshes of them, noise;
 //! * [`eval`]: the accuracy bench (thesis ch. 6);
-//! * [`render`]: pictures of curvature (a software rasteriser, colour map and bar, PNG).
+//! * [`render`]: pictures of curvature (a software rasteriser, colour map and bar, PNG);
+//! * [`simd`]: the vector arithmetic of the hot loops (AVX2/FMA where the CPU has it, the
+//!   scalar reference everywhere), below every module that uses it.
 //!
 //! Conventions (DESIGN.md §1): a sphere of radius `R` with outward normals has
 //! `k1 = k2 = +1/R`; `k1 >= k2`; `H = (k1 + k2) / 2`; `K = k1 k2`; `d1 x d2 = n`.
@@ -39,6 +41,7 @@ pub mod io;
 pub mod neighborhood;
 pub mod render;
 pub mod robust;
+pub mod simd;
 pub mod smoothing;
 pub mod synthetic;
 pub mod tile;

@@ -95,6 +95,7 @@
 
 pub use super::radius_fit::RadiusFit;
 use crate::error::{Error, Result};
+use crate::simd::{Kernel, Simd};
 
 /// What a [`SupportSelector`] decides after a radius has been fitted.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -1520,6 +1521,7 @@ pub fn noise_scale(
         ]
     }));
     quartic_residual_scale(
+        Simd::detect(),
         samples,
         &scratch.point_values,
         m_eq,
@@ -1528,33 +1530,48 @@ pub fn noise_scale(
     )
 }
 
+/// [`quartic_residual_scale_portable`] compiled for the [`Simd`] path `simd` (AVX2/FMA where
+/// the CPU has them, so that its fixed-length row updates use 4-wide vectors; the same
+/// operations in the same order on every path, so the same result).
 fn quartic_residual_scale(
+    simd: Simd,
     samples: &[crate::fit::NormalVariationSample],
     values: &[[f64; 10]],
     m_eq: usize,
     r: &mut Vec<f64>,
     sums: &mut Vec<([f64; 10], f64)>,
 ) -> Option<f64> {
-    #[cfg(target_arch = "x86_64")]
-    if std::arch::is_x86_feature_detected!("avx2") {
-        // SAFETY: the CPU supports AVX2 (checked above); the function is the portable one
-        // compiled with AVX2 enabled, so that its fixed-length row updates use 4-wide vectors
-        // (the same operations in the same order: the same result).
-        return unsafe { quartic_residual_scale_avx2(samples, values, m_eq, r, sums) };
-    }
-    quartic_residual_scale_portable(samples, values, m_eq, r, sums)
+    simd.run(QuarticResidualScale {
+        samples,
+        values,
+        m_eq,
+        r,
+        sums,
+    })
 }
 
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-unsafe fn quartic_residual_scale_avx2(
-    samples: &[crate::fit::NormalVariationSample],
-    values: &[[f64; 10]],
+/// The arguments of [`quartic_residual_scale_portable`], as a [`Kernel`].
+struct QuarticResidualScale<'a> {
+    samples: &'a [crate::fit::NormalVariationSample],
+    values: &'a [[f64; 10]],
     m_eq: usize,
-    r: &mut Vec<f64>,
-    sums: &mut Vec<([f64; 10], f64)>,
-) -> Option<f64> {
-    quartic_residual_scale_portable(samples, values, m_eq, r, sums)
+    r: &'a mut Vec<f64>,
+    sums: &'a mut Vec<([f64; 10], f64)>,
+}
+
+impl Kernel for QuarticResidualScale<'_> {
+    type Output = Option<f64>;
+    #[inline(always)]
+    fn run(self) -> Option<f64> {
+        let Self {
+            samples,
+            values,
+            m_eq,
+            r,
+            sums,
+        } = self;
+        quartic_residual_scale_portable(samples, values, m_eq, r, sums)
+    }
 }
 
 /// The fit of [`noise_scale`] from the entries' values `P_i` (`values`): a sample `(i, j)`'s
@@ -1651,6 +1668,46 @@ fn quartic_residual_scale_portable(
     let med = crate::geometry::median_in_place_mapped(r, f64::sqrt)?;
     let sigma = 1.4826 * med * (m_eq as f64 / (m_eq - N) as f64).sqrt();
     sigma.is_finite().then_some(sigma)
+}
+
+#[cfg(test)]
+mod quartic_kernel_tests {
+    use super::*;
+    use crate::fit::NormalVariationSample;
+    use crate::geometry::Vec3;
+    use nalgebra::Vector2;
+    use proptest::prelude::*;
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(32))]
+
+        /// The quartic fit's scale and residuals on the detected path (AVX2/FMA where the CPU
+        /// has them) equal the scalar path's bit for bit, on random entry values and samples
+        /// (16 entries: 32 equations for the 14 unknowns).
+        #[test]
+        fn quartic_residual_scale_equals_the_scalar_path(
+            values in prop::collection::vec(prop::array::uniform10(-1.0f64..1.0), 16),
+            pairs in prop::collection::vec((0u32..16, 0u32..16, 0.1f64..2.0, -1.0f64..1.0, -1.0f64..1.0), 20..80),
+        ) {
+            let samples: Vec<NormalVariationSample> = pairs
+                .iter()
+                .map(|&(i, j, weight, bu, bv)| NormalVariationSample {
+                    a: Vec3::zeros(),
+                    b: Vector2::new(bu, bv),
+                    points: [i, j],
+                    leverage_candidate: false,
+                    weight,
+                })
+                .collect();
+            let m_eq = 2 * values.len();
+            let run = |simd: Simd| {
+                let (mut r, mut sums) = (Vec::new(), Vec::new());
+                let sigma = quartic_residual_scale(simd, &samples, &values, m_eq, &mut r, &mut sums);
+                (sigma.map(f64::to_bits), r.iter().map(|v| v.to_bits()).collect::<Vec<_>>())
+            };
+            prop_assert_eq!(run(Simd::scalar()), run(Simd::detect()));
+        }
+    }
 }
 
 /// The exponent `p` of the misfit remainder of [`noise_scale`]'s model, `sigma(r)^2 = tau^2 +

@@ -73,6 +73,7 @@ use super::samples::NormalVariationSample;
 use crate::error::{Error, Result};
 use crate::geometry::{Frame, Vec3};
 use crate::robust::{LinearModel, NormalEquations};
+use crate::simd::{Kernel, PairTable, Simd};
 use nalgebra::SMatrix;
 
 /// The number of unknowns of the joint model.
@@ -162,9 +163,10 @@ pub fn midpoints_into(
 ///
 /// **The batched sums.** [`LinearModel::accumulate_weighted`] forms the 25 sums in four
 /// partial sums each (sample `i` into lane `i mod 4`, every term `(w q_k) q_l` added by one
-/// fused multiply-add, lanes added pairwise at the end), with explicit AVX2 instructions where
-/// the CPU has them and the same operations in scalar code otherwise, so both give the same
-/// values bit for bit; they equal the per-row accumulation up to the order of the sums.
+/// fused multiply-add, lanes added pairwise at the end) by [`Simd::pair_sums`], with AVX2/FMA
+/// instructions where the CPU has them and the same operations in scalar code otherwise, so
+/// both give the same values bit for bit; they equal the per-row accumulation up to the order
+/// of the sums.
 #[derive(Clone, Debug, Default)]
 pub struct JointBatch {
     /// `q_0 .. q_4`, `b_u`, `b_v`, one column each.
@@ -348,141 +350,87 @@ impl LinearModel for JointBatch {
         self.leverage[i]
     }
     /// `ru^2 + rv^2` per sample, the same arithmetic as [`JointBatch::residual`] before its
-    /// square root (so the same values), compiled with AVX2 where the CPU has it.
+    /// square root (so the same values), compiled for the detected [`Simd`] path.
     fn squared_residuals_into(&self, x: &[f64], out: &mut [f64]) -> bool {
-        #[cfg(target_arch = "x86_64")]
-        if std::arch::is_x86_feature_detected!("avx2") {
-            // SAFETY: the CPU supports AVX2 (checked just above).
-            return unsafe { joint_squared_residuals_avx2(self, x, out) };
-        }
-        joint_squared_residuals(self, x, out)
+        Simd::detect().run(JointSquaredResiduals { m: self, x, out })
     }
     /// The 25 sums of the type's docs, then each placed at its entries.
     fn accumulate_weighted(&self, weights: &[f64], ne: &mut NormalEquations) {
-        #[cfg(target_arch = "x86_64")]
-        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
-        {
-            // SAFETY: the CPU supports AVX2 and FMA (checked just above).
-            let s = unsafe { joint_sums_avx2(self, weights) };
-            return place_sums(&s, ne);
+        place_sums(&joint_sums(Simd::detect(), self, weights), ne)
+    }
+}
+
+/// `out[i] = ru^2 + rv^2` for every sample, in one pass compiled for the [`Simd`] path;
+/// whether all are finite.
+struct JointSquaredResiduals<'a> {
+    m: &'a JointBatch,
+    x: &'a [f64],
+    out: &'a mut [f64],
+}
+
+impl Kernel for JointSquaredResiduals<'_> {
+    type Output = bool;
+    #[inline(always)]
+    fn run(self) -> bool {
+        let Self { m, x, out } = self;
+        let x: [f64; JOINT_UNKNOWNS] = x[..JOINT_UNKNOWNS].try_into().expect("7 parameters");
+        let n = m.weight.len();
+        assert_eq!(out.len(), n, "one residual per sample");
+        let [q0, q1, q2, q3, q4, bu, bv] = &m.cols;
+        let (q0, q1, q2, q3, q4, bu, bv) = (
+            &q0[..n],
+            &q1[..n],
+            &q2[..n],
+            &q3[..n],
+            &q4[..n],
+            &bu[..n],
+            &bv[..n],
+        );
+        let mut bad = 0usize;
+        for i in 0..n {
+            let ru = q0[i] * x[0] + q1[i] * x[1] + q2[i] * x[3] + q3[i] * x[4] + q4[i] * x[5];
+            let rv = q0[i] * x[1] + q1[i] * x[2] + q2[i] * x[4] + q3[i] * x[5] + q4[i] * x[6];
+            let (u, v) = (ru - bu[i], rv - bv[i]);
+            let s = u * u + v * v;
+            bad += usize::from(!s.is_finite());
+            out[i] = s;
         }
-        place_sums(&joint_sums(self, weights), ne)
+        bad == 0
     }
 }
 
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-unsafe fn joint_squared_residuals_avx2(m: &JointBatch, x: &[f64], out: &mut [f64]) -> bool {
-    joint_squared_residuals(m, x, out)
+/// The first [`SPLIT`] pairs of [`PAIRS`] (one pass of [`Simd::pair_sums`]).
+struct LowPairs;
+impl PairTable<SPLIT> for LowPairs {
+    const PAIRS: [(usize, usize); SPLIT] = sub_table::<0, SPLIT>();
 }
 
-/// `out[i] = ru^2 + rv^2` for every sample; whether all are finite.
-#[inline(always)]
-fn joint_squared_residuals(m: &JointBatch, x: &[f64], out: &mut [f64]) -> bool {
-    let x: [f64; JOINT_UNKNOWNS] = x[..JOINT_UNKNOWNS].try_into().expect("7 parameters");
-    let n = m.weight.len();
-    assert_eq!(out.len(), n, "one residual per sample");
-    let [q0, q1, q2, q3, q4, bu, bv] = &m.cols;
-    let (q0, q1, q2, q3, q4, bu, bv) = (
-        &q0[..n],
-        &q1[..n],
-        &q2[..n],
-        &q3[..n],
-        &q4[..n],
-        &bu[..n],
-        &bv[..n],
-    );
-    let mut bad = 0usize;
-    for i in 0..n {
-        let ru = q0[i] * x[0] + q1[i] * x[1] + q2[i] * x[3] + q3[i] * x[4] + q4[i] * x[5];
-        let rv = q0[i] * x[1] + q1[i] * x[2] + q2[i] * x[4] + q3[i] * x[5] + q4[i] * x[6];
-        let (u, v) = (ru - bu[i], rv - bv[i]);
-        let s = u * u + v * v;
-        bad += usize::from(!s.is_finite());
-        out[i] = s;
+/// The pairs of [`PAIRS`] from [`SPLIT`] on (the second pass).
+struct HighPairs;
+impl PairTable<{ SUMS - SPLIT }> for HighPairs {
+    const PAIRS: [(usize, usize); SUMS - SPLIT] = sub_table::<SPLIT, { SUMS - SPLIT }>();
+}
+
+/// `PAIRS[LO .. LO + N]`.
+const fn sub_table<const LO: usize, const N: usize>() -> [(usize, usize); N] {
+    let mut out = [(0, 0); N];
+    let mut j = 0;
+    while j < N {
+        out[j] = PAIRS[LO + j];
+        j += 1;
     }
-    bad == 0
+    out
 }
 
-/// The 25 sums (the order of [`PAIRS`]) in scalar code, lane by lane as the vector code.
-fn joint_sums(m: &JointBatch, weights: &[f64]) -> [f64; SUMS] {
+/// The 25 sums (the order of [`PAIRS`]) on the [`Simd`] path, in two passes of
+/// [`Simd::pair_sums`] over the columns (13 and 12 accumulators, few enough to stay in
+/// registers); each sum's value does not depend on the pass it is in.
+fn joint_sums(simd: Simd, m: &JointBatch, weights: &[f64]) -> [f64; SUMS] {
     let n = m.check_lengths(weights);
-    let mut s = [[0.0f64; 4]; SUMS];
-    add_samples(m, weights, 0, n, &mut s);
-    finish_lanes(&s)
-}
-
-/// Samples `from .. to` into the lane partial sums `s`, sample `i` into lane `i mod 4`.
-#[inline(always)]
-fn add_samples(m: &JointBatch, weights: &[f64], from: usize, to: usize, s: &mut [[f64; 4]; SUMS]) {
-    for (i, &w) in weights.iter().enumerate().take(to).skip(from) {
-        // Weights that are not positive (0, negative, NaN) add nothing.
-        let w = if w > 0.0 { w } else { 0.0 };
-        let l = i % 4;
-        for (acc, &(k, c)) in s.iter_mut().zip(PAIRS.iter()) {
-            // One rounding for the weighted coefficient and one per term, as the vector path.
-            acc[l] = (w * m.cols[k][i]).mul_add(m.cols[c][i], acc[l]);
-        }
-    }
-}
-
-/// Each sum's four lanes added pairwise, `(l0 + l1) + (l2 + l3)`.
-#[inline(always)]
-fn finish_lanes(s: &[[f64; 4]; SUMS]) -> [f64; SUMS] {
-    s.map(|v| (v[0] + v[1]) + (v[2] + v[3]))
-}
-
-/// The 25 sums with explicit 4-wide AVX2 arithmetic: lane `l` of each vector performs exactly
-/// [`add_samples`]'s operations on sample `4 k + l`, in two passes over the samples (the sums
-/// with `k < 2`, then the rest: 13 and 12 accumulators, few enough to stay in registers), so
-/// the two give the same values.
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2,fma")]
-unsafe fn joint_sums_avx2(m: &JointBatch, weights: &[f64]) -> [f64; SUMS] {
-    let n = m.check_lengths(weights);
-    let full = n - n % 4;
-    let mut lanes = [[0.0f64; 4]; SUMS];
-    // SAFETY (both calls): the CPU supports AVX2 and FMA (this function's contract), and
-    // `full <= n`, the length of every column and of `weights` (check_lengths).
-    unsafe {
-        joint_pass_avx2::<0, SPLIT>(m, weights, full, &mut lanes);
-        joint_pass_avx2::<SPLIT, { SUMS - SPLIT }>(m, weights, full, &mut lanes);
-    }
-    add_samples(m, weights, full, n, &mut lanes);
-    finish_lanes(&lanes)
-}
-
-/// The lanes of sums `LO .. LO + N` over samples `0 .. full` (`full` a multiple of 4, at most
-/// the batch's length), written to `lanes[LO .. LO + N]`.
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2,fma")]
-unsafe fn joint_pass_avx2<const LO: usize, const N: usize>(
-    m: &JointBatch,
-    weights: &[f64],
-    full: usize,
-    lanes: &mut [[f64; 4]; SUMS],
-) {
-    use std::arch::x86_64::*;
-    let zero = _mm256_setzero_pd();
-    let mut acc = [zero; N];
-    let mut i = 0;
-    while i < full {
-        // SAFETY: i + 4 <= full, at most the length of every slice read (the contract).
-        let ld = |v: &[f64]| unsafe { _mm256_loadu_pd(v.as_ptr().add(i)) };
-        let w = ld(weights);
-        // w if w > 0, else +0 (NaN compares false).
-        let w = _mm256_and_pd(w, _mm256_cmp_pd::<_CMP_GT_OQ>(w, zero));
-        for (j, a) in acc.iter_mut().enumerate() {
-            let (k, c) = PAIRS[LO + j];
-            let wk = _mm256_mul_pd(w, ld(&m.cols[k]));
-            *a = _mm256_fmadd_pd(wk, ld(&m.cols[c]), *a);
-        }
-        i += 4;
-    }
-    for (out, a) in lanes[LO..LO + N].iter_mut().zip(acc) {
-        // SAFETY: `out` holds 4 f64.
-        unsafe { _mm256_storeu_pd(out.as_mut_ptr(), a) };
-    }
+    let cols: [&[f64]; 7] = std::array::from_fn(|k| &m.cols[k][..n]);
+    let low = simd.pair_sums(LowPairs, weights, cols);
+    let high = simd.pair_sums(HighPairs, weights, cols);
+    std::array::from_fn(|p| if p < SPLIT { low[p] } else { high[p - SPLIT] })
 }
 
 /// Where each of the 15 matrix sums goes: `(sum, (i, j) of the u rows, (i, j) of the v
@@ -1017,13 +965,14 @@ mod tests {
         }
     }
 
-    /// The vector path (where the CPU has AVX2 and FMA) performs the scalar path's operations
-    /// lane by lane, so its 25 sums equal the scalar ones bit for bit, for every sample count
-    /// (the vector body takes multiples of 4, the tail the rest) and with weights that are
-    /// zero, negative or NaN (all skipped by both).
+    /// The detected path (AVX2/FMA where the CPU has them) performs the scalar path's
+    /// operations lane by lane, so its 25 sums and its squared residuals equal the scalar
+    /// ones bit for bit, for every sample count (the vector body takes multiples of 4, the
+    /// tail the rest) and with weights that are zero, negative or NaN (all skipped by both).
     #[test]
-    fn vector_sums_equal_the_scalar_sums() {
+    fn vector_passes_equal_the_scalar_path() {
         let (samples, offsets) = field_samples([0.7, -0.2, 1.3], [0.9, -0.4, 0.25, 1.1]);
+        let x = [0.3, -1.2, 0.8, 2.5, -0.6, 0.1, 1.7];
         for n in (0..12).chain([samples.len()]) {
             let model = batch_of(&samples[..n], &offsets, 0.5);
             let w: Vec<f64> = (0..n)
@@ -1034,17 +983,25 @@ mod tests {
                     k => 0.7 + k as f64 * 0.3,
                 })
                 .collect();
-            let scalar = joint_sums(&model, &w);
+            let scalar = joint_sums(Simd::scalar(), &model, &w);
             assert!(scalar.iter().all(|v| v.is_finite()));
-            #[cfg(target_arch = "x86_64")]
-            if std::arch::is_x86_feature_detected!("avx2")
-                && std::arch::is_x86_feature_detected!("fma")
-            {
-                // SAFETY: the CPU supports AVX2 and FMA (checked just above).
-                let vector = unsafe { joint_sums_avx2(&model, &w) };
-                for (k, (v, s)) in vector.iter().zip(&scalar).enumerate() {
-                    assert_eq!(v.to_bits(), s.to_bits(), "n {n}, sum {k}: {v} {s}");
-                }
+            let vector = joint_sums(Simd::detect(), &model, &w);
+            for (k, (v, s)) in vector.iter().zip(&scalar).enumerate() {
+                assert_eq!(v.to_bits(), s.to_bits(), "n {n}, sum {k}: {v} {s}");
+            }
+            let (mut a, mut b) = (vec![0.0; n], vec![0.0; n]);
+            let run = |simd: Simd, out: &mut [f64]| {
+                simd.run(JointSquaredResiduals {
+                    m: &model,
+                    x: &x,
+                    out,
+                })
+            };
+            assert!(run(Simd::scalar(), &mut a));
+            assert!(run(Simd::detect(), &mut b));
+            for (i, (p, q)) in a.iter().zip(&b).enumerate() {
+                assert_eq!(p.to_bits(), q.to_bits(), "n {n}, residual {i}: {p} {q}");
+                assert_eq!(p.sqrt(), model.residual(i, &x));
             }
         }
     }

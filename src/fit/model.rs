@@ -2,6 +2,7 @@
 
 use super::NormalVariationSample;
 use crate::robust::{LinearModel, LinearSample, NormalEquations};
+use crate::simd::{Kernel, PairTable, Simd};
 
 impl LinearSample<5, 2> for NormalVariationSample {
     /// The two rows of thesis eq. 4.5 for `x = (a, b, c, d, e)`:
@@ -79,12 +80,13 @@ impl LinearModel for CurvatureModel<'_> {
 ///     |                                S_zz |            sum w z B_v )
 /// ```
 ///
-/// These 12 sums (the middle right-hand side in two halves) are each kept as four interleaved
-/// partial sums (sample `i` into lane `i mod 4`, lanes added pairwise at the end), which the
-/// compiler turns into 4-wide vector arithmetic (AVX2 where the CPU has it, picked at run time).
-/// The result is deterministic (independent of threads and machine) and differs from the
-/// sequential per-sample sums by reassociation only: at most about `n eps sum |terms|` per
-/// entry.
+/// These 12 sums (the middle right-hand side in two halves) are formed by
+/// [`Simd::pair_sums`]: four interleaved partial sums each (sample `i` into lane `i mod 4`,
+/// every term added by a fused multiply-add, lanes added pairwise at the end), with AVX2/FMA
+/// instructions where the CPU has them and the same operations in scalar code otherwise. The
+/// result is deterministic (independent of threads and machine) and differs from the
+/// sequential per-sample sums by reassociation and fusion only: at most about
+/// `(n / 4 + n) eps / 2 sum |terms|` per entry (the bound of [`crate::simd`]).
 #[derive(Clone, Debug, Default)]
 pub struct CurvatureBatch {
     x: Vec<f64>,
@@ -171,191 +173,93 @@ impl LinearModel for CurvatureBatch {
     /// The residuals of [`CurvatureBatch::residual`] in one vectorised pass (the same
     /// arithmetic, so the same values).
     fn residuals_into(&self, x: &[f64], out: &mut [f64]) -> bool {
-        #[cfg(target_arch = "x86_64")]
-        if std::arch::is_x86_feature_detected!("avx2") {
-            // SAFETY: the CPU supports AVX2 (checked just above).
-            return unsafe { residuals_avx2(self, x, out) };
-        }
-        residuals(self, x, out)
+        residuals(Simd::detect(), self, x, out)
     }
     /// `r0^2 + r1^2` (the residual before its square root), vectorised.
     fn squared_residuals_into(&self, x: &[f64], out: &mut [f64]) -> bool {
-        #[cfg(target_arch = "x86_64")]
-        if std::arch::is_x86_feature_detected!("avx2") {
-            // SAFETY: the CPU supports AVX2 (checked just above).
-            return unsafe { squared_residuals_avx2(self, x, out) };
-        }
-        squared_residuals(self, x, out)
+        squared_residuals(Simd::detect(), self, x, out)
     }
     /// The normal equations in lane-wise sums (see the type's docs).
     fn accumulate_weighted(&self, weights: &[f64], ne: &mut NormalEquations) {
-        #[cfg(target_arch = "x86_64")]
-        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
-        {
-            // SAFETY: the CPU supports AVX2 and FMA (checked just above).
-            return unsafe { accumulate_avx2(self, weights, ne) };
-        }
-        accumulate(self, weights, ne)
+        accumulate(Simd::detect(), self, weights, ne)
     }
 }
 
-// The batched passes are compiled twice, for the baseline target and with AVX2 enabled, and
-// picked at run time. Both perform the same IEEE operations in the same order (Rust never
-// contracts a * b + c into a fused multiply-add on its own; where a fused multiply-add is wanted
-// the scalar code calls `mul_add`), so they give the same values.
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-unsafe fn residuals_avx2(m: &CurvatureBatch, x: &[f64], out: &mut [f64]) -> bool {
-    residuals(m, x, out)
+/// `out[i] = r0^2 + r1^2` for every sample (or its square root, with `ROOT`), in one pass
+/// compiled for the [`Simd`] path; whether all are finite.
+struct SquaredResiduals<'a, const ROOT: bool> {
+    m: &'a CurvatureBatch,
+    x: &'a [f64],
+    out: &'a mut [f64],
 }
 
-/// [`accumulate`] with explicit 4-wide AVX2 arithmetic: lane `l` of each vector performs
-/// exactly the scalar loop's operations on sample `4 k + l` (products of the weighted
-/// coordinates added by fused multiply-adds, which round once, as `f64::mul_add` does), so the
-/// two give the same sums bit for bit (the unit test checks it).
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2,fma")]
-unsafe fn accumulate_avx2(m: &CurvatureBatch, weights: &[f64], ne: &mut NormalEquations) {
-    use std::arch::x86_64::*;
+impl<const ROOT: bool> Kernel for SquaredResiduals<'_, ROOT> {
+    type Output = bool;
+    #[inline(always)]
+    fn run(self) -> bool {
+        let Self { m, x, out } = self;
+        let [x0, x1, x2, x3, x4]: [f64; 5] = x[..5].try_into().expect("5 parameters");
+        let n = m.x.len();
+        assert_eq!(out.len(), n, "one residual per sample");
+        let (ax, ay, az, bu, bv) = (&m.x[..n], &m.y[..n], &m.z[..n], &m.bu[..n], &m.bv[..n]);
+        let mut bad = 0usize;
+        for i in 0..n {
+            let r0 = x0 * ax[i] + x1 * ay[i] + x2 * az[i] - bu[i];
+            let r1 = x1 * ax[i] + x3 * ay[i] + x4 * az[i] - bv[i];
+            let s = r0 * r0 + r1 * r1;
+            bad += usize::from(!s.is_finite());
+            out[i] = s;
+        }
+        if ROOT {
+            for v in out.iter_mut() {
+                *v = v.sqrt();
+            }
+        }
+        bad == 0
+    }
+}
+
+fn residuals(simd: Simd, m: &CurvatureBatch, x: &[f64], out: &mut [f64]) -> bool {
+    simd.run(SquaredResiduals::<true> { m, x, out })
+}
+
+fn squared_residuals(simd: Simd, m: &CurvatureBatch, x: &[f64], out: &mut [f64]) -> bool {
+    simd.run(SquaredResiduals::<false> { m, x, out })
+}
+
+/// The 12 column pairs of the batch's sums over the columns `(x, y, z, B_u, B_v)`, in the
+/// order S_xx, S_xy, S_yy, S_xz, S_yz, S_zz, then the right-hand sides x B_u, y B_u, x B_v,
+/// z B_u, y B_v, z B_v (see [`CurvatureBatch`]).
+struct CurvaturePairs;
+
+impl PairTable<12> for CurvaturePairs {
+    const PAIRS: [(usize, usize); 12] = [
+        (0, 0),
+        (0, 1),
+        (1, 1),
+        (0, 2),
+        (1, 2),
+        (2, 2),
+        (0, 3),
+        (1, 3),
+        (0, 4),
+        (2, 3),
+        (1, 4),
+        (2, 4),
+    ];
+}
+
+/// The 12 sums of [`CurvaturePairs`] on the [`Simd`] path, added into `ne`.
+fn accumulate(simd: Simd, m: &CurvatureBatch, weights: &[f64], ne: &mut NormalEquations) {
     let n = m.check_lengths(weights);
-    let full = n - n % 4;
-    let zero = _mm256_setzero_pd();
-    let mut acc = [zero; 12];
-    let mut i = 0;
-    while i < full {
-        // SAFETY: i + 4 <= full <= n, the length of every slice read (check_lengths).
-        let ld = |v: &[f64]| unsafe { _mm256_loadu_pd(v.as_ptr().add(i)) };
-        let w = ld(weights);
-        // w if w > 0, else +0 (NaN compares false).
-        let w = _mm256_and_pd(w, _mm256_cmp_pd::<_CMP_GT_OQ>(w, zero));
-        let (x, y, z, u, v) = (ld(&m.x), ld(&m.y), ld(&m.z), ld(&m.bu), ld(&m.bv));
-        let (wx, wy, wz) = (
-            _mm256_mul_pd(w, x),
-            _mm256_mul_pd(w, y),
-            _mm256_mul_pd(w, z),
-        );
-        for (a, (p, q)) in acc.iter_mut().zip([
-            (wx, x),
-            (wx, y),
-            (wy, y),
-            (wx, z),
-            (wy, z),
-            (wz, z),
-            (wx, u),
-            (wy, u),
-            (wx, v),
-            (wz, u),
-            (wy, v),
-            (wz, v),
-        ]) {
-            *a = _mm256_fmadd_pd(p, q, *a);
-        }
-        i += 4;
-    }
-    let mut s = [[0.0f64; 4]; 12];
-    for (lanes, a) in s.iter_mut().zip(acc) {
-        // SAFETY: `lanes` holds 4 f64.
-        unsafe { _mm256_storeu_pd(lanes.as_mut_ptr(), a) };
-    }
-    accumulate_tail(m, weights, full, &mut s);
-    finish_sums(&s, ne);
+    let cols = [&m.x[..n], &m.y[..n], &m.z[..n], &m.bu[..n], &m.bv[..n]];
+    finish_sums(&simd.pair_sums(CurvaturePairs, weights, cols), ne);
 }
 
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-unsafe fn squared_residuals_avx2(m: &CurvatureBatch, x: &[f64], out: &mut [f64]) -> bool {
-    squared_residuals(m, x, out)
-}
-
+/// The 12 sums into `ne`, at their entries (see [`CurvatureBatch`]).
 #[inline(always)]
-fn residuals(m: &CurvatureBatch, x: &[f64], out: &mut [f64]) -> bool {
-    let finite = squared_residuals(m, x, out);
-    for v in out.iter_mut() {
-        *v = v.sqrt();
-    }
-    finite
-}
-
-/// `out[i] = r0^2 + r1^2` for every sample; whether all are finite.
-#[inline(always)]
-fn squared_residuals(m: &CurvatureBatch, x: &[f64], out: &mut [f64]) -> bool {
-    let [x0, x1, x2, x3, x4]: [f64; 5] = x[..5].try_into().expect("5 parameters");
-    let n = m.x.len();
-    assert_eq!(out.len(), n, "one residual per sample");
-    let (ax, ay, az, bu, bv) = (&m.x[..n], &m.y[..n], &m.z[..n], &m.bu[..n], &m.bv[..n]);
-    let mut bad = 0usize;
-    for i in 0..n {
-        let r0 = x0 * ax[i] + x1 * ay[i] + x2 * az[i] - bu[i];
-        let r1 = x1 * ax[i] + x3 * ay[i] + x4 * az[i] - bv[i];
-        let s = r0 * r0 + r1 * r1;
-        bad += usize::from(!s.is_finite());
-        out[i] = s;
-    }
-    bad == 0
-}
-
-/// The 12 lane-wise sums, in the order S_xx, S_xy, S_yy, S_xz, S_yz, S_zz, then the
-/// right-hand sides x B_u, y B_u, x B_v, z B_u, y B_v, z B_v (see [`CurvatureBatch`]).
-#[inline(always)]
-fn accumulate(m: &CurvatureBatch, weights: &[f64], ne: &mut NormalEquations) {
-    let n = m.check_lengths(weights);
-    let (ax, ay, az, bu, bv) = (&m.x[..n], &m.y[..n], &m.z[..n], &m.bu[..n], &m.bv[..n]);
-    let mut s = [[0.0f64; 4]; 12];
-    let full = n - n % 4;
-    for i in (0..full).step_by(4) {
-        let q = |v: &[f64]| -> [f64; 4] { v[i..i + 4].try_into().expect("4 lanes") };
-        let (w, x, y, z, u, v) = (q(weights), q(ax), q(ay), q(az), q(bu), q(bv));
-        for l in 0..4 {
-            add_sample(&mut s, l, w[l], x[l], y[l], z[l], u[l], v[l]);
-        }
-    }
-    accumulate_tail(m, weights, full, &mut s);
-    finish_sums(&s, ne);
-}
-
-/// Sample `(w, x, y, z, u, v)` into lane `l` of the 12 sums.
-#[inline(always)]
-#[allow(clippy::too_many_arguments)]
-fn add_sample(s: &mut [[f64; 4]; 12], l: usize, w: f64, x: f64, y: f64, z: f64, u: f64, v: f64) {
-    // Weights that are not positive (0, negative, NaN) add nothing.
-    let w = if w > 0.0 { w } else { 0.0 };
-    let (wx, wy, wz) = (w * x, w * y, w * z);
-    for (k, (p, q)) in [
-        (wx, x),
-        (wx, y),
-        (wy, y),
-        (wx, z),
-        (wy, z),
-        (wz, z),
-        (wx, u),
-        (wy, u),
-        (wx, v),
-        (wz, u),
-        (wy, v),
-        (wz, v),
-    ]
-    .into_iter()
-    .enumerate()
-    {
-        // One rounding per term, as the vector path's fused multiply-add.
-        s[k][l] = p.mul_add(q, s[k][l]);
-    }
-}
-
-/// The samples from `full` on (fewer than 4), sample `full + l` into lane `l`.
-#[inline(always)]
-fn accumulate_tail(m: &CurvatureBatch, weights: &[f64], full: usize, s: &mut [[f64; 4]; 12]) {
-    for (l, i) in (full..weights.len()).enumerate() {
-        add_sample(s, l, weights[i], m.x[i], m.y[i], m.z[i], m.bu[i], m.bv[i]);
-    }
-}
-
-/// Adds the lanes pairwise, `(l0 + l1) + (l2 + l3)`, and the sums into `ne`.
-#[inline(always)]
-fn finish_sums(s: &[[f64; 4]; 12], ne: &mut NormalEquations) {
-    let t = s.map(|v| (v[0] + v[1]) + (v[2] + v[3]));
-    let [sxx, sxy, syy, sxz, syz, szz, xbu, ybu, xbv, zbu, ybv, zbv] = t;
+fn finish_sums(t: &[f64; 12], ne: &mut NormalEquations) {
+    let [sxx, sxy, syy, sxz, syz, szz, xbu, ybu, xbv, zbu, ybv, zbv] = *t;
     for (i, j, v) in [
         (0, 0, sxx),
         (0, 1, sxy),
@@ -384,6 +288,7 @@ mod tests {
     use super::*;
     use crate::geometry::Vec3;
     use nalgebra::Vector2;
+    use proptest::prelude::*;
 
     fn samples() -> Vec<NormalVariationSample> {
         (0..37)
@@ -467,14 +372,14 @@ mod tests {
             let (p, q) = (a.rhs()[i], b.rhs()[i]);
             assert!((p - q).abs() <= bound(abs.rhs()[i]), "rhs {i}: {p} {q}");
         }
-        // The AVX2 and baseline passes give the same values bit for bit.
+        // The detected (vector) and the scalar paths give the same values bit for bit.
         let mut c = NormalEquations::new(5);
         c.add_row(0.5, &[1.0, 2.0, 3.0, 4.0, 5.0], 1.0);
-        accumulate(&batch, &w, &mut c);
+        accumulate(Simd::scalar(), &batch, &w, &mut c);
         let mut r3 = vec![0.0; s.len()];
-        assert!(residuals(&batch, &x, &mut r3));
+        assert!(residuals(Simd::scalar(), &batch, &x, &mut r3));
         assert_eq!(r, r3);
-        assert!(squared_residuals(&batch, &x, &mut r3));
+        assert!(squared_residuals(Simd::scalar(), &batch, &x, &mut r3));
         assert_eq!(r2, r3);
         for i in 0..5 {
             for j in i..5 {
@@ -487,5 +392,68 @@ mod tests {
         bad[5].b.x = f64::INFINITY;
         batch.load(&bad);
         assert!(!batch.residuals_into(&x, &mut r));
+    }
+
+    /// A random batch of `n` samples (coordinates and normal differences in -1 .. 1, as the
+    /// samplers' scaled values), with weights that include the skipped ones (0, negative, NaN).
+    fn random_batch() -> impl Strategy<Value = (Vec<NormalVariationSample>, Vec<f64>)> {
+        (0usize..30).prop_flat_map(|n| {
+            (
+                prop::collection::vec((prop::array::uniform5(-1.0f64..1.0), any::<bool>()), n),
+                prop::collection::vec(
+                    prop_oneof![Just(0.0), Just(-1.0), Just(f64::NAN), 0.0f64..3.0],
+                    n,
+                ),
+            )
+                .prop_map(|(v, w)| {
+                    let samples = v
+                        .into_iter()
+                        .enumerate()
+                        .map(|(k, ([x, y, z, u, b], lev))| NormalVariationSample {
+                            a: Vec3::new(x, y, z),
+                            b: Vector2::new(u, b),
+                            points: [0, k as u32],
+                            leverage_candidate: lev,
+                            weight: 1.0,
+                        })
+                        .collect();
+                    (samples, w)
+                })
+        })
+    }
+
+    /// [`residuals`] or [`squared_residuals`].
+    type ResidualPass = fn(Simd, &CurvatureBatch, &[f64], &mut [f64]) -> bool;
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(64))]
+
+        /// On random batches the detected path's residuals, squared residuals and normal
+        /// equations equal the scalar path's bit for bit (the same operations: `crate::simd`).
+        #[test]
+        fn batch_passes_equal_the_scalar_path(
+            (s, w) in random_batch(),
+            x in prop::array::uniform5(-10.0f64..10.0),
+        ) {
+            let mut batch = CurvatureBatch::new();
+            batch.load(&s);
+            let n = s.len();
+            let passes: [(ResidualPass, bool); 2] = [(residuals, true), (squared_residuals, false)];
+            for (f, root) in passes {
+                let (mut a, mut b) = (vec![0.0; n], vec![0.0; n]);
+                prop_assert_eq!(f(Simd::scalar(), &batch, &x, &mut a), f(Simd::detect(), &batch, &x, &mut b));
+                let bits = |v: &[f64]| v.iter().map(|r| r.to_bits()).collect::<Vec<_>>();
+                prop_assert_eq!(bits(&a), bits(&b), "root {}", root);
+            }
+            let (mut a, mut b) = (NormalEquations::new(5), NormalEquations::new(5));
+            accumulate(Simd::scalar(), &batch, &w, &mut a);
+            accumulate(Simd::detect(), &batch, &w, &mut b);
+            for i in 0..5 {
+                for j in i..5 {
+                    prop_assert_eq!(a.matrix(i, j).to_bits(), b.matrix(i, j).to_bits());
+                }
+                prop_assert_eq!(a.rhs()[i].to_bits(), b.rhs()[i].to_bits());
+            }
+        }
     }
 }

@@ -72,6 +72,7 @@ use super::loss::{GemanMcClure, Loss};
 use super::model::LinearModel;
 use super::scale::{square_threshold, Mad, ScaleEstimator};
 use crate::error::{Error, Result};
+use crate::simd::{Kernel, Simd};
 
 /// The leverage cut (thesis §5.2): a sample for which [`LinearModel::leverage_candidate`] holds
 /// and whose residual exceeds `multiple * sigma` gets weight 0 for that iteration.
@@ -892,8 +893,8 @@ impl<L: Loss, S: ScaleEstimator> Irls<L, S> {
     /// as `r_i^2 > T`, [`square_threshold`]) are applied in a second loop
     /// without carried dependencies, and the cost is summed in four interleaved partial sums
     /// (sample `i` into sum `i mod 4`, the four added pairwise at the end): loops the compiler
-    /// vectorises (with AVX2 where the CPU has it). The sum's rounding differs from a
-    /// sequential sum by at most about `n eps sum_i |term_i|`.
+    /// vectorises (with AVX2 where the CPU has it, [`Simd::run`]). The sum's rounding differs
+    /// from a sequential sum by at most about `n eps sum_i |term_i|`.
     fn cost_and_weights(&self, cost_sigma: f64, sigma: f64, ws: &mut IrlsWorkspace) -> f64 {
         let n = ws.r2.len();
         ws.step_weights.resize(n, 0.0);
@@ -902,15 +903,18 @@ impl<L: Loss, S: ScaleEstimator> Irls<L, S> {
         if cost_sigma != sigma {
             ws.scratch.resize(n, 0.0);
         }
-        let pass = Pass {
+        Simd::detect().run(Pass {
+            loss: &self.loss,
+            cost_sigma,
+            sigma,
+            cut2: square_threshold(cut),
             r2: &ws.r2,
             prior: &ws.prior,
             candidate: &ws.candidate,
             weights: &mut ws.step_weights,
             terms: &mut ws.cost_terms,
             spare: &mut ws.scratch,
-        };
-        pass.run(&self.loss, cost_sigma, sigma, square_threshold(cut))
+        })
     }
 
     /// Fill `ws.weights` from `ws.r2` at scale `sigma` (when recording), with the same
@@ -978,8 +982,13 @@ fn squared_residuals_into<M: LinearModel + ?Sized>(
 /// The element-wise part of [`Irls::cost_and_weights`] over parallel slices: fills
 /// `terms[i] = p_i rho(r_i / cost_sigma)` (0 where `p_i` is not positive) and
 /// `weights[i] = p_i w(r_i / sigma)` (0 for a leverage-cut sample, `r_i^2 > cut2`), and returns
-/// the sum of the terms. `spare` is scratch of length `n` when `cost_sigma != sigma`.
-struct Pass<'a> {
+/// the sum of the terms. `spare` is scratch of length `n` when `cost_sigma != sigma`. A
+/// [`Kernel`], compiled for the [`Simd`] path it runs on (the same values on every path).
+struct Pass<'a, L> {
+    loss: &'a L,
+    cost_sigma: f64,
+    sigma: f64,
+    cut2: f64,
     r2: &'a [f64],
     prior: &'a [f64],
     candidate: &'a [bool],
@@ -988,9 +997,11 @@ struct Pass<'a> {
     spare: &'a mut [f64],
 }
 
-impl Pass<'_> {
+impl<L: Loss> Kernel for Pass<'_, L> {
+    type Output = f64;
     #[inline(always)]
-    fn body<L: Loss>(self, loss: &L, cost_sigma: f64, sigma: f64, cut2: f64) -> f64 {
+    fn run(self) -> f64 {
+        let (loss, cost_sigma, sigma, cut2) = (self.loss, self.cost_sigma, self.sigma, self.cut2);
         let n = self.r2.len();
         let (r2, prior, cand) = (&self.r2[..n], &self.prior[..n], &self.candidate[..n]);
         let (weights, terms) = (&mut self.weights[..n], &mut self.terms[..n]);
@@ -1009,21 +1020,6 @@ impl Pass<'_> {
             };
         }
         lane_sum(terms)
-    }
-
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2")]
-    unsafe fn body_avx2<L: Loss>(self, loss: &L, cost_sigma: f64, sigma: f64, cut2: f64) -> f64 {
-        self.body(loss, cost_sigma, sigma, cut2)
-    }
-
-    fn run<L: Loss>(self, loss: &L, cost_sigma: f64, sigma: f64, cut2: f64) -> f64 {
-        #[cfg(target_arch = "x86_64")]
-        if std::arch::is_x86_feature_detected!("avx2") {
-            // SAFETY: the CPU supports AVX2 (checked just above).
-            return unsafe { self.body_avx2(loss, cost_sigma, sigma, cut2) };
-        }
-        self.body(loss, cost_sigma, sigma, cut2)
     }
 }
 
@@ -1117,5 +1113,73 @@ mod tests {
             &[0.0, 1.0],
             &[1.0, 0.0]
         ));
+    }
+
+    /// `Pass` on `simd` over `(r2, prior, candidate)`; the cost, weights and terms as bits.
+    fn pass_bits<L: Loss>(
+        simd: Simd,
+        loss: &L,
+        (cost_sigma, sigma, cut2): (f64, f64, f64),
+        (r2, prior, candidate): (&[f64], &[f64], &[bool]),
+    ) -> (u64, Vec<u64>, Vec<u64>) {
+        let n = r2.len();
+        let (mut weights, mut terms, mut spare) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+        let cost = simd.run(Pass {
+            loss,
+            cost_sigma,
+            sigma,
+            cut2,
+            r2,
+            prior,
+            candidate,
+            weights: &mut weights,
+            terms: &mut terms,
+            spare: &mut spare,
+        });
+        let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect();
+        (cost.to_bits(), bits(&weights), bits(&terms))
+    }
+
+    proptest::proptest! {
+        #![proptest_config(proptest::prelude::ProptestConfig::with_cases(64))]
+
+        /// The cost-and-weights pass compiled for the detected path (AVX2/FMA where the CPU
+        /// has them) gives the scalar compilation's cost, weights and terms bit for bit, for
+        /// every loss, with and without a separate cost scale and a leverage cut.
+        #[test]
+        fn pass_equals_the_scalar_path(
+            rows in proptest::collection::vec(
+                (0.0f64..4.0, proptest::prop_oneof![proptest::prelude::Just(0.0), 0.0f64..2.0],
+                 proptest::prelude::any::<bool>()),
+                0..40,
+            ),
+            sigma in 0.05f64..2.0,
+            cost_factor in proptest::prop_oneof![proptest::prelude::Just(1.0), 0.5f64..2.0],
+            cut2 in proptest::prop_oneof![proptest::prelude::Just(f64::INFINITY), 0.1f64..4.0],
+        ) {
+            let r2: Vec<f64> = rows.iter().map(|r| r.0 * r.0).collect();
+            let prior: Vec<f64> = rows.iter().map(|r| r.1).collect();
+            let cand: Vec<bool> = rows.iter().map(|r| r.2).collect();
+            let scales = (sigma * cost_factor, sigma, cut2);
+            let data = (&r2[..], &prior[..], &cand[..]);
+            let c = |name| crate::robust::LossKind::from_name(name, None).unwrap().parameter();
+            macro_rules! check {
+                ($loss:expr) => {{
+                    let loss = $loss;
+                    proptest::prop_assert_eq!(
+                        pass_bits(Simd::scalar(), &loss, scales, data),
+                        pass_bits(Simd::detect(), &loss, scales, data),
+                        "{}", loss.name()
+                    );
+                }};
+            }
+            use crate::robust::loss::{Cauchy, Huber, LeastSquares, Tukey, Welsch};
+            check!(LeastSquares);
+            check!(GemanMcClure::DEFAULT);
+            check!(Huber::new(c("huber").unwrap()).unwrap());
+            check!(Tukey::new(c("tukey").unwrap()).unwrap());
+            check!(Cauchy::new(c("cauchy").unwrap()).unwrap());
+            check!(Welsch::new(c("welsch").unwrap()).unwrap());
+        }
     }
 }
