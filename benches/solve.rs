@@ -1,4 +1,6 @@
-//! Normal-equation solves (faer vs nalgebra fixed-size) and a full IRLS run.
+//! Normal-equation solves (faer vs nalgebra fixed-size), a full IRLS run, and the weighted
+//! column-pair sums of the curvature model's normal equations on the scalar and the detected
+//! vector path (`curvest::simd`).
 //!
 //! `cargo bench --bench solve -- --warm-up-time 1 --measurement-time 3`
 
@@ -9,6 +11,7 @@ use curvest::robust::{
     Backend, GemanMcClure, Irls, IrlsWorkspace, LinearSample, LinearSolver, Mad, NormalEquations,
     SampleSlice,
 };
+use curvest::simd::{PairTable, Simd};
 
 struct Lcg(u64);
 impl Lcg {
@@ -102,5 +105,52 @@ fn irls(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, solves, irls);
+/// The 12 column pairs of the curvature model's normal equations over `(x, y, z, B_u, B_v)`
+/// (the products `S_xx .. S_zz` and the right-hand sides, as `fit::CurvatureBatch` sums them).
+struct CurvaturePairs;
+impl PairTable<12> for CurvaturePairs {
+    const PAIRS: [(usize, usize); 12] = [
+        (0, 0),
+        (0, 1),
+        (1, 1),
+        (0, 2),
+        (1, 2),
+        (2, 2),
+        (0, 3),
+        (1, 3),
+        (0, 4),
+        (2, 3),
+        (1, 4),
+        (2, 4),
+    ];
+}
+
+fn pair_sums(c: &mut Criterion) {
+    // 600 samples: a dense support of about 35 points (the adaptive support's large radius).
+    let n = 600;
+    let mut rng = Lcg(7);
+    let cols: Vec<Vec<f64>> = (0..5)
+        .map(|_| (0..n).map(|_| rng.next()).collect())
+        .collect();
+    let w: Vec<f64> = (0..n).map(|_| 0.5 + rng.next()).collect();
+    let cols = [
+        &cols[0][..],
+        &cols[1][..],
+        &cols[2][..],
+        &cols[3][..],
+        &cols[4][..],
+    ];
+    let mut g = c.benchmark_group("pair_sums_12x600");
+    // the scalar path, and the vector path where the CPU has one
+    let mut paths = vec![Simd::scalar()];
+    paths.extend(Some(Simd::detect()).filter(|s| s.is_vector()));
+    for simd in paths {
+        g.bench_function(simd.name(), |b| {
+            b.iter(|| black_box(simd.pair_sums(CurvaturePairs, black_box(&w), cols)))
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(benches, solves, irls, pair_sums);
 criterion_main!(benches);

@@ -1670,46 +1670,6 @@ fn quartic_residual_scale_portable(
     sigma.is_finite().then_some(sigma)
 }
 
-#[cfg(test)]
-mod quartic_kernel_tests {
-    use super::*;
-    use crate::fit::NormalVariationSample;
-    use crate::geometry::Vec3;
-    use nalgebra::Vector2;
-    use proptest::prelude::*;
-
-    proptest! {
-        #![proptest_config(ProptestConfig::with_cases(32))]
-
-        /// The quartic fit's scale and residuals on the detected path (AVX2/FMA where the CPU
-        /// has them) equal the scalar path's bit for bit, on random entry values and samples
-        /// (16 entries: 32 equations for the 14 unknowns).
-        #[test]
-        fn quartic_residual_scale_equals_the_scalar_path(
-            values in prop::collection::vec(prop::array::uniform10(-1.0f64..1.0), 16),
-            pairs in prop::collection::vec((0u32..16, 0u32..16, 0.1f64..2.0, -1.0f64..1.0, -1.0f64..1.0), 20..80),
-        ) {
-            let samples: Vec<NormalVariationSample> = pairs
-                .iter()
-                .map(|&(i, j, weight, bu, bv)| NormalVariationSample {
-                    a: Vec3::zeros(),
-                    b: Vector2::new(bu, bv),
-                    points: [i, j],
-                    leverage_candidate: false,
-                    weight,
-                })
-                .collect();
-            let m_eq = 2 * values.len();
-            let run = |simd: Simd| {
-                let (mut r, mut sums) = (Vec::new(), Vec::new());
-                let sigma = quartic_residual_scale(simd, &samples, &values, m_eq, &mut r, &mut sums);
-                (sigma.map(f64::to_bits), r.iter().map(|v| v.to_bits()).collect::<Vec<_>>())
-            };
-            prop_assert_eq!(run(Simd::scalar()), run(Simd::detect()));
-        }
-    }
-}
-
 /// The exponent `p` of the misfit remainder of [`noise_scale`]'s model, `sigma(r)^2 = tau^2 +
 /// (beta r^p)^2`: measured `p` = 2.9-3.6 on clean regular meshes (torus, monkey saddle; ratios
 /// of the scales at successive radii `1.5^p` = 3.2-4.4).
@@ -1761,4 +1721,44 @@ pub fn extrapolated_noise(inner: Option<f64>, outer: f64, q: f64) -> f64 {
     }
     let tau2 = ((g * inner * inner - outer * outer) / (g - 1.0)).max(0.0);
     outer.min(EXTRAPOLATION_SLACK * tau2.sqrt())
+}
+
+#[cfg(test)]
+mod quartic_kernel_tests {
+    use super::*;
+    use crate::fit::NormalVariationSample;
+    use crate::geometry::Vec3;
+    use nalgebra::Vector2;
+    use proptest::prelude::*;
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(32))]
+
+        /// The quartic fit's scale and residuals on the detected path (AVX2/FMA where the CPU
+        /// has them) equal the scalar path's bit for bit, on random entry values and samples
+        /// (16 entries: 32 equations for the 14 unknowns).
+        #[test]
+        fn quartic_residual_scale_equals_the_scalar_path(
+            values in prop::collection::vec(prop::array::uniform10(-1.0f64..1.0), 16),
+            pairs in prop::collection::vec((0u32..16, 0u32..16, 0.1f64..2.0, -1.0f64..1.0, -1.0f64..1.0), 20..80),
+        ) {
+            let samples: Vec<NormalVariationSample> = pairs
+                .iter()
+                .map(|&(i, j, weight, bu, bv)| NormalVariationSample {
+                    a: Vec3::zeros(),
+                    b: Vector2::new(bu, bv),
+                    points: [i, j],
+                    leverage_candidate: false,
+                    weight,
+                })
+                .collect();
+            let m_eq = 2 * values.len();
+            let run = |simd: Simd| {
+                let (mut r, mut sums) = (Vec::new(), Vec::new());
+                let sigma = quartic_residual_scale(simd, &samples, &values, m_eq, &mut r, &mut sums);
+                (sigma.map(f64::to_bits), r.iter().map(|v| v.to_bits()).collect::<Vec<_>>())
+            };
+            prop_assert_eq!(run(Simd::scalar()), run(Simd::detect()));
+        }
+    }
 }
