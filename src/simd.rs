@@ -229,9 +229,11 @@ unsafe fn pair_sums_avx2_fma<T: PairTable<N>, const C: usize, const N: usize>(
         let w = ld(weights);
         // w if w > 0, else +0 (a NaN compares false).
         let w = _mm256_and_pd(w, _mm256_cmp_pd::<_CMP_GT_OQ>(w, zero));
+        // each column once, and each weighted column once
+        let v: [__m256d; C] = std::array::from_fn(|k| ld(cols[k]));
+        let wv: [__m256d; C] = v.map(|x| _mm256_mul_pd(w, x));
         for (a, &(k, c)) in acc.iter_mut().zip(T::PAIRS.iter()) {
-            let wk = _mm256_mul_pd(w, ld(cols[k]));
-            *a = _mm256_fmadd_pd(wk, ld(cols[c]), *a);
+            *a = _mm256_fmadd_pd(wv[k], v[c], *a);
         }
         i += 4;
     }

@@ -95,7 +95,7 @@
 
 pub use super::radius_fit::RadiusFit;
 use crate::error::{Error, Result};
-use crate::simd::{Kernel, Simd};
+use crate::simd::Simd;
 
 /// What a [`SupportSelector`] decides after a radius has been fitted.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -1530,9 +1530,16 @@ pub fn noise_scale(
     )
 }
 
-/// [`quartic_residual_scale_portable`] compiled for the [`Simd`] path `simd` (AVX2/FMA where
-/// the CPU has them, so that its fixed-length row updates use 4-wide vectors; the same
-/// operations in the same order on every path, so the same result).
+/// [`quartic_residual_scale_portable`] on the [`Simd`] path `simd`: on the vector path the
+/// portable function compiled with AVX2 enabled, so that its fixed-length row updates use
+/// 4-wide vectors (the same operations in the same order on every path, so the same result).
+///
+/// This kernel keeps a wrapper of its own with the arguments passed directly, instead of a
+/// [`crate::simd::Kernel`] struct: measured with cachegrind on the bench
+/// `m_estimation_support_2threads/adaptive/10000` (commit f197b3f, 2026-12-24), the struct form
+/// leaves the per-sample updates of the entries' sums unvectorised (about 1.4 G instead of
+/// 0.45 G instructions in the kernel, 9.82 G instead of 8.70 G in the whole run), most likely
+/// because the references it reads from the struct lose their no-alias information.
 fn quartic_residual_scale(
     simd: Simd,
     samples: &[crate::fit::NormalVariationSample],
@@ -1541,37 +1548,25 @@ fn quartic_residual_scale(
     r: &mut Vec<f64>,
     sums: &mut Vec<([f64; 10], f64)>,
 ) -> Option<f64> {
-    simd.run(QuarticResidualScale {
-        samples,
-        values,
-        m_eq,
-        r,
-        sums,
-    })
-}
-
-/// The arguments of [`quartic_residual_scale_portable`], as a [`Kernel`].
-struct QuarticResidualScale<'a> {
-    samples: &'a [crate::fit::NormalVariationSample],
-    values: &'a [[f64; 10]],
-    m_eq: usize,
-    r: &'a mut Vec<f64>,
-    sums: &'a mut Vec<([f64; 10], f64)>,
-}
-
-impl Kernel for QuarticResidualScale<'_> {
-    type Output = Option<f64>;
-    #[inline(always)]
-    fn run(self) -> Option<f64> {
-        let Self {
-            samples,
-            values,
-            m_eq,
-            r,
-            sums,
-        } = self;
-        quartic_residual_scale_portable(samples, values, m_eq, r, sums)
+    #[cfg(target_arch = "x86_64")]
+    if simd.is_vector() {
+        // SAFETY: a vector `Simd` token on x86-64 is only made after detecting AVX2 and FMA.
+        return unsafe { quartic_residual_scale_avx2(samples, values, m_eq, r, sums) };
     }
+    let _ = simd;
+    quartic_residual_scale_portable(samples, values, m_eq, r, sums)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn quartic_residual_scale_avx2(
+    samples: &[crate::fit::NormalVariationSample],
+    values: &[[f64; 10]],
+    m_eq: usize,
+    r: &mut Vec<f64>,
+    sums: &mut Vec<([f64; 10], f64)>,
+) -> Option<f64> {
+    quartic_residual_scale_portable(samples, values, m_eq, r, sums)
 }
 
 /// The fit of [`noise_scale`] from the entries' values `P_i` (`values`): a sample `(i, j)`'s
