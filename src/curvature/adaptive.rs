@@ -118,6 +118,7 @@
 
 pub use super::radius_fit::RadiusFit;
 use crate::error::{Error, Result};
+use crate::simd::Simd;
 
 /// What a [`SupportSelector`] decides after a radius has been fitted.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -1562,6 +1563,7 @@ pub fn noise_scale(
         ]
     }));
     quartic_residual_scale(
+        Simd::detect(),
         samples,
         &scratch.point_values,
         m_eq,
@@ -1570,7 +1572,18 @@ pub fn noise_scale(
     )
 }
 
+/// [`quartic_residual_scale_portable`] on the [`Simd`] path `simd`: on the vector path the
+/// portable function compiled with AVX2 enabled, so that its fixed-length row updates use
+/// 4-wide vectors (the same operations in the same order on every path, so the same result).
+///
+/// This kernel keeps a wrapper of its own with the arguments passed directly, instead of a
+/// [`crate::simd::Kernel`] struct: measured with cachegrind on the bench
+/// `m_estimation_support_2threads/adaptive/10000` (commit f197b3f, 2026-12-24), the struct form
+/// leaves the per-sample updates of the entries' sums unvectorised (about 1.4 G instead of
+/// 0.45 G instructions in the kernel, 9.82 G instead of 8.70 G in the whole run), most likely
+/// because the references it reads from the struct lose their no-alias information.
 fn quartic_residual_scale(
+    simd: Simd,
     samples: &[crate::fit::NormalVariationSample],
     values: &[[f64; 10]],
     m_eq: usize,
@@ -1578,12 +1591,11 @@ fn quartic_residual_scale(
     sums: &mut Vec<([f64; 10], f64)>,
 ) -> Option<f64> {
     #[cfg(target_arch = "x86_64")]
-    if std::arch::is_x86_feature_detected!("avx2") {
-        // SAFETY: the CPU supports AVX2 (checked above); the function is the portable one
-        // compiled with AVX2 enabled, so that its fixed-length row updates use 4-wide vectors
-        // (the same operations in the same order: the same result).
+    if simd.is_vector() {
+        // SAFETY: a vector `Simd` token on x86-64 is only made after detecting AVX2 and FMA.
         return unsafe { quartic_residual_scale_avx2(samples, values, m_eq, r, sums) };
     }
+    let _ = simd;
     quartic_residual_scale_portable(samples, values, m_eq, r, sums)
 }
 
@@ -1746,4 +1758,44 @@ pub fn extrapolated_noise(inner: Option<f64>, outer: f64, q: f64) -> f64 {
     }
     let tau2 = ((g * inner * inner - outer * outer) / (g - 1.0)).max(0.0);
     outer.min(EXTRAPOLATION_SLACK * tau2.sqrt())
+}
+
+#[cfg(test)]
+mod quartic_kernel_tests {
+    use super::*;
+    use crate::fit::NormalVariationSample;
+    use crate::geometry::Vec3;
+    use nalgebra::Vector2;
+    use proptest::prelude::*;
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(32))]
+
+        /// The quartic fit's scale and residuals on the detected path (AVX2/FMA where the CPU
+        /// has them) equal the scalar path's bit for bit, on random entry values and samples
+        /// (16 entries: 32 equations for the 14 unknowns).
+        #[test]
+        fn quartic_residual_scale_equals_the_scalar_path(
+            values in prop::collection::vec(prop::array::uniform10(-1.0f64..1.0), 16),
+            pairs in prop::collection::vec((0u32..16, 0u32..16, 0.1f64..2.0, -1.0f64..1.0, -1.0f64..1.0), 20..80),
+        ) {
+            let samples: Vec<NormalVariationSample> = pairs
+                .iter()
+                .map(|&(i, j, weight, bu, bv)| NormalVariationSample {
+                    a: Vec3::zeros(),
+                    b: Vector2::new(bu, bv),
+                    points: [i, j],
+                    leverage_candidate: false,
+                    weight,
+                })
+                .collect();
+            let m_eq = 2 * values.len();
+            let run = |simd: Simd| {
+                let (mut r, mut sums) = (Vec::new(), Vec::new());
+                let sigma = quartic_residual_scale(simd, &samples, &values, m_eq, &mut r, &mut sums);
+                (sigma.map(f64::to_bits), r.iter().map(|v| v.to_bits()).collect::<Vec<_>>())
+            };
+            prop_assert_eq!(run(Simd::scalar()), run(Simd::detect()));
+        }
+    }
 }
