@@ -250,87 +250,108 @@ pub fn jet_fits(mesh: &TriMesh, topology: &super::Topology, start: &[Vec3]) -> V
     let mut out: Vec<Option<JetFit>> = (0..n)
         .into_par_iter()
         .with_min_len(256)
-        .map_init(Vec::new, |ring, v| {
-            if start[v] == Vec3::zeros() {
-                return None;
-            }
-            for rings in [2, 3] {
-                if !topology
-                    .one_ring
-                    .rings_into_capped(v as u32, rings, JET_MAX_POINTS, ring)
-                {
+        .map_init(
+            || (Vec::new(), JetRows::new()),
+            |(ring, rows), v| {
+                if start[v] == Vec3::zeros() {
                     return None;
                 }
-                if ring.len() >= JET_MIN_POINTS {
-                    break;
+                for rings in [2, 3] {
+                    if !topology
+                        .one_ring
+                        .rings_into_capped(v as u32, rings, JET_MAX_POINTS, ring)
+                    {
+                        return None;
+                    }
+                    if ring.len() >= JET_MIN_POINTS {
+                        break;
+                    }
                 }
-            }
-            if ring.len() < JET_MIN_POINTS {
-                return None;
-            }
-            let first = jet_fit_in_frame(p, v, ring, start[v])?;
-            jet_fit_in_frame(p, v, ring, first.normal)
-        })
+                if ring.len() < JET_MIN_POINTS {
+                    return None;
+                }
+                let first = jet_fit_in_frame(p, v, ring, start[v], rows)?;
+                jet_fit_in_frame(p, v, ring, first.normal, rows)
+            },
+        )
         .collect();
     out.resize(start.len(), None);
     out
 }
 
+/// The per-thread scratch of [`jet_fits`]: each ring point's basis row and scaled height.
+type JetRows = Vec<(nalgebra::SVector<f64, 10>, f64)>;
+
 /// One cubic height fit of [`jet_normals`] at `v` over `ring`, in the frame of `normal`; `None`
 /// when the normal equations are not positive definite or the result is not finite.
-fn jet_fit_in_frame(p: &[super::Point3], v: usize, ring: &[u32], normal: Vec3) -> Option<JetFit> {
+///
+/// Each point's basis row is formed once, into `rows`, and read by both the normal equations
+/// and the residuals; the normal equations accumulate only their lower triangle (the upper is
+/// its mirror, `r_i r_j = r_j r_i` exactly), in the points' order.
+fn jet_fit_in_frame(
+    p: &[super::Point3],
+    v: usize,
+    ring: &[u32],
+    normal: Vec3,
+    rows: &mut JetRows,
+) -> Option<JetFit> {
     let f = super::Frame::from_normal(normal);
-    let local = |q: u32| {
+    rows.clear();
+    let mut s2 = 0.0;
+    for &q in ring {
         let d: Vec3 = p[q as usize] - p[v];
-        (d.dot(&f.u), d.dot(&f.v), d.dot(&f.n))
-    };
-    let s2 = ring
-        .iter()
-        .map(|&q| {
-            let (x, y, _) = local(q);
-            x * x + y * y
-        })
-        .sum::<f64>()
-        / ring.len() as f64;
+        let (x, y, z) = (d.dot(&f.u), d.dot(&f.v), d.dot(&f.n));
+        s2 += x * x + y * y;
+        // (x, y) and z for now; scaled and expanded below, once the scale is known
+        let mut r = nalgebra::SVector::<f64, 10>::zeros();
+        (r[0], r[1]) = (x, y);
+        rows.push((r, z));
+    }
+    let s2 = s2 / ring.len() as f64;
     if !(s2 > 0.0 && s2.is_finite()) {
         return None;
     }
     let scale = s2.sqrt();
     let inv = 1.0 / scale;
-    let row = |q: u32| {
-        let (x, y, z) = local(q);
-        let (x, y) = (x * inv, y * inv);
-        (
-            nalgebra::SVector::<f64, 10>::from([
-                x,
-                y,
-                1.0,
-                x * x,
-                x * y,
-                y * y,
-                x * x * x,
-                x * x * y,
-                x * y * y,
-                y * y * y,
-            ]),
-            z * inv,
-        )
-    };
-    let mut ata = nalgebra::SMatrix::<f64, 10, 10>::zeros();
+    let mut lower = [0.0f64; 55];
     let mut atb = nalgebra::SVector::<f64, 10>::zeros();
-    for &q in ring {
-        let (r, z) = row(q);
-        ata += r * r.transpose();
-        atb += r * z;
+    for (r, z) in rows.iter_mut() {
+        let (x, y) = (r[0] * inv, r[1] * inv);
+        *r = nalgebra::SVector::<f64, 10>::from([
+            x,
+            y,
+            1.0,
+            x * x,
+            x * y,
+            y * y,
+            x * x * x,
+            x * x * y,
+            x * y * y,
+            y * y * y,
+        ]);
+        *z *= inv;
+        let mut k = 0;
+        for i in 0..10 {
+            for j in 0..=i {
+                lower[k] += r[i] * r[j];
+                k += 1;
+            }
+        }
+        for i in 0..10 {
+            atb[i] += r[i] * *z;
+        }
+    }
+    let mut ata = nalgebra::SMatrix::<f64, 10, 10>::zeros();
+    let mut k = 0;
+    for i in 0..10 {
+        for j in 0..=i {
+            ata[(i, j)] = lower[k];
+            ata[(j, i)] = lower[k];
+            k += 1;
+        }
     }
     let sol = ata.cholesky()?.solve(&atb);
-    let rss: f64 = ring
-        .iter()
-        .map(|&q| {
-            let (r, z) = row(q);
-            (z - r.dot(&sol)).powi(2)
-        })
-        .sum();
+    let rss: f64 = rows.iter().map(|(r, z)| (z - r.dot(&sol)).powi(2)).sum();
     let height_sd = scale * (rss / (ring.len() - 10) as f64).sqrt();
     let m = f.n - f.u * sol[0] - f.v * sol[1];
     let len = m.norm();
@@ -530,6 +551,110 @@ mod tests {
             }
         }
         assert!(fitted > 70, "{fitted} of 81 fitted");
+    }
+
+    /// The straightforward form of [`jet_fit_in_frame`] (rows formed twice, the full outer
+    /// product accumulated), which the scratch-row form must reproduce bit for bit.
+    fn jet_fit_reference(p: &[Point3], v: usize, ring: &[u32], normal: Vec3) -> Option<JetFit> {
+        let f = crate::geometry::Frame::from_normal(normal);
+        let local = |q: u32| {
+            let d: Vec3 = p[q as usize] - p[v];
+            (d.dot(&f.u), d.dot(&f.v), d.dot(&f.n))
+        };
+        let s2 = ring
+            .iter()
+            .map(|&q| {
+                let (x, y, _) = local(q);
+                x * x + y * y
+            })
+            .sum::<f64>()
+            / ring.len() as f64;
+        if !(s2 > 0.0 && s2.is_finite()) {
+            return None;
+        }
+        let scale = s2.sqrt();
+        let inv = 1.0 / scale;
+        let row = |q: u32| {
+            let (x, y, z) = local(q);
+            let (x, y) = (x * inv, y * inv);
+            (
+                nalgebra::SVector::<f64, 10>::from([
+                    x,
+                    y,
+                    1.0,
+                    x * x,
+                    x * y,
+                    y * y,
+                    x * x * x,
+                    x * x * y,
+                    x * y * y,
+                    y * y * y,
+                ]),
+                z * inv,
+            )
+        };
+        let mut ata = nalgebra::SMatrix::<f64, 10, 10>::zeros();
+        let mut atb = nalgebra::SVector::<f64, 10>::zeros();
+        for &q in ring {
+            let (r, z) = row(q);
+            ata += r * r.transpose();
+            atb += r * z;
+        }
+        let sol = ata.cholesky()?.solve(&atb);
+        let rss: f64 = ring
+            .iter()
+            .map(|&q| {
+                let (r, z) = row(q);
+                (z - r.dot(&sol)).powi(2)
+            })
+            .sum();
+        let height_sd = scale * (rss / (ring.len() - 10) as f64).sqrt();
+        let m = f.n - f.u * sol[0] - f.v * sol[1];
+        let len = m.norm();
+        (len > 0.0 && len.is_finite() && height_sd.is_finite()).then(|| JetFit {
+            normal: m / len,
+            height_sd,
+        })
+    }
+
+    /// The jet fits are bit for bit those of the reference form, on a noisy irregular mesh
+    /// (both fits of every vertex, from the area-weighted start) and on a clean regular one.
+    #[test]
+    fn jet_fits_match_the_reference_form_bit_for_bit() {
+        use crate::synthetic::{regular_grid, tessellate, Noise, SurfaceKind, Tessellation, Torus};
+        let irregular = tessellate(
+            SurfaceKind::MonkeySaddle.surface().as_ref(),
+            Tessellation::Mixed,
+            1500,
+            0,
+        )
+        .unwrap()
+        .with_noise(&Noise::new(0.02, 5).unwrap())
+        .unwrap()
+        .0;
+        let regular = regular_grid(&Torus::default(), 40, 20).unwrap();
+        for m in [&irregular.mesh, &regular.mesh] {
+            let topo = crate::geometry::Topology::new(m);
+            let start = vertex_normals(m, NormalWeighting::Area);
+            let fits = jet_fits(m, &topo, &start);
+            let (mut ring, mut rows, mut fitted) = (Vec::new(), JetRows::new(), 0);
+            for v in 0..m.vertex_count() {
+                topo.one_ring
+                    .rings_into_capped(v as u32, 2, JET_MAX_POINTS, &mut ring);
+                if ring.len() < JET_MIN_POINTS {
+                    continue;
+                }
+                let a = jet_fit_in_frame(&m.positions, v, &ring, start[v], &mut rows);
+                let b = jet_fit_reference(&m.positions, v, &ring, start[v]);
+                assert_eq!(a, b, "vertex {v}, first fit");
+                if let Some(first) = a {
+                    let again = jet_fit_reference(&m.positions, v, &ring, first.normal);
+                    assert_eq!(fits[v], again, "vertex {v}");
+                    fitted += 1;
+                }
+            }
+            assert!(fitted * 10 > 9 * m.vertex_count(), "{fitted} fitted");
+        }
     }
 
     proptest::proptest! {
