@@ -71,6 +71,190 @@ enum BenchCommand {
     /// PCA and jet normals against plain jet fits at k = 20, 50, 150; CSV + markdown + SVG in
     /// --out.
     Clouds(CloudsCliArgs),
+    /// The speed bench (issue 28): the whole `estimate` process (binary PLY in, CSV out) per
+    /// method on regular tori of the given sizes, one child process per run; prints the stage
+    /// times, throughput and peak memory, and writes them to OUT/speed.md.
+    Speed(SpeedCliArgs),
+    /// One run of the speed bench: `estimate` with the same options, then one line of stage
+    /// times and peak memory on stdout.
+    #[command(hide = true)]
+    SpeedRun(EstimateArgs),
+}
+
+#[derive(Args, Debug)]
+struct SpeedCliArgs {
+    /// Comma-separated face counts (each the nearest regular torus, a `2n x n` grid).
+    #[arg(long, default_value = "10000,100000")]
+    sizes: String,
+    /// Comma-separated methods (`estimate --method` names; `m-estimation+fixed` and
+    /// `m-estimation+adaptive` set `--support`).
+    #[arg(long, default_value = "one-ring,m-estimation+fixed,m-estimation")]
+    methods: String,
+    /// Worker threads of each run (default: all cores).
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..))]
+    threads: Option<u32>,
+    /// Output folder: the meshes (torus-FACES.ply, kept for other tools and profilers) and
+    /// speed.md.
+    #[arg(long)]
+    out: PathBuf,
+    /// No progress lines.
+    #[arg(long, short)]
+    quiet: bool,
+}
+
+/// A method of `bench speed`: the `--method` name and the `--support` kind, if given.
+fn speed_method(spec: &str) -> Result<(String, Option<String>)> {
+    let (name, support) = match spec.split_once('+') {
+        Some((n, s @ ("fixed" | "adaptive"))) if n == "m-estimation" => (n, Some(s.to_string())),
+        Some(_) => {
+            return Err(usage(format!(
+                "bench speed: method `{spec}`: the only options are m-estimation+fixed and \
+                 m-estimation+adaptive"
+            )))
+        }
+        None => (spec, None),
+    };
+    Method::from_str(name, false)
+        .map_err(|_| usage(format!("bench speed: unknown method `{name}`")))?;
+    Ok((name.to_string(), support))
+}
+
+/// `curvest bench speed`.
+fn bench_speed(a: &SpeedCliArgs) -> Result<()> {
+    use curvest::eval::speed::{speed_table, speed_torus, SpeedRecord, SpeedRun};
+    let sizes: Vec<usize> = a
+        .sizes
+        .split(',')
+        .map(|s| s.trim().parse().ok().filter(|&n: &usize| n > 0))
+        .collect::<Option<_>>()
+        .ok_or_else(|| usage(format!("--sizes `{}`: not a list of face counts", a.sizes)))?;
+    let methods: Vec<(String, (String, Option<String>))> = a
+        .methods
+        .split(',')
+        .map(|m| Ok((m.trim().to_string(), speed_method(m.trim())?)))
+        .collect::<Result<_>>()?;
+    std::fs::create_dir_all(&a.out)
+        .with_context(|| format!("cannot create {}", a.out.display()))?;
+    let exe = std::env::current_exe().context("cannot find the curvest binary")?;
+    let mut records = Vec::new();
+    for &size in &sizes {
+        let m = speed_torus(size)?;
+        let (faces, vertices) = (m.mesh.face_count(), m.mesh.vertex_count());
+        let ply = a.out.join(format!("torus-{faces}.ply"));
+        io::write_ply_path(
+            &ply,
+            &PlyGeometry::mesh(&m.mesh),
+            None,
+            PlyEncoding::BinaryLittleEndian,
+        )?;
+        drop(m);
+        let csv = a.out.join("speed-run.csv");
+        for (label, (name, support)) in &methods {
+            let mut cmd = std::process::Command::new(&exe);
+            cmd.args(["bench", "speed-run", "-q", "--method", name])
+                .arg(&ply)
+                .arg("-o")
+                .arg(&csv);
+            if let Some(s) = support {
+                cmd.args(["--support", s]);
+            }
+            if let Some(t) = a.threads {
+                cmd.args(["--threads", &t.to_string()]);
+            }
+            let started = Instant::now();
+            let out = cmd
+                .output()
+                .with_context(|| format!("cannot run {}", exe.display()))?;
+            let process_seconds = started.elapsed().as_secs_f64();
+            let stdout = String::from_utf8_lossy(&out.stdout);
+            let run = SpeedRun::from_output(&stdout).filter(|_| out.status.success());
+            let Some(run) = run else {
+                anyhow::bail!(
+                    "bench speed: {label} on {}: the run failed ({}): {}",
+                    ply.display(),
+                    out.status,
+                    String::from_utf8_lossy(&out.stderr).trim()
+                );
+            };
+            if !a.quiet {
+                eprintln!(
+                    "{faces} faces, {label}: {process_seconds:.3} s, peak {:.0} MB",
+                    run.peak() as f64 * 1024.0 / 1e6
+                );
+            }
+            records.push(SpeedRecord {
+                method: label.clone(),
+                faces,
+                vertices,
+                run,
+                process_seconds,
+            });
+        }
+        std::fs::remove_file(&csv).ok();
+    }
+    let table = speed_table(&records);
+    let md = a.out.join("speed.md");
+    std::fs::write(
+        &md,
+        format!("# curvest bench speed\n\n{}\n{table}", machine_line()),
+    )
+    .with_context(|| format!("cannot write {}", md.display()))?;
+    print!("{table}");
+    println!("bench speed: wrote {}", md.display());
+    Ok(())
+}
+
+/// `nproc` and the CPU's model name, for the speed bench's report.
+fn machine_line() -> String {
+    let cpu = std::fs::read_to_string("/proc/cpuinfo")
+        .ok()
+        .and_then(|s| {
+            s.lines()
+                .find_map(|l| l.strip_prefix("model name"))
+                .map(|r| r.trim_start_matches([' ', '\t', ':']).to_string())
+        })
+        .unwrap_or_else(|| "unknown".into());
+    let threads = std::thread::available_parallelism().map_or(0, |n| n.get());
+    format!("Machine: {threads} hardware threads, CPU {cpu}.\n")
+}
+
+/// `curvest bench speed-run`: `estimate` with a clock around each stage; prints the
+/// [`curvest::eval::speed::SpeedRun`] line.
+fn speed_run(args: &EstimateArgs) -> Result<()> {
+    let kind = output_kind(args)?;
+    let Some(estimator) = make_estimator(args)? else {
+        return Err(usage("bench speed-run: no estimator for the method"));
+    };
+    let mut clock = Clock::start();
+    let computed = compute_estimate(args, estimator.as_ref(), &mut clock)?;
+    write_estimate(args, kind, &computed)?;
+    clock.lap(4);
+    println!("{}", clock.run.to_line());
+    Ok(())
+}
+
+/// The clock of `bench speed-run`: wall time and peak memory at the end of each stage
+/// ([`curvest::eval::speed::STAGES`]).
+struct Clock {
+    run: curvest::eval::speed::SpeedRun,
+    last: Instant,
+}
+
+impl Clock {
+    fn start() -> Self {
+        Self {
+            run: Default::default(),
+            last: Instant::now(),
+        }
+    }
+
+    /// Ends stage `k` (adding the time since the last lap) and records the peak memory.
+    fn lap(&mut self, k: usize) {
+        let now = Instant::now();
+        self.run.seconds[k] += (now - self.last).as_secs_f64();
+        self.run.peak_kib[k] = curvest::eval::speed::peak_rss_kib().unwrap_or(0);
+        self.last = now;
+    }
 }
 
 #[derive(Args, Debug)]
@@ -622,23 +806,30 @@ enum OutputKind {
     Ply,
 }
 
+/// The output kind from `-o`'s extension.
+fn output_kind(args: &EstimateArgs) -> Result<OutputKind> {
+    Ok(
+        match args
+            .output
+            .extension()
+            .and_then(|e| e.to_str())
+            .map(str::to_ascii_lowercase)
+            .as_deref()
+        {
+            Some("csv") => OutputKind::Csv,
+            Some("ply") => OutputKind::Ply,
+            _ => {
+                return Err(usage(format!(
+                    "output {}: the extension must be .csv or .ply",
+                    args.output.display()
+                )))
+            }
+        },
+    )
+}
+
 fn estimate(args: &EstimateArgs) -> Result<()> {
-    let kind = match args
-        .output
-        .extension()
-        .and_then(|e| e.to_str())
-        .map(str::to_ascii_lowercase)
-        .as_deref()
-    {
-        Some("csv") => OutputKind::Csv,
-        Some("ply") => OutputKind::Ply,
-        _ => {
-            return Err(usage(format!(
-                "output {}: the extension must be .csv or .ply",
-                args.output.display()
-            )))
-        }
-    };
+    let kind = output_kind(args)?;
     if args.scale == ScaleName::Fixed && args.sigma.is_none() {
         return Err(usage("--scale fixed needs --sigma VALUE"));
     }
@@ -744,6 +935,7 @@ fn estimate_cloud(
     cloud: &PointCloud,
     estimator: &dyn CurvatureEstimator,
     pool: &rayon::ThreadPool,
+    clock: &mut Clock,
 ) -> Result<CloudRun> {
     let options = cloud_normal_options(args)?;
     if (cloud.normals.is_none() || options.recompute) && cloud.len() < options.needed_k() {
@@ -760,6 +952,7 @@ fn estimate_cloud(
     pb.finish_and_clear();
     let prepared =
         prepared.with_context(|| format!("{}: cannot prepare the cloud", args.input.display()))?;
+    clock.lap(2);
     let n = cloud.len();
     if !args.quiet {
         eprint!("{}", normal_note(&prepared.report, &options, n));
@@ -816,7 +1009,7 @@ fn run_estimate(
     kind: OutputKind,
     estimator: &dyn CurvatureEstimator,
 ) -> Result<()> {
-    let computed = compute_estimate(args, estimator)?;
+    let computed = compute_estimate(args, estimator, &mut Clock::start())?;
     write_estimate(args, kind, &computed)
 }
 
@@ -845,8 +1038,13 @@ impl Computed {
 }
 
 /// Load, compute normals, estimate in a local thread pool, warn about missing estimates.
-fn compute_estimate(args: &EstimateArgs, estimator: &dyn CurvatureEstimator) -> Result<Computed> {
+fn compute_estimate(
+    args: &EstimateArgs,
+    estimator: &dyn CurvatureEstimator,
+    clock: &mut Clock,
+) -> Result<Computed> {
     let (loaded, _) = load_with_progress(&args.input, args.drop_non_finite, args.quiet)?;
+    clock.lap(0);
     if !args.quiet {
         eprint!("{}", loaded.notes);
     }
@@ -928,9 +1126,10 @@ fn compute_estimate(args: &EstimateArgs, estimator: &dyn CurvatureEstimator) -> 
         }
         _ => None,
     };
+    clock.lap(1);
     let (field, cloud_normals) = match (&loaded.shape, cloud) {
         (_, Some(c)) => {
-            let run = estimate_cloud(args, c, estimator, &pool)?;
+            let run = estimate_cloud(args, c, estimator, &pool, clock)?;
             (run.field, Some(run.normals))
         }
         (Shape::Mesh(m), None) => {
@@ -944,6 +1143,7 @@ fn compute_estimate(args: &EstimateArgs, estimator: &dyn CurvatureEstimator) -> 
                 if let Some(o) = &oriented {
                     align_seam_normals(&mut g, &o.seam_vertex);
                 }
+                clock.lap(2);
                 let mut field = estimator.estimate(Surface::Mesh(&g))?;
                 if let Some(o) = &oriented {
                     field.flag(&o.non_orientable_vertex, Status::NonOrientable);
@@ -1003,6 +1203,7 @@ fn compute_estimate(args: &EstimateArgs, estimator: &dyn CurvatureEstimator) -> 
             values: kept.iter().map(|&i| Some(i as f64)).collect(),
         });
     }
+    clock.lap(3);
     Ok(Computed {
         loaded,
         as_cloud,
@@ -1071,6 +1272,8 @@ fn main() -> ExitCode {
         Command::Bench(BenchCommand::Accuracy(a)) => bench_accuracy(a),
         Command::Bench(BenchCommand::Export(a)) => bench_export(a),
         Command::Bench(BenchCommand::Clouds(a)) => bench_clouds(a),
+        Command::Bench(BenchCommand::Speed(a)) => bench_speed(a),
+        Command::Bench(BenchCommand::SpeedRun(a)) => speed_run(a),
     };
     match r {
         Ok(()) => ExitCode::SUCCESS,

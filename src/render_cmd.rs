@@ -270,7 +270,7 @@ pub fn run(a: &RenderArgs) -> Result<()> {
         };
         let estimator = super::make_estimator(&eargs)?
             .ok_or_else(|| usage(format!("no estimator for `{}`", value_name(a.method))))?;
-        let computed = compute_estimate(&eargs, estimator.as_ref())?;
+        let computed = compute_estimate(&eargs, estimator.as_ref(), &mut crate::Clock::start())?;
         let values = field_values(&computed.field, &column)?;
         let dirs = a.directions.then(|| {
             computed

@@ -12,7 +12,9 @@
 //!   methods;
 //! * [`sheets`]: comparison sheets, pictures of every method against noise levels per surface;
 //! * [`cli`]: [`cli::bench_accuracy`], the whole `curvest bench accuracy` command but the
-//!   argument parser, the method registry and the progress bar.
+//!   argument parser, the method registry and the progress bar;
+//! * [`speed`]: the speed bench's meshes, its child runs' report and its table (`curvest bench
+//!   speed`, docs/performance.md).
 //!
 //! The protocol and its differences from the thesis are described in docs/accuracy-bench.md.
 
@@ -27,6 +29,7 @@ pub mod report;
 pub mod results;
 pub mod runner;
 pub mod sheets;
+pub mod speed;
 pub mod suites;
 
 pub use config::{parse_method_list, parse_suites, BenchConfig, MethodList, SuiteKind};
