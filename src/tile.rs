@@ -112,6 +112,10 @@ fn rows_of(field: &CurvatureField, rows: &[u32]) -> CurvatureField {
                 values: rows.iter().map(|i| c.values[pick(i)]).collect(),
             })
             .collect(),
+        uncertainty: field
+            .uncertainty
+            .as_ref()
+            .map(|u| rows.iter().map(|i| u[pick(i)]).collect()),
     }
 }
 

@@ -1301,10 +1301,6 @@ pub struct StatsScratch {
     point_sums: Vec<([f64; 10], f64)>,
 }
 
-/// The MAD scale of the residual norm `|r|` of a 2-vector with i.i.d. Gaussian components of
-/// standard deviation `s` is `1.4826 median |r| = 1.4826 s sqrt(2 ln 2) = 1.7456 s`.
-const MAD_OF_NORM_PER_COMPONENT: f64 = 1.745_6;
-
 /// Standard errors of the shape-operator entries `(a, b, d)` of a robust fit, from its final
 /// weights: a sandwich (linearisation) estimate that treats the noise as belonging to the
 /// *points*, not to the pairs.
@@ -1334,10 +1330,28 @@ pub fn fit_standard_errors(
     sigma: f64,
     scratch: &mut StatsScratch,
 ) -> Option<[f64; 3]> {
+    fit_covariance(samples, weights, points, sigma, scratch).map(|c| c.std_err())
+}
+
+/// The covariance of `(a, b, d)` whose diagonal [`fit_standard_errors`] gives
+/// ([`super::uncertainty::shape_covariance`]).
+pub fn fit_covariance(
+    samples: &[crate::fit::NormalVariationSample],
+    weights: &[f64],
+    points: usize,
+    sigma: f64,
+    scratch: &mut StatsScratch,
+) -> Option<super::uncertainty::ShapeCovariance> {
     if samples.len() != weights.len() {
         return None;
     }
-    sandwich(samples, weights.iter().copied(), points, sigma, scratch)
+    super::uncertainty::shape_covariance(
+        samples,
+        weights.iter().copied(),
+        points,
+        sigma,
+        &mut scratch.g,
+    )
 }
 
 /// The scale and standard errors of a weighted least-squares fit `x` of `samples` with their
@@ -1358,6 +1372,17 @@ pub fn initial_standard_errors(
     points: usize,
     scratch: &mut StatsScratch,
 ) -> Option<(f64, [f64; 3])> {
+    initial_covariance(samples, x, reduced, points, scratch).map(|(s, c)| (s, c.std_err()))
+}
+
+/// The scale and covariance of `(a, b, d)` of [`initial_standard_errors`].
+pub fn initial_covariance(
+    samples: &[crate::fit::NormalVariationSample],
+    x: &[f64; 5],
+    reduced: bool,
+    points: usize,
+    scratch: &mut StatsScratch,
+) -> Option<(f64, super::uncertainty::ShapeCovariance)> {
     let p = if reduced { 3 } else { 5 };
     let m = 2 * samples.len();
     if m <= p {
@@ -1372,8 +1397,14 @@ pub fn initial_standard_errors(
     if !sigma.is_finite() {
         return None;
     }
-    let se = prior_standard_errors(samples, points, sigma, scratch)?;
-    Some((sigma, se))
+    let cov = super::uncertainty::shape_covariance(
+        samples,
+        samples.iter().map(|s| s.weight),
+        points,
+        sigma,
+        &mut scratch.g,
+    )?;
+    Some((sigma, cov))
 }
 
 /// The standard errors of [`fit_standard_errors`] for a least-squares fit with the samples'
@@ -1393,7 +1424,7 @@ pub fn prior_standard_errors(
     )
 }
 
-/// The sandwich covariance of [`fit_standard_errors`] for the weights `weights` (one per sample).
+/// The standard errors of the covariance of [`super::uncertainty::shape_covariance`].
 fn sandwich(
     samples: &[crate::fit::NormalVariationSample],
     weights: impl Iterator<Item = f64>,
@@ -1401,58 +1432,8 @@ fn sandwich(
     sigma: f64,
     scratch: &mut StatsScratch,
 ) -> Option<[f64; 3]> {
-    use nalgebra::Matrix5;
-    // The rows of a sample are [a0 a1 a2 0 0] and [0 a0 0 a1 a2], so A^T A has the 6 distinct
-    // products a_i a_k, each at fixed entries (`structured` below), and w A^T (5x2) is fixed by
-    // the 3-vector `w a`: column 0 is [c0 c1 c2 0 0], column 1 is [0 c0 0 c1 c2]. So each
-    // point's G_p is fixed by `c_p = sum_{(p, j)} w a - sum_{(i, p)} w a`, and
-    // `sum_p G_p G_p^T` is `structured` of the 6 distinct entries of `sum_p c_p c_p^T`.
-    #[rustfmt::skip]
-    let structured = |t: &[f64; 6]| Matrix5::new(
-        t[0], t[1], t[2], 0.0,  0.0,
-        t[1], t[3] + t[0], t[4], t[1], t[2],
-        t[2], t[4], t[5], 0.0,  0.0,
-        0.0,  t[1], 0.0,  t[3], t[4],
-        0.0,  t[2], 0.0,  t[4], t[5],
-    );
-    let outer = |t: &mut [f64; 6], u: [f64; 3], a: [f64; 3]| {
-        t[0] += u[0] * a[0];
-        t[1] += u[0] * a[1];
-        t[2] += u[0] * a[2];
-        t[3] += u[1] * a[1];
-        t[4] += u[1] * a[2];
-        t[5] += u[2] * a[2];
-    };
-    scratch.g.clear();
-    scratch.g.resize(points, [0.0; 3]);
-    let mut t = [0.0f64; 6];
-    for (s, w) in samples.iter().zip(weights) {
-        if w == 0.0 {
-            continue;
-        }
-        let a = [s.a.x, s.a.y, s.a.z];
-        let wa = a.map(|x| w * x);
-        outer(&mut t, wa, a);
-        let [i, j] = s.points.map(|k| k as usize);
-        if i >= points || j >= points {
-            return None;
-        }
-        for (k, &x) in wa.iter().enumerate() {
-            scratch.g[i][k] += x;
-            scratch.g[j][k] -= x;
-        }
-    }
-    let m = structured(&t);
-    let minv = m.try_inverse()?;
-    let mut c = [0.0f64; 6];
-    for g in &scratch.g {
-        outer(&mut c, *g, *g);
-    }
-    let meat = structured(&c);
-    let tau = sigma / (MAD_OF_NORM_PER_COMPONENT * std::f64::consts::SQRT_2);
-    let cov = minv * meat * minv * (tau * tau);
-    let se = [cov[(0, 0)], cov[(1, 1)], cov[(3, 3)]].map(|v| v.max(0.0).sqrt());
-    se.iter().all(|v| v.is_finite()).then_some(se)
+    super::uncertainty::shape_covariance(samples, weights, points, sigma, &mut scratch.g)
+        .map(|c| c.std_err())
 }
 
 /// The number of unknowns of the model of [`noise_scale`].

@@ -1,9 +1,10 @@
 //! The robust M-estimation of the shape operator (thesis ch. 5).
 
 use super::adaptive::{
-    extrapolated_noise, fit_standard_errors, initial_standard_errors, noise_scale, Decision,
-    RadiusFit, StatsScratch, SupportKind, SupportSelector,
+    extrapolated_noise, fit_covariance, initial_covariance, noise_scale, Decision, RadiusFit,
+    StatsScratch, SupportKind, SupportSelector,
 };
+use super::uncertainty::ShapeCovariance;
 use super::{CurvatureEstimator, Surface};
 use crate::field::{Column, CurvatureField, ShapeOperator, Status};
 use crate::fit::joint::{
@@ -40,6 +41,10 @@ pub struct RobustFit {
     pub inlier_share: Option<f64>,
     /// Radius of the support ball.
     pub radius: f64,
+    /// The covariance of the fitted `(a, b, d)` in the frame of `shape`
+    /// ([`super::uncertainty`]); `None` where the selector computes no statistics
+    /// ([`SupportSelector::needs_statistics`]) or they are undefined.
+    pub cov: Option<ShapeCovariance>,
 }
 
 /// The most pairs a support gives the fit when the support selector sets no budget of its own
@@ -364,6 +369,8 @@ struct Scratch<T> {
     residuals: Vec<f64>,
     medians: Vec<f64>,
     shares: Vec<Option<f64>>,
+    /// The covariance of each fit's `(a, b, d)`, beside `fits` ([`super::uncertainty`]).
+    covs: Vec<Option<ShapeCovariance>>,
     reports: Vec<IrlsReport>,
     /// The region's spacing floor ([`SupportOptions::min_spacing`]; 0 for none).
     spacing_floor: f64,
@@ -398,6 +405,7 @@ struct Candidate {
     fit: RadiusFit,
     report: Option<IrlsReport>,
     share: Option<f64>,
+    cov: Option<ShapeCovariance>,
     status: Status,
 }
 
@@ -411,6 +419,7 @@ impl Candidate {
                 samples: f.samples,
                 inlier_share: self.share,
                 radius: f.radius,
+                cov: self.cov,
             },
             self.status,
         )
@@ -535,6 +544,7 @@ where
             residuals: Vec::new(),
             medians: Vec::new(),
             shares: Vec::new(),
+            covs: Vec::new(),
             reports: Vec::new(),
             spacing_floor: floor,
             pool: None,
@@ -775,6 +785,7 @@ where
         };
         s.fits.clear();
         s.shares.clear();
+        s.covs.clear();
         s.reports.clear();
         // candidate 0: the initial fit itself, with its own standard errors (before pruning,
         // as the initial fit sees the unpruned ring)
@@ -789,7 +800,10 @@ where
                     self.selector.min_initial_samples(),
                     s,
                 )
-                .map(|f| s.fits.push(f))
+                .map(|(f, cov)| {
+                    s.fits.push(f);
+                    s.covs.push(Some(cov));
+                })
                 .is_some(),
         );
         s.shares.extend((0..offset).map(|_| None));
@@ -841,9 +855,12 @@ where
                     let q = factor / self.selector.factor(k.saturating_sub(1), base);
                     let sigma = extrapolated_noise(inner_scale, outer, q);
                     noise = Some(sigma);
-                    for f in s.fits.iter_mut().filter(|f| f.sigma > 0.0) {
-                        let ratio = sigma / f.sigma;
-                        f.std_err = f.std_err.map(|se| se.map(|x| x * ratio));
+                    for (f, cov) in s.fits.iter_mut().zip(&mut s.covs) {
+                        if f.sigma > 0.0 {
+                            let ratio = sigma / f.sigma;
+                            f.std_err = f.std_err.map(|se| se.map(|x| x * ratio));
+                            *cov = cov.map(|c| c.scaled(ratio * ratio));
+                        }
                     }
                 }
             }
@@ -889,7 +906,8 @@ where
                             if y.iter().all(|c| c.is_finite()) {
                                 joint_start = y;
                             }
-                            solved = Some((report, as_plain(&y), se, JOINT_UNKNOWNS as f64));
+                            let cov = se.map(ShapeCovariance::from_std_err);
+                            solved = Some((report, as_plain(&y), se, cov, JOINT_UNKNOWNS as f64));
                         }
                     }
                 }
@@ -942,14 +960,15 @@ where
                                     )
                                 })
                                 .flatten();
-                            Some((report, as_plain(&y), se, JOINT_UNKNOWNS as f64))
+                            let cov = se.map(ShapeCovariance::from_std_err);
+                            Some((report, as_plain(&y), se, cov, JOINT_UNKNOWNS as f64))
                         });
                     // the plain fit's standard errors only where it is the fit kept
                     solved = refit.or_else(|| {
                         plain.map(|report| {
-                            let se = stats
+                            let cov = stats
                                 .then(|| {
-                                    fit_standard_errors(
+                                    fit_covariance(
                                         &s.samples.samples,
                                         s.irls.final_weights(),
                                         nb.len(),
@@ -958,11 +977,11 @@ where
                                     )
                                 })
                                 .flatten();
-                            (report, x, se, 5.0)
+                            (report, x, cov.map(|c| c.std_err()), cov, 5.0)
                         })
                     });
                 }
-                if let Some((report, x, std_err, unknowns)) = solved {
+                if let Some((report, x, std_err, cov, unknowns)) = solved {
                     // In a sequence, a fit whose weighted system became singular, or that
                     // rests on fewer samples than its unknowns need, is no candidate
                     // (`MEstimation`'s docs, "Degenerate fits in a sequence").
@@ -981,6 +1000,7 @@ where
                             initial: false,
                         });
                         s.shares.push(s.irls.weight_share_above(0.5));
+                        s.covs.push(cov);
                         s.reports.push(report);
                         start = x;
                     } else if steps == 1 {
@@ -1010,6 +1030,7 @@ where
                         samples: last_samples,
                         inlier_share: None,
                         radius: s.nb.radius,
+                        cov: None,
                     },
                     Status::Fallback,
                 ));
@@ -1046,6 +1067,7 @@ where
                 fit: s.fits[k],
                 report,
                 share: s.shares[k],
+                cov: s.covs[k],
                 status: if guarded || (reduced && unmoved) {
                     Status::Fallback
                 } else {
@@ -1246,7 +1268,7 @@ fn initial_candidate<T>(
     reduced: bool,
     min_samples: usize,
     s: &mut Scratch<T>,
-) -> Option<RadiusFit> {
+) -> Option<(RadiusFit, ShapeCovariance)> {
     let nb = &s.nb;
     if let Initial::OneRing(geom) = initial {
         let out = &mut s.init.samples;
@@ -1279,8 +1301,7 @@ fn initial_candidate<T>(
     if s.init.samples.len() < min_samples {
         return None;
     }
-    let (sigma, se) =
-        initial_standard_errors(&s.init.samples, x0, reduced, nb.len(), &mut s.stats)?;
+    let (sigma, cov) = initial_covariance(&s.init.samples, x0, reduced, nb.len(), &mut s.stats)?;
     let radius = nb
         .offsets
         .iter()
@@ -1289,15 +1310,16 @@ fn initial_candidate<T>(
         .map(|(o, _)| o.norm())
         .fold(0.0, f64::max);
     let h = nb.mean_knn_distance;
-    Some(RadiusFit {
+    let fit = RadiusFit {
         factor: if h > 0.0 { radius / h } else { 0.0 },
         radius,
         x: *x0,
-        std_err: Some(se),
+        std_err: Some(cov.std_err()),
         sigma,
         samples: s.init.samples.len(),
         initial: true,
-    })
+    };
+    Some((fit, cov))
 }
 
 /// The part of `nb` (gathered at a larger radius) within radius `r`: the core (the one-ring /
@@ -1357,6 +1379,19 @@ pub(crate) fn field_from_robust(
         col("samples", &|f| Some(f.samples as f64)),
         col("support_radius", &|f| Some(f.radius)),
     ];
+    if fits.iter().any(|r| r.as_ref().is_ok_and(|(f, _)| f.cov.is_some())) {
+        field.uncertainty = Some(
+            fits.iter()
+                .zip(&field.values)
+                .map(|(r, v)| {
+                    let (f, _) = r.as_ref().ok()?;
+                    v.as_ref()?;
+                    let s = &f.shape;
+                    super::uncertainty::propagate([s.a, s.b, s.d], f.cov.as_ref()?)
+                })
+                .collect(),
+        );
+    }
     field
 }
 

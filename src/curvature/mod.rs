@@ -14,6 +14,7 @@ pub mod m_estimation;
 pub mod one_ring;
 mod radius_fit;
 pub mod registry;
+pub mod uncertainty;
 
 pub use adaptive::{Adaptive, Fixed, SupportKind, SupportSelector};
 pub use estimator::{CurvatureEstimator, Surface};

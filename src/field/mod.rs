@@ -9,5 +9,5 @@
 mod result;
 mod shape_operator;
 
-pub use result::{Column, CurvatureDerivative, CurvatureField, Status};
+pub use result::{Column, CurvatureDerivative, CurvatureField, CurvatureUncertainty, Status};
 pub use shape_operator::{rotate_tangents_onto, PrincipalCurvatures, ShapeOperator};

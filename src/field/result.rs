@@ -105,6 +105,47 @@ pub struct CurvatureField {
     pub derivatives: Option<Vec<Option<CurvatureDerivative>>>,
     /// Extra per-vertex columns (diagnostics).
     pub diagnostics: Vec<Column>,
+    /// Standard errors of the estimate, for estimators whose fit gives them (the robust
+    /// M-estimation, [`crate::curvature::uncertainty`]); `None` for the others.
+    pub uncertainty: Option<Vec<Option<CurvatureUncertainty>>>,
+}
+
+/// The standard errors of one vertex's curvature estimate (1/length for `k1`, `k2`, `H`;
+/// 1/length^2 for `K`; radians for the angle of `d1`), from the covariance of the fitted
+/// shape-operator entries ([`crate::curvature::uncertainty`] writes out the propagation).
+///
+/// `se_angle` is `None` where the principal directions are not determined by the data: where
+/// the gap `k1 - k2` is below twice its own standard error (near umbilics the first-order error
+/// of the angle, `se(gap) / gap`, is unbounded, and the angle is uniform on `[-pi/2, pi/2)`
+/// at an exact umbilic).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CurvatureUncertainty {
+    /// Standard error of `k1`.
+    pub se_k1: f64,
+    /// Standard error of `k2`.
+    pub se_k2: f64,
+    /// Standard error of the mean curvature `H`.
+    pub se_mean: f64,
+    /// Standard error of the Gaussian curvature `K`.
+    pub se_gauss: f64,
+    /// Standard error of the angle of `d1` in the tangent plane (radians), `None` near umbilics.
+    pub se_angle: Option<f64>,
+}
+
+impl CurvatureUncertainty {
+    /// The column names, in the order of [`CurvatureUncertainty::values`].
+    pub const COLUMNS: [&'static str; 5] = ["se_k1", "se_k2", "se_mean", "se_gauss", "se_angle"];
+
+    /// The five values in the order of [`CurvatureUncertainty::COLUMNS`].
+    pub fn values(&self) -> [Option<f64>; 5] {
+        [
+            Some(self.se_k1),
+            Some(self.se_k2),
+            Some(self.se_mean),
+            Some(self.se_gauss),
+            self.se_angle,
+        ]
+    }
 }
 
 impl CurvatureField {
@@ -134,7 +175,33 @@ impl CurvatureField {
             status,
             derivatives: None,
             diagnostics: Vec::new(),
+            uncertainty: None,
         }
+    }
+
+    /// The columns written after the contract's, the derivatives' and `status`: every
+    /// diagnostics column, then the standard errors `se_k1, se_k2, se_mean, se_gauss,
+    /// se_angle` when the field has them (empty where the vertex has no estimate or the value
+    /// is undefined).
+    pub fn extra_columns(&self) -> Vec<Column> {
+        let mut out = self.diagnostics.clone();
+        if let Some(u) = &self.uncertainty {
+            for (k, name) in CurvatureUncertainty::COLUMNS.iter().enumerate() {
+                out.push(Column {
+                    name: (*name).to_string(),
+                    values: u
+                        .iter()
+                        .zip(&self.values)
+                        .map(|(u, v)| {
+                            v.and(*u)
+                                .and_then(|u| u.values()[k])
+                                .filter(|x| x.is_finite())
+                        })
+                        .collect(),
+                });
+            }
+        }
+        out
     }
 
     /// Number of rows.
@@ -170,6 +237,9 @@ impl CurvatureField {
             self.status[i] = status;
             if let Some(d) = self.derivatives.as_mut() {
                 d[i] = None;
+            }
+            if let Some(u) = self.uncertainty.as_mut() {
+                u[i] = None;
             }
         }
     }

@@ -43,7 +43,9 @@ pub const STATUS_COLUMN: &str = "status";
 /// Writes `field` as CSV: the header
 /// `k1,k2,mean,gauss,d1x,d1y,d1z,d2x,d2y,d2z`, then `dk_111,dk_112,dk_122,dk_222` when the field
 /// has derivatives, then `status` (the vertex's [`crate::field::Status::name`]: `ok`, or why
-/// it has no estimate or how it got one), then every diagnostics column by name; then one row
+/// it has no estimate or how it got one), then every diagnostics column by name, then
+/// `se_k1,se_k2,se_mean,se_gauss,se_angle` when the field has standard errors
+/// ([`CurvatureField::extra_columns`]); then one row
 /// per vertex in input order. A vertex without an estimate (and any missing or non-finite
 /// value) has empty fields.
 /// Numbers round-trip exactly (`"{}"`-style shortest representation of the `f64`).
@@ -67,7 +69,8 @@ pub fn write_csv(w: impl Write, field: &CurvatureField) -> io::Result<()> {
     if let Some(d) = &field.derivatives {
         check_len("derivatives", d.len(), rows)?;
     }
-    for c in &field.diagnostics {
+    let extra = field.extra_columns();
+    for c in &extra {
         check_len(&c.name, c.values.len(), rows)?;
         if c.name.contains([',', '"', '\n', '\r']) {
             return Err(io::Error::new(
@@ -82,7 +85,7 @@ pub fn write_csv(w: impl Write, field: &CurvatureField) -> io::Result<()> {
         header.extend(DERIVATIVE_COLUMNS);
     }
     header.push(STATUS_COLUMN);
-    header.extend(field.diagnostics.iter().map(|c| c.name.as_str()));
+    header.extend(extra.iter().map(|c| c.name.as_str()));
     writeln!(w, "{}", header.join(","))?;
     for i in 0..rows {
         match &field.values[i] {
@@ -120,7 +123,7 @@ pub fn write_csv(w: impl Write, field: &CurvatureField) -> io::Result<()> {
             }
         }
         write!(w, ",{}", field.status[i].name())?;
-        for c in &field.diagnostics {
+        for c in &extra {
             w.write_all(b",")?;
             if let Some(x) = c.values[i] {
                 write_f64(&mut w, x)?;

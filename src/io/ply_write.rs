@@ -74,7 +74,8 @@ fn property_name(name: &str) -> String {
 /// Vertex properties, in order: `double x, y, z`; `float nx, ny, nz` when normals are given;
 /// when a field is given, `float` `k1 k2 mean gauss d1x d1y d1z d2x d2y d2z`, then
 /// `dk_111 dk_112 dk_122 dk_222` when it has derivatives, then each diagnostics column by name
-/// (whitespace replaced by `_`), then `uchar estimated` (1 where the vertex has an estimate, 0
+/// (whitespace replaced by `_`) and the standard errors `se_k1 .. se_angle` when the field has
+/// them ([`CurvatureField::extra_columns`]), then `uchar estimated` (1 where the vertex has an estimate, 0
 /// where it has none: its values are then written as 0, PLY having no empty field),
 /// `uchar status` ([`crate::field::Status::code`]; a header comment
 /// `comment status 0 ok 1 insufficient-neighbours ...` names the codes) and
@@ -119,6 +120,7 @@ pub fn write_ply(
     // Float columns after the positions and normals: (name, per-vertex value).
     let mut names: Vec<String> = Vec::new();
     let mut colors = Vec::new();
+    let mut extra = Vec::new();
     if let Some(f) = field {
         if f.len() != nv {
             return Err(invalid(format!(
@@ -139,7 +141,8 @@ pub fn write_ply(
             }
             names.extend(DERIVATIVE_COLUMNS.iter().map(|s| s.to_string()));
         }
-        for c in &f.diagnostics {
+        extra = f.extra_columns();
+        for c in &extra {
             if c.values.len() != nv {
                 return Err(invalid(format!("column `{}` has the wrong length", c.name)));
             }
@@ -220,7 +223,7 @@ pub fn write_ply(
             if let Some(d) = &f.derivatives {
                 row.extend(d[i].map(|d| d.c).unwrap_or([0.0; 4]));
             }
-            row.extend(f.diagnostics.iter().map(|c| c.values[i].unwrap_or(0.0)));
+            row.extend(extra.iter().map(|c| c.values[i].unwrap_or(0.0)));
             for x in row.iter_mut() {
                 if !x.is_finite() {
                     *x = 0.0;

@@ -1,0 +1,267 @@
+//! Standard errors of the robust fit's curvature: the covariance of the fitted shape-operator
+//! entries `(a, b, d)` and its propagation through the principal decomposition.
+//!
+//! **The covariance.** The robust fit solves the estimating equation
+//! `sum_i w_i A_i^T r_i(x) = 0` (thesis eq. 4.5; `A_i` the 2x5 design of sample `i`, `r_i` its
+//! residual 2-vector, `w_i` the final IRLS weight, prior weight times `psi(t_i) / t_i`). The
+//! M-estimator's covariance is the sandwich `B^-1 V B^-1` (Huber 1981, *Robust Statistics*,
+//! ch. 7), `B` the derivative of the estimating function and `V` the covariance of the sum of
+//! the scores `s_i = w_i A_i^T r_i`. The dense sampler's samples are the pairs of the support's
+//! `n` points, and the noise belongs to the points, not to the pairs: a pair `(i, j)` carries
+//! `eps_j - eps_i`, the noise of its two points' normals, so every point enters about `n - 1`
+//! samples and the scores are not independent. [`shape_covariance`] writes each score as a sum
+//! of per-point terms (the points are the clusters of a cluster-robust sandwich, with the
+//! pairs' two-way membership resolved by the noise model): with
+//! `G_p = sum_{samples (p, j)} w A^T - sum_{samples (i, p)} w A^T` (5x2) and i.i.d. point noise
+//! of variance `tau^2` per tangential component,
+//!
+//! `Cov(x) = tau^2 M^-1 (sum_p G_p G_p^T) M^-1`,  `M = sum_i w_i A_i^T A_i`.
+//!
+//! The count of independent noise terms is the number of points (less those whose pairs all
+//! carry zero weight), not the `n (n - 1) / 2` pairs: a per-pair count would make a support of
+//! `n` points look `n / 2` times more certain. The scale `tau` comes from the MAD scale `sigma`
+//! of the residual norms: for a pair's residual with Gaussian components of variance
+//! `2 tau^2`, `1.4826 median |r| = 1.7456 sqrt(2) tau`. The estimator passes the vertex's noise
+//! scale ([`super::adaptive::noise_scale`], the residual scale of a model two orders higher,
+//! free of the quadratic model's misfit) where it has one, the fit's own IRLS scale elsewhere.
+//!
+//! **Propagation.** With `S = [[a, b], [b, d]]`, `H = (a + d) / 2`, `q = (a - d) / 2`,
+//! `D = sqrt(q^2 + b^2)`, `k1,2 = H +- D` and the angle of `d1`
+//! `theta = atan2(2 b, a - d) / 2`, `c = cos theta`, `s = sin theta`, the gradients with
+//! respect to `(a, b, d)` are
+//!
+//! * `grad k1 = (c^2, 2 c s, s^2)`, `grad k2 = (s^2, -2 c s, c^2)`, `grad H = (1/2, 0, 1/2)`;
+//! * `grad K = (d, -2 b, a)` for `K = a d - b^2`;
+//! * `grad theta = (-b, a - d, b) / (k1 - k2)^2`;
+//!
+//! and `se(f)^2 = grad f^T C grad f` for the covariance `C` of `(a, b, d)` (the delta method).
+//! `K` is a quadratic form, `K = x^T Q x` with `Q = [[0, 0, 1/2], [0, -1, 0], [1/2, 0, 0]]`, and
+//! for Gaussian `x` its variance is exactly `4 mu^T Q C Q mu + 2 tr((Q C)^2)`: the first term is
+//! the delta method's, the second keeps `se_gauss` from vanishing where `grad K = 0` (a plane).
+//! The angle's gradient is unbounded as `k1 - k2 -> 0` (at an umbilic every direction is
+//! principal): `se_angle` is reported only where the gap `k1 - k2` exceeds twice its standard
+//! error `se(gap)` ([`ANGLE_GAP_SIGNIFICANCE`];
+//! `grad (k1 - k2) = (cos 2 theta, 2 sin 2 theta, -cos 2 theta)`), and is `None` elsewhere.
+
+use crate::field::CurvatureUncertainty;
+use crate::fit::NormalVariationSample;
+
+/// The MAD scale of the residual norm `|r|` of a 2-vector with i.i.d. Gaussian components of
+/// standard deviation `s` is `1.4826 median |r| = 1.4826 s sqrt(2 ln 2) = 1.7456 s`.
+pub const MAD_OF_NORM_PER_COMPONENT: f64 = 1.745_6;
+
+/// The gap `k1 - k2`, in its own standard errors, below which the principal directions count
+/// as undetermined and `se_angle` is `None`: 2, a two-sided test of `gap = 0` at about the 5%
+/// level (the gap is non-negative by construction, so this is conservative).
+pub const ANGLE_GAP_SIGNIFICANCE: f64 = 2.0;
+
+/// The symmetric 3x3 covariance of the shape-operator entries `(a, b, d)`, stored by its six
+/// distinct entries `[aa, ab, ad, bb, bd, dd]` (units 1/length^2).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ShapeCovariance(pub [f64; 6]);
+
+impl ShapeCovariance {
+    /// A covariance with the given standard errors and no correlation (for fits that give
+    /// standard errors only, as the joint model's [`crate::fit::joint::joint_standard_errors`]).
+    pub fn from_std_err(se: [f64; 3]) -> Self {
+        Self([se[0] * se[0], 0.0, 0.0, se[1] * se[1], 0.0, se[2] * se[2]])
+    }
+
+    /// The full matrix.
+    pub fn matrix(&self) -> nalgebra::Matrix3<f64> {
+        let [aa, ab, ad, bb, bd, dd] = self.0;
+        nalgebra::Matrix3::new(aa, ab, ad, ab, bb, bd, ad, bd, dd)
+    }
+
+    /// The standard errors of `(a, b, d)`: the square roots of the diagonal.
+    pub fn std_err(&self) -> [f64; 3] {
+        [self.0[0], self.0[3], self.0[5]].map(|v| v.max(0.0).sqrt())
+    }
+
+    /// The covariance times `f` (a change of the noise scale by `sqrt(f)`).
+    pub fn scaled(&self, f: f64) -> Self {
+        Self(self.0.map(|x| x * f))
+    }
+
+    /// `g^T C g`.
+    fn quadratic(&self, g: [f64; 3]) -> f64 {
+        let m = self.matrix();
+        let g = nalgebra::Vector3::from(g);
+        (g.transpose() * m * g)[(0, 0)]
+    }
+
+    /// Whether every entry is finite.
+    pub fn is_finite(&self) -> bool {
+        self.0.iter().all(|x| x.is_finite())
+    }
+}
+
+/// The covariance of `(a, b, d)` of a fit of `samples` with final weights `weights`, at the MAD
+/// scale `sigma` of its residual norms (module docs, "The covariance").
+///
+/// `samples[i].points` index `0..points` (a [`crate::neighborhood::Neighborhood`]'s entries);
+/// `g` is scratch (one 3-vector per point). `None` when `M` is singular, an index is out of
+/// range, or a result is not finite.
+pub fn shape_covariance(
+    samples: &[NormalVariationSample],
+    weights: impl Iterator<Item = f64>,
+    points: usize,
+    sigma: f64,
+    g: &mut Vec<[f64; 3]>,
+) -> Option<ShapeCovariance> {
+    use nalgebra::Matrix5;
+    // The rows of a sample are [a0 a1 a2 0 0] and [0 a0 0 a1 a2], so A^T A has the 6 distinct
+    // products a_i a_k, each at fixed entries (`structured` below), and w A^T (5x2) is fixed by
+    // the 3-vector `w a`: column 0 is [c0 c1 c2 0 0], column 1 is [0 c0 0 c1 c2]. So each
+    // point's G_p is fixed by `c_p = sum_{(p, j)} w a - sum_{(i, p)} w a`, and
+    // `sum_p G_p G_p^T` is `structured` of the 6 distinct entries of `sum_p c_p c_p^T`.
+    #[rustfmt::skip]
+    let structured = |t: &[f64; 6]| Matrix5::new(
+        t[0], t[1], t[2], 0.0,  0.0,
+        t[1], t[3] + t[0], t[4], t[1], t[2],
+        t[2], t[4], t[5], 0.0,  0.0,
+        0.0,  t[1], 0.0,  t[3], t[4],
+        0.0,  t[2], 0.0,  t[4], t[5],
+    );
+    let outer = |t: &mut [f64; 6], u: [f64; 3], a: [f64; 3]| {
+        t[0] += u[0] * a[0];
+        t[1] += u[0] * a[1];
+        t[2] += u[0] * a[2];
+        t[3] += u[1] * a[1];
+        t[4] += u[1] * a[2];
+        t[5] += u[2] * a[2];
+    };
+    g.clear();
+    g.resize(points, [0.0; 3]);
+    let mut t = [0.0f64; 6];
+    for (s, w) in samples.iter().zip(weights) {
+        if w == 0.0 {
+            continue;
+        }
+        let a = [s.a.x, s.a.y, s.a.z];
+        let wa = a.map(|x| w * x);
+        outer(&mut t, wa, a);
+        let [i, j] = s.points.map(|k| k as usize);
+        if i >= points || j >= points {
+            return None;
+        }
+        for (k, &x) in wa.iter().enumerate() {
+            g[i][k] += x;
+            g[j][k] -= x;
+        }
+    }
+    let m = structured(&t);
+    let minv = m.try_inverse()?;
+    let mut c = [0.0f64; 6];
+    for p in g.iter() {
+        outer(&mut c, *p, *p);
+    }
+    let meat = structured(&c);
+    let tau = sigma / (MAD_OF_NORM_PER_COMPONENT * std::f64::consts::SQRT_2);
+    let cov = minv * meat * minv * (tau * tau);
+    // (a, b, d) are the unknowns 0, 1, 3
+    let e = |i: usize, j: usize| cov[(i, j)];
+    let out = ShapeCovariance([e(0, 0), e(0, 1), e(0, 3), e(1, 1), e(1, 3), e(3, 3)]);
+    out.is_finite().then_some(out)
+}
+
+/// The standard errors of `k1`, `k2`, `H`, `K` and the angle of `d1` for the shape operator
+/// with entries `(a, b, d)` and their covariance `cov`, by the gradients of the module docs
+/// ("Propagation"; frame-invariant: the entries and `cov` must be in the same tangent frame,
+/// any one). `None` when a result is not finite.
+///
+/// ```
+/// use curvest::curvature::uncertainty::{propagate, ShapeCovariance};
+/// // a cylinder of radius 1 (k1 = 1 along u, k2 = 0), independent errors 0.1 on a, b, d
+/// let u = propagate([1.0, 0.0, 0.0], &ShapeCovariance::from_std_err([0.1; 3])).unwrap();
+/// assert!((u.se_k1 - 0.1).abs() < 1e-12 && (u.se_k2 - 0.1).abs() < 1e-12);
+/// assert!((u.se_mean - 0.1 / 2f64.sqrt()).abs() < 1e-12);
+/// // the angle: grad theta = (0, 1, 0) / 1^2
+/// assert!((u.se_angle.unwrap() - 0.1).abs() < 1e-12);
+/// ```
+pub fn propagate(entries: [f64; 3], cov: &ShapeCovariance) -> Option<CurvatureUncertainty> {
+    let [a, b, d] = entries;
+    let q = 0.5 * (a - d);
+    let gap = 2.0 * q.hypot(b);
+    let theta = 0.5 * b.atan2(q);
+    let (s, c) = theta.sin_cos();
+    let (s2, c2) = (2.0 * theta).sin_cos();
+    let var_k1 = cov.quadratic([c * c, 2.0 * c * s, s * s]);
+    let var_k2 = cov.quadratic([s * s, -2.0 * c * s, c * c]);
+    let var_h = cov.quadratic([0.5, 0.0, 0.5]);
+    // K = x^T Q x: exact variance for Gaussian x (module docs)
+    let qm = nalgebra::Matrix3::new(0.0, 0.0, 0.5, 0.0, -1.0, 0.0, 0.5, 0.0, 0.0);
+    let qc = qm * cov.matrix();
+    let var_k = cov.quadratic([d, -2.0 * b, a]) + 2.0 * (qc * qc).trace();
+    // the gap k1 - k2 = 2 D: grad = (cos 2theta, 2 sin 2theta, -cos 2theta)
+    let var_gap = cov.quadratic([c2, 2.0 * s2, -c2]);
+    let se_angle = (gap > ANGLE_GAP_SIGNIFICANCE * var_gap.max(0.0).sqrt() && gap > 0.0)
+        .then(|| cov.quadratic([-b, a - d, b]).max(0.0).sqrt() / (gap * gap))
+        .filter(|x| x.is_finite());
+    let out = CurvatureUncertainty {
+        se_k1: var_k1.max(0.0).sqrt(),
+        se_k2: var_k2.max(0.0).sqrt(),
+        se_mean: var_h.max(0.0).sqrt(),
+        se_gauss: var_k.max(0.0).sqrt(),
+        se_angle,
+    };
+    [out.se_k1, out.se_k2, out.se_mean, out.se_gauss]
+        .iter()
+        .all(|x| x.is_finite())
+        .then_some(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Finite differences of the principal decomposition agree with the gradients of the
+    /// module docs, at a generic shape operator.
+    #[test]
+    fn gradients_match_finite_differences() {
+        let x0 = [0.7, -0.3, 0.2];
+        let f = |x: [f64; 3]| {
+            let s = crate::field::ShapeOperator::new(
+                crate::geometry::Frame::from_normal(crate::geometry::Vec3::z()),
+                x[0],
+                x[1],
+                x[2],
+            );
+            let p = s.principal();
+            let q = 0.5 * (x[0] - x[2]);
+            [p.k1, p.k2, s.mean(), s.gauss(), 0.5 * x[1].atan2(q)]
+        };
+        let h = 1e-6;
+        // one entry at a time: a covariance with variance e^2 in entry `k` only gives
+        // se = |df/dx_k| e (the Gaussian's second-order term is 0 with one non-zero variance)
+        for k in 0..3 {
+            let mut hi = x0;
+            let mut lo = x0;
+            hi[k] += h;
+            lo[k] -= h;
+            let (fh, fl) = (f(hi), f(lo));
+            let mut cv = [0.0; 6];
+            cv[[0, 3, 5][k]] = 1.0;
+            let u = propagate(x0, &ShapeCovariance(cv)).unwrap();
+            let got = [u.se_k1, u.se_k2, u.se_mean, u.se_gauss, u.se_angle.unwrap()];
+            for (m, g) in got.iter().enumerate() {
+                let fd = ((fh[m] - fl[m]) / (2.0 * h)).abs();
+                assert!((g - fd).abs() < 1e-6, "entry {k}, quantity {m}: {g} vs {fd}");
+            }
+        }
+    }
+
+    /// At an umbilic the angle is undetermined (`None`), and at a plane `se_gauss` is the
+    /// second-order term `sqrt(2 tr((Q C)^2))`: with independent errors `e` on a, b, d,
+    /// `tr((Q C)^2) = e^4 (1/4 + 1 + 1/4)`, so `se_gauss = e^2 sqrt(3)`.
+    #[test]
+    fn umbilics_and_planes() {
+        let e = 0.1;
+        let cov = ShapeCovariance::from_std_err([e; 3]);
+        let u = propagate([1.0, 0.0, 1.0], &cov).unwrap();
+        assert_eq!(u.se_angle, None);
+        let p = propagate([0.0, 0.0, 0.0], &cov).unwrap();
+        assert!((p.se_gauss - e * e * 3f64.sqrt()).abs() < 1e-15);
+        assert_eq!(p.se_angle, None);
+    }
+}
