@@ -71,6 +71,61 @@ enum BenchCommand {
     /// PCA and jet normals against plain jet fits at k = 20, 50, 150; CSV + markdown + SVG in
     /// --out.
     Clouds(CloudsCliArgs),
+    /// The calibration of the default fit's standard errors (issue 29): coverage of H, k1 and
+    /// k2 by estimate +- z se at nominal levels 50% to 99%, per surface, tessellation and noise
+    /// level; CSV + markdown + reliability plots (SVG) in --out.
+    Calibration(CalibrationCliArgs),
+}
+
+#[derive(Args, Debug)]
+struct CalibrationCliArgs {
+    /// Seeds per noisy cell.
+    #[arg(long, default_value_t = 10)]
+    seeds: usize,
+    /// Approximate faces per mesh.
+    #[arg(long, default_value_t = 2000)]
+    faces: usize,
+    /// Output folder.
+    #[arg(long)]
+    out: PathBuf,
+    /// No progress line.
+    #[arg(long, short)]
+    quiet: bool,
+}
+
+/// `curvest bench calibration`.
+fn bench_calibration(a: &CalibrationCliArgs) -> Result<()> {
+    use curvest::eval::calibration::{run_calibration, write_calibration, CalibrationConfig};
+    if a.seeds == 0 || a.faces < 50 {
+        return Err(usage("--seeds must be at least 1 and --faces at least 50"));
+    }
+    let config = CalibrationConfig {
+        seeds: a.seeds,
+        faces: a.faces,
+        ..Default::default()
+    };
+    let t = std::time::Instant::now();
+    let cells = run_calibration(&config, |done, total| {
+        if !a.quiet {
+            eprint!("\rbench calibration: mesh {done}/{total}");
+        }
+    })?;
+    if !a.quiet {
+        eprintln!();
+    }
+    let files = write_calibration(&cells, &a.out)
+        .with_context(|| format!("cannot write to {}", a.out.display()))?;
+    println!(
+        "bench calibration: {} cells in {:.1} s; wrote {}",
+        cells.len(),
+        t.elapsed().as_secs_f64(),
+        files
+            .iter()
+            .map(|f| f.display().to_string())
+            .collect::<Vec<_>>()
+            .join(", ")
+    );
+    Ok(())
 }
 
 #[derive(Args, Debug)]
@@ -1071,6 +1126,7 @@ fn main() -> ExitCode {
         Command::Bench(BenchCommand::Accuracy(a)) => bench_accuracy(a),
         Command::Bench(BenchCommand::Export(a)) => bench_export(a),
         Command::Bench(BenchCommand::Clouds(a)) => bench_clouds(a),
+        Command::Bench(BenchCommand::Calibration(a)) => bench_calibration(a),
     };
     match r {
         Ok(()) => ExitCode::SUCCESS,

@@ -45,6 +45,10 @@ pub struct RobustFit {
     /// ([`super::uncertainty`]); `None` where the selector computes no statistics
     /// ([`SupportSelector::needs_statistics`]) or they are undefined.
     pub cov: Option<ShapeCovariance>,
+    /// Bounds on the bias of `H` and of `D = (k1 - k2) / 2` at the fit's radius, from the
+    /// pooled bias slopes ([`super::uncertainty::bias_bound`]); `None` without the pooled-bias
+    /// pass or without slopes.
+    pub bias: Option<[f64; 2]>,
 }
 
 /// The most pairs a support gives the fit when the support selector sets no budget of its own
@@ -420,6 +424,7 @@ impl Candidate {
                 inlier_share: self.share,
                 radius: f.radius,
                 cov: self.cov,
+                bias: None,
             },
             self.status,
         )
@@ -582,7 +587,9 @@ where
             }
         };
         if let Some(pool) = self.selector.bias_pooling() {
-            self.pool_pass(&mut out, &neighbours(), pool);
+            let graph = neighbours();
+            self.pool_pass(&mut out, &graph, pool);
+            bias_bounds(&mut out, &graph, pool);
         }
         out.into_iter().map(|(r, _)| r).collect()
     }
@@ -1031,6 +1038,7 @@ where
                         inlier_share: None,
                         radius: s.nb.radius,
                         cov: None,
+                        bias: None,
                     },
                     Status::Fallback,
                 ));
@@ -1219,6 +1227,59 @@ fn nearest_graph<I: crate::neighborhood::SpatialIndex>(
 /// exactly the rows [`accumulate_one_ring`] adds; on clouds the centre pairs already in
 /// `s.init`), its scale and standard errors ([`initial_standard_errors`]), and as radius the
 /// largest distance from the centre to a core point. `None` when the errors are undefined.
+/// The bias bounds of every vertex's returned fit ([`RobustFit::bias`]): the slopes of `H` and
+/// `D` of the vertex and its rings, pooled as the pooled-bias pass pools them (each neighbour's
+/// slope of `H` signed by the agreement of its normal with the vertex's), turned into bounds at
+/// the returned fit's radius by [`super::uncertainty::bias_bound`].
+fn bias_bounds(
+    out: &mut [FitWithRecord],
+    graph: &crate::geometry::Csr,
+    pool: super::bias_pool::BiasPooling,
+) {
+    use super::bias_pool::{Pooled, Slope};
+    let records: &[FitWithRecord] = out;
+    let bounds: Vec<Option<[f64; 2]>> = (0..records.len())
+        .into_par_iter()
+        .with_min_len(256)
+        .map_init(
+            || (Vec::<u32>::new(), Vec::<Slope>::new(), Vec::<f64>::new()),
+            |(seen, slopes, values), v| {
+                let rec = records[v].1.as_ref()?;
+                let (fit, _) = records[v].0.as_ref().ok()?;
+                graph.rings_into(v as u32, pool.rings, seen);
+                slopes.clear();
+                slopes.extend(seen.iter().filter_map(|&u| {
+                    let r = records[u as usize].1.as_ref()?;
+                    let s = r.slope?;
+                    let agree = rec.frame.n.dot(&r.frame.n);
+                    (agree != 0.0).then(|| Slope {
+                        value: s.value * agree.signum(),
+                        variance: s.variance,
+                    })
+                }));
+                let mean = Pooled::of(slopes, values)?;
+                slopes.clear();
+                slopes.extend(
+                    seen.iter()
+                        .filter_map(|&u| records[u as usize].1.as_ref()?.deviator_slope),
+                );
+                let dev = Pooled::of(slopes, values);
+                Some(super::uncertainty::bias_bound(
+                    &mean,
+                    dev.as_ref(),
+                    pool.shrink,
+                    fit.radius,
+                ))
+            },
+        )
+        .collect();
+    for (slot, b) in out.iter_mut().zip(bounds) {
+        if let Ok((fit, _)) = slot.0.as_mut() {
+            fit.bias = b;
+        }
+    }
+}
+
 /// The effective number of samples of a weighted fit, `(sum w)^2 / sum w^2` (Kish): `n` for
 /// equal weights, 1 when one weight dominates; 0 without weights.
 fn effective_samples(weights: &[f64]) -> f64 {
@@ -1387,7 +1448,11 @@ pub(crate) fn field_from_robust(
                     let (f, _) = r.as_ref().ok()?;
                     v.as_ref()?;
                     let s = &f.shape;
-                    super::uncertainty::propagate([s.a, s.b, s.d], f.cov.as_ref()?)
+                    let u = super::uncertainty::propagate([s.a, s.b, s.d], f.cov.as_ref()?)?;
+                    Some(match f.bias {
+                        Some([bh, bd]) => u.with_bias(bh, bd),
+                        None => u,
+                    })
                 })
                 .collect(),
         );

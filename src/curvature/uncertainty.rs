@@ -43,6 +43,7 @@
 //! error `se(gap)` ([`ANGLE_GAP_SIGNIFICANCE`];
 //! `grad (k1 - k2) = (cos 2 theta, 2 sin 2 theta, -cos 2 theta)`), and is `None` elsewhere.
 
+use super::bias_pool::Pooled;
 use crate::field::CurvatureUncertainty;
 use crate::fit::NormalVariationSample;
 
@@ -195,7 +196,8 @@ pub fn propagate(entries: [f64; 3], cov: &ShapeCovariance) -> Option<CurvatureUn
     let var_k = cov.quadratic([d, -2.0 * b, a]) + 2.0 * (qc * qc).trace();
     // the gap k1 - k2 = 2 D: grad = (cos 2theta, 2 sin 2theta, -cos 2theta)
     let var_gap = cov.quadratic([c2, 2.0 * s2, -c2]);
-    let se_angle = (gap > ANGLE_GAP_SIGNIFICANCE * var_gap.max(0.0).sqrt() && gap > 0.0)
+    let resolved = gap > ANGLE_GAP_SIGNIFICANCE * var_gap.max(0.0).sqrt() && gap > 0.0;
+    let se_angle = resolved
         .then(|| cov.quadratic([-b, a - d, b]).max(0.0).sqrt() / (gap * gap))
         .filter(|x| x.is_finite());
     let out = CurvatureUncertainty {
@@ -204,11 +206,32 @@ pub fn propagate(entries: [f64; 3], cov: &ShapeCovariance) -> Option<CurvatureUn
         se_mean: var_h.max(0.0).sqrt(),
         se_gauss: var_k.max(0.0).sqrt(),
         se_angle,
+        bias_mean: None,
+        bias_k: None,
+        umbilic_bias: if resolved { 0.0 } else { 0.5 * gap },
     };
     [out.se_k1, out.se_k2, out.se_mean, out.se_gauss]
         .iter()
         .all(|x| x.is_finite())
         .then_some(out)
+}
+
+/// Bounds on the bias of `H` and of the deviator `D = (k1 - k2) / 2` of a fit at `radius`, from
+/// the pooled bias slopes of the vertex's rings ([`super::bias_pool`]): with the bias model
+/// `E[H_r] = H + beta r^2` of that module, `B_H = b_H r^2` and `B_D = b_D r^2`, `b` the
+/// pessimistic slope `sqrt(m^2 + max(c V, spread^2))` of [`Pooled::squared_bias_upper`] (`c` =
+/// `shrink`): the pooled median slope `m` plus what its noise `V` or its variation over the
+/// rings could hide, the bound the pooled-bias pass moves to larger radii by. (The shrunk
+/// estimate `sqrt(max(0, m^2 - c V))` of [`Pooled::squared_bias`], which the pass chooses
+/// smaller radii by, was measured too small for intervals: with it the 95% intervals of `H`
+/// covered 0.44-0.93 on the regular torus at 1-10% noise, against 0.88-0.93 with the bound;
+/// docs/uncertainty.md.) `B_D` is 0 without deviator slopes. The model sees the bias that
+/// grows with the support (the curvature's variation across it); it does not see the error of
+/// the vertex normals on a clean irregular mesh, which does not shrink with the radius.
+pub fn bias_bound(mean: &Pooled, deviator: Option<&Pooled>, shrink: f64, radius: f64) -> [f64; 2] {
+    let r2 = radius * radius;
+    let b = |p: &Pooled| p.squared_bias_upper(shrink).max(0.0).sqrt() * r2;
+    [b(mean), deviator.map_or(0.0, b)]
 }
 
 #[cfg(test)]

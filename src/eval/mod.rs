@@ -11,11 +11,14 @@
 //! * [`peers`]: the bench's meshes written out for other tools, and their values read back as
 //!   methods;
 //! * [`sheets`]: comparison sheets, pictures of every method against noise levels per surface;
+//! * [`calibration`]: the coverage of the robust fit's standard errors
+//!   (`curvest bench calibration`, docs/uncertainty.md);
 //! * [`cli`]: [`cli::bench_accuracy`], the whole `curvest bench accuracy` command but the
 //!   argument parser, the method registry and the progress bar.
 //!
 //! The protocol and its differences from the thesis are described in docs/accuracy-bench.md.
 
+pub mod calibration;
 pub mod cli;
 pub mod clouds;
 pub mod config;

@@ -130,21 +130,53 @@ pub struct CurvatureUncertainty {
     pub se_gauss: f64,
     /// Standard error of the angle of `d1` in the tangent plane (radians), `None` near umbilics.
     pub se_angle: Option<f64>,
+    /// The estimated size of the bias of `H` at the fit's support radius, `None` where the fit
+    /// has no bias estimate ([`crate::curvature::uncertainty::bias_bound`]). The bias-aware
+    /// interval of `H` is `H +- (z se_mean + bias_mean)`.
+    pub bias_mean: Option<f64>,
+    /// The estimated size of the bias of `k1` and of `k2`: that of `H` plus that of
+    /// `D = (k1 - k2) / 2` (`k1,2 = H +- D`), plus, where the gap `k1 - k2` is below twice its
+    /// standard error, the estimated `D` itself (near an umbilic `D >= 0` is biased upwards by
+    /// up to its own value). The bias-aware interval of `k1` is `k1 +- (z se_k1 + bias_k)`.
+    pub bias_k: Option<f64>,
+    /// The umbilic part of [`CurvatureUncertainty::bias_k`]: `(k1 - k2) / 2` where the gap is
+    /// below twice its standard error, else 0.
+    pub umbilic_bias: f64,
 }
 
 impl CurvatureUncertainty {
     /// The column names, in the order of [`CurvatureUncertainty::values`].
-    pub const COLUMNS: [&'static str; 5] = ["se_k1", "se_k2", "se_mean", "se_gauss", "se_angle"];
+    pub const COLUMNS: [&'static str; 7] = [
+        "se_k1",
+        "se_k2",
+        "se_mean",
+        "se_gauss",
+        "se_angle",
+        "bias_mean",
+        "bias_k",
+    ];
 
-    /// The five values in the order of [`CurvatureUncertainty::COLUMNS`].
-    pub fn values(&self) -> [Option<f64>; 5] {
+    /// The values in the order of [`CurvatureUncertainty::COLUMNS`].
+    pub fn values(&self) -> [Option<f64>; 7] {
         [
             Some(self.se_k1),
             Some(self.se_k2),
             Some(self.se_mean),
             Some(self.se_gauss),
             self.se_angle,
+            self.bias_mean,
+            self.bias_k,
         ]
+    }
+
+    /// The same standard errors with the bias bounds `bias_mean` of `H` and `bias_deviator` of
+    /// `D = (k1 - k2) / 2`.
+    pub fn with_bias(self, bias_mean: f64, bias_deviator: f64) -> Self {
+        Self {
+            bias_mean: Some(bias_mean),
+            bias_k: Some(bias_mean + bias_deviator + self.umbilic_bias),
+            ..self
+        }
     }
 }
 
@@ -181,7 +213,7 @@ impl CurvatureField {
 
     /// The columns written after the contract's, the derivatives' and `status`: every
     /// diagnostics column, then the standard errors `se_k1, se_k2, se_mean, se_gauss,
-    /// se_angle` when the field has them (empty where the vertex has no estimate or the value
+    /// se_angle, bias_mean, bias_k` when the field has them (empty where the vertex has no estimate or the value
     /// is undefined).
     pub fn extra_columns(&self) -> Vec<Column> {
         let mut out = self.diagnostics.clone();
