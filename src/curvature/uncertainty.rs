@@ -152,17 +152,33 @@ pub fn shape_covariance(
         }
     }
     let m = structured(&t);
-    let minv = m.try_inverse()?;
     let mut c = [0.0f64; 6];
     for p in g.iter() {
         outer(&mut c, *p, *p);
     }
     let meat = structured(&c);
     let tau = sigma / (MAD_OF_NORM_PER_COMPONENT * std::f64::consts::SQRT_2);
-    let cov = minv * meat * minv * (tau * tau);
     // (a, b, d) are the unknowns 0, 1, 3
-    let e = |i: usize, j: usize| cov[(i, j)];
-    let out = ShapeCovariance([e(0, 0), e(0, 1), e(0, 3), e(1, 1), e(1, 3), e(3, 3)]);
+    const SHAPE: [usize; 3] = [0, 1, 3];
+    let out = match m.try_inverse() {
+        Some(minv) => {
+            let cov = minv * meat * minv * (tau * tau);
+            let e = |i: usize, j: usize| cov[(i, j)];
+            ShapeCovariance([e(0, 0), e(0, 1), e(0, 3), e(1, 1), e(1, 3), e(3, 3)])
+        }
+        None => {
+            // the reduced model of the fit's own fallback (`TensorSystem::solve`): where the
+            // normal components of the distance vectors vanish (a planar support), `c` and `e`
+            // are undetermined and the fit keeps `(a, b, d)` alone
+            let sub = |x: &nalgebra::Matrix5<f64>| {
+                nalgebra::Matrix3::from_fn(|i, j| x[(SHAPE[i], SHAPE[j])])
+            };
+            let minv = sub(&m).try_inverse()?;
+            let cov = minv * sub(&meat) * minv * (tau * tau);
+            let e = |i: usize, j: usize| cov[(i, j)];
+            ShapeCovariance([e(0, 0), e(0, 1), e(0, 2), e(1, 1), e(1, 2), e(2, 2)])
+        }
+    };
     out.is_finite().then_some(out)
 }
 
@@ -256,20 +272,23 @@ mod tests {
         };
         let h = 1e-6;
         // one entry at a time: a covariance with variance e^2 in entry `k` only gives
-        // se = |df/dx_k| e (the Gaussian's second-order term is 0 with one non-zero variance)
+        // se = |df/dx_k| e
         for k in 0..3 {
             let mut hi = x0;
             let mut lo = x0;
             hi[k] += h;
             lo[k] -= h;
             let (fh, fl) = (f(hi), f(lo));
+            // a small error (1e-4), so that the gap is significant and the Gaussian's
+            // second-order term (2 e^4 for `b`) is below the comparison's resolution
+            let e = 1e-4;
             let mut cv = [0.0; 6];
-            cv[[0, 3, 5][k]] = 1.0;
+            cv[[0, 3, 5][k]] = e * e;
             let u = propagate(x0, &ShapeCovariance(cv)).unwrap();
             let got = [u.se_k1, u.se_k2, u.se_mean, u.se_gauss, u.se_angle.unwrap()];
             for (m, g) in got.iter().enumerate() {
                 let fd = ((fh[m] - fl[m]) / (2.0 * h)).abs();
-                assert!((g - fd).abs() < 1e-6, "entry {k}, quantity {m}: {g} vs {fd}");
+                assert!((g / e - fd).abs() < 1e-6, "entry {k}, quantity {m}: {g} vs {fd}");
             }
         }
     }
@@ -286,5 +305,157 @@ mod tests {
         let p = propagate([0.0, 0.0, 0.0], &cov).unwrap();
         assert!((p.se_gauss - e * e * 3f64.sqrt()).abs() < 1e-15);
         assert_eq!(p.se_angle, None);
+    }
+
+    /// Dense pairs of the points `offsets` (already in the local frame), with normal
+    /// variations `dn(p_j) - dn(p_i)` of the true shape operator `s` plus i.i.d. Gaussian
+    /// tangential noise of `tau` per point and component, and unit weights.
+    fn noisy_pairs(
+        offsets: &[[f64; 3]],
+        s: [f64; 3],
+        tau: f64,
+        rng: &mut crate::synthetic::GaussianStream,
+        out: &mut Vec<NormalVariationSample>,
+    ) {
+        let eps: Vec<[f64; 2]> = offsets
+            .iter()
+            .map(|_| [tau * rng.normal(), tau * rng.normal()])
+            .collect();
+        let dn = |o: &[f64; 3], e: &[f64; 2]| {
+            [s[0] * o[0] + s[1] * o[1] + e[0], s[1] * o[0] + s[2] * o[1] + e[1]]
+        };
+        out.clear();
+        for i in 0..offsets.len() {
+            for j in i + 1..offsets.len() {
+                let (oi, oj) = (offsets[i], offsets[j]);
+                let (ni, nj) = (dn(&oi, &eps[i]), dn(&oj, &eps[j]));
+                out.push(NormalVariationSample {
+                    a: crate::geometry::Vec3::new(oj[0] - oi[0], oj[1] - oi[1], oj[2] - oi[2]),
+                    b: nalgebra::Vector2::new(nj[0] - ni[0], nj[1] - ni[1]),
+                    points: [i as u32, j as u32],
+                    leverage_candidate: false,
+                    weight: 1.0,
+                });
+            }
+        }
+    }
+
+    /// `n` points of a regular spiral (Vogel's) in the disc of radius `radius`, on the plane
+    /// (`curvature = 0`) or on the sphere of curvature `curvature` tangent to it at the origin.
+    fn disc(n: usize, radius: f64, curvature: f64) -> Vec<[f64; 3]> {
+        let golden = std::f64::consts::PI * (3.0 - 5f64.sqrt());
+        (0..n)
+            .map(|k| {
+                let r = radius * ((k as f64 + 0.5) / n as f64).sqrt();
+                let t = k as f64 * golden;
+                let (x, y) = (r * t.cos(), r * t.sin());
+                // the sphere's height below its tangent plane (z along the outward normal)
+                let z = if curvature > 0.0 {
+                    -(1.0 / curvature - (1.0 / (curvature * curvature) - r * r).sqrt())
+                } else {
+                    0.0
+                };
+                [x, y, z]
+            })
+            .collect()
+    }
+
+    /// Least squares of the samples with their weights: `(a, b, d)`.
+    fn least_squares(samples: &[NormalVariationSample]) -> [f64; 3] {
+        let mut sys = crate::fit::ring::TensorSystem::default();
+        for smp in samples {
+            sys.add([smp.a.x, smp.a.y, smp.a.z], [smp.b.x, smp.b.y], smp.weight);
+        }
+        let (x, _) = sys.solve().unwrap();
+        [x[0], x[1], x[3]]
+    }
+
+    /// Replicates of the fit on one point set: the predicted standard errors (at the true
+    /// noise, `sigma = 1.7456 sqrt 2 tau`), the replicates' standard deviations of `(a, b, d)`,
+    /// and the share of replicates whose `a +- 1.96 se_a` holds the truth.
+    fn replicate(
+        offsets: &[[f64; 3]],
+        s: [f64; 3],
+        tau: f64,
+        reps: usize,
+    ) -> ([f64; 3], [f64; 3], f64) {
+        let mut rng = crate::synthetic::GaussianStream::new(7);
+        let mut samples = Vec::new();
+        let sigma = tau * MAD_OF_NORM_PER_COMPONENT * std::f64::consts::SQRT_2;
+        let mut g = Vec::new();
+        let mut predicted = None;
+        let (mut sum, mut sum2, mut inside) = ([0.0; 3], [0.0; 3], 0usize);
+        for _ in 0..reps {
+            noisy_pairs(offsets, s, tau, &mut rng, &mut samples);
+            let x = least_squares(&samples);
+            let cov = shape_covariance(
+                &samples,
+                samples.iter().map(|q| q.weight),
+                offsets.len(),
+                sigma,
+                &mut g,
+            )
+            .unwrap();
+            let se = cov.std_err();
+            predicted = Some(se);
+            for c in 0..3 {
+                let e = x[c] - s[c];
+                sum[c] += e;
+                sum2[c] += e * e;
+            }
+            inside += usize::from((x[0] - s[0]).abs() <= 1.96 * se[0]);
+        }
+        let n = reps as f64;
+        let sd = [0, 1, 2].map(|c| ((sum2[c] - sum[c] * sum[c] / n) / (n - 1.0)).sqrt());
+        (predicted.unwrap(), sd, inside as f64 / n)
+    }
+
+    /// The per-point sandwich is the exact covariance of the least-squares fit of dense pairs
+    /// under i.i.d. per-point noise: the replicates' standard deviation matches it, on a plane
+    /// and on a sphere, at two sizes; and the standard error scales as `sigma / sqrt(n)` (4
+    /// times the points in the same disc halve it) and linearly in `sigma`.
+    ///
+    /// Tolerances: the standard deviation of `R` Gaussian replicates has a relative standard
+    /// error of `1 / sqrt(2 (R - 1))`, 5.0% for `R = 200`; 4 of those, 20%. The ratio of
+    /// the standard errors at `n` and `4 n` points is `1/2` up to the spiral's discretisation of
+    /// the disc's second moments, `O(1 / sqrt n)` in relative terms: 0.5 +- 10% at `n = 40`.
+    #[test]
+    fn standard_errors_match_replicates_and_scale_as_sigma_over_root_n() {
+        let reps = 200;
+        let tol = 4.0 / (2.0 * (reps as f64 - 1.0)).sqrt();
+        for (curvature, s) in [(0.0, [0.0; 3]), (0.5, [0.5, 0.0, 0.5])] {
+            let mut se_by_n = Vec::new();
+            for n in [40, 160] {
+                let pts = disc(n, 1.0, curvature);
+                let (se, sd, _) = replicate(&pts, s, 0.01, reps);
+                for c in 0..3 {
+                    let rel = sd[c] / se[c] - 1.0;
+                    assert!(
+                        rel.abs() < tol,
+                        "curvature {curvature}, n {n}, entry {c}: sd {} se {}",
+                        sd[c],
+                        se[c]
+                    );
+                }
+                se_by_n.push(se[0]);
+                // linear in sigma
+                let (se2, _, _) = replicate(&pts, s, 0.02, 1);
+                assert!((se2[0] / se[0] - 2.0).abs() < 1e-9);
+            }
+            let ratio = se_by_n[1] / se_by_n[0];
+            assert!((ratio - 0.5).abs() < 0.05, "curvature {curvature}: ratio {ratio}");
+        }
+    }
+
+    /// Coverage of `a +- 1.96 se_a` over independent replicates of a generated case (the
+    /// sphere of curvature 0.5, 60 points): binomial, so within 3 binomial standard deviations,
+    /// `3 sqrt(0.95 0.05 / R)` = 0.034 for `R = 400`, of 0.95.
+    #[test]
+    fn coverage_of_generated_replicates_is_nominal() {
+        let reps = 400;
+        let pts = disc(60, 1.0, 0.5);
+        let (_, _, share) = replicate(&pts, [0.5, 0.0, 0.5], 0.01, reps);
+        let tol = 3.0 * (0.95 * 0.05 / reps as f64).sqrt();
+        assert!((share - 0.95).abs() < tol, "coverage {share}");
     }
 }
