@@ -88,7 +88,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     candidates.sort_by(f64::total_cmp);
     candidates.dedup();
     let mark_fixed = |ms: &[Option<(f64, f64, f64)>], t: f64| -> Vec<bool> {
-        ms.iter().map(|m| m.is_some_and(|(k, _, _)| k > t)).collect()
+        ms.iter()
+            .map(|m| m.is_some_and(|(k, _, _)| k > t))
+            .collect()
     };
     let t = candidates
         .iter()

@@ -74,7 +74,15 @@ fn the_csv_writes_the_standard_errors_last() {
     let tail = &header[header.len() - 7..];
     assert_eq!(
         tail,
-        ["se_k1", "se_k2", "se_mean", "se_gauss", "se_angle", "bias_mean", "bias_k"]
+        [
+            "se_k1",
+            "se_k2",
+            "se_mean",
+            "se_gauss",
+            "se_angle",
+            "bias_mean",
+            "bias_k"
+        ]
     );
     for line in lines {
         let cells: Vec<&str> = line.split(',').collect();

@@ -1440,7 +1440,10 @@ pub(crate) fn field_from_robust(
         col("samples", &|f| Some(f.samples as f64)),
         col("support_radius", &|f| Some(f.radius)),
     ];
-    if fits.iter().any(|r| r.as_ref().is_ok_and(|(f, _)| f.cov.is_some())) {
+    if fits
+        .iter()
+        .any(|r| r.as_ref().is_ok_and(|(f, _)| f.cov.is_some()))
+    {
         field.uncertainty = Some(
             fits.iter()
                 .zip(&field.values)

@@ -288,7 +288,10 @@ mod tests {
             let got = [u.se_k1, u.se_k2, u.se_mean, u.se_gauss, u.se_angle.unwrap()];
             for (m, g) in got.iter().enumerate() {
                 let fd = ((fh[m] - fl[m]) / (2.0 * h)).abs();
-                assert!((g / e - fd).abs() < 1e-6, "entry {k}, quantity {m}: {g} vs {fd}");
+                assert!(
+                    (g / e - fd).abs() < 1e-6,
+                    "entry {k}, quantity {m}: {g} vs {fd}"
+                );
             }
         }
     }
@@ -322,7 +325,10 @@ mod tests {
             .map(|_| [tau * rng.normal(), tau * rng.normal()])
             .collect();
         let dn = |o: &[f64; 3], e: &[f64; 2]| {
-            [s[0] * o[0] + s[1] * o[1] + e[0], s[1] * o[0] + s[2] * o[1] + e[1]]
+            [
+                s[0] * o[0] + s[1] * o[1] + e[0],
+                s[1] * o[0] + s[2] * o[1] + e[1],
+            ]
         };
         out.clear();
         for i in 0..offsets.len() {
@@ -443,7 +449,10 @@ mod tests {
                 assert!((se2[0] / se[0] - 2.0).abs() < 1e-9);
             }
             let ratio = se_by_n[1] / se_by_n[0];
-            assert!((ratio - 0.5).abs() < 0.05, "curvature {curvature}: ratio {ratio}");
+            assert!(
+                (ratio - 0.5).abs() < 0.05,
+                "curvature {curvature}: ratio {ratio}"
+            );
         }
     }
 

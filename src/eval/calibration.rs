@@ -168,7 +168,11 @@ pub fn run_calibration(
     let seeds_of = |p: f64| if p > 0.0 { config.seeds.max(1) } else { 1 };
     let total: usize = config.surfaces.len()
         * config.tessellations.len()
-        * config.noise_levels.iter().map(|&p| seeds_of(p)).sum::<usize>();
+        * config
+            .noise_levels
+            .iter()
+            .map(|&p| seeds_of(p))
+            .sum::<usize>();
     let mut done = 0;
     let mut cells = Vec::new();
     for &kind in &config.surfaces {
@@ -335,13 +339,15 @@ pub fn reliability_figure(cells: &[CalibrationCell], q: usize, name: &str) -> Fi
                 name: "nominal".into(),
                 points: NOMINAL.iter().map(|&x| (x, x)).collect(),
             }];
-            series.extend(cells.iter().filter(|c| c.surface == *s).map(|c| Series {
-                name: format!("{} {}%", c.tessellation, c.noise * 100.0),
-                points: NOMINAL
-                    .iter()
-                    .enumerate()
-                    .filter_map(|(l, &x)| Some((x, c.total.share(q, l)?)))
-                    .collect(),
+            series.extend(cells.iter().filter(|c| c.surface == *s).map(|c| {
+                Series {
+                    name: format!("{} {}%", c.tessellation, c.noise * 100.0),
+                    points: NOMINAL
+                        .iter()
+                        .enumerate()
+                        .filter_map(|(l, &x)| Some((x, c.total.share(q, l)?)))
+                        .collect(),
+                }
             }));
             Panel {
                 title: format!("{s}: coverage of {name}"),
