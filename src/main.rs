@@ -79,6 +79,10 @@ enum BenchCommand {
     /// times and peak memory on stdout.
     #[command(hide = true)]
     SpeedRun(EstimateArgs),
+    /// The calibration of the default fit's standard errors (issue 29): coverage of H, k1 and
+    /// k2 by estimate +- z se at nominal levels 50% to 99%, per surface, tessellation and noise
+    /// level; CSV + markdown + reliability plots (SVG) in --out.
+    Calibration(CalibrationCliArgs),
 }
 
 #[derive(Args, Debug)]
@@ -98,6 +102,22 @@ struct SpeedCliArgs {
     #[arg(long)]
     out: PathBuf,
     /// No progress lines.
+    #[arg(long, short)]
+    quiet: bool,
+}
+
+#[derive(Args, Debug)]
+struct CalibrationCliArgs {
+    /// Seeds per noisy cell.
+    #[arg(long, default_value_t = 10)]
+    seeds: usize,
+    /// Approximate faces per mesh.
+    #[arg(long, default_value_t = 2000)]
+    faces: usize,
+    /// Output folder.
+    #[arg(long)]
+    out: PathBuf,
+    /// No progress line.
     #[arg(long, short)]
     quiet: bool,
 }
@@ -255,6 +275,41 @@ impl Clock {
         self.run.peak_kib[k] = curvest::eval::speed::peak_rss_kib().unwrap_or(0);
         self.last = now;
     }
+}
+
+/// `curvest bench calibration`.
+fn bench_calibration(a: &CalibrationCliArgs) -> Result<()> {
+    use curvest::eval::calibration::{run_calibration, write_calibration, CalibrationConfig};
+    if a.seeds == 0 || a.faces < 50 {
+        return Err(usage("--seeds must be at least 1 and --faces at least 50"));
+    }
+    let config = CalibrationConfig {
+        seeds: a.seeds,
+        faces: a.faces,
+        ..Default::default()
+    };
+    let t = std::time::Instant::now();
+    let cells = run_calibration(&config, |done, total| {
+        if !a.quiet {
+            eprint!("\rbench calibration: mesh {done}/{total}");
+        }
+    })?;
+    if !a.quiet {
+        eprintln!();
+    }
+    let files = write_calibration(&cells, &a.out)
+        .with_context(|| format!("cannot write to {}", a.out.display()))?;
+    println!(
+        "bench calibration: {} cells in {:.1} s; wrote {}",
+        cells.len(),
+        t.elapsed().as_secs_f64(),
+        files
+            .iter()
+            .map(|f| f.display().to_string())
+            .collect::<Vec<_>>()
+            .join(", ")
+    );
+    Ok(())
 }
 
 #[derive(Args, Debug)]
@@ -1274,6 +1329,7 @@ fn main() -> ExitCode {
         Command::Bench(BenchCommand::Clouds(a)) => bench_clouds(a),
         Command::Bench(BenchCommand::Speed(a)) => bench_speed(a),
         Command::Bench(BenchCommand::SpeedRun(a)) => speed_run(a),
+        Command::Bench(BenchCommand::Calibration(a)) => bench_calibration(a),
     };
     match r {
         Ok(()) => ExitCode::SUCCESS,

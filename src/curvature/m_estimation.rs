@@ -1,9 +1,10 @@
 //! The robust M-estimation of the shape operator (thesis ch. 5).
 
 use super::adaptive::{
-    extrapolated_noise, fit_standard_errors, initial_standard_errors, noise_scale, Decision,
-    RadiusFit, StatsScratch, SupportKind, SupportSelector,
+    extrapolated_noise, fit_covariance, initial_covariance, noise_scale, Decision, RadiusFit,
+    StatsScratch, SupportKind, SupportSelector,
 };
+use super::uncertainty::ShapeCovariance;
 use super::{CurvatureEstimator, Surface};
 use crate::field::{Column, CurvatureField, ShapeOperator, Status};
 use crate::fit::joint::{
@@ -40,6 +41,14 @@ pub struct RobustFit {
     pub inlier_share: Option<f64>,
     /// Radius of the support ball.
     pub radius: f64,
+    /// The covariance of the fitted `(a, b, d)` in the frame of `shape`
+    /// ([`super::uncertainty`]); `None` where the selector computes no statistics
+    /// ([`SupportSelector::needs_statistics`]) or they are undefined.
+    pub cov: Option<ShapeCovariance>,
+    /// Bounds on the bias of `H` and of `D = (k1 - k2) / 2` at the fit's radius, from the
+    /// pooled bias slopes ([`super::uncertainty::bias_bound`]); `None` without the pooled-bias
+    /// pass or without slopes.
+    pub bias: Option<[f64; 2]>,
 }
 
 /// The most pairs a support gives the fit when the support selector sets no budget of its own
@@ -364,6 +373,8 @@ struct Scratch<T> {
     residuals: Vec<f64>,
     medians: Vec<f64>,
     shares: Vec<Option<f64>>,
+    /// The covariance of each fit's `(a, b, d)`, beside `fits` ([`super::uncertainty`]).
+    covs: Vec<Option<ShapeCovariance>>,
     reports: Vec<IrlsReport>,
     /// The region's spacing floor ([`SupportOptions::min_spacing`]; 0 for none).
     spacing_floor: f64,
@@ -400,6 +411,7 @@ struct Candidate {
     fit: RadiusFit,
     report: Option<IrlsReport>,
     share: Option<f64>,
+    cov: Option<ShapeCovariance>,
     status: Status,
 }
 
@@ -413,6 +425,8 @@ impl Candidate {
                 samples: f.samples,
                 inlier_share: self.share,
                 radius: f.radius,
+                cov: self.cov,
+                bias: None,
             },
             self.status,
         )
@@ -540,6 +554,7 @@ where
             residuals: Vec::new(),
             medians: Vec::new(),
             shares: Vec::new(),
+            covs: Vec::new(),
             reports: Vec::new(),
             spacing_floor: floor,
             mesh_noise,
@@ -578,7 +593,9 @@ where
             }
         };
         if let Some(pool) = self.selector.bias_pooling() {
-            self.pool_pass(&mut out, &neighbours(), pool);
+            let graph = neighbours();
+            self.pool_pass(&mut out, &graph, pool);
+            bias_bounds(&mut out, &graph, pool);
         }
         out.into_iter().map(|(r, _)| r).collect()
     }
@@ -781,6 +798,7 @@ where
         };
         s.fits.clear();
         s.shares.clear();
+        s.covs.clear();
         s.reports.clear();
         // candidate 0: the initial fit itself, with its own standard errors (before pruning,
         // as the initial fit sees the unpruned ring)
@@ -801,10 +819,13 @@ where
                 // a candidate in the order of support sizes only: a ring wider than the first
                 // radius (slivers, long edges) is kept only where the mesh shows no noise at
                 // all (on a clean mesh its fit is there the most accurate)
-                .filter(|f| {
+                .filter(|(f, _)| {
                     f.factor <= self.selector.factor(0, self.support.factor) || s.mesh_noise == 0.0
                 })
-                .map(|f| s.fits.push(f))
+                .map(|(f, cov)| {
+                    s.fits.push(f);
+                    s.covs.push(Some(cov));
+                })
                 .is_some(),
         );
         s.shares.extend((0..offset).map(|_| None));
@@ -856,12 +877,15 @@ where
                     let q = factor / self.selector.factor(k.saturating_sub(1), base);
                     let sigma = extrapolated_noise(inner_scale, outer, q);
                     noise = Some(sigma);
-                    for f in s.fits.iter_mut().filter(|f| f.sigma > 0.0) {
-                        // the initial candidate keeps its own scale where that is the larger
-                        // (its ring noisier than the supports' median sample: slivers)
-                        let target = if f.initial { sigma.max(f.sigma) } else { sigma };
-                        let ratio = target / f.sigma;
-                        f.std_err = f.std_err.map(|se| se.map(|x| x * ratio));
+                    for (f, cov) in s.fits.iter_mut().zip(&mut s.covs) {
+                        if f.sigma > 0.0 {
+                            // the initial candidate keeps its own scale where that is the
+                            // larger (its ring noisier than the supports' median sample)
+                            let target = if f.initial { sigma.max(f.sigma) } else { sigma };
+                            let ratio = target / f.sigma;
+                            f.std_err = f.std_err.map(|se| se.map(|x| x * ratio));
+                            *cov = cov.map(|c| c.scaled(ratio * ratio));
+                        }
                     }
                 }
             }
@@ -907,7 +931,8 @@ where
                             if y.iter().all(|c| c.is_finite()) {
                                 joint_start = y;
                             }
-                            solved = Some((report, as_plain(&y), se, JOINT_UNKNOWNS as f64));
+                            let cov = se.map(ShapeCovariance::from_std_err);
+                            solved = Some((report, as_plain(&y), se, cov, JOINT_UNKNOWNS as f64));
                         }
                     }
                 }
@@ -960,14 +985,15 @@ where
                                     )
                                 })
                                 .flatten();
-                            Some((report, as_plain(&y), se, JOINT_UNKNOWNS as f64))
+                            let cov = se.map(ShapeCovariance::from_std_err);
+                            Some((report, as_plain(&y), se, cov, JOINT_UNKNOWNS as f64))
                         });
                     // the plain fit's standard errors only where it is the fit kept
                     solved = refit.or_else(|| {
                         plain.map(|report| {
-                            let se = stats
+                            let cov = stats
                                 .then(|| {
-                                    fit_standard_errors(
+                                    fit_covariance(
                                         &s.samples.samples,
                                         s.irls.final_weights(),
                                         nb.len(),
@@ -976,11 +1002,11 @@ where
                                     )
                                 })
                                 .flatten();
-                            (report, x, se, 5.0)
+                            (report, x, cov.map(|c| c.std_err()), cov, 5.0)
                         })
                     });
                 }
-                if let Some((report, x, std_err, unknowns)) = solved {
+                if let Some((report, x, std_err, cov, unknowns)) = solved {
                     // In a sequence, a fit whose weighted system became singular, or that
                     // rests on fewer samples than its unknowns need, is no candidate
                     // (`MEstimation`'s docs, "Degenerate fits in a sequence").
@@ -999,6 +1025,7 @@ where
                             initial: false,
                         });
                         s.shares.push(s.irls.weight_share_above(0.5));
+                        s.covs.push(cov);
                         s.reports.push(report);
                         start = x;
                     } else if steps == 1 {
@@ -1028,6 +1055,8 @@ where
                         samples: last_samples,
                         inlier_share: None,
                         radius: s.nb.radius,
+                        cov: None,
+                        bias: None,
                     },
                     Status::Fallback,
                 ));
@@ -1064,6 +1093,7 @@ where
                 fit: s.fits[k],
                 report,
                 share: s.shares[k],
+                cov: s.covs[k],
                 status: if guarded || (reduced && unmoved) {
                     Status::Fallback
                 } else {
@@ -1259,6 +1289,59 @@ fn nearest_graph<I: crate::neighborhood::SpatialIndex>(
 /// exactly the rows [`accumulate_one_ring`] adds; on clouds the centre pairs already in
 /// `s.init`), its scale and standard errors ([`initial_standard_errors`]), and as radius the
 /// largest distance from the centre to a core point. `None` when the errors are undefined.
+/// The bias bounds of every vertex's returned fit ([`RobustFit::bias`]): the slopes of `H` and
+/// `D` of the vertex and its rings, pooled as the pooled-bias pass pools them (each neighbour's
+/// slope of `H` signed by the agreement of its normal with the vertex's), turned into bounds at
+/// the returned fit's radius by [`super::uncertainty::bias_bound`].
+fn bias_bounds(
+    out: &mut [FitWithRecord],
+    graph: &crate::geometry::Csr,
+    pool: super::bias_pool::BiasPooling,
+) {
+    use super::bias_pool::{Pooled, Slope};
+    let records: &[FitWithRecord] = out;
+    let bounds: Vec<Option<[f64; 2]>> = (0..records.len())
+        .into_par_iter()
+        .with_min_len(256)
+        .map_init(
+            || (Vec::<u32>::new(), Vec::<Slope>::new(), Vec::<f64>::new()),
+            |(seen, slopes, values), v| {
+                let rec = records[v].1.as_ref()?;
+                let (fit, _) = records[v].0.as_ref().ok()?;
+                graph.rings_into(v as u32, pool.rings, seen);
+                slopes.clear();
+                slopes.extend(seen.iter().filter_map(|&u| {
+                    let r = records[u as usize].1.as_ref()?;
+                    let s = r.slope?;
+                    let agree = rec.frame.n.dot(&r.frame.n);
+                    (agree != 0.0).then(|| Slope {
+                        value: s.value * agree.signum(),
+                        variance: s.variance,
+                    })
+                }));
+                let mean = Pooled::of(slopes, values)?;
+                slopes.clear();
+                slopes.extend(
+                    seen.iter()
+                        .filter_map(|&u| records[u as usize].1.as_ref()?.deviator_slope),
+                );
+                let dev = Pooled::of(slopes, values);
+                Some(super::uncertainty::bias_bound(
+                    &mean,
+                    dev.as_ref(),
+                    pool.shrink,
+                    fit.radius,
+                ))
+            },
+        )
+        .collect();
+    for (slot, b) in out.iter_mut().zip(bounds) {
+        if let Ok((fit, _)) = slot.0.as_mut() {
+            fit.bias = b;
+        }
+    }
+}
+
 /// The effective number of samples of a weighted fit, `(sum w)^2 / sum w^2` (Kish): `n` for
 /// equal weights, 1 when one weight dominates; 0 without weights.
 fn effective_samples(weights: &[f64]) -> f64 {
@@ -1308,7 +1391,7 @@ fn initial_candidate<T>(
     reduced: bool,
     min_samples: usize,
     s: &mut Scratch<T>,
-) -> Option<RadiusFit> {
+) -> Option<(RadiusFit, ShapeCovariance)> {
     let nb = &s.nb;
     if let Initial::OneRing(geom) = initial {
         let out = &mut s.init.samples;
@@ -1341,8 +1424,7 @@ fn initial_candidate<T>(
     if s.init.samples.len() < min_samples {
         return None;
     }
-    let (sigma, se) =
-        initial_standard_errors(&s.init.samples, x0, reduced, nb.len(), &mut s.stats)?;
+    let (sigma, cov) = initial_covariance(&s.init.samples, x0, reduced, nb.len(), &mut s.stats)?;
     let radius = nb
         .offsets
         .iter()
@@ -1351,15 +1433,16 @@ fn initial_candidate<T>(
         .map(|(o, _)| o.norm())
         .fold(0.0, f64::max);
     let h = nb.mean_knn_distance;
-    Some(RadiusFit {
+    let fit = RadiusFit {
         factor: if h > 0.0 { radius / h } else { 0.0 },
         radius,
         x: *x0,
-        std_err: Some(se),
+        std_err: Some(cov.std_err()),
         sigma,
         samples: s.init.samples.len(),
         initial: true,
-    })
+    };
+    Some((fit, cov))
 }
 
 /// The part of `nb` (gathered at a larger radius) within radius `r`: the core (the one-ring /
@@ -1419,6 +1502,26 @@ pub(crate) fn field_from_robust(
         col("samples", &|f| Some(f.samples as f64)),
         col("support_radius", &|f| Some(f.radius)),
     ];
+    if fits
+        .iter()
+        .any(|r| r.as_ref().is_ok_and(|(f, _)| f.cov.is_some()))
+    {
+        field.uncertainty = Some(
+            fits.iter()
+                .zip(&field.values)
+                .map(|(r, v)| {
+                    let (f, _) = r.as_ref().ok()?;
+                    v.as_ref()?;
+                    let s = &f.shape;
+                    let u = super::uncertainty::propagate([s.a, s.b, s.d], f.cov.as_ref()?)?;
+                    Some(match f.bias {
+                        Some([bh, bd]) => u.with_bias(bh, bd),
+                        None => u,
+                    })
+                })
+                .collect(),
+        );
+    }
     field
 }
 

@@ -59,7 +59,9 @@ pub const STATUS_COLUMN: &str = "status";
 /// Writes `field` as CSV: the header
 /// `k1,k2,mean,gauss,d1x,d1y,d1z,d2x,d2y,d2z`, then `dk_111,dk_112,dk_122,dk_222` when the field
 /// has derivatives, then `status` (the vertex's [`crate::field::Status::name`]: `ok`, or why
-/// it has no estimate or how it got one), then every diagnostics column by name; then one row
+/// it has no estimate or how it got one), then every diagnostics column by name, then
+/// `se_k1,se_k2,se_mean,se_gauss,se_angle` when the field has standard errors
+/// ([`CurvatureField::extra_columns`]); then one row
 /// per vertex in input order. A vertex without an estimate (and any missing or non-finite
 /// value) has empty fields.
 /// Numbers round-trip exactly (the shortest representation of the `f64`, as `"{}"` prints it,
@@ -86,7 +88,8 @@ pub fn write_csv(w: impl Write, field: &CurvatureField) -> io::Result<()> {
     if let Some(d) = &field.derivatives {
         check_len("derivatives", d.len(), rows)?;
     }
-    for c in &field.diagnostics {
+    let extra = field.extra_columns();
+    for c in &extra {
         check_len(&c.name, c.values.len(), rows)?;
         if c.name.contains([',', '"', '\n', '\r']) {
             return Err(io::Error::new(
@@ -101,7 +104,7 @@ pub fn write_csv(w: impl Write, field: &CurvatureField) -> io::Result<()> {
         header.extend(DERIVATIVE_COLUMNS);
     }
     header.push(STATUS_COLUMN);
-    header.extend(field.diagnostics.iter().map(|c| c.name.as_str()));
+    header.extend(extra.iter().map(|c| c.name.as_str()));
     let mut line = header.join(",");
     line.push('\n');
     w.write_all(line.as_bytes())?;
@@ -122,7 +125,7 @@ pub fn write_csv(w: impl Write, field: &CurvatureField) -> io::Result<()> {
                 let first = (start + k) * CSV_BLOCK_ROWS;
                 let mut digits = ryu::Buffer::new();
                 for i in first..(first + CSV_BLOCK_ROWS).min(rows) {
-                    push_row(buf, &mut digits, field, i);
+                    push_row(buf, &mut digits, field, &extra, i);
                 }
             });
         for buf in &buffers[..end - start] {
@@ -137,7 +140,13 @@ pub fn write_csv(w: impl Write, field: &CurvatureField) -> io::Result<()> {
 const CSV_BLOCK_ROWS: usize = 8192;
 
 /// Appends row `i` of `field` (lengths already checked) to `out`.
-fn push_row(out: &mut Vec<u8>, digits: &mut ryu::Buffer, field: &CurvatureField, i: usize) {
+fn push_row(
+    out: &mut Vec<u8>,
+    digits: &mut ryu::Buffer,
+    field: &CurvatureField,
+    extra: &[crate::field::Column],
+    i: usize,
+) {
     match &field.values[i] {
         Some(p) => {
             let v = [
@@ -174,7 +183,7 @@ fn push_row(out: &mut Vec<u8>, digits: &mut ryu::Buffer, field: &CurvatureField,
     }
     out.push(b',');
     out.extend_from_slice(field.status[i].name().as_bytes());
-    for c in &field.diagnostics {
+    for c in extra {
         out.push(b',');
         if let Some(x) = c.values[i] {
             push_f64(out, digits, x);
@@ -327,7 +336,7 @@ mod tests {
         let mut digits = ryu::Buffer::new();
         for i in [0, CSV_BLOCK_ROWS - 1, CSV_BLOCK_ROWS, 999, rows - 1] {
             let mut row = Vec::new();
-            push_row(&mut row, &mut digits, &field, i);
+            push_row(&mut row, &mut digits, &field, &field.extra_columns(), i);
             assert_eq!(
                 format!("{}\n", lines[i + 1]).as_bytes(),
                 &row[..],
