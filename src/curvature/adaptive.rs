@@ -17,7 +17,9 @@
 //!   errors use the larger of the vertex's noise scale and its own residual scale: a sliver
 //!   ring's normals are noisier than the supports' median sample. A ring wider than the first
 //!   radius stays a candidate where the mesh shows no noise at all (the noise anchor's mesh
-//!   noise is 0, [`crate::neighborhood::AnchoredSpacing::mesh_noise`]): on a clean UV sphere
+//!   noise is 0, [`crate::neighborhood::AnchoredSpacing::mesh_noise`]; it is also 0, not
+//!   estimated, on a mesh with no vertex denser than half the median spacing, where the anchor
+//!   has nothing to do and the rule does not apply either): on a clean UV sphere
 //!   its fit is the most accurate at the sliver rings by the poles (RMS of H 0.0150, against
 //!   0.0358 without it). Measured on the density suite (5,000 faces, one seed, RMS of H, with
 //!   the noise anchor): the own scale takes the polar sphere at 0.5% noise from 0.113 to

@@ -97,7 +97,8 @@ pub struct AnchoredSpacing {
     pub normals: Vec<(u32, Vec3)>,
     /// How many vertices were examined (denser than `τ median(h)`).
     pub examined: usize,
-    /// The mesh's noise `σ_M` (step 0; 0 where it could not be estimated).
+    /// The mesh's noise `σ_M` (step 0; 0 where it could not be estimated, and on a mesh with
+    /// no vertex to examine, where step 0 is not run).
     pub mesh_noise: f64,
 }
 
