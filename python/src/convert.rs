@@ -128,7 +128,9 @@ pub fn faces_to_array<'py>(py: Python<'py>, t: &[[u32; 3]]) -> Bound<'py, PyArra
 /// A field as a dict of numpy arrays: `k1, k2, mean, gauss` (n,), `d1, d2` (n, 3), NaN where
 /// a vertex has no estimate (the CSV's empty fields); `status` (list of names);
 /// `derivatives` ((n, 4), `[C111, C112, C122, C222]`, or None); `diagnostics` (dict of name to
-/// (n,) array, NaN for a missing value). Only the rows in `rows` when given.
+/// (n,) array, NaN for a missing value: the CSV's columns after `status`, the method's
+/// diagnostics and, with the adaptive support, the standard errors and bias bounds). Only the
+/// rows in `rows` when given.
 pub fn field_to_dict<'py>(
     py: Python<'py>,
     field: &CurvatureField,
@@ -189,7 +191,7 @@ pub fn field_to_dict<'py>(
         None => out.set_item("derivatives", py.None())?,
     }
     let diag = PyDict::new(py);
-    for c in &field.diagnostics {
+    for c in &field.extra_columns() {
         diag.set_item(
             &c.name,
             PyArray1::from_iter(py, idx.iter().map(|&i| c.values[i].unwrap_or(f64::NAN))),
