@@ -1,7 +1,9 @@
 //! Measured timings of the big cases of issues 2, 3 and 4, with the M-estimation split into its
 //! phases (neighbourhoods, sampling, IRLS).
 //!
-//! Run: `cargo run --release --example timing -- [OPTIONS]`
+//! Run: `cargo run --release --example timing -- [OPTIONS]`. At its default sizes (a million
+//! faces and a million points) it runs for several minutes on two cores: they are the sizes the
+//! measurements are of; `--faces 20000 --points 20000` runs in well under a minute.
 //!
 //! * `--faces N`: the regular torus (c = 2, a = 1, a `2n x n` grid, `4 n^2` faces) closest to
 //!   `N` faces (default 1,000,000);
