@@ -684,9 +684,9 @@ pub struct EstimateArgs {
     #[arg(long, value_enum, default_value_t = NormalsName::Hybrid)]
     pub normals: NormalsName,
     /// Treat a mesh file as a point cloud: its faces are ignored and its vertices take the
-    /// point-cloud path (normals by PCA, kd-tree support), so that mesh and cloud results can
-    /// be compared on the same vertices. XYZ files and PLY files without faces take that path
-    /// anyway.
+    /// point-cloud path (normals by `--cloud-normals`, kd-tree support), so that mesh and
+    /// cloud results can be compared on the same vertices. XYZ files and PLY files without
+    /// faces take that path anyway.
     #[arg(long)]
     pub as_cloud: bool,
     /// Point clouds: compute normals (PCA of the --normal-k nearest points, oriented by
