@@ -125,7 +125,9 @@ pub const MAX_SUPPORT_PAIRS: usize = 1 << 16;
 ///
 /// The support selector ([`MEstimation::with_support_selector`], [`super::adaptive`]): the
 /// default [`SupportKind::Adaptive`] fits 4 radii from `1.5 h` to `5.06 h` (more where the
-/// vertex is denser than the mesh) and picks one per vertex by the ICI rule;
+/// vertex is denser than the mesh; on meshes, `h` raised to ten times the local noise where
+/// that exceeds a tenth of the spacing, [`crate::neighborhood::anchor`]) and picks one per
+/// vertex by the ICI rule;
 /// `MEstimation::default().with_support_selector(SupportKind::Fixed)` is the thesis's single
 /// `factor x h` support.
 ///
