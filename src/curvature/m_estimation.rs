@@ -646,16 +646,7 @@ where
                     }
                     // the vertex and its rings, breadth first (a few dozen vertices)
                     graph.rings_into(v as u32, pool.rings, seen);
-                    slopes.clear();
-                    slopes.extend(seen.iter().filter_map(|&u| {
-                        let r = records[u as usize].1.as_ref()?;
-                        let s = r.slope?;
-                        let agree = rec.frame.n.dot(&r.frame.n);
-                        (agree != 0.0).then(|| Slope {
-                            value: s.value * agree.signum(),
-                            variance: s.variance,
-                        })
-                    }));
+                    ring_mean_slopes(records, rec, seen, slopes);
                     let mean = Pooled::of(slopes, values)?;
                     // the pessimistic slope of `H`, for the moves up ("Reaching up", "The
                     // mean's own radius")
@@ -670,11 +661,7 @@ where
                     let mut deviator_upper = None;
                     if pool.deviator {
                         // the deviator is frame-invariant and non-negative: no sign to match
-                        slopes.clear();
-                        slopes.extend(
-                            seen.iter()
-                                .filter_map(|&u| records[u as usize].1.as_ref()?.deviator_slope),
-                        );
+                        ring_deviator_slopes(records, seen, slopes);
                         if let Some(dev) = Pooled::of(slopes, values) {
                             deviator_upper = Some(dev.squared_bias_upper(pool.shrink));
                             parts[1].1 = dev.squared_bias(pool.shrink);
@@ -1311,22 +1298,9 @@ fn bias_bounds(
                 let rec = records[v].1.as_ref()?;
                 let (fit, _) = records[v].0.as_ref().ok()?;
                 graph.rings_into(v as u32, pool.rings, seen);
-                slopes.clear();
-                slopes.extend(seen.iter().filter_map(|&u| {
-                    let r = records[u as usize].1.as_ref()?;
-                    let s = r.slope?;
-                    let agree = rec.frame.n.dot(&r.frame.n);
-                    (agree != 0.0).then(|| Slope {
-                        value: s.value * agree.signum(),
-                        variance: s.variance,
-                    })
-                }));
+                ring_mean_slopes(records, rec, seen, slopes);
                 let mean = Pooled::of(slopes, values)?;
-                slopes.clear();
-                slopes.extend(
-                    seen.iter()
-                        .filter_map(|&u| records[u as usize].1.as_ref()?.deviator_slope),
-                );
+                ring_deviator_slopes(records, seen, slopes);
                 let dev = Pooled::of(slopes, values);
                 Some(super::uncertainty::bias_bound(
                     &mean,
@@ -1342,6 +1316,41 @@ fn bias_bounds(
             fit.bias = b;
         }
     }
+}
+
+/// Into `out`, the slopes of `H` of the vertices `ring` (with records), each signed by the
+/// agreement of its normal with `rec`'s (the pooled-bias pass and the bias bounds, which pool
+/// them alike; a neighbour whose normal is perpendicular is left out).
+fn ring_mean_slopes(
+    records: &[FitWithRecord],
+    rec: &PoolRecord,
+    ring: &[u32],
+    out: &mut Vec<super::bias_pool::Slope>,
+) {
+    out.clear();
+    out.extend(ring.iter().filter_map(|&u| {
+        let r = records[u as usize].1.as_ref()?;
+        let s = r.slope?;
+        let agree = rec.frame.n.dot(&r.frame.n);
+        (agree != 0.0).then(|| super::bias_pool::Slope {
+            value: s.value * agree.signum(),
+            variance: s.variance,
+        })
+    }));
+}
+
+/// Into `out`, the deviator slopes of the vertices `ring` (frame-invariant and non-negative:
+/// no sign to match).
+fn ring_deviator_slopes(
+    records: &[FitWithRecord],
+    ring: &[u32],
+    out: &mut Vec<super::bias_pool::Slope>,
+) {
+    out.clear();
+    out.extend(
+        ring.iter()
+            .filter_map(|&u| records[u as usize].1.as_ref()?.deviator_slope),
+    );
 }
 
 /// The effective number of samples of a weighted fit, `(sum w)^2 / sum w^2` (Kish): `n` for
