@@ -215,11 +215,17 @@ impl CurvatureField {
     /// diagnostics column, then the standard errors `se_k1, se_k2, se_mean, se_gauss,
     /// se_angle, bias_mean, bias_k` when the field has them (empty where the vertex has no estimate or the value
     /// is undefined).
-    pub fn extra_columns(&self) -> Vec<Column> {
-        let mut out = self.diagnostics.clone();
+    /// The diagnostics are borrowed; the standard-error columns are made from the per-vertex
+    /// values.
+    pub fn extra_columns(&self) -> Vec<std::borrow::Cow<'_, Column>> {
+        let mut out: Vec<_> = self
+            .diagnostics
+            .iter()
+            .map(std::borrow::Cow::Borrowed)
+            .collect();
         if let Some(u) = &self.uncertainty {
             for (k, name) in CurvatureUncertainty::COLUMNS.iter().enumerate() {
-                out.push(Column {
+                out.push(std::borrow::Cow::Owned(Column {
                     name: (*name).to_string(),
                     values: u
                         .iter()
@@ -230,7 +236,7 @@ impl CurvatureField {
                                 .filter(|x| x.is_finite())
                         })
                         .collect(),
-                });
+                }));
             }
         }
         out

@@ -144,7 +144,7 @@ fn push_row(
     out: &mut Vec<u8>,
     digits: &mut ryu::Buffer,
     field: &CurvatureField,
-    extra: &[crate::field::Column],
+    extra: &[std::borrow::Cow<'_, crate::field::Column>],
     i: usize,
 ) {
     match &field.values[i] {
