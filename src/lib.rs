@@ -17,6 +17,8 @@
 //! * [`curvature`]: the estimator trait and the estimators (one-ring, M-estimation with its
 //!   support selection, the comparison methods);
 //! * [`cloud`]: the kd-tree of a point cloud and its oriented normals;
+//! * [`pipeline`]: the whole estimate of a mesh or cloud as the command line and the Python
+//!   bindings run it (orientation, normals, estimate, statuses);
 //! * [`tile`]: estimation at the core of a tile given a halo, equal to the whole surface's
 //!   run there (for distributed engines);
 //! * [`synthetic`]: test surfaces with analytic curvature, meshes of them, noise;
@@ -39,6 +41,7 @@ pub mod fit;
 pub mod geometry;
 pub mod io;
 pub mod neighborhood;
+pub mod pipeline;
 pub mod render;
 pub mod robust;
 pub mod simd;

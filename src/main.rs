@@ -12,15 +12,14 @@ mod render_cmd;
 use anyhow::{Context, Result};
 use clap::{Args, Parser, Subcommand, ValueEnum};
 use curvest::cloud::{
-    prepare_cloud, CloudNormalOptions, NormalMethod, NormalReport, NormalSource, DEFAULT_NORMAL_K,
+    CloudNormalOptions, NormalMethod, NormalReport, NormalSource, DEFAULT_NORMAL_K,
 };
-use curvest::curvature::{derivative, CurvatureEstimator, Surface};
-use curvest::field::{Column, CurvatureField, Status};
-use curvest::geometry::fans::non_manifold_vertices;
-use curvest::geometry::orient::{local_fan_normal, orient};
+use curvest::curvature::{CurvatureEstimator, Surface};
+use curvest::field::{Column, CurvatureField};
 use curvest::geometry::validate::{validate_cloud, validate_mesh};
-use curvest::geometry::{MeshGeometry, NormalWeighting, Point3, PointCloud, Topology, Vec3};
+use curvest::geometry::{NormalWeighting, Point3, PointCloud, Topology, Vec3};
 use curvest::io::{self, LoadOptions, Loaded, PlyEncoding, PlyGeometry, Shape};
+use curvest::pipeline::{CloudPipeline, CloudRun, MeshPipeline};
 use indicatif::ProgressBar;
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
@@ -828,7 +827,7 @@ fn info(args: &InfoArgs) -> Result<()> {
             let topo = Topology::new(m);
             topology_time = Some(t.elapsed());
             let report = validate_mesh(m, &topo);
-            let oriented = orient(m, &topo);
+            let oriented = curvest::geometry::orient::orient(m, &topo);
             pb.finish_and_clear();
             print!("{report}");
             println!("orientation (applied by estimate unless --keep-orientation)");
@@ -975,13 +974,6 @@ fn normal_note(report: &NormalReport, options: &CloudNormalOptions, points: usiz
     }
 }
 
-/// What the cloud path gives: the curvature field (with nx, ny, nz columns) and the unit
-/// normals it refers to.
-struct CloudRun {
-    field: CurvatureField,
-    normals: Vec<Vec3>,
-}
-
 /// The cloud path: unit normals by [`prepare_cloud`] (given ones kept unless
 /// `--recompute-normals`), then the estimator on [`Surface::Cloud`]. Prints the normal report
 /// as a note (unless `--quiet`) and warns about points left without a normal.
@@ -1002,8 +994,9 @@ fn estimate_cloud(
             options.needed_k()
         )));
     }
+    let pipeline = CloudPipeline::new(options.clone());
     let pb = spinner(args.quiet, "estimating normals".into());
-    let prepared = pool.install(|| prepare_cloud(cloud, &options));
+    let prepared = pool.install(|| pipeline.prepare(estimator, cloud));
     pb.finish_and_clear();
     let prepared =
         prepared.with_context(|| format!("{}: cannot prepare the cloud", args.input.display()))?;
@@ -1026,32 +1019,17 @@ fn estimate_cloud(
         args.quiet,
         format!("estimating curvature ({})", estimator.name()),
     );
-    // The tree built for the normals serves the support regions too (built once per cloud).
-    let field =
-        pool.install(|| estimator.estimate_cloud_with_tree(&prepared.geometry, &prepared.tree));
+    let run = pool.install(|| pipeline.estimate(estimator, prepared));
     pb.finish_and_clear();
-    let mut field = field?;
-    field.mark(&prepared.outliers, Status::Outlier);
-    if args.derivatives && field.derivatives.is_none() {
+    let run = run?;
+    if args.derivatives && run.field.derivatives.is_none() {
         eprintln!(
             "warning: method `{}` gives no curvature derivatives on point clouds; \
              the dk columns are not written",
             estimator.name()
         );
     }
-    let normals = prepared.geometry.normals;
-    // The normals the curvature refers to (its sign follows them): nx, ny, nz columns, empty
-    // where the point has none.
-    for (axis, name) in ["nx", "ny", "nz"].iter().enumerate() {
-        field.diagnostics.push(Column {
-            name: (*name).into(),
-            values: normals
-                .iter()
-                .map(|v| (*v != Vec3::zeros()).then_some(v[axis]))
-                .collect(),
-        });
-    }
-    Ok(CloudRun { field, normals })
+    Ok(run)
 }
 
 /// Everything `estimate` does once the options are checked and the estimator chosen: load,
@@ -1152,9 +1130,12 @@ fn compute_estimate(
     }
     let pool = pool.build().context("cannot start the worker threads")?;
     // Meshes are oriented coherently unless --keep-orientation (DESIGN.md §2).
+    let pipeline = MeshPipeline::default()
+        .with_weighting(args.normals.into())
+        .with_keep_orientation(args.keep_orientation)
+        .with_derivatives(args.derivatives);
     let oriented = match (&loaded.shape, cloud) {
-        (Shape::Mesh(m), None) if !args.keep_orientation => {
-            let o = orient(m, &Topology::new(m));
+        (Shape::Mesh(m), None) => pipeline.orient(m).inspect(|o| {
             if !args.quiet {
                 eprintln!(
                     "note: orientation: {} (--keep-orientation keeps the file's winding)",
@@ -1177,8 +1158,7 @@ fn compute_estimate(
                     if o.report.seam_edges == 1 { "" } else { "s" },
                 );
             }
-            Some(o)
-        }
+        }),
         _ => None,
     };
     clock.lap(1);
@@ -1194,32 +1174,16 @@ fn compute_estimate(
                 format!("estimating curvature ({})", estimator.name()),
             );
             let field = pool.install(|| -> Result<CurvatureField> {
-                let mut g = MeshGeometry::new(m, args.normals.into());
-                if let Some(o) = &oriented {
-                    align_seam_normals(&mut g, &o.seam_vertex);
-                }
+                let g = pipeline.geometry(m, oriented.as_ref(), None)?;
                 clock.lap(2);
                 let mut field = estimator.estimate(Surface::Mesh(&g))?;
-                if let Some(o) = &oriented {
-                    field.flag(&o.non_orientable_vertex, Status::NonOrientable);
-                }
-                // Non-manifold vertices: the estimate mixes the sheets that meet there.
-                let non_manifold = non_manifold_vertices(g.mesh, &g.topology);
-                field.flag(&non_manifold, Status::NonManifold);
-                let flagged = field
-                    .status
-                    .iter()
-                    .filter(|&&s| s == Status::NonManifold)
-                    .count();
+                let flagged = pipeline.finish(&mut field, &g, oriented.as_ref());
                 if flagged > 0 {
                     eprintln!(
                         "warning: {flagged} estimated vertices are non-manifold (several fans, or \
                          on an edge of more than two faces): their estimate mixes the sheets that \
                          meet there (status non-manifold)"
                     );
-                }
-                if args.derivatives && field.derivatives.is_none() {
-                    field.derivatives = Some(derivative::fit_derivatives_from_field(&g, &field));
                 }
                 Ok(field)
             });
@@ -1304,17 +1268,6 @@ fn write_estimate(args: &EstimateArgs, kind: OutputKind, computed: &Computed) ->
     Ok(())
 }
 
-/// On a non-orientable component, the vertices of a seam edge take the normal of their own fan
-/// oriented locally ([`curvest::geometry::orient::local_fan_normal`]), with the sign of the
-/// normal they had where it is not zero.
-fn align_seam_normals(g: &mut MeshGeometry<'_>, seam: &[bool]) {
-    for (v, _) in seam.iter().enumerate().filter(|(_, &s)| s) {
-        let n = local_fan_normal(g.mesh, &g.topology, v);
-        let old = g.vertex_normals[v];
-        g.vertex_normals[v] = if n.dot(&old) < 0.0 { -n } else { n };
-    }
-}
-
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let r = match &cli.command {
@@ -1348,7 +1301,7 @@ fn main() -> ExitCode {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use curvest::field::PrincipalCurvatures;
+    use curvest::field::{PrincipalCurvatures, Status};
 
     /// A stand-in estimator: k1 = vertex index, k2 = 0, no estimate at the last vertex; it
     /// records the number of threads it ran on.

@@ -5,24 +5,26 @@
 //! crate with the GIL released, in a rayon pool of the requested size, and return plain dicts
 //! of numpy arrays that the Python half wraps in a `Curvature` object.
 //!
-//! What `estimate` does is what `curvest estimate` does (src/main.rs), step for step: the
-//! options go through the library's parsers (`LossKind::from_name`, `SupportKind::from_name`,
-//! ...) into the registry's [`MethodOptions`] and [`registry::create`]; a mesh takes the mesh
-//! path (vertex normals by the chosen weighting, derivatives by
-//! [`derivative::fit_derivatives_from_field`] when the method gives none), a cloud the cloud
-//! path ([`prepare_cloud`], then `estimate_cloud_with_tree`, then the `nx, ny, nz` columns). So
-//! the numbers are the CLI's, bit for bit.
+//! What `estimate` does is what `curvest estimate` does (src/main.rs): the options go through
+//! the library's parsers (`LossKind::from_name`, `SupportKind::from_name`, ...) into the
+//! registry's [`registry::MethodOptions`] and [`registry::create`]; a mesh then takes the library's
+//! [`MeshPipeline`] (coherent orientation, vertex normals, estimate, statuses, derivatives)
+//! and a cloud its [`CloudPipeline`] (normals, estimate, outliers, `nx, ny, nz` columns),
+//! the same calls the command line makes. So the numbers are the CLI's, bit for bit.
+//!
+//! `normals` and `smooth` (module `denoise`) are `curvest normals` and `curvest smooth`.
 
 mod convert;
+mod denoise;
 mod options;
 
 use convert::{faces_from, field_to_dict, points_from};
-use curvest::cloud::prepare_cloud;
 use curvest::curvature::registry;
-use curvest::curvature::{derivative, CurvatureEstimator, Surface};
-use curvest::field::{Column, CurvatureField};
+use curvest::curvature::CurvatureEstimator;
+use curvest::field::CurvatureField;
 use curvest::geometry::{MeshGeometry, PointCloud, TriMesh, Vec3};
 use curvest::io::{self, LoadOptions, Shape};
+use curvest::pipeline::{CloudPipeline, MeshPipeline};
 use numpy::{PyReadonlyArray1, PyReadonlyArray2};
 use options::{EstimateOptions, Run};
 use pyo3::exceptions::{PyOSError, PyRuntimeError, PyValueError};
@@ -132,49 +134,16 @@ pub(crate) fn run_field(
                     ),
                 });
             }
-            let g = match given {
-                Some(n) => MeshGeometry::with_normals(mesh, n.clone())?,
-                None => MeshGeometry::new(mesh, run.weighting),
-            };
-            let mut field = estimator.estimate(Surface::Mesh(&g))?;
-            if run.derivatives && field.derivatives.is_none() {
-                field.derivatives = Some(derivative::fit_derivatives_from_field(&g, &field));
-            }
-            Ok((field, None))
+            let pipeline = MeshPipeline::default()
+                .with_weighting(run.weighting)
+                .with_keep_orientation(run.keep_orientation)
+                .with_derivatives(run.derivatives);
+            let out = pipeline.run(estimator, mesh, given.clone())?;
+            Ok((out.field, None))
         }
         Input::Cloud(cloud) => {
-            if !estimator.supports_clouds() {
-                return Err(curvest::Error::Unsupported(format!(
-                    "the input is a point cloud, and method `{}` runs on meshes only",
-                    estimator.name()
-                )));
-            }
-            let options = &run.cloud_normals;
-            if (cloud.normals.is_none() || options.recompute) && cloud.len() < options.k {
-                return Err(curvest::Error::InvalidParameter {
-                    name: "normal_k",
-                    reason: format!(
-                        "{} points, fewer than the {} nearest points that computed normals \
-                         need (lower normal_k)",
-                        cloud.len(),
-                        options.k
-                    ),
-                });
-            }
-            let prepared = prepare_cloud(cloud, options)?;
-            let mut field =
-                estimator.estimate_cloud_with_tree(&prepared.geometry, &prepared.tree)?;
-            let normals = prepared.geometry.normals;
-            for (axis, name) in ["nx", "ny", "nz"].iter().enumerate() {
-                field.diagnostics.push(Column {
-                    name: (*name).into(),
-                    values: normals
-                        .iter()
-                        .map(|v| (*v != Vec3::zeros()).then_some(v[axis]))
-                        .collect(),
-                });
-            }
-            Ok((field, Some(normals)))
+            let out = CloudPipeline::new(run.cloud_normals.clone()).run(estimator, cloud)?;
+            Ok((out.field, Some(out.normals)))
         }
     }
 }
@@ -379,6 +348,8 @@ fn _curvest(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(methods, m)?)?;
     m.add_function(wrap_pyfunction!(estimate_tile, m)?)?;
     m.add_function(wrap_pyfunction!(mesh_tile, m)?)?;
+    m.add_function(wrap_pyfunction!(denoise::normals, m)?)?;
+    m.add_function(wrap_pyfunction!(denoise::smooth, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

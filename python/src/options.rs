@@ -3,7 +3,7 @@
 //! `normals` is the array of given normals), parsed by the library's own parsers into the
 //! registry's [`MethodOptions`], with the CLI's defaults.
 
-use curvest::cloud::{CloudNormalOptions, DEFAULT_NORMAL_K};
+use curvest::cloud::{CloudNormalOptions, NormalMethod, DEFAULT_NORMAL_K};
 use curvest::curvature::registry::MethodOptions;
 use curvest::curvature::SupportKind;
 use curvest::fit::{FitModel, SamplerKind, WeightKind};
@@ -38,7 +38,9 @@ pub const NAMES: &[&str] = &[
     "recompute_normals",
     "viewpoint",
     "normal_k",
+    "cloud_normals",
     "derivatives",
+    "keep_orientation",
 ];
 
 /// The options as given, with the CLI's defaults for the missing ones.
@@ -64,7 +66,9 @@ pub struct EstimateOptions {
     recompute_normals: bool,
     viewpoint: Option<[f64; 3]>,
     normal_k: Option<usize>,
+    cloud_normals: Option<String>,
     derivatives: bool,
+    keep_orientation: bool,
 }
 
 impl Default for EstimateOptions {
@@ -91,7 +95,9 @@ impl Default for EstimateOptions {
             recompute_normals: false,
             viewpoint: None,
             normal_k: None,
+            cloud_normals: None,
             derivatives: false,
+            keep_orientation: false,
         }
     }
 }
@@ -109,6 +115,8 @@ pub struct Run {
     pub as_cloud: bool,
     /// Whether derivatives are asked for.
     pub derivatives: bool,
+    /// Whether a mesh keeps its winding (no coherent orientation).
+    pub keep_orientation: bool,
     /// The cloud-only options that were given (an error on a mesh, as in the CLI).
     pub cloud_only: Vec<&'static str>,
 }
@@ -193,7 +201,9 @@ impl EstimateOptions {
                     o.viewpoint = Some([p[0], p[1], p[2]]);
                 }
                 "normal_k" => o.normal_k = Some(at_least(&key, i()?, 3)?),
+                "cloud_normals" => o.cloud_normals = Some(s()?),
                 "derivatives" => o.derivatives = b()?,
+                "keep_orientation" => o.keep_orientation = b()?,
                 _ => {
                     return Err(PyTypeError::new_err(format!(
                         "unknown option `{key}` (known: {})",
@@ -238,27 +248,24 @@ impl EstimateOptions {
             derivatives: self.derivatives,
             radius: None,
         };
-        let weighting = [
-            NormalWeighting::Area,
-            NormalWeighting::Max,
-            NormalWeighting::Angle,
-            NormalWeighting::Uniform,
-            NormalWeighting::Jet,
-            NormalWeighting::Hybrid,
-        ]
-        .into_iter()
-        .find(|w| w.name() == self.normal_weighting)
-        .ok_or_else(|| {
-            PyValueError::new_err(format!(
-                "invalid parameter `normal_weighting`: unknown weighting `{}` (known: area, \
-                 max, angle, uniform, jet, hybrid)",
-                self.normal_weighting
-            ))
-        })?;
+        let weighting = NormalWeighting::ALL
+            .into_iter()
+            .find(|w| w.name() == self.normal_weighting)
+            .ok_or_else(|| {
+                PyValueError::new_err(format!(
+                    "invalid parameter `normal_weighting`: unknown weighting `{}` (known: {})",
+                    self.normal_weighting,
+                    NormalWeighting::ALL.map(NormalWeighting::name).join(", ")
+                ))
+            })?;
         let cloud_normals = CloudNormalOptions::default()
             .with_k(self.normal_k.unwrap_or(DEFAULT_NORMAL_K))
             .and_then(|o| o.with_viewpoint(self.viewpoint.map(|p| Point3::new(p[0], p[1], p[2]))))
             .map(|o| o.with_recompute(self.recompute_normals))
+            .and_then(|o| match &self.cloud_normals {
+                Some(name) => NormalMethod::from_name(name).map(|m| o.with_method(m)),
+                None => Ok(o),
+            })
             .map_err(to_py)?;
         let mut cloud_only = Vec::new();
         if self.recompute_normals {
@@ -270,12 +277,16 @@ impl EstimateOptions {
         if self.normal_k.is_some() {
             cloud_only.push("normal_k");
         }
+        if self.cloud_normals.is_some() {
+            cloud_only.push("cloud_normals");
+        }
         let run = Run {
             threads: self.threads,
             weighting,
             cloud_normals,
             as_cloud: self.as_cloud,
             derivatives: self.derivatives,
+            keep_orientation: self.keep_orientation,
             cloud_only,
         };
         Ok((method, run))

@@ -9,8 +9,8 @@ command line (``curvest estimate``), bit for bit.
 Conventions: a sphere of radius R with outward normals has k1 = k2 = +1/R; k1 >= k2;
 H = (k1 + k2) / 2; K = k1 k2; d1 x d2 = n.
 
-Functions: :func:`estimate`, :func:`read`, :func:`estimate_tile`, :func:`mesh_tile`,
-:func:`methods`.
+Functions: :func:`estimate`, :func:`normals`, :func:`smooth`, :func:`read`,
+:func:`estimate_tile`, :func:`mesh_tile`, :func:`methods`.
 """
 
 from __future__ import annotations
@@ -25,7 +25,11 @@ from . import _curvest
 __all__ = [
     "Curvature",
     "Mesh",
+    "Normals",
+    "Smoothed",
     "estimate",
+    "normals",
+    "smooth",
     "estimate_tile",
     "mesh_tile",
     "methods",
@@ -58,7 +62,9 @@ OPTIONS = (
     "recompute_normals",
     "viewpoint",
     "normal_k",
+    "cloud_normals",
     "derivatives",
+    "keep_orientation",
 )
 
 
@@ -210,7 +216,8 @@ def estimate(
     normals : array_like, (n, 3), optional
         Given unit normals (normalised; a zero row means "no normal"). On a cloud they are used
         as they are unless ``recompute_normals=True``; without them a cloud's normals are
-        computed by PCA and oriented by propagation. On a mesh they replace the vertex normals.
+        computed (``cloud_normals``: a robust jet by default, or PCA) and oriented by
+        propagation. On a mesh they replace the vertex normals.
     **options
         The options of ``curvest estimate`` with Python names (see :data:`OPTIONS` and
         ``curvest estimate --help``): ``sampler`` ("dense", "edge"), ``loss``
@@ -220,9 +227,11 @@ def estimate(
         ``weight``, ``thesis_normals``, ``knn`` (6), ``max_iter`` (50), ``tol`` (1e-10),
         ``irls_acceleration`` ("anderson", "anderson:M", "none"), ``threads`` (worker threads
         of this call's own pool; default all cores; results do not depend on it),
-        ``normal_weighting`` (meshes: "area", "max", "angle", "uniform", "jet", "hybrid"),
-        ``as_cloud``, ``recompute_normals``, ``viewpoint`` ((x, y, z)), ``normal_k``,
-        ``derivatives``.
+        ``normal_weighting`` (meshes: "area", "max", "angle", "uniform", "jet", "hybrid",
+        "robust"), ``as_cloud``, ``recompute_normals``, ``viewpoint`` ((x, y, z)),
+        ``normal_k``, ``cloud_normals`` ("jet", "pca"), ``derivatives``,
+        ``keep_orientation`` (meshes are oriented coherently unless True: every component's
+        faces consistent, closed components outward; the CLI's ``--keep-orientation``).
 
     Returns
     -------
@@ -244,6 +253,150 @@ def estimate(
     f = None if faces is None else _ints("faces", faces, 2)
     n = None if normals is None else _floats("normals", normals)
     return Curvature(_curvest.estimate(v, f, method, n, options))
+
+
+class _Fields(Mapping):
+    """Per-row numpy arrays by attribute or by key."""
+
+    _KIND = "result"
+
+    def __init__(self, data: dict):
+        self._data = dict(data)
+
+    def __getitem__(self, key: str) -> Any:
+        return self._data[key]
+
+    def __getattr__(self, name: str) -> Any:
+        if name.startswith("_"):
+            raise AttributeError(name)
+        try:
+            return self._data[name]
+        except KeyError:
+            raise AttributeError(
+                f"{self._KIND} has no field {name!r} (fields: {', '.join(self._data)})"
+            ) from None
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self._data)
+
+    def __len__(self) -> int:
+        return len(self._data)
+
+
+class Normals(_Fields):
+    """The result of :func:`normals`, per vertex (attribute and key access):
+
+    * ``normals``: (n, 3) unit normals, NaN rows where a vertex has no usable face;
+    * ``sigma``: the robust scale of the fit's residuals (NaN where there is no normal);
+    * ``inlier_share``: the share of the fitted faces' weight the loss keeps (NaN likewise);
+    * ``faces``, ``iterations``: int arrays, the faces fitted and the IRLS iterations (0 where
+      there is no normal);
+    * ``ok``: bool array, the vertex has a normal.
+
+    These are the columns of ``curvest normals -o OUT.csv``.
+    """
+
+    _KIND = "Normals"
+
+    def __repr__(self) -> str:
+        return f"<curvest.Normals: {len(self._data['ok'])} vertices, {int(self._data['ok'].sum())} with a normal>"
+
+
+class Smoothed(_Fields):
+    """The result of :func:`smooth`: ``vertices`` (n, 3) moved, ``faces`` (m, 3) the input's,
+    ``filtered_normals`` (m, 3) the last filtered unit face normals (zero for degenerate faces)
+    and ``report``, a dict: ``range_scale`` (0: the face normals show no scatter, and the mesh
+    is returned unchanged), ``spatial_scale``, ``fits``, ``fits_at_cap``, ``fixed_vertices``,
+    ``volume_before``, ``volume_after``."""
+
+    _KIND = "Smoothed"
+
+    def __repr__(self) -> str:
+        return f"<curvest.Smoothed: {len(self._data['vertices'])} vertices, {len(self._data['faces'])} faces>"
+
+
+def normals(
+    vertices: Any,
+    faces: Any,
+    loss: str = "geman-mcclure",
+    loss_param: Optional[float] = None,
+    rings: Optional[int] = None,
+    threads: Optional[int] = None,
+) -> Normals:
+    """Robust vertex normals of a triangle mesh: ``curvest normals`` on arrays, bit for bit.
+
+    At each vertex a robust (IRLS) fit of the unit normals of the faces within ``rings`` rings
+    (default 2: the faces of the one-ring's vertices), weighted by area, whose loss rejects the
+    faces beyond a crease, so that the normal is that of the vertex's own side.
+
+    Parameters
+    ----------
+    vertices : array_like, (n, 3)
+        Positions (finite).
+    faces : array_like of int, (m, 3)
+        Triangles (0-based vertex indices).
+    loss : str
+        The robust loss ("geman-mcclure", "huber", "tukey", "cauchy", "welsch",
+        "least-squares").
+    loss_param : float, optional
+        The loss's tuning constant in units of the scale (the loss's default when None).
+    rings : int, optional
+        1 (the incident faces) or more; default 2.
+    threads : int, optional
+        Worker threads of this call's pool (default all cores; results do not depend on it).
+
+    Returns :class:`Normals`. Raises ``ValueError`` for bad arrays or parameters, with the
+    crate's message. The GIL is released while it runs.
+    """
+    v = _floats("vertices", vertices)
+    f = _ints("faces", faces, 2)
+    return Normals(_curvest.normals(v, f, loss, loss_param, rings, threads))
+
+
+def smooth(
+    vertices: Any,
+    faces: Any,
+    iterations: Optional[int] = None,
+    normal_iterations: Optional[int] = None,
+    vertex_iterations: Optional[int] = None,
+    loss: str = "geman-mcclure",
+    loss_param: Optional[float] = None,
+    range_factor: Optional[float] = None,
+    range_scale: Optional[float] = None,
+    free_boundary: bool = False,
+    threads: Optional[int] = None,
+) -> Smoothed:
+    """Feature-preserving smoothing of a triangle mesh: ``curvest smooth`` on arrays, bit for
+    bit.
+
+    Each outer iteration filters the face normals robustly (a bilateral-style IRLS whose range
+    kernel is the loss, at a scale from the MAD of neighbouring face-normal differences), then
+    moves the vertices to fit the filtered normals; creases survive because the loss rejects
+    the normals across them. ``None`` takes the CLI's default: ``iterations`` 3,
+    ``normal_iterations`` 8, ``vertex_iterations`` 10, ``range_factor`` 1.0 (``range_scale``
+    a fixed range scale instead of the estimate). Boundary vertices stay fixed unless
+    ``free_boundary``.
+
+    Returns :class:`Smoothed`. Raises ``ValueError`` for bad arrays or parameters. The GIL is
+    released while it runs.
+    """
+    v = _floats("vertices", vertices)
+    f = _ints("faces", faces, 2)
+    return Smoothed(
+        _curvest.smooth(
+            v,
+            f,
+            iterations,
+            normal_iterations,
+            vertex_iterations,
+            loss,
+            loss_param,
+            range_factor,
+            range_scale,
+            bool(free_boundary),
+            threads,
+        )
+    )
 
 
 def read(path: Any, drop_non_finite: bool = False) -> Mesh:

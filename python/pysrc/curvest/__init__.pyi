@@ -78,13 +78,62 @@ def estimate(
     tol: float = ...,
     irls_acceleration: str = ...,
     threads: Optional[int] = ...,
-    normal_weighting: Literal["area", "max", "angle", "uniform", "jet", "hybrid"] = ...,
+    normal_weighting: Literal["area", "max", "angle", "uniform", "jet", "hybrid", "robust"] = ...,
     as_cloud: bool = ...,
     recompute_normals: bool = ...,
     viewpoint: Optional[Sequence[float]] = ...,
     normal_k: Optional[int] = ...,
+    cloud_normals: Optional[Literal["jet", "pca"]] = ...,
     derivatives: bool = ...,
+    keep_orientation: bool = ...,
 ) -> Curvature: ...
+class Normals(Mapping[str, Any]):
+    """Robust vertex normals; attribute and key access."""
+
+    normals: npt.NDArray[np.float64]
+    sigma: npt.NDArray[np.float64]
+    inlier_share: npt.NDArray[np.float64]
+    faces: npt.NDArray[np.int64]
+    iterations: npt.NDArray[np.int64]
+    ok: npt.NDArray[np.bool_]
+    def __getitem__(self, key: str) -> Any: ...
+    def __iter__(self) -> Iterator[str]: ...
+    def __len__(self) -> int: ...
+
+class Smoothed(Mapping[str, Any]):
+    """A smoothed mesh; attribute and key access."""
+
+    vertices: npt.NDArray[np.float64]
+    faces: npt.NDArray[np.int64]
+    filtered_normals: npt.NDArray[np.float64]
+    report: dict[str, Any]
+    def __getitem__(self, key: str) -> Any: ...
+    def __iter__(self) -> Iterator[str]: ...
+    def __len__(self) -> int: ...
+
+Loss = Literal["geman-mcclure", "huber", "tukey", "cauchy", "welsch", "least-squares"]
+
+def normals(
+    vertices: ArrayLike,
+    faces: ArrayLike,
+    loss: Union[Loss, str] = "geman-mcclure",
+    loss_param: Optional[float] = None,
+    rings: Optional[int] = None,
+    threads: Optional[int] = None,
+) -> Normals: ...
+def smooth(
+    vertices: ArrayLike,
+    faces: ArrayLike,
+    iterations: Optional[int] = None,
+    normal_iterations: Optional[int] = None,
+    vertex_iterations: Optional[int] = None,
+    loss: Union[Loss, str] = "geman-mcclure",
+    loss_param: Optional[float] = None,
+    range_factor: Optional[float] = None,
+    range_scale: Optional[float] = None,
+    free_boundary: bool = False,
+    threads: Optional[int] = None,
+) -> Smoothed: ...
 def read(path: Union[str, PathLike[str]], drop_non_finite: bool = False) -> Mesh: ...
 def methods() -> list[tuple[str, str]]: ...
 def estimate_tile(

@@ -1,0 +1,248 @@
+//! The estimate of a whole surface as `curvest estimate` runs it, in one place for the command
+//! line and the Python bindings, so that both give the same numbers bit for bit.
+//!
+//! **A mesh** ([`MeshPipeline`]) goes through four stages:
+//! 1. [`MeshPipeline::orient`]: every connected component's faces are made coherent
+//!    ([`orient`]: closed components outward, open ones by the majority of the input's
+//!    winding), unless the pipeline keeps the input's winding;
+//! 2. [`MeshPipeline::geometry`]: vertex normals by the chosen [`NormalWeighting`] (or the
+//!    given ones), with the vertices of a non-orientable component's seam taking their own
+//!    fan's normal ([`local_fan_normal`]);
+//! 3. the estimator on [`Surface::Mesh`];
+//! 4. [`MeshPipeline::finish`]: the statuses `non-orientable` (vertices of a non-orientable
+//!    component, whose sign follows a local orientation) and `non-manifold` (several fans, or
+//!    an edge of more than two faces: the estimate mixes the sheets that meet there), and the
+//!    derivatives by [`derivative::fit_derivatives_from_field`] when asked for and the method
+//!    gives none.
+//!
+//! [`MeshPipeline::run`] does the four in a row; the command line calls them one by one to
+//! time each.
+//!
+//! **A point cloud** ([`CloudPipeline`]): unit normals by [`prepare_cloud`] (the given ones
+//! unless recomputed), the estimator on the cloud with the kd-tree the normals were computed
+//! with, the status `outlier` where the jet normals found a point far off its fitted surface,
+//! and the normals the curvature refers to as the diagnostic columns `nx, ny, nz` (empty where
+//! a point has none).
+
+use crate::cloud::{prepare_cloud, CloudNormalOptions, NormalReport, PreparedCloud};
+use crate::curvature::{derivative, CurvatureEstimator, Surface};
+use crate::field::{Column, CurvatureField, Status};
+use crate::geometry::fans::non_manifold_vertices;
+use crate::geometry::orient::{local_fan_normal, orient, Oriented};
+use crate::geometry::{MeshGeometry, NormalWeighting, PointCloud, Topology, TriMesh, Vec3};
+use crate::{Error, Result};
+
+/// The mesh path's options: `curvest estimate`'s `--normals`, `--keep-orientation` and
+/// `--derivatives`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MeshPipeline {
+    /// Vertex normals when none are given.
+    pub weighting: NormalWeighting,
+    /// Keep the input's winding (no [`orient`] stage).
+    pub keep_orientation: bool,
+    /// Fit the curvature derivatives where the method gives none.
+    pub derivatives: bool,
+}
+
+impl Default for MeshPipeline {
+    /// The command line's defaults: [`NormalWeighting::default`], coherent orientation, no
+    /// derivatives.
+    fn default() -> Self {
+        Self {
+            weighting: NormalWeighting::default(),
+            keep_orientation: false,
+            derivatives: false,
+        }
+    }
+}
+
+/// What [`MeshPipeline::run`] gives.
+#[derive(Clone, Debug)]
+pub struct MeshRun {
+    /// The curvature, in the input's vertex order.
+    pub field: CurvatureField,
+    /// The orientation stage's result (None when the input's winding is kept).
+    pub oriented: Option<Oriented>,
+    /// The estimated vertices flagged `non-manifold`.
+    pub non_manifold: usize,
+}
+
+impl MeshPipeline {
+    /// Sets the normal weighting.
+    pub fn with_weighting(mut self, weighting: NormalWeighting) -> Self {
+        self.weighting = weighting;
+        self
+    }
+
+    /// Keeps (true) or orients (false, the default) the input's winding.
+    pub fn with_keep_orientation(mut self, keep: bool) -> Self {
+        self.keep_orientation = keep;
+        self
+    }
+
+    /// Asks for the curvature derivatives.
+    pub fn with_derivatives(mut self, on: bool) -> Self {
+        self.derivatives = on;
+        self
+    }
+
+    /// Stage 1: the coherently oriented mesh, or None when the input's winding is kept.
+    pub fn orient(&self, mesh: &TriMesh) -> Option<Oriented> {
+        (!self.keep_orientation).then(|| orient(mesh, &Topology::new(mesh)))
+    }
+
+    /// Stage 2: the geometry of `mesh` (the oriented mesh when stage 1 ran): the given unit
+    /// normals, else normals by the weighting; seam vertices of a non-orientable component take
+    /// their own fan's normal, with the sign of the one they had.
+    pub fn geometry<'m>(
+        &self,
+        mesh: &'m TriMesh,
+        oriented: Option<&Oriented>,
+        given: Option<Vec<Vec3>>,
+    ) -> Result<MeshGeometry<'m>> {
+        let mut g = match given {
+            Some(n) => MeshGeometry::with_normals(mesh, n)?,
+            None => MeshGeometry::new(mesh, self.weighting),
+        };
+        if let Some(o) = oriented {
+            for (v, _) in o.seam_vertex.iter().enumerate().filter(|(_, &s)| s) {
+                let n = local_fan_normal(g.mesh, &g.topology, v);
+                let old = g.vertex_normals[v];
+                g.vertex_normals[v] = if n.dot(&old) < 0.0 { -n } else { n };
+            }
+        }
+        Ok(g)
+    }
+
+    /// Stage 4: the statuses of the orientation and of non-manifold vertices, and the
+    /// derivatives when asked for; returns the number of estimated vertices flagged
+    /// `non-manifold`.
+    pub fn finish(
+        &self,
+        field: &mut CurvatureField,
+        g: &MeshGeometry<'_>,
+        oriented: Option<&Oriented>,
+    ) -> usize {
+        if let Some(o) = oriented {
+            field.flag(&o.non_orientable_vertex, Status::NonOrientable);
+        }
+        field.flag(
+            &non_manifold_vertices(g.mesh, &g.topology),
+            Status::NonManifold,
+        );
+        if self.derivatives && field.derivatives.is_none() {
+            field.derivatives = Some(derivative::fit_derivatives_from_field(g, field));
+        }
+        field
+            .status
+            .iter()
+            .filter(|&&s| s == Status::NonManifold)
+            .count()
+    }
+
+    /// The four stages in a row, in the caller's rayon context. `given` are unit vertex
+    /// normals that replace the weighting's (a zero vector: no normal).
+    pub fn run(
+        &self,
+        estimator: &dyn CurvatureEstimator,
+        mesh: &TriMesh,
+        given: Option<Vec<Vec3>>,
+    ) -> Result<MeshRun> {
+        let oriented = self.orient(mesh);
+        let m = oriented.as_ref().map_or(mesh, |o| &o.mesh);
+        let g = self.geometry(m, oriented.as_ref(), given)?;
+        let mut field = estimator.estimate(Surface::Mesh(&g))?;
+        let non_manifold = self.finish(&mut field, &g, oriented.as_ref());
+        Ok(MeshRun {
+            field,
+            oriented,
+            non_manifold,
+        })
+    }
+}
+
+/// The cloud path's options: how normals are computed when the cloud has none (or they are
+/// recomputed).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct CloudPipeline {
+    /// The normal options.
+    pub normals: CloudNormalOptions,
+}
+
+/// What [`CloudPipeline::run`] gives.
+#[derive(Clone, Debug)]
+pub struct CloudRun {
+    /// The curvature, with the diagnostic columns `nx, ny, nz` last.
+    pub field: CurvatureField,
+    /// The unit normals the curvature refers to (zero where a point has none).
+    pub normals: Vec<Vec3>,
+    /// What the normal stage did.
+    pub report: NormalReport,
+}
+
+impl CloudPipeline {
+    /// The pipeline with these normal options.
+    pub fn new(normals: CloudNormalOptions) -> Self {
+        Self { normals }
+    }
+
+    /// Stage 1: the kd-tree and the unit normals. A cloud with fewer points than computed
+    /// normals need is an [`Error::InvalidParameter`] on `normal_k`; a method that runs on
+    /// meshes only is [`Error::Unsupported`].
+    pub fn prepare<'c>(
+        &self,
+        estimator: &dyn CurvatureEstimator,
+        cloud: &'c PointCloud,
+    ) -> Result<PreparedCloud<'c>> {
+        if !estimator.supports_clouds() {
+            return Err(Error::Unsupported(format!(
+                "the input is a point cloud, and method `{}` runs on meshes only",
+                estimator.name()
+            )));
+        }
+        let options = &self.normals;
+        if (cloud.normals.is_none() || options.recompute) && cloud.len() < options.needed_k() {
+            return Err(Error::InvalidParameter {
+                name: "normal_k",
+                reason: format!(
+                    "{} points, fewer than the {} nearest points that computed normals need",
+                    cloud.len(),
+                    options.needed_k()
+                ),
+            });
+        }
+        prepare_cloud(cloud, options)
+    }
+
+    /// Stage 2: the estimate, the status `outlier`, and the normal columns.
+    pub fn estimate(
+        &self,
+        estimator: &dyn CurvatureEstimator,
+        prepared: PreparedCloud<'_>,
+    ) -> Result<CloudRun> {
+        // The tree built for the normals serves the support regions too (built once per cloud).
+        let mut field = estimator.estimate_cloud_with_tree(&prepared.geometry, &prepared.tree)?;
+        field.mark(&prepared.outliers, Status::Outlier);
+        let normals = prepared.geometry.normals;
+        for (axis, name) in ["nx", "ny", "nz"].iter().enumerate() {
+            field.diagnostics.push(Column {
+                name: (*name).into(),
+                values: normals
+                    .iter()
+                    .map(|v| (*v != Vec3::zeros()).then_some(v[axis]))
+                    .collect(),
+            });
+        }
+        Ok(CloudRun {
+            field,
+            normals,
+            report: prepared.report,
+        })
+    }
+
+    /// The two stages in a row, in the caller's rayon context.
+    pub fn run(&self, estimator: &dyn CurvatureEstimator, cloud: &PointCloud) -> Result<CloudRun> {
+        let prepared = self.prepare(estimator, cloud)?;
+        self.estimate(estimator, prepared)
+    }
+}
