@@ -8,7 +8,7 @@ use nalgebra::{SMatrix, SVector};
 use rayon::prelude::*;
 
 use super::kdtree::{self_first, KdTree};
-use super::normals::pca_normal;
+use super::pca::pca_normal;
 use crate::error::{Error, Result};
 use crate::geometry::Frame;
 use crate::geometry::{Point3, Vec3};

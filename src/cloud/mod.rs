@@ -87,6 +87,7 @@
 mod jet;
 mod kdtree;
 mod normals;
+mod pca;
 
 pub use jet::{
     jet_normals, JetDegree, JetNormal, JetOptions, DEFAULT_JET_GAMMA, DEFAULT_JET_LADDER,
@@ -96,5 +97,5 @@ pub use kdtree::{KdTree, KnnTable, MAX_COORDINATE};
 pub use normals::{
     estimate_normals, orient_normals, pca_normals, prepare_cloud, CloudNormalOptions,
     ComputedNormals, NormalMethod, NormalReport, NormalSource, PreparedCloud, DEFAULT_NORMAL_K,
-    DEGENERATE_RATIO,
 };
+pub use pca::DEGENERATE_RATIO;

@@ -7,20 +7,14 @@
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
 
-use nalgebra::{Matrix3, SymmetricEigen};
 use rayon::prelude::*;
 
 use super::jet::{jet_normals, JetOptions};
 use super::kdtree::{KdTree, KnnTable};
+use super::pca::pca_normal;
 use crate::error::{Error, Result};
 use crate::geometry::CloudGeometry;
 use crate::geometry::{Point3, PointCloud, Vec3};
-
-/// Relative size of the middle covariance eigenvalue below which a neighbourhood counts as
-/// collinear (`l1 <= 1e-10 * l2`). Collinear points give `l1 = 0` exactly; in floating point
-/// the computed `l1` is of the order of `k * eps * l2 ~ 1e-14 l2`, so 1e-10 separates them from
-/// any genuinely two-dimensional neighbourhood with four orders of magnitude to spare.
-pub const DEGENERATE_RATIO: f64 = 1e-10;
 
 /// Default number of nearest points (the point itself included) for the PCA normal and the
 /// orientation graph: 12.
@@ -210,7 +204,7 @@ pub struct NormalReport {
 
 /// PCA normals (unoriented) from a k-nearest table: row `i` of `knn` is the neighbourhood of
 /// point `i`. Returns the unit normals (zero for degenerate neighbourhoods, see
-/// [`DEGENERATE_RATIO`]) and the number of degenerate ones. Parallel, gathering.
+/// [`DEGENERATE_RATIO`](super::DEGENERATE_RATIO)) and the number of degenerate ones. Parallel, gathering.
 ///
 /// # Errors
 /// [`Error::InvalidParameter`] (`knn`) if the table does not have one row per point.
@@ -236,35 +230,6 @@ fn check_sizes(points: usize, rows: usize, normals: usize) -> Result<()> {
         });
     }
     Ok(())
-}
-
-/// The PCA normal of a neighbourhood, `None` if degenerate. Coordinates are taken relative to
-/// the first point, so the result does not lose digits to a large translation.
-pub(super) fn pca_normal(points: &[Point3], nbrs: &[u32]) -> Option<Vec3> {
-    let origin = points[nbrs[0] as usize];
-    let inv = 1.0 / nbrs.len() as f64;
-    let mean = nbrs
-        .iter()
-        .fold(Vec3::zeros(), |s, &j| s + (points[j as usize] - origin))
-        * inv;
-    let mut c = Matrix3::zeros();
-    for &j in nbrs {
-        let d = points[j as usize] - origin - mean;
-        c += d * d.transpose();
-    }
-    if !c.iter().all(|x| x.is_finite()) {
-        return None;
-    }
-    let eig = SymmetricEigen::new(c);
-    let mut order = [0usize, 1, 2];
-    order.sort_by(|&a, &b| eig.eigenvalues[a].total_cmp(&eig.eigenvalues[b]));
-    let (l1, l2) = (eig.eigenvalues[order[1]], eig.eigenvalues[order[2]]);
-    if l2 <= 0.0 || l1 <= DEGENERATE_RATIO * l2 {
-        return None;
-    }
-    let n: Vec3 = eig.eigenvectors.column(order[0]).into_owned();
-    let len = n.norm();
-    (len > 0.0 && len.is_finite()).then(|| n / len)
 }
 
 /// Orients `normals` consistently (minimum spanning tree propagation, Hoppe et al. 1992 §3.3)

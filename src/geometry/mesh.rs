@@ -119,3 +119,25 @@ impl TriMesh {
         crate::geometry::median_in_place(&mut lengths).unwrap_or(0.0)
     }
 }
+
+/// Unit face normals (`(b - a) x (c - a)` normalised); a zero vector for a degenerate face.
+pub fn face_normals(mesh: &TriMesh) -> Vec<Vec3> {
+    (0..mesh.face_count())
+        .map(|f| {
+            let c = mesh.face_cross(f);
+            let n = c.norm();
+            if n > 0.0 && n.is_finite() {
+                c / n
+            } else {
+                Vec3::zeros()
+            }
+        })
+        .collect()
+}
+
+/// Face areas `|(b - a) x (c - a)| / 2`.
+pub fn face_areas(mesh: &TriMesh) -> Vec<f64> {
+    (0..mesh.face_count())
+        .map(|f| 0.5 * mesh.face_cross(f).norm())
+        .collect()
+}

@@ -1,5 +1,6 @@
 //! Face and vertex normals, face areas.
 
+pub use super::mesh::{face_areas, face_normals};
 use super::{TriMesh, Vec3};
 
 /// How vertex normals are computed: a weighted sum of the incident face normals, or a fit.
@@ -78,28 +79,6 @@ impl NormalWeighting {
             Self::Robust => "robust",
         }
     }
-}
-
-/// Unit face normals (`(b - a) x (c - a)` normalised); a zero vector for a degenerate face.
-pub fn face_normals(mesh: &TriMesh) -> Vec<Vec3> {
-    (0..mesh.face_count())
-        .map(|f| {
-            let c = mesh.face_cross(f);
-            let n = c.norm();
-            if n > 0.0 && n.is_finite() {
-                c / n
-            } else {
-                Vec3::zeros()
-            }
-        })
-        .collect()
-}
-
-/// Face areas `|(b - a) x (c - a)| / 2`.
-pub fn face_areas(mesh: &TriMesh) -> Vec<f64> {
-    (0..mesh.face_count())
-        .map(|f| 0.5 * mesh.face_cross(f).norm())
-        .collect()
 }
 
 /// Per-vertex unit normals with the given weighting.

@@ -343,8 +343,8 @@ impl<L: Loss, S: ScaleEstimator> RobustNormals<L, S> {
     /// Errors only when the solver's options are invalid.
     pub fn compute(&self, mesh: &TriMesh, topology: &Topology) -> Result<Vec<RobustNormal>> {
         self.irls.validate()?;
-        let normals = super::normals::face_normals(mesh);
-        let areas = super::normals::face_areas(mesh);
+        let normals = super::mesh::face_normals(mesh);
+        let areas = super::mesh::face_areas(mesh);
         let centroids: Vec<Point3> = (0..mesh.face_count())
             .map(|f| {
                 let p = mesh.corners(f);
