@@ -4,9 +4,9 @@
 //! the 2%-noise torus of 10K and 100K faces, on a 2-thread rayon pool.
 //!
 //! Run: `cargo bench --bench m_estimation`. Criterion reports time per mesh and, through the
-//! throughput, faces (or points) per second. The measured 1M-face and 1M-point runs, with the
-//! time split into neighbourhoods, sampling and IRLS, are `examples/timing.rs` (a criterion
-//! sample of them would take minutes).
+//! throughput, faces (or points) per second. The 1M-face and 1M-point processes, stage by
+//! stage with their peak memory, are `curvest bench speed` (docs/performance.md, with the perf
+//! profiles of where the time goes; a criterion sample of them would take minutes).
 
 use std::f64::consts::PI;
 use std::hint::black_box;
