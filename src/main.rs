@@ -1056,8 +1056,9 @@ struct Computed {
     field: CurvatureField,
     /// The normals of the cloud path.
     cloud_normals: Option<Vec<Vec3>>,
-    /// The coherently oriented mesh (unless `--keep-orientation`), which the PLY output writes.
-    oriented: Option<curvest::geometry::orient::Oriented>,
+    /// The coherently oriented mesh where it differs from the file's (faces were reversed),
+    /// which the PLY output writes.
+    oriented: Option<curvest::geometry::TriMesh>,
 }
 
 impl Computed {
@@ -1134,33 +1135,34 @@ fn compute_estimate(
         .with_weighting(args.normals.into())
         .with_keep_orientation(args.keep_orientation)
         .with_derivatives(args.derivatives);
-    let oriented = match (&loaded.shape, cloud) {
-        (Shape::Mesh(m), None) => pipeline.orient(m).inspect(|o| {
-            if !args.quiet {
-                eprintln!(
-                    "note: orientation: {} (--keep-orientation keeps the file's winding)",
-                    o.report
-                );
-            }
-            if o.report.non_orientable_components > 0 {
-                let flagged = o.non_orientable_vertex.iter().filter(|&&b| b).count();
-                eprintln!(
-                    "warning: {} non-orientable component{} ({} seam edge{}): the sign of the \
-                     curvature of its {flagged} vertices follows a local orientation (status \
-                     non-orientable)",
-                    o.report.non_orientable_components,
-                    if o.report.non_orientable_components == 1 {
-                        ""
-                    } else {
-                        "s"
-                    },
-                    o.report.seam_edges,
-                    if o.report.seam_edges == 1 { "" } else { "s" },
-                );
-            }
-        }),
-        _ => None,
+    let (oriented, mut topology) = match (&loaded.shape, cloud) {
+        (Shape::Mesh(m), None) => pipeline.orient(m),
+        _ => (None, None),
     };
+    if let Some(o) = &oriented {
+        if !args.quiet {
+            eprintln!(
+                "note: orientation: {} (--keep-orientation keeps the file's winding)",
+                o.report
+            );
+        }
+        if o.report.non_orientable_components > 0 {
+            let flagged = o.non_orientable_vertex.iter().filter(|&&b| b).count();
+            eprintln!(
+                "warning: {} non-orientable component{} ({} seam edge{}): the sign of the \
+                 curvature of its {flagged} vertices follows a local orientation (status \
+                 non-orientable)",
+                o.report.non_orientable_components,
+                if o.report.non_orientable_components == 1 {
+                    ""
+                } else {
+                    "s"
+                },
+                o.report.seam_edges,
+                if o.report.seam_edges == 1 { "" } else { "s" },
+            );
+        }
+    }
     clock.lap(1);
     let (field, cloud_normals) = match (&loaded.shape, cloud) {
         (_, Some(c)) => {
@@ -1168,13 +1170,13 @@ fn compute_estimate(
             (run.field, Some(run.normals))
         }
         (Shape::Mesh(m), None) => {
-            let m = oriented.as_ref().map_or(m, |o| &o.mesh);
+            let m = oriented.as_ref().map_or(m, |o| &*o.mesh);
             let pb = spinner(
                 args.quiet,
                 format!("estimating curvature ({})", estimator.name()),
             );
             let field = pool.install(|| -> Result<CurvatureField> {
-                let g = pipeline.geometry(m, oriented.as_ref(), None)?;
+                let g = pipeline.geometry(m, oriented.as_ref(), topology.take(), None)?;
                 clock.lap(2);
                 let mut field = estimator.estimate(Surface::Mesh(&g))?;
                 let flagged = pipeline.finish(&mut field, &g, oriented.as_ref());
@@ -1223,6 +1225,10 @@ fn compute_estimate(
         });
     }
     clock.lap(3);
+    let oriented = oriented.and_then(|o| match o.mesh {
+        std::borrow::Cow::Owned(m) => Some(m),
+        std::borrow::Cow::Borrowed(_) => None,
+    });
     Ok(Computed {
         loaded,
         as_cloud,
@@ -1251,9 +1257,7 @@ fn write_estimate(args: &EstimateArgs, kind: OutputKind, computed: &Computed) ->
                     triangles: &[],
                     normals: Some(normals),
                 },
-                (Shape::Mesh(m), _, _) => {
-                    PlyGeometry::mesh(oriented.as_ref().map_or(m, |o| &o.mesh))
-                }
+                (Shape::Mesh(m), _, _) => PlyGeometry::mesh(oriented.as_ref().unwrap_or(m)),
                 (Shape::Cloud(c), _, _) => PlyGeometry::cloud(c),
             };
             let enc = if args.ascii {

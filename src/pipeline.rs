@@ -58,11 +58,11 @@ impl Default for MeshPipeline {
 
 /// What [`MeshPipeline::run`] gives.
 #[derive(Clone, Debug)]
-pub struct MeshRun {
+pub struct MeshRun<'m> {
     /// The curvature, in the input's vertex order.
     pub field: CurvatureField,
     /// The orientation stage's result (None when the input's winding is kept).
-    pub oriented: Option<Oriented>,
+    pub oriented: Option<Oriented<'m>>,
     /// The estimated vertices flagged `non-manifold`.
     pub non_manifold: usize,
 }
@@ -86,23 +86,46 @@ impl MeshPipeline {
         self
     }
 
-    /// Stage 1: the coherently oriented mesh, or None when the input's winding is kept.
-    pub fn orient(&self, mesh: &TriMesh) -> Option<Oriented> {
-        (!self.keep_orientation).then(|| orient(mesh, &Topology::new(mesh)))
+    /// Stage 1: the coherently oriented mesh (None when the input's winding is kept) and, when
+    /// no face had to be reversed, the input's topology, which stage 2 then reuses.
+    pub fn orient<'m>(&self, mesh: &'m TriMesh) -> (Option<Oriented<'m>>, Option<Topology>) {
+        if self.keep_orientation {
+            return (None, None);
+        }
+        let topology = Topology::new(mesh);
+        let oriented = orient(mesh, &topology);
+        let unchanged = oriented.report.faces_flipped == 0;
+        (Some(oriented), unchanged.then_some(topology))
     }
 
-    /// Stage 2: the geometry of `mesh` (the oriented mesh when stage 1 ran): the given unit
-    /// normals, else normals by the weighting; seam vertices of a non-orientable component take
-    /// their own fan's normal, with the sign of the one they had.
+    /// Stage 2: the geometry of `mesh` (the oriented mesh when stage 1 ran; `topology` its
+    /// topology when stage 1 gave one): the given unit normals, else normals by the weighting;
+    /// seam vertices of a non-orientable component take their own fan's normal, with the sign
+    /// of the one they had.
     pub fn geometry<'m>(
         &self,
         mesh: &'m TriMesh,
-        oriented: Option<&Oriented>,
+        oriented: Option<&Oriented<'_>>,
+        topology: Option<Topology>,
         given: Option<Vec<Vec3>>,
     ) -> Result<MeshGeometry<'m>> {
+        let topology = topology.unwrap_or_else(|| Topology::new(mesh));
         let mut g = match given {
-            Some(n) => MeshGeometry::with_normals(mesh, n)?,
-            None => MeshGeometry::new(mesh, self.weighting),
+            Some(n) => {
+                if n.len() != mesh.vertex_count() {
+                    return Err(Error::InvalidMesh(format!(
+                        "{} normals given for {} vertices",
+                        n.len(),
+                        mesh.vertex_count()
+                    )));
+                }
+                // (the area-weighted normals are computed and replaced, as
+                // `MeshGeometry::with_normals` does)
+                let mut g = MeshGeometry::with_topology(mesh, topology, NormalWeighting::Area);
+                g.vertex_normals = n;
+                g
+            }
+            None => MeshGeometry::with_topology(mesh, topology, self.weighting),
         };
         if let Some(o) = oriented {
             for (v, _) in o.seam_vertex.iter().enumerate().filter(|(_, &s)| s) {
@@ -121,7 +144,7 @@ impl MeshPipeline {
         &self,
         field: &mut CurvatureField,
         g: &MeshGeometry<'_>,
-        oriented: Option<&Oriented>,
+        oriented: Option<&Oriented<'_>>,
     ) -> usize {
         if let Some(o) = oriented {
             field.flag(&o.non_orientable_vertex, Status::NonOrientable);
@@ -142,15 +165,15 @@ impl MeshPipeline {
 
     /// The four stages in a row, in the caller's rayon context. `given` are unit vertex
     /// normals that replace the weighting's (a zero vector: no normal).
-    pub fn run(
+    pub fn run<'m>(
         &self,
         estimator: &dyn CurvatureEstimator,
-        mesh: &TriMesh,
+        mesh: &'m TriMesh,
         given: Option<Vec<Vec3>>,
-    ) -> Result<MeshRun> {
-        let oriented = self.orient(mesh);
-        let m = oriented.as_ref().map_or(mesh, |o| &o.mesh);
-        let g = self.geometry(m, oriented.as_ref(), given)?;
+    ) -> Result<MeshRun<'m>> {
+        let (oriented, topology) = self.orient(mesh);
+        let m = oriented.as_ref().map_or(mesh, |o| &*o.mesh);
+        let g = self.geometry(m, oriented.as_ref(), topology, given)?;
         let mut field = estimator.estimate(Surface::Mesh(&g))?;
         let non_manifold = self.finish(&mut field, &g, oriented.as_ref());
         Ok(MeshRun {

@@ -26,7 +26,7 @@ fn shuffled(m: &TriMesh, share: f64, seed: u64) -> TriMesh {
     out
 }
 
-fn oriented(m: &TriMesh) -> Oriented {
+fn oriented(m: &TriMesh) -> Oriented<'_> {
     orient(m, &Topology::new(m))
 }
 
@@ -88,7 +88,8 @@ fn shuffled_closed_meshes_come_back_outward() {
             assert_eq!(sign_agreement(clean, &o.mesh), 1.0, "{name} {share}");
         }
         // A mesh wound inward everywhere is turned outward.
-        let o = oriented(&clean.flipped());
+        let inward = clean.flipped();
+        let o = oriented(&inward);
         assert_eq!(o.mesh.triangles, clean.triangles, "{name} inward");
     }
 }

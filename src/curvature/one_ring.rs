@@ -97,6 +97,23 @@ impl OneRing {
     }
 }
 
+/// One vertex's row of the field: the principal decomposition of its fit with the fit's
+/// status, or no value with the reason (`not-finite` for a decomposition that is not finite).
+/// The same rows as [`field_from_fits`].
+fn row_of(fit: VertexFit) -> (Option<PrincipalCurvatures>, Status) {
+    match fit {
+        Ok((op, status)) => {
+            let p = op.principal();
+            if p.is_finite() {
+                (Some(p), status)
+            } else {
+                (None, Status::NotFinite)
+            }
+        }
+        Err(status) => (None, status),
+    }
+}
+
 /// Turns per-vertex shape-operator fits into a [`CurvatureField`] (principal decomposition,
 /// statuses, non-finite values caught).
 pub(crate) fn field_from_fits(fits: &[VertexFit]) -> CurvatureField {
@@ -124,9 +141,25 @@ impl CurvatureEstimator for OneRing {
                 "the one-ring fit needs a mesh; use m-estimation for point clouds".into(),
             ));
         };
+        if !self.derivatives {
+            // one pass: each vertex's fit goes straight to its row, so no per-vertex shape
+            // operators are kept beside the field (about 150 bytes a vertex)
+            let (values, status): (Vec<_>, Vec<_>) = (0..geom.vertex_count())
+                .into_par_iter()
+                .with_min_len(256)
+                .map(|v| row_of(fit_vertex(geom, v)))
+                .unzip();
+            return Ok(CurvatureField {
+                values,
+                status,
+                derivatives: None,
+                diagnostics: Vec::new(),
+                uncertainty: None,
+            });
+        }
         let fits = self.shape_operators(geom);
         let mut field = field_from_fits(&fits);
-        if self.derivatives {
+        {
             let ops: Vec<Option<ShapeOperator>> = field
                 .values
                 .iter()
@@ -136,5 +169,30 @@ impl CurvatureEstimator for OneRing {
             field.derivatives = Some(super::derivative::fit_derivatives(geom, &ops));
         }
         Ok(field)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geometry::{NormalWeighting, Point3};
+    use crate::synthetic::{icosphere, Noise};
+
+    /// The one-pass rows (no derivatives) are those of the shape operators' field, value for
+    /// value and status for status, on a noisy sphere with an isolated vertex (no normal).
+    #[test]
+    fn one_pass_rows_equal_the_fits_field() {
+        let (noisy, _) = icosphere(3, 1.0)
+            .unwrap()
+            .with_noise(&Noise::new(0.05, 3).unwrap())
+            .unwrap();
+        let mut mesh = noisy.mesh;
+        mesh.positions.push(Point3::new(5.0, 0.0, 0.0));
+        let g = MeshGeometry::new(&mesh, NormalWeighting::Area);
+        let fast = OneRing::default().estimate(Surface::Mesh(&g)).unwrap();
+        let full = field_from_fits(&OneRing::default().shape_operators(&g));
+        assert_eq!(fast.status, full.status);
+        assert_eq!(fast.values, full.values);
+        assert_ne!(*fast.status.last().unwrap(), Status::Ok);
     }
 }

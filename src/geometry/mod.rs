@@ -50,7 +50,16 @@ pub struct MeshGeometry<'a> {
 impl<'a> MeshGeometry<'a> {
     /// Computes topology, normals (with `weighting`) and areas of `mesh`.
     pub fn new(mesh: &'a TriMesh, weighting: NormalWeighting) -> Self {
-        let topology = Topology::new(mesh);
+        Self::with_topology(mesh, Topology::new(mesh), weighting)
+    }
+
+    /// [`MeshGeometry::new`] with the topology already computed (`topology` must be
+    /// `Topology::new(mesh)`; an orientation pass that reversed no face leaves it valid).
+    pub fn with_topology(
+        mesh: &'a TriMesh,
+        topology: Topology,
+        weighting: NormalWeighting,
+    ) -> Self {
         let vertex_normals = normals::vertex_normals_with(mesh, &topology, weighting);
         Self {
             mesh,

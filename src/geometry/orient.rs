@@ -33,6 +33,7 @@
 //! Cost: `O(#F)` time and memory past the [`Topology`].
 
 use super::{Point3, Topology, TriMesh, Vec3};
+use std::borrow::Cow;
 use std::collections::VecDeque;
 use std::fmt;
 
@@ -69,10 +70,11 @@ impl fmt::Display for OrientationReport {
 
 /// The result of [`orient`]: the coherently wound mesh and what was done.
 #[derive(Clone, Debug)]
-pub struct Oriented {
+pub struct Oriented<'m> {
     /// The input mesh with some faces reversed (`(a, b, c) -> (a, c, b)`); positions, vertex
-    /// order and face order are unchanged.
-    pub mesh: TriMesh,
+    /// order and face order are unchanged. Borrowed from the input when no face is reversed
+    /// (a coherent input is not copied).
+    pub mesh: Cow<'m, TriMesh>,
     /// The counts.
     pub report: OrientationReport,
     /// Per vertex: it belongs to a face of a non-orientable component.
@@ -152,7 +154,7 @@ impl FaceAdjacency {
 /// assert_eq!(o.report.faces_flipped, 1);
 /// assert_eq!(o.report.closed_components, 1);
 /// ```
-pub fn orient(mesh: &TriMesh, topology: &Topology) -> Oriented {
+pub fn orient<'m>(mesh: &'m TriMesh, topology: &Topology) -> Oriented<'m> {
     let nf = mesh.face_count();
     let nv = mesh.vertex_count();
     let adjacency = FaceAdjacency::new(mesh, topology);
@@ -228,18 +230,24 @@ pub fn orient(mesh: &TriMesh, topology: &Topology) -> Oriented {
             }
         }
     }
-    let mut triangles = mesh.triangles.clone();
-    for (t, r) in triangles.iter_mut().zip(&reverse) {
-        if *r == Some(true) {
-            t.swap(1, 2);
-            report.faces_flipped += 1;
+    let flips = reverse.iter().filter(|r| **r == Some(true)).count();
+    report.faces_flipped = flips;
+    let mesh = if flips == 0 {
+        Cow::Borrowed(mesh)
+    } else {
+        let mut triangles = mesh.triangles.clone();
+        for (t, r) in triangles.iter_mut().zip(&reverse) {
+            if *r == Some(true) {
+                t.swap(1, 2);
+            }
         }
-    }
-    Oriented {
-        mesh: TriMesh {
+        Cow::Owned(TriMesh {
             positions: mesh.positions.clone(),
             triangles,
-        },
+        })
+    };
+    Oriented {
+        mesh,
         report,
         non_orientable_vertex,
         seam_vertex,
@@ -335,7 +343,8 @@ mod tests {
     fn coherent_input_is_left_alone() {
         let m = strip(4);
         let o = orient(&m, &Topology::new(&m));
-        assert_eq!(o.mesh, m);
+        assert_eq!(*o.mesh, m);
+        assert!(matches!(o.mesh, std::borrow::Cow::Borrowed(_)), "no copy");
         assert_eq!(o.report.faces_flipped, 0);
         assert_eq!(o.report.components, 1);
         assert_eq!(o.report.closed_components, 0);
@@ -352,7 +361,7 @@ mod tests {
         }
         let bad = TriMesh::new(m.positions.clone(), t).unwrap();
         let o = orient(&bad, &Topology::new(&bad));
-        assert_eq!(o.mesh, m);
+        assert_eq!(*o.mesh, m);
         assert_eq!(o.report.faces_flipped, 3);
     }
 
