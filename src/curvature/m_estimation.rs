@@ -447,6 +447,176 @@ enum Initial<'a> {
     KNearest,
 }
 
+/// Step 1, the support region: gathers `v`'s region into `s.nb` ([`SupportRegion::gather`])
+/// and returns its centre frame with the kind of initial estimate: the `K`-nearest fit where
+/// the centre normal was replaced by its core's mean ([`SupportOptions::robust_normals`]),
+/// since the one-ring fit would use the outlier normal while the centre's pairs with its core
+/// see the replaced one.
+fn gather_support<'a, R: SupportRegion>(
+    region: &R,
+    initial: Initial<'a>,
+    v: usize,
+    s: &mut Scratch<R::Scratch>,
+) -> std::result::Result<(crate::geometry::Frame, Initial<'a>), Status> {
+    region.gather(v, &mut s.region, &mut s.nb);
+    let frame = s.nb.centre_frame().ok_or(Status::NoNormal)?;
+    let initial = if s.nb.centre_normal_replaced {
+        Initial::KNearest
+    } else {
+        initial
+    };
+    Ok((frame, initial))
+}
+
+/// The ladder of one vertex (step 4): the radii `factor(k, base) h`, `k < steps`.
+#[derive(Clone, Copy)]
+struct Ladder {
+    /// The estimator's support factor ([`SupportOptions::factor`]).
+    base: f64,
+    /// The vertex's spacing (mean distance to the `K` nearest of the pruned support).
+    h: f64,
+    /// The number of radii (`vertex_steps`).
+    steps: usize,
+    /// Whether the fits get standard errors ([`SupportSelector::needs_statistics`]).
+    stats: bool,
+    /// The step of the noise scale ([`SupportSelector::noise_step`], with statistics and
+    /// more than one radius only).
+    noise_step: Option<usize>,
+}
+
+impl Ladder {
+    /// The support of the current radius: the gathered region `nb` for a single radius, its
+    /// subset `sub` ([`subset_within`]) otherwise.
+    #[inline]
+    fn support<'a>(&self, nb: &'a Neighborhood, sub: &'a Neighborhood) -> &'a Neighborhood {
+        if self.steps == 1 {
+            nb
+        } else {
+            sub
+        }
+    }
+}
+
+/// What the sequence of radii carries from one radius to the next (step 5).
+struct Sequence {
+    /// The plain model's warm start: the last candidate's solution (first `x_0`).
+    start: [f64; 5],
+    /// The joint model's warm start: its last finite solution (first `x_0`, no derivative).
+    joint_start: [f64; JOINT_UNKNOWNS],
+    /// The noise scale of the samples of the step before the noise step.
+    inner_scale: Option<f64>,
+    /// The vertex's noise scale, once the noise step is reached.
+    noise: Option<f64>,
+    /// The number of samples of the last radius.
+    last_samples: usize,
+}
+
+impl Sequence {
+    fn new(x0: &[f64; 5]) -> Self {
+        Self {
+            start: *x0,
+            joint_start: start_from_plain(x0),
+            inner_scale: None,
+            noise: None,
+            last_samples: 0,
+        }
+    }
+}
+
+/// One radius's robust fit (step 5c), as the plain model's `(a, b, c, d, e)`.
+struct Solved {
+    report: IrlsReport,
+    x: [f64; 5],
+    std_err: Option<[f64; 3]>,
+    cov: Option<ShapeCovariance>,
+    /// The unknowns of the model fitted (5 plain, [`JOINT_UNKNOWNS`] joint).
+    unknowns: f64,
+}
+
+/// Step 5d, whether a radius's fit is a candidate. In a sequence, a fit whose weighted system
+/// became singular, or that rests on fewer samples than its unknowns need (its inlying samples
+/// give two equations each; [`effective_samples`] of the final weights), is not
+/// ([`MEstimation`]'s docs, "Degenerate fits in a sequence"); the single fit of a one-radius
+/// ladder has no other candidate and is kept.
+#[inline]
+fn is_candidate(ladder: &Ladder, solved: &Solved, final_weights: &[f64]) -> bool {
+    let carried = 2.0 * effective_samples(final_weights);
+    !(ladder.steps > 1
+        && (solved.report.termination == Termination::DegenerateSystem
+            || carried < solved.unknowns))
+}
+
+/// The decision as the chosen candidate's index (at most the last one) and whether the guard
+/// chose it as a fallback; a sequence that did not stop returns its last candidate; `None`
+/// without candidates.
+#[inline]
+fn chosen_index(decision: Decision, candidates: usize) -> Option<(usize, bool)> {
+    let (index, guarded) = match decision {
+        Decision::Select(i) => (i, false),
+        Decision::Fallback(i) => (i, true),
+        Decision::Continue if candidates > 0 => (candidates - 1, false),
+        Decision::Continue => return None,
+    };
+    Some((index.min(candidates - 1), guarded))
+}
+
+/// The result where no radius could be fitted: the initial estimate, [`Status::Fallback`].
+fn initial_fallback(
+    frame: crate::geometry::Frame,
+    x0: &[f64; 5],
+    samples: usize,
+    radius: f64,
+) -> (RobustFit, Status) {
+    (
+        RobustFit {
+            shape: ShapeOperator::new(frame, x0[0], x0[1], x0[3]),
+            report: None,
+            samples,
+            inlier_share: None,
+            radius,
+            cov: None,
+            bias: None,
+        },
+        Status::Fallback,
+    )
+}
+
+/// A vertex's choice after the local checks (step 7): what its result and its record for the
+/// pooled-bias pass are made from.
+struct Chosen {
+    /// The candidate returned (before the pooled-bias pass).
+    index: usize,
+    /// The candidate the selector decided on, before the local checks.
+    decided: usize,
+    /// Whether the guard chose it as a fallback ([`Decision::Fallback`]).
+    guarded: bool,
+    /// The number of candidates before the IRLS fits (1 with the initial candidate).
+    offset: usize,
+    /// Whether the initial estimate's system dropped unknowns.
+    reduced: bool,
+}
+
+impl Chosen {
+    /// Candidate `k` of the sequence with what its [`RobustFit`] needs: the initial candidate
+    /// has no IRLS report; a fit is a fallback where `guarded`, or where the initial estimate
+    /// was reduced and the fit did not move from it.
+    fn candidate<T>(&self, s: &Scratch<T>, k: usize, guarded: bool) -> Candidate {
+        let report = k.checked_sub(self.offset).map(|i| s.reports[i]);
+        let unmoved = report.is_none_or(|r| k == self.offset && r.best_iteration == 0);
+        Candidate {
+            fit: s.fits[k],
+            report,
+            share: s.shares[k],
+            cov: s.covs[k],
+            status: if guarded || (self.reduced && unmoved) {
+                Status::Fallback
+            } else {
+                Status::Ok
+            },
+        }
+    }
+}
+
 impl<L, S, Sm, W, Sel> MEstimation<L, S, Sm, W, Sel>
 where
     L: Loss + Clone,
@@ -736,6 +906,8 @@ where
         }
     }
 
+    /// The robust fit of vertex `v`: the steps of the module docs ("The algorithm"), one
+    /// function each, on the thread's scratch `s` (no allocation once it has grown).
     fn fit_one<R: SupportRegion>(
         &self,
         region: &R,
@@ -744,16 +916,52 @@ where
         v: usize,
         s: &mut Scratch<R::Scratch>,
     ) -> std::result::Result<(RobustFit, Status), Status> {
-        region.gather(v, &mut s.region, &mut s.nb);
-        let frame = s.nb.centre_frame().ok_or(Status::NoNormal)?;
-        // a centre normal replaced by its core's mean (`SupportOptions::robust_normals`):
-        // the one-ring fit would use the outlier normal, so the initial estimate comes from the
-        // centre's pairs with its core, which see the replaced one
-        let initial = if s.nb.centre_normal_replaced {
-            Initial::KNearest
-        } else {
-            initial
+        let (frame, initial) = gather_support(region, initial, v, s)?;
+        let (frame, x0, reduced) = self.initial_estimate(initial, v, frame, s)?;
+        let offset = self.enter_initial_candidate(initial, v, &frame, &x0, reduced, s);
+        self.pruning.apply(&mut s.nb);
+        let ladder = self.ladder(s);
+        let mut seq = Sequence::new(&x0);
+        let mut decision = Decision::Continue;
+        for k in 0..ladder.steps {
+            self.fit_radius(irls, &frame, &ladder, k, &mut seq, s)?;
+            if let Some(d) = self.decide_at(&ladder, k, s) {
+                decision = d;
+                if decision != Decision::Continue {
+                    break;
+                }
+            }
+        }
+        let Some((decided, guarded)) = chosen_index(decision, s.fits.len()) else {
+            return Ok(initial_fallback(frame, &x0, seq.last_samples, s.nb.radius));
         };
+        let chosen = Chosen {
+            index: self.local_checks(&frame, decided, s),
+            decided,
+            guarded,
+            offset,
+            reduced,
+        };
+        if let Some(pool) = self.selector.bias_pooling() {
+            s.pool = Some(self.pool_record(pool, frame, &chosen, s));
+        }
+        Ok(chosen.candidate(s, chosen.index, guarded).robust_fit(frame))
+    }
+
+    /// Step 2, the initial estimate `x_0 = (a, b, c, d, e)`: the one-ring fit (thesis ch. 4) on
+    /// meshes, the `K`-nearest centre pairs' fit on clouds (into `s.init`), both by
+    /// [`TensorSystem::solve`]; `reduced` where that solve dropped unknowns. With a selector
+    /// that compares fits ([`SupportSelector::needs_statistics`]) the frame is turned onto
+    /// `x_0`'s principal directions and `x_0` written in it (`principal_basis`): the frame's
+    /// tangent basis is arbitrary (a rotated mesh gets another one), the principal one turns
+    /// with the mesh, and so do the selector's entry-by-entry decisions.
+    fn initial_estimate<T>(
+        &self,
+        initial: Initial<'_>,
+        v: usize,
+        frame: crate::geometry::Frame,
+        s: &mut Scratch<T>,
+    ) -> std::result::Result<(crate::geometry::Frame, [f64; 5], bool), Status> {
         let x0 = match initial {
             Initial::OneRing(geom) => {
                 let mut sys = TensorSystem::default();
@@ -776,38 +984,47 @@ where
         };
         let (x0, reduced) = x0.ok_or(Status::InsufficientNeighbours)?;
         let x0: [f64; 5] = x0.into();
-        // A selector that compares fits entry by entry sees them in the frame's tangent basis,
-        // which `Frame::from_normal` picks arbitrarily (a rotated mesh gets another one): make
-        // the basis the initial estimate's principal one, so that its decisions turn with the
-        // mesh (see `principal_basis`).
         let (frame, x0) = if self.selector.needs_statistics() {
             principal_basis(&frame, &x0)
         } else {
             (frame, x0)
         };
+        Ok((frame, x0, reduced))
+    }
+
+    /// Step 3, candidate 0: clears the vertex's sequence and, where the selector uses it
+    /// ([`SupportSelector::uses_initial`]), enters the initial fit with its own standard errors
+    /// (`initial_candidate`, on the unpruned ring the initial fit sees). Not where the spacing is
+    /// noise-anchored (the one-ring is then far smaller than the scale at which the noise
+    /// averages out), and only in the order of support sizes: a ring wider than the first
+    /// radius (slivers, long edges) is kept only where the mesh shows no noise at all (on a
+    /// clean mesh its fit is there the most accurate). Returns the number of candidates before
+    /// the IRLS fits (0 or 1).
+    fn enter_initial_candidate<T>(
+        &self,
+        initial: Initial<'_>,
+        v: usize,
+        frame: &crate::geometry::Frame,
+        x0: &[f64; 5],
+        reduced: bool,
+        s: &mut Scratch<T>,
+    ) -> usize {
         s.fits.clear();
         s.shares.clear();
         s.covs.clear();
         s.reports.clear();
-        // candidate 0: the initial fit itself, with its own standard errors (before pruning,
-        // as the initial fit sees the unpruned ring)
-        // (not where the spacing is noise-anchored: the one-ring is then far smaller than the
-        // scale at which the noise averages out)
         let offset = usize::from(
             self.selector.uses_initial()
                 && !s.nb.noise_anchored
                 && initial_candidate(
                     initial,
                     v,
-                    &frame,
-                    &x0,
+                    frame,
+                    x0,
                     reduced,
                     self.selector.min_initial_samples(),
                     s,
                 )
-                // a candidate in the order of support sizes only: a ring wider than the first
-                // radius (slivers, long edges) is kept only where the mesh shows no noise at
-                // all (on a clean mesh its fit is there the most accurate)
                 .filter(|(f, _)| {
                     f.factor <= self.selector.factor(0, self.support.factor) || s.mesh_noise == 0.0
                 })
@@ -818,309 +1035,414 @@ where
                 .is_some(),
         );
         s.shares.extend((0..offset).map(|_| None));
-        self.pruning.apply(&mut s.nb);
+        offset
+    }
+
+    /// Step 4, the ladder of radii `factor(k) h` of the pruned support `s.nb`: `h` its mean
+    /// distance to the `K` nearest, the selector's steps continued to the spacing floor
+    /// (`vertex_steps`), and the step of the noise scale.
+    fn ladder<T>(&self, s: &Scratch<T>) -> Ladder {
         let base = self.support.factor;
         let h = s.nb.mean_knn_distance;
         let steps = self.vertex_steps(h, base, s.spacing_floor);
         let stats = self.selector.needs_statistics();
-        // the noise scale: from the samples of steps `ks - 1` and `ks`, as the loop reaches them;
-        // the fits before it get their errors at their own scale, rescaled once it is known
-        // (the errors are linear in the scale), and the selector decides from then on
-        let noise_step = self.selector.noise_step().filter(|_| stats && steps > 1);
-        let mut inner_scale = None;
-        let mut noise = None;
-        let mut start = x0;
-        let mut joint_start = start_from_plain(&x0);
-        let mut decision = Decision::Continue;
-        let mut last_samples = 0;
-        for k in 0..steps {
-            let factor = self.selector.factor(k, base);
-            let nb = if steps == 1 {
-                &s.nb
-            } else {
-                let r = factor * h;
-                subset_within(&s.nb, r, &mut s.sub);
-                &s.sub
-            };
-            let radius = if steps == 1 { nb.radius } else { factor * h };
-            // The selector's budget; with none, the dense pairs of a support of more than
-            // MAX_SUPPORT_PAIRS are thinned all the same (a fan's hub of high valence).
-            let budget = self.selector.sample_budget().or_else(|| {
-                let n = nb.len();
-                (n * n.saturating_sub(1) / 2 > MAX_SUPPORT_PAIRS).then_some(MAX_SUPPORT_PAIRS)
+        Ladder {
+            base,
+            h,
+            steps,
+            stats,
+            noise_step: self.selector.noise_step().filter(|_| stats && steps > 1),
+        }
+    }
+
+    /// Step 5, radius `k` of the ladder: its support and samples (`radius_samples`), the noise
+    /// scale where `k` is one of its steps (`update_noise_scale`), the robust fit where there
+    /// are enough samples (`solve_radius`), and that fit entered in the sequence where it is a
+    /// candidate (`is_candidate`), the next radius then starting from it. `Err` where the
+    /// single radius of a one-radius ladder gives no finite fit, or a joint fit's samples are
+    /// not finite.
+    fn fit_radius<T>(
+        &self,
+        irls: &Irls<L, S>,
+        frame: &crate::geometry::Frame,
+        ladder: &Ladder,
+        k: usize,
+        seq: &mut Sequence,
+        s: &mut Scratch<T>,
+    ) -> std::result::Result<(), Status> {
+        let factor = self.selector.factor(k, ladder.base);
+        let radius = self.radius_samples(frame, ladder, factor, s);
+        self.update_noise_scale(frame, ladder, k, factor, seq, s);
+        let n = s.samples.samples.len();
+        seq.last_samples = n;
+        // With fewer than 3 samples (6 equations) the 5 unknowns are not determined (4
+        // samples for the joint model's 7; the refit corrects the plain fit and keeps it
+        // where the 7 are not determined, so it fits from 3 samples as the plain model does).
+        let min_n = match self.model {
+            FitModel::Plain | FitModel::JointRefit => 3,
+            FitModel::Joint => 4,
+        };
+        if n < self.selector.min_samples().max(min_n) {
+            return Ok(());
+        }
+        let Some(solved) = self.solve_radius(irls, frame, ladder, seq, s)? else {
+            return Ok(());
+        };
+        let x = solved.x;
+        if is_candidate(ladder, &solved, s.irls.final_weights()) && x.iter().all(|c| c.is_finite())
+        {
+            s.fits.push(RadiusFit {
+                factor,
+                radius,
+                x,
+                std_err: solved.std_err,
+                sigma: solved.report.sigma,
+                samples: n,
+                initial: false,
             });
-            match budget {
-                Some(budget) => {
-                    self.sampler
-                        .sample_thinned(nb, &frame, &self.weight, &mut s.samples, budget);
-                }
-                None => self
-                    .sampler
-                    .sample(nb, &frame, &self.weight, &mut s.samples),
+            s.shares.push(s.irls.weight_share_above(0.5));
+            s.covs.push(solved.cov);
+            s.reports.push(solved.report);
+            seq.start = x;
+        } else if ladder.steps == 1 {
+            return Err(Status::NotFinite);
+        }
+        Ok(())
+    }
+
+    /// Step 5a: the support of radius `factor h` (into `s.sub`, the points of the gathered
+    /// region within it, `subset_within`; the gathered region itself for a single radius) and
+    /// its samples into `s.samples`, thinned to the selector's budget
+    /// ([`SupportSelector::sample_budget`]; without one, to [`MAX_SUPPORT_PAIRS`] where the
+    /// dense pairs exceed it, as at a fan's hub of high valence). Returns the radius.
+    fn radius_samples<T>(
+        &self,
+        frame: &crate::geometry::Frame,
+        ladder: &Ladder,
+        factor: f64,
+        s: &mut Scratch<T>,
+    ) -> f64 {
+        let nb = if ladder.steps == 1 {
+            &s.nb
+        } else {
+            subset_within(&s.nb, factor * ladder.h, &mut s.sub);
+            &s.sub
+        };
+        let radius = if ladder.steps == 1 {
+            nb.radius
+        } else {
+            factor * ladder.h
+        };
+        let budget = self.selector.sample_budget().or_else(|| {
+            let n = nb.len();
+            (n * n.saturating_sub(1) / 2 > MAX_SUPPORT_PAIRS).then_some(MAX_SUPPORT_PAIRS)
+        });
+        match budget {
+            Some(budget) => {
+                self.sampler
+                    .sample_thinned(nb, frame, &self.weight, &mut s.samples, budget);
             }
-            if let Some(ks) = noise_step.filter(|&ks| k + 1 == ks || k == ks) {
-                let scale = noise_scale(&s.samples.samples, &nb.offsets, &frame, h, &mut s.stats);
-                if k + 1 == ks {
-                    inner_scale = scale;
-                } else if let Some(outer) = scale {
-                    let q = factor / self.selector.factor(k.saturating_sub(1), base);
-                    let sigma = extrapolated_noise(inner_scale, outer, q);
-                    noise = Some(sigma);
-                    for (f, cov) in s.fits.iter_mut().zip(&mut s.covs) {
-                        if f.sigma > 0.0 {
-                            // the initial candidate keeps its own scale where that is the
-                            // larger (its ring noisier than the supports' median sample)
-                            let target = if f.initial { sigma.max(f.sigma) } else { sigma };
-                            let ratio = target / f.sigma;
-                            f.std_err = f.std_err.map(|se| se.map(|x| x * ratio));
-                            *cov = cov.map(|c| c.scaled(ratio * ratio));
-                        }
-                    }
-                }
-            }
-            let n = s.samples.samples.len();
-            last_samples = n;
-            // With fewer than 3 samples (6 equations) the 5 unknowns are not determined (4
-            // samples for the joint model's 7; the refit corrects the plain fit and keeps it
-            // where the 7 are not determined, so it fits from 3 samples as the plain model does).
-            let min_n = match self.model {
-                FitModel::Plain | FitModel::JointRefit => 3,
-                FitModel::Joint => 4,
-            };
-            if n >= self.selector.min_samples().max(min_n) {
-                let sigma_for = |report: &IrlsReport| noise.unwrap_or(report.sigma);
-                // the joint model where its derivative unknowns leave the shape operator well
-                // determined (`JOINT_MAX_INFLATION`), the plain model elsewhere
-                let mut solved = None;
-                if self.model == FitModel::Joint {
-                    midpoints_into(&s.samples.samples, &nb.offsets, &frame, h, &mut s.mid);
-                    s.joint_batch
-                        .load(&s.samples.samples, &s.mid)
-                        .map_err(|_| Status::NotFinite)?;
-                    let model = &s.joint_batch;
-                    let mut y = joint_start;
-                    if let Ok(report) = irls.solve(model, &mut y, &mut s.irls) {
-                        let w = s.irls.final_weights();
-                        let m = joint_normal_matrix(model, w, &mut s.joint);
-                        if let Some(m) = m.filter(|m| {
-                            variance_inflation(m).is_some_and(|f| f <= JOINT_MAX_INFLATION)
-                        }) {
-                            let se = stats
-                                .then(|| {
-                                    joint_standard_errors(
-                                        model,
-                                        w,
-                                        &m,
-                                        nb.len(),
-                                        sigma_for(&report),
-                                        &mut s.joint,
-                                    )
-                                })
-                                .flatten();
-                            if y.iter().all(|c| c.is_finite()) {
-                                joint_start = y;
-                            }
-                            let cov = se.map(ShapeCovariance::from_std_err);
-                            solved = Some((report, as_plain(&y), se, cov, JOINT_UNKNOWNS as f64));
-                        }
-                    }
-                }
-                if solved.is_none() {
-                    s.batch.load(&s.samples.samples);
-                    let mut x = start;
-                    let plain = irls.solve(&s.batch, &mut x, &mut s.irls).ok();
-                    // the one-step joint refit (`FitModel::JointRefit`) where it is determined
-                    let refit = plain
-                        .filter(|_| self.model == FitModel::JointRefit)
-                        .and_then(|report| {
-                            midpoints_into(&s.samples.samples, &nb.offsets, &frame, h, &mut s.mid);
-                            s.joint_batch.load(&s.samples.samples, &s.mid).ok()?;
-                            let model = &s.joint_batch;
-                            let mut y = start_from_plain(&x);
-                            let w = s.refit.compute(
-                                &s.samples.samples,
-                                &nb.offsets,
-                                &nb.normals,
-                                &frame,
-                                &x,
-                                s.irls.final_weights(),
-                            );
-                            if 2.0 * effective_samples(w) < JOINT_UNKNOWNS as f64 {
-                                return None;
-                            }
-                            s.irls.least_squares_with(model, w, &mut y).ok()?;
-                            let m = joint_matrix_of(s.irls.normal_equations())?;
-                            // the shape operator's variances against those of the S-only fit
-                            // with every sample the plain fit kept: the derivative unknowns and
-                            // the points left out together widen them at most 10x
-                            let fs = shape_block(model, s.irls.final_weights())?;
-                            // and it corrects the plain fit's shape operator, not replaces it
-                            // (`REFIT_MAX_CHANGE`: beside a crease it would)
-                            if !(refit_inflation(&m, &fs).is_some_and(|f| f <= JOINT_MAX_INFLATION)
-                                && y.iter().all(|c| c.is_finite())
-                                && refit_within_trust([x[0], x[1], x[3]], [y[0], y[1], y[2]]))
-                            {
-                                return None;
-                            }
-                            let se = stats
-                                .then(|| {
-                                    joint_standard_errors(
-                                        model,
-                                        s.refit.weights(),
-                                        &m,
-                                        nb.len(),
-                                        sigma_for(&report),
-                                        &mut s.joint,
-                                    )
-                                })
-                                .flatten();
-                            let cov = se.map(ShapeCovariance::from_std_err);
-                            Some((report, as_plain(&y), se, cov, JOINT_UNKNOWNS as f64))
-                        });
-                    // the plain fit's standard errors only where it is the fit kept
-                    solved = refit.or_else(|| {
-                        plain.map(|report| {
-                            let cov = stats
-                                .then(|| {
-                                    fit_covariance(
-                                        &s.samples.samples,
-                                        s.irls.final_weights(),
-                                        nb.len(),
-                                        sigma_for(&report),
-                                        &mut s.stats,
-                                    )
-                                })
-                                .flatten();
-                            (report, x, cov.map(|c| c.std_err()), cov, 5.0)
-                        })
-                    });
-                }
-                if let Some((report, x, std_err, cov, unknowns)) = solved {
-                    // In a sequence, a fit whose weighted system became singular, or that
-                    // rests on fewer samples than its unknowns need, is no candidate
-                    // (`MEstimation`'s docs, "Degenerate fits in a sequence").
-                    let carried = 2.0 * effective_samples(s.irls.final_weights());
-                    let degenerate = steps > 1
-                        && (report.termination == Termination::DegenerateSystem
-                            || carried < unknowns);
-                    if !degenerate && x.iter().all(|c| c.is_finite()) {
-                        s.fits.push(RadiusFit {
-                            factor,
-                            radius,
-                            x,
-                            std_err,
-                            sigma: report.sigma,
-                            samples: n,
-                            initial: false,
-                        });
-                        s.shares.push(s.irls.weight_share_above(0.5));
-                        s.covs.push(cov);
-                        s.reports.push(report);
-                        start = x;
-                    } else if steps == 1 {
-                        return Err(Status::NotFinite);
-                    }
-                }
-            }
-            let last = k + 1 == steps;
-            if !s.fits.is_empty() && (last || noise_step.is_none_or(|ks| k >= ks)) {
-                decision = self.selector.decide(&s.fits, last);
-                if decision != Decision::Continue {
-                    break;
+            None => self.sampler.sample(nb, frame, &self.weight, &mut s.samples),
+        }
+        radius
+    }
+
+    /// Step 5b, the vertex's noise scale ([`SupportSelector::noise_step`] `ks`): the
+    /// misfit-free [`noise_scale`] of the samples of steps `ks - 1` and `ks`, combined by
+    /// [`extrapolated_noise`] as the ladder reaches them. The fits before it got their errors
+    /// at their own scale; they are rescaled to it here (the errors are linear in the scale),
+    /// and the selector decides from then on (`decide_at`).
+    fn update_noise_scale<T>(
+        &self,
+        frame: &crate::geometry::Frame,
+        ladder: &Ladder,
+        k: usize,
+        factor: f64,
+        seq: &mut Sequence,
+        s: &mut Scratch<T>,
+    ) {
+        let Some(ks) = ladder.noise_step.filter(|&ks| k + 1 == ks || k == ks) else {
+            return;
+        };
+        let nb = ladder.support(&s.nb, &s.sub);
+        let scale = noise_scale(
+            &s.samples.samples,
+            &nb.offsets,
+            frame,
+            ladder.h,
+            &mut s.stats,
+        );
+        if k + 1 == ks {
+            seq.inner_scale = scale;
+        } else if let Some(outer) = scale {
+            let q = factor / self.selector.factor(k.saturating_sub(1), ladder.base);
+            let sigma = extrapolated_noise(seq.inner_scale, outer, q);
+            seq.noise = Some(sigma);
+            for (f, cov) in s.fits.iter_mut().zip(&mut s.covs) {
+                if f.sigma > 0.0 {
+                    // the initial candidate keeps its own scale where that is the
+                    // larger (its ring noisier than the supports' median sample)
+                    let target = if f.initial { sigma.max(f.sigma) } else { sigma };
+                    let ratio = target / f.sigma;
+                    f.std_err = f.std_err.map(|se| se.map(|x| x * ratio));
+                    *cov = cov.map(|c| c.scaled(ratio * ratio));
                 }
             }
         }
-        let (index, guarded) = match decision {
-            Decision::Select(i) => (i, false),
-            Decision::Fallback(i) => (i, true),
-            Decision::Continue if !s.fits.is_empty() => (s.fits.len() - 1, false),
-            Decision::Continue => {
-                // no radius could be fitted: keep the initial estimate
-                let shape = ShapeOperator::new(frame, x0[0], x0[1], x0[3]);
-                return Ok((
-                    RobustFit {
-                        shape,
-                        report: None,
-                        samples: last_samples,
-                        inlier_share: None,
-                        radius: s.nb.radius,
-                        cov: None,
-                        bias: None,
-                    },
-                    Status::Fallback,
-                ));
+    }
+
+    /// Step 5c, the robust fit of the radius's samples by the model [`MEstimation::model`]:
+    /// [`FitModel::Joint`] where its derivative unknowns leave the shape operator well
+    /// determined (`solve_joint`), the plain model eq. 4.5 elsewhere, with the one-step joint
+    /// refit of [`FitModel::JointRefit`] where it is determined (`solve_plain`). `None` where
+    /// IRLS reports an error.
+    fn solve_radius<T>(
+        &self,
+        irls: &Irls<L, S>,
+        frame: &crate::geometry::Frame,
+        ladder: &Ladder,
+        seq: &mut Sequence,
+        s: &mut Scratch<T>,
+    ) -> std::result::Result<Option<Solved>, Status> {
+        if self.model == FitModel::Joint {
+            if let Some(solved) = self.solve_joint(irls, frame, ladder, seq, s)? {
+                return Ok(Some(solved));
             }
+        }
+        Ok(self.solve_plain(irls, frame, ladder, seq, s))
+    }
+
+    /// The joint model's IRLS fit ([`FitModel::Joint`], [`crate::fit::joint`]) from the last
+    /// joint solution, kept where its variance inflation is at most [`JOINT_MAX_INFLATION`];
+    /// `Ok(None)` elsewhere (the plain model then fits the radius).
+    fn solve_joint<T>(
+        &self,
+        irls: &Irls<L, S>,
+        frame: &crate::geometry::Frame,
+        ladder: &Ladder,
+        seq: &mut Sequence,
+        s: &mut Scratch<T>,
+    ) -> std::result::Result<Option<Solved>, Status> {
+        let nb = ladder.support(&s.nb, &s.sub);
+        midpoints_into(&s.samples.samples, &nb.offsets, frame, ladder.h, &mut s.mid);
+        s.joint_batch
+            .load(&s.samples.samples, &s.mid)
+            .map_err(|_| Status::NotFinite)?;
+        let model = &s.joint_batch;
+        let mut y = seq.joint_start;
+        let Ok(report) = irls.solve(model, &mut y, &mut s.irls) else {
+            return Ok(None);
         };
-        let index = index.min(s.fits.len() - 1);
-        // the local check (`SupportSelector::recheck`): the fits' residuals on the centre pairs
-        // within the chosen fit's radius
-        let decided = index;
-        // (a guarded fallback too: where the small fits are exact, their scale is 0 and they
-        // have no standard errors, the guard sees only the large fits and may fall back to a
-        // bent one)
+        let w = s.irls.final_weights();
+        let m = joint_normal_matrix(model, w, &mut s.joint);
+        let Some(m) = m.filter(|m| variance_inflation(m).is_some_and(|f| f <= JOINT_MAX_INFLATION))
+        else {
+            return Ok(None);
+        };
+        let se = ladder
+            .stats
+            .then(|| {
+                joint_standard_errors(
+                    model,
+                    w,
+                    &m,
+                    nb.len(),
+                    seq.noise.unwrap_or(report.sigma),
+                    &mut s.joint,
+                )
+            })
+            .flatten();
+        if y.iter().all(|c| c.is_finite()) {
+            seq.joint_start = y;
+        }
+        Ok(Some(Solved {
+            report,
+            x: as_plain(&y),
+            std_err: se,
+            cov: se.map(ShapeCovariance::from_std_err),
+            unknowns: JOINT_UNKNOWNS as f64,
+        }))
+    }
+
+    /// The plain model's IRLS fit (thesis eq. 4.5) from the last candidate's solution, with
+    /// its standard errors ([`fit_covariance`]) where it is the fit kept; with
+    /// [`FitModel::JointRefit`] the refit (`joint_refit`) replaces it where that is determined.
+    fn solve_plain<T>(
+        &self,
+        irls: &Irls<L, S>,
+        frame: &crate::geometry::Frame,
+        ladder: &Ladder,
+        seq: &Sequence,
+        s: &mut Scratch<T>,
+    ) -> Option<Solved> {
+        s.batch.load(&s.samples.samples);
+        let mut x = seq.start;
+        let plain = irls.solve(&s.batch, &mut x, &mut s.irls).ok();
+        let refit = plain
+            .filter(|_| self.model == FitModel::JointRefit)
+            .and_then(|report| self.joint_refit(frame, ladder, seq.noise, &x, report, s));
+        refit.or_else(|| {
+            plain.map(|report| {
+                let nb = ladder.support(&s.nb, &s.sub);
+                let cov = ladder
+                    .stats
+                    .then(|| {
+                        fit_covariance(
+                            &s.samples.samples,
+                            s.irls.final_weights(),
+                            nb.len(),
+                            seq.noise.unwrap_or(report.sigma),
+                            &mut s.stats,
+                        )
+                    })
+                    .flatten();
+                Solved {
+                    report,
+                    x,
+                    std_err: cov.map(|c| c.std_err()),
+                    cov,
+                    unknowns: 5.0,
+                }
+            })
+        })
+    }
+
+    /// The one-step joint refit ([`FitModel::JointRefit`]) of the plain fit `x`: one weighted
+    /// least-squares solve of the joint model with the plain fit's final weights, the points
+    /// it does not explain left out ([`RefitWeights`]). Kept only where it rests on enough
+    /// samples, the derivative unknowns and the points left out widen the shape operator's
+    /// variances at most [`JOINT_MAX_INFLATION`] times against the S-only fit
+    /// ([`refit_inflation`]), and it corrects the plain fit's shape operator rather than
+    /// replacing it ([`refit_within_trust`]: beside a crease it would).
+    fn joint_refit<T>(
+        &self,
+        frame: &crate::geometry::Frame,
+        ladder: &Ladder,
+        noise: Option<f64>,
+        x: &[f64; 5],
+        report: IrlsReport,
+        s: &mut Scratch<T>,
+    ) -> Option<Solved> {
+        let nb = ladder.support(&s.nb, &s.sub);
+        midpoints_into(&s.samples.samples, &nb.offsets, frame, ladder.h, &mut s.mid);
+        s.joint_batch.load(&s.samples.samples, &s.mid).ok()?;
+        let model = &s.joint_batch;
+        let mut y = start_from_plain(x);
+        let w = s.refit.compute(
+            &s.samples.samples,
+            &nb.offsets,
+            &nb.normals,
+            frame,
+            x,
+            s.irls.final_weights(),
+        );
+        if 2.0 * effective_samples(w) < JOINT_UNKNOWNS as f64 {
+            return None;
+        }
+        s.irls.least_squares_with(model, w, &mut y).ok()?;
+        let m = joint_matrix_of(s.irls.normal_equations())?;
+        let fs = shape_block(model, s.irls.final_weights())?;
+        if !(refit_inflation(&m, &fs).is_some_and(|f| f <= JOINT_MAX_INFLATION)
+            && y.iter().all(|c| c.is_finite())
+            && refit_within_trust([x[0], x[1], x[3]], [y[0], y[1], y[2]]))
+        {
+            return None;
+        }
+        let se = ladder
+            .stats
+            .then(|| {
+                joint_standard_errors(
+                    model,
+                    s.refit.weights(),
+                    &m,
+                    nb.len(),
+                    noise.unwrap_or(report.sigma),
+                    &mut s.joint,
+                )
+            })
+            .flatten();
+        Some(Solved {
+            report,
+            x: as_plain(&y),
+            std_err: se,
+            cov: se.map(ShapeCovariance::from_std_err),
+            unknowns: JOINT_UNKNOWNS as f64,
+        })
+    }
+
+    /// Step 6, after radius `k`: the selector's decision on the candidates so far
+    /// ([`SupportSelector::decide`]), asked from the noise step on (before it the candidates'
+    /// errors wait for the vertex's noise scale) and at the last radius; `None` where it is
+    /// not asked.
+    #[inline]
+    fn decide_at<T>(&self, ladder: &Ladder, k: usize, s: &Scratch<T>) -> Option<Decision> {
+        let last = k + 1 == ladder.steps;
+        (!s.fits.is_empty() && (last || ladder.noise_step.is_none_or(|ks| k >= ks)))
+            .then(|| self.selector.decide(&s.fits, last))
+    }
+
+    /// Step 7, the local checks on fit `index` (the decision, a guarded fallback too: where
+    /// the small fits are exact, their scale is 0 and they have no standard errors, the guard
+    /// sees only the large fits and may fall back to a bent one): the upward check
+    /// ([`SupportSelector::recheck`]) on the fits' residuals on the centre pairs within the
+    /// chosen fit's radius (`centre_pair_medians`), then, where it left the choice in place,
+    /// the downward one ([`SupportSelector::recheck_down`]). Returns the fit they keep.
+    fn local_checks<T>(
+        &self,
+        frame: &crate::geometry::Frame,
+        index: usize,
+        s: &mut Scratch<T>,
+    ) -> usize {
         let local = self.selector.local_check();
         let checked = if local && index + 1 < s.fits.len() {
-            self.centre_pair_medians(&frame, index, index..s.fits.len(), s);
+            self.centre_pair_medians(frame, index, index..s.fits.len(), s);
             self.selector.recheck(&s.fits, index, &s.medians)
         } else {
             index
         };
-        // its downward half, where the upward one left the choice in place
-        let index = match self.selector.recheck_down_support(&s.fits, index) {
+        match self.selector.recheck_down_support(&s.fits, index) {
             Some(small) if local && checked == index => {
-                self.centre_pair_medians(&frame, small, small..index + 1, s);
+                self.centre_pair_medians(frame, small, small..index + 1, s);
                 self.selector
                     .recheck_down(&s.fits, index, small, &s.medians)
             }
             _ => checked,
-        };
-        let candidate = |k: usize, guarded: bool| {
-            // the initial candidate has no IRLS report
-            let report = k.checked_sub(offset).map(|i| s.reports[i]);
-            let unmoved = report.is_none_or(|r| k == offset && r.best_iteration == 0);
-            Candidate {
-                fit: s.fits[k],
-                report,
-                share: s.shares[k],
-                cov: s.covs[k],
-                status: if guarded || (reduced && unmoved) {
-                    Status::Fallback
-                } else {
-                    Status::Ok
-                },
-            }
-        };
-        if let Some(pool) = self.selector.bias_pooling() {
-            // the pooled-bias pass may move an unguarded IRLS choice down (bias_pool docs)
-            // a choice the local check made is final: the pass's slopes come from the 2-ring,
-            // which beside a crease holds the crease, while the check read the vertex's own data
-            let fixed = guarded || s.fits[index].initial || index != decided;
-            let lower = if fixed {
+        }
+    }
+
+    /// Step 8, the vertex's record for the pooled-bias pass ([`super::bias_pool`]): its slopes
+    /// of `H` (and of the deviator), its frame, and the fits the pass may move the choice to:
+    /// up to `pool.max_down` IRLS fits below it and `pool.reach_up` fits above. None where the
+    /// choice is fixed: guarded, the initial candidate, or made by a local check (the pass's
+    /// slopes come from the 2-ring, which beside a crease holds the crease, while the check
+    /// read the vertex's own data).
+    fn pool_record<T>(
+        &self,
+        pool: super::bias_pool::BiasPooling,
+        frame: crate::geometry::Frame,
+        chosen: &Chosen,
+        s: &Scratch<T>,
+    ) -> PoolRecord {
+        let index = chosen.index;
+        let fixed = chosen.guarded || s.fits[index].initial || index != chosen.decided;
+        let around = |range: std::ops::Range<usize>| -> Vec<Candidate> {
+            if fixed {
                 Vec::new()
             } else {
-                (index.saturating_sub(pool.max_down).max(offset)..index)
-                    .map(|k| candidate(k, false))
-                    .collect()
-            };
-            s.pool = Some(PoolRecord {
-                slope: super::bias_pool::slope_of(&s.fits, super::bias_pool::Part::Mean),
-                deviator_slope: pool
-                    .deviator
-                    .then(|| super::bias_pool::slope_of(&s.fits, super::bias_pool::Part::Deviator))
-                    .flatten(),
-                frame,
-                chosen: (!fixed).then_some(s.fits[index]),
-                lower,
-                upper: if fixed {
-                    Vec::new()
-                } else {
-                    (index + 1..s.fits.len().min(index + 1 + pool.reach_up))
-                        .map(|k| candidate(k, false))
-                        .collect()
-                },
-            });
+                range.map(|k| chosen.candidate(s, k, false)).collect()
+            }
+        };
+        PoolRecord {
+            slope: super::bias_pool::slope_of(&s.fits, super::bias_pool::Part::Mean),
+            deviator_slope: pool
+                .deviator
+                .then(|| super::bias_pool::slope_of(&s.fits, super::bias_pool::Part::Deviator))
+                .flatten(),
+            frame,
+            chosen: (!fixed).then_some(s.fits[index]),
+            lower: around(index.saturating_sub(pool.max_down).max(chosen.offset)..index),
+            upper: around(index + 1..s.fits.len().min(index + 1 + pool.reach_up)),
         }
-        Ok(candidate(index, guarded).robust_fit(frame))
     }
 
     /// The local check's statistic ([`SupportSelector::recheck`]): into `s.medians`, for the
