@@ -565,6 +565,13 @@ impl<L: Loss, S: ScaleEstimator> Irls<L, S> {
     /// Run IRLS on `model` from the initial estimate in `x` (length `model.parameters()`),
     /// writing the lowest-cost iterate back into `x`. `ws` is reusable scratch (one per thread).
     ///
+    /// The steps of the module docs ("The algorithm"), one function each: the input checks
+    /// (`prepare`), iterate 0 and its scale (`initial_iterate`), then per iteration the plain
+    /// step (`plain_step`), the next iterate with the convergence test and the acceleration
+    /// (`next_iterate`), its scale, cost and weights (`evaluate_at`, `cost_and_weights`) and
+    /// the lowest-cost bookkeeping (`score`), and at the end the returned iterate and its
+    /// weights (`finish`).
+    ///
     /// Errors ([`Error::InvalidParameter`]) on bad input: see the module docs. Every other
     /// outcome is an `Ok` report whose [`IrlsReport::termination`] says how it ended.
     pub fn solve<M: LinearModel + ?Sized>(
@@ -573,6 +580,53 @@ impl<L: Loss, S: ScaleEstimator> Irls<L, S> {
         x: &mut [f64],
         ws: &mut IrlsWorkspace,
     ) -> Result<IrlsReport> {
+        self.prepare(model, x, ws)?;
+        let mut report = IrlsReport {
+            termination: Termination::MaxIterations,
+            iterations: 0,
+            best_iteration: 0,
+            sigma: 0.0,
+            initial_sigma: 0.0,
+            cost: None,
+            fallback_solves: 0,
+            rejected_extrapolations: 0,
+        };
+        let Some(mut run) = self.initial_iterate(model, x, &mut report, ws)? else {
+            return Ok(report);
+        };
+        loop {
+            if report.iterations >= self.max_iter {
+                report.termination = Termination::MaxIterations;
+                break;
+            }
+            let Some(step) = self.plain_step(model, &run, &mut report, ws) else {
+                report.termination = Termination::DegenerateSystem;
+                break;
+            };
+            run.weights_of = usize::MAX;
+            let next = self.next_iterate(model, step, &mut run, &mut report, ws);
+            if !self.score(next, &mut run, &mut report, ws) {
+                break;
+            }
+            std::mem::swap(&mut ws.x_prev, &mut ws.x_new);
+            if next.converged {
+                report.termination = Termination::Converged;
+                break;
+            }
+        }
+        self.finish(model, x, &run, &mut report, ws);
+        Ok(report)
+    }
+
+    /// The input checks and the workspace's reset: the options, `x_0` (length, finiteness),
+    /// the backend, and every sample's prior weight (finite, `>= 0`) and leverage-cut
+    /// eligibility into `ws.prior` and `ws.candidate`.
+    fn prepare<M: LinearModel + ?Sized>(
+        &self,
+        model: &M,
+        x: &[f64],
+        ws: &mut IrlsWorkspace,
+    ) -> Result<()> {
         self.validate()?;
         let p = model.parameters();
         let n = model.samples();
@@ -621,8 +675,20 @@ impl<L: Loss, S: ScaleEstimator> Irls<L, S> {
         ws.x_new.resize(p, 0.0);
         ws.x_acc.clear();
         ws.x_acc.resize(p, 0.0);
+        Ok(())
+    }
 
-        // Iterate 0.
+    /// Step 1, iterate 0: its residuals, the scale `sigma_0` (the floor of every later scale
+    /// with [`Irls::floor_at_initial`]), its cost and the weights of the first step. `Ok(None)`
+    /// where the run ends there (`report` says why: a scale of 0 or a non-finite scale or
+    /// cost); `Err` where a residual at `x_0` is not finite.
+    fn initial_iterate<M: LinearModel + ?Sized>(
+        &self,
+        model: &M,
+        x: &[f64],
+        report: &mut IrlsReport,
+        ws: &mut IrlsWorkspace,
+    ) -> Result<Option<Run>> {
         if !squared_residuals_into(model, x, &mut ws.r2) {
             return Err(Error::InvalidParameter {
                 name: "x0",
@@ -633,19 +699,9 @@ impl<L: Loss, S: ScaleEstimator> Irls<L, S> {
         ws.roots.extend(ws.r2.iter().map(|v| v.sqrt()));
         let sigma0 = self.scale.scale(&ws.roots, &mut ws.scratch);
         let floor = if self.floor_at_initial { sigma0 } else { 0.0 };
-        let mut report = IrlsReport {
-            termination: Termination::MaxIterations,
-            iterations: 0,
-            best_iteration: 0,
-            sigma: 0.0,
-            initial_sigma: 0.0,
-            cost: None,
-            fallback_solves: 0,
-            rejected_extrapolations: 0,
-        };
         if !(sigma0.is_finite() && sigma0 >= 0.0) {
             report.termination = Termination::NonFinite;
-            return Ok(report);
+            return Ok(None);
         }
         report.initial_sigma = sigma0;
         report.sigma = sigma0;
@@ -658,161 +714,221 @@ impl<L: Loss, S: ScaleEstimator> Irls<L, S> {
                 });
             }
             self.final_weights(0.0, ws);
-            return Ok(report);
+            return Ok(None);
         }
         let cost0 = self.cost_and_weights(sigma0, sigma0, ws);
         if !cost0.is_finite() {
             report.termination = Termination::NonFinite;
-            return Ok(report);
+            return Ok(None);
         }
         report.cost = Some(cost0);
-        // The iterate whose weights `ws.step_weights` holds (usize::MAX: none).
-        let mut weights_of = 0;
         if self.record_history {
             ws.history.push(IterateRecord {
                 sigma: sigma0,
                 cost: Some(cost0),
             });
         }
-        let mut best_cost = cost0;
+        let p = model.parameters();
         ws.anderson.reset(p, self.acceleration.depth());
         ws.x_back.clear();
         ws.x_back.resize(p, 0.0);
-        // When the current iterate x_k is an accepted extrapolation: the plain step length
-        // |G(x_{k-1}) - x_{k-1}| of the iterate it was extrapolated from (`ws.x_back` holds
-        // that plain step G(x_{k-1})).
-        let mut pending: Option<f64> = None;
-        let accelerated = self.acceleration.depth() > 0;
-        // The last scored iterate (index, scale, cost); after the loop it is in `ws.x_prev`.
-        let mut last: Option<(usize, f64, f64)> = None;
-        // The leverage-cut set of the current iterate (x_0's is not needed: the history is
-        // empty until the first plain step).
-        let mut cut_prev = [0u64; 3];
+        Ok(Some(Run {
+            parameters: p,
+            sigma0,
+            floor,
+            best_cost: cost0,
+            weights_of: 0,
+            pending: None,
+            accelerated: self.acceleration.depth() > 0,
+            last: None,
+            cut_prev: [0; 3],
+        }))
+    }
 
-        loop {
-            if report.iterations >= self.max_iter {
-                report.termination = Termination::MaxIterations;
-                break;
+    /// Step 2, the plain step `G(x_k)` into `ws.x_new`: the weighted normal equations at the
+    /// current iterate, whose weights (at its scale, with the leverage cut) were computed in
+    /// the same pass as its cost. Returns the step's length `|G(x_k) - x_k|`; `None` where the
+    /// system is singular.
+    #[inline]
+    fn plain_step<M: LinearModel + ?Sized>(
+        &self,
+        model: &M,
+        run: &Run,
+        report: &mut IrlsReport,
+        ws: &mut IrlsWorkspace,
+    ) -> Option<f64> {
+        ws.ne.reset(run.parameters);
+        model.accumulate_weighted(&ws.step_weights, &mut ws.ne);
+        match ws.solver.solve(&ws.ne, &mut ws.x_new) {
+            Err(_) => return None,
+            Ok(SolveMethod::PivotedLu) => report.fallback_solves += 1,
+            Ok(SolveMethod::Cholesky) => {}
+        }
+        report.iterations += 1;
+        Some(distance(&ws.x_new, &ws.x_prev))
+    }
+
+    /// Step 2, the next iterate `x_{k+1}` into `ws.x_new`, evaluated (`evaluate_at`): the
+    /// plain step, or with [`Irls::acceleration`] an extrapolation from the last plain steps
+    /// (`accelerate`), unless the current iterate is an extrapolation whose plain step is
+    /// longer than the one it came from (`reject_extrapolation`).
+    #[inline]
+    fn next_iterate<M: LinearModel + ?Sized>(
+        &self,
+        model: &M,
+        step: f64,
+        run: &mut Run,
+        report: &mut IrlsReport,
+        ws: &mut IrlsWorkspace,
+    ) -> Next {
+        match run.pending.take() {
+            Some(before) if step.is_nan() || step > before => {
+                self.reject_extrapolation(model, run, report, ws)
             }
-            // The plain step G(x_k) into `x_new`: the weighted normal equations at the current
-            // iterate, whose weights (at its scale, with the leverage cut) were computed in the
-            // same pass as its cost.
-            ws.ne.reset(p);
-            model.accumulate_weighted(&ws.step_weights, &mut ws.ne);
-            match ws.solver.solve(&ws.ne, &mut ws.x_new) {
-                Err(_) => {
-                    report.termination = Termination::DegenerateSystem;
-                    break;
+            _ => self.accelerate(model, step, run, report, ws),
+        }
+    }
+
+    /// The safeguard of the acceleration: the extrapolated `x_k` has a longer plain step than
+    /// the iterate it came from, so the next iterate is the plain step it replaced (kept in
+    /// `ws.x_back`) and the extrapolation history restarts.
+    fn reject_extrapolation<M: LinearModel + ?Sized>(
+        &self,
+        model: &M,
+        run: &Run,
+        report: &mut IrlsReport,
+        ws: &mut IrlsWorkspace,
+    ) -> Next {
+        report.rejected_extrapolations += 1;
+        ws.anderson.forget();
+        ws.x_new.copy_from_slice(&ws.x_back);
+        Next {
+            eval: self.evaluate_at(model, Slot::Plain, ws, run.floor, run.sigma0),
+            converged: false,
+            eligible: !run.accelerated,
+        }
+    }
+
+    /// The convergence test on the plain step `|G(x_k) - x_k|` (`converged`); after a
+    /// converged test the next (and last) iterate is `G(x_k)`, with or without acceleration.
+    /// Otherwise, with [`Irls::acceleration`], the Anderson extrapolation
+    /// ([`crate::robust::acceleration`]) where it exists and its residuals are finite (the
+    /// plain step kept in `ws.x_back` for the safeguard), else the plain step. Plain IRLS:
+    /// every iterate competes for the lowest cost; accelerated: only `x_0` and the result (the
+    /// plain step after a converged test; the last iterate otherwise, `finish`).
+    fn accelerate<M: LinearModel + ?Sized>(
+        &self,
+        model: &M,
+        step: f64,
+        run: &mut Run,
+        report: &mut IrlsReport,
+        ws: &mut IrlsWorkspace,
+    ) -> Next {
+        let converged = converged(self.convergence, self.tol, &ws.x_new, &ws.x_prev);
+        let mut extrapolated = !converged
+            && ws
+                .anderson
+                .extrapolate(&ws.x_prev, &ws.x_new, &mut ws.x_acc);
+        let mut eval = if extrapolated {
+            self.evaluate_at(model, Slot::Extrapolated, ws, run.floor, run.sigma0)
+        } else {
+            self.evaluate_at(model, Slot::Plain, ws, run.floor, run.sigma0)
+        };
+        if extrapolated && matches!(eval, Eval::NonFinite) {
+            report.rejected_extrapolations += 1;
+            ws.anderson.forget();
+            extrapolated = false;
+            eval = self.evaluate_at(model, Slot::Plain, ws, run.floor, run.sigma0);
+        }
+        if extrapolated {
+            ws.x_back.copy_from_slice(&ws.x_new);
+            std::mem::swap(&mut ws.x_new, &mut ws.x_acc);
+            run.pending = Some(step);
+        }
+        Next {
+            eval,
+            converged,
+            eligible: !run.accelerated || converged,
+        }
+    }
+
+    /// Step 2, the bookkeeping of iterate `k = report.iterations` (in `ws.x_new`): a zero
+    /// scale ends the run and returns that iterate, a non-finite one ends it; a scored iterate
+    /// is recorded, restarts the extrapolation history where its leverage-cut set changed
+    /// (differences across the change mix two reweighting maps), and becomes the best where it
+    /// is eligible and its cost is the lowest so far. Returns whether the run goes on.
+    #[inline]
+    fn score(
+        &self,
+        next: Next,
+        run: &mut Run,
+        report: &mut IrlsReport,
+        ws: &mut IrlsWorkspace,
+    ) -> bool {
+        let k = report.iterations;
+        match next.eval {
+            Eval::NonFinite => {
+                report.termination = Termination::NonFinite;
+                false
+            }
+            Eval::ZeroScale => {
+                if self.record_history {
+                    ws.history.push(IterateRecord {
+                        sigma: 0.0,
+                        cost: None,
+                    });
                 }
-                Ok(SolveMethod::PivotedLu) => report.fallback_solves += 1,
-                Ok(SolveMethod::Cholesky) => {}
+                ws.x_best.copy_from_slice(&ws.x_new);
+                report.best_iteration = k;
+                report.sigma = 0.0;
+                report.cost = None;
+                report.termination = Termination::ZeroScale;
+                false
             }
-            report.iterations += 1;
-            let k = report.iterations;
-            let step = distance(&ws.x_new, &ws.x_prev);
-            weights_of = usize::MAX;
-            let (eval, converged, eligible) = match pending.take() {
-                Some(before) if step.is_nan() || step > before => {
-                    // The safeguard: the extrapolated x_k has a longer plain step than the
-                    // iterate it came from; the next iterate is the plain step it replaced.
-                    report.rejected_extrapolations += 1;
+            Eval::Scored {
+                sigma: s,
+                cost,
+                cut,
+            } => {
+                run.weights_of = k;
+                run.last = Some((k, s, cost));
+                if cut != run.cut_prev {
                     ws.anderson.forget();
-                    ws.x_new.copy_from_slice(&ws.x_back);
-                    (
-                        self.evaluate_at(model, Slot::Plain, ws, floor, sigma0),
-                        false,
-                        !accelerated,
-                    )
+                    run.cut_prev = cut;
                 }
-                _ => {
-                    // The test on the plain step |G(x_k) - x_k|; after a converged test the next
-                    // (and last) iterate is G(x_k), with or without acceleration.
-                    let converged = converged(self.convergence, self.tol, &ws.x_new, &ws.x_prev);
-                    let mut extrapolated = !converged
-                        && ws
-                            .anderson
-                            .extrapolate(&ws.x_prev, &ws.x_new, &mut ws.x_acc);
-                    let mut eval = if extrapolated {
-                        self.evaluate_at(model, Slot::Extrapolated, ws, floor, sigma0)
-                    } else {
-                        self.evaluate_at(model, Slot::Plain, ws, floor, sigma0)
-                    };
-                    if extrapolated && matches!(eval, Eval::NonFinite) {
-                        report.rejected_extrapolations += 1;
-                        ws.anderson.forget();
-                        extrapolated = false;
-                        eval = self.evaluate_at(model, Slot::Plain, ws, floor, sigma0);
-                    }
-                    if extrapolated {
-                        ws.x_back.copy_from_slice(&ws.x_new);
-                        std::mem::swap(&mut ws.x_new, &mut ws.x_acc);
-                        pending = Some(step);
-                    }
-                    // Plain IRLS: every iterate competes for the lowest cost. Accelerated: only
-                    // x_0 and the result (the plain step after a converged test; the last
-                    // iterate otherwise, below), see the docs of `acceleration`.
-                    let eligible = !accelerated || converged;
-                    (eval, converged, eligible)
+                if self.record_history {
+                    ws.history.push(IterateRecord {
+                        sigma: s,
+                        cost: Some(cost),
+                    });
                 }
-            };
-            // `x_new` now holds the next iterate x_{k+1}, evaluated as `eval`.
-            match eval {
-                Eval::NonFinite => {
-                    report.termination = Termination::NonFinite;
-                    break;
-                }
-                Eval::ZeroScale => {
-                    if self.record_history {
-                        ws.history.push(IterateRecord {
-                            sigma: 0.0,
-                            cost: None,
-                        });
-                    }
+                if next.eligible && cost < run.best_cost {
+                    run.best_cost = cost;
                     ws.x_best.copy_from_slice(&ws.x_new);
                     report.best_iteration = k;
-                    report.sigma = 0.0;
-                    report.cost = None;
-                    report.termination = Termination::ZeroScale;
-                    break;
+                    report.sigma = s;
+                    report.cost = Some(cost);
                 }
-                Eval::Scored {
-                    sigma: s,
-                    cost,
-                    cut,
-                } => {
-                    weights_of = k;
-                    last = Some((k, s, cost));
-                    if cut != cut_prev {
-                        // The reweighting map changed piece: differences across the change mix
-                        // two maps, so the history restarts here.
-                        ws.anderson.forget();
-                        cut_prev = cut;
-                    }
-                    if self.record_history {
-                        ws.history.push(IterateRecord {
-                            sigma: s,
-                            cost: Some(cost),
-                        });
-                    }
-                    if eligible && cost < best_cost {
-                        best_cost = cost;
-                        ws.x_best.copy_from_slice(&ws.x_new);
-                        report.best_iteration = k;
-                        report.sigma = s;
-                        report.cost = Some(cost);
-                    }
-                }
-            }
-            std::mem::swap(&mut ws.x_prev, &mut ws.x_new);
-            if converged {
-                report.termination = Termination::Converged;
-                break;
+                true
             }
         }
-        if accelerated && report.termination != Termination::Converged {
-            // Without convergence the accelerated run's candidate is its last iterate.
-            if let Some((k, s, cost)) = last {
-                if cost < best_cost {
+    }
+
+    /// Step 3, the returned iterate: the lowest-cost one (for an accelerated run that did not
+    /// converge, its last iterate competes too) written into `x`, and with
+    /// [`Irls::record_weights`] its final weights (the last step's weights where they are that
+    /// iterate's at its scale, recomputed otherwise).
+    fn finish<M: LinearModel + ?Sized>(
+        &self,
+        model: &M,
+        x: &mut [f64],
+        run: &Run,
+        report: &mut IrlsReport,
+        ws: &mut IrlsWorkspace,
+    ) {
+        if run.accelerated && report.termination != Termination::Converged {
+            if let Some((k, s, cost)) = run.last {
+                if cost < run.best_cost {
                     ws.x_best.copy_from_slice(&ws.x_prev);
                     report.best_iteration = k;
                     report.sigma = s;
@@ -822,8 +938,7 @@ impl<L: Loss, S: ScaleEstimator> Irls<L, S> {
         }
         x.copy_from_slice(&ws.x_best);
         if self.record_weights {
-            if weights_of == report.best_iteration && report.sigma > 0.0 {
-                // The last weights computed are those of the returned iterate at its scale.
+            if run.weights_of == report.best_iteration && report.sigma > 0.0 {
                 ws.weights.clear();
                 ws.weights.extend_from_slice(&ws.step_weights);
             } else {
@@ -832,7 +947,6 @@ impl<L: Loss, S: ScaleEstimator> Irls<L, S> {
                 self.final_weights(report.sigma, ws);
             }
         }
-        Ok(report)
     }
 
     /// Residuals, scale, cost and next weights of the iterate in `slot` (`ws.x_new` or
@@ -941,6 +1055,41 @@ impl<L: Loss, S: ScaleEstimator> Irls<L, S> {
             ws.weights.push(w);
         }
     }
+}
+
+/// The state of one IRLS run carried between its iterations ([`Irls::solve`]).
+struct Run {
+    /// The model's parameter count `p`.
+    parameters: usize,
+    /// The scale of `x_0`.
+    sigma0: f64,
+    /// The scale floor: `sigma_0` with [`Irls::floor_at_initial`], else 0.
+    floor: f64,
+    /// The lowest cost so far.
+    best_cost: f64,
+    /// The iterate whose weights `ws.step_weights` holds (`usize::MAX`: none).
+    weights_of: usize,
+    /// When the current iterate `x_k` is an accepted extrapolation: the plain step length
+    /// `|G(x_{k-1}) - x_{k-1}|` of the iterate it was extrapolated from (`ws.x_back` holds
+    /// that plain step `G(x_{k-1})`).
+    pending: Option<f64>,
+    /// Whether the run is accelerated ([`Irls::acceleration`] of depth > 0).
+    accelerated: bool,
+    /// The last scored iterate (index, scale, cost); after the loop it is in `ws.x_prev`.
+    last: Option<(usize, f64, f64)>,
+    /// The leverage-cut set of the current iterate (`x_0`'s is not needed: the history is
+    /// empty until the first plain step).
+    cut_prev: [u64; 3],
+}
+
+/// The next iterate of an IRLS run ([`Irls::solve`], step 2), evaluated.
+#[derive(Clone, Copy)]
+struct Next {
+    eval: Eval,
+    /// Whether the convergence test on the plain step passed.
+    converged: bool,
+    /// Whether the iterate competes for the lowest cost.
+    eligible: bool,
 }
 
 /// Which of the workspace's candidate vectors [`Irls::evaluate_at`] reads.
