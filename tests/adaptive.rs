@@ -822,7 +822,7 @@ fn pooled_bias_moves_down_where_the_curvature_varies() {
 fn the_deviator_correction_lowers_the_principal_error_and_keeps_h() {
     use curvest::curvature::bias_pool::BiasPooling;
     let with = MEstimation::thesis().with_support_selector(Adaptive::DEFAULT);
-    let without = adaptive_pooled(BiasPooling::DEFAULT.with_correction(false, false));
+    let without = adaptive_pooled(BiasPooling::DEFAULT.with_deviator_correction(false));
     for kind in [
         SurfaceKind::Torus,
         SurfaceKind::MonkeySaddle,

@@ -41,6 +41,44 @@
 //! "Local Approximation Techniques in Signal and Image Processing", SPIE 2006, ch. 6; Lepski,
 //! Mammen, Spokoiny, Ann. Statist. 25(3), 1997.
 //!
+//! # The selection, in steps
+//!
+//! [`Adaptive`]'s [`SupportSelector::decide`] runs after every radius from the noise
+//! step on ([`crate::curvature::m_estimation`], "The algorithm", step 6), on the candidates so
+//! far (the initial candidate and the IRLS fits, in increasing radius):
+//!
+//! 1. **ICI** ([`Adaptive::ici`]): the largest `k` whose intervals `θ ± Γ s` of the fits
+//!    `0..=k` intersect for every entry of `(a, b, d)`, with `Γ` = [`Adaptive::DEFAULT_GAMMA`]
+//!    = 4 ("Γ" below: at 20% noise the torus's p99 of `|dH|` is 1.13 / 0.50 at `Γ` = 2.5 / 3,
+//!    0.18 at 4; examples/adaptive_compare.rs of commit cc2b691).
+//! 2. **Scale jump** ([`Adaptive::scale_jump`]): the ICI also stops before a radius whose IRLS
+//!    scale exceeds [`Adaptive::JUMP`] = 3 times the previous fit's, from
+//!    [`Adaptive::JUMP_MIN_SAMPLES`] = 200 samples (941b07b: the capped cylinder's row-1
+//!    `|k2|` 0.29 -> 0.049).
+//! 3. **Consensus** ([`Adaptive::consensus`]): where the ICI keeps the initial candidate and it
+//!    is the smallest support, IRLS radii that agree with each other and fit better overrule
+//!    it, within [`Adaptive::CONSENSUS_MIN_RATIO`] and [`Adaptive::CONSENSUS_MAX_RATIO`]
+//!    (941b07b: chamfered box ring-1 mean `|k1|` at 2% noise 0.324 -> 0.139; c83b17a: with the
+//!    smallest-support condition the clean polar helicoid of 800 faces has RMS of H 0.183,
+//!    without it 0.273).
+//! 4. **Guard** ([`Adaptive::guard`]): an IRLS choice that agrees with no other fitted radius
+//!    is replaced by the other fit of the smallest largest standard error, flagged
+//!    [`crate::field::Status::Fallback`] (4b08449; `git log` holds no figure of its own).
+//! 5. **Top-down consensus** ([`Adaptive::top_consensus`], in `decide_with_top`): where the
+//!    rule stopped at a small fit but the largest fits agree with each other, are more precise
+//!    and fit better, the largest wins; while the largest fit so far has the smaller residual
+//!    scale, the next radius is fitted so that two large fits can be compared (559fd0f:
+//!    chamfered box at 2% ring-1 mean `|k1|` 0.139 -> 0.110; a65b613: noisy 2,000-face
+//!    cylinder RMS of H 2.8x lower at 1-10% noise; a42e716: for the initial candidate also
+//!    where it agrees with the largest fit).
+//! 6. **Stop or continue**: the choice is returned ([`Decision::Select`], or
+//!    [`Decision::Fallback`] from the guard) unless it is the largest fit so far and radii
+//!    remain ([`Decision::Continue`]).
+//!
+//! After the decision the M-estimation runs the local checks ([`Adaptive::recheck_rule`],
+//! [`Adaptive::recheck_down_rule`]; "Creases" below) and, once every vertex is fitted, the
+//! pooled-bias pass ([`super::bias_pool`]; "The pooled bias" below).
+//!
 //! **Γ.** The ICI literature takes `Γ` as a normal-quantile-like threshold between about 1 and 3
 //! (larger `Γ` smooths more) when the standard errors are exact. Ours are a model (per-point
 //! Gaussian normal noise, [`fit_standard_errors`]) that underestimates the spread at high noise,

@@ -44,8 +44,7 @@
 //! initial one-ring candidate is never chosen by this rule, and a guarded (fallback) choice is
 //! kept.
 //!
-//! The correction ([`BiasPooling::correct_deviator`], on by default, and
-//! [`BiasPooling::correct_mean`], off): the chosen fit's deviator, `D_k`, has its estimated
+//! The correction ([`BiasPooling::correct_deviator`], on by default): the chosen fit's deviator, `D_k`, has its estimated
 //! bias removed, `D' = max(0, D_k - m_D' r_k^2)`, where `m_D' = m_D max(0, 1 - c V_D / m_D^2)`
 //! is the pooled median slope shrunk by its noise as `b^2` is ([`Pooled::shrunk`]), and the
 //! principal directions are kept ([`corrected`]). It is the plug-in bias correction of a local
@@ -57,7 +56,7 @@
 //! 20 -> 24 of 36 (noise) and 14 -> 15 of 48; the RMS of H is unchanged (the correction keeps
 //! `a + d`); on the chamfered box the rings' mean `|k1|` within 2.5% at 1-5% noise (ring 1 at
 //! 2% 0.111 -> 0.112), and clean ring 1 0.262 -> 0.270, ring 2 0.088 -> 0.094. The same correction of `H` is measured
-//! mixed and is off: RMS of H geometric mean 0.990, 18 cells better and 9 worse by up to 1.6x
+//! mixed and is not made: RMS of H geometric mean 0.990, 18 cells better and 9 worse by up to 1.6x
 //! (the clean aspect-3 torus of 5,000 faces 0.0011 -> 0.0017: on anisotropic tessellations the
 //! bias is not `beta r^2`), cells won in RMS of H 16 / 13 -> 16 / 11.
 //!
@@ -140,15 +139,11 @@ pub struct BiasPooling {
     /// Whether the deviator `D` ([`Part::Deviator`]) is pooled and weighed too, besides `H`:
     /// true (the error of the principal curvatures, not of `H` alone, is minimised).
     pub deviator: bool,
-    /// Whether the chosen fit's `H` has its pooled bias removed (module docs, "The
-    /// correction"): false (measured mixed).
-    pub correct_mean: bool,
     /// Whether the chosen fit's `D` has its pooled bias removed (needs [`BiasPooling::deviator`]):
     /// true.
     pub correct_deviator: bool,
     /// How many radii above the fit chosen for `(k1, k2)` the mean curvature `H` may be taken
-    /// from (module docs, "The mean's own radius"; needs [`BiasPooling::deviator`], and is off
-    /// with [`BiasPooling::correct_mean`]): 1. 0 turns it off.
+    /// from (module docs, "The mean's own radius"; needs [`BiasPooling::deviator`]): 1. 0 turns it off.
     pub mean_lift: usize,
     /// How many already fitted radii above the chosen one the whole fit may move up to
     /// (module docs, "Reaching up"; needs [`BiasPooling::deviator`]): 1. 0 turns it off.
@@ -169,7 +164,6 @@ impl BiasPooling {
         shrink: 2.0,
         max_down: 2,
         deviator: true,
-        correct_mean: false,
         correct_deviator: true,
         mean_lift: 1,
         reach_up: 1,
@@ -218,11 +212,10 @@ impl BiasPooling {
         self
     }
 
-    /// Sets which parts of the chosen fit have their pooled bias removed
-    /// ([`BiasPooling::correct_mean`], [`BiasPooling::correct_deviator`]).
-    pub fn with_correction(mut self, mean: bool, deviator: bool) -> Self {
-        self.correct_mean = mean;
-        self.correct_deviator = deviator;
+    /// Sets whether the chosen fit's `D` has its pooled bias removed
+    /// ([`BiasPooling::correct_deviator`]).
+    pub fn with_deviator_correction(mut self, on: bool) -> Self {
+        self.correct_deviator = on;
         self
     }
 }

@@ -1,4 +1,97 @@
-//! The robust M-estimation of the shape operator (thesis ch. 5).
+//! The robust M-estimation of the shape operator (thesis ch. 5): [`MEstimation`].
+//!
+//! # The algorithm
+//!
+//! The steps below are those of the default, the adaptive support ([`SupportKind::Adaptive`],
+//! [`super::Adaptive::DEFAULT`]); the thesis's rule ([`SupportKind::Fixed`],
+//! [`MEstimation::thesis`]) runs steps 1, 2 and 4 to 6 with one radius of `3.0 h`, the
+//! thesis's IRLS tolerance `1e-10`, and nothing marked *adaptive*. Each step names the function
+//! that does it (private ones in `code`) and, for its rules and constants, the measurement that
+//! keeps them, by commit. Steps 1 to 9 run per vertex in `fit_one`, on the thread's scratch
+//! (`Scratch`: no allocation per vertex once its buffers have grown; the per-vertex state
+//! `Ladder`, `Sequence`, `Solved` and `Chosen` lives on the stack).
+//!
+//! 0. **Per mesh or cloud** (`fits_mesh`, `fits_cloud_with`): the regions are gathered out to
+//!    the selector's largest factor (`gather_options`). *Adaptive*: every centre's spacing `h`
+//!    (`spacings`) and their median give the spacing floor (`spacing_floor`,
+//!    [`super::Adaptive::SPACING_FLOOR`]: a vertex denser than the mesh has its ladder
+//!    continued to `5.06` median spacings; a42e716: `AD_MID` RMS of H geometric mean 0.843 on
+//!    the noise suite and 0.940 on the tessellations, the 20%-noise sphere's p99 of `|dH|` 8.2
+//!    -> 2.0) and, on meshes, the noise anchor ([`crate::neighborhood::anchor`]: where the
+//!    local noise exceeds a tenth of a dense vertex's spacing, `h` is raised to ten times the
+//!    noise and the vertex normal becomes a robust jet's; bd4f804: density suite RMS of H,
+//!    polar sphere 5% 0.909 -> 0.048, cylinder 5% 3.45 -> 0.123, cone 1% 1.158 -> 0.349,
+//!    helicoid 2% 1.319 -> 0.041).
+//! 1. **Support region** (`gather_support`): the points within `factor x h` of the centre plus
+//!    the core (one-ring / `K` nearest), with the outlier guard of the normals
+//!    ([`SupportOptions::robust_normals`], on: a flipped face does not count against the
+//!    centre, a centre normal more than 45 degrees from its core's mean is replaced by that
+//!    mean, and the initial estimate is then the `K`-nearest fit; cbfd19f: 5,000-face sphere
+//!    at 20% noise p99 of `|dH|` 2.04 -> 0.71; cefd67d: 45 degrees wins the sphere at all five
+//!    seeds, 29 of 30 (surface, seed) pairs, against 27 at 60 degrees).
+//! 2. **Initial estimate** (`initial_estimate`): the one-ring fit of ch. 4 on meshes, the
+//!    `K`-nearest centre pairs' fit on clouds, with the softened prior weight
+//!    ([`crate::fit::SoftenedInverseSquaredDistance`]; 971356a: noise-free sphere cloud with
+//!    PCA normals RMS of `k1` 0.648 -> 0.169, meshes within 0.98-1.02 in geometric mean).
+//!    *Adaptive*: the frame is turned onto the estimate's principal directions
+//!    (`principal_basis`; bdc3446: without it a rotation of the mesh moved a torus vertex's
+//!    `k1` by 1.3e-4).
+//! 3. **Candidate 0**, *adaptive* (`enter_initial_candidate`, `initial_candidate`): the initial
+//!    fit with its own standard errors, from [`super::Adaptive::MIN_INITIAL_SAMPLES`] = 15
+//!    rows (6c947b1); not where the spacing is noise-anchored, and a ring wider than the first
+//!    radius only on a noise-free mesh (bd4f804: polar cylinder at 1% RMS of H 0.379 -> 0.019;
+//!    67e91ff: clean UV sphere 0.0150, 0.0358 without the exception).
+//! 4. **Pruning and ladder** (`Pruning::apply`, `ladder`, `vertex_steps`): points past 90
+//!    degrees from the centre normal go (§5.1.1); the radii are `1.5, 2.25, 3.375, 5.06 h`
+//!    ([`super::Adaptive::DEFAULT_MIN_FACTOR`], `DEFAULT_RATIO`, `DEFAULT_STEPS`), continued by
+//!    up to [`MAX_EXTRA_STEPS`] radii to the spacing floor (step 0).
+//! 5. **Per radius** (`fit_radius`), in increasing order:
+//!    1. support and samples (`radius_samples`, `subset_within`): the dense pairs, thinned to
+//!       [`super::Adaptive::DEFAULT_BUDGET`] = 600 at the source (3671ab5: adaptive / fixed
+//!       time 3.83, from 4.8-4.9), or to [`MAX_SUPPORT_PAIRS`] without a budget;
+//!    2. *adaptive*, the vertex's noise scale (`update_noise_scale`): the misfit-free
+//!       [`super::adaptive::noise_scale`] of steps 1 and 2 combined by
+//!       [`super::adaptive::extrapolated_noise`], every candidate's errors rescaled to it
+//!       (cb75867: clean regular meshes 1.2-11x the one-ring fit, 4-27x with each fit's own
+//!       scale; 1c9b2c5, 78ffbfb);
+//!    3. the robust fit (`solve_radius`: `solve_plain`, or `solve_joint` / `joint_refit` for
+//!       [`FitModel::Joint`] / [`FitModel::JointRefit`]): [`Irls::solve`] (its steps in
+//!       [`crate::robust::irls`]) from the last candidate's solution, from
+//!       [`super::Adaptive::MIN_SAMPLES`] = 28 samples (6c947b1: 20%-noise sphere RMS of H 6.9
+//!       -> 2.2; dd7db67: mixed sphere 0.47 -> 0.11), Anderson-accelerated (a7a105c: 13.5
+//!       instead of 33.7 weighted solves per point on a 100K-point torus cloud, accuracy
+//!       geometric mean 0.998), at tolerance [`super::Adaptive::DEFAULT_TOL`] = `1e-6`
+//!       (1a71447: 14.2 -> 10.0 iterations per radius, `AD_MID` cells within 4.6% of `1e-10`);
+//!       standard errors by [`super::adaptive::fit_covariance`];
+//!    4. the candidate test (`is_candidate`): a fit whose system became singular, or whose
+//!       inlying samples give fewer equations than unknowns, is no candidate ([`MEstimation`]'s
+//!       docs, "Degenerate fits in a sequence"; 1a71447: a clean polar cylinder's RMS of H
+//!       3,400 without it).
+//! 6. **Decision**, *adaptive* (`decide_at`, [`SupportSelector::decide`]): after every radius
+//!    from the noise step on, the selection of [`super::adaptive`] ("The selection, in
+//!    steps": ICI, scale jump, consensus, guard, top-down consensus) stops the ladder or fits
+//!    the next radius; `chosen_index` reads the decision (a ladder that never stopped returns
+//!    its last candidate, one without candidates the initial estimate, `initial_fallback`).
+//! 7. **Local checks**, *adaptive* (`local_checks`, `centre_pair_medians`): the upward check
+//!    ([`super::Adaptive::recheck_rule`], ratio 0.5; e655e79: chamfered box ring-1 mean `|k1|`
+//!    at 1/2/5% noise 0.089/0.109/0.073 -> 0.040/0.037/0.039) and, where it kept the choice,
+//!    the downward one ([`super::Adaptive::recheck_down_rule`], ratio 0.3 and scale growth 10;
+//!    3067042: clean chamfered box rings 2/3/4 0.094/0.018/0.007 -> 0.015/0.0095/0), guarded
+//!    fallbacks included (6c7b66a: the clean box exact from ring 2).
+//! 8. **Result and record** (`Chosen::candidate`, `pool_record`): the chosen fit as a
+//!    [`RobustFit`] (a fallback status where guarded, or where a reduced initial system was
+//!    not moved), and, *adaptive*, the vertex's record for step 9: its slopes and the fits
+//!    below and above the choice (none where the choice is guarded, the initial candidate, or
+//!    the local checks' own).
+//! 9. **Pooled bias**, *adaptive*, once every vertex is fitted (`pool_pass`,
+//!    [`super::bias_pool`]): the 2-ring's median slope of `H` and of `D = (k1 - k2) / 2` moves
+//!    the choice to the fit of least estimated error (492c340, ce1f798, c32a08f: `AD_MID` RMS
+//!    of H geometric mean 0.881 against no pass), corrects `D`'s bias (8c741f3: RMS of `k1`
+//!    0.951), takes `H` from one radius up (6fd2bb9: RMS of H 0.993) or the whole fit one
+//!    radius up (75a68ed: 0.980) where a pessimistic bias allows; `bias_bounds` turns the
+//!    pooled slopes into bias bounds beside the standard errors.
+//! 10. **Output** (`field_from_robust`): principal curvatures and directions of
+//!     `[[a, b], [b, d]]` and the diagnostics columns ([`MEstimation`]'s docs).
 
 use super::adaptive::{
     extrapolated_noise, fit_covariance, initial_covariance, noise_scale, Decision, RadiusFit,
@@ -794,7 +887,7 @@ where
             shape: Option<[f64; 3]>,
         }
         let records: &[FitWithRecord] = out;
-        let correcting = pool.correct_mean || (pool.deviator && pool.correct_deviator);
+        let correcting = pool.deviator && pool.correct_deviator;
         let choices: Vec<Option<Choice>> = (0..records.len())
             .into_par_iter()
             .with_min_len(256)
@@ -821,7 +914,6 @@ where
                     // the pessimistic slope of `H`, for the moves up ("Reaching up", "The
                     // mean's own radius")
                     let mean_upper = mean.squared_bias_upper(pool.shrink);
-                    let mean_slope = pool.correct_mean.then(|| mean.shrunk(pool.shrink));
                     let mut parts = [
                         (Part::Mean, mean.squared_bias(pool.shrink)),
                         (Part::Deviator, 0.0),
@@ -858,14 +950,9 @@ where
                             self.selector.compatible(a, b)
                         });
                     }
-                    let mut shape = (mean_slope.is_some() || deviator_slope.is_some()).then(|| {
-                        corrected(
-                            &fits[k],
-                            mean_slope.unwrap_or(0.0),
-                            deviator_slope.unwrap_or(0.0),
-                        )
-                    });
-                    if pool.mean_lift > 0 && n_parts == 2 && mean_slope.is_none() {
+                    // `D`'s pooled bias removed (`H`'s is not: measured mixed, bias_pool docs)
+                    let mut shape = deviator_slope.map(|dev| corrected(&fits[k], 0.0, dev));
+                    if pool.mean_lift > 0 && n_parts == 2 {
                         // `H` from a kept fit above `k` where even a pessimistic bias allows it
                         // ("The mean's own radius"); `D` and the directions stay `k`'s
                         // (up to the chosen fit: the upper ones are for "Reaching up" only)
@@ -1595,11 +1682,6 @@ fn nearest_graph<I: crate::neighborhood::SpatialIndex>(
     crate::geometry::Csr::from_rows(rows)
 }
 
-/// The initial fit as candidate 0 of the support sequence ([`SupportSelector::uses_initial`]):
-/// its samples with entry indices into `s.nb` (on meshes the one-ring's edges of thesis eq. 4.6,
-/// exactly the rows [`accumulate_one_ring`] adds; on clouds the centre pairs already in
-/// `s.init`), its scale and standard errors ([`initial_standard_errors`]), and as radius the
-/// largest distance from the centre to a core point. `None` when the errors are undefined.
 /// The bias bounds of every vertex's returned fit ([`RobustFit::bias`]): the slopes of `H` and
 /// `D` of the vertex and its rings, pooled as the pooled-bias pass pools them (each neighbour's
 /// slope of `H` signed by the agreement of its normal with the vertex's), turned into bounds at
@@ -1716,6 +1798,11 @@ fn principal_basis(
     (crate::geometry::Frame { u, v, n: frame.n }, turned)
 }
 
+/// The initial fit as candidate 0 of the support sequence ([`SupportSelector::uses_initial`]):
+/// its samples with entry indices into `s.nb` (on meshes the one-ring's edges of thesis eq. 4.6,
+/// exactly the rows [`accumulate_one_ring`] adds; on clouds the centre pairs already in
+/// `s.init`), its scale and covariance ([`initial_covariance`]), and as radius the largest
+/// distance from the centre to a core point. `None` when the errors are undefined.
 fn initial_candidate<T>(
     initial: Initial<'_>,
     v: usize,
