@@ -348,8 +348,6 @@ pub struct Adaptive {
     pub steps: usize,
     /// The ICI threshold `Γ`.
     pub gamma: f64,
-    /// Whether the gross-error guard is on ([`Adaptive::guard`]).
-    pub guard: bool,
     /// The sample budget per radius ([`SupportSelector::sample_budget`]).
     pub budget: Option<usize>,
     /// Whether the initial (one-ring) fit is candidate 0 ([`SupportSelector::uses_initial`]).
@@ -487,13 +485,12 @@ impl Adaptive {
     /// smallest fit fitting its pairs' noise). A smooth clean surface's misfit can grow by
     /// that much too (about `1.5^3` per step), and there the ratio condition decides.
     pub const LOCAL_CHECK_SCALE_GROWTH: f64 = 10.0;
-    /// The defaults above, guard on.
+    /// The defaults above.
     pub const DEFAULT: Self = Self {
         min_factor: Self::DEFAULT_MIN_FACTOR,
         ratio: Self::DEFAULT_RATIO,
         steps: Self::DEFAULT_STEPS,
         gamma: Self::DEFAULT_GAMMA,
-        guard: true,
         budget: Some(Self::DEFAULT_BUDGET),
         initial: true,
         noise: Some(Self::DEFAULT_NOISE_STEP),
@@ -597,12 +594,6 @@ impl Adaptive {
         }
         self.floor = floor;
         Ok(self)
-    }
-
-    /// Turns the gross-error guard on or off.
-    pub fn with_guard(mut self, on: bool) -> Self {
-        self.guard = on;
-        self
     }
 
     /// Sets (or with `None` removes) the pooled-bias second look ([`super::bias_pool`]).
@@ -1160,7 +1151,7 @@ impl Adaptive {
         if chosen == k && !last {
             return Decision::Continue;
         }
-        if !self.guard || self.guard(fits, chosen) {
+        if self.guard(fits, chosen) {
             return Decision::Select(chosen);
         }
         let mut best: Option<(usize, f64)> = None;

@@ -44,21 +44,21 @@
 //! initial one-ring candidate is never chosen by this rule, and a guarded (fallback) choice is
 //! kept.
 //!
-//! The correction ([`BiasPooling::correct_deviator`], on by default): the chosen fit's deviator, `D_k`, has its estimated
-//! bias removed, `D' = max(0, D_k - m_D' r_k^2)`, where `m_D' = m_D max(0, 1 - c V_D / m_D^2)`
-//! is the pooled median slope shrunk by its noise as `b^2` is ([`Pooled::shrunk`]), and the
-//! principal directions are kept ([`corrected`]). It is the plug-in bias correction of a local
-//! polynomial estimate (Richardson's extrapolation to `r = 0`, with the slope taken from the
-//! neighbourhood instead of the vertex's own two fits, whose difference is too noisy to
-//! extrapolate with). Measured on the `AD_MID` cells against the pass without it: RMS of k1
-//! geometric mean 0.951 (29 cells better by more than 2%, 3 worse: the clean 2,000-face torus
-//! 0.0064 -> 0.0082, the clean aspect-3 sphere 1.07x and torus 1.06x), cells won in RMS of k1
-//! 20 -> 24 of 36 (noise) and 14 -> 15 of 48; the RMS of H is unchanged (the correction keeps
-//! `a + d`); on the chamfered box the rings' mean `|k1|` within 2.5% at 1-5% noise (ring 1 at
-//! 2% 0.111 -> 0.112), and clean ring 1 0.262 -> 0.270, ring 2 0.088 -> 0.094. The same correction of `H` is measured
-//! mixed and is not made: RMS of H geometric mean 0.990, 18 cells better and 9 worse by up to 1.6x
-//! (the clean aspect-3 torus of 5,000 faces 0.0011 -> 0.0017: on anisotropic tessellations the
-//! bias is not `beta r^2`), cells won in RMS of H 16 / 13 -> 16 / 11.
+//! The correction ([`BiasPooling::correct_deviator`], on by default): the chosen fit's deviator,
+//! `D_k`, has its estimated bias removed, `D' = max(0, D_k - m_D' r_k^2)`, where `m_D' = m_D max(0,
+//! 1 - c V_D / m_D^2)` is the pooled median slope shrunk by its noise as `b^2` is
+//! ([`Pooled::shrunk`]), and the principal directions are kept ([`corrected`]). It is the plug-in
+//! bias correction of a local polynomial estimate (Richardson's extrapolation to `r = 0`, with the
+//! slope taken from the neighbourhood instead of the vertex's own two fits, whose difference is too
+//! noisy to extrapolate with). Measured on the `AD_MID` cells against the pass without it: RMS of
+//! k1 geometric mean 0.951 (29 cells better by more than 2%, 3 worse: the clean 2,000-face torus
+//! 0.0064 -> 0.0082, the clean aspect-3 sphere 1.07x and torus 1.06x), cells won in RMS of k1 20 ->
+//! 24 of 36 (noise) and 14 -> 15 of 48; the RMS of H is unchanged (the correction keeps `a + d`);
+//! on the chamfered box the rings' mean `|k1|` within 2.5% at 1-5% noise (ring 1 at 2% 0.111 ->
+//! 0.112), and clean ring 1 0.262 -> 0.270, ring 2 0.088 -> 0.094. The same correction of `H` is
+//! measured mixed and is not made: RMS of H geometric mean 0.990, 18 cells better and 9 worse by up
+//! to 1.6x (the clean aspect-3 torus of 5,000 faces 0.0011 -> 0.0017: on anisotropic tessellations
+//! the bias is not `beta r^2`), cells won in RMS of H 16 / 13 -> 16 / 11.
 //!
 //! The mean's own radius ([`BiasPooling::mean_lift`], 1 by default): the choice
 //! above weighs the bias of `D` with that of `H`, and where `D` has a bias and `H` has almost
@@ -143,7 +143,8 @@ pub struct BiasPooling {
     /// true.
     pub correct_deviator: bool,
     /// How many radii above the fit chosen for `(k1, k2)` the mean curvature `H` may be taken
-    /// from (module docs, "The mean's own radius"; needs [`BiasPooling::deviator`]): 1. 0 turns it off.
+    /// from (module docs, "The mean's own radius"; needs [`BiasPooling::deviator`]): 1. 0 turns
+    /// it off.
     pub mean_lift: usize,
     /// How many already fitted radii above the chosen one the whole fit may move up to
     /// (module docs, "Reaching up"; needs [`BiasPooling::deviator`]): 1. 0 turns it off.

@@ -616,7 +616,7 @@ impl Sequence {
     }
 }
 
-/// One radius's robust fit (step 5c), as the plain model's `(a, b, c, d, e)`.
+/// One radius's robust fit (step 5.3), as the plain model's `(a, b, c, d, e)`.
 struct Solved {
     report: IrlsReport,
     x: [f64; 5],
@@ -626,7 +626,7 @@ struct Solved {
     unknowns: f64,
 }
 
-/// Step 5d, whether a radius's fit is a candidate. In a sequence, a fit whose weighted system
+/// Step 5.4, whether a radius's fit is a candidate. In a sequence, a fit whose weighted system
 /// became singular, or that rests on fewer samples than its unknowns need (its inlying samples
 /// give two equations each; [`effective_samples`] of the final weights), is not
 /// ([`MEstimation`]'s docs, "Degenerate fits in a sequence"); the single fit of a one-radius
@@ -865,7 +865,7 @@ where
         out.into_iter().map(|(r, _)| r).collect()
     }
 
-    /// The pooled-bias pass ([`super::bias_pool`]): at every vertex with candidates, the slopes
+    /// Step 9, the pooled-bias pass ([`super::bias_pool`]): at every vertex with candidates, the slopes
     /// of the vertex and its neighbours up to `pool.rings` rings, each signed by the agreement
     /// of its normal with the vertex's, give the squared bias slope; the candidate of least
     /// estimated error replaces the chosen fit, and the parts [`super::BiasPooling`] corrects
@@ -1003,14 +1003,17 @@ where
         v: usize,
         s: &mut Scratch<R::Scratch>,
     ) -> std::result::Result<(RobustFit, Status), Status> {
+        // 1-3: support region, initial estimate, candidate 0
         let (frame, initial) = gather_support(region, initial, v, s)?;
         let (frame, x0, reduced) = self.initial_estimate(initial, v, frame, s)?;
         let offset = self.enter_initial_candidate(initial, v, &frame, &x0, reduced, s);
+        // 4: pruning and the ladder of radii
         self.pruning.apply(&mut s.nb);
         let ladder = self.ladder(s);
         let mut seq = Sequence::new(&x0);
         let mut decision = Decision::Continue;
         for k in 0..ladder.steps {
+            // 5: the robust fit of radius k; 6: the decision after it
             self.fit_radius(irls, &frame, &ladder, k, &mut seq, s)?;
             if let Some(d) = self.decide_at(&ladder, k, s) {
                 decision = d;
@@ -1022,6 +1025,7 @@ where
         let Some((decided, guarded)) = chosen_index(decision, s.fits.len()) else {
             return Ok(initial_fallback(frame, &x0, seq.last_samples, s.nb.radius));
         };
+        // 7: the local checks; 8: the result and the record for the pooled-bias pass (9)
         let chosen = Chosen {
             index: self.local_checks(&frame, decided, s),
             decided,
@@ -1197,7 +1201,7 @@ where
         Ok(())
     }
 
-    /// Step 5a: the support of radius `factor h` (into `s.sub`, the points of the gathered
+    /// Step 5.1: the support of radius `factor h` (into `s.sub`, the points of the gathered
     /// region within it, `subset_within`; the gathered region itself for a single radius) and
     /// its samples into `s.samples`, thinned to the selector's budget
     /// ([`SupportSelector::sample_budget`]; without one, to [`MAX_SUPPORT_PAIRS`] where the
@@ -1234,7 +1238,7 @@ where
         radius
     }
 
-    /// Step 5b, the vertex's noise scale ([`SupportSelector::noise_step`] `ks`): the
+    /// Step 5.2, the vertex's noise scale ([`SupportSelector::noise_step`] `ks`): the
     /// misfit-free [`noise_scale`] of the samples of steps `ks - 1` and `ks`, combined by
     /// [`extrapolated_noise`] as the ladder reaches them. The fits before it got their errors
     /// at their own scale; they are rescaled to it here (the errors are linear in the scale),
@@ -1278,7 +1282,7 @@ where
         }
     }
 
-    /// Step 5c, the robust fit of the radius's samples by the model [`MEstimation::model`]:
+    /// Step 5.3, the robust fit of the radius's samples by the model [`MEstimation::model`]:
     /// [`FitModel::Joint`] where its derivative unknowns leave the shape operator well
     /// determined (`solve_joint`), the plain model eq. 4.5 elsewhere, with the one-step joint
     /// refit of [`FitModel::JointRefit`] where it is determined (`solve_plain`). `None` where
@@ -1889,7 +1893,7 @@ fn termination_code(t: Termination) -> f64 {
     }
 }
 
-/// Builds the output field and the diagnostics columns from robust fits.
+/// Step 10: builds the output field and the diagnostics columns from robust fits.
 pub(crate) fn field_from_robust(
     fits: &[std::result::Result<(RobustFit, Status), Status>],
 ) -> CurvatureField {

@@ -6,27 +6,31 @@
 //! `r_i(x)` the residual of sample `i`, `p_i` its prior weight, `rho` and `w` the loss and its
 //! IRLS weight, `S` the scale estimator:
 //!
-//! 1. `sigma_0 = S(r(x_0))`. When [`Irls::floor_at_initial`] is on (the default, thesis §5.2),
+//! 1. `sigma_0 = S(r(x_0))` (`Irls::initial_iterate`, after the input checks of
+//!    `Irls::prepare`). When [`Irls::floor_at_initial`] is on (the default, thesis §5.2),
 //!    `sigma_0` is a floor for every later scale.
 //! 2. For iterate `k = 0, 1, ...` with residuals `r_i = r_i(x_k)` and scale `sigma_k`
-//!    (`sigma_k = max(S(r(x_k)), sigma_0)` for `k >= 1`):
-//!    * its cost is `C_k = sum_i p_i rho(r_i / sigma_k)` over **all** samples (leverage-cut
-//!      ones included; [`CostScale::Initial`] uses `sigma_0` instead of `sigma_k`), and the
-//!      iterate with the lowest cost so far is kept (ties keep the earlier one, so `x_0` is
-//!      returned if no IRLS iterate beats it);
-//!    * for `k >= 1`, convergence is tested (below); on convergence, stop;
+//!    (`sigma_k = max(S(r(x_k)), sigma_0)` for `k >= 1`; `Irls::evaluate_at`):
+//!    * its cost (`Irls::cost_and_weights`) is `C_k = sum_i p_i rho(r_i / sigma_k)` over
+//!      **all** samples (leverage-cut ones included; [`CostScale::Initial`] uses `sigma_0`
+//!      instead of `sigma_k`), and the iterate with the lowest cost so far is kept (ties keep
+//!      the earlier one, so `x_0` is returned if no IRLS iterate beats it; `Irls::score`);
+//!    * for `k >= 1`, convergence is tested (below; `converged`, in `Irls::accelerate`); on
+//!      convergence, stop;
 //!    * if `k` equals [`Irls::max_iter`], stop;
-//!    * the weights are `W_i = p_i w(r_i / sigma_k)`, except that with a [`LeverageCut`] a
-//!      sample for which [`LinearModel::leverage_candidate`] holds and `r_i > multiple * sigma_k`
-//!      gets `W_i = 0` for this step;
+//!    * the weights (computed with the cost, in the same pass) are
+//!      `W_i = p_i w(r_i / sigma_k)`, except that with a [`LeverageCut`] a sample for which
+//!      [`LinearModel::leverage_candidate`] holds and `r_i > multiple * sigma_k` gets `W_i = 0`
+//!      for this step;
 //!    * `x_{k+1}` solves the weighted normal equations `sum_i W_i A_i^T A_i x = sum_i W_i
-//!      A_i^T b_i` ([`LinearSolver`]).
-//! 3. The lowest-cost iterate is written back into `x`.
+//!      A_i^T b_i` ([`LinearSolver`]; `Irls::plain_step`).
+//! 3. The lowest-cost iterate is written back into `x` (`Irls::finish`).
 //!
 //! With [`Irls::acceleration`] set to [`Acceleration::Anderson`], step 2's next iterate is an
-//! extrapolation from the last plain steps instead of `x_{k+1}` itself, kept only while the
-//! plain steps do not grow; convergence is still tested on the plain step from the current
-//! iterate, and the iterate after a converged test is that plain step. Only `x_0` and the
+//! extrapolation from the last plain steps instead of `x_{k+1}` itself (`Irls::accelerate`),
+//! kept only while the plain steps do not grow (`Irls::reject_extrapolation`); convergence is
+//! still tested on the plain step from the current iterate, and the iterate after a converged
+//! test is that plain step. Only `x_0` and the
 //! result (that plain step, or the last iterate of a run that did not converge) compete for
 //! the lowest cost, not the intermediate extrapolated points (see
 //! [`crate::robust::acceleration`] for why). The default is the plain iteration above.
