@@ -1,5 +1,6 @@
 //! `normals` and `smooth`: robust vertex normals and feature-preserving smoothing of a mesh,
-//! what `curvest normals` and `curvest smooth` do (src/denoise_cli.rs), on arrays.
+//! what `curvest normals` and `curvest smooth` do (src/denoise_cli.rs), on arrays; and
+//! `orient`, the coherent orientation that `curvest estimate` applies first.
 //!
 //! Both build the library's configuration with the CLI's defaults
 //! ([`curvest::geometry::robust_normals::DEFAULT_RINGS`], [`curvest::smoothing::defaults`])
@@ -156,5 +157,31 @@ pub(crate) fn smooth<'py>(
         vectors_to_array(py, &out.filtered_normals),
     )?;
     d.set_item("report", report)?;
+    Ok(d)
+}
+
+/// Coherent orientation of a mesh (see `curvest.orient` for the documentation).
+#[pyfunction]
+pub(crate) fn orient<'py>(
+    py: Python<'py>,
+    vertices: PyReadonlyArray2<'py, f64>,
+    faces: PyReadonlyArray2<'py, i64>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let mesh = mesh_from(&vertices, &faces)?;
+    let (triangles, report, non_orientable) = py.detach(|| {
+        let o = curvest::geometry::orient::orient(&mesh, &Topology::new(&mesh));
+        (o.mesh.triangles.clone(), o.report, o.non_orientable_vertex)
+    });
+    let d = PyDict::new(py);
+    d.set_item("faces", faces_to_array(py, &triangles))?;
+    d.set_item("faces_flipped", report.faces_flipped)?;
+    d.set_item("components", report.components)?;
+    d.set_item("closed_components", report.closed_components)?;
+    d.set_item(
+        "non_orientable_components",
+        report.non_orientable_components,
+    )?;
+    d.set_item("seam_edges", report.seam_edges)?;
+    d.set_item("non_orientable", PyArray1::from_slice(py, &non_orientable))?;
     Ok(d)
 }

@@ -350,6 +350,7 @@ fn _curvest(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(mesh_tile, m)?)?;
     m.add_function(wrap_pyfunction!(denoise::normals, m)?)?;
     m.add_function(wrap_pyfunction!(denoise::smooth, m)?)?;
+    m.add_function(wrap_pyfunction!(denoise::orient, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

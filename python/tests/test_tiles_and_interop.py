@@ -37,6 +37,22 @@ def test_mesh_tile_equals_the_whole_mesh():
                               complete=thin["complete"], support="fixed")
 
 
+def test_tiles_of_the_oriented_faces_equal_the_whole_run_of_a_shuffled_mesh():
+    v, f = torus(nu=40, nv=16)
+    g = f.copy()
+    flip = np.random.default_rng(11).random(len(g)) < 0.4
+    g[flip] = g[flip][:, [0, 2, 1]]
+    whole = curvest.estimate(v, g, support="fixed")  # oriented first, as the CLI does
+    o = curvest.orient(v, g)
+    assert o["faces_flipped"] > 0 and o["components"] == 1 and o["closed_components"] == 1
+    assert np.array_equal(o["faces"], f)  # a closed torus wound outward: the clean faces
+    core = np.flatnonzero(v[:, 0] < -1.5)
+    t = curvest.mesh_tile(v, o["faces"], core, rings=9)
+    got = curvest.estimate_tile(t["vertices"], t["core"], faces=t["faces"], complete=t["complete"],
+                                support="fixed")
+    assert_rows(got, whole, core)
+
+
 def test_cloud_tile_equals_the_whole_cloud():
     v, _ = torus(nu=40, nv=16, noise=0.005)
     n = v - np.stack([2 * v[:, 0], 2 * v[:, 1], 0 * v[:, 2]], axis=1) / np.hypot(

@@ -9,7 +9,7 @@ command line (``curvest estimate``), bit for bit.
 Conventions: a sphere of radius R with outward normals has k1 = k2 = +1/R; k1 >= k2;
 H = (k1 + k2) / 2; K = k1 k2; d1 x d2 = n.
 
-Functions: :func:`estimate`, :func:`normals`, :func:`smooth`, :func:`read`,
+Functions: :func:`estimate`, :func:`normals`, :func:`smooth`, :func:`orient`, :func:`read`,
 :func:`estimate_tile`, :func:`mesh_tile`, :func:`methods`.
 """
 
@@ -29,6 +29,7 @@ __all__ = [
     "Smoothed",
     "estimate",
     "normals",
+    "orient",
     "smooth",
     "estimate_tile",
     "mesh_tile",
@@ -399,6 +400,25 @@ def smooth(
     )
 
 
+def orient(vertices: Any, faces: Any) -> dict:
+    """Coherent orientation of a triangle mesh, the first stage of :func:`estimate` (and of
+    ``curvest estimate``): every connected component's faces are made consistent by a traversal
+    over manifold edges, closed components are turned outward (by the sign of the enclosed
+    volume) and open ones follow the majority of the input's winding.
+
+    Returns a dict: ``faces`` ((m, 3) int64, the input's faces with some reversed,
+    ``(a, b, c) -> (a, c, b)``, in the same order), the counts ``faces_flipped``,
+    ``components``, ``closed_components``, ``non_orientable_components``, ``seam_edges``, and
+    ``non_orientable`` ((n,) bool, vertices of a non-orientable component). Tiles
+    (:func:`estimate_tile`) take their winding as given: orient the whole mesh first, and cut
+    the tiles from the oriented faces, for the tile's rows to equal :func:`estimate` on the
+    whole mesh.
+    """
+    v = _floats("vertices", vertices)
+    f = _ints("faces", faces, 2)
+    return dict(_curvest.orient(v, f))
+
+
 def read(path: Any, drop_non_finite: bool = False) -> Mesh:
     """Reads an OBJ, PLY, OFF or XYZ file (the formats of the CLI, with its checks).
 
@@ -445,6 +465,10 @@ def estimate_tile(
     * Mesh: ``complete`` (bool per tile vertex: all its faces of the whole mesh are in the
       tile) is required; :func:`mesh_tile` cuts such a tile. A halo too narrow for the
       method's support (and the normals' rings) is a ``ValueError``.
+
+    A mesh tile takes its winding as given, while :func:`estimate` first orients the whole mesh
+    coherently: cut the tiles from the faces :func:`orient` returns (or pass
+    ``keep_orientation=True`` to the whole-mesh run) for the rows to agree.
 
     ``core`` holds tile indices, increasing. Methods: ``m-estimation`` with the fixed support
     (``support="fixed"``: the adaptive default is not tiled yet);
