@@ -1277,3 +1277,32 @@ fn the_noise_anchor_finds_the_noise_at_a_dense_pole() {
     eprintln!("RMS H with / without the anchor: {rms:?}");
     assert!(rms[0] < rms[1], "{rms:?}");
 }
+
+/// A clean cone shows no noise. Its regular and aspect-3 grids crowd at the apex, the pole of
+/// the parametrisation, so the vertices there are examined; the fits of step 0 that reach the
+/// apex see a misfit growing as `r`, which the `r^3` model takes for noise, but they are a
+/// minority (under half of the fits on these 800-face meshes), and the other fits' estimates
+/// are the model's error of either sign, so the lower quartile of the estimates is not
+/// significantly positive: the mesh noise is exactly 0 and no vertex is anchored (at 5d95aa9,
+/// whose step 0 took the median, 0.060 and 0.047 of the median spacing with 22 and 38
+/// anchored vertices).
+#[test]
+fn the_noise_anchor_sees_no_noise_on_a_clean_cone() {
+    use curvest::neighborhood::{anchor_mesh, NoiseAnchor};
+    for t in [Tessellation::Regular, Tessellation::AspectRatio3] {
+        let m = tessellate(SurfaceKind::EllipticCone.surface().as_ref(), t, 800, 0).unwrap();
+        let g = MeshGeometry::new(&m.mesh, NormalWeighting::Area);
+        let (h, median) = spacings_of(&g);
+        let a = anchor_mesh(&g, &h, median, &NoiseAnchor::DEFAULT);
+        assert!(
+            a.examined > 0,
+            "{t:?}: the apex rings are denser than the mesh"
+        );
+        assert_eq!(
+            (a.mesh_noise, a.anchored()),
+            (0.0, 0),
+            "{t:?}: mesh noise / median spacing {}",
+            a.mesh_noise / median
+        );
+    }
+}

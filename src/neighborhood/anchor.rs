@@ -17,8 +17,20 @@
 //! fitted at the larger radius `5 median(h)` so that the inner fit has its points, with the
 //! misfit of step 3 taken to grow as `r^3` (a smooth surface's against its quadric: `p = 3`
 //! below; with `p = 1` the monkey saddle's misfit at that radius cancelled its noise and the
-//! polar saddle at 1% noise had `σ_M = 0`). Then at every vertex `v` denser than the mesh
-//! (`h_v < τ median(h)`):
+//! polar saddle at 1% noise had `σ_M = 0`), provided the mesh shows noise; `σ_M = 0`
+//! otherwise. The mesh shows noise where the lower quartile of the unclamped `σ_v^2` exceeds
+//! 0 by [`NoiseAnchor::QUARTILE_Z`] of its standard errors. Why the quartile: noise is at
+//! every vertex, whereas a clean mesh's `σ_v^2` are the error of the `r^3` model, of either
+//! sign away from its singular points (at least half of them 0 or below on the clean cones,
+//! all below on the sphere, whose misfit is quartic) and positive only in the fits that reach
+//! a singular point such as a cone's apex (a misfit growing as `r`). With up to half of the
+//! fits reaching one, the lower quartile stays at or below 0, where the median does not as
+//! soon as any fit does: at 5d95aa9 the clean regular cone of 800 faces had `σ_M = 0.060
+//! median(h)` from the 31% of its fits within `5 median(h)` of the apex, and 22 anchored
+//! vertices. The price: where the model's error exceeds the noise, the noise is not shown (the
+//! regular cone of 2,000 faces shows none below 3.5% noise, and at 1.25% to 3.25% its RMS of H
+//! is up to 1.19 times that of the median rule; the bench's noise suite, one seed). Then at every
+//! vertex `v` denser than the mesh (`h_v < τ median(h)`):
 //! 1. gather the vertices within the Euclidean radius `R = c median(h)` (grown over edges);
 //! 2. fit the height function `z = a0 + a1 x + a2 y + a3 x^2 + a4 x y + a5 y^2` (a degree-2
 //!    jet, Cazals and Pouget, "Estimating differential quantities using polynomial fitting of
@@ -85,6 +97,10 @@ impl NoiseAnchor {
     pub const GLOBAL_REACH: f64 = 5.0;
     /// The most vertices step 0 fits at (every `n / 1000`-th vertex as dense as the mesh).
     pub const GLOBAL_SAMPLES: usize = 1000;
+    /// How many standard errors the lower quartile of step 0's `σ_v^2` must exceed 0 by for
+    /// the mesh to show noise: 3, a one-sided false alarm rate of 0.13% where the quartile's
+    /// true value is 0.
+    pub const QUARTILE_Z: f64 = 3.0;
 }
 
 /// The result of [`anchor_mesh`]: per vertex, the anchored spacing (0 where the vertex is not
@@ -97,8 +113,8 @@ pub struct AnchoredSpacing {
     pub normals: Vec<(u32, Vec3)>,
     /// How many vertices were examined (denser than `τ median(h)`).
     pub examined: usize,
-    /// The mesh's noise `σ_M` (step 0; 0 where it could not be estimated, and on a mesh with
-    /// no vertex to examine, where step 0 is not run).
+    /// The mesh's noise `σ_M` (step 0; 0 where the mesh shows no noise or it could not be
+    /// estimated, and on a mesh with no vertex to examine, where step 0 is not run).
     pub mesh_noise: f64,
 }
 
@@ -183,19 +199,13 @@ pub fn anchor_mesh(
         .map_init(
             || Gather::new(n),
             |g, &v| {
-                g.noise_fit(
-                    geom,
-                    v as usize,
-                    NoiseAnchor::GLOBAL_REACH * median,
-                    3,
-                    anchor,
-                )
-                .map(|(sigma, _)| sigma)
+                g.noise_fit(geom, v as usize, NoiseAnchor::GLOBAL_REACH * median, anchor)
+                    .map(|s| s.noise_squared(3))
             },
         )
         .flatten()
         .collect();
-    let Some(global) = crate::geometry::median_in_place(&mut global) else {
+    let Some(global) = mesh_noise(&mut global) else {
         return out;
     };
     out.mesh_noise = global;
@@ -205,9 +215,8 @@ pub fn anchor_mesh(
         .map_init(
             || Gather::new(n),
             |g, &v| {
-                let (sigma, normal) =
-                    g.noise_fit(geom, v as usize, anchor.reach * median, 1, anchor)?;
-                let sigma = sigma.min(global);
+                let fit = g.noise_fit(geom, v as usize, anchor.reach * median, anchor)?;
+                let (sigma, normal) = (fit.noise(1).min(global), fit.normal);
                 let hv = h[v as usize];
                 (sigma > anchor.noise_ratio * hv).then(|| {
                     let spacing = (sigma / anchor.noise_ratio).min(median).max(hv);
@@ -221,6 +230,33 @@ pub fn anchor_mesh(
         out.normals.push((v, normal));
     }
     out
+}
+
+/// Step 0's decision and value from the vertex estimates `σ_v^2` (unclamped; reordered): the
+/// median of `max(0, σ_v^2)^(1/2)` where the lower quartile `Q` of the `σ_v^2` exceeds
+/// [`NoiseAnchor::QUARTILE_Z`] standard errors, 0 elsewhere; `None` without estimates.
+///
+/// The standard error of a sample `p`-quantile is `sqrt(p (1 - p) / n) / f(Q)` with `f` the
+/// density there; for a normal spread of scale `s` and `p = 1/4`, `f(Q) = φ(z_{1/4}) / s`
+/// with `z_{1/4} = -0.6745` and `φ(z_{1/4}) = exp(-0.6745^2 / 2) / sqrt(2 π) = 0.3178`, so the
+/// error is `sqrt(3 / 16 / n) s / 0.3178 = 1.3626 s / sqrt(n)`. The scale is that of the lower
+/// half, `s = (median - Q) / 0.6745`, as the upper half holds the fits that reach a singular
+/// point (on the clean regular cone of 2,000 faces the median absolute deviation is 1.8 times as
+/// large).
+fn mesh_noise(squares: &mut [f64]) -> Option<f64> {
+    let n = squares.len();
+    if n == 0 {
+        return None;
+    }
+    squares.sort_unstable_by(f64::total_cmp);
+    let quartile = squares[n / 4];
+    let spread = (squares[n / 2] - quartile) / 0.6745;
+    let error = (3.0 / 16.0 / n as f64).sqrt() / 0.3178 * spread;
+    if quartile > NoiseAnchor::QUARTILE_Z * error {
+        crate::geometry::median_in_place_mapped(squares, |x| x.max(0.0).sqrt())
+    } else {
+        Some(0.0)
+    }
 }
 
 /// Per-thread scratch of [`anchor_mesh`].
@@ -255,9 +291,8 @@ impl Gather {
         geom: &MeshGeometry<'_>,
         v: usize,
         r: f64,
-        misfit_order: i32,
         anchor: &NoiseAnchor,
-    ) -> Option<(f64, Vec3)> {
+    ) -> Option<Scales> {
         let pos = &geom.mesh.positions;
         let ring = &geom.topology.one_ring;
         let r2 = r * r;
@@ -327,17 +362,78 @@ impl Gather {
             }
         }
         let (outer, x) = robust_jet(&self.jet, &self.irls, &mut self.ws)?;
-        // step 3: the noise left once a misfit falling linearly with the radius is removed
         let (inner, _) = robust_jet(&self.inner, &self.irls, &mut self.ws)?;
-        // s_r^2 = σ^2 + (m r^p)^2 with p = 1 or 3: σ^2 = (4^p s_{R/2}^2 - s_R^2) / (4^p - 1)
-        let w = 4f64.powi(misfit_order);
-        let sigma = r
-            * ((w * inner * inner - outer * outer) / (w - 1.0))
-                .max(0.0)
-                .sqrt();
         let local = Vec3::new(-x[1], -x[2], 1.0);
         let normal = frame.u * local.x + frame.v * local.y + frame.n * local.z;
         let len = normal.norm();
-        (len > 0.0 && len.is_finite() && sigma.is_finite()).then(|| (sigma, normal / len))
+        (len > 0.0 && len.is_finite()).then(|| Scales {
+            outer: outer * r,
+            inner: inner * r,
+            normal: normal / len,
+        })
+    }
+}
+
+/// The two residual scales of a noise fit (length units) and its jet normal.
+#[derive(Clone, Copy, Debug)]
+struct Scales {
+    /// `s_R`.
+    outer: f64,
+    /// `s_{R/2}`.
+    inner: f64,
+    normal: Vec3,
+}
+
+impl Scales {
+    /// Step 3 before the clamp: with `s_r^2 = σ^2 + (m r^p)^2`, noise plus a misfit growing
+    /// as `r^p`, `σ^2 = (4^p s_{R/2}^2 - s_R^2) / (4^p - 1)`, negative where the misfit grows
+    /// faster than `r^p`.
+    fn noise_squared(&self, misfit_order: i32) -> f64 {
+        let w = 4f64.powi(misfit_order);
+        (w * self.inner * self.inner - self.outer * self.outer) / (w - 1.0)
+    }
+
+    /// Step 3: the noise left once a misfit growing as `r^p` is removed, `max(0, σ^2)^(1/2)`.
+    fn noise(&self, misfit_order: i32) -> f64 {
+        self.noise_squared(misfit_order).max(0.0).sqrt()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `n` values evenly spaced over `[c - w, c + w]`.
+    fn even(n: usize, c: f64, w: f64) -> Vec<f64> {
+        (0..n)
+            .map(|i| c + w * (2.0 * i as f64 / (n - 1) as f64 - 1.0))
+            .collect()
+    }
+
+    /// Noise at every vertex: estimates `σ^2 (1 ± 1/2)`, evenly spread (an odd count, so the
+    /// median is the middle one, `σ^2`). The lower quartile `0.75 σ^2` is far beyond 3 of its
+    /// standard errors (`1.3626 x (0.25 / 0.6745) σ^2 / sqrt(401) = 0.025 σ^2`): `σ_M = σ`.
+    #[test]
+    fn noise_at_every_vertex_is_the_median() {
+        let sigma = 0.01;
+        let mut v = even(401, sigma * sigma, 0.5 * sigma * sigma);
+        let m = mesh_noise(&mut v).unwrap();
+        assert!((m / sigma - 1.0).abs() < 1e-12, "{m}");
+    }
+
+    /// A clean mesh: 60% of the estimates are the model's error, evenly over `[-a, a]`, and 40%
+    /// come from fits that reach a singular point (`0.25`, a misfit of half the spacing). The
+    /// median is then one of the positive model errors (the old value of step 0), the lower
+    /// quartile a negative one: `σ_M = 0`.
+    #[test]
+    fn a_minority_of_singular_fits_is_no_noise() {
+        let a = 1e-3;
+        let mut v = even(300, 0.0, a);
+        v.extend(std::iter::repeat_n(0.25, 200));
+        let mut roots: Vec<f64> = v.iter().map(|x| x.max(0.0).sqrt()).collect();
+        let median = crate::geometry::median_in_place(&mut roots).unwrap();
+        assert!(median > 0.0, "the median of the roots is {median}");
+        assert_eq!(mesh_noise(&mut v), Some(0.0));
+        assert_eq!(mesh_noise(&mut []), None);
     }
 }
