@@ -110,28 +110,11 @@ pub fn shape_covariance(
     sigma: f64,
     g: &mut Vec<[f64; 3]>,
 ) -> Option<ShapeCovariance> {
-    use nalgebra::Matrix5;
     // The rows of a sample are [a0 a1 a2 0 0] and [0 a0 0 a1 a2], so A^T A has the 6 distinct
-    // products a_i a_k, each at fixed entries (`structured` below), and w A^T (5x2) is fixed by
+    // products a_i a_k, each at fixed entries (`structured`), and w A^T (5x2) is fixed by
     // the 3-vector `w a`: column 0 is [c0 c1 c2 0 0], column 1 is [0 c0 0 c1 c2]. So each
     // point's G_p is fixed by `c_p = sum_{(p, j)} w a - sum_{(i, p)} w a`, and
     // `sum_p G_p G_p^T` is `structured` of the 6 distinct entries of `sum_p c_p c_p^T`.
-    #[rustfmt::skip]
-    let structured = |t: &[f64; 6]| Matrix5::new(
-        t[0], t[1], t[2], 0.0,  0.0,
-        t[1], t[3] + t[0], t[4], t[1], t[2],
-        t[2], t[4], t[5], 0.0,  0.0,
-        0.0,  t[1], 0.0,  t[3], t[4],
-        0.0,  t[2], 0.0,  t[4], t[5],
-    );
-    let outer = |t: &mut [f64; 6], u: [f64; 3], a: [f64; 3]| {
-        t[0] += u[0] * a[0];
-        t[1] += u[0] * a[1];
-        t[2] += u[0] * a[2];
-        t[3] += u[1] * a[1];
-        t[4] += u[1] * a[2];
-        t[5] += u[2] * a[2];
-    };
     g.clear();
     g.resize(points, [0.0; 3]);
     let mut t = [0.0f64; 6];
@@ -158,23 +141,132 @@ pub fn shape_covariance(
     }
     let meat = structured(&c);
     let tau = sigma / (MAD_OF_NORM_PER_COMPONENT * std::f64::consts::SQRT_2);
+    sandwich_of(&m, &meat, tau * tau)
+}
+
+/// The empirical covariance of `(a, b, d)` of the fit `x` of `samples` with final weights
+/// `weights`: the sandwich of [`shape_covariance`] with its model meat `tau^2 sum_p G_p G_p^T`
+/// replaced by the per-point meat of the residuals (module docs, "The empirical meat"),
+///
+/// `Cov(x) = f M^-1 (sum_p G_p e_p e_p^T G_p^T) M^-1`,  `f = 2 n / (2 n - k)`,
+///
+/// `e_p` the weighted mean of the signed residuals of the samples that hold point `p`, `n`
+/// the points that carry weight and `k` the fitted unknowns (5; 3 where `M` is singular).
+///
+/// `samples[i].points` index `0..points`; `g` and `e` are scratch (one entry per point).
+/// `None` when `M` is singular, an index is out of range, `2 n <= k`, or a result is not
+/// finite.
+pub fn empirical_covariance(
+    samples: &[NormalVariationSample],
+    weights: impl Iterator<Item = f64>,
+    x: &[f64; 5],
+    points: usize,
+    g: &mut Vec<[f64; 3]>,
+    e: &mut Vec<[f64; 3]>,
+) -> Option<ShapeCovariance> {
+    g.clear();
+    g.resize(points, [0.0; 3]);
+    // per point: the weighted sum of its samples' signed residuals and the sum of the weights
+    e.clear();
+    e.resize(points, [0.0; 3]);
+    let mut t = [0.0f64; 6];
+    for (s, w) in samples.iter().zip(weights) {
+        if w == 0.0 {
+            continue;
+        }
+        let a = [s.a.x, s.a.y, s.a.z];
+        let wa = a.map(|x| w * x);
+        outer(&mut t, wa, a);
+        let [i, j] = s.points.map(|k| k as usize);
+        if i >= points || j >= points {
+            return None;
+        }
+        for (k, &x) in wa.iter().enumerate() {
+            g[i][k] += x;
+            g[j][k] -= x;
+        }
+        // r = X A - B ~ eps_i - eps_j: + for the first point, - for the second
+        let r = s.residual_vector(x);
+        e[i][0] += w * r.x;
+        e[i][1] += w * r.y;
+        e[i][2] += w;
+        e[j][0] -= w * r.x;
+        e[j][1] -= w * r.y;
+        e[j][2] += w;
+    }
+    let m = structured(&t);
+    let mut meat = nalgebra::Matrix5::<f64>::zeros();
+    let mut n = 0usize;
+    for (c, s) in g.iter().zip(e.iter()) {
+        if s[2] <= 0.0 {
+            continue;
+        }
+        n += 1;
+        let (e0, e1) = (s[0] / s[2], s[1] / s[2]);
+        // G_p e_p: column 0 of G_p is [c0 c1 c2 0 0], column 1 is [0 c0 0 c1 c2]
+        let u = nalgebra::Vector5::new(
+            c[0] * e0,
+            c[1] * e0 + c[0] * e1,
+            c[2] * e0,
+            c[1] * e1,
+            c[2] * e1,
+        );
+        meat += u * u.transpose();
+    }
+    let k = if m.try_inverse().is_some() { 5 } else { 3 };
+    if 2 * n <= k {
+        return None;
+    }
+    let f = (2 * n) as f64 / (2 * n - k) as f64;
+    sandwich_of(&m, &meat, f)
+}
+
+/// The 5x5 matrix of the normal equations' structure from the 6 distinct entries `t` of a
+/// symmetric 3x3 `sum u a^T` ([`shape_covariance`]).
+#[rustfmt::skip]
+fn structured(t: &[f64; 6]) -> nalgebra::Matrix5<f64> {
+    nalgebra::Matrix5::new(
+        t[0], t[1], t[2], 0.0,  0.0,
+        t[1], t[3] + t[0], t[4], t[1], t[2],
+        t[2], t[4], t[5], 0.0,  0.0,
+        0.0,  t[1], 0.0,  t[3], t[4],
+        0.0,  t[2], 0.0,  t[4], t[5],
+    )
+}
+
+/// Adds the upper triangle of `u a^T` to `t` (`[00, 01, 02, 11, 12, 22]`).
+fn outer(t: &mut [f64; 6], u: [f64; 3], a: [f64; 3]) {
+    t[0] += u[0] * a[0];
+    t[1] += u[0] * a[1];
+    t[2] += u[0] * a[2];
+    t[3] += u[1] * a[1];
+    t[4] += u[1] * a[2];
+    t[5] += u[2] * a[2];
+}
+
+/// `f M^-1 meat M^-1` restricted to `(a, b, d)`, or, where `M` is singular, that of the
+/// reduced model of the fit's own fallback (`TensorSystem::solve`: where the normal components
+/// of the distance vectors vanish, a planar support, `c` and `e` are undetermined and the fit
+/// keeps `(a, b, d)` alone). `None` when singular or not finite.
+fn sandwich_of(
+    m: &nalgebra::Matrix5<f64>,
+    meat: &nalgebra::Matrix5<f64>,
+    f: f64,
+) -> Option<ShapeCovariance> {
     // (a, b, d) are the unknowns 0, 1, 3
     const SHAPE: [usize; 3] = [0, 1, 3];
     let out = match m.try_inverse() {
         Some(minv) => {
-            let cov = minv * meat * minv * (tau * tau);
+            let cov = minv * meat * minv * f;
             let e = |i: usize, j: usize| cov[(i, j)];
             ShapeCovariance([e(0, 0), e(0, 1), e(0, 3), e(1, 1), e(1, 3), e(3, 3)])
         }
         None => {
-            // the reduced model of the fit's own fallback (`TensorSystem::solve`): where the
-            // normal components of the distance vectors vanish (a planar support), `c` and `e`
-            // are undetermined and the fit keeps `(a, b, d)` alone
             let sub = |x: &nalgebra::Matrix5<f64>| {
                 nalgebra::Matrix3::from_fn(|i, j| x[(SHAPE[i], SHAPE[j])])
             };
-            let minv = sub(&m).try_inverse()?;
-            let cov = minv * sub(&meat) * minv * (tau * tau);
+            let minv = sub(m).try_inverse()?;
+            let cov = minv * sub(meat) * minv * f;
             let e = |i: usize, j: usize| cov[(i, j)];
             ShapeCovariance([e(0, 0), e(0, 1), e(0, 2), e(1, 1), e(1, 2), e(2, 2)])
         }
@@ -454,6 +546,57 @@ mod tests {
                 "curvature {curvature}: ratio {ratio}"
             );
         }
+    }
+
+    /// The empirical per-point meat agrees with the model meat on i.i.d. per-point noise.
+    #[test]
+    fn empirical_meat_matches_model_on_iid_noise() {
+        let pts = disc(60, 1.0, 0.5);
+        let s = [0.5, 0.0, 0.5];
+        let tau = 0.01;
+        let sigma = tau * MAD_OF_NORM_PER_COMPONENT * std::f64::consts::SQRT_2;
+        let mut rng = crate::synthetic::GaussianStream::new(3);
+        let mut samples = Vec::new();
+        let (mut g, mut e) = (Vec::new(), Vec::new());
+        let mut ratios = [0.0; 3];
+        let reps = 200;
+        for _ in 0..reps {
+            noisy_pairs(&pts, s, tau, &mut rng, &mut samples);
+            let x3 = least_squares(&samples);
+            let mut sys = crate::fit::ring::TensorSystem::default();
+            for smp in &samples {
+                sys.add([smp.a.x, smp.a.y, smp.a.z], [smp.b.x, smp.b.y], smp.weight);
+            }
+            let (xv, _) = sys.solve().unwrap();
+            let x = [xv[0], xv[1], xv[2], xv[3], xv[4]];
+            assert_eq!([x[0], x[1], x[3]], x3);
+            let m = shape_covariance(
+                &samples,
+                samples.iter().map(|q| q.weight),
+                pts.len(),
+                sigma,
+                &mut g,
+            )
+            .unwrap();
+            let em = empirical_covariance(
+                &samples,
+                samples.iter().map(|q| q.weight),
+                &x,
+                pts.len(),
+                &mut g,
+                &mut e,
+            )
+            .unwrap();
+            for c in 0..3 {
+                ratios[c] += em.std_err()[c] / m.std_err()[c] / reps as f64;
+            }
+        }
+        // per replicate the ratio's relative noise is about 1 / sqrt(2 n) (n = 60 points);
+        // over 200 replicates 0.007: 0.05 is 7 of those
+        assert!(
+            ratios.iter().all(|r| (r - 1.0).abs() < 0.05),
+            "ratios {ratios:?}"
+        );
     }
 
     /// Coverage of `a +- 1.96 se_a` over independent replicates of a generated case (the

@@ -178,6 +178,8 @@ pub fn run_calibration(
     for &kind in &config.surfaces {
         let surface = kind.surface();
         for &t in &config.tessellations {
+            let t_ = t;
+            let t_name = |t: Tessellation| t.name();
             for &p in &config.noise_levels {
                 let mut sum = Coverage::default();
                 let mut range = [(f64::INFINITY, f64::NEG_INFINITY); 6];
@@ -195,6 +197,52 @@ pub fn run_calibration(
                     let geom = MeshGeometry::new(&m.mesh, config.normal_weighting);
                     let field = est.estimate(Surface::Mesh(&geom))?;
                     let c = coverage_of(&field, &m.curvature, &exclude);
+                    if let Ok(path) = std::env::var("CURVEST_EXP_DUMP") {
+                        let stash = std::mem::take(
+                            &mut *crate::curvature::m_estimation::EXP_STASH.lock().unwrap(),
+                        );
+                        let mut f = std::fs::OpenOptions::new()
+                            .create(true)
+                            .append(true)
+                            .open(path)
+                            .unwrap();
+                        let unc = field.uncertainty.as_ref().unwrap();
+                        for i in 0..field.values.len() {
+                            let (Some(v), Some(u), Some(t)) =
+                                (&field.values[i], &unc[i], &m.curvature[i])
+                            else {
+                                continue;
+                            };
+                            if exclude[i] {
+                                continue;
+                            }
+                            let st = stash.get(i).copied().unwrap_or([f64::NAN; 7]);
+                            writeln!(
+                                f,
+                                "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+                                kind.name(),
+                                t_name(t_),
+                                p,
+                                seed,
+                                v.mean() - t.mean(),
+                                v.k1 - t.k1,
+                                v.k2 - t.k2,
+                                u.se_mean,
+                                u.se_k1,
+                                u.se_k2,
+                                u.umbilic_bias,
+                                st[0],
+                                st[1],
+                                st[2],
+                                st[3],
+                                st[4],
+                                st[5],
+                                st[6],
+                                v.k1 - v.k2
+                            )
+                            .unwrap();
+                        }
+                    }
                     for (q, r) in range.iter_mut().enumerate() {
                         if let Some(x) = c.share(q, AT_95) {
                             r.0 = r.0.min(x);
