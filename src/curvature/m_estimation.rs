@@ -377,8 +377,6 @@ struct Scratch<T> {
     shares: Vec<Option<f64>>,
     /// The covariance of each fit's `(a, b, d)`, beside `fits` ([`super::uncertainty`]).
     covs: Vec<Option<ShapeCovariance>>,
-    /// The scratch of [`super::uncertainty::empirical_covariance`].
-    meat: (Vec<[f64; 3]>, Vec<[f64; 3]>),
     reports: Vec<IrlsReport>,
     /// The region's spacing floor ([`SupportOptions::min_spacing`]; 0 for none).
     spacing_floor: f64,
@@ -559,7 +557,6 @@ where
             medians: Vec::new(),
             shares: Vec::new(),
             covs: Vec::new(),
-            meat: (Vec::new(), Vec::new()),
             reports: Vec::new(),
             spacing_floor: floor,
             mesh_noise,
@@ -876,9 +873,7 @@ where
                             let target = if f.initial { sigma.max(f.sigma) } else { sigma };
                             let ratio = target / f.sigma;
                             f.std_err = f.std_err.map(|se| se.map(|x| x * ratio));
-                            if !exp_emp() {
-                                *cov = cov.map(|c| c.scaled(ratio * ratio));
-                            }
+                            *cov = cov.map(|c| c.scaled(ratio * ratio));
                         }
                     }
                 }
@@ -996,24 +991,7 @@ where
                                     )
                                 })
                                 .flatten();
-                            let se = cov.map(|c| c.std_err());
-                            let cov = if exp_emp() {
-                                stats
-                                    .then(|| {
-                                        super::uncertainty::empirical_covariance(
-                                            &s.samples.samples,
-                                            s.irls.final_weights().iter().copied(),
-                                            &x,
-                                            nb.len(),
-                                            &mut s.meat.0,
-                                            &mut s.meat.1,
-                                        )
-                                    })
-                                    .flatten()
-                            } else {
-                                cov
-                            };
-                            (report, x, se, cov, 5.0)
+                            (report, x, cov.map(|c| c.std_err()), cov, 5.0)
                         })
                     });
                 }
@@ -1333,35 +1311,6 @@ fn bias_bounds(
             },
         )
         .collect();
-    {
-        let nan = f64::NAN;
-        let stash: Vec<[f64; 7]> = (0..records.len())
-            .map(|v| {
-                let mut o = [nan; 7];
-                let mut seen = Vec::new();
-                let mut slopes = Vec::new();
-                let mut values = Vec::new();
-                if let (Some(rec), Ok((fit, _))) = (records[v].1.as_ref(), records[v].0.as_ref()) {
-                    o[6] = fit.radius;
-                    graph.rings_into(v as u32, pool.rings, &mut seen);
-                    ring_mean_slopes(records, rec, &seen, &mut slopes);
-                    if let Some(m) = super::bias_pool::Pooled::of(&slopes, &mut values) {
-                        o[0] = m.median;
-                        o[1] = m.variance;
-                        o[2] = m.spread;
-                    }
-                    ring_deviator_slopes(records, &seen, &mut slopes);
-                    if let Some(m) = super::bias_pool::Pooled::of(&slopes, &mut values) {
-                        o[3] = m.median;
-                        o[4] = m.variance;
-                        o[5] = m.spread;
-                    }
-                }
-                o
-            })
-            .collect();
-        *EXP_STASH.lock().unwrap() = stash;
-    }
     for (slot, b) in out.iter_mut().zip(bounds) {
         if let Ok((fit, _)) = slot.0.as_mut() {
             fit.bias = b;
@@ -1402,14 +1351,6 @@ fn ring_deviator_slopes(
         ring.iter()
             .filter_map(|&u| records[u as usize].1.as_ref()?.deviator_slope),
     );
-}
-
-/// EXPERIMENT
-pub static EXP_STASH: std::sync::Mutex<Vec<[f64; 7]>> = std::sync::Mutex::new(Vec::new());
-/// EXPERIMENT
-fn exp_emp() -> bool {
-    static E: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
-    *E.get_or_init(|| std::env::var("CURVEST_EXP_EMP").is_ok())
 }
 
 /// The effective number of samples of a weighted fit, `(sum w)^2 / sum w^2` (Kish): `n` for
@@ -1495,19 +1436,6 @@ fn initial_candidate<T>(
         return None;
     }
     let (sigma, cov) = initial_covariance(&s.init.samples, x0, reduced, nb.len(), &mut s.stats)?;
-    let se = cov.std_err();
-    let cov = if exp_emp() {
-        super::uncertainty::empirical_covariance(
-            &s.init.samples,
-            s.init.samples.iter().map(|q| q.weight),
-            x0,
-            nb.len(),
-            &mut s.meat.0,
-            &mut s.meat.1,
-        )?
-    } else {
-        cov
-    };
     let radius = nb
         .offsets
         .iter()
@@ -1520,7 +1448,7 @@ fn initial_candidate<T>(
         factor: if h > 0.0 { radius / h } else { 0.0 },
         radius,
         x: *x0,
-        std_err: Some(se),
+        std_err: Some(cov.std_err()),
         sigma,
         samples: s.init.samples.len(),
         initial: true,

@@ -42,6 +42,20 @@
 //! principal): `se_angle` is reported only where the gap `k1 - k2` exceeds twice its standard
 //! error `se(gap)` ([`ANGLE_GAP_SIGNIFICANCE`];
 //! `grad (k1 - k2) = (cos 2 theta, 2 sin 2 theta, -cos 2 theta)`), and is `None` elsewhere.
+//!
+//! **The bias-aware interval.** With a bound `B` on the bias ([`bias_bound`]), the error of an
+//! estimate is `e = beta + se Z`, `|beta| <= B`, `Z` standard normal. The interval
+//! `estimate +- se cv_gamma(B / se)`, with `cv_gamma(t)` the `gamma` quantile of `|N(t, 1)|`,
+//! i.e. the root `c` of
+//!
+//! `Phi(c - t) - Phi(-c - t) = gamma`,
+//!
+//! covers the truth with probability at least `gamma` for every bias within the bound, and
+//! exactly `gamma` for `|beta| = B` (the critical value of Armstrong and Kolesar 2020, "Simple
+//! and honest confidence intervals in nonparametric regression", *Quantitative Economics* 11).
+//! Its half-width lies between `z_gamma se` (no bias) and the sum `z_gamma se + B`, which
+//! over-covers for every `B > 0`; for `B >> se` it tends to `B + Phi^-1(gamma) se` (one tail
+//! only), 0.32 se narrower than the sum at 95% ([`bias_aware_half_width`]).
 
 use super::bias_pool::Pooled;
 use crate::field::CurvatureUncertainty;
@@ -110,11 +124,28 @@ pub fn shape_covariance(
     sigma: f64,
     g: &mut Vec<[f64; 3]>,
 ) -> Option<ShapeCovariance> {
+    use nalgebra::Matrix5;
     // The rows of a sample are [a0 a1 a2 0 0] and [0 a0 0 a1 a2], so A^T A has the 6 distinct
-    // products a_i a_k, each at fixed entries (`structured`), and w A^T (5x2) is fixed by
+    // products a_i a_k, each at fixed entries (`structured` below), and w A^T (5x2) is fixed by
     // the 3-vector `w a`: column 0 is [c0 c1 c2 0 0], column 1 is [0 c0 0 c1 c2]. So each
     // point's G_p is fixed by `c_p = sum_{(p, j)} w a - sum_{(i, p)} w a`, and
     // `sum_p G_p G_p^T` is `structured` of the 6 distinct entries of `sum_p c_p c_p^T`.
+    #[rustfmt::skip]
+    let structured = |t: &[f64; 6]| Matrix5::new(
+        t[0], t[1], t[2], 0.0,  0.0,
+        t[1], t[3] + t[0], t[4], t[1], t[2],
+        t[2], t[4], t[5], 0.0,  0.0,
+        0.0,  t[1], 0.0,  t[3], t[4],
+        0.0,  t[2], 0.0,  t[4], t[5],
+    );
+    let outer = |t: &mut [f64; 6], u: [f64; 3], a: [f64; 3]| {
+        t[0] += u[0] * a[0];
+        t[1] += u[0] * a[1];
+        t[2] += u[0] * a[2];
+        t[3] += u[1] * a[1];
+        t[4] += u[1] * a[2];
+        t[5] += u[2] * a[2];
+    };
     g.clear();
     g.resize(points, [0.0; 3]);
     let mut t = [0.0f64; 6];
@@ -141,132 +172,23 @@ pub fn shape_covariance(
     }
     let meat = structured(&c);
     let tau = sigma / (MAD_OF_NORM_PER_COMPONENT * std::f64::consts::SQRT_2);
-    sandwich_of(&m, &meat, tau * tau)
-}
-
-/// The empirical covariance of `(a, b, d)` of the fit `x` of `samples` with final weights
-/// `weights`: the sandwich of [`shape_covariance`] with its model meat `tau^2 sum_p G_p G_p^T`
-/// replaced by the per-point meat of the residuals (module docs, "The empirical meat"),
-///
-/// `Cov(x) = f M^-1 (sum_p G_p e_p e_p^T G_p^T) M^-1`,  `f = 2 n / (2 n - k)`,
-///
-/// `e_p` the weighted mean of the signed residuals of the samples that hold point `p`, `n`
-/// the points that carry weight and `k` the fitted unknowns (5; 3 where `M` is singular).
-///
-/// `samples[i].points` index `0..points`; `g` and `e` are scratch (one entry per point).
-/// `None` when `M` is singular, an index is out of range, `2 n <= k`, or a result is not
-/// finite.
-pub fn empirical_covariance(
-    samples: &[NormalVariationSample],
-    weights: impl Iterator<Item = f64>,
-    x: &[f64; 5],
-    points: usize,
-    g: &mut Vec<[f64; 3]>,
-    e: &mut Vec<[f64; 3]>,
-) -> Option<ShapeCovariance> {
-    g.clear();
-    g.resize(points, [0.0; 3]);
-    // per point: the weighted sum of its samples' signed residuals and the sum of the weights
-    e.clear();
-    e.resize(points, [0.0; 3]);
-    let mut t = [0.0f64; 6];
-    for (s, w) in samples.iter().zip(weights) {
-        if w == 0.0 {
-            continue;
-        }
-        let a = [s.a.x, s.a.y, s.a.z];
-        let wa = a.map(|x| w * x);
-        outer(&mut t, wa, a);
-        let [i, j] = s.points.map(|k| k as usize);
-        if i >= points || j >= points {
-            return None;
-        }
-        for (k, &x) in wa.iter().enumerate() {
-            g[i][k] += x;
-            g[j][k] -= x;
-        }
-        // r = X A - B ~ eps_i - eps_j: + for the first point, - for the second
-        let r = s.residual_vector(x);
-        e[i][0] += w * r.x;
-        e[i][1] += w * r.y;
-        e[i][2] += w;
-        e[j][0] -= w * r.x;
-        e[j][1] -= w * r.y;
-        e[j][2] += w;
-    }
-    let m = structured(&t);
-    let mut meat = nalgebra::Matrix5::<f64>::zeros();
-    let mut n = 0usize;
-    for (c, s) in g.iter().zip(e.iter()) {
-        if s[2] <= 0.0 {
-            continue;
-        }
-        n += 1;
-        let (e0, e1) = (s[0] / s[2], s[1] / s[2]);
-        // G_p e_p: column 0 of G_p is [c0 c1 c2 0 0], column 1 is [0 c0 0 c1 c2]
-        let u = nalgebra::Vector5::new(
-            c[0] * e0,
-            c[1] * e0 + c[0] * e1,
-            c[2] * e0,
-            c[1] * e1,
-            c[2] * e1,
-        );
-        meat += u * u.transpose();
-    }
-    let k = if m.try_inverse().is_some() { 5 } else { 3 };
-    if 2 * n <= k {
-        return None;
-    }
-    let f = (2 * n) as f64 / (2 * n - k) as f64;
-    sandwich_of(&m, &meat, f)
-}
-
-/// The 5x5 matrix of the normal equations' structure from the 6 distinct entries `t` of a
-/// symmetric 3x3 `sum u a^T` ([`shape_covariance`]).
-#[rustfmt::skip]
-fn structured(t: &[f64; 6]) -> nalgebra::Matrix5<f64> {
-    nalgebra::Matrix5::new(
-        t[0], t[1], t[2], 0.0,  0.0,
-        t[1], t[3] + t[0], t[4], t[1], t[2],
-        t[2], t[4], t[5], 0.0,  0.0,
-        0.0,  t[1], 0.0,  t[3], t[4],
-        0.0,  t[2], 0.0,  t[4], t[5],
-    )
-}
-
-/// Adds the upper triangle of `u a^T` to `t` (`[00, 01, 02, 11, 12, 22]`).
-fn outer(t: &mut [f64; 6], u: [f64; 3], a: [f64; 3]) {
-    t[0] += u[0] * a[0];
-    t[1] += u[0] * a[1];
-    t[2] += u[0] * a[2];
-    t[3] += u[1] * a[1];
-    t[4] += u[1] * a[2];
-    t[5] += u[2] * a[2];
-}
-
-/// `f M^-1 meat M^-1` restricted to `(a, b, d)`, or, where `M` is singular, that of the
-/// reduced model of the fit's own fallback (`TensorSystem::solve`: where the normal components
-/// of the distance vectors vanish, a planar support, `c` and `e` are undetermined and the fit
-/// keeps `(a, b, d)` alone). `None` when singular or not finite.
-fn sandwich_of(
-    m: &nalgebra::Matrix5<f64>,
-    meat: &nalgebra::Matrix5<f64>,
-    f: f64,
-) -> Option<ShapeCovariance> {
     // (a, b, d) are the unknowns 0, 1, 3
     const SHAPE: [usize; 3] = [0, 1, 3];
     let out = match m.try_inverse() {
         Some(minv) => {
-            let cov = minv * meat * minv * f;
+            let cov = minv * meat * minv * (tau * tau);
             let e = |i: usize, j: usize| cov[(i, j)];
             ShapeCovariance([e(0, 0), e(0, 1), e(0, 3), e(1, 1), e(1, 3), e(3, 3)])
         }
         None => {
+            // the reduced model of the fit's own fallback (`TensorSystem::solve`): where the
+            // normal components of the distance vectors vanish (a planar support), `c` and `e`
+            // are undetermined and the fit keeps `(a, b, d)` alone
             let sub = |x: &nalgebra::Matrix5<f64>| {
                 nalgebra::Matrix3::from_fn(|i, j| x[(SHAPE[i], SHAPE[j])])
             };
-            let minv = sub(m).try_inverse()?;
-            let cov = minv * sub(meat) * minv * f;
+            let minv = sub(&m).try_inverse()?;
+            let cov = minv * sub(&meat) * minv * (tau * tau);
             let e = |i: usize, j: usize| cov[(i, j)];
             ShapeCovariance([e(0, 0), e(0, 1), e(0, 2), e(1, 1), e(1, 2), e(2, 2)])
         }
@@ -342,9 +264,144 @@ pub fn bias_bound(mean: &Pooled, deviator: Option<&Pooled>, shrink: f64, radius:
     [b(mean), deviator.map_or(0.0, b)]
 }
 
+/// The standard normal distribution function `Phi(x) = erfc(-x / sqrt 2) / 2`, with the
+/// complementary error function of Press et al., *Numerical Recipes in C* (2nd ed., 1992,
+/// §6.2, `erfcc`): a Chebyshev fit of `erfc(z) = t exp(-z^2 + P(t))`, `t = 1 / (1 + z / 2)`,
+/// fractional error below `1.2e-7` everywhere.
+pub fn normal_cdf(x: f64) -> f64 {
+    let z = x.abs() / std::f64::consts::SQRT_2;
+    let t = 1.0 / (1.0 + 0.5 * z);
+    let p = -z * z - 1.265_512_23
+        + t * (1.000_023_68
+            + t * (0.374_091_96
+                + t * (0.096_784_18
+                    + t * (-0.186_288_06
+                        + t * (0.278_868_07
+                            + t * (-1.135_203_98
+                                + t * (1.488_515_87 + t * (-0.822_152_23 + t * 0.170_872_77))))))));
+    let erfc = t * p.exp();
+    if x >= 0.0 {
+        1.0 - 0.5 * erfc
+    } else {
+        0.5 * erfc
+    }
+}
+
+/// The `level` quantile of `|N(t, 1)|` (module docs, "The bias-aware interval"): the root `c`
+/// of `Phi(c - |t|) - Phi(-c - |t|) = level`, for `0 < level < 1`, by Newton's method kept
+/// inside a bisection bracket (`f(c)` increases in `c`, `f'(c) = phi(c - t) + phi(c + t)`;
+/// `[0, |t| + 9]` holds the root for every level below `1 - 1e-18`). `cv(0)` is the two-sided
+/// normal quantile (1.96 at 95%); for large `t`, `cv(t) -> t + Phi^-1(level)`. `NaN` for a
+/// level outside `(0, 1)` or a `t` that is not finite.
+pub fn bias_aware_critical_value(t: f64, level: f64) -> f64 {
+    if !(level > 0.0 && level < 1.0) || !t.is_finite() {
+        return f64::NAN;
+    }
+    let t = t.abs();
+    let f = |c: f64| normal_cdf(c - t) - normal_cdf(-c - t) - level;
+    let density = |x: f64| (-0.5 * x * x).exp() / (2.0 * std::f64::consts::PI).sqrt();
+    let (mut lo, mut hi) = (0.0, t + 9.0);
+    let mut c = t + 1.0;
+    for _ in 0..100 {
+        let v = f(c);
+        if v < 0.0 {
+            lo = c;
+        } else {
+            hi = c;
+        }
+        let d = density(c - t) + density(c + t);
+        let next = c - v / d;
+        let next = if next > lo && next < hi && d > 0.0 {
+            next
+        } else {
+            0.5 * (lo + hi)
+        };
+        if (next - c).abs() <= 1e-12 * (1.0 + c) {
+            return next;
+        }
+        c = next;
+    }
+    c
+}
+
+/// The half-width `se cv_level(bias / se)` of the bias-aware interval of an estimate with
+/// standard error `se` and bias bound `bias` at nominal `level` (module docs, "The bias-aware
+/// interval"; [`bias_aware_critical_value`]): `z se` without bias, about `bias + Phi^-1(level)
+/// se` when the bias dominates, `bias` when `se = 0`.
+///
+/// ```
+/// use curvest::curvature::uncertainty::bias_aware_half_width;
+/// // no bias: the two-sided normal quantile, 1.96 se at 95%
+/// assert!((bias_aware_half_width(0.1, 0.0, 0.95) - 0.196).abs() < 1e-4);
+/// // a bias of one standard error: 2.646 se, less than the sum 1.96 se + bias = 2.96 se
+/// assert!((bias_aware_half_width(0.1, 0.1, 0.95) - 0.2646).abs() < 1e-4);
+/// ```
+pub fn bias_aware_half_width(se: f64, bias: f64, level: f64) -> f64 {
+    let bias = bias.abs();
+    let t = bias / se;
+    if se > 0.0 && t.is_finite() {
+        se * bias_aware_critical_value(t, level)
+    } else {
+        bias
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The normal distribution function against values of `Phi` to 10 decimals (Abramowitz
+    /// and Stegun 1964, table 26.1), within the `1.2e-7` fractional error of the `erfc` fit.
+    #[test]
+    fn normal_cdf_matches_tables() {
+        for (x, p) in [
+            (0.0, 0.5),
+            (1.0, 0.841_344_746_1),
+            (1.96, 0.975_002_104_9),
+            (-2.5, 0.006_209_665_3),
+            (3.0, 0.998_650_101_97),
+        ] {
+            let got = normal_cdf(x);
+            assert!(
+                (got - p).abs() < 1.2e-7 * p.min(1.0 - p).max(1e-3),
+                "{x}: {got} vs {p}"
+            );
+        }
+    }
+
+    /// The bias-aware critical value: without bias the two-sided normal quantiles (to 4
+    /// decimals, Abramowitz and Stegun 1964, table 26.5); with a bias of 1 and 2 standard errors the
+    /// roots of `Phi(c - t) - Phi(-c - t) = gamma` computed independently (bisection with the
+    /// library `erfc` of Python's `math`, 1e-12), within the `erfc` fit's error over the
+    /// density (about 1e-6); for `t = 10` the one-sided limit `t + Phi^-1(gamma)`; and always
+    /// between `z` and `z + t`.
+    #[test]
+    fn bias_aware_critical_value_matches_independent_roots() {
+        let levels = [0.5, 0.68, 0.8, 0.9, 0.95, 0.98, 0.99];
+        let quantiles = [0.6745, 0.9945, 1.2816, 1.6449, 1.9600, 2.3263, 2.5758];
+        for (g, z) in levels.iter().zip(quantiles) {
+            assert!(
+                (bias_aware_critical_value(0.0, *g) - z).abs() < 1e-4,
+                "level {g}"
+            );
+            for t in [0.3, 1.0, 4.0] {
+                let c = bias_aware_critical_value(t, *g);
+                assert!(c > z && c < z + t, "level {g}, t {t}: {c}");
+            }
+        }
+        for (t, g, c) in [
+            (1.0, 0.95, 2.646_145_548_2),
+            (2.0, 0.95, 3.644_853_707_1),
+            (1.0, 0.5, 1.050_544_292_9),
+            (2.0, 0.99, 4.326_347_878_8),
+            (10.0, 0.95, 11.644_853_627),
+        ] {
+            let got = bias_aware_critical_value(t, g);
+            assert!((got - c).abs() < 1e-5, "t {t}, level {g}: {got} vs {c}");
+        }
+        assert!(bias_aware_critical_value(1.0, 1.0).is_nan());
+        assert_eq!(bias_aware_half_width(0.0, 0.3, 0.95), 0.3);
+    }
 
     /// Finite differences of the principal decomposition agree with the gradients of the
     /// module docs, at a generic shape operator.
@@ -546,57 +603,6 @@ mod tests {
                 "curvature {curvature}: ratio {ratio}"
             );
         }
-    }
-
-    /// The empirical per-point meat agrees with the model meat on i.i.d. per-point noise.
-    #[test]
-    fn empirical_meat_matches_model_on_iid_noise() {
-        let pts = disc(60, 1.0, 0.5);
-        let s = [0.5, 0.0, 0.5];
-        let tau = 0.01;
-        let sigma = tau * MAD_OF_NORM_PER_COMPONENT * std::f64::consts::SQRT_2;
-        let mut rng = crate::synthetic::GaussianStream::new(3);
-        let mut samples = Vec::new();
-        let (mut g, mut e) = (Vec::new(), Vec::new());
-        let mut ratios = [0.0; 3];
-        let reps = 200;
-        for _ in 0..reps {
-            noisy_pairs(&pts, s, tau, &mut rng, &mut samples);
-            let x3 = least_squares(&samples);
-            let mut sys = crate::fit::ring::TensorSystem::default();
-            for smp in &samples {
-                sys.add([smp.a.x, smp.a.y, smp.a.z], [smp.b.x, smp.b.y], smp.weight);
-            }
-            let (xv, _) = sys.solve().unwrap();
-            let x = [xv[0], xv[1], xv[2], xv[3], xv[4]];
-            assert_eq!([x[0], x[1], x[3]], x3);
-            let m = shape_covariance(
-                &samples,
-                samples.iter().map(|q| q.weight),
-                pts.len(),
-                sigma,
-                &mut g,
-            )
-            .unwrap();
-            let em = empirical_covariance(
-                &samples,
-                samples.iter().map(|q| q.weight),
-                &x,
-                pts.len(),
-                &mut g,
-                &mut e,
-            )
-            .unwrap();
-            for c in 0..3 {
-                ratios[c] += em.std_err()[c] / m.std_err()[c] / reps as f64;
-            }
-        }
-        // per replicate the ratio's relative noise is about 1 / sqrt(2 n) (n = 60 points);
-        // over 200 replicates 0.007: 0.05 is 7 of those
-        assert!(
-            ratios.iter().all(|r| (r - 1.0).abs() < 0.05),
-            "ratios {ratios:?}"
-        );
     }
 
     /// Coverage of `a +- 1.96 se_a` over independent replicates of a generated case (the

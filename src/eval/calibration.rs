@@ -13,6 +13,7 @@
 //! smallest and largest per-seed share at 95%.
 
 use super::plot::{draw_figure, register_font, Figure, Panel, Series};
+use crate::curvature::uncertainty::bias_aware_half_width;
 use crate::curvature::{CurvatureEstimator, MEstimation, Surface};
 use crate::field::{CurvatureField, PrincipalCurvatures};
 use crate::geometry::{MeshGeometry, NormalWeighting};
@@ -33,8 +34,10 @@ pub const Z: [f64; 7] = [0.6745, 0.9945, 1.2816, 1.6449, 1.9600, 2.3263, 2.5758]
 pub const AT_95: usize = 4;
 
 /// The intervals whose coverage is measured, in the order of [`Coverage::inside`]: `H`, `k1`
-/// and `k2` by `estimate +- z se`, then by `estimate +- (z se + B)` with the bias bound `B`
-/// ([`crate::field::CurvatureUncertainty::bias_mean`], `bias_k`; 0 where the vertex has none).
+/// and `k2` by `estimate +- z se`, then by the bias-aware `estimate +- se cv_gamma(B / se)`
+/// with the bias bound `B` ([`crate::field::CurvatureUncertainty::bias_mean`], `bias_k`; 0
+/// where the vertex has none) and `cv_gamma(t)` the `gamma` quantile of `|N(t, 1)|`
+/// ([`crate::curvature::uncertainty::bias_aware_half_width`]).
 pub const QUANTITIES: [&str; 6] = ["H", "k1", "k2", "H_biased", "k1_biased", "k2_biased"];
 
 /// The configuration of the calibration bench.
@@ -128,8 +131,13 @@ pub fn coverage_of(
             (v.k2 - t.k2, u.se_k2, bk),
         ];
         for (q, (err, se, b)) in cases.iter().enumerate() {
-            for (l, z) in Z.iter().enumerate() {
-                if err.abs() <= z * se + b {
+            for (l, (z, level)) in Z.iter().zip(NOMINAL).enumerate() {
+                let half = if q < 3 {
+                    z * se
+                } else {
+                    bias_aware_half_width(*se, *b, level)
+                };
+                if err.abs() <= half {
                     out.inside[q][l] += 1;
                 }
             }
@@ -178,8 +186,6 @@ pub fn run_calibration(
     for &kind in &config.surfaces {
         let surface = kind.surface();
         for &t in &config.tessellations {
-            let t_ = t;
-            let t_name = |t: Tessellation| t.name();
             for &p in &config.noise_levels {
                 let mut sum = Coverage::default();
                 let mut range = [(f64::INFINITY, f64::NEG_INFINITY); 6];
@@ -197,52 +203,6 @@ pub fn run_calibration(
                     let geom = MeshGeometry::new(&m.mesh, config.normal_weighting);
                     let field = est.estimate(Surface::Mesh(&geom))?;
                     let c = coverage_of(&field, &m.curvature, &exclude);
-                    if let Ok(path) = std::env::var("CURVEST_EXP_DUMP") {
-                        let stash = std::mem::take(
-                            &mut *crate::curvature::m_estimation::EXP_STASH.lock().unwrap(),
-                        );
-                        let mut f = std::fs::OpenOptions::new()
-                            .create(true)
-                            .append(true)
-                            .open(path)
-                            .unwrap();
-                        let unc = field.uncertainty.as_ref().unwrap();
-                        for i in 0..field.values.len() {
-                            let (Some(v), Some(u), Some(t)) =
-                                (&field.values[i], &unc[i], &m.curvature[i])
-                            else {
-                                continue;
-                            };
-                            if exclude[i] {
-                                continue;
-                            }
-                            let st = stash.get(i).copied().unwrap_or([f64::NAN; 7]);
-                            writeln!(
-                                f,
-                                "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
-                                kind.name(),
-                                t_name(t_),
-                                p,
-                                seed,
-                                v.mean() - t.mean(),
-                                v.k1 - t.k1,
-                                v.k2 - t.k2,
-                                u.se_mean,
-                                u.se_k1,
-                                u.se_k2,
-                                u.umbilic_bias,
-                                st[0],
-                                st[1],
-                                st[2],
-                                st[3],
-                                st[4],
-                                st[5],
-                                st[6],
-                                v.k1 - v.k2
-                            )
-                            .unwrap();
-                        }
-                    }
                     for (q, r) in range.iter_mut().enumerate() {
                         if let Some(x) = c.share(q, AT_95) {
                             r.0 = r.0.min(x);
@@ -405,7 +365,10 @@ pub fn reliability_figure(cells: &[CalibrationCell], q: usize, name: &str) -> Fi
         .collect();
     Figure {
         stem: format!("reliability_{name}"),
-        title: format!("Coverage of {name} +- z se (observed against nominal)"),
+        title: match name.strip_suffix("_biased") {
+            Some(base) => format!("Coverage of {base} +- se cv(B / se) (observed against nominal)"),
+            None => format!("Coverage of {name} +- z se (observed against nominal)"),
+        },
         x_label: "nominal level".into(),
         log_x: false,
         panels,

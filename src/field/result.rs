@@ -132,12 +132,15 @@ pub struct CurvatureUncertainty {
     pub se_angle: Option<f64>,
     /// The estimated size of the bias of `H` at the fit's support radius, `None` where the fit
     /// has no bias estimate ([`crate::curvature::uncertainty::bias_bound`]). The bias-aware
-    /// interval of `H` is `H +- (z se_mean + bias_mean)`.
+    /// interval of `H` at level `gamma` is `H +- se_mean cv_gamma(bias_mean / se_mean)`,
+    /// `cv_gamma(t)` the `gamma` quantile of `|N(t, 1)|`
+    /// ([`crate::curvature::uncertainty::bias_aware_half_width`]).
     pub bias_mean: Option<f64>,
     /// The estimated size of the bias of `k1` and of `k2`: that of `H` plus that of
     /// `D = (k1 - k2) / 2` (`k1,2 = H +- D`), plus, where the gap `k1 - k2` is below twice its
     /// standard error, the estimated `D` itself (near an umbilic `D >= 0` is biased upwards by
-    /// up to its own value). The bias-aware interval of `k1` is `k1 +- (z se_k1 + bias_k)`.
+    /// up to its own value). The bias-aware interval of `k1` is
+    /// `k1 +- se_k1 cv_gamma(bias_k / se_k1)`, as for `H`.
     pub bias_k: Option<f64>,
     /// The umbilic part of [`CurvatureUncertainty::bias_k`]: `(k1 - k2) / 2` where the gap is
     /// below twice its standard error, else 0.
