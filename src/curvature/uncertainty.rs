@@ -294,7 +294,7 @@ pub fn normal_cdf(x: f64) -> f64 {
 /// normal quantile (1.96 at 95%); for large `t`, `cv(t) -> t + Phi^-1(level)`. `NaN` for a
 /// level outside `(0, 1)` or a `t` that is not finite.
 pub fn bias_aware_critical_value(t: f64, level: f64) -> f64 {
-    if !(level > 0.0 && level < 1.0) || !t.is_finite() {
+    if !(level > 0.0 && level < 1.0 && t.is_finite()) {
         return f64::NAN;
     }
     let t = t.abs();
@@ -401,6 +401,27 @@ mod tests {
         }
         assert!(bias_aware_critical_value(1.0, 1.0).is_nan());
         assert_eq!(bias_aware_half_width(0.0, 0.3, 0.95), 0.3);
+    }
+
+    /// The bias-aware interval's coverage is the nominal level for a bias at the bound: draws
+    /// of `e = B + se Z` with `B = 1.5 se` lie within `se cv(1.5)` in 95% of cases, within 3
+    /// binomial standard deviations (`3 sqrt(0.95 0.05 / R)` = 0.010 for `R = 4000`); the sum
+    /// `1.96 se + B` covers `Phi(1.96) - Phi(-4.96)`, 0.975, outside that band.
+    #[test]
+    fn bias_aware_interval_covers_nominally_at_the_bound() {
+        let (se, bias, reps) = (0.2, 0.3, 4000);
+        let half = bias_aware_half_width(se, bias, 0.95);
+        let mut rng = crate::synthetic::GaussianStream::new(11);
+        let (mut inside, mut inside_sum) = (0usize, 0usize);
+        for _ in 0..reps {
+            let e = bias + se * rng.normal();
+            inside += usize::from(e.abs() <= half);
+            inside_sum += usize::from(e.abs() <= 1.96 * se + bias);
+        }
+        let tol = 3.0 * (0.95 * 0.05 / reps as f64).sqrt();
+        let share = inside as f64 / reps as f64;
+        assert!((share - 0.95).abs() < tol, "coverage {share}");
+        assert!(inside_sum as f64 / reps as f64 > 0.95 + tol);
     }
 
     /// Finite differences of the principal decomposition agree with the gradients of the
