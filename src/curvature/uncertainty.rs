@@ -42,6 +42,20 @@
 //! principal): `se_angle` is reported only where the gap `k1 - k2` exceeds twice its standard
 //! error `se(gap)` ([`ANGLE_GAP_SIGNIFICANCE`];
 //! `grad (k1 - k2) = (cos 2 theta, 2 sin 2 theta, -cos 2 theta)`), and is `None` elsewhere.
+//!
+//! **The bias-aware interval.** With a bound `B` on the bias ([`bias_bound`]), the error of an
+//! estimate is `e = beta + se Z`, `|beta| <= B`, `Z` standard normal. The interval
+//! `estimate +- se cv_gamma(B / se)`, with `cv_gamma(t)` the `gamma` quantile of `|N(t, 1)|`,
+//! i.e. the root `c` of
+//!
+//! `Phi(c - t) - Phi(-c - t) = gamma`,
+//!
+//! covers the truth with probability at least `gamma` for every bias within the bound, and
+//! exactly `gamma` for `|beta| = B` (the critical value of Armstrong and Kolesar 2020, "Simple
+//! and honest confidence intervals in nonparametric regression", *Quantitative Economics* 11).
+//! Its half-width lies between `z_gamma se` (no bias) and the sum `z_gamma se + B`, which
+//! over-covers for every `B > 0`; for `B >> se` it tends to `B + Phi^-1(gamma) se` (one tail
+//! only), 0.32 se narrower than the sum at 95% ([`bias_aware_half_width`]).
 
 use super::bias_pool::Pooled;
 use crate::field::CurvatureUncertainty;
@@ -250,9 +264,165 @@ pub fn bias_bound(mean: &Pooled, deviator: Option<&Pooled>, shrink: f64, radius:
     [b(mean), deviator.map_or(0.0, b)]
 }
 
+/// The standard normal distribution function `Phi(x) = erfc(-x / sqrt 2) / 2`, with the
+/// complementary error function of Press et al., *Numerical Recipes in C* (2nd ed., 1992,
+/// §6.2, `erfcc`): a Chebyshev fit of `erfc(z) = t exp(-z^2 + P(t))`, `t = 1 / (1 + z / 2)`,
+/// fractional error below `1.2e-7` everywhere.
+pub fn normal_cdf(x: f64) -> f64 {
+    let z = x.abs() / std::f64::consts::SQRT_2;
+    let t = 1.0 / (1.0 + 0.5 * z);
+    let p = -z * z - 1.265_512_23
+        + t * (1.000_023_68
+            + t * (0.374_091_96
+                + t * (0.096_784_18
+                    + t * (-0.186_288_06
+                        + t * (0.278_868_07
+                            + t * (-1.135_203_98
+                                + t * (1.488_515_87 + t * (-0.822_152_23 + t * 0.170_872_77))))))));
+    let erfc = t * p.exp();
+    if x >= 0.0 {
+        1.0 - 0.5 * erfc
+    } else {
+        0.5 * erfc
+    }
+}
+
+/// The `level` quantile of `|N(t, 1)|` (module docs, "The bias-aware interval"): the root `c`
+/// of `Phi(c - |t|) - Phi(-c - |t|) = level`, for `0 < level < 1`, by Newton's method kept
+/// inside a bisection bracket (`f(c)` increases in `c`, `f'(c) = phi(c - t) + phi(c + t)`;
+/// `[0, |t| + 9]` holds the root for every level below `1 - 1e-18`). `cv(0)` is the two-sided
+/// normal quantile (1.96 at 95%); for large `t`, `cv(t) -> t + Phi^-1(level)`. `NaN` for a
+/// level outside `(0, 1)` or a `t` that is not finite.
+pub fn bias_aware_critical_value(t: f64, level: f64) -> f64 {
+    if !(level > 0.0 && level < 1.0 && t.is_finite()) {
+        return f64::NAN;
+    }
+    let t = t.abs();
+    let f = |c: f64| normal_cdf(c - t) - normal_cdf(-c - t) - level;
+    let density = |x: f64| (-0.5 * x * x).exp() / (2.0 * std::f64::consts::PI).sqrt();
+    let (mut lo, mut hi) = (0.0, t + 9.0);
+    let mut c = t + 1.0;
+    for _ in 0..100 {
+        let v = f(c);
+        if v < 0.0 {
+            lo = c;
+        } else {
+            hi = c;
+        }
+        let d = density(c - t) + density(c + t);
+        let next = c - v / d;
+        let next = if next > lo && next < hi && d > 0.0 {
+            next
+        } else {
+            0.5 * (lo + hi)
+        };
+        if (next - c).abs() <= 1e-12 * (1.0 + c) {
+            return next;
+        }
+        c = next;
+    }
+    c
+}
+
+/// The half-width `se cv_level(bias / se)` of the bias-aware interval of an estimate with
+/// standard error `se` and bias bound `bias` at nominal `level` (module docs, "The bias-aware
+/// interval"; [`bias_aware_critical_value`]): `z se` without bias, about `bias + Phi^-1(level)
+/// se` when the bias dominates, `bias` when `se = 0`.
+///
+/// ```
+/// use curvest::curvature::uncertainty::bias_aware_half_width;
+/// // no bias: the two-sided normal quantile, 1.96 se at 95%
+/// assert!((bias_aware_half_width(0.1, 0.0, 0.95) - 0.196).abs() < 1e-4);
+/// // a bias of one standard error: 2.646 se, less than the sum 1.96 se + bias = 2.96 se
+/// assert!((bias_aware_half_width(0.1, 0.1, 0.95) - 0.2646).abs() < 1e-4);
+/// ```
+pub fn bias_aware_half_width(se: f64, bias: f64, level: f64) -> f64 {
+    let bias = bias.abs();
+    let t = bias / se;
+    if se > 0.0 && t.is_finite() {
+        se * bias_aware_critical_value(t, level)
+    } else {
+        bias
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The normal distribution function against values of `Phi` to 10 decimals (Abramowitz
+    /// and Stegun 1964, table 26.1), within the `1.2e-7` fractional error of the `erfc` fit.
+    #[test]
+    fn normal_cdf_matches_tables() {
+        for (x, p) in [
+            (0.0, 0.5),
+            (1.0, 0.841_344_746_1),
+            (1.96, 0.975_002_104_9),
+            (-2.5, 0.006_209_665_3),
+            (3.0, 0.998_650_101_97),
+        ] {
+            let got = normal_cdf(x);
+            assert!(
+                (got - p).abs() < 1.2e-7 * p.min(1.0 - p).max(1e-3),
+                "{x}: {got} vs {p}"
+            );
+        }
+    }
+
+    /// The bias-aware critical value: without bias the two-sided normal quantiles (to 4
+    /// decimals, Abramowitz and Stegun 1964, table 26.5); with a bias of 1 and 2 standard errors the
+    /// roots of `Phi(c - t) - Phi(-c - t) = gamma` computed independently (bisection with the
+    /// library `erfc` of Python's `math`, 1e-12), within the `erfc` fit's error over the
+    /// density (about 1e-6); for `t = 10` the one-sided limit `t + Phi^-1(gamma)`; and always
+    /// between `z` and `z + t`.
+    #[test]
+    fn bias_aware_critical_value_matches_independent_roots() {
+        let levels = [0.5, 0.68, 0.8, 0.9, 0.95, 0.98, 0.99];
+        let quantiles = [0.6745, 0.9945, 1.2816, 1.6449, 1.9600, 2.3263, 2.5758];
+        for (g, z) in levels.iter().zip(quantiles) {
+            assert!(
+                (bias_aware_critical_value(0.0, *g) - z).abs() < 1e-4,
+                "level {g}"
+            );
+            for t in [0.3, 1.0, 4.0] {
+                let c = bias_aware_critical_value(t, *g);
+                assert!(c > z && c < z + t, "level {g}, t {t}: {c}");
+            }
+        }
+        for (t, g, c) in [
+            (1.0, 0.95, 2.646_145_548_2),
+            (2.0, 0.95, 3.644_853_707_1),
+            (1.0, 0.5, 1.050_544_292_9),
+            (2.0, 0.99, 4.326_347_878_8),
+            (10.0, 0.95, 11.644_853_627),
+        ] {
+            let got = bias_aware_critical_value(t, g);
+            assert!((got - c).abs() < 1e-5, "t {t}, level {g}: {got} vs {c}");
+        }
+        assert!(bias_aware_critical_value(1.0, 1.0).is_nan());
+        assert_eq!(bias_aware_half_width(0.0, 0.3, 0.95), 0.3);
+    }
+
+    /// The bias-aware interval's coverage is the nominal level for a bias at the bound: draws
+    /// of `e = B + se Z` with `B = 1.5 se` lie within `se cv(1.5)` in 95% of cases, within 3
+    /// binomial standard deviations (`3 sqrt(0.95 0.05 / R)` = 0.010 for `R = 4000`); the sum
+    /// `1.96 se + B` covers `Phi(1.96) - Phi(-4.96)`, 0.975, outside that band.
+    #[test]
+    fn bias_aware_interval_covers_nominally_at_the_bound() {
+        let (se, bias, reps) = (0.2, 0.3, 4000);
+        let half = bias_aware_half_width(se, bias, 0.95);
+        let mut rng = crate::synthetic::GaussianStream::new(11);
+        let (mut inside, mut inside_sum) = (0usize, 0usize);
+        for _ in 0..reps {
+            let e = bias + se * rng.normal();
+            inside += usize::from(e.abs() <= half);
+            inside_sum += usize::from(e.abs() <= 1.96 * se + bias);
+        }
+        let tol = 3.0 * (0.95 * 0.05 / reps as f64).sqrt();
+        let share = inside as f64 / reps as f64;
+        assert!((share - 0.95).abs() < tol, "coverage {share}");
+        assert!(inside_sum as f64 / reps as f64 > 0.95 + tol);
+    }
 
     /// Finite differences of the principal decomposition agree with the gradients of the
     /// module docs, at a generic shape operator.

@@ -13,6 +13,7 @@
 //! smallest and largest per-seed share at 95%.
 
 use super::plot::{draw_figure, register_font, Figure, Panel, Series};
+use crate::curvature::uncertainty::bias_aware_half_width;
 use crate::curvature::{CurvatureEstimator, MEstimation, Surface};
 use crate::field::{CurvatureField, PrincipalCurvatures};
 use crate::geometry::{MeshGeometry, NormalWeighting};
@@ -33,8 +34,10 @@ pub const Z: [f64; 7] = [0.6745, 0.9945, 1.2816, 1.6449, 1.9600, 2.3263, 2.5758]
 pub const AT_95: usize = 4;
 
 /// The intervals whose coverage is measured, in the order of [`Coverage::inside`]: `H`, `k1`
-/// and `k2` by `estimate +- z se`, then by `estimate +- (z se + B)` with the bias bound `B`
-/// ([`crate::field::CurvatureUncertainty::bias_mean`], `bias_k`; 0 where the vertex has none).
+/// and `k2` by `estimate +- z se`, then by the bias-aware `estimate +- se cv_gamma(B / se)`
+/// with the bias bound `B` ([`crate::field::CurvatureUncertainty::bias_mean`], `bias_k`; 0
+/// where the vertex has none) and `cv_gamma(t)` the `gamma` quantile of `|N(t, 1)|`
+/// ([`crate::curvature::uncertainty::bias_aware_half_width`]).
 pub const QUANTITIES: [&str; 6] = ["H", "k1", "k2", "H_biased", "k1_biased", "k2_biased"];
 
 /// The configuration of the calibration bench.
@@ -128,8 +131,13 @@ pub fn coverage_of(
             (v.k2 - t.k2, u.se_k2, bk),
         ];
         for (q, (err, se, b)) in cases.iter().enumerate() {
-            for (l, z) in Z.iter().enumerate() {
-                if err.abs() <= z * se + b {
+            for (l, (z, level)) in Z.iter().zip(NOMINAL).enumerate() {
+                let half = if q < 3 {
+                    z * se
+                } else {
+                    bias_aware_half_width(*se, *b, level)
+                };
+                if err.abs() <= half {
                     out.inside[q][l] += 1;
                 }
             }
@@ -357,7 +365,10 @@ pub fn reliability_figure(cells: &[CalibrationCell], q: usize, name: &str) -> Fi
         .collect();
     Figure {
         stem: format!("reliability_{name}"),
-        title: format!("Coverage of {name} +- z se (observed against nominal)"),
+        title: match name.strip_suffix("_biased") {
+            Some(base) => format!("Coverage of {base} +- se cv(B / se) (observed against nominal)"),
+            None => format!("Coverage of {name} +- z se (observed against nominal)"),
+        },
         x_label: "nominal level".into(),
         log_x: false,
         panels,
