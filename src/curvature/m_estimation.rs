@@ -479,11 +479,28 @@ struct Scratch<T> {
     pool: Option<PoolRecord>,
 }
 
-/// A vertex's result with its record for the pooled-bias pass.
-type FitWithRecord = (
-    std::result::Result<(RobustFit, Status), Status>,
-    Option<PoolRecord>,
-);
+/// A vertex's result: its robust fit and status, or why it has none.
+type VertexFit = std::result::Result<(RobustFit, Status), Status>;
+
+/// Moves item `k` of `items` to position `order[k]`, in place (`order` a permutation of the
+/// indices; one pass over its cycles, with a flag per item).
+fn scatter_in_place<T>(items: &mut [T], order: &[u32]) {
+    let mut done = vec![false; items.len()];
+    for i in 0..items.len() {
+        if done[i] {
+            continue;
+        }
+        // position `i` holds the item for `order[i]`: swap it there, and go on with the item
+        // that comes back, until the cycle closes at `i`
+        let mut j = order[i] as usize;
+        while j != i {
+            items.swap(i, j);
+            done[j] = true;
+            j = order[j] as usize;
+        }
+        done[i] = true;
+    }
+}
 
 /// A vertex's share of the pooled-bias pass ([`super::bias_pool`]): its bias slopes, its frame
 /// (whose normal signs its neighbours' slopes of `H`), and the fits the pass may choose from: the chosen
@@ -825,44 +842,55 @@ where
             mesh_noise,
             pool: None,
         };
-        let one = |s: &mut Scratch<R::Scratch>, v: usize| {
+        let order = region
+            .visit_order()
+            .filter(|o| is_permutation(o, region.len()));
+        // Each vertex's result and (with the pooled-bias pass) its record, as two vectors, so
+        // that the records go once the pass is done and the results are returned as they are.
+        // Centres run in the region's locality order when it has one (each fit is independent
+        // of the others, so only the order of the work changes), and are then put back at
+        // their own index.
+        fn in_order<A: Send, B: Send, T: Send>(
+            n: usize,
+            order: Option<&[u32]>,
+            init: impl Fn() -> T + Sync + Send,
+            f: impl Fn(&mut T, usize) -> (A, B) + Sync + Send,
+        ) -> (Vec<A>, Vec<B>) {
+            match order {
+                None => (0..n)
+                    .into_par_iter()
+                    .with_min_len(64)
+                    .map_init(init, f)
+                    .unzip(),
+                Some(order) => {
+                    let (mut a, mut b): (Vec<A>, Vec<B>) = order
+                        .par_iter()
+                        .with_min_len(64)
+                        .map_init(init, |s, &v| f(s, v as usize))
+                        .unzip();
+                    scatter_in_place(&mut a, order);
+                    scatter_in_place(&mut b, order);
+                    (a, b)
+                }
+            }
+        }
+        let Some(pool) = self.selector.bias_pooling() else {
+            let (fits, _): (Vec<VertexFit>, Vec<()>) =
+                in_order(region.len(), order, scratch, |s, v| {
+                    s.pool = None;
+                    (self.fit_one(region, initial, &irls, v, s), ())
+                });
+            return fits;
+        };
+        let (mut fits, records) = in_order(region.len(), order, scratch, |s, v| {
             s.pool = None;
             let r = self.fit_one(region, initial, &irls, v, s);
             (r, s.pool.take())
-        };
-        let mut out: Vec<_> = match region
-            .visit_order()
-            .filter(|o| is_permutation(o, region.len()))
-        {
-            None => (0..region.len())
-                .into_par_iter()
-                .with_min_len(64)
-                .map_init(scratch, one)
-                .collect(),
-            Some(order) => {
-                // Centres in the region's locality order (each fit is independent of the
-                // others, so only the order of the work changes), results put back at their
-                // own index.
-                let fitted: Vec<_> = order
-                    .par_iter()
-                    .with_min_len(64)
-                    .map_init(scratch, |s, &v| one(s, v as usize))
-                    .collect();
-                let mut out: Vec<Option<_>> = (0..region.len()).map(|_| None).collect();
-                for (&v, r) in order.iter().zip(fitted) {
-                    out[v as usize] = Some(r);
-                }
-                out.into_iter()
-                    .map(|r| r.expect("checked: the order is a permutation of the centres"))
-                    .collect()
-            }
-        };
-        if let Some(pool) = self.selector.bias_pooling() {
-            let graph = neighbours();
-            self.pool_pass(&mut out, &graph, pool);
-            bias_bounds(&mut out, &graph, pool);
-        }
-        out.into_iter().map(|(r, _)| r).collect()
+        });
+        let graph = neighbours();
+        self.pool_pass(&mut fits, &records, &graph, pool);
+        bias_bounds(&mut fits, &records, &graph, pool);
+        fits
     }
 
     /// Step 9, the pooled-bias pass ([`super::bias_pool`]): at every vertex with candidates, the slopes
@@ -872,7 +900,8 @@ where
     /// have their pooled bias removed from it ([`super::bias_pool::corrected`]).
     fn pool_pass(
         &self,
-        out: &mut [FitWithRecord],
+        out: &mut [VertexFit],
+        records: &[Option<PoolRecord>],
         graph: &crate::geometry::Csr,
         pool: super::bias_pool::BiasPooling,
     ) {
@@ -886,7 +915,6 @@ where
             replacement: Option<usize>,
             shape: Option<[f64; 3]>,
         }
-        let records: &[FitWithRecord] = out;
         let correcting = pool.deviator && pool.correct_deviator;
         let choices: Vec<Option<Choice>> = (0..records.len())
             .into_par_iter()
@@ -901,7 +929,7 @@ where
                     )
                 },
                 |(seen, slopes, fits, values), v| {
-                    let rec = records[v].1.as_ref()?;
+                    let rec = records[v].as_ref()?;
                     // (a vertex whose fit failed has no record)
                     let chosen = rec.chosen?;
                     if rec.lower.is_empty() && rec.upper.is_empty() && !correcting {
@@ -974,8 +1002,8 @@ where
                 },
             )
             .collect();
-        for (slot, choice) in out.iter_mut().zip(choices) {
-            let (Some(choice), Some(rec)) = (choice, slot.1.as_ref()) else {
+        for ((slot, choice), rec) in out.iter_mut().zip(choices).zip(records) {
+            let (Some(choice), Some(rec)) = (choice, rec.as_ref()) else {
                 continue;
             };
             if let Some(k) = choice.replacement {
@@ -985,9 +1013,9 @@ where
                 } else {
                     &rec.upper[k - n - 1]
                 };
-                slot.0 = Ok(c.robust_fit(rec.frame));
+                *slot = Ok(c.robust_fit(rec.frame));
             }
-            if let (Some([a, b, d]), Ok((fit, _))) = (choice.shape, slot.0.as_mut()) {
+            if let (Some([a, b, d]), Ok((fit, _))) = (choice.shape, slot.as_mut()) {
                 fit.shape = ShapeOperator::new(rec.frame, a, b, d);
             }
         }
@@ -1691,20 +1719,21 @@ fn nearest_graph<I: crate::neighborhood::SpatialIndex>(
 /// slope of `H` signed by the agreement of its normal with the vertex's), turned into bounds at
 /// the returned fit's radius by [`super::uncertainty::bias_bound`].
 fn bias_bounds(
-    out: &mut [FitWithRecord],
+    out: &mut [VertexFit],
+    records: &[Option<PoolRecord>],
     graph: &crate::geometry::Csr,
     pool: super::bias_pool::BiasPooling,
 ) {
     use super::bias_pool::{Pooled, Slope};
-    let records: &[FitWithRecord] = out;
+    let fits: &[VertexFit] = out;
     let bounds: Vec<Option<[f64; 2]>> = (0..records.len())
         .into_par_iter()
         .with_min_len(256)
         .map_init(
             || (Vec::<u32>::new(), Vec::<Slope>::new(), Vec::<f64>::new()),
             |(seen, slopes, values), v| {
-                let rec = records[v].1.as_ref()?;
-                let (fit, _) = records[v].0.as_ref().ok()?;
+                let rec = records[v].as_ref()?;
+                let (fit, _) = fits[v].as_ref().ok()?;
                 graph.rings_into(v as u32, pool.rings, seen);
                 ring_mean_slopes(records, rec, seen, slopes);
                 let mean = Pooled::of(slopes, values)?;
@@ -1720,7 +1749,7 @@ fn bias_bounds(
         )
         .collect();
     for (slot, b) in out.iter_mut().zip(bounds) {
-        if let Ok((fit, _)) = slot.0.as_mut() {
+        if let Ok((fit, _)) = slot.as_mut() {
             fit.bias = b;
         }
     }
@@ -1730,14 +1759,14 @@ fn bias_bounds(
 /// agreement of its normal with `rec`'s (the pooled-bias pass and the bias bounds, which pool
 /// them alike; a neighbour whose normal is perpendicular is left out).
 fn ring_mean_slopes(
-    records: &[FitWithRecord],
+    records: &[Option<PoolRecord>],
     rec: &PoolRecord,
     ring: &[u32],
     out: &mut Vec<super::bias_pool::Slope>,
 ) {
     out.clear();
     out.extend(ring.iter().filter_map(|&u| {
-        let r = records[u as usize].1.as_ref()?;
+        let r = records[u as usize].as_ref()?;
         let s = r.slope?;
         let agree = rec.frame.n.dot(&r.frame.n);
         (agree != 0.0).then(|| super::bias_pool::Slope {
@@ -1750,14 +1779,14 @@ fn ring_mean_slopes(
 /// Into `out`, the deviator slopes of the vertices `ring` (frame-invariant and non-negative:
 /// no sign to match).
 fn ring_deviator_slopes(
-    records: &[FitWithRecord],
+    records: &[Option<PoolRecord>],
     ring: &[u32],
     out: &mut Vec<super::bias_pool::Slope>,
 ) {
     out.clear();
     out.extend(
         ring.iter()
-            .filter_map(|&u| records[u as usize].1.as_ref()?.deviator_slope),
+            .filter_map(|&u| records[u as usize].as_ref()?.deviator_slope),
     );
 }
 
@@ -1996,6 +2025,34 @@ mod tests {
     /// The sequence of radii continues past the selector's steps only where the spacing floor
     /// exceeds the vertex's spacing, until it reaches `factor(steps - 1) floor`, by at most
     /// `MAX_EXTRA_STEPS`; a single-radius selector never changes.
+    /// `scatter_in_place` puts item `k` at `order[k]` for every permutation tried (cycles of
+    /// every length, the identity, one long cycle), as the direct scatter into a new vector.
+    #[test]
+    fn scatter_in_place_is_the_scatter() {
+        use rand::seq::SliceRandom;
+        use rand::SeedableRng;
+        let mut rng = rand::rngs::StdRng::seed_from_u64(5);
+        for n in [0usize, 1, 2, 7, 100] {
+            let mut orders: Vec<Vec<u32>> = vec![(0..n as u32).collect()];
+            orders.push((0..n as u32).map(|k| (k + 1) % n.max(1) as u32).collect());
+            for _ in 0..5 {
+                let mut o: Vec<u32> = (0..n as u32).collect();
+                o.shuffle(&mut rng);
+                orders.push(o);
+            }
+            for order in orders {
+                let items: Vec<usize> = (0..n).map(|k| 1000 + k).collect();
+                let mut direct = vec![0usize; n];
+                for (k, &v) in order.iter().enumerate() {
+                    direct[v as usize] = items[k];
+                }
+                let mut moved = items.clone();
+                scatter_in_place(&mut moved, &order);
+                assert_eq!(moved, direct, "{order:?}");
+            }
+        }
+    }
+
     #[test]
     fn the_sequence_extends_to_the_spacing_floor() {
         let adaptive = MEstimation::default().with_support_selector(Adaptive::DEFAULT);
