@@ -99,7 +99,6 @@ impl OneRing {
 
 /// One vertex's row of the field: the principal decomposition of its fit with the fit's
 /// status, or no value with the reason (`not-finite` for a decomposition that is not finite).
-/// The same rows as [`field_from_fits`].
 fn row_of(fit: VertexFit) -> (Option<PrincipalCurvatures>, Status) {
     match fit {
         Ok((op, status)) => {
@@ -117,17 +116,14 @@ fn row_of(fit: VertexFit) -> (Option<PrincipalCurvatures>, Status) {
 /// Turns per-vertex shape-operator fits into a [`CurvatureField`] (principal decomposition,
 /// statuses, non-finite values caught).
 pub(crate) fn field_from_fits(fits: &[VertexFit]) -> CurvatureField {
-    let mut field = CurvatureField::from_results(
-        fits.iter()
-            .map(|r| r.map(|(s, _)| s.principal()))
-            .collect::<Vec<std::result::Result<PrincipalCurvatures, Status>>>(),
-    );
-    for (st, fit) in field.status.iter_mut().zip(fits) {
-        if let (Status::Ok, Ok((_, s))) = (*st, fit) {
-            *st = *s;
-        }
+    let (values, status) = fits.iter().map(|f| row_of(*f)).unzip();
+    CurvatureField {
+        values,
+        status,
+        derivatives: None,
+        diagnostics: Vec::new(),
+        uncertainty: None,
     }
-    field
 }
 
 impl CurvatureEstimator for OneRing {
@@ -144,7 +140,7 @@ impl CurvatureEstimator for OneRing {
         if !self.derivatives {
             // one pass: each vertex's fit goes straight to its row, so no per-vertex shape
             // operators are kept beside the field (about 150 bytes a vertex)
-            let (values, status): (Vec<_>, Vec<_>) = (0..geom.vertex_count())
+            let (values, status) = (0..geom.vertex_count())
                 .into_par_iter()
                 .with_min_len(256)
                 .map(|v| row_of(fit_vertex(geom, v)))
@@ -178,8 +174,11 @@ mod tests {
     use crate::geometry::{NormalWeighting, Point3};
     use crate::synthetic::{icosphere, Noise};
 
-    /// The one-pass rows (no derivatives) are those of the shape operators' field, value for
-    /// value and status for status, on a noisy sphere with an isolated vertex (no normal).
+    /// The one-pass rows (no derivatives) are, value for value and status for status, the
+    /// principal decompositions of the per-vertex fits as `CurvatureField::from_results` makes
+    /// them (non-finite ones `not-finite`), with each fit's own status where it has an
+    /// estimate, and the rows of the path with derivatives; on a noisy sphere with an isolated
+    /// vertex (no normal).
     #[test]
     fn one_pass_rows_equal_the_fits_field() {
         let (noisy, _) = icosphere(3, 1.0)
@@ -190,9 +189,23 @@ mod tests {
         mesh.positions.push(Point3::new(5.0, 0.0, 0.0));
         let g = MeshGeometry::new(&mesh, NormalWeighting::Area);
         let fast = OneRing::default().estimate(Surface::Mesh(&g)).unwrap();
-        let full = field_from_fits(&OneRing::default().shape_operators(&g));
-        assert_eq!(fast.status, full.status);
-        assert_eq!(fast.values, full.values);
+        let fits = OneRing::default().shape_operators(&g);
+        let mut reference = CurvatureField::from_results(
+            fits.iter().map(|r| r.map(|(s, _)| s.principal())).collect(),
+        );
+        for (st, fit) in reference.status.iter_mut().zip(&fits) {
+            if let (Status::Ok, Ok((_, s))) = (*st, fit) {
+                *st = *s;
+            }
+        }
+        assert_eq!(fast.status, reference.status);
+        assert_eq!(fast.values, reference.values);
+        let with = OneRing::default()
+            .with_derivatives(true)
+            .estimate(Surface::Mesh(&g))
+            .unwrap();
+        assert_eq!(with.status, fast.status);
+        assert_eq!(with.values, fast.values);
         assert_ne!(*fast.status.last().unwrap(), Status::Ok);
     }
 }
