@@ -243,10 +243,22 @@ impl CloudPipeline {
         estimator: &dyn CurvatureEstimator,
         prepared: PreparedCloud<'_>,
     ) -> Result<CloudRun> {
-        // The tree built for the normals serves the support regions too (built once per cloud).
-        let mut field = estimator.estimate_cloud_with_tree(&prepared.geometry, &prepared.tree)?;
-        field.mark(&prepared.outliers, Status::Outlier);
-        let normals = prepared.geometry.normals;
+        // The tree built for the normals serves the support regions too (built once per cloud);
+        // the k-nearest table of the orientation is not used past it, and is dropped before
+        // the fits (`12 x 12` bytes a point at the default `k`).
+        let PreparedCloud {
+            geometry,
+            tree,
+            knn,
+            outliers,
+            report,
+        } = prepared;
+        drop(knn);
+        let mut field = estimator.estimate_cloud_with_tree(&geometry, &tree)?;
+        drop(tree);
+        field.mark(&outliers, Status::Outlier);
+        drop(outliers);
+        let normals = geometry.normals;
         for (axis, name) in ["nx", "ny", "nz"].iter().enumerate() {
             field.diagnostics.push(Column {
                 name: (*name).into(),
@@ -259,7 +271,7 @@ impl CloudPipeline {
         Ok(CloudRun {
             field,
             normals,
-            report: prepared.report,
+            report,
         })
     }
 

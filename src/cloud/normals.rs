@@ -410,26 +410,39 @@ fn component_score(
 pub fn estimate_normals(tree: &KdTree, options: &CloudNormalOptions) -> Result<ComputedNormals> {
     check_k(options.k)?;
     let points: Vec<Point3> = (0..tree.len()).map(|i| tree.point(i)).collect();
-    let (mut normals, degenerate, outliers) = match options.method {
+    estimate_normals_of(&points, tree, options)
+}
+
+/// [`estimate_normals`] on `points`, the points `tree` was built from (same order), so that
+/// a caller holding them needs no copy.
+fn estimate_normals_of(
+    points: &[Point3],
+    tree: &KdTree,
+    options: &CloudNormalOptions,
+) -> Result<ComputedNormals> {
+    check_k(options.k)?;
+    let (mut normals, degenerate, outliers, knn) = match options.method {
         NormalMethod::Pca => {
+            // One table serves the PCA and the orientation (both take the `k` nearest).
             let knn = tree.all_k_nearest(options.k)?;
-            let (normals, degenerate) = pca_normals(&points, &knn)?;
-            (normals, degenerate, Vec::new())
+            let (normals, degenerate) = pca_normals(points, &knn)?;
+            (normals, degenerate, Vec::new(), knn)
         }
         NormalMethod::Jet => {
-            let jets = jet_normals(&points, tree, &options.jet)?;
-            let outliers: Vec<bool> = jets.iter().map(|j| j.outlier).collect();
-            let normals: Vec<Vec3> = jets.iter().map(|j| j.normal).collect();
+            let jets = jet_normals(points, tree, &options.jet)?;
             let degenerate = jets
                 .iter()
                 .filter(|j| !j.outlier && j.normal == Vec3::zeros())
                 .count();
-            (normals, degenerate, outliers)
+            let (normals, outliers): (Vec<Vec3>, Vec<bool>) =
+                jets.into_iter().map(|j| (j.normal, j.outlier)).unzip();
+            // The jets are gone before the table of the orientation is made.
+            let knn = tree.all_k_nearest(options.k)?;
+            (normals, degenerate, outliers, knn)
         }
     };
-    let knn = tree.all_k_nearest(options.k)?;
     let (components, flipped_components) =
-        orient_normals(&points, &knn, &mut normals, options.viewpoint)?;
+        orient_normals(points, &knn, &mut normals, options.viewpoint)?;
     let report = NormalReport {
         source: NormalSource::Computed,
         method: Some(options.method),
@@ -549,7 +562,7 @@ pub fn prepare_cloud<'a>(
             })
         }
         _ => {
-            let c = estimate_normals(&tree, options)?;
+            let c = estimate_normals_of(&cloud.positions, &tree, options)?;
             Ok(PreparedCloud {
                 geometry: CloudGeometry {
                     cloud,

@@ -1699,19 +1699,25 @@ fn nearest_graph<I: crate::neighborhood::SpatialIndex>(
     index: &I,
     k: usize,
 ) -> crate::geometry::Csr {
-    let rows: Vec<Vec<u32>> = (0..positions.len())
-        .into_par_iter()
+    // One flat table of `k` entries a point (u32::MAX pads a row with fewer, on a cloud of at
+    // most `k` points), compacted in place: no vector per row.
+    const PAD: u32 = u32::MAX;
+    if k == 0 {
+        return crate::geometry::Csr::from_rows((0..positions.len()).map(|_| []));
+    }
+    let mut table = vec![PAD; positions.len() * k];
+    table
+        .par_chunks_mut(k)
+        .enumerate()
         .with_min_len(256)
-        .map_init(Vec::new, |hits, i| {
+        .for_each_init(Vec::new, |hits, (i, row)| {
             index.k_nearest(&positions[i], k + 1, hits);
-            hits.iter()
-                .map(|h| h.index)
-                .filter(|&j| j as usize != i)
-                .take(k)
-                .collect()
-        })
-        .collect();
-    crate::geometry::Csr::from_rows(rows)
+            let others = hits.iter().map(|h| h.index).filter(|&j| j as usize != i);
+            for (slot, j) in row.iter_mut().zip(others) {
+                *slot = j;
+            }
+        });
+    crate::geometry::Csr::from_padded(table, k, PAD)
 }
 
 /// The bias bounds of every vertex's returned fit ([`RobustFit::bias`]): the slopes of `H` and

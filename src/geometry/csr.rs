@@ -46,6 +46,43 @@ impl Csr {
         Self { offsets, items }
     }
 
+    /// Builds from a fixed-stride table: row `i` is the entries of
+    /// `table[i * stride .. (i + 1) * stride]` before the first `pad` (all of them when there
+    /// is none). The rows are moved to the front of `table` in place, so no second array of
+    /// the items is made.
+    ///
+    /// # Panics
+    /// If `stride` is 0 or does not divide `table.len()`.
+    pub fn from_padded(mut table: Vec<u32>, stride: usize, pad: u32) -> Self {
+        assert!(
+            stride > 0 && table.len() % stride == 0,
+            "stride {stride} does not divide the table's {} entries",
+            table.len()
+        );
+        let rows = table.len() / stride;
+        let mut offsets = Vec::with_capacity(rows + 1);
+        offsets.push(0);
+        let mut len = 0;
+        for r in 0..rows {
+            for k in r * stride..(r + 1) * stride {
+                let item = table[k];
+                if item == pad {
+                    break;
+                }
+                // `len <= k`: the write never passes the entries still to be read.
+                table[len] = item;
+                len += 1;
+            }
+            offsets.push(len);
+        }
+        table.truncate(len);
+        table.shrink_to_fit();
+        Self {
+            offsets,
+            items: table,
+        }
+    }
+
     /// Number of rows.
     pub fn rows(&self) -> usize {
         self.offsets.len() - 1
@@ -125,5 +162,24 @@ impl Csr {
     /// Total number of items over all rows.
     pub fn total(&self) -> usize {
         self.items.len()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Csr;
+
+    /// `from_padded` gives the rows of `from_rows` for full rows, short rows, empty rows and a
+    /// pad at the first entry.
+    #[test]
+    fn from_padded_is_from_rows() {
+        const P: u32 = u32::MAX;
+        let table = vec![1, 2, 3, 4, P, P, P, P, P, 5, 6, P, 7, 8, 9];
+        let rows: Vec<Vec<u32>> = vec![vec![1, 2, 3], vec![4], vec![], vec![5, 6], vec![7, 8, 9]];
+        assert_eq!(Csr::from_padded(table, 3, P), Csr::from_rows(rows));
+        assert_eq!(
+            Csr::from_padded(Vec::new(), 2, P),
+            Csr::from_rows(Vec::<Vec<u32>>::new())
+        );
     }
 }
