@@ -502,19 +502,36 @@ fn scatter_in_place<T>(items: &mut [T], order: &[u32]) {
     }
 }
 
-/// A vertex's share of the pooled-bias pass ([`super::bias_pool`]): its bias slopes, its frame
-/// (whose normal signs its neighbours' slopes of `H`), and the fits the pass may choose from: the chosen
-/// one (`None` when the choice is fixed: guarded, or the initial candidate), the IRLS fits
-/// below it, up to [`super::bias_pool::BiasPooling::max_down`] of them, in order, and the
-/// fitted ones above it, up to [`super::bias_pool::BiasPooling::reach_up`].
+/// A vertex's share of the pooled-bias pass ([`super::bias_pool`]): its bias slopes and the
+/// fits the pass may choose from: the chosen one (`None` when the choice is fixed: guarded, or
+/// the initial candidate), the IRLS fits below it, up to
+/// [`super::bias_pool::BiasPooling::max_down`] of them, in order, and the fitted ones above
+/// it, up to [`super::bias_pool::BiasPooling::reach_up`]. A vertex with a record has a fit
+/// (`Ok`), whose shape operator's frame is the one the candidates are written in (its normal
+/// signs the neighbours' slopes of `H`); the pass keeps that frame, so the record holds no
+/// copy of it.
 struct PoolRecord {
     slope: Option<super::bias_pool::Slope>,
     /// The deviator's slope (with [`super::bias_pool::BiasPooling::deviator`]).
     deviator_slope: Option<super::bias_pool::Slope>,
-    frame: crate::geometry::Frame,
     chosen: Option<RadiusFit>,
-    lower: Vec<Candidate>,
-    upper: Vec<Candidate>,
+    /// The candidates below the chosen fit, then those above it, in one slice of exactly their
+    /// number (one allocation a vertex, none where the choice is fixed).
+    candidates: Box<[Candidate]>,
+    /// How many of `candidates` are below the chosen fit.
+    below: usize,
+}
+
+impl PoolRecord {
+    /// The candidates below the chosen fit, in order.
+    fn lower(&self) -> &[Candidate] {
+        &self.candidates[..self.below]
+    }
+
+    /// The candidates above the chosen fit, in order.
+    fn upper(&self) -> &[Candidate] {
+        &self.candidates[self.below..]
+    }
 }
 
 /// A fit the pooled-bias pass may return instead of the chosen one, with what its
@@ -916,6 +933,7 @@ where
             shape: Option<[f64; 3]>,
         }
         let correcting = pool.deviator && pool.correct_deviator;
+        let results: &[VertexFit] = out;
         let choices: Vec<Option<Choice>> = (0..records.len())
             .into_par_iter()
             .with_min_len(256)
@@ -932,12 +950,13 @@ where
                     let rec = records[v].as_ref()?;
                     // (a vertex whose fit failed has no record)
                     let chosen = rec.chosen?;
-                    if rec.lower.is_empty() && rec.upper.is_empty() && !correcting {
+                    if rec.candidates.is_empty() && !correcting {
                         return None;
                     }
+                    let normal = frame_of(results, v)?.n;
                     // the vertex and its rings, breadth first (a few dozen vertices)
                     graph.rings_into(v as u32, pool.rings, seen);
-                    ring_mean_slopes(records, rec, seen, slopes);
+                    ring_mean_slopes(records, results, normal, seen, slopes);
                     let mean = Pooled::of(slopes, values)?;
                     // the pessimistic slope of `H`, for the moves up ("Reaching up", "The
                     // mean's own radius")
@@ -960,14 +979,14 @@ where
                         }
                     }
                     fits.clear();
-                    fits.extend(rec.lower.iter().map(|c| c.fit));
+                    fits.extend(rec.lower().iter().map(|c| c.fit));
                     fits.push(chosen);
                     let last = fits.len() - 1;
                     let mut k =
                         least_error(fits, last, &parts[..n_parts], pool.max_down, |a, b| {
                             self.selector.compatible(a, b)
                         });
-                    fits.extend(rec.upper.iter().map(|c| c.fit));
+                    fits.extend(rec.upper().iter().map(|c| c.fit));
                     if let Some(dev_up) =
                         deviator_upper.filter(|_| k == last && fits.len() > last + 1)
                     {
@@ -1006,17 +1025,21 @@ where
             let (Some(choice), Some(rec)) = (choice, rec.as_ref()) else {
                 continue;
             };
+            let Ok((fit, _)) = slot.as_ref() else {
+                continue;
+            };
+            let frame = fit.shape.frame;
             if let Some(k) = choice.replacement {
-                let n = rec.lower.len();
+                let n = rec.below;
                 let c = if k < n {
-                    &rec.lower[k]
+                    &rec.candidates[k]
                 } else {
-                    &rec.upper[k - n - 1]
+                    &rec.candidates[k - 1]
                 };
-                *slot = Ok(c.robust_fit(rec.frame));
+                *slot = Ok(c.robust_fit(frame));
             }
             if let (Some([a, b, d]), Ok((fit, _))) = (choice.shape, slot.as_mut()) {
-                fit.shape = ShapeOperator::new(rec.frame, a, b, d);
+                fit.shape = ShapeOperator::new(frame, a, b, d);
             }
         }
     }
@@ -1062,7 +1085,7 @@ where
             reduced,
         };
         if let Some(pool) = self.selector.bias_pooling() {
-            s.pool = Some(self.pool_record(pool, frame, &chosen, s));
+            s.pool = Some(self.pool_record(pool, &chosen, s));
         }
         Ok(chosen.candidate(s, chosen.index, guarded).robust_fit(frame))
     }
@@ -1538,18 +1561,22 @@ where
     fn pool_record<T>(
         &self,
         pool: super::bias_pool::BiasPooling,
-        frame: crate::geometry::Frame,
         chosen: &Chosen,
         s: &Scratch<T>,
     ) -> PoolRecord {
         let index = chosen.index;
         let fixed = chosen.guarded || s.fits[index].initial || index != chosen.decided;
-        let around = |range: std::ops::Range<usize>| -> Vec<Candidate> {
-            if fixed {
-                Vec::new()
-            } else {
-                range.map(|k| chosen.candidate(s, k, false)).collect()
-            }
+        let lower = index.saturating_sub(pool.max_down).max(chosen.offset)..index;
+        let upper = index + 1..s.fits.len().min(index + 1 + pool.reach_up);
+        let (candidates, below) = if fixed {
+            (Box::default(), 0)
+        } else {
+            let below = lower.len();
+            let all: Box<[Candidate]> = lower
+                .chain(upper)
+                .map(|k| chosen.candidate(s, k, false))
+                .collect();
+            (all, below)
         };
         PoolRecord {
             slope: super::bias_pool::slope_of(&s.fits, super::bias_pool::Part::Mean),
@@ -1557,10 +1584,9 @@ where
                 .deviator
                 .then(|| super::bias_pool::slope_of(&s.fits, super::bias_pool::Part::Deviator))
                 .flatten(),
-            frame,
             chosen: (!fixed).then_some(s.fits[index]),
-            lower: around(index.saturating_sub(pool.max_down).max(chosen.offset)..index),
-            upper: around(index + 1..s.fits.len().min(index + 1 + pool.reach_up)),
+            candidates,
+            below,
         }
     }
 
@@ -1738,10 +1764,10 @@ fn bias_bounds(
         .map_init(
             || (Vec::<u32>::new(), Vec::<Slope>::new(), Vec::<f64>::new()),
             |(seen, slopes, values), v| {
-                let rec = records[v].as_ref()?;
+                records[v].as_ref()?;
                 let (fit, _) = fits[v].as_ref().ok()?;
                 graph.rings_into(v as u32, pool.rings, seen);
-                ring_mean_slopes(records, rec, seen, slopes);
+                ring_mean_slopes(records, fits, fit.shape.frame.n, seen, slopes);
                 let mean = Pooled::of(slopes, values)?;
                 ring_deviator_slopes(records, seen, slopes);
                 let dev = Pooled::of(slopes, values);
@@ -1762,11 +1788,13 @@ fn bias_bounds(
 }
 
 /// Into `out`, the slopes of `H` of the vertices `ring` (with records), each signed by the
-/// agreement of its normal with `rec`'s (the pooled-bias pass and the bias bounds, which pool
-/// them alike; a neighbour whose normal is perpendicular is left out).
+/// agreement of its normal (its fit's frame, [`PoolRecord`]) with `normal`, the centre's (the
+/// pooled-bias pass and the bias bounds, which pool them alike; a neighbour whose normal is
+/// perpendicular is left out).
 fn ring_mean_slopes(
     records: &[Option<PoolRecord>],
-    rec: &PoolRecord,
+    fits: &[VertexFit],
+    normal: crate::geometry::Vec3,
     ring: &[u32],
     out: &mut Vec<super::bias_pool::Slope>,
 ) {
@@ -1774,12 +1802,18 @@ fn ring_mean_slopes(
     out.extend(ring.iter().filter_map(|&u| {
         let r = records[u as usize].as_ref()?;
         let s = r.slope?;
-        let agree = rec.frame.n.dot(&r.frame.n);
+        let agree = normal.dot(&frame_of(fits, u as usize)?.n);
         (agree != 0.0).then(|| super::bias_pool::Slope {
             value: s.value * agree.signum(),
             variance: s.variance,
         })
     }));
+}
+
+/// The frame of vertex `v`'s fit (`None` where it failed; a vertex with a [`PoolRecord`] has
+/// a fit).
+fn frame_of(fits: &[VertexFit], v: usize) -> Option<&crate::geometry::Frame> {
+    fits[v].as_ref().ok().map(|(f, _)| &f.shape.frame)
 }
 
 /// Into `out`, the deviator slopes of the vertices `ring` (frame-invariant and non-negative:
