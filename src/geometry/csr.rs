@@ -55,7 +55,7 @@ impl Csr {
     /// If `stride` is 0 or does not divide `table.len()`.
     pub fn from_padded(mut table: Vec<u32>, stride: usize, pad: u32) -> Self {
         assert!(
-            stride > 0 && table.len() % stride == 0,
+            stride > 0 && table.len().is_multiple_of(stride),
             "stride {stride} does not divide the table's {} entries",
             table.len()
         );
