@@ -111,20 +111,7 @@ impl MeshPipeline {
     ) -> Result<MeshGeometry<'m>> {
         let topology = topology.unwrap_or_else(|| Topology::new(mesh));
         let mut g = match given {
-            Some(n) => {
-                if n.len() != mesh.vertex_count() {
-                    return Err(Error::InvalidMesh(format!(
-                        "{} normals given for {} vertices",
-                        n.len(),
-                        mesh.vertex_count()
-                    )));
-                }
-                // (the area-weighted normals are computed and replaced, as
-                // `MeshGeometry::with_normals` does)
-                let mut g = MeshGeometry::with_topology(mesh, topology, NormalWeighting::Area);
-                g.vertex_normals = n;
-                g
-            }
+            Some(n) => MeshGeometry::with_topology_and_normals(mesh, topology, n)?,
             None => MeshGeometry::with_topology(mesh, topology, self.weighting),
         };
         if let Some(o) = oriented {

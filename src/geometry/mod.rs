@@ -76,6 +76,17 @@ impl<'a> MeshGeometry<'a> {
     /// analytic normals of a synthetic surface, or normals read from a file). They must be unit
     /// length or zero; their count must match the vertex count.
     pub fn with_normals(mesh: &'a TriMesh, vertex_normals: Vec<Vec3>) -> crate::Result<Self> {
+        Self::with_topology_and_normals(mesh, Topology::new(mesh), vertex_normals)
+    }
+
+    /// [`MeshGeometry::with_normals`] with the topology already computed (`topology` must be
+    /// `Topology::new(mesh)`). [`MeshGeometry::normal_weighting`] is `Area`, the weighting the
+    /// given normals stand in for.
+    pub fn with_topology_and_normals(
+        mesh: &'a TriMesh,
+        topology: Topology,
+        vertex_normals: Vec<Vec3>,
+    ) -> crate::Result<Self> {
         if vertex_normals.len() != mesh.vertex_count() {
             return Err(crate::Error::InvalidMesh(format!(
                 "{} normals given for {} vertices",
@@ -83,9 +94,15 @@ impl<'a> MeshGeometry<'a> {
                 mesh.vertex_count()
             )));
         }
-        let mut g = Self::new(mesh, NormalWeighting::Area);
-        g.vertex_normals = vertex_normals;
-        Ok(g)
+        Ok(Self {
+            mesh,
+            topology,
+            face_normals: normals::face_normals(mesh),
+            face_areas: normals::face_areas(mesh),
+            corner_areas: areas::mixed_voronoi_areas(mesh),
+            vertex_normals,
+            normal_weighting: NormalWeighting::Area,
+        })
     }
 
     /// Number of vertices.

@@ -69,7 +69,35 @@ OPTIONS = (
 )
 
 
-class Curvature(Mapping):
+class _Fields(Mapping):
+    """Per-row numpy arrays by attribute or by key."""
+
+    _KIND = "result"
+
+    def __init__(self, data: dict):
+        self._data = dict(data)
+
+    def __getitem__(self, key: str) -> Any:
+        return self._data[key]
+
+    def __getattr__(self, name: str) -> Any:
+        if name.startswith("_"):
+            raise AttributeError(name)
+        try:
+            return self[name]
+        except KeyError:
+            raise AttributeError(
+                f"{self._KIND} has no field {name!r} (fields: {', '.join(self._data)})"
+            ) from None
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self._data)
+
+    def __len__(self) -> int:
+        return len(self._data)
+
+
+class Curvature(_Fields):
     """The result of :func:`estimate`: per-vertex numpy arrays, by attribute or by key.
 
     Fields (``n`` = number of vertices or points, in input order):
@@ -77,8 +105,9 @@ class Curvature(Mapping):
     * ``k1``, ``k2``, ``mean``, ``gauss``: float arrays of shape (n,); NaN where a vertex has no
       estimate (the CLI's empty CSV fields);
     * ``d1``, ``d2``: principal directions, (n, 3), NaN rows where there is no estimate;
-    * ``status``: (n,) array of names: ``ok``, ``fallback`` (estimated), or why there is no
-      estimate (``insufficient-neighbours``, ``no-normal``, ``not-finite``);
+    * ``status``: (n,) array of names: ``ok``, ``fallback``, ``non-orientable``,
+      ``non-manifold`` (estimated; README's CSV section says what each means), or why there is
+      no estimate (``insufficient-neighbours``, ``no-normal``, ``not-finite``, ``outlier``);
     * ``derivatives``: (n, 4) ``[C111, C112, C122, C222]`` in the principal frame when asked
       for (``derivatives=True``), else None;
     * ``diagnostics``: dict of name to (n,) float array (the CLI's extra CSV columns, such as
@@ -90,11 +119,11 @@ class Curvature(Mapping):
     """
 
     _FIELDS = ("k1", "k2", "mean", "gauss", "d1", "d2", "status", "derivatives", "diagnostics")
+    _KIND = "Curvature"
 
     def __init__(self, data: dict):
-        data = dict(data)
-        data["status"] = np.asarray(data["status"], dtype=str)
-        self._data = data
+        super().__init__(data)
+        self._data["status"] = np.asarray(self._data["status"], dtype=str)
 
     def __getitem__(self, key: str) -> Any:
         if key in self._data:
@@ -102,22 +131,6 @@ class Curvature(Mapping):
         if key in self._data["diagnostics"]:
             return self._data["diagnostics"][key]
         raise KeyError(key)
-
-    def __getattr__(self, name: str) -> Any:
-        if name.startswith("_"):
-            raise AttributeError(name)
-        try:
-            return self[name]
-        except KeyError:
-            raise AttributeError(
-                f"Curvature has no field {name!r} (fields: {', '.join(self._data)})"
-            ) from None
-
-    def __iter__(self) -> Iterator[str]:
-        return iter(self._data)
-
-    def __len__(self) -> int:
-        return len(self._data)
 
     @property
     def n(self) -> int:
@@ -254,34 +267,6 @@ def estimate(
     f = None if faces is None else _ints("faces", faces, 2)
     n = None if normals is None else _floats("normals", normals)
     return Curvature(_curvest.estimate(v, f, method, n, options))
-
-
-class _Fields(Mapping):
-    """Per-row numpy arrays by attribute or by key."""
-
-    _KIND = "result"
-
-    def __init__(self, data: dict):
-        self._data = dict(data)
-
-    def __getitem__(self, key: str) -> Any:
-        return self._data[key]
-
-    def __getattr__(self, name: str) -> Any:
-        if name.startswith("_"):
-            raise AttributeError(name)
-        try:
-            return self._data[name]
-        except KeyError:
-            raise AttributeError(
-                f"{self._KIND} has no field {name!r} (fields: {', '.join(self._data)})"
-            ) from None
-
-    def __iter__(self) -> Iterator[str]:
-        return iter(self._data)
-
-    def __len__(self) -> int:
-        return len(self._data)
 
 
 class Normals(_Fields):
