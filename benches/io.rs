@@ -4,7 +4,9 @@
 //!
 //! Run: `cargo bench --bench io`. The CSV writer formats blocks of rows in parallel, so the
 //! ratio of the 1-thread to the 2-thread median is its parallel gain; the output bytes are the
-//! same for both (src/io/csv.rs tests).
+//! same for both (src/io/csv.rs tests). `write_csv` writes into memory, `write_csv_file` into a
+//! file in the temporary folder, as `estimate` does (there a batch of blocks goes to the kernel
+//! while the next is formatted).
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use curvest::curvature::{CurvatureEstimator, OneRing, Surface};
@@ -55,6 +57,14 @@ fn bench(c: &mut Criterion) {
                 out.len()
             })
         });
+        let path =
+            std::env::temp_dir().join(format!("curvest-bench-io-{}.csv", std::process::id()));
+        g.bench_with_input(
+            BenchmarkId::new("write_csv_file", threads),
+            &field,
+            |b, f| b.iter(|| pool.install(|| io::write_csv_path(&path, f)).unwrap()),
+        );
+        std::fs::remove_file(&path).ok();
     }
     g.finish();
 }
