@@ -14,7 +14,7 @@ use clap::{Args, Parser, Subcommand, ValueEnum};
 use curvest::cloud::{
     CloudNormalOptions, NormalMethod, NormalReport, NormalSource, DEFAULT_NORMAL_K,
 };
-use curvest::curvature::CurvatureEstimator;
+use curvest::curvature::{CurvatureEstimator, Surface};
 use curvest::field::{Column, CurvatureField};
 use curvest::geometry::validate::{validate_cloud, validate_mesh};
 use curvest::geometry::{NormalWeighting, Point3, PointCloud, Topology, Vec3};
@@ -249,8 +249,6 @@ fn speed_run(args: &EstimateArgs) -> Result<()> {
     write_estimate(args, kind, &computed)?;
     clock.lap(4);
     println!("{}", clock.run.to_line());
-    // as in `run_estimate`: the process ends next
-    std::mem::forget(computed);
     Ok(())
 }
 
@@ -977,8 +975,7 @@ fn normal_note(report: &NormalReport, options: &CloudNormalOptions, points: usiz
 }
 
 /// The cloud path: unit normals by [`prepare_cloud`] (given ones kept unless
-/// `--recompute-normals`), then the estimator on
-/// [`curvest::curvature::Surface::Cloud`]. Prints the normal report
+/// `--recompute-normals`), then the estimator on [`Surface::Cloud`]. Prints the normal report
 /// as a note (unless `--quiet`) and warns about points left without a normal.
 fn estimate_cloud(
     args: &EstimateArgs,
@@ -1046,12 +1043,7 @@ fn run_estimate(
     estimator: &dyn CurvatureEstimator,
 ) -> Result<()> {
     let computed = compute_estimate(args, estimator, &mut Clock::start())?;
-    write_estimate(args, kind, &computed)?;
-    // The process ends next and its memory goes with it: the mesh, the field and the file's
-    // data are not freed one vector at a time (unmapping them is about 1% of the one-ring
-    // process on a 1M-face mesh).
-    std::mem::forget(computed);
-    Ok(())
+    write_estimate(args, kind, &computed)
 }
 
 /// What the estimate path computes before writing (also the input of `render`).
@@ -1186,8 +1178,8 @@ fn compute_estimate(
             let field = pool.install(|| -> Result<CurvatureField> {
                 let g = pipeline.geometry(m, oriented.as_ref(), topology.take(), None)?;
                 clock.lap(2);
-                let (mut field, non_manifold) = pipeline.estimate(estimator, &g)?;
-                let flagged = pipeline.finish(&mut field, &g, oriented.as_ref(), &non_manifold);
+                let mut field = estimator.estimate(Surface::Mesh(&g))?;
+                let flagged = pipeline.finish(&mut field, &g, oriented.as_ref());
                 if flagged > 0 {
                     eprintln!(
                         "warning: {flagged} estimated vertices are non-manifold (several fans, or \
@@ -1313,7 +1305,6 @@ fn main() -> ExitCode {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use curvest::curvature::Surface;
     use curvest::field::{PrincipalCurvatures, Status};
 
     /// A stand-in estimator: k1 = vertex index, k2 = 0, no estimate at the last vertex; it

@@ -8,9 +8,7 @@
 //! 2. [`MeshPipeline::geometry`]: vertex normals by the chosen [`NormalWeighting`] (or the
 //!    given ones), with the vertices of a non-orientable component's seam taking their own
 //!    fan's normal ([`local_fan_normal`]);
-//! 3. [`MeshPipeline::estimate`]: the estimator on [`Surface::Mesh`], and beside it the
-//!    non-manifold vertices ([`non_manifold_vertices`], a serial pass that the estimator's
-//!    parallel work hides);
+//! 3. the estimator on [`Surface::Mesh`];
 //! 4. [`MeshPipeline::finish`]: the statuses `non-orientable` (vertices of a non-orientable
 //!    component, whose sign follows a local orientation) and `non-manifold` (several fans, or
 //!    an edge of more than two faces: the estimate mixes the sheets that meet there), and the
@@ -126,35 +124,22 @@ impl MeshPipeline {
         Ok(g)
     }
 
-    /// Stage 3: the estimator on `g`, and, in the same rayon context beside it
-    /// ([`rayon::join`]), the non-manifold vertices of `g` ([`non_manifold_vertices`]) that
-    /// stage 4 flags.
-    pub fn estimate(
-        &self,
-        estimator: &dyn CurvatureEstimator,
-        g: &MeshGeometry<'_>,
-    ) -> Result<(CurvatureField, Vec<bool>)> {
-        let (field, non_manifold) = rayon::join(
-            || estimator.estimate(Surface::Mesh(g)),
-            || non_manifold_vertices(g.mesh, &g.topology),
-        );
-        Ok((field?, non_manifold))
-    }
-
-    /// Stage 4: the statuses of the orientation and of the non-manifold vertices (stage 3's
-    /// `non_manifold`, one flag per vertex of `g`), and the derivatives when asked for; returns
-    /// the number of estimated vertices flagged `non-manifold`.
+    /// Stage 4: the statuses of the orientation and of non-manifold vertices, and the
+    /// derivatives when asked for; returns the number of estimated vertices flagged
+    /// `non-manifold`.
     pub fn finish(
         &self,
         field: &mut CurvatureField,
         g: &MeshGeometry<'_>,
         oriented: Option<&Oriented<'_>>,
-        non_manifold: &[bool],
     ) -> usize {
         if let Some(o) = oriented {
             field.flag(&o.non_orientable_vertex, Status::NonOrientable);
         }
-        field.flag(non_manifold, Status::NonManifold);
+        field.flag(
+            &non_manifold_vertices(g.mesh, &g.topology),
+            Status::NonManifold,
+        );
         if self.derivatives && field.derivatives.is_none() {
             field.derivatives = Some(derivative::fit_derivatives_from_field(g, field));
         }
@@ -176,8 +161,8 @@ impl MeshPipeline {
         let (oriented, topology) = self.orient(mesh);
         let m = oriented.as_ref().map_or(mesh, |o| &*o.mesh);
         let g = self.geometry(m, oriented.as_ref(), topology, given)?;
-        let (mut field, flags) = self.estimate(estimator, &g)?;
-        let non_manifold = self.finish(&mut field, &g, oriented.as_ref(), &flags);
+        let mut field = estimator.estimate(Surface::Mesh(&g))?;
+        let non_manifold = self.finish(&mut field, &g, oriented.as_ref());
         Ok(MeshRun {
             field,
             oriented,

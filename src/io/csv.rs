@@ -66,9 +66,8 @@ pub const STATUS_COLUMN: &str = "status";
 /// value) has empty fields.
 /// Numbers round-trip exactly (the shortest representation of the `f64`, as `"{}"` prints it,
 /// from Ryu's digits). Rows are formatted in blocks of 8,192 under rayon and
-/// written in order with one `write_all` per block (so `w` needs no buffering of its own), a
-/// batch of blocks being written while the next batch is formatted; the text is the same for
-/// any number of threads.
+/// written in order with one `write_all` per block (so `w` needs no buffering of its own); the
+/// text is the same for any number of threads.
 ///
 /// ```
 /// use curvest::field::{CurvatureField, PrincipalCurvatures, Status};
@@ -83,7 +82,7 @@ pub const STATUS_COLUMN: &str = "status";
 /// assert_eq!(rows[1], "1,0.5,0.75,0.5,1,0,0,0,1,0,ok");
 /// assert_eq!(rows[2], ",,,,,,,,,,no-normal");
 /// ```
-pub fn write_csv(w: impl Write + Send, field: &CurvatureField) -> io::Result<()> {
+pub fn write_csv(w: impl Write, field: &CurvatureField) -> io::Result<()> {
     let rows = field.len();
     check_len("status", field.status.len(), rows)?;
     if let Some(d) = &field.derivatives {
@@ -111,35 +110,28 @@ pub fn write_csv(w: impl Write + Send, field: &CurvatureField) -> io::Result<()>
     w.write_all(line.as_bytes())?;
     // Blocks of rows are formatted in parallel, each into its own reused buffer, and written
     // in order: the bytes do not depend on the thread count, and memory stays at a few blocks.
-    // Two sets of buffers alternate, so that one batch is written while the next is formatted.
+    use rayon::prelude::*;
     let blocks = rows.div_ceil(CSV_BLOCK_ROWS);
     let batch = rayon::current_num_threads().max(1) * 2;
-    let format = |bufs: &mut [Vec<u8>], start: usize| {
-        use rayon::prelude::*;
-        bufs.par_iter_mut().enumerate().for_each(|(k, buf)| {
-            buf.clear();
-            let first = (start + k) * CSV_BLOCK_ROWS;
-            let mut digits = ryu::Buffer::new();
-            for i in first..(first + CSV_BLOCK_ROWS).min(rows) {
-                push_row(buf, &mut digits, field, &extra, i);
-            }
-        });
-    };
-    let size = batch.min(blocks);
-    let (mut ready, mut next) = (vec![Vec::new(); size], vec![Vec::new(); size]);
+    let mut buffers: Vec<Vec<u8>> = vec![Vec::new(); batch.min(blocks)];
     let mut start = 0;
-    let mut len = size;
-    format(&mut ready[..len], start);
-    while len > 0 {
-        let following = start + len;
-        let next_len = batch.min(blocks - following);
-        let (written, ()) = rayon::join(
-            || ready[..len].iter().try_for_each(|buf| w.write_all(buf)),
-            || format(&mut next[..next_len], following),
-        );
-        written?;
-        std::mem::swap(&mut ready, &mut next);
-        (start, len) = (following, next_len);
+    while start < blocks {
+        let end = (start + batch).min(blocks);
+        buffers[..end - start]
+            .par_iter_mut()
+            .enumerate()
+            .for_each(|(k, buf)| {
+                buf.clear();
+                let first = (start + k) * CSV_BLOCK_ROWS;
+                let mut digits = ryu::Buffer::new();
+                for i in first..(first + CSV_BLOCK_ROWS).min(rows) {
+                    push_row(buf, &mut digits, field, &extra, i);
+                }
+            });
+        for buf in &buffers[..end - start] {
+            w.write_all(buf)?;
+        }
+        start = end;
     }
     w.flush()
 }
