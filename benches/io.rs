@@ -5,8 +5,8 @@
 //! Run: `cargo bench --bench io`. The CSV writer formats blocks of rows in parallel, so the
 //! ratio of the 1-thread to the 2-thread median is its parallel gain; the output bytes are the
 //! same for both (src/io/csv.rs tests). `write_csv` writes into memory, `write_csv_file` into a
-//! file in the temporary folder, as `estimate` does (there a batch of blocks goes to the kernel
-//! while the next is formatted).
+//! file in the temporary folder, as `estimate` does (the kernel's copy of each block into the
+//! page cache included).
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use curvest::curvature::{CurvatureEstimator, OneRing, Surface};
