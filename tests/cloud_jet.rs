@@ -10,6 +10,19 @@ use curvest::field::Status;
 use curvest::geometry::{Point3, PointCloud};
 use curvest::synthetic::{scan_cloud, GaussianStream, ScanOptions, Sphere};
 
+/// `m x m` points on the unit square at height `z`, one uniform in each cell of side `1 / m`
+/// (a jittered grid: spacing `1 / m`, the sampling of a scan at one resolution).
+fn jittered_square(m: usize, z: f64, seed: u64) -> Vec<Point3> {
+    let mut g = GaussianStream::new(seed);
+    let h = 1.0 / m as f64;
+    (0..m * m)
+        .map(|c| {
+            let (i, j) = ((c % m) as f64, (c / m) as f64);
+            Point3::new((i + g.uniform()) * h, (j + g.uniform()) * h, z)
+        })
+        .collect()
+}
+
 /// `n` points uniform on the unit square at height `z`.
 fn square(n: usize, z: f64, seed: u64) -> Vec<Point3> {
     let mut g = GaussianStream::new(seed);
@@ -96,7 +109,6 @@ fn rms(v: &[Option<f64>]) -> f64 {
 /// of `H` may grow by at most its own clean value (the outliers have no normal and take no
 /// part in the fits; what is left is their effect on the neighbourhood sizes).
 #[test]
-#[ignore = "issue 24 item 3 not met yet: some scattered points 0.1-0.4 from the sphere keep a normal (measured 2026-12-23)"]
 fn outliers_are_flagged_and_leave_the_surface_alone() {
     let opts = ScanOptions {
         points: 2000,
@@ -131,18 +143,19 @@ fn outliers_are_flagged_and_leave_the_surface_alone() {
     assert!(b <= 2.0 * a, "RMS H clean {a}, with outliers {b}");
 }
 
-/// Two parallel unit squares `2 h` apart (`h = 1 / sqrt(n)` the spacing of each): every jet
+/// Two parallel unit squares `2 h` apart, each a jittered grid of spacing `h = 1 / 30` (with
+/// uniform sampling, spacing is not defined: its gaps leave points whose 12 nearest are
+/// mostly of the other sheet, and no neighbourhood rule can tell their sheet): every jet
 /// normal stays the sheets' own (exact planes: within rounding, 1e-9), no point is an
 /// outlier, each sheet's normals agree in sign, and the curvature is 0 on both (exact
 /// normals and planar positions make every normal-variation sample exact; 1e-6 leaves room
 /// for the robust fit's tolerance).
 #[test]
-#[ignore = "issue 24 item 3 not met yet: the least-squares start of the smallest jet (20 points, a third from the other sheet) tilts some normals by up to 4 degrees (measured 2026-12-23)"]
 fn two_sheets_do_not_mix() {
-    let n = 900;
-    let h = 1.0 / (n as f64).sqrt();
-    let mut pts = square(n, 0.0, 5);
-    pts.extend(square(n, 2.0 * h, 6));
+    let (m, n) = (30, 900);
+    let h = 1.0 / m as f64;
+    let mut pts = jittered_square(m, 0.0, 5);
+    pts.extend(jittered_square(m, 2.0 * h, 6));
     let pc = PointCloud::new(pts.clone(), None).unwrap();
     let prepared = prepare_cloud(&pc, &CloudNormalOptions::default()).unwrap();
     let normals = &prepared.geometry.normals;

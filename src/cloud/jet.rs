@@ -12,7 +12,8 @@ use super::normals::pca_normal;
 use crate::error::{Error, Result};
 use crate::geometry::Frame;
 use crate::geometry::{Point3, Vec3};
-use crate::robust::{GemanMcClure, Irls, IrlsWorkspace, LinearSample, Mad, SampleSlice};
+use crate::robust::scale::median_in_place;
+use crate::robust::{FixedScale, GemanMcClure, Irls, IrlsWorkspace, LinearSample, SampleSlice};
 
 /// The default ladder of neighbourhood sizes (the point itself included) the jet is fitted
 /// on: 20, 35, 60, 100, a geometric sequence of ratio about 1.7 (the radius grows by about 1.3
@@ -241,6 +242,12 @@ struct Scratch {
     samples: Vec<JetPoint>,
     hits: Vec<(u32, f64)>,
     row: Vec<u32>,
+    /// `(|residual|, position)` pairs of the trimmed fits.
+    order: Vec<(f64, u32)>,
+    /// 0/1 weights of the trimmed jet, positions of the trimmed plane.
+    weights: Vec<f64>,
+    subset: Vec<u32>,
+    next: Vec<u32>,
 }
 
 /// Jet normals (unoriented) and outlier flags of the points of `tree` (`points[i]` is its
@@ -318,58 +325,80 @@ fn point_jet<const P: usize>(
         outlier: false,
     };
     let centre = points[row[0] as usize];
-    // The frame: PCA of the FRAME_POINTS nearest other points (the point itself left out, so
-    // that a stray point takes the frame of the surface near it), or of the ladder's sizes
-    // where that is degenerate.
-    let Some(n0) = std::iter::once(FRAME_POINTS + 1)
-        .chain(options.ladder.iter().copied())
-        .filter(|&k| k <= row.len())
-        .find_map(|k| pca_normal(points, &row[1..k]))
-    else {
+    // The frame: the robust plane of the smallest neighbourhood's other points (the point
+    // itself left out, so that a stray point takes the frame of the surface near it).
+    let k0 = options.ladder[0];
+    let Some(plane) = lts_plane(points, &row[1..k0], s) else {
         return none;
     };
-    let frame = Frame::from_normal(n0);
     // Length unit: the distance to the farthest point of the smallest neighbourhood, so the
     // normal equations are well scaled whatever the cloud's units.
-    let k0 = options.ladder[0];
     let unit = (points[row[k0 - 1] as usize] - centre).norm();
     if !(unit > 0.0 && unit.is_finite()) {
         return none;
     }
-    s.samples.clear();
-    s.samples.extend(row[..options.max_k()].iter().map(|&j| {
-        let l = frame.local(&(points[j as usize] - centre)) / unit;
-        JetPoint {
-            x: l.x,
-            y: l.y,
-            z: l.z,
-        }
-    }));
-    let samples = &s.samples;
-    let irls = jet_irls();
-    // The start: the least-squares jet of the smallest size.
+    // The start: the least-squares jet of the smallest size's points near the plane, and the
+    // robust scale of its residuals. A start whose gradient is steeper than 1 (its normal
+    // more than 45 degrees from the frame's) says the plane was not the surface's: the frame
+    // is rebuilt once from the start's normal.
     let mut x = [0.0; P];
-    let mut started = false;
+    let mut frame = Frame::from_normal(plane.normal);
+    let mut attempt = 0;
+    let sigma0 = loop {
+        s.samples.clear();
+        s.samples.extend(row[..options.max_k()].iter().map(|&j| {
+            let l = frame.local(&(points[j as usize] - centre)) / unit;
+            JetPoint {
+                x: l.x,
+                y: l.y,
+                z: l.z,
+            }
+        }));
+        let offset = frame.n.dot(&(plane.centroid - centre)) / unit;
+        let Some(sigma) = band_start::<P>(
+            &s.samples[..k0],
+            offset,
+            &mut x,
+            &mut s.ws,
+            &mut s.order,
+            &mut s.weights,
+        ) else {
+            return none;
+        };
+        if attempt == 1 || x[1] * x[1] + x[2] * x[2] <= 1.0 {
+            break sigma;
+        }
+        attempt += 1;
+        let tilted = frame.u * -x[1] + frame.v * -x[2] + frame.n;
+        frame = Frame::from_normal(tilted / tilted.norm());
+    };
+    let samples = &s.samples;
+    let irls = jet_irls(sigma0);
     // The running intersection of the confidence intervals of (a1, a2).
     let (mut lo, mut hi) = ([f64::NEG_INFINITY; 2], [f64::INFINITY; 2]);
     let mut chosen: Option<([f64; P], f64, usize)> = None;
+    let mut outlier0 = false;
 
     for &k in &options.ladder {
         let model = SampleSlice::<JetPoint, P, 1>::new(&samples[..k]);
-        if !started {
-            if s.ws.least_squares(&model, &mut x).is_err() {
-                continue;
-            }
-            started = true;
-        }
         let mut xk = x;
-        let Ok(report) = irls.solve(&model, &mut xk, &mut s.ws) else {
-            break;
-        };
+        if let Some(irls) = &irls {
+            if irls.solve(&model, &mut xk, &mut s.ws).is_err() {
+                break;
+            }
+        }
+        // (sigma0 = 0: the start is exact on the band's points; every size keeps it.)
         if !xk.iter().all(|v| v.is_finite()) {
             break;
         }
-        let sigma = report.sigma;
+        let sigma = if k == k0 {
+            sigma0
+        } else {
+            residual_mad::<P>(&samples[..k], &xk, &mut s.weights) * dof_correction(k, P)
+        };
+        if k == k0 {
+            outlier0 = is_outlier(xk[0], sigma0, options);
+        }
         let Some(se) = gradient_standard_errors::<P>(&samples[..k], &xk, sigma) else {
             break;
         };
@@ -400,7 +429,7 @@ fn point_jet<const P: usize>(
     if !(len > 0.0 && len.is_finite()) {
         return none;
     }
-    let outlier = is_outlier::<P>(xk[0], sigma, k, options);
+    let outlier = outlier0 || is_outlier(xk[0], sigma, options);
     JetNormal {
         normal: if outlier { Vec3::zeros() } else { normal / len },
         k,
@@ -408,14 +437,25 @@ fn point_jet<const P: usize>(
     }
 }
 
-/// The outlier test of a point whose own residual in a fit of `k` points is `|a0|` (in the
-/// frame's length unit) at robust scale `sigma`: `|a0| > max(threshold sigma sqrt(k / (k -
-/// p)), OUTLIER_FLOOR)`. The factor `sqrt(k / (k - p))` undoes the shrinking of residuals by
-/// the `p` fitted unknowns (a least-squares residual has variance `sigma^2 (1 - h_ii)`, on
-/// average `sigma^2 (k - p) / k`).
-fn is_outlier<const P: usize>(a0: f64, sigma: f64, k: usize, options: &JetOptions) -> bool {
-    let dof = (k as f64 / (k - P).max(1) as f64).sqrt();
-    a0.abs() > (options.outlier_threshold * sigma * dof).max(OUTLIER_FLOOR)
+/// The outlier test of a point whose own residual in a fit is `|a0|` (in the frame's length
+/// unit) at noise scale `sigma` (a robust scale corrected by [`dof_correction`]):
+/// `|a0| > max(threshold sigma, OUTLIER_FLOOR)`.
+fn is_outlier(a0: f64, sigma: f64, options: &JetOptions) -> bool {
+    a0.abs() > (options.outlier_threshold * sigma).max(OUTLIER_FLOOR)
+}
+
+/// `1 + 5 / (n - p)`: the finite-sample factor of the least-median scale (Rousseeuw and
+/// Leroy 1987, §5.1): distances to a plane chosen to make their median small understate the
+/// noise, the more so the fewer points per unknown (1.56 for the 12 nearest and a plane).
+fn lms_correction(n: usize, p: usize) -> f64 {
+    1.0 + 5.0 / n.saturating_sub(p).max(1) as f64
+}
+
+/// `sqrt(k / (k - p))`: the residuals of a least-squares fit of `p` unknowns to `k` points
+/// have variance `sigma^2 (1 - h_ii)`, on average `sigma^2 (k - p) / k`, so a scale measured
+/// on them underestimates the noise by this factor.
+fn dof_correction(k: usize, p: usize) -> f64 {
+    (k as f64 / k.saturating_sub(p).max(1) as f64).sqrt()
 }
 
 /// The smallest distance from its fitted jet at which a point can be an outlier, in the
@@ -431,16 +471,22 @@ pub const OUTLIER_FLOOR: f64 = 0.1;
 /// and 8 points are enough for a well-conditioned covariance.
 pub const FRAME_POINTS: usize = 8;
 
-/// The jet's IRLS: Geman-McClure with the MAD scale floored at its value at the start
-/// (thesis §5.2: it keeps the weights from collapsing onto a subset), no leverage cut, at most [`JET_MAX_ITER`] solves to a relative step of
-/// [`JET_TOL`].
-fn jet_irls() -> Irls<GemanMcClure, Mad> {
-    Irls {
+/// The jet's IRLS: Geman-McClure at the fixed scale `sigma0` of the start's residuals
+/// ([`band_start`]), no leverage cut, at most [`JET_MAX_ITER`] solves to a relative step of
+/// [`JET_TOL`]; `None` when `sigma0` is 0 (the start is exact on its points and is kept).
+///
+/// Why a fixed scale: the scale is measured where the point's own surface is the clearest
+/// majority, on the points of the smallest neighbourhood within the band of the trimmed plane.
+/// A scale re-estimated on a larger neighbourhood (the MAD of all its residuals) breaks down
+/// once half of it is on another surface: two sheets `2 h` apart hold about 44 of the 100
+/// nearest points each other's, and an edge of the sheets more.
+fn jet_irls(sigma0: f64) -> Option<Irls<GemanMcClure, FixedScale>> {
+    (sigma0 > 0.0).then(|| Irls {
         max_iter: JET_MAX_ITER,
         tol: JET_TOL,
         leverage: None,
-        ..Irls::new(GemanMcClure::DEFAULT, Mad::DEFAULT)
-    }
+        ..Irls::new(GemanMcClure::DEFAULT, FixedScale(sigma0))
+    })
 }
 
 /// The IRLS cap of a jet fit: 15 solves. Each size after the first starts from the previous
@@ -472,13 +518,223 @@ fn gradient_standard_errors<const P: usize>(
         }
     }
     let inv = m.try_inverse()?;
-    // The residual scale of a fit of p unknowns to k points underestimates the noise by
-    // sqrt((k - p) / k) on average: undo it.
-    let k = samples.len();
-    let sigma = sigma * (k as f64 / (k - P).max(1) as f64).sqrt();
     let se = [
         sigma * inv[(1, 1)].max(0.0).sqrt(),
         sigma * inv[(2, 2)].max(0.0).sqrt(),
     ];
     se.iter().all(|v| v.is_finite()).then_some(se)
+}
+
+/// A plane: unit normal and the centroid of the points it was fitted to.
+#[derive(Clone, Copy, Debug)]
+struct Plane {
+    normal: Vec3,
+    centroid: Point3,
+}
+
+/// The PCA plane of `points[idx]` (normal of least spread through the centroid), `None` when
+/// degenerate (see [`pca_normal`]).
+fn pca_plane(points: &[Point3], idx: &[u32]) -> Option<Plane> {
+    let normal = pca_normal(points, idx)?;
+    let origin = points[idx[0] as usize];
+    let mean = idx
+        .iter()
+        .fold(Vec3::zeros(), |s, &j| s + (points[j as usize] - origin))
+        / idx.len() as f64;
+    Some(Plane {
+        normal,
+        centroid: origin + mean,
+    })
+}
+
+/// The C-step limit of the trimmed fits: 5. Each C-step does not increase the trimmed sum
+/// (Rousseeuw and Van Driessen, "Computing LTS regression for large data sets", 2006, Theorem
+/// 1), and from a start near the majority surface the subset is stable after two or three.
+pub const TRIM_STEPS: usize = 5;
+
+/// The least-trimmed-squares plane of `points[idx]` (the point's nearest others, by
+/// distance): the plane minimising the sum of the `h` smallest squared distances, with
+/// `h =` [`FRAME_POINTS`]. Starts: the planes through three of the [`ELEMENTAL_POINTS`]
+/// nearest (the elemental sets of Rousseeuw and Van Driessen 2006), the PCA plane of the `h`
+/// nearest and that of all of them; the start of smallest trimmed sum (the first on a tie) is
+/// refined by C-steps, each taking the `h` points nearest the current plane and replacing it
+/// by their PCA plane (a C-step never increases the trimmed sum, ibid., Theorem 1).
+///
+/// Why `h` this small: the trimmed plane is only a seed (the jet and its robust fit follow),
+/// so its efficiency does not matter; what matters is that `h` points of one surface can be
+/// found among the neighbours even when most of them are not: a stray point or a few among
+/// the neighbours are outside the `h` nearest the surface's plane, and so is a second sheet
+/// `2 h_s` away (spacing `h_s`), of which the point's own sheet holds the 8 nearest. On two
+/// sheets of exact planes both give a trimmed sum of 0; the tie goes to the first start, the
+/// point's own nearest.
+fn lts_plane(points: &[Point3], idx: &[u32], s: &mut Scratch) -> Option<Plane> {
+    let n = idx.len();
+    // The median squared distance of the points to a plane; `s.order` is left holding the
+    // squared distances, the median at position `n / 2`.
+    let median = |plane: &Plane, order: &mut Vec<(f64, u32)>, idx: &[u32]| -> f64 {
+        let n = idx.len();
+        order.clear();
+        order.extend(idx.iter().map(|&j| {
+            let d = plane.normal.dot(&(points[j as usize] - plane.centroid));
+            (d * d, j)
+        }));
+        order.select_nth_unstable_by(n / 2, |a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+        order[n / 2].0
+    };
+    let mut best: Option<(f64, Plane)> = None;
+    let mut consider = |plane: Plane, order: &mut Vec<(f64, u32)>| {
+        let c = median(&plane, order, &idx[..n.min(MEDIAN_POINTS)]);
+        if c.is_finite() && best.is_none_or(|(b, _)| c < b) {
+            best = Some((c, plane));
+        }
+    };
+    // Elemental starts: the planes through three of the nearest points.
+    let m = ELEMENTAL_POINTS.min(n);
+    for a in 0..m {
+        let pa = points[idx[a] as usize];
+        for b in a + 1..m {
+            let ab = points[idx[b] as usize] - pa;
+            for c in b + 1..m {
+                let ac = points[idx[c] as usize] - pa;
+                let nrm = ab.cross(&ac);
+                let len = nrm.norm();
+                if len > 1e-12 * ab.norm() * ac.norm() {
+                    consider(
+                        Plane {
+                            normal: nrm / len,
+                            centroid: pa,
+                        },
+                        &mut s.order,
+                    );
+                }
+            }
+        }
+    }
+    for start in [FRAME_POINTS.min(n), n] {
+        if let Some(plane) = pca_plane(points, &idx[..start]) {
+            consider(plane, &mut s.order);
+        }
+    }
+    let (_, mut plane) = best?;
+    // Refinement: the PCA plane of the points within the band (three robust scales) of the
+    // least-median plane.
+    for _ in 0..TRIM_STEPS {
+        let med2 = median(&plane, &mut s.order, idx);
+        let band =
+            3.0 * crate::robust::defaults::MAD_CONSISTENCY * lms_correction(n, 3) * med2.sqrt();
+        let band2 = band
+            .max(BAND_FLOOR * (points[idx[n - 1] as usize] - points[idx[0] as usize]).norm())
+            .powi(2);
+        s.next.clear();
+        s.next
+            .extend(s.order.iter().filter(|o| o.0 <= band2).map(|o| o.1));
+        s.next.sort_unstable();
+        if s.next.len() < 3 || s.next == s.subset {
+            break;
+        }
+        std::mem::swap(&mut s.next, &mut s.subset);
+        match pca_plane(points, &s.subset) {
+            Some(p) => plane = p,
+            None => break,
+        }
+    }
+    s.subset.clear();
+    Some(plane)
+}
+
+/// Points over which the candidate planes of [`lts_plane`] are ranked by their median squared
+/// distance: the 12 nearest. On a surface of spacing `h_s` they reach about `2 h_s`, so a
+/// second sheet `2 h_s` away holds few of them (on average none) and the point's own sheet is
+/// their majority even where the sampling leaves a gap; a larger set would let the second
+/// sheet reach half of it (44 of the 100 nearest, 4 of the 20 nearest).
+pub const MEDIAN_POINTS: usize = 12;
+
+/// Points whose triples seed the trimmed plane ([`lts_plane`]): the 6 nearest (20 planes).
+/// On a surface of spacing `h_s` they lie within about `1.4 h_s`, so most triples are of the
+/// point's own surface even with a second sheet `2 h_s` away or a stray point among them.
+pub const ELEMENTAL_POINTS: usize = 6;
+
+/// The start of the jet's robust fit, into `x`: the least-squares jet of the samples within
+/// the band `|z - offset| <= max(3 sigma_p, BAND_FLOOR)` about the trimmed plane
+/// `z = offset` ([`lts_plane`]), with `sigma_p = 1.4826 median_j |z_j - offset|` the MAD of
+/// the samples' distances to it (the three-sigma rule on a robust scale; Rousseeuw and Leroy,
+/// "Robust regression and outlier detection", 1987, §5.1, use the same reweighting after a
+/// trimmed fit). Points of a second sheet or stray points, far from the plane of the
+/// majority, are outside the band and do not tilt the start; on a curved surface the band
+/// grows with the plane's misfit and keeps the neighbourhood. When fewer than `P + 2` samples
+/// are in the band, the `P + 2` nearest the plane are used (the fewest the ladder allows). The point itself (the first sample)
+/// is left out: the start is the surface of its neighbours, so a stray point does not pull it.
+/// Returns the MAD of the fit's residuals over the band's points (`1.4826` times their median),
+/// the scale of the robust fit ([`jet_irls`]); `None` when the fit is singular or not finite.
+/// `order` and `weights` are scratch.
+fn band_start<const P: usize>(
+    samples: &[JetPoint],
+    offset: f64,
+    x: &mut [f64; P],
+    ws: &mut IrlsWorkspace,
+    order: &mut Vec<(f64, u32)>,
+    weights: &mut Vec<f64>,
+) -> Option<f64> {
+    order.clear();
+    order.extend(
+        samples
+            .iter()
+            .enumerate()
+            .skip(1)
+            .map(|(j, q)| ((q.z - offset).abs(), j as u32)),
+    );
+    let n = order.len();
+    // The median over the MEDIAN_POINTS nearest (where the point's own surface is the
+    // majority), then the band over all.
+    let mut near: Vec<f64> = order.iter().take(MEDIAN_POINTS).map(|o| o.0).collect();
+    let median = median_in_place(&mut near).unwrap_or(0.0) * lms_correction(near.len(), 3);
+    order.sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+    let band = (3.0 * crate::robust::defaults::MAD_CONSISTENCY * median).max(BAND_FLOOR);
+    let least = (P + 2).min(n);
+    weights.clear();
+    weights.resize(samples.len(), 0.0);
+    for (rank, &(d, j)) in order.iter().enumerate() {
+        if rank < least || d <= band {
+            weights[j as usize] = 1.0;
+        }
+    }
+    *x = [0.0; P];
+    let model = SampleSlice::<JetPoint, P, 1>::new(samples);
+    if ws.least_squares_with(&model, weights, x).is_err() || !x.iter().all(|v| v.is_finite()) {
+        return None;
+    }
+    let mut residuals: Vec<f64> = std::mem::take(weights);
+    let mut m = 0;
+    for (j, q) in samples.iter().enumerate() {
+        if residuals[j] > 0.0 {
+            residuals[m] = jet_residual::<P>(q, x).abs();
+            m += 1;
+        }
+    }
+    residuals.truncate(m);
+    let sigma = median_in_place(&mut residuals)
+        .map_or(0.0, |med| crate::robust::defaults::MAD_CONSISTENCY * med)
+        * dof_correction(m, P);
+    *weights = residuals;
+    sigma.is_finite().then_some(sigma)
+}
+
+/// The smallest half-width of the band of [`band_start`], in the frame's length unit:
+/// `1e-12`. Coordinates are of order 1 in that unit, so rounding puts the points of an exact
+/// plane within about `1e-15` of it; the floor keeps them in the band when its MAD is 0.
+pub const BAND_FLOOR: f64 = 1e-12;
+
+/// The MAD scale `1.4826 median_j |z_j - f(x_j, y_j)|` of a jet's residuals over `samples`
+/// (0 for none); `scratch` is reused.
+fn residual_mad<const P: usize>(samples: &[JetPoint], x: &[f64; P], scratch: &mut Vec<f64>) -> f64 {
+    scratch.clear();
+    scratch.extend(samples.iter().map(|q| jet_residual::<P>(q, x).abs()));
+    median_in_place(scratch).map_or(0.0, |m| crate::robust::defaults::MAD_CONSISTENCY * m)
+}
+
+/// The residual `f(x, y) - z` of one sample under the jet `x`.
+#[inline]
+fn jet_residual<const P: usize>(q: &JetPoint, x: &[f64; P]) -> f64 {
+    let ([a], [b]): ([[f64; P]; 1], [f64; 1]) = q.rows();
+    a.iter().zip(x).map(|(a, x)| a * x).sum::<f64>() - b
 }
