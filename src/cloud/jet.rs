@@ -242,9 +242,9 @@ struct Scratch {
     samples: Vec<JetPoint>,
     hits: Vec<(u32, f64)>,
     row: Vec<u32>,
-    /// `(|residual|, position)` pairs of the trimmed fits.
+    /// `(|residual|, position)` pairs of the robust plane and the band.
     order: Vec<(f64, u32)>,
-    /// 0/1 weights of the trimmed jet, positions of the trimmed plane.
+    /// 0/1 weights of the band start, positions of the robust plane.
     weights: Vec<f64>,
     subset: Vec<u32>,
     next: Vec<u32>,
@@ -328,7 +328,7 @@ fn point_jet<const P: usize>(
     // The frame: the robust plane of the smallest neighbourhood's other points (the point
     // itself left out, so that a stray point takes the frame of the surface near it).
     let k0 = options.ladder[0];
-    let Some(plane) = lts_plane(points, &row[1..k0], s) else {
+    let Some(plane) = robust_plane(points, &row[1..k0], s) else {
         return none;
     };
     // Length unit: the distance to the farthest point of the smallest neighbourhood, so the
@@ -476,7 +476,7 @@ pub const FRAME_POINTS: usize = 8;
 /// [`JET_TOL`]; `None` when `sigma0` is 0 (the start is exact on its points and is kept).
 ///
 /// Why a fixed scale: the scale is measured where the point's own surface is the clearest
-/// majority, on the points of the smallest neighbourhood within the band of the trimmed plane.
+/// majority, on the points of the smallest neighbourhood within the band of the robust plane.
 /// A scale re-estimated on a larger neighbourhood (the MAD of all its residuals) breaks down
 /// once half of it is on another surface: two sheets `2 h` apart hold about 44 of the 100
 /// nearest points each other's, and an edge of the sheets more.
@@ -547,27 +547,21 @@ fn pca_plane(points: &[Point3], idx: &[u32]) -> Option<Plane> {
     })
 }
 
-/// The C-step limit of the trimmed fits: 5. Each C-step does not increase the trimmed sum
-/// (Rousseeuw and Van Driessen, "Computing LTS regression for large data sets", 2006, Theorem
-/// 1), and from a start near the majority surface the subset is stable after two or three.
+/// The limit of refinements of the robust plane ([`robust_plane`]): 5. Each replaces the
+/// plane by the PCA plane of the points in its band; from the least-median plane the band is
+/// stable after one or two.
 pub const TRIM_STEPS: usize = 5;
 
-/// The least-trimmed-squares plane of `points[idx]` (the point's nearest others, by
-/// distance): the plane minimising the sum of the `h` smallest squared distances, with
-/// `h =` [`FRAME_POINTS`]. Starts: the planes through three of the [`ELEMENTAL_POINTS`]
-/// nearest (the elemental sets of Rousseeuw and Van Driessen 2006), the PCA plane of the `h`
-/// nearest and that of all of them; the start of smallest trimmed sum (the first on a tie) is
-/// refined by C-steps, each taking the `h` points nearest the current plane and replacing it
-/// by their PCA plane (a C-step never increases the trimmed sum, ibid., Theorem 1).
-///
-/// Why `h` this small: the trimmed plane is only a seed (the jet and its robust fit follow),
-/// so its efficiency does not matter; what matters is that `h` points of one surface can be
-/// found among the neighbours even when most of them are not: a stray point or a few among
-/// the neighbours are outside the `h` nearest the surface's plane, and so is a second sheet
-/// `2 h_s` away (spacing `h_s`), of which the point's own sheet holds the 8 nearest. On two
-/// sheets of exact planes both give a trimmed sum of 0; the tie goes to the first start, the
-/// point's own nearest.
-fn lts_plane(points: &[Point3], idx: &[u32], s: &mut Scratch) -> Option<Plane> {
+/// A robust plane of `points[idx]` (the point's nearest other points, by distance): the
+/// least-median-of-squares plane (Rousseeuw and Leroy 1987, ch. 5) among the candidates, the
+/// planes through three of the [`ELEMENTAL_POINTS`] nearest (elemental sets), the PCA plane of
+/// the [`FRAME_POINTS`] nearest and that of all of them (the first on a tie); then, at most
+/// [`TRIM_STEPS`] times, the PCA plane of the points within three robust scales of it (scale
+/// `1.4826 (1 + 5 / (n - 3)) sqrt(med d^2)`, [`lms_correction`]; at least [`BAND_FLOOR`]
+/// times the neighbourhood's radius). A median is moved only by a majority: a stray point or
+/// a few, or a second sheet that holds fewer than half the neighbours, take no part. `None`
+/// when every candidate is degenerate.
+fn robust_plane(points: &[Point3], idx: &[u32], s: &mut Scratch) -> Option<Plane> {
     let n = idx.len();
     // The median squared distance of the points to a plane; `s.order` is left holding the
     // squared distances, the median at position `n / 2`.
@@ -642,24 +636,24 @@ fn lts_plane(points: &[Point3], idx: &[u32], s: &mut Scratch) -> Option<Plane> {
     Some(plane)
 }
 
-/// Points over which the candidate planes of [`lts_plane`] are ranked by their median squared
-/// distance: the 12 nearest. On a surface of spacing `h_s` they reach about `2 h_s`, so a
-/// second sheet `2 h_s` away holds few of them (on average none) and the point's own sheet is
-/// their majority even where the sampling leaves a gap; a larger set would let the second
-/// sheet reach half of it (44 of the 100 nearest, 4 of the 20 nearest).
+/// Points over which the candidate planes of [`robust_plane`] are ranked by their median
+/// squared distance, and over which the band of [`band_start`] is measured: the 12 nearest.
+/// On a surface of spacing `h_s` they reach about `2 h_s`, so a second sheet `2 h_s` away
+/// holds few of them; over all 19 other points of the smallest neighbourhood a stray point
+/// 0.48 from the sphere of the outlier test keeps its normal (measured on the committed test).
 pub const MEDIAN_POINTS: usize = 12;
 
-/// Points whose triples seed the trimmed plane ([`lts_plane`]): the 6 nearest (20 planes).
+/// Points whose triples are candidates of the robust plane ([`robust_plane`]): the 6 nearest (20 planes).
 /// On a surface of spacing `h_s` they lie within about `1.4 h_s`, so most triples are of the
 /// point's own surface even with a second sheet `2 h_s` away or a stray point among them.
 pub const ELEMENTAL_POINTS: usize = 6;
 
 /// The start of the jet's robust fit, into `x`: the least-squares jet of the samples within
-/// the band `|z - offset| <= max(3 sigma_p, BAND_FLOOR)` about the trimmed plane
-/// `z = offset` ([`lts_plane`]), with `sigma_p = 1.4826 median_j |z_j - offset|` the MAD of
+/// the band `|z - offset| <= max(3 sigma_p, BAND_FLOOR)` about the robust plane
+/// `z = offset` ([`robust_plane`]), with `sigma_p = 1.4826 (1 + 5 / (n - 3)) median_j |z_j - offset|` the scale of
 /// the samples' distances to it (the three-sigma rule on a robust scale; Rousseeuw and Leroy,
 /// "Robust regression and outlier detection", 1987, §5.1, use the same reweighting after a
-/// trimmed fit). Points of a second sheet or stray points, far from the plane of the
+/// least-median fit). Points of a second sheet or stray points, far from the plane of the
 /// majority, are outside the band and do not tilt the start; on a curved surface the band
 /// grows with the plane's misfit and keeps the neighbourhood. When fewer than `P + 2` samples
 /// are in the band, the `P + 2` nearest the plane are used (the fewest the ladder allows). The point itself (the first sample)
@@ -684,8 +678,8 @@ fn band_start<const P: usize>(
             .map(|(j, q)| ((q.z - offset).abs(), j as u32)),
     );
     let n = order.len();
-    // The median over the MEDIAN_POINTS nearest (where the point's own surface is the
-    // majority), then the band over all.
+    // The scale over the MEDIAN_POINTS nearest (where the point's own surface is the
+    // majority), the band over all.
     let mut near: Vec<f64> = order.iter().take(MEDIAN_POINTS).map(|o| o.0).collect();
     let median = median_in_place(&mut near).unwrap_or(0.0) * lms_correction(near.len(), 3);
     order.sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));

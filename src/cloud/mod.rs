@@ -46,20 +46,34 @@
 //! # Jet normals
 //! [`NormalMethod::Jet`] ([`jet_normals`]) replaces step 1; steps 2 and 3 are unchanged, over
 //! the points that have a normal (outliers have none, so they take no part in the tree).
-//! For point `p` with its nearest points `q_1 = p, q_2, ...` (increasing distance):
-//! 1. **Frame.** The PCA normal of the 8 nearest other points (`p` left out, so a stray
-//!    point takes the frame of the surface near it; 8 points reach about `1.6 h`, short of a
-//!    second sheet `2 h` away) gives an orthonormal frame `(u, v, n0)` at `p`; coordinates `(x, y, z)` of `q_j - p` in
-//!    it are divided by the distance to the farthest of those points (unit-free fits).
-//! 2. **Jet.** On each neighbourhood size `k` of the ladder (default 20, 35, 60, 100), the
-//!    osculating jet of degree 2, `z = a0 + a1 x + a2 y + a3 x^2 + a4 x y + a5 y^2` (Cazals and
-//!    Pouget, "Estimating differential quantities using polynomial fitting of osculating
-//!    jets", CAGD 22(2), 2005; optionally degree 3), is fitted by IRLS with the Geman-McClure
-//!    loss and the MAD scale ([`crate::robust`], thesis ch. 5) on the residuals
-//!    `z_j - f(x_j, y_j)`. The smallest size starts from its least-squares fit, each larger one
-//!    from the previous size's robust fit, so a second sheet or a cluster of stray points
-//!    that enters a large neighbourhood meets a fit already locked on the point's own sheet
-//!    (the redescending loss gives the far points weight near 0).
+//! For point `p` with its nearest points `q_1 = p, q_2, ...` (increasing distance) and `k0`
+//! the ladder's smallest size (default 20):
+//! 1. **Frame.** A robust plane of the other points `q_2 .. q_k0` (`p` left out, so a stray
+//!    point takes the frame of the surface near it). Candidates: the planes through three of
+//!    the 6 nearest (elemental sets), the PCA planes of the 8 nearest and of all; the one of
+//!    least median squared distance over the 12 nearest wins (least median of squares, Rousseeuw and
+//!    Leroy, "Robust regression and outlier detection", 1987: a second sheet or scattered
+//!    points, while fewer than half the neighbours, do not move it). It is refined by PCA of
+//!    the points within three robust scales of it (the scale
+//!    `1.4826 (1 + 5 / (n - 3)) sqrt(med d^2)`, with the least-median finite-sample factor).
+//!    It gives an orthonormal frame `(u, v, n0)` at `p`; coordinates `(x, y, z)` of `q_j - p`
+//!    in it are divided by the distance to `q_k0` (unit-free fits).
+//! 2. **Jet.** The osculating jet of degree 2,
+//!    `z = a0 + a1 x + a2 y + a3 x^2 + a4 x y + a5 y^2` (Cazals and Pouget, "Estimating
+//!    differential quantities using polynomial fitting of osculating jets", CAGD 22(2), 2005;
+//!    optionally degree 3). *Start*: the least-squares jet of the other points of the
+//!    smallest neighbourhood within the band `|z - z_plane| <= 3 sigma_p` of the plane
+//!    (`sigma_p` its robust scale, as above): a second sheet and stray
+//!    points are outside the band. If that jet's gradient exceeds 1 (the plane was not the
+//!    surface's), the frame is rebuilt once from its normal. *Scale*: the MAD of the start's
+//!    residuals on the band's `m` points times `sqrt(m / (m - 6))` (the residuals of a
+//!    least-squares fit are shrunk by the fitted unknowns), `sigma0`, measured where the
+//!    point's own surface is the clearest majority. *Fit*: on each size `k` of the ladder
+//!    (default 20, 35, 60, 100) the jet is fitted by IRLS with the Geman-McClure loss at the
+//!    fixed scale `sigma0` ([`crate::robust`], thesis ch. 5), each size from the previous
+//!    size's fit; `sigma0 = 0` (the start is exact on its points) keeps the start. A scale
+//!    re-estimated on a large neighbourhood would break down where half of it is on another
+//!    sheet (two sheets `2 h` apart share about 44 of the 100 nearest).
 //! 3. **Scale.** The normal of the graph at `p` is `(-a1, -a2, 1)` normalised. Its error is a
 //!    bias that grows with the neighbourhood (the unmodelled cubic terms tilt the gradient by
 //!    `O(r^2)`) and a variance that shrinks with it (noise of deviation `sigma` gives a
@@ -67,16 +81,17 @@
 //!    confidence intervals (ICI; Katkovnik 1999, a form of Lepski's method, the rule the
 //!    adaptive support of the mesh estimator uses, [`crate::curvature::Adaptive`]): each fit
 //!    gives intervals `a_c +- Γ s_c` (`c = 1, 2`, `s_c` the least-squares standard error of
-//!    `a_c` on the fit's inliers at the fit's robust scale, `Γ = 4`); the largest `k` whose intervals
+//!    `a_c` on the fit's inliers at the fit's residual scale: `sigma0` for the smallest size,
+//!    the dof-corrected MAD of all `k` residuals for the larger ones; `Γ = 4`); the largest `k` whose intervals
 //!    still meet those of every smaller size is kept, and the ladder stops at the first size
 //!    where they do not. While the bias is below the standard error, successive estimates agree
 //!    within shrinking intervals; once a larger size is biased by more than its interval, the
 //!    intersection empties. On clean surfaces the residual scale is the model's misfit, which
 //!    shrinks the intervals with `r` slower than the bias grows, so the rule stops at small
 //!    sizes; with noise the intervals are wide and it goes on averaging.
-//! 4. **Outliers.** `p` is an outlier when its own residual `|a0|` in the chosen fit exceeds
-//!    the outlier threshold (default 5) times that fit's robust scale (corrected for
-//!    the fitted unknowns, and floored at the jet's clean misfit): noise explains such a
+//! 4. **Outliers.** `p` is an outlier when its own residual `|a0|` exceeds the outlier
+//!    threshold (default 5) times the scale, floored at a quarter spacing, in the smallest
+//!    fit (scale `sigma0`) or in the chosen one (its dof-corrected MAD): noise explains such a
 //!    distance from the surface of its neighbours for under one point in a million. Outliers
 //!    get a zero normal, so that the estimators leave them out of every neighbour's fit, and
 //!    [`PreparedCloud::outliers`] lists them (the CLI gives them the status `outlier`).
@@ -89,8 +104,9 @@ mod kdtree;
 mod normals;
 
 pub use jet::{
-    jet_normals, JetDegree, JetNormal, JetOptions, DEFAULT_JET_GAMMA, DEFAULT_JET_LADDER,
-    DEFAULT_OUTLIER_THRESHOLD, FRAME_POINTS, JET_MAX_ITER, JET_TOL, OUTLIER_FLOOR,
+    jet_normals, JetDegree, JetNormal, JetOptions, BAND_FLOOR, DEFAULT_JET_GAMMA,
+    DEFAULT_JET_LADDER, DEFAULT_OUTLIER_THRESHOLD, ELEMENTAL_POINTS, FRAME_POINTS, JET_MAX_ITER,
+    JET_TOL, MEDIAN_POINTS, OUTLIER_FLOOR, TRIM_STEPS,
 };
 pub use kdtree::{KdTree, KnnTable, MAX_COORDINATE};
 pub use normals::{
