@@ -547,7 +547,7 @@ fn pca_plane(points: &[Point3], idx: &[u32]) -> Option<Plane> {
     })
 }
 
-/// The limit of refinements of the robust plane ([`robust_plane`]): 5. Each replaces the
+/// The limit of refinements of the robust plane of the jet's frame: 5. Each replaces the
 /// plane by the PCA plane of the points in its band; from the least-median plane the band is
 /// stable after one or two.
 pub const TRIM_STEPS: usize = 5;
@@ -636,14 +636,14 @@ fn robust_plane(points: &[Point3], idx: &[u32], s: &mut Scratch) -> Option<Plane
     Some(plane)
 }
 
-/// Points over which the candidate planes of [`robust_plane`] are ranked by their median
-/// squared distance, and over which the band of [`band_start`] is measured: the 12 nearest.
+/// Points over which the candidate planes of the jet's frame are ranked by their median
+/// squared distance, and over which the band of the jet's start is measured: the 12 nearest.
 /// On a surface of spacing `h_s` they reach about `2 h_s`, so a second sheet `2 h_s` away
 /// holds few of them; over all 19 other points of the smallest neighbourhood a stray point
 /// 0.48 from the sphere of the outlier test keeps its normal (measured on the committed test).
 pub const MEDIAN_POINTS: usize = 12;
 
-/// Points whose triples are candidates of the robust plane ([`robust_plane`]): the 6 nearest (20 planes).
+/// Points whose triples give candidate planes of the jet's frame: the 6 nearest (20 planes).
 /// On a surface of spacing `h_s` they lie within about `1.4 h_s`, so most triples are of the
 /// point's own surface even with a second sheet `2 h_s` away or a stray point among them.
 pub const ELEMENTAL_POINTS: usize = 6;
@@ -713,7 +713,7 @@ fn band_start<const P: usize>(
     sigma.is_finite().then_some(sigma)
 }
 
-/// The smallest half-width of the band of [`band_start`], in the frame's length unit:
+/// The smallest half-width of the band of the jet's start, in the frame's length unit:
 /// `1e-12`. Coordinates are of order 1 in that unit, so rounding puts the points of an exact
 /// plane within about `1e-15` of it; the floor keeps them in the band when its MAD is 0.
 pub const BAND_FLOOR: f64 = 1e-12;
