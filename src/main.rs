@@ -12,15 +12,14 @@ mod render_cmd;
 use anyhow::{Context, Result};
 use clap::{Args, Parser, Subcommand, ValueEnum};
 use curvest::cloud::{
-    prepare_cloud, CloudNormalOptions, NormalMethod, NormalReport, NormalSource, DEFAULT_NORMAL_K,
+    CloudNormalOptions, NormalMethod, NormalReport, NormalSource, DEFAULT_NORMAL_K,
 };
-use curvest::curvature::{derivative, CurvatureEstimator, Surface};
-use curvest::field::{Column, CurvatureField, Status};
-use curvest::geometry::fans::non_manifold_vertices;
-use curvest::geometry::orient::{local_fan_normal, orient};
+use curvest::curvature::{CurvatureEstimator, Surface};
+use curvest::field::{Column, CurvatureField};
 use curvest::geometry::validate::{validate_cloud, validate_mesh};
-use curvest::geometry::{MeshGeometry, NormalWeighting, Point3, PointCloud, Topology, Vec3};
+use curvest::geometry::{NormalWeighting, Point3, PointCloud, Topology, Vec3};
 use curvest::io::{self, LoadOptions, Loaded, PlyEncoding, PlyGeometry, Shape};
+use curvest::pipeline::{CloudPipeline, CloudRun, MeshPipeline};
 use indicatif::ProgressBar;
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
@@ -71,6 +70,245 @@ enum BenchCommand {
     /// PCA and jet normals against plain jet fits at k = 20, 50, 150; CSV + markdown + SVG in
     /// --out.
     Clouds(CloudsCliArgs),
+    /// The speed bench (issue 28): the whole `estimate` process (binary PLY in, CSV out) per
+    /// method on regular tori of the given sizes, one child process per run; prints the stage
+    /// times, throughput and peak memory, and writes them to OUT/speed.md.
+    Speed(SpeedCliArgs),
+    /// One run of the speed bench: `estimate` with the same options, then one line of stage
+    /// times and peak memory on stdout.
+    #[command(hide = true)]
+    SpeedRun(EstimateArgs),
+    /// The calibration of the default fit's standard errors (issue 29): coverage of H, k1 and
+    /// k2 by estimate +- z se at nominal levels 50% to 99%, per surface, tessellation and noise
+    /// level; CSV + markdown + reliability plots (SVG) in --out.
+    Calibration(CalibrationCliArgs),
+}
+
+#[derive(Args, Debug)]
+struct SpeedCliArgs {
+    /// Comma-separated face counts (each the nearest regular torus, a `2n x n` grid).
+    #[arg(long, default_value = "10000,100000")]
+    sizes: String,
+    /// Comma-separated methods (`estimate --method` names; `m-estimation+fixed` and
+    /// `m-estimation+adaptive` set `--support`).
+    #[arg(long, default_value = "one-ring,m-estimation+fixed,m-estimation")]
+    methods: String,
+    /// Worker threads of each run (default: all cores).
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..))]
+    threads: Option<u32>,
+    /// Output folder: the meshes (torus-FACES.ply, kept for other tools and profilers) and
+    /// speed.md.
+    #[arg(long)]
+    out: PathBuf,
+    /// No progress lines.
+    #[arg(long, short)]
+    quiet: bool,
+}
+
+#[derive(Args, Debug)]
+struct CalibrationCliArgs {
+    /// Seeds per noisy cell.
+    #[arg(long, default_value_t = 10)]
+    seeds: usize,
+    /// Approximate faces per mesh.
+    #[arg(long, default_value_t = 2000)]
+    faces: usize,
+    /// Output folder.
+    #[arg(long)]
+    out: PathBuf,
+    /// No progress line.
+    #[arg(long, short)]
+    quiet: bool,
+}
+
+/// A method of `bench speed`: the `--method` name and the `--support` kind, if given.
+fn speed_method(spec: &str) -> Result<(String, Option<String>)> {
+    let (name, support) = match spec.split_once('+') {
+        Some((n, s @ ("fixed" | "adaptive"))) if n == "m-estimation" => (n, Some(s.to_string())),
+        Some(_) => {
+            return Err(usage(format!(
+                "bench speed: method `{spec}`: the only options are m-estimation+fixed and \
+                 m-estimation+adaptive"
+            )))
+        }
+        None => (spec, None),
+    };
+    Method::from_str(name, false)
+        .map_err(|_| usage(format!("bench speed: unknown method `{name}`")))?;
+    Ok((name.to_string(), support))
+}
+
+/// `curvest bench speed`.
+fn bench_speed(a: &SpeedCliArgs) -> Result<()> {
+    use curvest::eval::speed::{speed_table, speed_torus, SpeedRecord, SpeedRun};
+    let sizes: Vec<usize> = a
+        .sizes
+        .split(',')
+        .map(|s| s.trim().parse().ok().filter(|&n: &usize| n > 0))
+        .collect::<Option<_>>()
+        .ok_or_else(|| usage(format!("--sizes `{}`: not a list of face counts", a.sizes)))?;
+    let methods: Vec<(String, (String, Option<String>))> = a
+        .methods
+        .split(',')
+        .map(|m| Ok((m.trim().to_string(), speed_method(m.trim())?)))
+        .collect::<Result<_>>()?;
+    std::fs::create_dir_all(&a.out)
+        .with_context(|| format!("cannot create {}", a.out.display()))?;
+    let exe = std::env::current_exe().context("cannot find the curvest binary")?;
+    let mut records = Vec::new();
+    for &size in &sizes {
+        let m = speed_torus(size)?;
+        let (faces, vertices) = (m.mesh.face_count(), m.mesh.vertex_count());
+        let ply = a.out.join(format!("torus-{faces}.ply"));
+        io::write_ply_path(
+            &ply,
+            &PlyGeometry::mesh(&m.mesh),
+            None,
+            PlyEncoding::BinaryLittleEndian,
+        )?;
+        drop(m);
+        let csv = a.out.join("speed-run.csv");
+        for (label, (name, support)) in &methods {
+            let mut cmd = std::process::Command::new(&exe);
+            cmd.args(["bench", "speed-run", "-q", "--method", name])
+                .arg(&ply)
+                .arg("-o")
+                .arg(&csv);
+            if let Some(s) = support {
+                cmd.args(["--support", s]);
+            }
+            if let Some(t) = a.threads {
+                cmd.args(["--threads", &t.to_string()]);
+            }
+            let started = Instant::now();
+            let out = cmd
+                .output()
+                .with_context(|| format!("cannot run {}", exe.display()))?;
+            let process_seconds = started.elapsed().as_secs_f64();
+            let stdout = String::from_utf8_lossy(&out.stdout);
+            let run = SpeedRun::from_output(&stdout).filter(|_| out.status.success());
+            let Some(run) = run else {
+                anyhow::bail!(
+                    "bench speed: {label} on {}: the run failed ({}): {}",
+                    ply.display(),
+                    out.status,
+                    String::from_utf8_lossy(&out.stderr).trim()
+                );
+            };
+            if !a.quiet {
+                eprintln!(
+                    "{faces} faces, {label}: {process_seconds:.3} s, peak {:.0} MB",
+                    run.peak() as f64 * 1024.0 / 1e6
+                );
+            }
+            records.push(SpeedRecord {
+                method: label.clone(),
+                faces,
+                vertices,
+                run,
+                process_seconds,
+            });
+        }
+        std::fs::remove_file(&csv).ok();
+    }
+    let table = speed_table(&records);
+    let md = a.out.join("speed.md");
+    std::fs::write(
+        &md,
+        format!("# curvest bench speed\n\n{}\n{table}", machine_line()),
+    )
+    .with_context(|| format!("cannot write {}", md.display()))?;
+    print!("{table}");
+    println!("bench speed: wrote {}", md.display());
+    Ok(())
+}
+
+/// `nproc` and the CPU's model name, for the speed bench's report.
+fn machine_line() -> String {
+    let cpu = std::fs::read_to_string("/proc/cpuinfo")
+        .ok()
+        .and_then(|s| {
+            s.lines()
+                .find_map(|l| l.strip_prefix("model name"))
+                .map(|r| r.trim_start_matches([' ', '\t', ':']).to_string())
+        })
+        .unwrap_or_else(|| "unknown".into());
+    let threads = std::thread::available_parallelism().map_or(0, |n| n.get());
+    format!("Machine: {threads} hardware threads, CPU {cpu}.\n")
+}
+
+/// `curvest bench speed-run`: `estimate` with a clock around each stage; prints the
+/// [`curvest::eval::speed::SpeedRun`] line.
+fn speed_run(args: &EstimateArgs) -> Result<()> {
+    let kind = output_kind(args)?;
+    let Some(estimator) = make_estimator(args)? else {
+        return Err(usage("bench speed-run: no estimator for the method"));
+    };
+    let mut clock = Clock::start();
+    let computed = compute_estimate(args, estimator.as_ref(), &mut clock)?;
+    write_estimate(args, kind, &computed)?;
+    clock.lap(4);
+    println!("{}", clock.run.to_line());
+    Ok(())
+}
+
+/// The clock of `bench speed-run`: wall time and peak memory at the end of each stage
+/// ([`curvest::eval::speed::STAGES`]).
+struct Clock {
+    run: curvest::eval::speed::SpeedRun,
+    last: Instant,
+}
+
+impl Clock {
+    fn start() -> Self {
+        Self {
+            run: Default::default(),
+            last: Instant::now(),
+        }
+    }
+
+    /// Ends stage `k` (adding the time since the last lap) and records the peak memory.
+    fn lap(&mut self, k: usize) {
+        let now = Instant::now();
+        self.run.seconds[k] += (now - self.last).as_secs_f64();
+        self.run.peak_kib[k] = curvest::eval::speed::peak_rss_kib().unwrap_or(0);
+        self.last = now;
+    }
+}
+
+/// `curvest bench calibration`.
+fn bench_calibration(a: &CalibrationCliArgs) -> Result<()> {
+    use curvest::eval::calibration::{run_calibration, write_calibration, CalibrationConfig};
+    if a.seeds == 0 || a.faces < 50 {
+        return Err(usage("--seeds must be at least 1 and --faces at least 50"));
+    }
+    let config = CalibrationConfig {
+        seeds: a.seeds,
+        faces: a.faces,
+        ..Default::default()
+    };
+    let t = std::time::Instant::now();
+    let cells = run_calibration(&config, |done, total| {
+        if !a.quiet {
+            eprint!("\rbench calibration: mesh {done}/{total}");
+        }
+    })?;
+    if !a.quiet {
+        eprintln!();
+    }
+    let files = write_calibration(&cells, &a.out)
+        .with_context(|| format!("cannot write to {}", a.out.display()))?;
+    println!(
+        "bench calibration: {} cells in {:.1} s; wrote {}",
+        cells.len(),
+        t.elapsed().as_secs_f64(),
+        files
+            .iter()
+            .map(|f| f.display().to_string())
+            .collect::<Vec<_>>()
+            .join(", ")
+    );
+    Ok(())
 }
 
 #[derive(Args, Debug)]
@@ -445,9 +683,9 @@ pub struct EstimateArgs {
     #[arg(long, value_enum, default_value_t = NormalsName::Hybrid)]
     pub normals: NormalsName,
     /// Treat a mesh file as a point cloud: its faces are ignored and its vertices take the
-    /// point-cloud path (normals by PCA, kd-tree support), so that mesh and cloud results can
-    /// be compared on the same vertices. XYZ files and PLY files without faces take that path
-    /// anyway.
+    /// point-cloud path (normals by `--cloud-normals`, kd-tree support), so that mesh and
+    /// cloud results can be compared on the same vertices. XYZ files and PLY files without
+    /// faces take that path anyway.
     #[arg(long)]
     pub as_cloud: bool,
     /// Point clouds: compute normals (PCA of the --normal-k nearest points, oriented by
@@ -589,7 +827,7 @@ fn info(args: &InfoArgs) -> Result<()> {
             let topo = Topology::new(m);
             topology_time = Some(t.elapsed());
             let report = validate_mesh(m, &topo);
-            let oriented = orient(m, &topo);
+            let oriented = curvest::geometry::orient::orient(m, &topo);
             pb.finish_and_clear();
             print!("{report}");
             println!("orientation (applied by estimate unless --keep-orientation)");
@@ -622,23 +860,30 @@ enum OutputKind {
     Ply,
 }
 
+/// The output kind from `-o`'s extension.
+fn output_kind(args: &EstimateArgs) -> Result<OutputKind> {
+    Ok(
+        match args
+            .output
+            .extension()
+            .and_then(|e| e.to_str())
+            .map(str::to_ascii_lowercase)
+            .as_deref()
+        {
+            Some("csv") => OutputKind::Csv,
+            Some("ply") => OutputKind::Ply,
+            _ => {
+                return Err(usage(format!(
+                    "output {}: the extension must be .csv or .ply",
+                    args.output.display()
+                )))
+            }
+        },
+    )
+}
+
 fn estimate(args: &EstimateArgs) -> Result<()> {
-    let kind = match args
-        .output
-        .extension()
-        .and_then(|e| e.to_str())
-        .map(str::to_ascii_lowercase)
-        .as_deref()
-    {
-        Some("csv") => OutputKind::Csv,
-        Some("ply") => OutputKind::Ply,
-        _ => {
-            return Err(usage(format!(
-                "output {}: the extension must be .csv or .ply",
-                args.output.display()
-            )))
-        }
-    };
+    let kind = output_kind(args)?;
     if args.scale == ScaleName::Fixed && args.sigma.is_none() {
         return Err(usage("--scale fixed needs --sigma VALUE"));
     }
@@ -729,13 +974,6 @@ fn normal_note(report: &NormalReport, options: &CloudNormalOptions, points: usiz
     }
 }
 
-/// What the cloud path gives: the curvature field (with nx, ny, nz columns) and the unit
-/// normals it refers to.
-struct CloudRun {
-    field: CurvatureField,
-    normals: Vec<Vec3>,
-}
-
 /// The cloud path: unit normals by [`prepare_cloud`] (given ones kept unless
 /// `--recompute-normals`), then the estimator on [`Surface::Cloud`]. Prints the normal report
 /// as a note (unless `--quiet`) and warns about points left without a normal.
@@ -744,6 +982,7 @@ fn estimate_cloud(
     cloud: &PointCloud,
     estimator: &dyn CurvatureEstimator,
     pool: &rayon::ThreadPool,
+    clock: &mut Clock,
 ) -> Result<CloudRun> {
     let options = cloud_normal_options(args)?;
     if (cloud.normals.is_none() || options.recompute) && cloud.len() < options.needed_k() {
@@ -755,11 +994,13 @@ fn estimate_cloud(
             options.needed_k()
         )));
     }
+    let pipeline = CloudPipeline::new(options.clone());
     let pb = spinner(args.quiet, "estimating normals".into());
-    let prepared = pool.install(|| prepare_cloud(cloud, &options));
+    let prepared = pool.install(|| pipeline.prepare(estimator, cloud));
     pb.finish_and_clear();
     let prepared =
         prepared.with_context(|| format!("{}: cannot prepare the cloud", args.input.display()))?;
+    clock.lap(2);
     let n = cloud.len();
     if !args.quiet {
         eprint!("{}", normal_note(&prepared.report, &options, n));
@@ -778,32 +1019,17 @@ fn estimate_cloud(
         args.quiet,
         format!("estimating curvature ({})", estimator.name()),
     );
-    // The tree built for the normals serves the support regions too (built once per cloud).
-    let field =
-        pool.install(|| estimator.estimate_cloud_with_tree(&prepared.geometry, &prepared.tree));
+    let run = pool.install(|| pipeline.estimate(estimator, prepared));
     pb.finish_and_clear();
-    let mut field = field?;
-    field.mark(&prepared.outliers, Status::Outlier);
-    if args.derivatives && field.derivatives.is_none() {
+    let run = run?;
+    if args.derivatives && run.field.derivatives.is_none() {
         eprintln!(
             "warning: method `{}` gives no curvature derivatives on point clouds; \
              the dk columns are not written",
             estimator.name()
         );
     }
-    let normals = prepared.geometry.normals;
-    // The normals the curvature refers to (its sign follows them): nx, ny, nz columns, empty
-    // where the point has none.
-    for (axis, name) in ["nx", "ny", "nz"].iter().enumerate() {
-        field.diagnostics.push(Column {
-            name: (*name).into(),
-            values: normals
-                .iter()
-                .map(|v| (*v != Vec3::zeros()).then_some(v[axis]))
-                .collect(),
-        });
-    }
-    Ok(CloudRun { field, normals })
+    Ok(run)
 }
 
 /// Everything `estimate` does once the options are checked and the estimator chosen: load,
@@ -816,7 +1042,7 @@ fn run_estimate(
     kind: OutputKind,
     estimator: &dyn CurvatureEstimator,
 ) -> Result<()> {
-    let computed = compute_estimate(args, estimator)?;
+    let computed = compute_estimate(args, estimator, &mut Clock::start())?;
     write_estimate(args, kind, &computed)
 }
 
@@ -830,8 +1056,9 @@ struct Computed {
     field: CurvatureField,
     /// The normals of the cloud path.
     cloud_normals: Option<Vec<Vec3>>,
-    /// The coherently oriented mesh (unless `--keep-orientation`), which the PLY output writes.
-    oriented: Option<curvest::geometry::orient::Oriented>,
+    /// The coherently oriented mesh where it differs from the file's (faces were reversed),
+    /// which the PLY output writes.
+    oriented: Option<curvest::geometry::TriMesh>,
 }
 
 impl Computed {
@@ -845,8 +1072,13 @@ impl Computed {
 }
 
 /// Load, compute normals, estimate in a local thread pool, warn about missing estimates.
-fn compute_estimate(args: &EstimateArgs, estimator: &dyn CurvatureEstimator) -> Result<Computed> {
+fn compute_estimate(
+    args: &EstimateArgs,
+    estimator: &dyn CurvatureEstimator,
+    clock: &mut Clock,
+) -> Result<Computed> {
     let (loaded, _) = load_with_progress(&args.input, args.drop_non_finite, args.quiet)?;
+    clock.lap(0);
     if !args.quiet {
         eprint!("{}", loaded.notes);
     }
@@ -899,72 +1131,61 @@ fn compute_estimate(args: &EstimateArgs, estimator: &dyn CurvatureEstimator) -> 
     }
     let pool = pool.build().context("cannot start the worker threads")?;
     // Meshes are oriented coherently unless --keep-orientation (DESIGN.md §2).
-    let oriented = match (&loaded.shape, cloud) {
-        (Shape::Mesh(m), None) if !args.keep_orientation => {
-            let o = orient(m, &Topology::new(m));
-            if !args.quiet {
-                eprintln!(
-                    "note: orientation: {} (--keep-orientation keeps the file's winding)",
-                    o.report
-                );
-            }
-            if o.report.non_orientable_components > 0 {
-                let flagged = o.non_orientable_vertex.iter().filter(|&&b| b).count();
-                eprintln!(
-                    "warning: {} non-orientable component{} ({} seam edge{}): the sign of the \
-                     curvature of its {flagged} vertices follows a local orientation (status \
-                     non-orientable)",
-                    o.report.non_orientable_components,
-                    if o.report.non_orientable_components == 1 {
-                        ""
-                    } else {
-                        "s"
-                    },
-                    o.report.seam_edges,
-                    if o.report.seam_edges == 1 { "" } else { "s" },
-                );
-            }
-            Some(o)
-        }
-        _ => None,
+    let pipeline = MeshPipeline::default()
+        .with_weighting(args.normals.into())
+        .with_keep_orientation(args.keep_orientation)
+        .with_derivatives(args.derivatives);
+    let (oriented, mut topology) = match (&loaded.shape, cloud) {
+        (Shape::Mesh(m), None) => pipeline.orient(m),
+        _ => (None, None),
     };
+    if let Some(o) = &oriented {
+        if !args.quiet {
+            eprintln!(
+                "note: orientation: {} (--keep-orientation keeps the file's winding)",
+                o.report
+            );
+        }
+        if o.report.non_orientable_components > 0 {
+            let flagged = o.non_orientable_vertex.iter().filter(|&&b| b).count();
+            eprintln!(
+                "warning: {} non-orientable component{} ({} seam edge{}): the sign of the \
+                 curvature of its {flagged} vertices follows a local orientation (status \
+                 non-orientable)",
+                o.report.non_orientable_components,
+                if o.report.non_orientable_components == 1 {
+                    ""
+                } else {
+                    "s"
+                },
+                o.report.seam_edges,
+                if o.report.seam_edges == 1 { "" } else { "s" },
+            );
+        }
+    }
+    clock.lap(1);
     let (field, cloud_normals) = match (&loaded.shape, cloud) {
         (_, Some(c)) => {
-            let run = estimate_cloud(args, c, estimator, &pool)?;
+            let run = estimate_cloud(args, c, estimator, &pool, clock)?;
             (run.field, Some(run.normals))
         }
         (Shape::Mesh(m), None) => {
-            let m = oriented.as_ref().map_or(m, |o| &o.mesh);
+            let m = oriented.as_ref().map_or(m, |o| &*o.mesh);
             let pb = spinner(
                 args.quiet,
                 format!("estimating curvature ({})", estimator.name()),
             );
             let field = pool.install(|| -> Result<CurvatureField> {
-                let mut g = MeshGeometry::new(m, args.normals.into());
-                if let Some(o) = &oriented {
-                    align_seam_normals(&mut g, &o.seam_vertex);
-                }
+                let g = pipeline.geometry(m, oriented.as_ref(), topology.take(), None)?;
+                clock.lap(2);
                 let mut field = estimator.estimate(Surface::Mesh(&g))?;
-                if let Some(o) = &oriented {
-                    field.flag(&o.non_orientable_vertex, Status::NonOrientable);
-                }
-                // Non-manifold vertices: the estimate mixes the sheets that meet there.
-                let non_manifold = non_manifold_vertices(g.mesh, &g.topology);
-                field.flag(&non_manifold, Status::NonManifold);
-                let flagged = field
-                    .status
-                    .iter()
-                    .filter(|&&s| s == Status::NonManifold)
-                    .count();
+                let flagged = pipeline.finish(&mut field, &g, oriented.as_ref());
                 if flagged > 0 {
                     eprintln!(
                         "warning: {flagged} estimated vertices are non-manifold (several fans, or \
                          on an edge of more than two faces): their estimate mixes the sheets that \
                          meet there (status non-manifold)"
                     );
-                }
-                if args.derivatives && field.derivatives.is_none() {
-                    field.derivatives = Some(derivative::fit_derivatives_from_field(&g, &field));
                 }
                 Ok(field)
             });
@@ -1003,6 +1224,11 @@ fn compute_estimate(args: &EstimateArgs, estimator: &dyn CurvatureEstimator) -> 
             values: kept.iter().map(|&i| Some(i as f64)).collect(),
         });
     }
+    clock.lap(3);
+    let oriented = oriented.and_then(|o| match o.mesh {
+        std::borrow::Cow::Owned(m) => Some(m),
+        std::borrow::Cow::Borrowed(_) => None,
+    });
     Ok(Computed {
         loaded,
         as_cloud,
@@ -1031,9 +1257,7 @@ fn write_estimate(args: &EstimateArgs, kind: OutputKind, computed: &Computed) ->
                     triangles: &[],
                     normals: Some(normals),
                 },
-                (Shape::Mesh(m), _, _) => {
-                    PlyGeometry::mesh(oriented.as_ref().map_or(m, |o| &o.mesh))
-                }
+                (Shape::Mesh(m), _, _) => PlyGeometry::mesh(oriented.as_ref().unwrap_or(m)),
                 (Shape::Cloud(c), _, _) => PlyGeometry::cloud(c),
             };
             let enc = if args.ascii {
@@ -1048,17 +1272,6 @@ fn write_estimate(args: &EstimateArgs, kind: OutputKind, computed: &Computed) ->
     Ok(())
 }
 
-/// On a non-orientable component, the vertices of a seam edge take the normal of their own fan
-/// oriented locally ([`curvest::geometry::orient::local_fan_normal`]), with the sign of the
-/// normal they had where it is not zero.
-fn align_seam_normals(g: &mut MeshGeometry<'_>, seam: &[bool]) {
-    for (v, _) in seam.iter().enumerate().filter(|(_, &s)| s) {
-        let n = local_fan_normal(g.mesh, &g.topology, v);
-        let old = g.vertex_normals[v];
-        g.vertex_normals[v] = if n.dot(&old) < 0.0 { -n } else { n };
-    }
-}
-
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let r = match &cli.command {
@@ -1071,6 +1284,9 @@ fn main() -> ExitCode {
         Command::Bench(BenchCommand::Accuracy(a)) => bench_accuracy(a),
         Command::Bench(BenchCommand::Export(a)) => bench_export(a),
         Command::Bench(BenchCommand::Clouds(a)) => bench_clouds(a),
+        Command::Bench(BenchCommand::Speed(a)) => bench_speed(a),
+        Command::Bench(BenchCommand::SpeedRun(a)) => speed_run(a),
+        Command::Bench(BenchCommand::Calibration(a)) => bench_calibration(a),
     };
     match r {
         Ok(()) => ExitCode::SUCCESS,
@@ -1089,7 +1305,7 @@ fn main() -> ExitCode {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use curvest::field::PrincipalCurvatures;
+    use curvest::field::{PrincipalCurvatures, Status};
 
     /// A stand-in estimator: k1 = vertex index, k2 = 0, no estimate at the last vertex; it
     /// records the number of threads it ran on.

@@ -243,8 +243,9 @@ fn exact_on_a_sphere_and_reports_the_radius() {
 /// against outliers ([`Adaptive::robust_normals`]): at the UV sphere's polar rows noise flips
 /// sliver faces and tilts vertex normals, and the thesis's pruning then removed nearly every
 /// point of those vertices' regions, leaving the one-ring fit (p99 2.0-7.3 on the sphere,
-/// 12.2-13.8 on the cone). The test also asserts that, without the guard, the sphere is not
-/// won.
+/// 12.2-13.8 on the cone). With the noise anchor and the initial candidate's order rule the
+/// sphere is won without the guard too (0.46 against the best other's 0.96 at commit
+/// 67e91ff), but the guard still lowers its tail (0.31): the test asserts that much.
 #[test]
 fn heavy_noise_tail_no_worse_than_the_best_other_method() {
     let opts = MethodOptions::default();
@@ -309,7 +310,7 @@ fn heavy_noise_tail_no_worse_than_the_best_other_method() {
         if sphere {
             let without = p99[2 + others.len()];
             eprintln!("sphere without the normal guard: {without:.4}");
-            assert!(without > best, "{without} <= {best}");
+            assert!(without > p99[0], "{without} <= {}", p99[0]);
         }
     }
 }
@@ -821,7 +822,7 @@ fn pooled_bias_moves_down_where_the_curvature_varies() {
 fn the_deviator_correction_lowers_the_principal_error_and_keeps_h() {
     use curvest::curvature::bias_pool::BiasPooling;
     let with = MEstimation::thesis().with_support_selector(Adaptive::DEFAULT);
-    let without = adaptive_pooled(BiasPooling::DEFAULT.with_correction(false, false));
+    let without = adaptive_pooled(BiasPooling::DEFAULT.with_deviator_correction(false));
     for kind in [
         SurfaceKind::Torus,
         SurfaceKind::MonkeySaddle,
@@ -1203,4 +1204,105 @@ fn the_adaptive_support_is_exact_beyond_the_crease_on_clean_planes() {
     );
     assert!(n > 3000, "{n} vertices");
     assert!(worst.0 < 1e-9, "vertex {}: |k| x edge {}", worst.1, worst.0);
+}
+
+/// Every vertex's `K`-nearest spacing and their median, as the M-estimation computes them.
+fn spacings_of(g: &MeshGeometry) -> (Vec<f64>, f64) {
+    use curvest::neighborhood::{MeshSupport, SupportOptions, SupportRegion};
+    let support = MeshSupport::new(g, SupportOptions::default());
+    let mut s = support.scratch();
+    let h: Vec<f64> = (0..g.vertex_count())
+        .map(|v| support.spacing(v, &mut s))
+        .collect();
+    let mut sorted = h.clone();
+    sorted.sort_by(f64::total_cmp);
+    let median = sorted[sorted.len() / 2];
+    (h, median)
+}
+
+/// The noise anchor (`curvest::neighborhood::anchor`) examines no vertex of a regular mesh:
+/// none is denser than half the median spacing, so the rule changes nothing there.
+#[test]
+fn the_noise_anchor_leaves_a_regular_mesh_alone() {
+    use curvest::neighborhood::{anchor_mesh, NoiseAnchor};
+    let m = noisy_regular(SurfaceKind::Torus, 2000, 0.05, 3);
+    let g = MeshGeometry::new(&m.mesh, NormalWeighting::Area);
+    let (h, median) = spacings_of(&g);
+    let a = anchor_mesh(&g, &h, median, &NoiseAnchor::DEFAULT);
+    assert_eq!((a.examined, a.anchored()), (0, 0));
+}
+
+/// On a polar tessellation of the unit sphere the rings crowd at the poles. With Gaussian
+/// noise of 2% of the median edge along the normals, the mesh's noise estimate is that sigma:
+/// the median of about a thousand MAD scales has a sampling error of a few percent, and the
+/// removal of a linearly growing misfit lowers it by at most a third of the squared quartic
+/// misfit of a quadric over the inner disk, which at 5 median edges on the unit sphere is below
+/// half the noise (so at most 5%): [0.8, 1.2] sigma. The dense polar vertices, where sigma
+/// exceeds a tenth of their spacing, are anchored at `sigma / 0.1`, capped at the median
+/// spacing. On the clean mesh nothing is anchored (its misfit is no noise), and on the noisy
+/// one the default fit's RMS of H is below that of the same fit without the anchor.
+#[test]
+fn the_noise_anchor_finds_the_noise_at_a_dense_pole() {
+    use curvest::neighborhood::{anchor_mesh, NoiseAnchor};
+    let clean = tessellate(
+        SurfaceKind::Sphere.surface().as_ref(),
+        Tessellation::PolarDistortion,
+        2000,
+        0,
+    )
+    .unwrap();
+    let g = MeshGeometry::new(&clean.mesh, NormalWeighting::Area);
+    let (h, median) = spacings_of(&g);
+    let a = anchor_mesh(&g, &h, median, &NoiseAnchor::DEFAULT);
+    assert!(a.examined > 0, "the poles are denser than the mesh");
+    assert_eq!(a.anchored(), 0, "clean: mesh noise {}", a.mesh_noise);
+
+    let (noisy, sigma) = clean.with_noise(&Noise::new(0.02, 5).unwrap()).unwrap();
+    let g = MeshGeometry::new(&noisy.mesh, NormalWeighting::Area);
+    let (h, median) = spacings_of(&g);
+    let a = anchor_mesh(&g, &h, median, &NoiseAnchor::DEFAULT);
+    let ratio = a.mesh_noise / sigma;
+    assert!((0.8..=1.2).contains(&ratio), "mesh noise / sigma = {ratio}");
+    assert!(a.anchored() > 0);
+    for &(v, n) in &a.normals {
+        let (s, hv) = (a.spacing[v as usize], h[v as usize]);
+        assert!(s > hv && s <= median, "vertex {v}: {s} against h {hv}");
+        assert!((n.norm() - 1.0).abs() < 1e-12);
+    }
+    let without = MEstimation::default().with_support_selector(Adaptive {
+        anchor: None,
+        ..Adaptive::DEFAULT
+    });
+    let rms = rms_h(&noisy, &[&MEstimation::default(), &without]);
+    eprintln!("RMS H with / without the anchor: {rms:?}");
+    assert!(rms[0] < rms[1], "{rms:?}");
+}
+
+/// A clean cone shows no noise. Its regular and aspect-3 grids crowd at the apex, the pole of
+/// the parametrisation, so the vertices there are examined; the fits of step 0 that reach the
+/// apex see a misfit growing as `r`, which the `r^3` model takes for noise, but they are a
+/// minority (under half of the fits on these 800-face meshes), and the other fits' estimates
+/// are the model's error of either sign, so the lower quartile of the estimates is not
+/// significantly positive: the mesh noise is exactly 0 and no vertex is anchored (at 5d95aa9,
+/// whose step 0 took the median, 0.060 and 0.047 of the median spacing with 22 and 38
+/// anchored vertices).
+#[test]
+fn the_noise_anchor_sees_no_noise_on_a_clean_cone() {
+    use curvest::neighborhood::{anchor_mesh, NoiseAnchor};
+    for t in [Tessellation::Regular, Tessellation::AspectRatio3] {
+        let m = tessellate(SurfaceKind::EllipticCone.surface().as_ref(), t, 800, 0).unwrap();
+        let g = MeshGeometry::new(&m.mesh, NormalWeighting::Area);
+        let (h, median) = spacings_of(&g);
+        let a = anchor_mesh(&g, &h, median, &NoiseAnchor::DEFAULT);
+        assert!(
+            a.examined > 0,
+            "{t:?}: the apex rings are denser than the mesh"
+        );
+        assert_eq!(
+            (a.mesh_noise, a.anchored()),
+            (0.0, 0),
+            "{t:?}: mesh noise / median spacing {}",
+            a.mesh_noise / median
+        );
+    }
 }

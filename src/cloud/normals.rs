@@ -7,20 +7,14 @@
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
 
-use nalgebra::{Matrix3, SymmetricEigen};
 use rayon::prelude::*;
 
 use super::jet::{jet_normals, JetOptions};
 use super::kdtree::{KdTree, KnnTable};
+use super::pca::pca_normal;
 use crate::error::{Error, Result};
 use crate::geometry::CloudGeometry;
 use crate::geometry::{Point3, PointCloud, Vec3};
-
-/// Relative size of the middle covariance eigenvalue below which a neighbourhood counts as
-/// collinear (`l1 <= 1e-10 * l2`). Collinear points give `l1 = 0` exactly; in floating point
-/// the computed `l1` is of the order of `k * eps * l2 ~ 1e-14 l2`, so 1e-10 separates them from
-/// any genuinely two-dimensional neighbourhood with four orders of magnitude to spare.
-pub const DEGENERATE_RATIO: f64 = 1e-10;
 
 /// Default number of nearest points (the point itself included) for the PCA normal and the
 /// orientation graph: 12.
@@ -210,7 +204,7 @@ pub struct NormalReport {
 
 /// PCA normals (unoriented) from a k-nearest table: row `i` of `knn` is the neighbourhood of
 /// point `i`. Returns the unit normals (zero for degenerate neighbourhoods, see
-/// [`DEGENERATE_RATIO`]) and the number of degenerate ones. Parallel, gathering.
+/// [`DEGENERATE_RATIO`](super::DEGENERATE_RATIO)) and the number of degenerate ones. Parallel, gathering.
 ///
 /// # Errors
 /// [`Error::InvalidParameter`] (`knn`) if the table does not have one row per point.
@@ -236,35 +230,6 @@ fn check_sizes(points: usize, rows: usize, normals: usize) -> Result<()> {
         });
     }
     Ok(())
-}
-
-/// The PCA normal of a neighbourhood, `None` if degenerate. Coordinates are taken relative to
-/// the first point, so the result does not lose digits to a large translation.
-pub(super) fn pca_normal(points: &[Point3], nbrs: &[u32]) -> Option<Vec3> {
-    let origin = points[nbrs[0] as usize];
-    let inv = 1.0 / nbrs.len() as f64;
-    let mean = nbrs
-        .iter()
-        .fold(Vec3::zeros(), |s, &j| s + (points[j as usize] - origin))
-        * inv;
-    let mut c = Matrix3::zeros();
-    for &j in nbrs {
-        let d = points[j as usize] - origin - mean;
-        c += d * d.transpose();
-    }
-    if !c.iter().all(|x| x.is_finite()) {
-        return None;
-    }
-    let eig = SymmetricEigen::new(c);
-    let mut order = [0usize, 1, 2];
-    order.sort_by(|&a, &b| eig.eigenvalues[a].total_cmp(&eig.eigenvalues[b]));
-    let (l1, l2) = (eig.eigenvalues[order[1]], eig.eigenvalues[order[2]]);
-    if l2 <= 0.0 || l1 <= DEGENERATE_RATIO * l2 {
-        return None;
-    }
-    let n: Vec3 = eig.eigenvectors.column(order[0]).into_owned();
-    let len = n.norm();
-    (len > 0.0 && len.is_finite()).then(|| n / len)
 }
 
 /// Orients `normals` consistently (minimum spanning tree propagation, Hoppe et al. 1992 §3.3)
@@ -445,26 +410,39 @@ fn component_score(
 pub fn estimate_normals(tree: &KdTree, options: &CloudNormalOptions) -> Result<ComputedNormals> {
     check_k(options.k)?;
     let points: Vec<Point3> = (0..tree.len()).map(|i| tree.point(i)).collect();
-    let (mut normals, degenerate, outliers) = match options.method {
+    estimate_normals_of(&points, tree, options)
+}
+
+/// [`estimate_normals`] on `points`, the points `tree` was built from (same order), so that
+/// a caller holding them needs no copy.
+fn estimate_normals_of(
+    points: &[Point3],
+    tree: &KdTree,
+    options: &CloudNormalOptions,
+) -> Result<ComputedNormals> {
+    check_k(options.k)?;
+    let (mut normals, degenerate, outliers, knn) = match options.method {
         NormalMethod::Pca => {
+            // One table serves the PCA and the orientation (both take the `k` nearest).
             let knn = tree.all_k_nearest(options.k)?;
-            let (normals, degenerate) = pca_normals(&points, &knn)?;
-            (normals, degenerate, Vec::new())
+            let (normals, degenerate) = pca_normals(points, &knn)?;
+            (normals, degenerate, Vec::new(), knn)
         }
         NormalMethod::Jet => {
-            let jets = jet_normals(&points, tree, &options.jet)?;
-            let outliers: Vec<bool> = jets.iter().map(|j| j.outlier).collect();
-            let normals: Vec<Vec3> = jets.iter().map(|j| j.normal).collect();
+            let jets = jet_normals(points, tree, &options.jet)?;
             let degenerate = jets
                 .iter()
                 .filter(|j| !j.outlier && j.normal == Vec3::zeros())
                 .count();
-            (normals, degenerate, outliers)
+            let (normals, outliers): (Vec<Vec3>, Vec<bool>) =
+                jets.into_iter().map(|j| (j.normal, j.outlier)).unzip();
+            // The jets are gone before the table of the orientation is made.
+            let knn = tree.all_k_nearest(options.k)?;
+            (normals, degenerate, outliers, knn)
         }
     };
-    let knn = tree.all_k_nearest(options.k)?;
     let (components, flipped_components) =
-        orient_normals(&points, &knn, &mut normals, options.viewpoint)?;
+        orient_normals(points, &knn, &mut normals, options.viewpoint)?;
     let report = NormalReport {
         source: NormalSource::Computed,
         method: Some(options.method),
@@ -584,7 +562,7 @@ pub fn prepare_cloud<'a>(
             })
         }
         _ => {
-            let c = estimate_normals(&tree, options)?;
+            let c = estimate_normals_of(&cloud.positions, &tree, options)?;
             Ok(PreparedCloud {
                 geometry: CloudGeometry {
                     cloud,

@@ -10,7 +10,21 @@
 //!
 //! * candidate 0 is the initial estimate itself (the one-ring least-squares fit of thesis ch. 4
 //!   on meshes, the `K`-nearest fit on clouds; [`SupportSelector::uses_initial`]), so that where
-//!   nothing larger is consistent with it (clean meshes) the rule can keep it;
+//!   nothing larger is consistent with it (clean meshes) the rule can keep it. It is a
+//!   candidate only where it is the smallest support: not where its ring reaches beyond the
+//!   first radius `f_0 h` (sliver rings of polar tessellations, whose long edges make the ring
+//!   wider than the ball), and not where the spacing is noise-anchored (below). Its standard
+//!   errors use the larger of the vertex's noise scale and its own residual scale: a sliver
+//!   ring's normals are noisier than the supports' median sample. A ring wider than the first
+//!   radius stays a candidate where the mesh shows no noise at all (the noise anchor's mesh
+//!   noise is 0, [`crate::neighborhood::AnchoredSpacing::mesh_noise`]; it is also 0, not
+//!   estimated, on a mesh with no vertex denser than half the median spacing, where the anchor
+//!   has nothing to do and the rule does not apply either): on a clean UV sphere
+//!   its fit is the most accurate at the sliver rings by the poles (RMS of H 0.0150, against
+//!   0.0358 without it). Measured on the density suite (5,000 faces, one seed, RMS of H, with
+//!   the noise anchor): the own scale takes the polar sphere at 0.5% noise from 0.113 to
+//!   0.011; the order rule takes the polar cylinder at 1% from 0.379 to 0.019 and the polar
+//!   monkey saddle at 0.5% from 0.294 to 0.046;
 //! * then fit robustly on a geometric sequence of radii `r_k = f_0 q^k h`, `k = 0..m` (defaults
 //!   `f_0 = 1.5`, about the one-ring on regular meshes; `q = 1.5`; `m + 1 = 4` radii, cap
 //!   `5.06 h`), each radius starting IRLS from the previous radius's solution;
@@ -26,6 +40,44 @@
 //! selection", IEEE Trans. Signal Processing 47(9), 1999, and Katkovnik, Egiazarian, Astola,
 //! "Local Approximation Techniques in Signal and Image Processing", SPIE 2006, ch. 6; Lepski,
 //! Mammen, Spokoiny, Ann. Statist. 25(3), 1997.
+//!
+//! # The selection, in steps
+//!
+//! [`Adaptive`]'s [`SupportSelector::decide`] runs after every radius from the noise
+//! step on ([`crate::curvature::m_estimation`], "The algorithm", step 6), on the candidates so
+//! far (the initial candidate and the IRLS fits, in increasing radius):
+//!
+//! 1. **ICI** ([`Adaptive::ici`]): the largest `k` whose intervals `θ ± Γ s` of the fits
+//!    `0..=k` intersect for every entry of `(a, b, d)`, with `Γ` = [`Adaptive::DEFAULT_GAMMA`]
+//!    = 4 ("Γ" below: at 20% noise the torus's p99 of `|dH|` is 1.13 / 0.50 at `Γ` = 2.5 / 3,
+//!    0.18 at 4; examples/adaptive_compare.rs of commit cc2b691).
+//! 2. **Scale jump** ([`Adaptive::scale_jump`]): the ICI also stops before a radius whose IRLS
+//!    scale exceeds [`Adaptive::JUMP`] = 3 times the previous fit's, from
+//!    [`Adaptive::JUMP_MIN_SAMPLES`] = 200 samples (941b07b: the capped cylinder's row-1
+//!    `|k2|` 0.29 -> 0.049).
+//! 3. **Consensus** ([`Adaptive::consensus`]): where the ICI keeps the initial candidate and it
+//!    is the smallest support, IRLS radii that agree with each other and fit better overrule
+//!    it, within [`Adaptive::CONSENSUS_MIN_RATIO`] and [`Adaptive::CONSENSUS_MAX_RATIO`]
+//!    (941b07b: chamfered box ring-1 mean `|k1|` at 2% noise 0.324 -> 0.139; c83b17a: with the
+//!    smallest-support condition the clean polar helicoid of 800 faces has RMS of H 0.183,
+//!    without it 0.273).
+//! 4. **Guard** ([`Adaptive::guard`]): an IRLS choice that agrees with no other fitted radius
+//!    is replaced by the other fit of the smallest largest standard error, flagged
+//!    [`crate::field::Status::Fallback`] (4b08449; `git log` holds no figure of its own).
+//! 5. **Top-down consensus** ([`Adaptive::top_consensus`], in `decide_with_top`): where the
+//!    rule stopped at a small fit but the largest fits agree with each other, are more precise
+//!    and fit better, the largest wins; while the largest fit so far has the smaller residual
+//!    scale, the next radius is fitted so that two large fits can be compared (559fd0f:
+//!    chamfered box at 2% ring-1 mean `|k1|` 0.139 -> 0.110; a65b613: noisy 2,000-face
+//!    cylinder RMS of H 2.8x lower at 1-10% noise; a42e716: for the initial candidate also
+//!    where it agrees with the largest fit).
+//! 6. **Stop or continue**: the choice is returned ([`Decision::Select`], or
+//!    [`Decision::Fallback`] from the guard) unless it is the largest fit so far and radii
+//!    remain ([`Decision::Continue`]).
+//!
+//! After the decision the M-estimation runs the local checks ([`Adaptive::recheck_rule`],
+//! [`Adaptive::recheck_down_rule`]; "Creases" below) and, once every vertex is fitted, the
+//! pooled-bias pass ([`super::bias_pool`]; "The pooled bias" below).
 //!
 //! **Γ.** The ICI literature takes `Γ` as a normal-quantile-like threshold between about 1 and 3
 //! (larger `Γ` smooths more) when the standard errors are exact. Ours are a model (per-point
@@ -58,6 +110,17 @@
 //! alone (about 10 points for the unknowns) it is underestimated at 20% noise (torus p99 1.39).
 //! [`SupportKind::Adaptive`] is the estimator's default; [`SupportKind::Fixed`] keeps the
 //! thesis's rule one option away (docs/accuracy.md).
+//!
+//! **The noise-anchored spacing** ([`SupportSelector::noise_anchor`],
+//! [`crate::neighborhood::anchor`]): where a vertex is much denser than the mesh and the local
+//! noise exceeds a tenth of its spacing (the poles of polar tessellations under noise sized by
+//! the median edge), the spacing `h` of the ladder is raised to ten times the noise (at most
+//! the median spacing) and the vertex normal is replaced by a robust jet's at twice the median
+//! spacing. Measured on the density suite (5,000 faces, one seed, RMS of H, before / after):
+//! polar sphere at 5% noise 0.909 -> 0.048, torus at 2% 0.294 -> 0.031, cylinder at 5% 3.45
+//! -> 0.123, monkey saddle at 2% 1.995 -> 0.061, elliptic cone at 1% 1.158 -> 0.349, helicoid
+//! at 2% 1.319 -> 0.041 (docs/accuracy.md, density suite); on the clean tessellation suite no
+//! cell moves by more than 10% (the cap by the mesh's own noise keeps a clean cone's apex out).
 //!
 //! **The gross-error guard** (issue 8 item 2), part of [`Adaptive`]: see [`Adaptive::guard`].
 //!
@@ -95,6 +158,7 @@
 
 pub use super::radius_fit::RadiusFit;
 use crate::error::{Error, Result};
+use crate::simd::Simd;
 
 /// What a [`SupportSelector`] decides after a radius has been fitted.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -175,6 +239,13 @@ pub trait SupportSelector: Send + Sync {
     /// pooled over the neighbouring vertices outweighs the variance saved. `None` (the
     /// default): the decision stands.
     fn bias_pooling(&self) -> Option<super::bias_pool::BiasPooling> {
+        None
+    }
+
+    /// The noise-anchored spacing ([`crate::neighborhood::anchor`]): where the local noise
+    /// exceeds the local spacing, the support is sized from the noise and the normals are the
+    /// jets' at the mesh's scale. `None` (the default): the spacing alone.
+    fn noise_anchor(&self) -> Option<crate::neighborhood::NoiseAnchor> {
         None
     }
 
@@ -277,8 +348,6 @@ pub struct Adaptive {
     pub steps: usize,
     /// The ICI threshold `Γ`.
     pub gamma: f64,
-    /// Whether the gross-error guard is on ([`Adaptive::guard`]).
-    pub guard: bool,
     /// The sample budget per radius ([`SupportSelector::sample_budget`]).
     pub budget: Option<usize>,
     /// Whether the initial (one-ring) fit is candidate 0 ([`SupportSelector::uses_initial`]).
@@ -291,6 +360,8 @@ pub struct Adaptive {
     pub jump: bool,
     /// The spacing floor ([`SupportSelector::spacing_floor`]).
     pub floor: Option<f64>,
+    /// The noise-anchored spacing ([`SupportSelector::noise_anchor`]).
+    pub anchor: Option<crate::neighborhood::NoiseAnchor>,
     /// The pooled-bias second look ([`SupportSelector::bias_pooling`], [`super::bias_pool`]).
     pub pooling: Option<super::bias_pool::BiasPooling>,
     /// The IRLS tolerance of the fits ([`SupportSelector::tolerance`]; `None`: the
@@ -414,19 +485,19 @@ impl Adaptive {
     /// smallest fit fitting its pairs' noise). A smooth clean surface's misfit can grow by
     /// that much too (about `1.5^3` per step), and there the ratio condition decides.
     pub const LOCAL_CHECK_SCALE_GROWTH: f64 = 10.0;
-    /// The defaults above, guard on.
+    /// The defaults above.
     pub const DEFAULT: Self = Self {
         min_factor: Self::DEFAULT_MIN_FACTOR,
         ratio: Self::DEFAULT_RATIO,
         steps: Self::DEFAULT_STEPS,
         gamma: Self::DEFAULT_GAMMA,
-        guard: true,
         budget: Some(Self::DEFAULT_BUDGET),
         initial: true,
         noise: Some(Self::DEFAULT_NOISE_STEP),
         consensus: true,
         jump: true,
         floor: Some(Self::SPACING_FLOOR),
+        anchor: Some(crate::neighborhood::NoiseAnchor::DEFAULT),
         pooling: Some(super::bias_pool::BiasPooling::DEFAULT),
         tol: Some(Self::DEFAULT_TOL),
         robust_normals: true,
@@ -523,12 +594,6 @@ impl Adaptive {
         }
         self.floor = floor;
         Ok(self)
-    }
-
-    /// Turns the gross-error guard on or off.
-    pub fn with_guard(mut self, on: bool) -> Self {
-        self.guard = on;
-        self
     }
 
     /// Sets (or with `None` removes) the pooled-bias second look ([`super::bias_pool`]).
@@ -982,6 +1047,9 @@ impl SupportSelector for Adaptive {
     fn spacing_floor(&self) -> Option<f64> {
         self.floor
     }
+    fn noise_anchor(&self) -> Option<crate::neighborhood::NoiseAnchor> {
+        self.anchor
+    }
     fn bias_pooling(&self) -> Option<super::bias_pool::BiasPooling> {
         self.pooling
     }
@@ -1083,7 +1151,7 @@ impl Adaptive {
         if chosen == k && !last {
             return Decision::Continue;
         }
-        if !self.guard || self.guard(fits, chosen) {
+        if self.guard(fits, chosen) {
             return Decision::Select(chosen);
         }
         let mut best: Option<(usize, f64)> = None;
@@ -1200,6 +1268,12 @@ impl SupportSelector for SupportKind {
             Self::Adaptive => Adaptive::DEFAULT.spacing_floor(),
         }
     }
+    fn noise_anchor(&self) -> Option<crate::neighborhood::NoiseAnchor> {
+        match self {
+            Self::Fixed => Fixed.noise_anchor(),
+            Self::Adaptive => Adaptive::DEFAULT.noise_anchor(),
+        }
+    }
     fn bias_pooling(&self) -> Option<super::bias_pool::BiasPooling> {
         match self {
             Self::Fixed => Fixed.bias_pooling(),
@@ -1301,10 +1375,6 @@ pub struct StatsScratch {
     point_sums: Vec<([f64; 10], f64)>,
 }
 
-/// The MAD scale of the residual norm `|r|` of a 2-vector with i.i.d. Gaussian components of
-/// standard deviation `s` is `1.4826 median |r| = 1.4826 s sqrt(2 ln 2) = 1.7456 s`.
-const MAD_OF_NORM_PER_COMPONENT: f64 = 1.745_6;
-
 /// Standard errors of the shape-operator entries `(a, b, d)` of a robust fit, from its final
 /// weights: a sandwich (linearisation) estimate that treats the noise as belonging to the
 /// *points*, not to the pairs.
@@ -1334,10 +1404,28 @@ pub fn fit_standard_errors(
     sigma: f64,
     scratch: &mut StatsScratch,
 ) -> Option<[f64; 3]> {
+    fit_covariance(samples, weights, points, sigma, scratch).map(|c| c.std_err())
+}
+
+/// The covariance of `(a, b, d)` whose diagonal [`fit_standard_errors`] gives
+/// ([`super::uncertainty::shape_covariance`]).
+pub fn fit_covariance(
+    samples: &[crate::fit::NormalVariationSample],
+    weights: &[f64],
+    points: usize,
+    sigma: f64,
+    scratch: &mut StatsScratch,
+) -> Option<super::uncertainty::ShapeCovariance> {
     if samples.len() != weights.len() {
         return None;
     }
-    sandwich(samples, weights.iter().copied(), points, sigma, scratch)
+    super::uncertainty::shape_covariance(
+        samples,
+        weights.iter().copied(),
+        points,
+        sigma,
+        &mut scratch.g,
+    )
 }
 
 /// The scale and standard errors of a weighted least-squares fit `x` of `samples` with their
@@ -1358,6 +1446,17 @@ pub fn initial_standard_errors(
     points: usize,
     scratch: &mut StatsScratch,
 ) -> Option<(f64, [f64; 3])> {
+    initial_covariance(samples, x, reduced, points, scratch).map(|(s, c)| (s, c.std_err()))
+}
+
+/// The scale and covariance of `(a, b, d)` of [`initial_standard_errors`].
+pub fn initial_covariance(
+    samples: &[crate::fit::NormalVariationSample],
+    x: &[f64; 5],
+    reduced: bool,
+    points: usize,
+    scratch: &mut StatsScratch,
+) -> Option<(f64, super::uncertainty::ShapeCovariance)> {
     let p = if reduced { 3 } else { 5 };
     let m = 2 * samples.len();
     if m <= p {
@@ -1372,8 +1471,14 @@ pub fn initial_standard_errors(
     if !sigma.is_finite() {
         return None;
     }
-    let se = prior_standard_errors(samples, points, sigma, scratch)?;
-    Some((sigma, se))
+    let cov = super::uncertainty::shape_covariance(
+        samples,
+        samples.iter().map(|s| s.weight),
+        points,
+        sigma,
+        &mut scratch.g,
+    )?;
+    Some((sigma, cov))
 }
 
 /// The standard errors of [`fit_standard_errors`] for a least-squares fit with the samples'
@@ -1393,7 +1498,7 @@ pub fn prior_standard_errors(
     )
 }
 
-/// The sandwich covariance of [`fit_standard_errors`] for the weights `weights` (one per sample).
+/// The standard errors of the covariance of [`super::uncertainty::shape_covariance`].
 fn sandwich(
     samples: &[crate::fit::NormalVariationSample],
     weights: impl Iterator<Item = f64>,
@@ -1401,58 +1506,8 @@ fn sandwich(
     sigma: f64,
     scratch: &mut StatsScratch,
 ) -> Option<[f64; 3]> {
-    use nalgebra::Matrix5;
-    // The rows of a sample are [a0 a1 a2 0 0] and [0 a0 0 a1 a2], so A^T A has the 6 distinct
-    // products a_i a_k, each at fixed entries (`structured` below), and w A^T (5x2) is fixed by
-    // the 3-vector `w a`: column 0 is [c0 c1 c2 0 0], column 1 is [0 c0 0 c1 c2]. So each
-    // point's G_p is fixed by `c_p = sum_{(p, j)} w a - sum_{(i, p)} w a`, and
-    // `sum_p G_p G_p^T` is `structured` of the 6 distinct entries of `sum_p c_p c_p^T`.
-    #[rustfmt::skip]
-    let structured = |t: &[f64; 6]| Matrix5::new(
-        t[0], t[1], t[2], 0.0,  0.0,
-        t[1], t[3] + t[0], t[4], t[1], t[2],
-        t[2], t[4], t[5], 0.0,  0.0,
-        0.0,  t[1], 0.0,  t[3], t[4],
-        0.0,  t[2], 0.0,  t[4], t[5],
-    );
-    let outer = |t: &mut [f64; 6], u: [f64; 3], a: [f64; 3]| {
-        t[0] += u[0] * a[0];
-        t[1] += u[0] * a[1];
-        t[2] += u[0] * a[2];
-        t[3] += u[1] * a[1];
-        t[4] += u[1] * a[2];
-        t[5] += u[2] * a[2];
-    };
-    scratch.g.clear();
-    scratch.g.resize(points, [0.0; 3]);
-    let mut t = [0.0f64; 6];
-    for (s, w) in samples.iter().zip(weights) {
-        if w == 0.0 {
-            continue;
-        }
-        let a = [s.a.x, s.a.y, s.a.z];
-        let wa = a.map(|x| w * x);
-        outer(&mut t, wa, a);
-        let [i, j] = s.points.map(|k| k as usize);
-        if i >= points || j >= points {
-            return None;
-        }
-        for (k, &x) in wa.iter().enumerate() {
-            scratch.g[i][k] += x;
-            scratch.g[j][k] -= x;
-        }
-    }
-    let m = structured(&t);
-    let minv = m.try_inverse()?;
-    let mut c = [0.0f64; 6];
-    for g in &scratch.g {
-        outer(&mut c, *g, *g);
-    }
-    let meat = structured(&c);
-    let tau = sigma / (MAD_OF_NORM_PER_COMPONENT * std::f64::consts::SQRT_2);
-    let cov = minv * meat * minv * (tau * tau);
-    let se = [cov[(0, 0)], cov[(1, 1)], cov[(3, 3)]].map(|v| v.max(0.0).sqrt());
-    se.iter().all(|v| v.is_finite()).then_some(se)
+    super::uncertainty::shape_covariance(samples, weights, points, sigma, &mut scratch.g)
+        .map(|c| c.std_err())
 }
 
 /// The number of unknowns of the model of [`noise_scale`].
@@ -1520,6 +1575,7 @@ pub fn noise_scale(
         ]
     }));
     quartic_residual_scale(
+        Simd::detect(),
         samples,
         &scratch.point_values,
         m_eq,
@@ -1528,7 +1584,18 @@ pub fn noise_scale(
     )
 }
 
+/// [`quartic_residual_scale_portable`] on the [`Simd`] path `simd`: on the vector path the
+/// portable function compiled with AVX2 enabled, so that its fixed-length row updates use
+/// 4-wide vectors (the same operations in the same order on every path, so the same result).
+///
+/// This kernel keeps a wrapper of its own with the arguments passed directly, instead of a
+/// [`crate::simd::Kernel`] struct: measured with cachegrind on the bench
+/// `m_estimation_support_2threads/adaptive/10000` (commit f197b3f, 2026-12-24), the struct form
+/// leaves the per-sample updates of the entries' sums unvectorised (about 1.4 G instead of
+/// 0.45 G instructions in the kernel, 9.82 G instead of 8.70 G in the whole run), most likely
+/// because the references it reads from the struct lose their no-alias information.
 fn quartic_residual_scale(
+    simd: Simd,
     samples: &[crate::fit::NormalVariationSample],
     values: &[[f64; 10]],
     m_eq: usize,
@@ -1536,12 +1603,11 @@ fn quartic_residual_scale(
     sums: &mut Vec<([f64; 10], f64)>,
 ) -> Option<f64> {
     #[cfg(target_arch = "x86_64")]
-    if std::arch::is_x86_feature_detected!("avx2") {
-        // SAFETY: the CPU supports AVX2 (checked above); the function is the portable one
-        // compiled with AVX2 enabled, so that its fixed-length row updates use 4-wide vectors
-        // (the same operations in the same order: the same result).
+    if simd.is_vector() {
+        // SAFETY: a vector `Simd` token on x86-64 is only made after detecting AVX2 and FMA.
         return unsafe { quartic_residual_scale_avx2(samples, values, m_eq, r, sums) };
     }
+    let _ = simd;
     quartic_residual_scale_portable(samples, values, m_eq, r, sums)
 }
 
@@ -1704,4 +1770,44 @@ pub fn extrapolated_noise(inner: Option<f64>, outer: f64, q: f64) -> f64 {
     }
     let tau2 = ((g * inner * inner - outer * outer) / (g - 1.0)).max(0.0);
     outer.min(EXTRAPOLATION_SLACK * tau2.sqrt())
+}
+
+#[cfg(test)]
+mod quartic_kernel_tests {
+    use super::*;
+    use crate::fit::NormalVariationSample;
+    use crate::geometry::Vec3;
+    use nalgebra::Vector2;
+    use proptest::prelude::*;
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(32))]
+
+        /// The quartic fit's scale and residuals on the detected path (AVX2/FMA where the CPU
+        /// has them) equal the scalar path's bit for bit, on random entry values and samples
+        /// (16 entries: 32 equations for the 14 unknowns).
+        #[test]
+        fn quartic_residual_scale_equals_the_scalar_path(
+            values in prop::collection::vec(prop::array::uniform10(-1.0f64..1.0), 16),
+            pairs in prop::collection::vec((0u32..16, 0u32..16, 0.1f64..2.0, -1.0f64..1.0, -1.0f64..1.0), 20..80),
+        ) {
+            let samples: Vec<NormalVariationSample> = pairs
+                .iter()
+                .map(|&(i, j, weight, bu, bv)| NormalVariationSample {
+                    a: Vec3::zeros(),
+                    b: Vector2::new(bu, bv),
+                    points: [i, j],
+                    leverage_candidate: false,
+                    weight,
+                })
+                .collect();
+            let m_eq = 2 * values.len();
+            let run = |simd: Simd| {
+                let (mut r, mut sums) = (Vec::new(), Vec::new());
+                let sigma = quartic_residual_scale(simd, &samples, &values, m_eq, &mut r, &mut sums);
+                (sigma.map(f64::to_bits), r.iter().map(|v| v.to_bits()).collect::<Vec<_>>())
+            };
+            prop_assert_eq!(run(Simd::scalar()), run(Simd::detect()));
+        }
+    }
 }

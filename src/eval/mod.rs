@@ -11,11 +11,16 @@
 //! * [`peers`]: the bench's meshes written out for other tools, and their values read back as
 //!   methods;
 //! * [`sheets`]: comparison sheets, pictures of every method against noise levels per surface;
+//! * [`calibration`]: the coverage of the robust fit's standard errors
+//!   (`curvest bench calibration`, docs/uncertainty.md);
 //! * [`cli`]: [`cli::bench_accuracy`], the whole `curvest bench accuracy` command but the
-//!   argument parser, the method registry and the progress bar.
+//!   argument parser, the method registry and the progress bar;
+//! * [`speed`]: the speed bench's meshes, its child runs' report and its table (`curvest bench
+//!   speed`, docs/performance.md).
 //!
 //! The protocol and its differences from the thesis are described in docs/accuracy-bench.md.
 
+pub mod calibration;
 pub mod cli;
 pub mod clouds;
 pub mod config;
@@ -27,6 +32,7 @@ pub mod report;
 pub mod results;
 pub mod runner;
 pub mod sheets;
+pub mod speed;
 pub mod suites;
 
 pub use config::{parse_method_list, parse_suites, BenchConfig, MethodList, SuiteKind};

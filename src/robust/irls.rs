@@ -6,27 +6,31 @@
 //! `r_i(x)` the residual of sample `i`, `p_i` its prior weight, `rho` and `w` the loss and its
 //! IRLS weight, `S` the scale estimator:
 //!
-//! 1. `sigma_0 = S(r(x_0))`. When [`Irls::floor_at_initial`] is on (the default, thesis §5.2),
+//! 1. `sigma_0 = S(r(x_0))` (`Irls::initial_iterate`, after the input checks of
+//!    `Irls::prepare`). When [`Irls::floor_at_initial`] is on (the default, thesis §5.2),
 //!    `sigma_0` is a floor for every later scale.
 //! 2. For iterate `k = 0, 1, ...` with residuals `r_i = r_i(x_k)` and scale `sigma_k`
-//!    (`sigma_k = max(S(r(x_k)), sigma_0)` for `k >= 1`):
-//!    * its cost is `C_k = sum_i p_i rho(r_i / sigma_k)` over **all** samples (leverage-cut
-//!      ones included; [`CostScale::Initial`] uses `sigma_0` instead of `sigma_k`), and the
-//!      iterate with the lowest cost so far is kept (ties keep the earlier one, so `x_0` is
-//!      returned if no IRLS iterate beats it);
-//!    * for `k >= 1`, convergence is tested (below); on convergence, stop;
+//!    (`sigma_k = max(S(r(x_k)), sigma_0)` for `k >= 1`; `Irls::evaluate_at`):
+//!    * its cost (`Irls::cost_and_weights`) is `C_k = sum_i p_i rho(r_i / sigma_k)` over
+//!      **all** samples (leverage-cut ones included; [`CostScale::Initial`] uses `sigma_0`
+//!      instead of `sigma_k`), and the iterate with the lowest cost so far is kept (ties keep
+//!      the earlier one, so `x_0` is returned if no IRLS iterate beats it; `Irls::score`);
+//!    * for `k >= 1`, convergence is tested (below; `converged`, in `Irls::accelerate`); on
+//!      convergence, stop;
 //!    * if `k` equals [`Irls::max_iter`], stop;
-//!    * the weights are `W_i = p_i w(r_i / sigma_k)`, except that with a [`LeverageCut`] a
-//!      sample for which [`LinearModel::leverage_candidate`] holds and `r_i > multiple * sigma_k`
-//!      gets `W_i = 0` for this step;
+//!    * the weights (computed with the cost, in the same pass) are
+//!      `W_i = p_i w(r_i / sigma_k)`, except that with a [`LeverageCut`] a sample for which
+//!      [`LinearModel::leverage_candidate`] holds and `r_i > multiple * sigma_k` gets `W_i = 0`
+//!      for this step;
 //!    * `x_{k+1}` solves the weighted normal equations `sum_i W_i A_i^T A_i x = sum_i W_i
-//!      A_i^T b_i` ([`LinearSolver`]).
-//! 3. The lowest-cost iterate is written back into `x`.
+//!      A_i^T b_i` ([`LinearSolver`]; `Irls::plain_step`).
+//! 3. The lowest-cost iterate is written back into `x` (`Irls::finish`).
 //!
 //! With [`Irls::acceleration`] set to [`Acceleration::Anderson`], step 2's next iterate is an
-//! extrapolation from the last plain steps instead of `x_{k+1}` itself, kept only while the
-//! plain steps do not grow; convergence is still tested on the plain step from the current
-//! iterate, and the iterate after a converged test is that plain step. Only `x_0` and the
+//! extrapolation from the last plain steps instead of `x_{k+1}` itself (`Irls::accelerate`),
+//! kept only while the plain steps do not grow (`Irls::reject_extrapolation`); convergence is
+//! still tested on the plain step from the current iterate, and the iterate after a converged
+//! test is that plain step. Only `x_0` and the
 //! result (that plain step, or the last iterate of a run that did not converge) compete for
 //! the lowest cost, not the intermediate extrapolated points (see
 //! [`crate::robust::acceleration`] for why). The default is the plain iteration above.
@@ -72,6 +76,7 @@ use super::loss::{GemanMcClure, Loss};
 use super::model::LinearModel;
 use super::scale::{square_threshold, Mad, ScaleEstimator};
 use crate::error::{Error, Result};
+use crate::simd::{Kernel, Simd};
 
 /// The leverage cut (thesis §5.2): a sample for which [`LinearModel::leverage_candidate`] holds
 /// and whose residual exceeds `multiple * sigma` gets weight 0 for that iteration.
@@ -564,6 +569,13 @@ impl<L: Loss, S: ScaleEstimator> Irls<L, S> {
     /// Run IRLS on `model` from the initial estimate in `x` (length `model.parameters()`),
     /// writing the lowest-cost iterate back into `x`. `ws` is reusable scratch (one per thread).
     ///
+    /// The steps of the module docs ("The algorithm"), one function each: the input checks
+    /// (`prepare`), iterate 0 and its scale (`initial_iterate`), then per iteration the plain
+    /// step (`plain_step`), the next iterate with the convergence test and the acceleration
+    /// (`next_iterate`), its scale, cost and weights (`evaluate_at`, `cost_and_weights`) and
+    /// the lowest-cost bookkeeping (`score`), and at the end the returned iterate and its
+    /// weights (`finish`).
+    ///
     /// Errors ([`Error::InvalidParameter`]) on bad input: see the module docs. Every other
     /// outcome is an `Ok` report whose [`IrlsReport::termination`] says how it ended.
     pub fn solve<M: LinearModel + ?Sized>(
@@ -572,6 +584,53 @@ impl<L: Loss, S: ScaleEstimator> Irls<L, S> {
         x: &mut [f64],
         ws: &mut IrlsWorkspace,
     ) -> Result<IrlsReport> {
+        self.prepare(model, x, ws)?;
+        let mut report = IrlsReport {
+            termination: Termination::MaxIterations,
+            iterations: 0,
+            best_iteration: 0,
+            sigma: 0.0,
+            initial_sigma: 0.0,
+            cost: None,
+            fallback_solves: 0,
+            rejected_extrapolations: 0,
+        };
+        let Some(mut run) = self.initial_iterate(model, x, &mut report, ws)? else {
+            return Ok(report);
+        };
+        loop {
+            if report.iterations >= self.max_iter {
+                report.termination = Termination::MaxIterations;
+                break;
+            }
+            let Some(step) = self.plain_step(model, &run, &mut report, ws) else {
+                report.termination = Termination::DegenerateSystem;
+                break;
+            };
+            run.weights_of = usize::MAX;
+            let next = self.next_iterate(model, step, &mut run, &mut report, ws);
+            if !self.score(next, &mut run, &mut report, ws) {
+                break;
+            }
+            std::mem::swap(&mut ws.x_prev, &mut ws.x_new);
+            if next.converged {
+                report.termination = Termination::Converged;
+                break;
+            }
+        }
+        self.finish(model, x, &run, &mut report, ws);
+        Ok(report)
+    }
+
+    /// The input checks and the workspace's reset: the options, `x_0` (length, finiteness),
+    /// the backend, and every sample's prior weight (finite, `>= 0`) and leverage-cut
+    /// eligibility into `ws.prior` and `ws.candidate`.
+    fn prepare<M: LinearModel + ?Sized>(
+        &self,
+        model: &M,
+        x: &[f64],
+        ws: &mut IrlsWorkspace,
+    ) -> Result<()> {
         self.validate()?;
         let p = model.parameters();
         let n = model.samples();
@@ -620,8 +679,20 @@ impl<L: Loss, S: ScaleEstimator> Irls<L, S> {
         ws.x_new.resize(p, 0.0);
         ws.x_acc.clear();
         ws.x_acc.resize(p, 0.0);
+        Ok(())
+    }
 
-        // Iterate 0.
+    /// Step 1, iterate 0: its residuals, the scale `sigma_0` (the floor of every later scale
+    /// with [`Irls::floor_at_initial`]), its cost and the weights of the first step. `Ok(None)`
+    /// where the run ends there (`report` says why: a scale of 0 or a non-finite scale or
+    /// cost); `Err` where a residual at `x_0` is not finite.
+    fn initial_iterate<M: LinearModel + ?Sized>(
+        &self,
+        model: &M,
+        x: &[f64],
+        report: &mut IrlsReport,
+        ws: &mut IrlsWorkspace,
+    ) -> Result<Option<Run>> {
         if !squared_residuals_into(model, x, &mut ws.r2) {
             return Err(Error::InvalidParameter {
                 name: "x0",
@@ -632,19 +703,9 @@ impl<L: Loss, S: ScaleEstimator> Irls<L, S> {
         ws.roots.extend(ws.r2.iter().map(|v| v.sqrt()));
         let sigma0 = self.scale.scale(&ws.roots, &mut ws.scratch);
         let floor = if self.floor_at_initial { sigma0 } else { 0.0 };
-        let mut report = IrlsReport {
-            termination: Termination::MaxIterations,
-            iterations: 0,
-            best_iteration: 0,
-            sigma: 0.0,
-            initial_sigma: 0.0,
-            cost: None,
-            fallback_solves: 0,
-            rejected_extrapolations: 0,
-        };
         if !(sigma0.is_finite() && sigma0 >= 0.0) {
             report.termination = Termination::NonFinite;
-            return Ok(report);
+            return Ok(None);
         }
         report.initial_sigma = sigma0;
         report.sigma = sigma0;
@@ -657,161 +718,221 @@ impl<L: Loss, S: ScaleEstimator> Irls<L, S> {
                 });
             }
             self.final_weights(0.0, ws);
-            return Ok(report);
+            return Ok(None);
         }
         let cost0 = self.cost_and_weights(sigma0, sigma0, ws);
         if !cost0.is_finite() {
             report.termination = Termination::NonFinite;
-            return Ok(report);
+            return Ok(None);
         }
         report.cost = Some(cost0);
-        // The iterate whose weights `ws.step_weights` holds (usize::MAX: none).
-        let mut weights_of = 0;
         if self.record_history {
             ws.history.push(IterateRecord {
                 sigma: sigma0,
                 cost: Some(cost0),
             });
         }
-        let mut best_cost = cost0;
+        let p = model.parameters();
         ws.anderson.reset(p, self.acceleration.depth());
         ws.x_back.clear();
         ws.x_back.resize(p, 0.0);
-        // When the current iterate x_k is an accepted extrapolation: the plain step length
-        // |G(x_{k-1}) - x_{k-1}| of the iterate it was extrapolated from (`ws.x_back` holds
-        // that plain step G(x_{k-1})).
-        let mut pending: Option<f64> = None;
-        let accelerated = self.acceleration.depth() > 0;
-        // The last scored iterate (index, scale, cost); after the loop it is in `ws.x_prev`.
-        let mut last: Option<(usize, f64, f64)> = None;
-        // The leverage-cut set of the current iterate (x_0's is not needed: the history is
-        // empty until the first plain step).
-        let mut cut_prev = [0u64; 3];
+        Ok(Some(Run {
+            parameters: p,
+            sigma0,
+            floor,
+            best_cost: cost0,
+            weights_of: 0,
+            pending: None,
+            accelerated: self.acceleration.depth() > 0,
+            last: None,
+            cut_prev: [0; 3],
+        }))
+    }
 
-        loop {
-            if report.iterations >= self.max_iter {
-                report.termination = Termination::MaxIterations;
-                break;
+    /// Step 2, the plain step `G(x_k)` into `ws.x_new`: the weighted normal equations at the
+    /// current iterate, whose weights (at its scale, with the leverage cut) were computed in
+    /// the same pass as its cost. Returns the step's length `|G(x_k) - x_k|`; `None` where the
+    /// system is singular.
+    #[inline]
+    fn plain_step<M: LinearModel + ?Sized>(
+        &self,
+        model: &M,
+        run: &Run,
+        report: &mut IrlsReport,
+        ws: &mut IrlsWorkspace,
+    ) -> Option<f64> {
+        ws.ne.reset(run.parameters);
+        model.accumulate_weighted(&ws.step_weights, &mut ws.ne);
+        match ws.solver.solve(&ws.ne, &mut ws.x_new) {
+            Err(_) => return None,
+            Ok(SolveMethod::PivotedLu) => report.fallback_solves += 1,
+            Ok(SolveMethod::Cholesky) => {}
+        }
+        report.iterations += 1;
+        Some(distance(&ws.x_new, &ws.x_prev))
+    }
+
+    /// Step 2, the next iterate `x_{k+1}` into `ws.x_new`, evaluated (`evaluate_at`): the
+    /// plain step, or with [`Irls::acceleration`] an extrapolation from the last plain steps
+    /// (`accelerate`), unless the current iterate is an extrapolation whose plain step is
+    /// longer than the one it came from (`reject_extrapolation`).
+    #[inline]
+    fn next_iterate<M: LinearModel + ?Sized>(
+        &self,
+        model: &M,
+        step: f64,
+        run: &mut Run,
+        report: &mut IrlsReport,
+        ws: &mut IrlsWorkspace,
+    ) -> Next {
+        match run.pending.take() {
+            Some(before) if step.is_nan() || step > before => {
+                self.reject_extrapolation(model, run, report, ws)
             }
-            // The plain step G(x_k) into `x_new`: the weighted normal equations at the current
-            // iterate, whose weights (at its scale, with the leverage cut) were computed in the
-            // same pass as its cost.
-            ws.ne.reset(p);
-            model.accumulate_weighted(&ws.step_weights, &mut ws.ne);
-            match ws.solver.solve(&ws.ne, &mut ws.x_new) {
-                Err(_) => {
-                    report.termination = Termination::DegenerateSystem;
-                    break;
+            _ => self.accelerate(model, step, run, report, ws),
+        }
+    }
+
+    /// The safeguard of the acceleration: the extrapolated `x_k` has a longer plain step than
+    /// the iterate it came from, so the next iterate is the plain step it replaced (kept in
+    /// `ws.x_back`) and the extrapolation history restarts.
+    fn reject_extrapolation<M: LinearModel + ?Sized>(
+        &self,
+        model: &M,
+        run: &Run,
+        report: &mut IrlsReport,
+        ws: &mut IrlsWorkspace,
+    ) -> Next {
+        report.rejected_extrapolations += 1;
+        ws.anderson.forget();
+        ws.x_new.copy_from_slice(&ws.x_back);
+        Next {
+            eval: self.evaluate_at(model, Slot::Plain, ws, run.floor, run.sigma0),
+            converged: false,
+            eligible: !run.accelerated,
+        }
+    }
+
+    /// The convergence test on the plain step `|G(x_k) - x_k|` (`converged`); after a
+    /// converged test the next (and last) iterate is `G(x_k)`, with or without acceleration.
+    /// Otherwise, with [`Irls::acceleration`], the Anderson extrapolation
+    /// ([`crate::robust::acceleration`]) where it exists and its residuals are finite (the
+    /// plain step kept in `ws.x_back` for the safeguard), else the plain step. Plain IRLS:
+    /// every iterate competes for the lowest cost; accelerated: only `x_0` and the result (the
+    /// plain step after a converged test; the last iterate otherwise, `finish`).
+    fn accelerate<M: LinearModel + ?Sized>(
+        &self,
+        model: &M,
+        step: f64,
+        run: &mut Run,
+        report: &mut IrlsReport,
+        ws: &mut IrlsWorkspace,
+    ) -> Next {
+        let converged = converged(self.convergence, self.tol, &ws.x_new, &ws.x_prev);
+        let mut extrapolated = !converged
+            && ws
+                .anderson
+                .extrapolate(&ws.x_prev, &ws.x_new, &mut ws.x_acc);
+        let mut eval = if extrapolated {
+            self.evaluate_at(model, Slot::Extrapolated, ws, run.floor, run.sigma0)
+        } else {
+            self.evaluate_at(model, Slot::Plain, ws, run.floor, run.sigma0)
+        };
+        if extrapolated && matches!(eval, Eval::NonFinite) {
+            report.rejected_extrapolations += 1;
+            ws.anderson.forget();
+            extrapolated = false;
+            eval = self.evaluate_at(model, Slot::Plain, ws, run.floor, run.sigma0);
+        }
+        if extrapolated {
+            ws.x_back.copy_from_slice(&ws.x_new);
+            std::mem::swap(&mut ws.x_new, &mut ws.x_acc);
+            run.pending = Some(step);
+        }
+        Next {
+            eval,
+            converged,
+            eligible: !run.accelerated || converged,
+        }
+    }
+
+    /// Step 2, the bookkeeping of iterate `k = report.iterations` (in `ws.x_new`): a zero
+    /// scale ends the run and returns that iterate, a non-finite one ends it; a scored iterate
+    /// is recorded, restarts the extrapolation history where its leverage-cut set changed
+    /// (differences across the change mix two reweighting maps), and becomes the best where it
+    /// is eligible and its cost is the lowest so far. Returns whether the run goes on.
+    #[inline]
+    fn score(
+        &self,
+        next: Next,
+        run: &mut Run,
+        report: &mut IrlsReport,
+        ws: &mut IrlsWorkspace,
+    ) -> bool {
+        let k = report.iterations;
+        match next.eval {
+            Eval::NonFinite => {
+                report.termination = Termination::NonFinite;
+                false
+            }
+            Eval::ZeroScale => {
+                if self.record_history {
+                    ws.history.push(IterateRecord {
+                        sigma: 0.0,
+                        cost: None,
+                    });
                 }
-                Ok(SolveMethod::PivotedLu) => report.fallback_solves += 1,
-                Ok(SolveMethod::Cholesky) => {}
+                ws.x_best.copy_from_slice(&ws.x_new);
+                report.best_iteration = k;
+                report.sigma = 0.0;
+                report.cost = None;
+                report.termination = Termination::ZeroScale;
+                false
             }
-            report.iterations += 1;
-            let k = report.iterations;
-            let step = distance(&ws.x_new, &ws.x_prev);
-            weights_of = usize::MAX;
-            let (eval, converged, eligible) = match pending.take() {
-                Some(before) if step.is_nan() || step > before => {
-                    // The safeguard: the extrapolated x_k has a longer plain step than the
-                    // iterate it came from; the next iterate is the plain step it replaced.
-                    report.rejected_extrapolations += 1;
+            Eval::Scored {
+                sigma: s,
+                cost,
+                cut,
+            } => {
+                run.weights_of = k;
+                run.last = Some((k, s, cost));
+                if cut != run.cut_prev {
                     ws.anderson.forget();
-                    ws.x_new.copy_from_slice(&ws.x_back);
-                    (
-                        self.evaluate_at(model, Slot::Plain, ws, floor, sigma0),
-                        false,
-                        !accelerated,
-                    )
+                    run.cut_prev = cut;
                 }
-                _ => {
-                    // The test on the plain step |G(x_k) - x_k|; after a converged test the next
-                    // (and last) iterate is G(x_k), with or without acceleration.
-                    let converged = converged(self.convergence, self.tol, &ws.x_new, &ws.x_prev);
-                    let mut extrapolated = !converged
-                        && ws
-                            .anderson
-                            .extrapolate(&ws.x_prev, &ws.x_new, &mut ws.x_acc);
-                    let mut eval = if extrapolated {
-                        self.evaluate_at(model, Slot::Extrapolated, ws, floor, sigma0)
-                    } else {
-                        self.evaluate_at(model, Slot::Plain, ws, floor, sigma0)
-                    };
-                    if extrapolated && matches!(eval, Eval::NonFinite) {
-                        report.rejected_extrapolations += 1;
-                        ws.anderson.forget();
-                        extrapolated = false;
-                        eval = self.evaluate_at(model, Slot::Plain, ws, floor, sigma0);
-                    }
-                    if extrapolated {
-                        ws.x_back.copy_from_slice(&ws.x_new);
-                        std::mem::swap(&mut ws.x_new, &mut ws.x_acc);
-                        pending = Some(step);
-                    }
-                    // Plain IRLS: every iterate competes for the lowest cost. Accelerated: only
-                    // x_0 and the result (the plain step after a converged test; the last
-                    // iterate otherwise, below), see the docs of `acceleration`.
-                    let eligible = !accelerated || converged;
-                    (eval, converged, eligible)
+                if self.record_history {
+                    ws.history.push(IterateRecord {
+                        sigma: s,
+                        cost: Some(cost),
+                    });
                 }
-            };
-            // `x_new` now holds the next iterate x_{k+1}, evaluated as `eval`.
-            match eval {
-                Eval::NonFinite => {
-                    report.termination = Termination::NonFinite;
-                    break;
-                }
-                Eval::ZeroScale => {
-                    if self.record_history {
-                        ws.history.push(IterateRecord {
-                            sigma: 0.0,
-                            cost: None,
-                        });
-                    }
+                if next.eligible && cost < run.best_cost {
+                    run.best_cost = cost;
                     ws.x_best.copy_from_slice(&ws.x_new);
                     report.best_iteration = k;
-                    report.sigma = 0.0;
-                    report.cost = None;
-                    report.termination = Termination::ZeroScale;
-                    break;
+                    report.sigma = s;
+                    report.cost = Some(cost);
                 }
-                Eval::Scored {
-                    sigma: s,
-                    cost,
-                    cut,
-                } => {
-                    weights_of = k;
-                    last = Some((k, s, cost));
-                    if cut != cut_prev {
-                        // The reweighting map changed piece: differences across the change mix
-                        // two maps, so the history restarts here.
-                        ws.anderson.forget();
-                        cut_prev = cut;
-                    }
-                    if self.record_history {
-                        ws.history.push(IterateRecord {
-                            sigma: s,
-                            cost: Some(cost),
-                        });
-                    }
-                    if eligible && cost < best_cost {
-                        best_cost = cost;
-                        ws.x_best.copy_from_slice(&ws.x_new);
-                        report.best_iteration = k;
-                        report.sigma = s;
-                        report.cost = Some(cost);
-                    }
-                }
-            }
-            std::mem::swap(&mut ws.x_prev, &mut ws.x_new);
-            if converged {
-                report.termination = Termination::Converged;
-                break;
+                true
             }
         }
-        if accelerated && report.termination != Termination::Converged {
-            // Without convergence the accelerated run's candidate is its last iterate.
-            if let Some((k, s, cost)) = last {
-                if cost < best_cost {
+    }
+
+    /// Step 3, the returned iterate: the lowest-cost one (for an accelerated run that did not
+    /// converge, its last iterate competes too) written into `x`, and with
+    /// [`Irls::record_weights`] its final weights (the last step's weights where they are that
+    /// iterate's at its scale, recomputed otherwise).
+    fn finish<M: LinearModel + ?Sized>(
+        &self,
+        model: &M,
+        x: &mut [f64],
+        run: &Run,
+        report: &mut IrlsReport,
+        ws: &mut IrlsWorkspace,
+    ) {
+        if run.accelerated && report.termination != Termination::Converged {
+            if let Some((k, s, cost)) = run.last {
+                if cost < run.best_cost {
                     ws.x_best.copy_from_slice(&ws.x_prev);
                     report.best_iteration = k;
                     report.sigma = s;
@@ -821,8 +942,7 @@ impl<L: Loss, S: ScaleEstimator> Irls<L, S> {
         }
         x.copy_from_slice(&ws.x_best);
         if self.record_weights {
-            if weights_of == report.best_iteration && report.sigma > 0.0 {
-                // The last weights computed are those of the returned iterate at its scale.
+            if run.weights_of == report.best_iteration && report.sigma > 0.0 {
                 ws.weights.clear();
                 ws.weights.extend_from_slice(&ws.step_weights);
             } else {
@@ -831,7 +951,6 @@ impl<L: Loss, S: ScaleEstimator> Irls<L, S> {
                 self.final_weights(report.sigma, ws);
             }
         }
-        Ok(report)
     }
 
     /// Residuals, scale, cost and next weights of the iterate in `slot` (`ws.x_new` or
@@ -892,8 +1011,8 @@ impl<L: Loss, S: ScaleEstimator> Irls<L, S> {
     /// as `r_i^2 > T`, [`square_threshold`]) are applied in a second loop
     /// without carried dependencies, and the cost is summed in four interleaved partial sums
     /// (sample `i` into sum `i mod 4`, the four added pairwise at the end): loops the compiler
-    /// vectorises (with AVX2 where the CPU has it). The sum's rounding differs from a
-    /// sequential sum by at most about `n eps sum_i |term_i|`.
+    /// vectorises (with AVX2 where the CPU has it, [`Simd::run`]). The sum's rounding differs
+    /// from a sequential sum by at most about `n eps sum_i |term_i|`.
     fn cost_and_weights(&self, cost_sigma: f64, sigma: f64, ws: &mut IrlsWorkspace) -> f64 {
         let n = ws.r2.len();
         ws.step_weights.resize(n, 0.0);
@@ -902,15 +1021,18 @@ impl<L: Loss, S: ScaleEstimator> Irls<L, S> {
         if cost_sigma != sigma {
             ws.scratch.resize(n, 0.0);
         }
-        let pass = Pass {
+        Simd::detect().run(Pass {
+            loss: &self.loss,
+            cost_sigma,
+            sigma,
+            cut2: square_threshold(cut),
             r2: &ws.r2,
             prior: &ws.prior,
             candidate: &ws.candidate,
             weights: &mut ws.step_weights,
             terms: &mut ws.cost_terms,
             spare: &mut ws.scratch,
-        };
-        pass.run(&self.loss, cost_sigma, sigma, square_threshold(cut))
+        })
     }
 
     /// Fill `ws.weights` from `ws.r2` at scale `sigma` (when recording), with the same
@@ -937,6 +1059,41 @@ impl<L: Loss, S: ScaleEstimator> Irls<L, S> {
             ws.weights.push(w);
         }
     }
+}
+
+/// The state of one IRLS run carried between its iterations ([`Irls::solve`]).
+struct Run {
+    /// The model's parameter count `p`.
+    parameters: usize,
+    /// The scale of `x_0`.
+    sigma0: f64,
+    /// The scale floor: `sigma_0` with [`Irls::floor_at_initial`], else 0.
+    floor: f64,
+    /// The lowest cost so far.
+    best_cost: f64,
+    /// The iterate whose weights `ws.step_weights` holds (`usize::MAX`: none).
+    weights_of: usize,
+    /// When the current iterate `x_k` is an accepted extrapolation: the plain step length
+    /// `|G(x_{k-1}) - x_{k-1}|` of the iterate it was extrapolated from (`ws.x_back` holds
+    /// that plain step `G(x_{k-1})`).
+    pending: Option<f64>,
+    /// Whether the run is accelerated ([`Irls::acceleration`] of depth > 0).
+    accelerated: bool,
+    /// The last scored iterate (index, scale, cost); after the loop it is in `ws.x_prev`.
+    last: Option<(usize, f64, f64)>,
+    /// The leverage-cut set of the current iterate (`x_0`'s is not needed: the history is
+    /// empty until the first plain step).
+    cut_prev: [u64; 3],
+}
+
+/// The next iterate of an IRLS run ([`Irls::solve`], step 2), evaluated.
+#[derive(Clone, Copy)]
+struct Next {
+    eval: Eval,
+    /// Whether the convergence test on the plain step passed.
+    converged: bool,
+    /// Whether the iterate competes for the lowest cost.
+    eligible: bool,
 }
 
 /// Which of the workspace's candidate vectors [`Irls::evaluate_at`] reads.
@@ -978,8 +1135,13 @@ fn squared_residuals_into<M: LinearModel + ?Sized>(
 /// The element-wise part of [`Irls::cost_and_weights`] over parallel slices: fills
 /// `terms[i] = p_i rho(r_i / cost_sigma)` (0 where `p_i` is not positive) and
 /// `weights[i] = p_i w(r_i / sigma)` (0 for a leverage-cut sample, `r_i^2 > cut2`), and returns
-/// the sum of the terms. `spare` is scratch of length `n` when `cost_sigma != sigma`.
-struct Pass<'a> {
+/// the sum of the terms. `spare` is scratch of length `n` when `cost_sigma != sigma`. A
+/// [`Kernel`], compiled for the [`Simd`] path it runs on (the same values on every path).
+struct Pass<'a, L> {
+    loss: &'a L,
+    cost_sigma: f64,
+    sigma: f64,
+    cut2: f64,
     r2: &'a [f64],
     prior: &'a [f64],
     candidate: &'a [bool],
@@ -988,9 +1150,11 @@ struct Pass<'a> {
     spare: &'a mut [f64],
 }
 
-impl Pass<'_> {
+impl<L: Loss> Kernel for Pass<'_, L> {
+    type Output = f64;
     #[inline(always)]
-    fn body<L: Loss>(self, loss: &L, cost_sigma: f64, sigma: f64, cut2: f64) -> f64 {
+    fn run(self) -> f64 {
+        let (loss, cost_sigma, sigma, cut2) = (self.loss, self.cost_sigma, self.sigma, self.cut2);
         let n = self.r2.len();
         let (r2, prior, cand) = (&self.r2[..n], &self.prior[..n], &self.candidate[..n]);
         let (weights, terms) = (&mut self.weights[..n], &mut self.terms[..n]);
@@ -1009,21 +1173,6 @@ impl Pass<'_> {
             };
         }
         lane_sum(terms)
-    }
-
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2")]
-    unsafe fn body_avx2<L: Loss>(self, loss: &L, cost_sigma: f64, sigma: f64, cut2: f64) -> f64 {
-        self.body(loss, cost_sigma, sigma, cut2)
-    }
-
-    fn run<L: Loss>(self, loss: &L, cost_sigma: f64, sigma: f64, cut2: f64) -> f64 {
-        #[cfg(target_arch = "x86_64")]
-        if std::arch::is_x86_feature_detected!("avx2") {
-            // SAFETY: the CPU supports AVX2 (checked just above).
-            return unsafe { self.body_avx2(loss, cost_sigma, sigma, cut2) };
-        }
-        self.body(loss, cost_sigma, sigma, cut2)
     }
 }
 
@@ -1117,5 +1266,73 @@ mod tests {
             &[0.0, 1.0],
             &[1.0, 0.0]
         ));
+    }
+
+    /// `Pass` on `simd` over `(r2, prior, candidate)`; the cost, weights and terms as bits.
+    fn pass_bits<L: Loss>(
+        simd: Simd,
+        loss: &L,
+        (cost_sigma, sigma, cut2): (f64, f64, f64),
+        (r2, prior, candidate): (&[f64], &[f64], &[bool]),
+    ) -> (u64, Vec<u64>, Vec<u64>) {
+        let n = r2.len();
+        let (mut weights, mut terms, mut spare) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+        let cost = simd.run(Pass {
+            loss,
+            cost_sigma,
+            sigma,
+            cut2,
+            r2,
+            prior,
+            candidate,
+            weights: &mut weights,
+            terms: &mut terms,
+            spare: &mut spare,
+        });
+        let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect();
+        (cost.to_bits(), bits(&weights), bits(&terms))
+    }
+
+    proptest::proptest! {
+        #![proptest_config(proptest::prelude::ProptestConfig::with_cases(64))]
+
+        /// The cost-and-weights pass compiled for the detected path (AVX2/FMA where the CPU
+        /// has them) gives the scalar compilation's cost, weights and terms bit for bit, for
+        /// every loss, with and without a separate cost scale and a leverage cut.
+        #[test]
+        fn pass_equals_the_scalar_path(
+            rows in proptest::collection::vec(
+                (0.0f64..4.0, proptest::prop_oneof![proptest::prelude::Just(0.0), 0.0f64..2.0],
+                 proptest::prelude::any::<bool>()),
+                0..40,
+            ),
+            sigma in 0.05f64..2.0,
+            cost_factor in proptest::prop_oneof![proptest::prelude::Just(1.0), 0.5f64..2.0],
+            cut2 in proptest::prop_oneof![proptest::prelude::Just(f64::INFINITY), 0.1f64..4.0],
+        ) {
+            let r2: Vec<f64> = rows.iter().map(|r| r.0 * r.0).collect();
+            let prior: Vec<f64> = rows.iter().map(|r| r.1).collect();
+            let cand: Vec<bool> = rows.iter().map(|r| r.2).collect();
+            let scales = (sigma * cost_factor, sigma, cut2);
+            let data = (&r2[..], &prior[..], &cand[..]);
+            let c = |name| crate::robust::LossKind::from_name(name, None).unwrap().parameter();
+            macro_rules! check {
+                ($loss:expr) => {{
+                    let loss = $loss;
+                    proptest::prop_assert_eq!(
+                        pass_bits(Simd::scalar(), &loss, scales, data),
+                        pass_bits(Simd::detect(), &loss, scales, data),
+                        "{}", loss.name()
+                    );
+                }};
+            }
+            use crate::robust::loss::{Cauchy, Huber, LeastSquares, Tukey, Welsch};
+            check!(LeastSquares);
+            check!(GemanMcClure::DEFAULT);
+            check!(Huber::new(c("huber").unwrap()).unwrap());
+            check!(Tukey::new(c("tukey").unwrap()).unwrap());
+            check!(Cauchy::new(c("cauchy").unwrap()).unwrap());
+            check!(Welsch::new(c("welsch").unwrap()).unwrap());
+        }
     }
 }

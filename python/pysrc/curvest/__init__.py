@@ -9,8 +9,8 @@ command line (``curvest estimate``), bit for bit.
 Conventions: a sphere of radius R with outward normals has k1 = k2 = +1/R; k1 >= k2;
 H = (k1 + k2) / 2; K = k1 k2; d1 x d2 = n.
 
-Functions: :func:`estimate`, :func:`read`, :func:`estimate_tile`, :func:`mesh_tile`,
-:func:`methods`.
+Functions: :func:`estimate`, :func:`normals`, :func:`smooth`, :func:`orient`, :func:`read`,
+:func:`estimate_tile`, :func:`mesh_tile`, :func:`methods`.
 """
 
 from __future__ import annotations
@@ -25,7 +25,12 @@ from . import _curvest
 __all__ = [
     "Curvature",
     "Mesh",
+    "Normals",
+    "Smoothed",
     "estimate",
+    "normals",
+    "orient",
+    "smooth",
     "estimate_tile",
     "mesh_tile",
     "methods",
@@ -58,11 +63,41 @@ OPTIONS = (
     "recompute_normals",
     "viewpoint",
     "normal_k",
+    "cloud_normals",
     "derivatives",
+    "keep_orientation",
 )
 
 
-class Curvature(Mapping):
+class _Fields(Mapping):
+    """Per-row numpy arrays by attribute or by key."""
+
+    _KIND = "result"
+
+    def __init__(self, data: dict):
+        self._data = dict(data)
+
+    def __getitem__(self, key: str) -> Any:
+        return self._data[key]
+
+    def __getattr__(self, name: str) -> Any:
+        if name.startswith("_"):
+            raise AttributeError(name)
+        try:
+            return self[name]
+        except KeyError:
+            raise AttributeError(
+                f"{self._KIND} has no field {name!r} (fields: {', '.join(self._data)})"
+            ) from None
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self._data)
+
+    def __len__(self) -> int:
+        return len(self._data)
+
+
+class Curvature(_Fields):
     """The result of :func:`estimate`: per-vertex numpy arrays, by attribute or by key.
 
     Fields (``n`` = number of vertices or points, in input order):
@@ -70,8 +105,9 @@ class Curvature(Mapping):
     * ``k1``, ``k2``, ``mean``, ``gauss``: float arrays of shape (n,); NaN where a vertex has no
       estimate (the CLI's empty CSV fields);
     * ``d1``, ``d2``: principal directions, (n, 3), NaN rows where there is no estimate;
-    * ``status``: (n,) array of names: ``ok``, ``fallback`` (estimated), or why there is no
-      estimate (``insufficient-neighbours``, ``no-normal``, ``not-finite``);
+    * ``status``: (n,) array of names: ``ok``, ``fallback``, ``non-orientable``,
+      ``non-manifold`` (estimated; README's CSV section says what each means), or why there is
+      no estimate (``insufficient-neighbours``, ``no-normal``, ``not-finite``, ``outlier``);
     * ``derivatives``: (n, 4) ``[C111, C112, C122, C222]`` in the principal frame when asked
       for (``derivatives=True``), else None;
     * ``diagnostics``: dict of name to (n,) float array (the CLI's extra CSV columns, such as
@@ -83,11 +119,11 @@ class Curvature(Mapping):
     """
 
     _FIELDS = ("k1", "k2", "mean", "gauss", "d1", "d2", "status", "derivatives", "diagnostics")
+    _KIND = "Curvature"
 
     def __init__(self, data: dict):
-        data = dict(data)
-        data["status"] = np.asarray(data["status"], dtype=str)
-        self._data = data
+        super().__init__(data)
+        self._data["status"] = np.asarray(self._data["status"], dtype=str)
 
     def __getitem__(self, key: str) -> Any:
         if key in self._data:
@@ -95,22 +131,6 @@ class Curvature(Mapping):
         if key in self._data["diagnostics"]:
             return self._data["diagnostics"][key]
         raise KeyError(key)
-
-    def __getattr__(self, name: str) -> Any:
-        if name.startswith("_"):
-            raise AttributeError(name)
-        try:
-            return self[name]
-        except KeyError:
-            raise AttributeError(
-                f"Curvature has no field {name!r} (fields: {', '.join(self._data)})"
-            ) from None
-
-    def __iter__(self) -> Iterator[str]:
-        return iter(self._data)
-
-    def __len__(self) -> int:
-        return len(self._data)
 
     @property
     def n(self) -> int:
@@ -210,7 +230,8 @@ def estimate(
     normals : array_like, (n, 3), optional
         Given unit normals (normalised; a zero row means "no normal"). On a cloud they are used
         as they are unless ``recompute_normals=True``; without them a cloud's normals are
-        computed by PCA and oriented by propagation. On a mesh they replace the vertex normals.
+        computed (``cloud_normals``: a robust jet by default, or PCA) and oriented by
+        propagation. On a mesh they replace the vertex normals.
     **options
         The options of ``curvest estimate`` with Python names (see :data:`OPTIONS` and
         ``curvest estimate --help``): ``sampler`` ("dense", "edge"), ``loss``
@@ -220,9 +241,11 @@ def estimate(
         ``weight``, ``thesis_normals``, ``knn`` (6), ``max_iter`` (50), ``tol`` (1e-10),
         ``irls_acceleration`` ("anderson", "anderson:M", "none"), ``threads`` (worker threads
         of this call's own pool; default all cores; results do not depend on it),
-        ``normal_weighting`` (meshes: "area", "max", "angle", "uniform", "jet", "hybrid"),
-        ``as_cloud``, ``recompute_normals``, ``viewpoint`` ((x, y, z)), ``normal_k``,
-        ``derivatives``.
+        ``normal_weighting`` (meshes: "area", "max", "angle", "uniform", "jet", "hybrid",
+        "robust"), ``as_cloud``, ``recompute_normals``, ``viewpoint`` ((x, y, z)),
+        ``normal_k``, ``cloud_normals`` ("jet", "pca"), ``derivatives``,
+        ``keep_orientation`` (meshes are oriented coherently unless True: every component's
+        faces consistent, closed components outward; the CLI's ``--keep-orientation``).
 
     Returns
     -------
@@ -244,6 +267,141 @@ def estimate(
     f = None if faces is None else _ints("faces", faces, 2)
     n = None if normals is None else _floats("normals", normals)
     return Curvature(_curvest.estimate(v, f, method, n, options))
+
+
+class Normals(_Fields):
+    """The result of :func:`normals`, per vertex (attribute and key access):
+
+    * ``normals``: (n, 3) unit normals, NaN rows where a vertex has no usable face;
+    * ``sigma``: the robust scale of the fit's residuals (NaN where there is no normal);
+    * ``inlier_share``: the share of the fitted faces' weight the loss keeps (NaN likewise);
+    * ``faces``, ``iterations``: int arrays, the faces fitted and the IRLS iterations (0 where
+      there is no normal);
+    * ``ok``: bool array, the vertex has a normal.
+
+    These are the columns of ``curvest normals -o OUT.csv``.
+    """
+
+    _KIND = "Normals"
+
+    def __repr__(self) -> str:
+        return f"<curvest.Normals: {len(self._data['ok'])} vertices, {int(self._data['ok'].sum())} with a normal>"
+
+
+class Smoothed(_Fields):
+    """The result of :func:`smooth`: ``vertices`` (n, 3) moved, ``faces`` (m, 3) the input's,
+    ``filtered_normals`` (m, 3) the last filtered unit face normals (zero for degenerate faces)
+    and ``report``, a dict: ``range_scale`` (0: the face normals show no scatter, and the mesh
+    is returned unchanged), ``spatial_scale``, ``fits``, ``fits_at_cap``, ``fixed_vertices``,
+    ``volume_before``, ``volume_after``."""
+
+    _KIND = "Smoothed"
+
+    def __repr__(self) -> str:
+        return f"<curvest.Smoothed: {len(self._data['vertices'])} vertices, {len(self._data['faces'])} faces>"
+
+
+def normals(
+    vertices: Any,
+    faces: Any,
+    loss: str = "geman-mcclure",
+    loss_param: Optional[float] = None,
+    rings: Optional[int] = None,
+    threads: Optional[int] = None,
+) -> Normals:
+    """Robust vertex normals of a triangle mesh: ``curvest normals`` on arrays, bit for bit.
+
+    At each vertex a robust (IRLS) fit of the unit normals of the faces within ``rings`` rings
+    (default 2: the faces of the one-ring's vertices), weighted by area, whose loss rejects the
+    faces beyond a crease, so that the normal is that of the vertex's own side.
+
+    Parameters
+    ----------
+    vertices : array_like, (n, 3)
+        Positions (finite).
+    faces : array_like of int, (m, 3)
+        Triangles (0-based vertex indices).
+    loss : str
+        The robust loss ("geman-mcclure", "huber", "tukey", "cauchy", "welsch",
+        "least-squares").
+    loss_param : float, optional
+        The loss's tuning constant in units of the scale (the loss's default when None).
+    rings : int, optional
+        1 (the incident faces) or more; default 2.
+    threads : int, optional
+        Worker threads of this call's pool (default all cores; results do not depend on it).
+
+    Returns :class:`Normals`. Raises ``ValueError`` for bad arrays or parameters, with the
+    crate's message. The GIL is released while it runs.
+    """
+    v = _floats("vertices", vertices)
+    f = _ints("faces", faces, 2)
+    return Normals(_curvest.normals(v, f, loss, loss_param, rings, threads))
+
+
+def smooth(
+    vertices: Any,
+    faces: Any,
+    iterations: Optional[int] = None,
+    normal_iterations: Optional[int] = None,
+    vertex_iterations: Optional[int] = None,
+    loss: str = "geman-mcclure",
+    loss_param: Optional[float] = None,
+    range_factor: Optional[float] = None,
+    range_scale: Optional[float] = None,
+    free_boundary: bool = False,
+    threads: Optional[int] = None,
+) -> Smoothed:
+    """Feature-preserving smoothing of a triangle mesh: ``curvest smooth`` on arrays, bit for
+    bit.
+
+    Each outer iteration filters the face normals robustly (a bilateral-style IRLS whose range
+    kernel is the loss, at a scale from the MAD of neighbouring face-normal differences), then
+    moves the vertices to fit the filtered normals; creases survive because the loss rejects
+    the normals across them. ``None`` takes the CLI's default: ``iterations`` 3,
+    ``normal_iterations`` 8, ``vertex_iterations`` 10, ``range_factor`` 1.0 (``range_scale``
+    a fixed range scale instead of the estimate). Boundary vertices stay fixed unless
+    ``free_boundary``.
+
+    Returns :class:`Smoothed`. Raises ``ValueError`` for bad arrays or parameters. The GIL is
+    released while it runs.
+    """
+    v = _floats("vertices", vertices)
+    f = _ints("faces", faces, 2)
+    return Smoothed(
+        _curvest.smooth(
+            v,
+            f,
+            iterations,
+            normal_iterations,
+            vertex_iterations,
+            loss,
+            loss_param,
+            range_factor,
+            range_scale,
+            bool(free_boundary),
+            threads,
+        )
+    )
+
+
+def orient(vertices: Any, faces: Any) -> dict:
+    """Coherent orientation of a triangle mesh, the first stage of :func:`estimate` (and of
+    ``curvest estimate``): every connected component's faces are made consistent by a traversal
+    over manifold edges, closed components are turned outward (by the sign of the enclosed
+    volume) and open ones follow the majority of the input's winding.
+
+    Returns a dict: ``faces`` ((m, 3) int64, the input's faces with some reversed,
+    ``(a, b, c) -> (a, c, b)``, in the same order), the counts ``faces_flipped``,
+    ``components``, ``closed_components``, ``non_orientable_components``, ``seam_edges``, and
+    ``non_orientable`` ((n,) bool, vertices of a non-orientable component). Tiles
+    (:func:`estimate_tile`) take their winding as given: orient the whole mesh first, and cut
+    the tiles from the oriented faces, for the tile's rows to equal :func:`estimate` on the
+    whole mesh.
+    """
+    v = _floats("vertices", vertices)
+    f = _ints("faces", faces, 2)
+    return dict(_curvest.orient(v, f))
 
 
 def read(path: Any, drop_non_finite: bool = False) -> Mesh:
@@ -292,6 +450,10 @@ def estimate_tile(
     * Mesh: ``complete`` (bool per tile vertex: all its faces of the whole mesh are in the
       tile) is required; :func:`mesh_tile` cuts such a tile. A halo too narrow for the
       method's support (and the normals' rings) is a ``ValueError``.
+
+    A mesh tile takes its winding as given, while :func:`estimate` first orients the whole mesh
+    coherently: cut the tiles from the faces :func:`orient` returns (or pass
+    ``keep_orientation=True`` to the whole-mesh run) for the rows to agree.
 
     ``core`` holds tile indices, increasing. Methods: ``m-estimation`` with the fixed support
     (``support="fixed"``: the adaptive default is not tiled yet);
