@@ -77,6 +77,49 @@ fn clean_sphere_normals_within_the_quartic_bias() {
     assert!(worst < bound, "worst {worst} degrees, bound {bound}");
 }
 
+/// A sphere of radius 10 sampled on 21 circles of latitude (polar angles `i pi / 22`) of 44
+/// points each, and its two poles: 926 points, the sampling of CGAL's `sphere926.pwn`. The
+/// nearest points of a point near a pole are mostly of its own circle, which lies exactly in
+/// a plane that is not the tangent plane (8.2 degrees from it on the first circle) and leaves
+/// the jet undetermined; the 19 nearest of a pole are all on the first circle. Every point
+/// must get a normal, and no outlier flag, within the quartic bias bound of
+/// `clean_sphere_normals_within_the_quartic_bias`, `r^3 / (8 R^3)` radians, with `r` the
+/// distance to its own 100th nearest point.
+#[test]
+fn sphere_sampled_in_rings_gets_its_normals() {
+    let r_sphere = 10.0;
+    let mut pts = vec![
+        Point3::new(0.0, 0.0, r_sphere),
+        Point3::new(0.0, 0.0, -r_sphere),
+    ];
+    for i in 1..22 {
+        let theta = i as f64 * std::f64::consts::PI / 22.0;
+        for j in 0..44 {
+            let phi = j as f64 * std::f64::consts::TAU / 44.0;
+            pts.push(Point3::new(
+                r_sphere * theta.sin() * phi.cos(),
+                r_sphere * theta.sin() * phi.sin(),
+                r_sphere * theta.cos(),
+            ));
+        }
+    }
+    assert_eq!(pts.len(), 926);
+    let tree = KdTree::new(&pts).unwrap();
+    let jets = jet_normals(&pts, &tree, &JetOptions::default()).unwrap();
+    let mut hits = Vec::new();
+    for (i, (p, j)) in pts.iter().zip(&jets).enumerate() {
+        tree.k_nearest_into(p, 100, &mut hits);
+        let r = hits.iter().map(|h| h.1).fold(0.0, f64::max);
+        let bound = (r.powi(3) / (8.0 * r_sphere.powi(3))).to_degrees();
+        let err = angle_deg(&j.normal, &(p.coords / r_sphere));
+        assert!(
+            !j.outlier && err < bound,
+            "point {i} at z = {}: {j:?}, {err} degrees, bound {bound}",
+            p.z
+        );
+    }
+}
+
 /// Mean-curvature errors of the pipeline (jet normals, default estimator) on the surface
 /// points of a scan.
 fn pipeline_h_errors(c: &curvest::synthetic::ScanCloud) -> (Vec<Option<f64>>, Vec<Status>) {

@@ -356,7 +356,8 @@ fn point_jet<const P: usize>(
         }));
         let offset = frame.n.dot(&(plane.centroid - centre)) / unit;
         let Some(sigma) = band_start::<P>(
-            &s.samples[..k0],
+            &s.samples,
+            k0,
             offset,
             &mut x,
             &mut s.ws,
@@ -656,41 +657,83 @@ pub const ELEMENTAL_POINTS: usize = 6;
 /// least-median fit). Points of a second sheet or stray points, far from the plane of the
 /// majority, are outside the band and do not tilt the start; on a curved surface the band
 /// grows with the plane's misfit and keeps the neighbourhood. When fewer than `P + 2` samples
-/// are in the band, the `P + 2` nearest the plane are used (the fewest the ladder allows). The point itself (the first sample)
+/// are in the band, the `P + 2` nearest the plane are used (the fewest the ladder allows).
+/// When the band's points do not determine the jet ([`determines`]: they lie on one conic,
+/// as the points of a circle of latitude of a sphere sampled in rings, which the least-median
+/// plane fits exactly), it is widened in order of distance to the plane to the fewest that
+/// do, plus [`BAND_SPARE`]; if the smallest size's points never do, over the points of the
+/// largest size (`samples`; the smallest size is `samples[..k0]`). The point itself (the first sample)
 /// is left out: the start is the surface of its neighbours, so a stray point does not pull it.
 /// Returns the MAD of the fit's residuals over the band's points (`1.4826` times their median),
 /// the scale of the robust fit ([`jet_irls`]); `None` when the fit is singular or not finite.
 /// `order` and `weights` are scratch.
 fn band_start<const P: usize>(
     samples: &[JetPoint],
+    k0: usize,
     offset: f64,
     x: &mut [f64; P],
     ws: &mut IrlsWorkspace,
     order: &mut Vec<(f64, u32)>,
     weights: &mut Vec<f64>,
 ) -> Option<f64> {
-    order.clear();
-    order.extend(
-        samples
-            .iter()
-            .enumerate()
-            .skip(1)
-            .map(|(j, q)| ((q.z - offset).abs(), j as u32)),
-    );
-    let n = order.len();
+    let by_distance = |order: &mut Vec<(f64, u32)>, len: usize| {
+        order.clear();
+        order.extend(
+            samples[..len]
+                .iter()
+                .enumerate()
+                .skip(1)
+                .map(|(j, q)| ((q.z - offset).abs(), j as u32)),
+        );
+    };
+    by_distance(order, k0);
     // The scale over the MEDIAN_POINTS nearest (where the point's own surface is the
     // majority), the band over all.
-    let mut near: Vec<f64> = order.iter().take(MEDIAN_POINTS).map(|o| o.0).collect();
-    let median = median_in_place(&mut near).unwrap_or(0.0) * lms_correction(near.len(), 3);
-    order.sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+    let mut near = [0.0; MEDIAN_POINTS];
+    let n_near = order.len().min(MEDIAN_POINTS);
+    for (v, o) in near.iter_mut().zip(order.iter()) {
+        *v = o.0;
+    }
+    let median = median_in_place(&mut near[..n_near]).unwrap_or(0.0) * lms_correction(n_near, 3);
     let band = (3.0 * crate::robust::defaults::MAD_CONSISTENCY * median).max(BAND_FLOOR);
-    let least = (P + 2).min(n);
-    weights.clear();
-    weights.resize(samples.len(), 0.0);
-    for (rank, &(d, j)) in order.iter().enumerate() {
-        if rank < least || d <= band {
-            weights[j as usize] = 1.0;
+    let sort = |order: &mut Vec<(f64, u32)>| {
+        order.sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+    };
+    // The band is a prefix of `order` (sorted by distance to the plane): its points within
+    // `band`, at least `P + 2` of them, widened while they do not determine the jet (then the
+    // fewest that do, `BAND_SPARE` more).
+    let prefix = |order: &[(f64, u32)]| -> Option<usize> {
+        let n = order.len();
+        let m = order
+            .iter()
+            .take_while(|o| o.0 <= band)
+            .count()
+            .max((P + 2).min(n));
+        if determines::<P>(samples, &order[..m]) {
+            return Some(m);
         }
+        let first = (m + 1..=n).find(|&len| determines::<P>(samples, &order[..len]))?;
+        Some((first + BAND_SPARE).min(n))
+    };
+    sort(order);
+    let mut used = k0;
+    let m = match prefix(order) {
+        Some(m) => m,
+        None => {
+            // The smallest neighbourhood's other points do not determine a jet (a pole of a
+            // sphere sampled in rings has the points of one circle around it): the band
+            // takes the points of the largest size too.
+            used = samples.len();
+            by_distance(order, used);
+            sort(order);
+            prefix(order)?
+        }
+    };
+    let samples = &samples[..used];
+    weights.clear();
+    weights.resize(used, 0.0);
+    for &(_, j) in &order[..m] {
+        weights[j as usize] = 1.0;
     }
     *x = [0.0; P];
     let model = SampleSlice::<JetPoint, P, 1>::new(samples);
@@ -712,6 +755,62 @@ fn band_start<const P: usize>(
     *weights = residuals;
     sigma.is_finite().then_some(sigma)
 }
+
+/// Whether the samples `order[..].1` determine a jet: the design matrix `A` (rows the
+/// monomials of [`JetPoint`]) has full column rank, measured on its normal matrix
+/// `M = A^T A` by the Cholesky factorisation `M = L L^T`: column `c` of `A` keeps the share
+/// `L_cc^2 / M_cc` (the squared sine of its angle to the span of the columns before it) of its
+/// norm outside that span, which must be at least [`DETERMINED_SHARE`] for every column.
+///
+/// A band can have `P` or more points and still leave the jet undetermined: points on one
+/// conic of the frame's plane (a circle of latitude of a sphere sampled in rings, two lines
+/// of a grid on a cylinder) make `1, x, y, x^2, x y, y^2` linearly dependent on them, and
+/// such a set is exactly coplanar, so it is the majority the least-median plane fits exactly.
+fn determines<const P: usize>(samples: &[JetPoint], order: &[(f64, u32)]) -> bool {
+    if order.len() < P {
+        return false;
+    }
+    let mut m = SMatrix::<f64, P, P>::zeros();
+    for &(_, j) in order {
+        let ([a], _): ([[f64; P]; 1], [f64; 1]) = samples[j as usize].rows();
+        let a = SVector::<f64, P>::from_column_slice(&a);
+        m += a * a.transpose();
+    }
+    let diag: [f64; P] = std::array::from_fn(|c| m[(c, c)]);
+    // In-place Cholesky, lower triangle: after column `c`, `m[(c, c)]` is `L_cc^2`
+    // before its square root.
+    for c in 0..P {
+        let mut d = m[(c, c)];
+        for k in 0..c {
+            d -= m[(c, k)] * m[(c, k)];
+        }
+        if !(d > DETERMINED_SHARE * diag[c]) {
+            return false;
+        }
+        let l = d.sqrt();
+        m[(c, c)] = l;
+        for r in c + 1..P {
+            let mut v = m[(r, c)];
+            for k in 0..c {
+                v -= m[(r, k)] * m[(c, k)];
+            }
+            m[(r, c)] = v / l;
+        }
+    }
+    true
+}
+
+/// The least share of each column's squared norm a band's design must keep outside the span
+/// of the columns before it ([`determines`]): `1e-8`, a sine of `1e-4`. The 19 nearest
+/// others of a point of a circle of 44 points, coordinates rounded to 6 significant digits
+/// (CGAL's `sphere926.pwn`), keep `1.5e-11`; points uniform in the unit disc keep at least
+/// `3.2e-5` (8 points), `5.1e-3` (12) and `3.0e-2` (19) in 20,000 draws each.
+pub const DETERMINED_SHARE: f64 = 1e-8;
+
+/// Points a widened band of the jet's start takes beyond the fewest that determine the jet
+/// ([`determines`]): 2, the redundancy `P + 2` points give a jet of `P` unknowns in general
+/// position, so that the start's residuals have a scale.
+pub const BAND_SPARE: usize = 2;
 
 /// The smallest half-width of the band of the jet's start, in the frame's length unit:
 /// `1e-12`. Coordinates are of order 1 in that unit, so rounding puts the points of an exact
