@@ -64,7 +64,10 @@
 //!    optionally degree 3). *Start*: the least-squares jet of the other points of the
 //!    smallest neighbourhood within the band `|z - z_plane| <= 3 sigma_p` of the plane
 //!    (`sigma_p` its robust scale, as above): a second sheet and stray
-//!    points are outside the band. If that jet's gradient exceeds 1 (the plane was not the
+//!    points are outside the band. A band whose points do not determine the jet (points on
+//!    one conic of the plane, as a circle of latitude of a sphere sampled in rings, which the
+//!    least-median plane fits exactly) is widened in order of distance to the plane to the
+//!    fewest that do, plus 2. If that jet's gradient exceeds 1 (the plane was not the
 //!    surface's), the frame is rebuilt once from its normal. *Scale*: the MAD of the start's
 //!    residuals on the band's `m` points times `sqrt(m / (m - 6))` (the residuals of a
 //!    least-squares fit are shrunk by the fitted unknowns), `sigma0`, measured where the
