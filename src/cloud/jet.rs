@@ -784,7 +784,7 @@ fn determines<const P: usize>(samples: &[JetPoint], order: &[(f64, u32)]) -> boo
         for k in 0..c {
             d -= m[(c, k)] * m[(c, k)];
         }
-        if !(d > DETERMINED_SHARE * diag[c]) {
+        if d.is_nan() || d <= DETERMINED_SHARE * diag[c] {
             return false;
         }
         let l = d.sqrt();
