@@ -800,15 +800,18 @@ fn determines<const P: usize>(samples: &[JetPoint], order: &[(f64, u32)]) -> boo
     true
 }
 
-/// The least share of each column's squared norm a band's design must keep outside the span
-/// of the columns before it ([`determines`]): `1e-8`, a sine of `1e-4`. The 19 nearest
+/// The least share of each column's squared norm the design of the band of the jet's start
+/// must keep outside the span of the columns before it, for the band to determine the jet:
+/// with `M = A^T A = L L^T` (Cholesky; `A` the band's rows of the monomials
+/// `1, x, y, x^2, x y, y^2`), `L_cc^2 / M_cc >= 1e-8` for every column `c` (a sine of `1e-4`).
+/// Points on one conic of the frame's plane make the monomials dependent (share 0). The 19 nearest
 /// others of a point of a circle of 44 points, coordinates rounded to 6 significant digits
 /// (CGAL's `sphere926.pwn`), keep `1.5e-11`; points uniform in the unit disc keep at least
 /// `3.2e-5` (8 points), `5.1e-3` (12) and `3.0e-2` (19) in 20,000 draws each.
 pub const DETERMINED_SHARE: f64 = 1e-8;
 
 /// Points a widened band of the jet's start takes beyond the fewest that determine the jet
-/// ([`determines`]): 2, the redundancy `P + 2` points give a jet of `P` unknowns in general
+/// (see [`DETERMINED_SHARE`]): 2, the redundancy `P + 2` points give a jet of `P` unknowns in general
 /// position, so that the start's residuals have a scale.
 pub const BAND_SPARE: usize = 2;
 
