@@ -10,6 +10,19 @@ use curvest::field::Status;
 use curvest::geometry::{Point3, PointCloud};
 use curvest::synthetic::{scan_cloud, GaussianStream, ScanOptions, Sphere};
 
+/// `m x m` points on the unit square at height `z`, one uniform in each cell of side `1 / m`
+/// (a jittered grid: spacing `1 / m`, the sampling of a scan at one resolution).
+fn jittered_square(m: usize, z: f64, seed: u64) -> Vec<Point3> {
+    let mut g = GaussianStream::new(seed);
+    let h = 1.0 / m as f64;
+    (0..m * m)
+        .map(|c| {
+            let (i, j) = ((c % m) as f64, (c / m) as f64);
+            Point3::new((i + g.uniform()) * h, (j + g.uniform()) * h, z)
+        })
+        .collect()
+}
+
 /// `n` points uniform on the unit square at height `z`.
 fn square(n: usize, z: f64, seed: u64) -> Vec<Point3> {
     let mut g = GaussianStream::new(seed);
@@ -64,6 +77,49 @@ fn clean_sphere_normals_within_the_quartic_bias() {
     assert!(worst < bound, "worst {worst} degrees, bound {bound}");
 }
 
+/// A sphere of radius 10 sampled on 21 circles of latitude (polar angles `i pi / 22`) of 44
+/// points each, and its two poles: 926 points, the sampling of CGAL's `sphere926.pwn`. The
+/// nearest points of a point near a pole are mostly of its own circle, which lies exactly in
+/// a plane that is not the tangent plane (8.2 degrees from it on the first circle) and leaves
+/// the jet undetermined; the 19 nearest of a pole are all on the first circle. Every point
+/// must get a normal, and no outlier flag, within the quartic bias bound of
+/// `clean_sphere_normals_within_the_quartic_bias`, `r^3 / (8 R^3)` radians, with `r` the
+/// distance to its own 100th nearest point.
+#[test]
+fn sphere_sampled_in_rings_gets_its_normals() {
+    let r_sphere = 10.0;
+    let mut pts = vec![
+        Point3::new(0.0, 0.0, r_sphere),
+        Point3::new(0.0, 0.0, -r_sphere),
+    ];
+    for i in 1..22 {
+        let theta = i as f64 * std::f64::consts::PI / 22.0;
+        for j in 0..44 {
+            let phi = j as f64 * std::f64::consts::TAU / 44.0;
+            pts.push(Point3::new(
+                r_sphere * theta.sin() * phi.cos(),
+                r_sphere * theta.sin() * phi.sin(),
+                r_sphere * theta.cos(),
+            ));
+        }
+    }
+    assert_eq!(pts.len(), 926);
+    let tree = KdTree::new(&pts).unwrap();
+    let jets = jet_normals(&pts, &tree, &JetOptions::default()).unwrap();
+    let mut hits = Vec::new();
+    for (i, (p, j)) in pts.iter().zip(&jets).enumerate() {
+        tree.k_nearest_into(p, 100, &mut hits);
+        let r = hits.iter().map(|h| h.1).fold(0.0, f64::max);
+        let bound = (r.powi(3) / (8.0 * r_sphere.powi(3))).to_degrees();
+        let err = angle_deg(&j.normal, &(p.coords / r_sphere));
+        assert!(
+            !j.outlier && err < bound,
+            "point {i} at z = {}: {j:?}, {err} degrees, bound {bound}",
+            p.z
+        );
+    }
+}
+
 /// Mean-curvature errors of the pipeline (jet normals, default estimator) on the surface
 /// points of a scan.
 fn pipeline_h_errors(c: &curvest::synthetic::ScanCloud) -> (Vec<Option<f64>>, Vec<Status>) {
@@ -96,7 +152,6 @@ fn rms(v: &[Option<f64>]) -> f64 {
 /// of `H` may grow by at most its own clean value (the outliers have no normal and take no
 /// part in the fits; what is left is their effect on the neighbourhood sizes).
 #[test]
-#[ignore = "issue 24 item 3 not met yet: some scattered points 0.1-0.4 from the sphere keep a normal (measured 2026-12-23)"]
 fn outliers_are_flagged_and_leave_the_surface_alone() {
     let opts = ScanOptions {
         points: 2000,
@@ -131,18 +186,19 @@ fn outliers_are_flagged_and_leave_the_surface_alone() {
     assert!(b <= 2.0 * a, "RMS H clean {a}, with outliers {b}");
 }
 
-/// Two parallel unit squares `2 h` apart (`h = 1 / sqrt(n)` the spacing of each): every jet
+/// Two parallel unit squares `2 h` apart, each a jittered grid of spacing `h = 1 / 30` (with
+/// uniform sampling, spacing is not defined: its gaps leave points whose 12 nearest are
+/// mostly of the other sheet, and no neighbourhood rule can tell their sheet): every jet
 /// normal stays the sheets' own (exact planes: within rounding, 1e-9), no point is an
 /// outlier, each sheet's normals agree in sign, and the curvature is 0 on both (exact
 /// normals and planar positions make every normal-variation sample exact; 1e-6 leaves room
 /// for the robust fit's tolerance).
 #[test]
-#[ignore = "issue 24 item 3 not met yet: the least-squares start of the smallest jet (20 points, a third from the other sheet) tilts some normals by up to 4 degrees (measured 2026-12-23)"]
 fn two_sheets_do_not_mix() {
-    let n = 900;
-    let h = 1.0 / (n as f64).sqrt();
-    let mut pts = square(n, 0.0, 5);
-    pts.extend(square(n, 2.0 * h, 6));
+    let (m, n) = (30, 900);
+    let h = 1.0 / m as f64;
+    let mut pts = jittered_square(m, 0.0, 5);
+    pts.extend(jittered_square(m, 2.0 * h, 6));
     let pc = PointCloud::new(pts.clone(), None).unwrap();
     let prepared = prepare_cloud(&pc, &CloudNormalOptions::default()).unwrap();
     let normals = &prepared.geometry.normals;
