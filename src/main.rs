@@ -346,9 +346,6 @@ struct CloudsCliArgs {
     /// Seeds per condition.
     #[arg(long, default_value_t = 2)]
     seeds: usize,
-    /// Also run the pipeline with jet normals and the adaptive support.
-    #[arg(long)]
-    adaptive: bool,
     /// Output folder.
     #[arg(long)]
     out: PathBuf,
@@ -359,17 +356,12 @@ struct CloudsCliArgs {
 
 /// `curvest bench clouds`.
 fn bench_clouds(a: &CloudsCliArgs) -> Result<()> {
-    use curvest::eval::clouds::{
-        run_cloud_suite, write_cloud_results, CloudMethod, CloudSuiteConfig,
-    };
-    let mut config = CloudSuiteConfig {
+    use curvest::eval::clouds::{run_cloud_suite, write_cloud_results, CloudSuiteConfig};
+    let config = CloudSuiteConfig {
         points: a.points,
         seeds: a.seeds.max(1),
         ..Default::default()
     };
-    if a.adaptive {
-        config.methods.insert(2, CloudMethod::PipelineAdaptive);
-    }
     let t = std::time::Instant::now();
     let records = run_cloud_suite(&config, |msg| {
         if !a.quiet {

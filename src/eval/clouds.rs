@@ -25,7 +25,7 @@ use rayon::prelude::*;
 
 use super::plot::{draw_figure, register_font, Figure, Panel, Series};
 use crate::cloud::{prepare_cloud, CloudNormalOptions, KdTree, NormalMethod};
-use crate::curvature::{Adaptive, CurvatureEstimator, MEstimation};
+use crate::curvature::{CurvatureEstimator, MEstimation};
 use crate::error::{Error, Result};
 use crate::geometry::{Frame, Point3, PointCloud, Vec3};
 use crate::synthetic::{scan_cloud, ScanCloud, ScanOptions, SurfaceKind};
@@ -50,18 +50,15 @@ pub const CLOUD_NOISE: [f64; 6] = [0.0, 0.25, 0.5, 1.0, 2.0, 3.0];
 pub enum CloudMethod {
     /// The pipeline: normals by `normals`, then the default M-estimation.
     Pipeline(NormalMethod),
-    /// The pipeline with jet normals and the adaptive support.
-    PipelineAdaptive,
     /// The baseline jet at `k` nearest points with the true orientation.
     Jet(usize),
 }
 
 impl CloudMethod {
-    /// The name in the tables: `curvest-pca`, `curvest-jet`, `curvest-jet-adaptive`, `jet-20`.
+    /// The name in the tables: `curvest-pca`, `curvest-jet`, `jet-20`.
     pub fn name(&self) -> String {
         match self {
             CloudMethod::Pipeline(m) => format!("curvest-{}", m.name()),
-            CloudMethod::PipelineAdaptive => "curvest-jet-adaptive".into(),
             CloudMethod::Jet(k) => format!("jet-{k}"),
         }
     }
@@ -233,12 +230,8 @@ fn pipeline(cloud: &ScanCloud, method: CloudMethod) -> Result<(Vec<Option<f64>>,
         _ => NormalMethod::Jet,
     };
     let prepared = prepare_cloud(&pc, &CloudNormalOptions::default().with_method(normals))?;
-    let field = match method {
-        CloudMethod::PipelineAdaptive => MEstimation::default()
-            .with_support_selector(Adaptive::DEFAULT)
-            .estimate_cloud_with_tree(&prepared.geometry, &prepared.tree)?,
-        _ => MEstimation::default().estimate_cloud_with_tree(&prepared.geometry, &prepared.tree)?,
-    };
+    let field =
+        MEstimation::default().estimate_cloud_with_tree(&prepared.geometry, &prepared.tree)?;
     let h = field.values[..cloud.surface_points]
         .iter()
         .map(|v| v.map(|p| p.mean()))
