@@ -778,6 +778,7 @@ fn make_estimator(args: &EstimateArgs) -> Result<Option<Box<dyn CurvatureEstimat
             .map_err(bad)?,
         derivatives: args.derivatives,
         radius: None,
+        surface_stats: None,
     };
     Ok(Some(registry::create(&name, &opts).map_err(bad)?))
 }

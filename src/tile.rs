@@ -37,7 +37,7 @@
 //! ([`cut_mesh_tile`] does this). Tested in tests/tile.rs on meshes and clouds.
 
 use crate::cloud::{prepare_cloud, CloudNormalOptions, KdTree};
-use crate::curvature::registry::MethodOptions;
+use crate::curvature::registry::{robust_fit, ConfiguredFit, MethodOptions};
 use crate::curvature::{CurvatureEstimator, SupportKind, Surface};
 use crate::field::{Column, CurvatureField};
 use crate::geometry::{MeshGeometry, PointCloud, TriMesh};
@@ -45,40 +45,50 @@ use crate::neighborhood::{CloudSupport, MeshSupport, Neighborhood, SupportOption
 use crate::{Error, Result};
 
 /// The part of the surface an estimate at a vertex depends on, by method.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Debug)]
 pub enum TileSupport {
     /// The fixed support ball of the robust fit (m-estimation, thesis §5.1.3).
     Ball(SupportOptions),
     /// The rings up to `k` of the vertex (meshes only).
     Rings(usize),
+    /// The robust fit with the adaptive support and the whole surface's statistics
+    /// ([`crate::curvature::SurfaceStats`]): the ladder's largest ball (raised to the spacing
+    /// floor, and the noise-anchored spacing), the pooled pass's rings, and each support
+    /// vertex's normal (module docs).
+    Adaptive(Box<ConfiguredFit>),
 }
 
 impl TileSupport {
     /// The dependency of method `name` (a [`crate::curvature::registry::METHODS`] name) with
     /// `opts`: [`TileSupport::Ball`] for `m-estimation` with the fixed support;
-    /// [`TileSupport::Rings`] 1 for `one-ring`, `meyer` and `rusinkiewicz` (2 with
-    /// `opts.derivatives`, which read the neighbours' fits) and 2 for `cubic-fit`. The others
-    /// (adaptive support: radii chosen per vertex up to a pooled pass over all vertices; ball
-    /// radii in units of the whole mesh's mean edge length; grown normal sections) have no
-    /// local bound here: [`Error::Unsupported`].
+    /// [`TileSupport::Adaptive`] for `m-estimation` with the adaptive support and
+    /// `opts.surface_stats` (without them, [`Error::Unsupported`]: the fit reads the whole
+    /// surface's median spacing and noise); [`TileSupport::Rings`] 1 for `one-ring`, `meyer`
+    /// and `rusinkiewicz` (2 with `opts.derivatives`, which read the neighbours' fits) and 2
+    /// for `cubic-fit`. The others (ball radii in units of the whole mesh's mean edge length;
+    /// grown normal sections) have no local bound here: [`Error::Unsupported`].
     pub fn for_method(name: &str, opts: &MethodOptions) -> Result<Self> {
         match name {
             "m-estimation" if opts.support_kind == SupportKind::Fixed => {
                 Ok(Self::Ball(opts.support))
             }
+            "m-estimation" if opts.surface_stats.is_some() => {
+                Ok(Self::Adaptive(Box::new(robust_fit(opts)?)))
+            }
+            "m-estimation" => Err(Error::Unsupported(
+                "tiles of m-estimation with the adaptive support need the whole surface's \
+                 statistics (`MethodOptions::surface_stats`: the median spacing and the mesh's \
+                 noise, computed once over the whole surface by `surface_stats_mesh`, \
+                 `surface_stats_cloud` or `SurfaceStats::from_spacings`)"
+                    .into(),
+            )),
             "one-ring" | "meyer" | "rusinkiewicz" => {
                 Ok(Self::Rings(1 + usize::from(opts.derivatives)))
             }
             "cubic-fit" => Ok(Self::Rings(2)),
             _ => Err(Error::Unsupported(format!(
-                "tiles of method `{name}`{}: its estimate has no local bound on what it reads \
-                 (tiles take m-estimation with the fixed support, one-ring, meyer, \
-                 rusinkiewicz, cubic-fit)",
-                if name == "m-estimation" {
-                    " with the adaptive support"
-                } else {
-                    ""
-                }
+                "tiles of method `{name}`: its estimate has no local bound on what it reads \
+                 (tiles take m-estimation, one-ring, meyer, rusinkiewicz, cubic-fit)"
             ))),
         }
     }
@@ -157,12 +167,11 @@ pub fn estimate_cloud_tile(
     core: &[u32],
     halo: f64,
 ) -> Result<TileField> {
-    let TileSupport::Ball(options) = support else {
+    if let TileSupport::Rings(_) = support {
         return Err(Error::Unsupported(
-            "a cloud tile needs the m-estimation's support ball (ring supports are for meshes)"
-                .into(),
+            "a cloud tile needs the m-estimation's support (ring supports are for meshes)".into(),
         ));
-    };
+    }
     if cloud.normals.is_none() {
         return Err(Error::Unsupported(
             "a cloud tile needs given normals: computed normals are oriented by propagation \
@@ -179,13 +188,16 @@ pub fn estimate_cloud_tile(
     }
     check_core(core, cloud.len())?;
     let prepared = prepare_cloud(cloud, &CloudNormalOptions::default())?;
-    let needed = cloud_dependency(
-        &prepared.geometry.normals,
-        cloud,
-        &prepared.tree,
-        options,
-        core,
-    )?;
+    let normals = &prepared.geometry.normals;
+    let needed = match support {
+        TileSupport::Ball(options) => {
+            cloud_dependency(normals, cloud, &prepared.tree, options, core)?
+        }
+        TileSupport::Adaptive(fit) => {
+            adaptive_cloud_dependency(normals, cloud, &prepared.tree, fit, core)?
+        }
+        TileSupport::Rings(_) => unreachable!("refused above"),
+    };
     if needed > halo {
         return Err(Error::InvalidParameter {
             name: "halo",
@@ -228,6 +240,52 @@ fn cloud_dependency(
                 nb.radius.max(d_k)
             },
         )
+        .reduce(|| 0.0, f64::max))
+}
+
+/// The largest dependency radius of the adaptive fit over `core` (module docs): with `R_w =
+/// max(r_w, d_K(w))` for the region `fit` gathers at `w` (the ladder's largest radius over the
+/// spacing raised to the floor), the largest `|w - c| + R_w` over `c` and the points `w` of its
+/// rings in the graph of the `K` nearest that the pooled pass reads.
+fn adaptive_cloud_dependency(
+    normals: &[crate::geometry::Vec3],
+    cloud: &PointCloud,
+    tree: &KdTree,
+    fit: &ConfiguredFit,
+    core: &[u32],
+) -> Result<f64> {
+    use rayon::prelude::*;
+    let options = fit.cloud_gather_options()?;
+    let support = CloudSupport::new(&cloud.positions, normals, tree, options)?;
+    let reach: Vec<f64> = (0..cloud.len())
+        .into_par_iter()
+        .with_min_len(256)
+        .map_init(
+            || (support.scratch(), Neighborhood::new()),
+            |(s, nb), w| {
+                support.gather(w, s, nb);
+                let d_k = nb
+                    .distances
+                    .iter()
+                    .zip(&nb.core)
+                    .filter(|(_, &k)| k)
+                    .map(|(d, _)| *d)
+                    .fold(0.0, f64::max);
+                nb.radius.max(d_k)
+            },
+        )
+        .collect();
+    let rings = fit.pooled_rings();
+    let graph = crate::curvature::m_estimation::nearest_graph(&cloud.positions, tree, options.knn);
+    let p = &cloud.positions;
+    Ok(core
+        .par_iter()
+        .map_init(Vec::new, |seen, &c| {
+            graph.rings_into(c, rings, seen);
+            seen.iter()
+                .map(|&w| (p[w as usize] - p[c as usize]).norm() + reach[w as usize])
+                .fold(0.0, f64::max)
+        })
         .reduce(|| 0.0, f64::max))
 }
 
@@ -360,12 +418,141 @@ pub fn estimate_mesh_tile(
                 }
             }
         }
+        TileSupport::Adaptive(fit) => {
+            fit.with_mesh_support(geometry, |support, g, prep| {
+                adaptive_mesh_check(support, g, prep, fit.support.knn, core, &dist, q)
+            })?
+            .map_err(|(c, what)| short(c, what))?;
+        }
     }
     let field = estimator.estimate(Surface::Mesh(geometry))?;
     Ok(TileField {
         field: rows_of(&field, core),
         needed_halo: None,
     })
+}
+
+/// The vertices within the Euclidean radius `r` of `v` grown over edges through vertices
+/// inside the ball: the region of a noise fit ([`crate::neighborhood::anchor`], step 1).
+fn ball_over_edges(g: &MeshGeometry<'_>, v: usize, r: f64, out: &mut Vec<u32>) {
+    let pos = &g.mesh.positions;
+    out.clear();
+    out.push(v as u32);
+    let mut seen = std::collections::HashSet::from([v as u32]);
+    let mut next = 0;
+    while next < out.len() {
+        let x = out[next] as usize;
+        next += 1;
+        for &y in g.topology.one_ring.row(x) {
+            if seen.insert(y) && (pos[y as usize] - pos[v]).norm_squared() <= r * r {
+                out.push(y);
+            }
+        }
+    }
+}
+
+/// The adaptive fit's halo check on a mesh tile (module docs): `Err((c, why))` for the first
+/// core vertex `c` whose estimate reads past the complete vertices. `dist` is the ring
+/// distance to the nearest incomplete vertex, `q` the rings a vertex normal reads.
+fn adaptive_mesh_check(
+    support: &MeshSupport<'_>,
+    g: &MeshGeometry<'_>,
+    prep: &crate::curvature::m_estimation::MeshPrep,
+    knn: usize,
+    core: &[u32],
+    dist: &[usize],
+    q: usize,
+) -> std::result::Result<(), (u32, String)> {
+    use rayon::prelude::*;
+    let n = g.vertex_count();
+    // the vertices the core's pooled passes read the fits of
+    let mut needed = vec![false; n];
+    let mut ring = Vec::new();
+    for &c in core {
+        if dist[c as usize] < prep.pool_rings {
+            return Err((
+                c,
+                format!(
+                    "its pooled pass reads its {}-ring, and a vertex {} rings away lacks faces",
+                    prep.pool_rings, dist[c as usize]
+                ),
+            ));
+        }
+        g.topology
+            .one_ring
+            .rings_into(c, prep.pool_rings, &mut ring);
+        for &w in &ring {
+            needed[w as usize] = true;
+        }
+    }
+    // the spacing search of `x` stays inside complete vertices
+    let spacing_ok = |x: usize| dist[x] > spacing_rings(g, x, knn);
+    // why the normal of `x` (the weighting's, or the noise fit's jet normal where `x` is
+    // dense) may differ from the whole mesh's, if it may
+    let normal_issue = |x: usize, region: &mut Vec<u32>| -> Option<String> {
+        if dist[x] < q {
+            return Some(format!(
+                "vertex {x}, whose normal reads its {q}-ring, lies {} rings from a vertex \
+                 lacking faces",
+                dist[x]
+            ));
+        }
+        let (dense, radius) = prep.noise_fits?;
+        if !spacing_ok(x) {
+            return Some(format!(
+                "vertex {x}, whose spacing decides whether its noise fit replaces its normal, \
+                 expands its spacing search to a vertex lacking faces"
+            ));
+        }
+        if prep.h[x] >= dense {
+            return None;
+        }
+        ball_over_edges(g, x, radius, region);
+        region.iter().find(|&&y| dist[y as usize] < q).map(|&y| {
+            format!(
+                "vertex {x}'s noise fit (radius {radius}) holds vertex {y}, whose normal reads \
+                 its {q}-ring, {} rings from a vertex lacking faces",
+                dist[y as usize]
+            )
+        })
+    };
+    let issues: Vec<Option<String>> = (0..n)
+        .into_par_iter()
+        .with_min_len(64)
+        .map_init(
+            || (support.scratch(), Neighborhood::new(), Vec::new()),
+            |(s, nb, region), w| {
+                if !needed[w] {
+                    return None;
+                }
+                if !spacing_ok(w) {
+                    return Some(format!(
+                        "the fit at vertex {w} expands its spacing search {} rings, and a vertex \
+                         {} rings away lacks faces",
+                        spacing_rings(g, w, knn),
+                        dist[w]
+                    ));
+                }
+                if let Some(why) = normal_issue(w, region) {
+                    return Some(format!("the fit at vertex {w} reads {why}"));
+                }
+                support.gather(w, s, nb);
+                nb.points.iter().find_map(|&x| {
+                    normal_issue(x as usize, region)
+                        .map(|why| format!("the support of vertex {w} holds {why}"))
+                })
+            },
+        )
+        .collect();
+    for &c in core {
+        g.topology
+            .one_ring
+            .rings_into(c, prep.pool_rings, &mut ring);
+        if let Some(why) = ring.iter().find_map(|&w| issues[w as usize].as_ref()) {
+            return Err((c, why.clone()));
+        }
+    }
+    Ok(())
 }
 
 /// A tile of a mesh, cut by [`cut_mesh_tile`].

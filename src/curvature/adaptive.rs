@@ -1772,6 +1772,39 @@ pub fn extrapolated_noise(inner: Option<f64>, outer: f64, q: f64) -> f64 {
     outer.min(EXTRAPOLATION_SLACK * tau2.sqrt())
 }
 
+/// The whole-surface statistics of the adaptive support: the two inputs of a vertex's fit that
+/// are not local to it, so that a caller can compute them once and hand them to every piece of
+/// the surface ([`crate::tile`]). A whole-surface run computes them itself, the same way.
+///
+/// * `median_spacing`: `median(h)` over every vertex or point, `h_v` the mean distance to the
+///   `K` nearest ([`crate::neighborhood::SupportRegion::spacing`]); the spacing floor
+///   ([`SupportSelector::spacing_floor`]) is `c median(h)`, and the noise anchor's dense test
+///   and radii are in its units. An exact order statistic: [`SurfaceStats::from_spacings`]
+///   takes every `h_v` (gathered from pieces, in any order), not a mergeable summary.
+/// * `mesh_noise`: the mesh's noise `σ_M` ([`crate::neighborhood::AnchoredSpacing::mesh_noise`],
+///   step 0 of the noise anchor: the median noise of up to 1,000 fits at vertices as dense as
+///   the mesh, picked by their rank among those vertices, so it is computed on the whole mesh);
+///   0 on clouds (no noise anchor) and where the mesh shows no noise.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct SurfaceStats {
+    /// `median(h)` over the whole surface (`None` for no vertex).
+    pub median_spacing: Option<f64>,
+    /// The mesh's noise `σ_M` (0 for none, and on clouds).
+    pub mesh_noise: f64,
+}
+
+impl SurfaceStats {
+    /// The statistics from every vertex's spacing `h_v` (reordered) and the mesh's noise: the
+    /// median as [`crate::geometry::median_in_place`] takes it (the middle value, or the mean
+    /// of the two middle ones), so that the same values in any order give the same bits.
+    pub fn from_spacings(h: &mut [f64], mesh_noise: f64) -> Self {
+        Self {
+            median_spacing: crate::geometry::median_in_place(h),
+            mesh_noise,
+        }
+    }
+}
+
 #[cfg(test)]
 mod quartic_kernel_tests {
     use super::*;

@@ -288,6 +288,10 @@ pub struct MEstimation<
     /// weights; [`crate::fit::joint`]). The initial estimate (the one-ring or `K`-nearest fit) is
     /// always the plain model's.
     pub model: FitModel,
+    /// The whole surface's statistics ([`super::SurfaceStats`]: the median spacing and the
+    /// mesh's noise) when the caller gives them, for a piece of a larger surface
+    /// ([`crate::tile`]); `None` (the default): computed from the surface estimated on.
+    pub stats: Option<super::SurfaceStats>,
 }
 
 impl Default for MEstimation {
@@ -306,6 +310,7 @@ impl Default for MEstimation {
             acceleration: Acceleration::ANDERSON,
             selector: SupportKind::Adaptive,
             model: FitModel::Plain,
+            stats: None,
         }
     }
 }
@@ -355,6 +360,7 @@ impl<L, S, Sm, W, Sel> MEstimation<L, S, Sm, W, Sel> {
             acceleration: self.acceleration,
             selector,
             model: self.model,
+            stats: self.stats,
         }
     }
 
@@ -390,6 +396,12 @@ impl<L, S, Sm, W, Sel> MEstimation<L, S, Sm, W, Sel> {
     /// Sets the support options (factor and `K`).
     pub fn with_support(mut self, support: SupportOptions) -> Self {
         self.support = support;
+        self
+    }
+
+    /// Sets the whole surface's statistics ([`MEstimation::stats`]).
+    pub fn with_surface_stats(mut self, stats: Option<super::SurfaceStats>) -> Self {
+        self.stats = stats;
         self
     }
 
@@ -444,6 +456,24 @@ fn is_permutation(order: &[u32], n: usize) -> bool {
         && order
             .iter()
             .all(|&v| (v as usize) < n && !std::mem::replace(&mut seen[v as usize], true))
+}
+
+/// What the fit on a mesh prepares before the per-vertex fits
+/// ([`MEstimation::with_mesh_support`]).
+#[derive(Clone, Debug)]
+pub struct MeshPrep {
+    /// Every vertex's spacing `h_v` (empty where the selector reads no statistic).
+    pub h: Vec<f64>,
+    /// The whole surface's statistics the fit uses (given, or computed from this mesh).
+    pub stats: super::SurfaceStats,
+    /// The spacing floor `c median(h)` (0 for none).
+    pub floor: f64,
+    /// Where vertices can be noise-anchored (the anchor on and the mesh's noise above 0):
+    /// `(τ median(h), c median(h))`, the spacing below which a vertex is examined and the
+    /// radius of its noise fit ([`crate::neighborhood::NoiseAnchor`]).
+    pub noise_fits: Option<(f64, f64)>,
+    /// The rings the pooled-bias pass reads ([`MEstimation::pooled_rings`]).
+    pub pool_rings: usize,
 }
 
 /// Per-thread scratch of the robust fit.
@@ -1618,26 +1648,96 @@ where
         geom: &crate::geometry::MeshGeometry<'_>,
     ) -> Result<Vec<std::result::Result<(RobustFit, Status), Status>>> {
         self.sampler.check_weight(&self.weight)?;
-        let options = self.gather_options()?;
-        let support = crate::neighborhood::MeshSupport::new(geom, options);
         let edges = || std::borrow::Cow::Borrowed(&geom.topology.one_ring);
+        self.with_mesh_support(geom, |support, g, prep| {
+            self.fit_all(
+                support,
+                Initial::OneRing(g),
+                prep.floor,
+                prep.stats.mesh_noise,
+                edges,
+            )
+        })
+    }
+
+    /// The whole-surface statistics of the fit on the mesh `geom` ([`super::SurfaceStats`]):
+    /// every vertex's spacing and their median, and the mesh's noise (step 0 of
+    /// [`crate::neighborhood::anchor`]), as [`MEstimation::fits_mesh`] computes them when none
+    /// are given; the default (none) for a selector that reads neither. A pass over the
+    /// vertices' spacing rings plus at most 1,000 noise fits: far less than the fits.
+    pub fn surface_stats_mesh(
+        &self,
+        geom: &crate::geometry::MeshGeometry<'_>,
+    ) -> Result<super::SurfaceStats> {
+        let options = self.gather_options()?;
         if !self.needs_spacings() {
-            return Ok(self.fit_all(&support, Initial::OneRing(geom), 0.0, 0.0, edges));
+            return Ok(super::SurfaceStats::default());
         }
-        let h = spacings(&support);
-        let median = crate::geometry::median_in_place(&mut h.clone());
-        let floor = self.spacing_floor(median).unwrap_or(0.0);
-        // the noise anchor (`crate::neighborhood::anchor`): the anchored vertices' spacing and
-        // their normals, in a copy of the geometry made only where some vertex is anchored
-        let anchored = self
+        let h = spacings(&crate::neighborhood::MeshSupport::new(geom, options));
+        Ok(self.mesh_stats(geom, &h))
+    }
+
+    /// The statistics of `geom` from its spacings `h`.
+    fn mesh_stats(
+        &self,
+        geom: &crate::geometry::MeshGeometry<'_>,
+        h: &[f64],
+    ) -> super::SurfaceStats {
+        let median = crate::geometry::median_in_place(&mut h.to_vec());
+        let noise = self
             .selector
             .noise_anchor()
             .zip(median)
-            .map(|(a, m)| crate::neighborhood::anchor_mesh(geom, &h, m, &a));
-        let mesh_noise = anchored.as_ref().map_or(0.0, |a| a.mesh_noise);
+            .map_or(0.0, |(a, m)| {
+                crate::neighborhood::mesh_noise_of(geom, h, m, &a)
+            });
+        super::SurfaceStats {
+            median_spacing: median,
+            mesh_noise: noise,
+        }
+    }
+
+    /// Calls `f` with the support regions the fit gathers on `geom` (the spacing floor and the
+    /// noise-anchored spacing applied), the geometry they are over (a copy with the anchored
+    /// vertices' jet normals, where some vertex is anchored) and the fit's preparation
+    /// ([`MeshPrep`]); the statistics are [`MEstimation::stats`] when given, else `geom`'s.
+    /// [`MEstimation::fits_mesh`] fits inside it, and the tiles' halo check ([`crate::tile`])
+    /// gathers the same regions.
+    pub fn with_mesh_support<T>(
+        &self,
+        geom: &crate::geometry::MeshGeometry<'_>,
+        f: impl FnOnce(
+            &crate::neighborhood::MeshSupport<'_>,
+            &crate::geometry::MeshGeometry<'_>,
+            &MeshPrep,
+        ) -> T,
+    ) -> Result<T> {
+        let options = self.gather_options()?;
+        let support = crate::neighborhood::MeshSupport::new(geom, options);
+        let pool_rings = self.selector.bias_pooling().map_or(0, |p| p.rings);
+        if !self.needs_spacings() {
+            let prep = MeshPrep {
+                h: Vec::new(),
+                stats: super::SurfaceStats::default(),
+                floor: 0.0,
+                noise_fits: None,
+                pool_rings,
+            };
+            return Ok(f(&support, geom, &prep));
+        }
+        let h = spacings(&support);
+        let stats = self.stats.unwrap_or_else(|| self.mesh_stats(geom, &h));
+        let median = stats.median_spacing;
+        let floor = self.spacing_floor(median).unwrap_or(0.0);
+        // the noise anchor (`crate::neighborhood::anchor`): the anchored vertices' spacing and
+        // their normals, in a copy of the geometry made only where some vertex is anchored
+        let noise_anchor = self.selector.noise_anchor().zip(median);
+        let anchored = noise_anchor.map(|(a, m)| {
+            crate::neighborhood::anchor_mesh_with_noise(geom, &h, m, &a, stats.mesh_noise)
+        });
         let anchored = anchored.filter(|a| a.anchored() > 0);
         let renormed;
-        let geom = match &anchored {
+        let g = match &anchored {
             Some(a) => {
                 let mut g = geom.clone();
                 for &(v, n) in &a.normals {
@@ -1649,11 +1749,20 @@ where
             None => geom,
         };
         let mut support =
-            crate::neighborhood::MeshSupport::new(geom, options.with_min_spacing(floor)?);
+            crate::neighborhood::MeshSupport::new(g, options.with_min_spacing(floor)?);
         if let Some(a) = &anchored {
             support = support.with_anchored_spacing(&a.spacing);
         }
-        Ok(self.fit_all(&support, Initial::OneRing(geom), floor, mesh_noise, edges))
+        let prep = MeshPrep {
+            noise_fits: noise_anchor
+                .filter(|_| stats.mesh_noise > 0.0)
+                .map(|(a, m)| (a.dense_ratio * m, a.reach * m)),
+            h,
+            stats,
+            floor,
+            pool_rings,
+        };
+        Ok(f(&support, g, &prep))
     }
 
     /// The per-point robust fits on a point cloud (thesis §5.1): core = the `K` nearest, support
@@ -1693,7 +1802,10 @@ where
         let floor = self
             .spacing_floor(
                 self.needs_spacings()
-                    .then(|| crate::geometry::median_in_place(&mut spacings(&support)))
+                    .then(|| match self.stats {
+                        Some(s) => s.median_spacing,
+                        None => crate::geometry::median_in_place(&mut spacings(&support)),
+                    })
                     .flatten(),
             )
             .unwrap_or(0.0);
@@ -1706,6 +1818,70 @@ where
             options.with_min_spacing(floor)?,
         )?;
         Ok(self.fit_all(&support, Initial::KNearest, floor, 0.0, knn))
+    }
+
+    /// The spacing `h` ([`SupportRegion::spacing`], the mean distance to the `K` nearest) of
+    /// the points `which` of `cloud`, in that order: the parts [`super::SurfaceStats::from_spacings`]
+    /// takes the median of, gathered from pieces of a cloud.
+    pub fn cloud_spacings<I: crate::neighborhood::SpatialIndex>(
+        &self,
+        cloud: &crate::geometry::CloudGeometry<'_>,
+        index: &I,
+        which: &[u32],
+    ) -> Result<Vec<f64>> {
+        let support =
+            crate::neighborhood::CloudSupport::from_geometry(cloud, index, self.gather_options()?)?;
+        Ok(which
+            .par_iter()
+            .with_min_len(256)
+            .map_init(|| support.scratch(), |s, &v| support.spacing(v as usize, s))
+            .collect())
+    }
+
+    /// The whole-surface statistics of the fit on `cloud` ([`super::SurfaceStats`]: the median
+    /// spacing; clouds have no noise anchor), as [`MEstimation::fits_cloud_with`] computes
+    /// them when none are given; the default for a selector that reads none.
+    pub fn surface_stats_cloud<I: crate::neighborhood::SpatialIndex>(
+        &self,
+        cloud: &crate::geometry::CloudGeometry<'_>,
+        index: &I,
+    ) -> Result<super::SurfaceStats> {
+        if !self.needs_spacings() || cloud.cloud.is_empty() {
+            return Ok(super::SurfaceStats::default());
+        }
+        let support =
+            crate::neighborhood::CloudSupport::from_geometry(cloud, index, self.gather_options()?)?;
+        Ok(super::SurfaceStats::from_spacings(
+            &mut spacings(&support),
+            0.0,
+        ))
+    }
+
+    /// The support options the fit gathers a cloud's regions with, given the whole surface's
+    /// statistics [`MEstimation::stats`]: the largest factor of the selector and the spacing
+    /// floor ([`SupportOptions::min_spacing`]). [`Error::InvalidParameter`] (`stats`) where the
+    /// selector needs statistics and none are given.
+    pub fn cloud_gather_options(&self) -> Result<SupportOptions> {
+        let options = self.gather_options()?;
+        if !self.needs_spacings() {
+            return Ok(options);
+        }
+        let Some(stats) = self.stats else {
+            return Err(Error::InvalidParameter {
+                name: "stats",
+                reason: "the support reads the whole surface's median spacing, and none is \
+                         given (compute the surface statistics first)"
+                    .into(),
+            });
+        };
+        options.with_min_spacing(self.spacing_floor(stats.median_spacing).unwrap_or(0.0))
+    }
+
+    /// The rings of neighbours the pooled-bias pass reads ([`super::BiasPooling::rings`]; 0
+    /// without the pass): the mesh's edges, or on a cloud the graph of each point's `K`
+    /// nearest.
+    pub fn pooled_rings(&self) -> usize {
+        self.selector.bias_pooling().map_or(0, |p| p.rings)
     }
 }
 
@@ -1720,7 +1896,7 @@ fn spacings<R: SupportRegion>(region: &R) -> Vec<f64> {
 
 /// The `k` nearest other points of every point (rows of a [`crate::geometry::Csr`]), the
 /// cloud's neighbour graph for the pooled-bias pass.
-fn nearest_graph<I: crate::neighborhood::SpatialIndex>(
+pub(crate) fn nearest_graph<I: crate::neighborhood::SpatialIndex>(
     positions: &[crate::geometry::Point3],
     index: &I,
     k: usize,

@@ -16,7 +16,7 @@ mod radius_fit;
 pub mod registry;
 pub mod uncertainty;
 
-pub use adaptive::{Adaptive, Fixed, SupportKind, SupportSelector};
+pub use adaptive::{Adaptive, Fixed, SupportKind, SupportSelector, SurfaceStats};
 pub use estimator::{CurvatureEstimator, Surface};
 pub use m_estimation::MEstimation;
 pub use one_ring::OneRing;

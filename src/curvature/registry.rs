@@ -86,6 +86,10 @@ pub struct MethodOptions {
     /// Ball radius for ball-based baselines, in units of the mean edge length (`None`: the
     /// method's default).
     pub radius: Option<f64>,
+    /// The whole surface's statistics of the robust fit's adaptive support, for a piece of a
+    /// larger surface ([`crate::curvature::SurfaceStats`], [`crate::tile`]; `None`: computed
+    /// from the surface estimated on).
+    pub surface_stats: Option<crate::curvature::SurfaceStats>,
 }
 
 impl Default for MethodOptions {
@@ -103,8 +107,29 @@ impl Default for MethodOptions {
             acceleration: Acceleration::ANDERSON,
             derivatives: false,
             radius: None,
+            surface_stats: None,
         }
     }
+}
+
+/// The robust fit (`m-estimation`) with every strategy chosen at run time, as [`create`]
+/// builds it.
+pub type ConfiguredFit = MEstimation<LossKind, ScaleKind, SamplerKind, WeightKind, SupportKind>;
+
+/// The robust fit `m-estimation` with `opts`, as a concrete type ([`create`] boxes it).
+pub fn robust_fit(opts: &MethodOptions) -> Result<ConfiguredFit> {
+    MEstimation::default()
+        .with_loss(opts.loss)
+        .with_scale(opts.scale)
+        .with_sampler(opts.sampler)
+        .with_support(opts.support)
+        .with_support_selector(opts.support_kind)
+        .with_fit_model(opts.fit_model)
+        .with_weight(opts.weight)
+        .with_max_iter(opts.max_iter)
+        .with_surface_stats(opts.surface_stats)
+        .with_tol(opts.tol)?
+        .with_acceleration(opts.acceleration)
 }
 
 /// Builds the method `name` (one of [`METHODS`]) with `opts`. Unknown names are an [`Error::InvalidParameter`] that
@@ -118,19 +143,7 @@ impl Default for MethodOptions {
 /// ```
 pub fn create(name: &str, opts: &MethodOptions) -> Result<Box<dyn CurvatureEstimator>> {
     Ok(match name {
-        "m-estimation" => Box::new(
-            MEstimation::default()
-                .with_loss(opts.loss)
-                .with_scale(opts.scale)
-                .with_sampler(opts.sampler)
-                .with_support(opts.support)
-                .with_support_selector(opts.support_kind)
-                .with_fit_model(opts.fit_model)
-                .with_weight(opts.weight)
-                .with_max_iter(opts.max_iter)
-                .with_tol(opts.tol)?
-                .with_acceleration(opts.acceleration)?,
-        ),
+        "m-estimation" => Box::new(robust_fit(opts)?),
         "one-ring" => Box::new(OneRing::default().with_derivatives(opts.derivatives)),
         "rusinkiewicz" => Box::new(Rusinkiewicz::default().with_derivatives(opts.derivatives)),
         "meyer" => Box::new(Meyer::default()),

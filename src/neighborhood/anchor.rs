@@ -161,33 +161,36 @@ fn robust_jet(
 }
 
 /// The noise-anchored spacing of every vertex of `geom` (module docs), given each vertex's
-/// spacing `h` (the mean distance to its `K` nearest) and their median.
+/// spacing `h` (the mean distance to its `K` nearest) and their median: step 0
+/// ([`mesh_noise_of`]) and steps 1 to 4 ([`anchor_mesh_with_noise`]).
 pub fn anchor_mesh(
     geom: &MeshGeometry<'_>,
     h: &[f64],
     median: f64,
     anchor: &NoiseAnchor,
 ) -> AnchoredSpacing {
+    let noise = mesh_noise_of(geom, h, median, anchor);
+    anchor_mesh_with_noise(geom, h, median, anchor, noise)
+}
+
+/// Whether `median` and `h` allow the rule at all (a positive finite median, one `h` a vertex).
+fn applicable(geom: &MeshGeometry<'_>, h: &[f64], median: f64) -> bool {
+    median > 0.0 && median.is_finite() && h.len() == geom.vertex_count()
+}
+
+/// Step 0 (module docs): the mesh's noise `σ_M`, the median of the noise fits of radius
+/// `G median(h)` at every `ceil(m / 1000)`-th of the `m` vertices with `h_v >= τ median(h)`
+/// (in index order) where the mesh shows noise; 0 where it shows none, where no fit could be
+/// made, and on a mesh with no vertex denser than `τ median(h)` (where nothing can be
+/// anchored, so no fit is made).
+pub fn mesh_noise_of(geom: &MeshGeometry<'_>, h: &[f64], median: f64, anchor: &NoiseAnchor) -> f64 {
     use rayon::prelude::*;
+    if !applicable(geom, h, median) || !h.iter().any(|&x| x < anchor.dense_ratio * median) {
+        return 0.0;
+    }
     let n = geom.vertex_count();
-    let mut out = AnchoredSpacing {
-        spacing: vec![0.0; n],
-        normals: Vec::new(),
-        examined: 0,
-        mesh_noise: 0.0,
-    };
-    if !(median > 0.0 && median.is_finite()) || h.len() != n {
-        return out;
-    }
-    let dense: Vec<u32> = (0..n as u32)
-        .filter(|&v| h[v as usize] < anchor.dense_ratio * median)
-        .collect();
-    out.examined = dense.len();
-    if dense.is_empty() {
-        return out;
-    }
-    // step 0: the mesh's noise, the median of the noise fits at a sample of the vertices as
-    // dense as the mesh, at the scale `G median(h)` where they hold enough points
+    // the median of the noise fits at a sample of the vertices as dense as the mesh, at the
+    // scale `G median(h)` where they hold enough points
     let ordinary: Vec<u32> = (0..n as u32)
         .filter(|&v| h[v as usize] >= anchor.dense_ratio * median)
         .collect();
@@ -205,10 +208,42 @@ pub fn anchor_mesh(
         )
         .flatten()
         .collect();
-    let Some(global) = mesh_noise(&mut global) else {
-        return out;
+    mesh_noise(&mut global).unwrap_or(0.0)
+}
+
+/// Steps 1 to 4 (module docs) with the mesh's noise `σ_M = mesh_noise` given (step 0,
+/// [`mesh_noise_of`], on the whole mesh: a piece of it gets the whole mesh's value). With
+/// `σ_M = 0` no vertex is anchored (the cap makes every `σ_v` 0), and no fit is made.
+pub fn anchor_mesh_with_noise(
+    geom: &MeshGeometry<'_>,
+    h: &[f64],
+    median: f64,
+    anchor: &NoiseAnchor,
+    mesh_noise: f64,
+) -> AnchoredSpacing {
+    use rayon::prelude::*;
+    let n = geom.vertex_count();
+    let mut out = AnchoredSpacing {
+        spacing: vec![0.0; n],
+        normals: Vec::new(),
+        examined: 0,
+        mesh_noise: 0.0,
     };
+    if !applicable(geom, h, median) {
+        return out;
+    }
+    let dense: Vec<u32> = (0..n as u32)
+        .filter(|&v| h[v as usize] < anchor.dense_ratio * median)
+        .collect();
+    out.examined = dense.len();
+    if dense.is_empty() {
+        return out;
+    }
+    let global = mesh_noise;
     out.mesh_noise = global;
+    if global <= 0.0 {
+        return out;
+    }
     let found: Vec<Option<(u32, f64, Vec3)>> = dense
         .par_iter()
         .with_min_len(16)

@@ -31,7 +31,9 @@ pub(crate) mod test_meshes;
 #[cfg(test)]
 mod tests;
 
-pub use anchor::{anchor_mesh, AnchoredSpacing, NoiseAnchor};
+pub use anchor::{
+    anchor_mesh, anchor_mesh_with_noise, mesh_noise_of, AnchoredSpacing, NoiseAnchor,
+};
 pub use cloud::{CloudScratch, CloudSupport};
 pub use geodesic::LocalDijkstra;
 pub use mesh::{MeshScratch, MeshSupport, MAX_GROWN_VALENCE};
