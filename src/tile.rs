@@ -214,6 +214,61 @@ pub fn estimate_cloud_tile(
     })
 }
 
+/// The spacing `h_c` (the mean distance to the `K` nearest, `K = opts.support.knn`) of the
+/// `core` points of the cloud tile `positions` (tile indices, increasing), in that order: a
+/// tile's part of the whole cloud's median spacing, [`crate::curvature::SurfaceStats::from_spacings`]
+/// over every tile's part (each point in the core of one tile). `halo` is the tile's promise
+/// as in [`estimate_cloud_tile`]; `h_c` is the whole cloud's where `d_K <= halo`.
+///
+/// # Errors
+/// [`Error::InvalidParameter`] (`halo`) when a core point's `K`-th nearest lies beyond `halo`
+/// (the message gives the width needed), (`core`) for bad indices, (`knn`) for a tile of no
+/// more than `K` points.
+pub fn cloud_tile_spacings(
+    opts: &MethodOptions,
+    positions: &[crate::geometry::Point3],
+    core: &[u32],
+    halo: f64,
+) -> Result<Vec<f64>> {
+    use rayon::prelude::*;
+    if !(halo.is_finite() && halo >= 0.0) {
+        return Err(Error::InvalidParameter {
+            name: "halo",
+            reason: format!("{halo} is not a finite width >= 0"),
+        });
+    }
+    check_core(core, positions.len())?;
+    let k = opts.support.knn;
+    if positions.len() <= k {
+        return Err(Error::InvalidParameter {
+            name: "knn",
+            reason: format!(
+                "the tile has {} points, and a spacing reads the {k} nearest besides the point",
+                positions.len()
+            ),
+        });
+    }
+    let tree = KdTree::new(positions)?;
+    // the `K + 1` nearest hold the point's `K` nearest others
+    let reach = core
+        .par_iter()
+        .map_init(Vec::new, |hits, &c| {
+            tree.k_nearest_into(&positions[c as usize], k + 1, hits);
+            hits.iter().map(|h| h.1).fold(0.0, f64::max)
+        })
+        .reduce(|| 0.0, f64::max);
+    if reach > halo {
+        return Err(Error::InvalidParameter {
+            name: "halo",
+            reason: format!(
+                "a core point's {k} nearest reach {reach} from it, beyond the tile's halo of \
+                 {halo}: cut the tile with a halo of at least {reach}"
+            ),
+        });
+    }
+    robust_fit(opts)?.cloud_spacings(positions, &tree, core)
+}
+
 /// The largest dependency radius `max(r, d_K)` over `core` (module docs).
 fn cloud_dependency(
     normals: &[crate::geometry::Vec3],

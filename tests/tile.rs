@@ -5,12 +5,14 @@
 //! The tolerance is zero on purpose: a tile holds everything the core's estimates read, in the
 //! same relative order, so every floating-point operation is the same one.
 
-use curvest::curvature::registry::{create, MethodOptions};
-use curvest::curvature::SupportKind;
+use curvest::curvature::registry::{create, robust_fit, MethodOptions};
+use curvest::curvature::{SupportKind, SurfaceStats};
 use curvest::field::CurvatureField;
 use curvest::geometry::{MeshGeometry, NormalWeighting, PointCloud, Topology};
-use curvest::synthetic::{tessellate, Noise, SyntheticMesh, Tessellation, Torus};
-use curvest::tile::{cut_mesh_tile, estimate_cloud_tile, estimate_mesh_tile, TileSupport};
+use curvest::synthetic::{tessellate, Noise, Sphere, SyntheticMesh, Tessellation, Torus};
+use curvest::tile::{
+    cloud_tile_spacings, cut_mesh_tile, estimate_cloud_tile, estimate_mesh_tile, TileSupport,
+};
 use curvest::Error;
 
 /// A 1,500-face non-uniform torus (ring radius 2, tube 1) with 2% noise: irregular spacing and
@@ -182,9 +184,156 @@ fn cloud_tiles_equal_the_whole_cloud_and_refuse_a_narrow_halo() {
         estimate_cloud_tile(est.as_ref(), &support, &bare, &local_core, W),
         Err(Error::Unsupported(_))
     ));
-    let adaptive = MethodOptions {
-        support_kind: SupportKind::Adaptive,
+    // The adaptive support without the whole surface's statistics is refused.
+    assert!(matches!(
+        TileSupport::for_method("m-estimation", &MethodOptions::default()),
+        Err(Error::Unsupported(_))
+    ));
+}
+
+/// The halo check's refusal: an [`Error::InvalidParameter`] on `halo`.
+fn is_halo_error(r: &curvest::Result<curvest::tile::TileField>) -> bool {
+    matches!(r, Err(Error::InvalidParameter { name: "halo", .. }))
+}
+
+/// A 4,000-face sphere (radius 1) of the polar tessellation with 2% noise: the vertices crowd
+/// at the pole, where the noise exceeds a tenth of their spacing, so that the adaptive fit's
+/// noise anchor replaces their spacing and normals there.
+fn polar_sphere() -> SyntheticMesh {
+    let clean = tessellate(&Sphere::default(), Tessellation::PolarDistortion, 4000, 0).unwrap();
+    clean.with_noise(&Noise::new(0.02, 5).unwrap()).unwrap().0
+}
+
+#[test]
+fn adaptive_mesh_tiles_equal_the_whole_mesh_given_its_statistics() {
+    let m = polar_sphere();
+    let topo = Topology::new(&m.mesh);
+    let whole_g = MeshGeometry::new(&m.mesh, NormalWeighting::Hybrid);
+    // the default estimator on the whole mesh computes its own statistics
+    let whole = create("m-estimation", &MethodOptions::default())
+        .unwrap()
+        .estimate(curvest::curvature::Surface::Mesh(&whole_g))
+        .unwrap();
+    let fit = robust_fit(&MethodOptions::default()).unwrap();
+    let stats = fit.surface_stats_mesh(&whole_g).unwrap();
+    // the noise anchor's input is not 0 here
+    assert!(stats.mesh_noise > 0.0, "{stats:?}");
+    // the core: the vertices within 0.1 of the densest one (at the pole, where the noise anchor
+    // examines the vertices)
+    let anchored = fit
+        .with_mesh_support(&whole_g, |_, _, prep| {
+            let (dense, _) = prep.noise_fits.unwrap();
+            let pole = (0..prep.h.len())
+                .min_by(|&a, &b| prep.h[a].total_cmp(&prep.h[b]))
+                .unwrap();
+            (prep.h[pole] < dense).then_some(pole)
+        })
+        .unwrap()
+        .expect("a vertex denser than the noise anchor's threshold");
+    let pole = m.mesh.positions[anchored];
+    let core: Vec<u32> = (0..m.vertex_count() as u32)
+        .filter(|&v| (m.mesh.positions[v as usize] - pole).norm() < 0.1)
+        .collect();
+    let opts = MethodOptions {
+        surface_stats: Some(stats),
         ..MethodOptions::default()
     };
-    assert!(TileSupport::for_method("m-estimation", &adaptive).is_err());
+    let est = create("m-estimation", &opts).unwrap();
+    let support = TileSupport::for_method("m-estimation", &opts).unwrap();
+    let run = |rings: usize| {
+        let tile = cut_mesh_tile(&m.mesh, &topo, &core, rings).unwrap();
+        assert!(tile.mesh.vertex_count() < m.vertex_count(), "a real tile");
+        let g = MeshGeometry::new(&tile.mesh, NormalWeighting::Hybrid);
+        estimate_mesh_tile(est.as_ref(), &support, &g, &tile.core, &tile.complete)
+    };
+    let got = run(RINGS_ADAPTIVE).unwrap_or_else(|e| panic!("{e}"));
+    assert_rows_equal(&got.field, &whole, &core, "adaptive mesh tile");
+    let err = run(3);
+    assert!(is_halo_error(&err), "{:?}", err.err());
 }
+
+/// The rings of halo the adaptive fit needs on [`polar_sphere`] around its core (found by the
+/// halo check: the ladder's largest ball, 5.06 times the spacing raised to the floor, then the
+/// pooled pass's 2-ring and the normals' 3-ring beyond it).
+const RINGS_ADAPTIVE: usize = 10;
+
+#[test]
+fn adaptive_cloud_tiles_equal_the_whole_cloud_from_merged_statistics() {
+    // 3,000 points: the adaptive support reaches about 16 spacings, so a tile of the
+    // 750-point torus would be all of it
+    let clean = tessellate(&Torus::default(), Tessellation::NonUniform, 6000, 3).unwrap();
+    let m = clean.with_noise(&Noise::new(0.02, 5).unwrap()).unwrap().0;
+    let positions = &m.mesh.positions;
+    let whole_cloud = PointCloud::new(positions.clone(), Some(m.normals.clone())).unwrap();
+    let prepared =
+        curvest::cloud::prepare_cloud(&whole_cloud, &curvest::cloud::CloudNormalOptions::default())
+            .unwrap();
+    let defaults = MethodOptions::default();
+    let whole = create("m-estimation", &defaults)
+        .unwrap()
+        .estimate_cloud_with_tree(&prepared.geometry, &prepared.tree)
+        .unwrap();
+    // Two tiles, x < CORE_X and the rest, with halo `w`: the points within `w` in x of the
+    // core (a superset of those within `w`), in global order.
+    let cut = |left: bool, w: f64| {
+        let x = |v: u32| positions[v as usize].x;
+        let within = |v: u32| {
+            if left {
+                x(v) < CORE_X + w
+            } else {
+                x(v) >= CORE_X - w
+            }
+        };
+        let in_core = |v: u32| (x(v) < CORE_X) == left;
+        let global: Vec<u32> = (0..m.vertex_count() as u32)
+            .filter(|&v| within(v))
+            .collect();
+        let local_core: Vec<u32> = (0..global.len() as u32)
+            .filter(|&i| in_core(global[i as usize]))
+            .collect();
+        let cloud = PointCloud::new(
+            global.iter().map(|&v| positions[v as usize]).collect(),
+            Some(global.iter().map(|&v| m.normals[v as usize]).collect()),
+        )
+        .unwrap();
+        (cloud, local_core, global)
+    };
+    // Pass 1: each tile's core spacings, merged into the whole cloud's median. The spacing
+    // reads the 6 nearest, within 1 of every point of this torus (spacing about 0.3).
+    let mut parts = Vec::new();
+    for left in [true, false] {
+        let (tile, core, _) = cut(left, 1.0);
+        parts.extend(cloud_tile_spacings(&defaults, &tile.positions, &core, 1.0).unwrap());
+    }
+    assert_eq!(parts.len(), m.vertex_count());
+    let merged = SurfaceStats::from_spacings(&mut parts, 0.0);
+    let direct = robust_fit(&defaults)
+        .unwrap()
+        .surface_stats_cloud(positions, &prepared.tree)
+        .unwrap();
+    assert_eq!(merged, direct);
+    // Pass 2: the tiles' estimates with those statistics.
+    let opts = MethodOptions {
+        surface_stats: Some(merged),
+        ..defaults
+    };
+    let est = create("m-estimation", &opts).unwrap();
+    let support = TileSupport::for_method("m-estimation", &opts).unwrap();
+    let (tile, core, global) = cut(true, W_ADAPTIVE);
+    assert!(tile.len() < m.vertex_count(), "a real tile");
+    let got = estimate_cloud_tile(est.as_ref(), &support, &tile, &core, W_ADAPTIVE).unwrap();
+    let needed = got.needed_halo.unwrap();
+    assert!(needed > 0.0 && needed <= W_ADAPTIVE, "needed halo {needed}");
+    let rows: Vec<u32> = core.iter().map(|&i| global[i as usize]).collect();
+    assert_rows_equal(&got.field, &whole, &rows, "adaptive cloud tile");
+    // A halo narrower than the dependency is refused, with the width it needs.
+    let (thin, thin_core, _) = cut(true, needed / 2.0);
+    let err = estimate_cloud_tile(est.as_ref(), &support, &thin, &thin_core, needed / 2.0);
+    assert!(is_halo_error(&err), "{:?}", err.err());
+}
+
+/// The halo of the adaptive cloud tile: the ladder's largest radius (5.06 times the spacing
+/// raised to the floor, the median spacing, about 0.16 on this torus and up to twice that
+/// where it is sparse: up to about 1.6) plus the 2-ring of the 6-nearest graph (two steps of
+/// up to about 0.5); the check measures 2.72.
+const W_ADAPTIVE: f64 = 3.0;

@@ -1821,16 +1821,23 @@ where
     }
 
     /// The spacing `h` ([`SupportRegion::spacing`], the mean distance to the `K` nearest) of
-    /// the points `which` of `cloud`, in that order: the parts [`super::SurfaceStats::from_spacings`]
-    /// takes the median of, gathered from pieces of a cloud.
+    /// the points `which` of the cloud `positions` (indexed by `index`), in that order: the
+    /// parts [`super::SurfaceStats::from_spacings`] takes the median of, gathered from pieces
+    /// of a cloud.
     pub fn cloud_spacings<I: crate::neighborhood::SpatialIndex>(
         &self,
-        cloud: &crate::geometry::CloudGeometry<'_>,
+        positions: &[crate::geometry::Point3],
         index: &I,
         which: &[u32],
     ) -> Result<Vec<f64>> {
-        let support =
-            crate::neighborhood::CloudSupport::from_geometry(cloud, index, self.gather_options()?)?;
+        // the spacing reads positions only
+        let normals = vec![crate::geometry::Vec3::zeros(); positions.len()];
+        let support = crate::neighborhood::CloudSupport::new(
+            positions,
+            &normals,
+            index,
+            self.gather_options()?,
+        )?;
         Ok(which
             .par_iter()
             .with_min_len(256)
@@ -1838,23 +1845,21 @@ where
             .collect())
     }
 
-    /// The whole-surface statistics of the fit on `cloud` ([`super::SurfaceStats`]: the median
-    /// spacing; clouds have no noise anchor), as [`MEstimation::fits_cloud_with`] computes
-    /// them when none are given; the default for a selector that reads none.
+    /// The whole-surface statistics of the fit on the cloud `positions` (indexed by `index`;
+    /// [`super::SurfaceStats`]: the median spacing; clouds have no noise anchor), as
+    /// [`MEstimation::fits_cloud_with`] computes them when none are given; the default for a
+    /// selector that reads none.
     pub fn surface_stats_cloud<I: crate::neighborhood::SpatialIndex>(
         &self,
-        cloud: &crate::geometry::CloudGeometry<'_>,
+        positions: &[crate::geometry::Point3],
         index: &I,
     ) -> Result<super::SurfaceStats> {
-        if !self.needs_spacings() || cloud.cloud.is_empty() {
+        if !self.needs_spacings() || positions.is_empty() {
             return Ok(super::SurfaceStats::default());
         }
-        let support =
-            crate::neighborhood::CloudSupport::from_geometry(cloud, index, self.gather_options()?)?;
-        Ok(super::SurfaceStats::from_spacings(
-            &mut spacings(&support),
-            0.0,
-        ))
+        let all: Vec<u32> = (0..positions.len() as u32).collect();
+        let mut h = self.cloud_spacings(positions, index, &all)?;
+        Ok(super::SurfaceStats::from_spacings(&mut h, 0.0))
     }
 
     /// The support options the fit gathers a cloud's regions with, given the whole surface's
