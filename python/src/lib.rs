@@ -20,7 +20,7 @@ mod options;
 
 use convert::{faces_from, field_to_dict, points_from};
 use curvest::curvature::registry;
-use curvest::curvature::CurvatureEstimator;
+use curvest::curvature::{CurvatureEstimator, SurfaceStats};
 use curvest::field::CurvatureField;
 use curvest::geometry::{MeshGeometry, PointCloud, TriMesh, Vec3};
 use curvest::io::{self, LoadOptions, Shape};
@@ -239,7 +239,7 @@ fn methods(py: Python<'_>) -> PyResult<Bound<'_, PyList>> {
 
 /// Curvature at the core vertices of a tile (see `curvest.estimate_tile`).
 #[pyfunction]
-#[pyo3(signature = (vertices, faces, core, method, normals, halo, complete, options))]
+#[pyo3(signature = (vertices, faces, core, method, normals, halo, complete, stats, options))]
 #[allow(clippy::too_many_arguments)]
 fn estimate_tile<'py>(
     py: Python<'py>,
@@ -250,11 +250,13 @@ fn estimate_tile<'py>(
     normals: Option<PyReadonlyArray2<'py, f64>>,
     halo: Option<f64>,
     complete: Option<PyReadonlyArray1<'py, bool>>,
+    stats: Option<(Option<f64>, f64)>,
     options: &Bound<'py, PyDict>,
 ) -> PyResult<Bound<'py, PyDict>> {
     use curvest::tile::{estimate_cloud_tile, estimate_mesh_tile, TileSupport};
     let opts = EstimateOptions::from_dict(options)?;
-    let (method_options, run) = opts.build()?;
+    let (mut method_options, run) = opts.build()?;
+    method_options.surface_stats = stats.map(stats_from_pair);
     let support = TileSupport::for_method(method, &method_options).map_err(to_py)?;
     let estimator = registry::create(method, &method_options).map_err(to_py)?;
     let n = vertices.as_array().nrows();
@@ -303,6 +305,110 @@ fn estimate_tile<'py>(
     Ok(out)
 }
 
+/// The statistics from the pair `(median_spacing, mesh_noise)` the Python half passes.
+fn stats_from_pair((median_spacing, mesh_noise): (Option<f64>, f64)) -> SurfaceStats {
+    SurfaceStats {
+        median_spacing,
+        mesh_noise,
+    }
+}
+
+/// The statistics as a dict `{"median_spacing", "mesh_noise"}`.
+fn stats_to_dict<'py>(py: Python<'py>, s: &SurfaceStats) -> PyResult<Bound<'py, PyDict>> {
+    let out = PyDict::new(py);
+    out.set_item("median_spacing", s.median_spacing)?;
+    out.set_item("mesh_noise", s.mesh_noise)?;
+    Ok(out)
+}
+
+/// The whole surface's statistics of the adaptive support (see `curvest.surface_stats`): a
+/// mesh goes through the orientation and normal stages of `estimate` first.
+#[pyfunction]
+#[pyo3(signature = (vertices, faces, normals, options))]
+fn surface_stats<'py>(
+    py: Python<'py>,
+    vertices: PyReadonlyArray2<'py, f64>,
+    faces: Option<PyReadonlyArray2<'py, i64>>,
+    normals: Option<PyReadonlyArray2<'py, f64>>,
+    options: &Bound<'py, PyDict>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let opts = EstimateOptions::from_dict(options)?;
+    let (method_options, run) = opts.build()?;
+    let fit = registry::robust_fit(&method_options).map_err(to_py)?;
+    let input = input_from(&vertices, faces.as_ref(), normals.as_ref(), run.as_cloud)?;
+    let pool = pool(run.threads)?;
+    let stats = py
+        .detach(|| {
+            pool.install(|| match &input {
+                Input::Mesh(mesh, given) => {
+                    let pipeline = MeshPipeline::default()
+                        .with_weighting(run.weighting)
+                        .with_keep_orientation(run.keep_orientation);
+                    let (oriented, topology) = pipeline.orient(mesh);
+                    let m = oriented.as_ref().map_or(mesh, |o| &*o.mesh);
+                    let g = pipeline.geometry(m, oriented.as_ref(), topology, given.clone())?;
+                    fit.surface_stats_mesh(&g)
+                }
+                Input::Cloud(cloud) => {
+                    if cloud.is_empty() {
+                        return Ok(SurfaceStats::default());
+                    }
+                    let tree = curvest::cloud::KdTree::new(&cloud.positions)?;
+                    fit.surface_stats_cloud(&cloud.positions, &tree)
+                }
+            })
+        })
+        .map_err(to_py)?;
+    stats_to_dict(py, &stats)
+}
+
+/// A cloud tile's part of the median spacing (see `curvest.tile_spacings`).
+#[pyfunction]
+#[pyo3(signature = (vertices, core, halo, options))]
+fn tile_spacings<'py>(
+    py: Python<'py>,
+    vertices: PyReadonlyArray2<'py, f64>,
+    core: PyReadonlyArray1<'py, i64>,
+    halo: f64,
+    options: &Bound<'py, PyDict>,
+) -> PyResult<Bound<'py, numpy::PyArray1<f64>>> {
+    let opts = EstimateOptions::from_dict(options)?;
+    let (method_options, run) = opts.build()?;
+    let positions = points_from("vertices", &vertices)?;
+    let core = convert::indices_from("core", &core, positions.len())?;
+    let pool = pool(run.threads)?;
+    let h = py
+        .detach(|| {
+            pool.install(|| {
+                curvest::tile::cloud_tile_spacings(&method_options, &positions, &core, halo)
+            })
+        })
+        .map_err(to_py)?;
+    Ok(numpy::PyArray1::from_vec(py, h))
+}
+
+/// The statistics from every vertex's spacing (see `curvest.stats_from_spacings`).
+#[pyfunction]
+fn stats_from_spacings<'py>(
+    py: Python<'py>,
+    spacings: PyReadonlyArray1<'py, f64>,
+    mesh_noise: f64,
+) -> PyResult<Bound<'py, PyDict>> {
+    let mut h = spacings.as_array().to_vec();
+    if let Some(i) = h.iter().position(|x| !(x.is_finite() && *x >= 0.0)) {
+        return Err(PyValueError::new_err(format!(
+            "spacings[{i}] = {} is not a finite spacing >= 0",
+            h[i]
+        )));
+    }
+    if !(mesh_noise.is_finite() && mesh_noise >= 0.0) {
+        return Err(PyValueError::new_err(format!(
+            "mesh_noise = {mesh_noise} is not a finite noise >= 0"
+        )));
+    }
+    stats_to_dict(py, &SurfaceStats::from_spacings(&mut h, mesh_noise))
+}
+
 /// Cuts a mesh tile with a ring halo (see `curvest.mesh_tile`).
 #[pyfunction]
 fn mesh_tile<'py>(
@@ -348,6 +454,9 @@ fn _curvest(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(methods, m)?)?;
     m.add_function(wrap_pyfunction!(estimate_tile, m)?)?;
     m.add_function(wrap_pyfunction!(mesh_tile, m)?)?;
+    m.add_function(wrap_pyfunction!(surface_stats, m)?)?;
+    m.add_function(wrap_pyfunction!(tile_spacings, m)?)?;
+    m.add_function(wrap_pyfunction!(stats_from_spacings, m)?)?;
     m.add_function(wrap_pyfunction!(denoise::normals, m)?)?;
     m.add_function(wrap_pyfunction!(denoise::smooth, m)?)?;
     m.add_function(wrap_pyfunction!(denoise::orient, m)?)?;

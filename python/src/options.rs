@@ -247,6 +247,7 @@ impl EstimateOptions {
             acceleration: Acceleration::from_name(&self.irls_acceleration).map_err(to_py)?,
             derivatives: self.derivatives,
             radius: None,
+            surface_stats: None,
         };
         let weighting = NormalWeighting::ALL
             .into_iter()

@@ -22,7 +22,6 @@ def assert_rows(tile: curvest.Curvature, whole: curvest.Curvature, rows) -> None
 
 def test_mesh_tile_equals_the_whole_mesh():
     v, f = torus(nu=40, nv=16)
-    # tiles cover the thesis's fixed support, not the adaptive default (src/tile.rs)
     whole = curvest.estimate(v, f, support="fixed")
     core = np.flatnonzero(v[:, 0] < -1.5)
     t = curvest.mesh_tile(v, f, core, rings=9)
@@ -72,6 +71,73 @@ def test_cloud_tile_equals_the_whole_cloud():
         curvest.estimate_tile(tv, core, halo=halo, support="fixed")
     with pytest.raises(ValueError, match="strictly increasing"):
         curvest.estimate_tile(tv, core[::-1], normals=tn, halo=halo, support="fixed")
+
+
+def warped_torus(noise: float = 0.01):
+    """The 80 x 24 torus of conftest with its ring angle warped, ``u -> u + 0.5 sin(u)``: the
+    spacing along the ring varies by a factor 3, and the noise is 1% of the tube radius."""
+    v, f = torus(nu=80, nv=24, noise=0)
+    u = np.arctan2(v[:, 1], v[:, 0])
+    r = np.hypot(v[:, 0], v[:, 1])
+    w = u + 0.5 * np.sin(u)
+    v = np.stack([r * np.cos(w), r * np.sin(w), v[:, 2]], axis=1)
+    return v + np.random.default_rng(2).normal(scale=noise, size=v.shape), f
+
+
+def test_adaptive_mesh_tile_equals_the_whole_mesh_given_the_surface_stats():
+    v, f = warped_torus()
+    whole = curvest.estimate(v, f)  # the default, adaptive support
+    stats = curvest.surface_stats(v, f)  # once, for every tile
+    core = np.flatnonzero(v[:, 0] < -1.5)
+    # 12 rings hold the adaptive support here (the ladder's largest ball, the pooled pass's
+    # 2-ring, the normals' 3-ring; 10 are refused)
+    t = curvest.mesh_tile(v, f, core, rings=12)
+    assert len(t["vertices"]) < len(v)
+    got = curvest.estimate_tile(t["vertices"], t["core"], faces=t["faces"],
+                                complete=t["complete"], stats=stats)
+    assert_rows(got, whole, core)
+    thin = curvest.mesh_tile(v, f, core, rings=4)
+    with pytest.raises(ValueError, match="halo is too narrow"):
+        curvest.estimate_tile(thin["vertices"], thin["core"], faces=thin["faces"],
+                              complete=thin["complete"], stats=stats)
+    with pytest.raises(ValueError, match="statistics"):
+        curvest.estimate_tile(t["vertices"], t["core"], faces=t["faces"], complete=t["complete"])
+
+
+def test_adaptive_cloud_tiles_equal_the_whole_cloud_from_merged_spacings():
+    v, _ = warped_torus(noise=0.005)
+    n = v - np.stack([2 * v[:, 0], 2 * v[:, 1], 0 * v[:, 2]], axis=1) / np.hypot(
+        v[:, 0], v[:, 1]
+    )[:, None]
+    whole = curvest.estimate(v, normals=n)
+    left = v[:, 0] < -1.5
+
+    def cut(in_core, halo):
+        # every point within `halo` in x of the core, in global order
+        x = v[:, 0]
+        inside = np.flatnonzero(x < -1.5 + halo) if in_core is left else np.flatnonzero(
+            x >= -1.5 - halo)
+        return inside, np.flatnonzero(in_core[inside])
+
+    # pass 1: the spacings of each tile's core, merged
+    parts = []
+    for in_core in (left, ~left):
+        inside, core = cut(in_core, 1.0)
+        parts.append(curvest.tile_spacings(v[inside], core, halo=1.0))
+    stats = curvest.stats_from_spacings(np.concatenate(parts))
+    assert stats == curvest.surface_stats(v, normals=n)
+    # pass 2: a tile with the statistics
+    inside, core = cut(left, 3.0)
+    assert len(inside) < len(v)
+    got = curvest.estimate_tile(v[inside], core, normals=n[inside], halo=3.0, stats=stats)
+    assert 0 < got.needed_halo <= 3.0
+    assert_rows(got, _without_normals(whole), inside[core])
+    inside, core = cut(left, got.needed_halo / 2)
+    with pytest.raises(ValueError, match="at least"):
+        curvest.estimate_tile(v[inside], core, normals=n[inside], halo=got.needed_halo / 2,
+                              stats=stats)
+    with pytest.raises(ValueError, match="at least"):
+        curvest.tile_spacings(v[inside], core, halo=1e-3)
 
 
 def _without_normals(r: curvest.Curvature) -> curvest.Curvature:

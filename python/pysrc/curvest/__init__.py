@@ -10,7 +10,8 @@ Conventions: a sphere of radius R with outward normals has k1 = k2 = +1/R; k1 >=
 H = (k1 + k2) / 2; K = k1 k2; d1 x d2 = n.
 
 Functions: :func:`estimate`, :func:`normals`, :func:`smooth`, :func:`orient`, :func:`read`,
-:func:`estimate_tile`, :func:`mesh_tile`, :func:`methods`.
+:func:`estimate_tile`, :func:`mesh_tile`, :func:`surface_stats`, :func:`tile_spacings`,
+:func:`stats_from_spacings`, :func:`methods`.
 """
 
 from __future__ import annotations
@@ -33,6 +34,9 @@ __all__ = [
     "smooth",
     "estimate_tile",
     "mesh_tile",
+    "surface_stats",
+    "stats_from_spacings",
+    "tile_spacings",
     "methods",
     "read",
     "OPTIONS",
@@ -433,6 +437,7 @@ def estimate_tile(
     normals: Any = None,
     halo: Optional[float] = None,
     complete: Any = None,
+    stats: Optional[Mapping[str, Any]] = None,
     **options: Any,
 ) -> Curvature:
     """Curvature at the core vertices of a tile: equal, bit for bit, to :func:`estimate` on the
@@ -455,10 +460,11 @@ def estimate_tile(
     coherently: cut the tiles from the faces :func:`orient` returns (or pass
     ``keep_orientation=True`` to the whole-mesh run) for the rows to agree.
 
-    ``core`` holds tile indices, increasing. Methods: ``m-estimation`` with the fixed support
-    (``support="fixed"``: the adaptive default is not tiled yet);
-    on meshes also ``one-ring``, ``meyer``, ``rusinkiewicz``, ``cubic-fit``. Options as in
-    :func:`estimate`. Rows come back in the order of ``core``.
+    ``core`` holds tile indices, increasing. Methods: ``m-estimation`` (the adaptive default
+    needs ``stats``, the whole surface's statistics from :func:`surface_stats` or
+    :func:`stats_from_spacings`, computed once and passed to every tile; ``support="fixed"``
+    needs none); on meshes also ``one-ring``, ``meyer``, ``rusinkiewicz``, ``cubic-fit``.
+    Options as in :func:`estimate`. Rows come back in the order of ``core``.
     """
     v = _floats("vertices", vertices)
     f = None if faces is None else _ints("faces", faces, 2)
@@ -472,11 +478,63 @@ def estimate_tile(
         if len(comp) != len(v):
             raise ValueError(f"complete: {len(comp)} flags for {len(v)} vertices")
     h = None if halo is None else float(halo)
-    data = _curvest.estimate_tile(v, f, c, method, n, h, comp, options)
+    data = _curvest.estimate_tile(v, f, c, method, n, h, comp, _stats_pair(stats), options)
     needed = data.pop("needed_halo")
     out = Curvature(data)
     out._data["needed_halo"] = needed
     return out
+
+
+def _stats_pair(stats: Optional[Mapping[str, Any]]) -> Optional[tuple]:
+    """``(median_spacing, mesh_noise)`` from a dict of :func:`surface_stats` (or None)."""
+    if stats is None:
+        return None
+    try:
+        m, noise = stats["median_spacing"], stats["mesh_noise"]
+    except (KeyError, TypeError) as e:
+        raise ValueError(
+            f"stats: {stats!r} is not a dict with `median_spacing` and `mesh_noise` "
+            "(as surface_stats returns)"
+        ) from e
+    return (None if m is None else float(m), float(noise))
+
+
+def surface_stats(vertices: Any, faces: Any = None, normals: Any = None, **options: Any) -> dict:
+    """The whole surface's statistics of the adaptive support, for :func:`estimate_tile`:
+    ``{"median_spacing": median(h), "mesh_noise": sigma_M}``.
+
+    ``h`` is each vertex's mean distance to its ``knn`` nearest; ``sigma_M`` the mesh's noise of
+    the noise anchor (0 on clouds and where the mesh shows none). They are what
+    :func:`estimate` computes on the whole surface (a mesh oriented first, as there), from a
+    pass over every vertex's nearest plus at most 1,000 noise fits: much less than an estimate.
+    A cloud too large for one machine takes :func:`tile_spacings` per tile and
+    :func:`stats_from_spacings` instead. Options as in :func:`estimate`.
+    """
+    v = _floats("vertices", vertices)
+    f = None if faces is None else _ints("faces", faces, 2)
+    n = None if normals is None else _floats("normals", normals)
+    return dict(_curvest.surface_stats(v, f, n, options))
+
+
+def tile_spacings(vertices: Any, core: Any, halo: float, **options: Any) -> np.ndarray:
+    """The spacing ``h`` (mean distance to the ``knn`` nearest) of a cloud tile's ``core`` points
+    (tile indices, increasing), in that order: the tile's part of the whole cloud's median
+    spacing. ``halo`` is the promise of :func:`estimate_tile`; a core point whose ``knn``-th
+    nearest lies beyond it is a ``ValueError`` naming the width needed. Concatenate every
+    tile's part (each point in one core) and pass it to :func:`stats_from_spacings`.
+    """
+    v = _floats("vertices", vertices)
+    c = _ints("core", core, 1)
+    return _curvest.tile_spacings(v, c, float(halo), options)
+
+
+def stats_from_spacings(spacings: Any, mesh_noise: float = 0.0) -> dict:
+    """The statistics of :func:`surface_stats` from every vertex's spacing (in any order; the
+    exact median, as the whole-surface run takes it) and the mesh's noise (0 for a cloud)."""
+    h = np.ascontiguousarray(spacings, dtype=np.float64)
+    if h.ndim != 1:
+        raise ValueError(f"spacings: shape {h.shape}, expected (n,)")
+    return dict(_curvest.stats_from_spacings(h, float(mesh_noise)))
 
 
 def mesh_tile(vertices: Any, faces: Any, core: Any, rings: int) -> dict:

@@ -145,6 +145,17 @@ def estimate_tile(
     normals: Optional[ArrayLike] = None,
     halo: Optional[float] = None,
     complete: Optional[ArrayLike] = None,
+    stats: Optional[Mapping[str, Any]] = None,
     **options: Any,
 ) -> Curvature: ...
+def surface_stats(
+    vertices: ArrayLike,
+    faces: Optional[ArrayLike] = None,
+    normals: Optional[ArrayLike] = None,
+    **options: Any,
+) -> dict[str, Any]: ...
+def tile_spacings(
+    vertices: ArrayLike, core: ArrayLike, halo: float, **options: Any
+) -> np.ndarray: ...
+def stats_from_spacings(spacings: ArrayLike, mesh_noise: float = 0.0) -> dict[str, Any]: ...
 def mesh_tile(vertices: ArrayLike, faces: ArrayLike, core: ArrayLike, rings: int) -> dict[str, Any]: ...
