@@ -29,6 +29,29 @@
 //!   normal the estimate reads is the whole mesh's. The one-ring methods read the rings up to
 //!   `k` ([`TileSupport::Rings`]) and need `dist(c) >= k + q`. [`cut_mesh_tile`] cuts a tile
 //!   with a halo of a given number of rings and computes the flags.
+//! * **The adaptive support** (the default; [`crate::curvature::adaptive`],
+//!   [`crate::curvature::bias_pool`]) reads two whole-surface statistics,
+//!   [`crate::curvature::SurfaceStats`]: the median spacing `m` (its spacing floor is `m`, so
+//!   every region reaches `5.06 max(h, m)`, the ladder's largest radius) and, on meshes, the
+//!   mesh's noise `σ_M` of the noise anchor. Given them (`MethodOptions::surface_stats`,
+//!   computed once over the whole surface), the rest is local. The fit at `w` reads the region
+//!   of radius `r_w = 5.06 max(h'_w, m)` (`h'_w` the noise-anchored spacing) and its vertices'
+//!   normals; where `σ_M > 0`, each vertex `x` with `h_x < τ m` is examined by a noise fit over
+//!   the vertices within `2 m` of it (grown over edges), which can replace `x`'s spacing and
+//!   normal; and the pooled pass at `c` reads the fits of `c`'s rings up to 2 (the mesh's
+//!   edges, or a cloud's graph of each point's `K` nearest). So, on a **cloud**, `c` depends
+//!   on the points within `R_c = max over w in the 2-ring of c of (|w - c| + max(r_w, d_K(w)))`
+//!   of it, and [`estimate_cloud_tile`] checks `R_c <= W` as for the fixed support (exact
+//!   where it holds, for the same reason: every ball it is computed from lies within `W` of
+//!   `c`). On a **mesh**, [`estimate_mesh_tile`] checks for every vertex `w` of the core's
+//!   2-rings (`dist(c) >= 2`) that `dist(w) > d_w`, and for `w` and every vertex `x` of its
+//!   region that `dist(x) >= q` and, where `x` can be examined, that its spacing search and
+//!   every vertex of its noise fit stay inside complete vertices (`dist > d_x`, `dist >= q`).
+//!   [`cloud_tile_spacings`] gives a cloud tile's part of the median (the exact median needs
+//!   every `h`; the parts of disjoint cores merge by
+//!   [`crate::curvature::SurfaceStats::from_spacings`]); `σ_M` is computed on the whole mesh
+//!   (`MEstimation::surface_stats_mesh`: the spacing search at every vertex and at most 1,000
+//!   noise fits, against a fit per vertex for the estimate).
 //!
 //! # Bitwise equality
 //! The tile's points must keep the whole surface's relative order (increasing global index)

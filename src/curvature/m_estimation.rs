@@ -1882,7 +1882,7 @@ where
         options.with_min_spacing(self.spacing_floor(stats.median_spacing).unwrap_or(0.0))
     }
 
-    /// The rings of neighbours the pooled-bias pass reads ([`super::BiasPooling::rings`]; 0
+    /// The rings of neighbours the pooled-bias pass reads ([`super::bias_pool::BiasPooling::rings`]; 0
     /// without the pass): the mesh's edges, or on a cloud the graph of each point's `K`
     /// nearest.
     pub fn pooled_rings(&self) -> usize {
