@@ -563,8 +563,13 @@ fn adaptive_mesh_check(
             needed[w as usize] = true;
         }
     }
-    // the spacing search of `x` stays inside complete vertices
-    let spacing_ok = |x: usize| dist[x] > spacing_rings(g, x, knn);
+    // the spacing search of `x` stays inside complete vertices (once per vertex)
+    let spacing_within: Vec<bool> = (0..n)
+        .into_par_iter()
+        .with_min_len(256)
+        .map(|x| dist[x] > spacing_rings(g, x, knn))
+        .collect();
+    let spacing_ok = |x: usize| spacing_within[x];
     // why the normal of `x` (the weighting's, or the noise fit's jet normal where `x` is
     // dense) may differ from the whole mesh's, if it may
     let normal_issue = |x: usize, region: &mut Vec<u32>| -> Option<String> {

@@ -1,6 +1,8 @@
 //! Tiles (src/tile.rs): on a noisy non-uniform torus mesh and on clouds of its vertices, the
 //! estimate at a tile's core equals the whole surface's run there bit for bit, for every
-//! method tiles take; a halo narrower than the support is refused.
+//! method tiles take; a halo narrower than the support is refused. The adaptive default, given
+//! the whole surface's statistics, on a noisy polar sphere (its dense pole noise-anchored) and
+//! a denser torus cloud (statistics merged from two tiles' spacings).
 //!
 //! The tolerance is zero on purpose: a tile holds everything the core's estimates read, in the
 //! same relative order, so every floating-point operation is the same one.
@@ -85,7 +87,7 @@ fn mesh_tiles_equal_the_whole_mesh_for_every_tiled_method() {
         ("cubic-fit", NormalWeighting::Hybrid, false, 5),
     ] {
         let what = format!("{method} ({}, derivatives {derivatives})", weighting.name());
-        // tiles cover the thesis's fixed support, not the adaptive default (src/tile.rs)
+        // the fixed support here; the adaptive default has its own tests below
         let opts = MethodOptions {
             derivatives,
             support_kind: SupportKind::Fixed,
