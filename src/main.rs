@@ -15,7 +15,7 @@ use curvest::cloud::{
     CloudNormalOptions, NormalMethod, NormalReport, NormalSource, DEFAULT_NORMAL_K,
 };
 use curvest::curvature::{CurvatureEstimator, Surface};
-use curvest::field::{Column, CurvatureField};
+use curvest::field::{Column, CurvatureField, Status};
 use curvest::geometry::validate::{validate_cloud, validate_mesh};
 use curvest::geometry::{NormalWeighting, Point3, PointCloud, Topology, Vec3};
 use curvest::io::{self, LoadOptions, Loaded, PlyEncoding, PlyGeometry, Shape};
@@ -82,6 +82,86 @@ enum BenchCommand {
     /// k2 by estimate +- z se at nominal levels 50% to 99%, per surface, tessellation and noise
     /// level; CSV + markdown + reliability plots (SVG) in --out.
     Calibration(CalibrationCliArgs),
+    /// Self-consistency (issue 30): per mesh, the change of H x L (L the median edge) between
+    /// the mesh and copies with Gaussian noise of --level x L, with the default pipeline;
+    /// prints RMS, 99th percentile, maximum and the vertices given the status `thin`.
+    Stability(StabilityCliArgs),
+}
+
+#[derive(Args, Debug)]
+struct StabilityCliArgs {
+    /// Mesh files.
+    #[arg(required = true)]
+    meshes: Vec<PathBuf>,
+    /// Method (an `estimate --method` name, optionally `@R` for a ball radius).
+    #[arg(long, default_value = "m-estimation")]
+    method: String,
+    /// Noise standard deviation per axis, as a fraction of the median edge.
+    #[arg(long, value_parser = positive_f64, default_value_t = 0.01)]
+    level: f64,
+    /// Noise seeds 1..=N.
+    #[arg(long, value_parser = clap::value_parser!(u64).range(1..), default_value_t = 3)]
+    seeds: u64,
+    /// Also print the N vertices that move most, with their sample counts and support radii.
+    #[arg(long, default_value_t = 0)]
+    top: usize,
+    /// Vertex-normal weighting.
+    #[arg(long, value_enum, default_value_t = NormalsName::Hybrid)]
+    normals: NormalsName,
+}
+
+/// `curvest bench stability`.
+fn bench_stability(a: &StabilityCliArgs) -> Result<()> {
+    use curvest::curvature::registry::{create_spec, MethodOptions};
+    use curvest::io::{load, LoadOptions, Shape};
+    let est =
+        create_spec(&a.method, &MethodOptions::default()).map_err(|e| usage(e.to_string()))?;
+    let pipeline = curvest::pipeline::MeshPipeline::default().with_weighting(a.normals.into());
+    println!(
+        "bench stability: {}, {} normals, noise {} L per axis, seeds 1..={}\n\
+         | mesh | vertices | RMS dH L | p99 | max | thin | no estimate | RMS with thin |\n\
+         | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: |",
+        a.method,
+        value_name(a.normals),
+        a.level,
+        a.seeds
+    );
+    let fmt = |x: Option<f64>| x.map_or("-".to_string(), |x| format!("{x:.2}"));
+    for path in &a.meshes {
+        let Shape::Mesh(mesh) = load(path, &LoadOptions::default())?.shape else {
+            anyhow::bail!(
+                "{}: a point cloud; bench stability takes meshes",
+                path.display()
+            );
+        };
+        let s = curvest::eval::stability::stability(
+            &mesh,
+            est.as_ref(),
+            &pipeline,
+            a.level,
+            a.seeds,
+            a.top,
+        )?;
+        let name = path.file_stem().unwrap_or_default().to_string_lossy();
+        println!(
+            "| {name} | {} | {:.4} | {:.4} | {:.3} | {} | {} | {:.4} |",
+            s.vertices, s.rms, s.p99, s.max, s.thin, s.missing, s.rms_all
+        );
+        for w in &s.worst {
+            println!(
+                "    seed {} vertex {}: H L {:.3} -> {:.3}, samples {} -> {}, radius/L {} -> {}",
+                w.seed,
+                w.vertex,
+                w.clean,
+                w.noisy,
+                fmt(w.samples[0]),
+                fmt(w.samples[1]),
+                fmt(w.radius[0]),
+                fmt(w.radius[1]),
+            );
+        }
+    }
+    Ok(())
 }
 
 #[derive(Args, Debug)]
@@ -556,8 +636,8 @@ pub enum NormalsName {
     Uniform,
     /// Cubic height fit over the 2-ring (osculating jet; for noise-free smooth meshes).
     Jet,
-    /// The jet where the area-weighted normal differs from it by more than noise explains
-    /// (default).
+    /// The jet where the area-weighted normal differs from it by more than noise explains,
+    /// the area-weighted normal where it does not, a blend between (default).
     Hybrid,
     /// A robust (IRLS) fit of the 2-ring's face normals that rejects the faces beyond a crease.
     Robust,
@@ -1180,6 +1260,14 @@ fn compute_estimate(
                 clock.lap(2);
                 let mut field = estimator.estimate(Surface::Mesh(&g))?;
                 let flagged = pipeline.finish(&mut field, &g, oriented.as_ref());
+                let thin = field.status.iter().filter(|&&s| s == Status::Thin).count();
+                if thin > 0 {
+                    eprintln!(
+                        "warning: {thin} vertices lie on a part thinner than the support (its \
+                         other side within the smallest support ball): a small perturbation can \
+                         move their estimate by much more than its size (status thin)"
+                    );
+                }
                 if flagged > 0 {
                     eprintln!(
                         "warning: {flagged} estimated vertices are non-manifold (several fans, or \
@@ -1287,6 +1375,7 @@ fn main() -> ExitCode {
         Command::Bench(BenchCommand::Speed(a)) => bench_speed(a),
         Command::Bench(BenchCommand::SpeedRun(a)) => speed_run(a),
         Command::Bench(BenchCommand::Calibration(a)) => bench_calibration(a),
+        Command::Bench(BenchCommand::Stability(a)) => bench_stability(a),
     };
     match r {
         Ok(()) => ExitCode::SUCCESS,
@@ -1305,7 +1394,7 @@ fn main() -> ExitCode {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use curvest::field::{PrincipalCurvatures, Status};
+    use curvest::field::PrincipalCurvatures;
 
     /// A stand-in estimator: k1 = vertex index, k2 = 0, no estimate at the last vertex; it
     /// records the number of threads it ran on.

@@ -17,6 +17,7 @@ fn docs_cli_md_is_the_binarys_help() {
         "bench accuracy",
         "bench export",
         "bench clouds",
+        "bench stability",
     ] {
         let mut args: Vec<&str> = cmd.split(' ').collect();
         args.push("--help");

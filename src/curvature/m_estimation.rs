@@ -36,6 +36,11 @@
 //!    *Adaptive*: the frame is turned onto the estimate's principal directions
 //!    (`principal_basis`; bdc3446: without it a rotation of the mesh moved a torus vertex's
 //!    `k1` by 1.3e-4).
+//!    Then the thin-part test: where the gathered region holds a point of the surface's other
+//!    side ([`Neighborhood::other_side_distance`]: its normal more than 90 degrees from the
+//!    centre's, behind the centre's tangent plane) nearer than the smallest radius
+//!    (`factor(0) h`, 1.5 h adaptive, 3 h fixed), the estimate gets the status
+//!    [`Status::Thin`] (docs/robustness.md, "Continuity"); the fit runs as elsewhere.
 //! 3. **Candidate 0**, *adaptive* (`enter_initial_candidate`, `initial_candidate`): the initial
 //!    fit with its own standard errors, from [`super::Adaptive::MIN_INITIAL_SAMPLES`] = 15
 //!    rows (6c947b1); not where the spacing is noise-anchored, and a ring wider than the first
@@ -1036,7 +1041,11 @@ where
                 } else {
                     &rec.candidates[k - 1]
                 };
+                let thin = matches!(slot, Ok((_, Status::Thin)));
                 *slot = Ok(c.robust_fit(frame));
+                if let (true, Ok((_, status))) = (thin, slot.as_mut()) {
+                    *status = Status::Thin;
+                }
             }
             if let (Some([a, b, d]), Ok((fit, _))) = (choice.shape, slot.as_mut()) {
                 fit.shape = ShapeOperator::new(frame, a, b, d);
@@ -1057,6 +1066,9 @@ where
         // 1-3: support region, initial estimate, candidate 0
         let (frame, initial) = gather_support(region, initial, v, s)?;
         let (frame, x0, reduced) = self.initial_estimate(initial, v, frame, s)?;
+        // the surface's other side within the smallest support: the status `thin`
+        let thin = s.nb.other_side_distance()
+            < self.selector.factor(0, self.support.factor) * s.nb.mean_knn_distance;
         let offset = self.enter_initial_candidate(initial, v, &frame, &x0, reduced, s);
         // 4: pruning and the ladder of radii
         self.pruning.apply(&mut s.nb);
@@ -1074,7 +1086,8 @@ where
             }
         }
         let Some((decided, guarded)) = chosen_index(decision, s.fits.len()) else {
-            return Ok(initial_fallback(frame, &x0, seq.last_samples, s.nb.radius));
+            let (fit, status) = initial_fallback(frame, &x0, seq.last_samples, s.nb.radius);
+            return Ok((fit, if thin { Status::Thin } else { status }));
         };
         // 7: the local checks; 8: the result and the record for the pooled-bias pass (9)
         let chosen = Chosen {
@@ -1087,7 +1100,8 @@ where
         if let Some(pool) = self.selector.bias_pooling() {
             s.pool = Some(self.pool_record(pool, &chosen, s));
         }
-        Ok(chosen.candidate(s, chosen.index, guarded).robust_fit(frame))
+        let (fit, status) = chosen.candidate(s, chosen.index, guarded).robust_fit(frame);
+        Ok((fit, if thin { Status::Thin } else { status }))
     }
 
     /// Step 2, the initial estimate `x_0 = (a, b, c, d, e)`: the one-ring fit (thesis ch. 4) on

@@ -15,6 +15,8 @@
 //!   (`curvest bench calibration`, docs/uncertainty.md);
 //! * [`cli`]: [`cli::bench_accuracy`], the whole `curvest bench accuracy` command but the
 //!   argument parser, the method registry and the progress bar;
+//! * [`stability`]: the self-consistency of a method under a small perturbation of a mesh
+//!   (`curvest bench stability`, docs/robustness.md);
 //! * [`speed`]: the speed bench's meshes, its child runs' report and its table (`curvest bench
 //!   speed`, docs/performance.md).
 //!
@@ -33,6 +35,7 @@ pub mod results;
 pub mod runner;
 pub mod sheets;
 pub mod speed;
+pub mod stability;
 pub mod suites;
 
 pub use config::{parse_method_list, parse_suites, BenchConfig, MethodList, SuiteKind};

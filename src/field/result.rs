@@ -29,6 +29,11 @@ pub enum Status {
     /// A point of a cloud that lies farther from the surface its neighbours define than their
     /// noise explains (a stray scanner return): no estimate.
     Outlier,
+    /// Estimated at a vertex of a thin part: the support ball holds the surface's other side
+    /// (points whose normal opposes the centre's, closer along the centre's normal than the
+    /// support radius), so a small perturbation can move the estimate by much more than its
+    /// size (see docs/robustness.md, "Continuity").
+    Thin,
 }
 
 impl Status {
@@ -43,6 +48,7 @@ impl Status {
             Status::NonOrientable => "non-orientable",
             Status::NonManifold => "non-manifold",
             Status::Outlier => "outlier",
+            Status::Thin => "thin",
         }
     }
 
@@ -50,12 +56,16 @@ impl Status {
     pub fn has_estimate(self) -> bool {
         matches!(
             self,
-            Status::Ok | Status::Fallback | Status::NonOrientable | Status::NonManifold
+            Status::Ok
+                | Status::Fallback
+                | Status::NonOrientable
+                | Status::NonManifold
+                | Status::Thin
         )
     }
 
     /// Every status, in the order of [`Status::code`].
-    pub const ALL: [Status; 7] = [
+    pub const ALL: [Status; 8] = [
         Status::Ok,
         Status::InsufficientNeighbours,
         Status::NoNormal,
@@ -63,6 +73,7 @@ impl Status {
         Status::Fallback,
         Status::NonOrientable,
         Status::NonManifold,
+        Status::Thin,
     ];
 
     /// A small stable number for formats without text fields (the PLY writer's `status`

@@ -22,8 +22,9 @@ use super::{TriMesh, Vec3};
 /// osculating jets", CAGD 22(2), 2005), accurate to `O(h^3)` on any tessellation, where the
 /// face weightings are only first order on irregular ones. Measured (docs/accuracy.md, "Fitted
 /// vertex normals"): the better choice on noise-free smooth meshes, worse near creases and under
-/// noise. `Hybrid` (the default) takes the jet only where the area-weighted normal differs
-/// from it by more than noise explains ([`hybrid_normals`]). `Robust` is a robust location fit
+/// noise. `Hybrid` (the default) takes the jet where the area-weighted normal differs
+/// from it by more than noise explains, and blends the two near that threshold
+/// ([`hybrid_normals`]). `Robust` is a robust location fit
 /// of the 2-ring's face normals whose weights reject the faces beyond a crease
 /// ([`super::robust_normals`]; issue 25).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
@@ -39,7 +40,8 @@ pub enum NormalWeighting {
     /// The normal of a cubic height fit over the 2-ring ([`jet_normals`]).
     Jet,
     /// The jet's normal where the area-weighted one differs from it by more than noise
-    /// explains, the area-weighted normal elsewhere ([`hybrid_normals`]); the default
+    /// explains, the area-weighted normal elsewhere, blended near the threshold
+    /// ([`hybrid_normals`]); the default
     /// (docs/accuracy.md, "Fitted vertex normals").
     #[default]
     Hybrid,
@@ -354,11 +356,34 @@ fn jet_fit_in_frame(
 /// quantile is `sqrt(-2 ln 0.003) = 3.41` deviations: `3.41 x 0.816 = 2.78`.
 pub const HYBRID_FACTOR: f64 = 2.78;
 
+/// The half-width of [`hybrid_normals`]' blend, in units of its threshold: the weight of the
+/// jet rises from 0 at `(1 - HYBRID_BLEND)` times the threshold to 1 at `(1 + HYBRID_BLEND)`
+/// times it. Measured (docs/robustness.md, "Continuity"; accuracy bench `--quick --seeds 1`,
+/// default method, 862a8a8 against the blend): RMS of H geometric mean 0.985 of the switch's,
+/// 99th percentile of `|dH|` 0.984.
+pub const HYBRID_BLEND: f64 = 0.5;
+
+/// The jet's weight in [`hybrid_normals`] at the ratio `r` of the angle between the jet's and
+/// the area-weighted normal to the threshold `HYBRID_FACTOR s / l`: with
+/// `t = clamp((r - 1 + b) / (2 b), 0, 1)` (`b` = [`HYBRID_BLEND`]), the smoothstep
+/// `3 t^2 - 2 t^3`, continuous with a continuous derivative, 0 below `1 - b`, 1 above `1 + b`,
+/// 1/2 at the threshold. A NaN ratio (a zero threshold and angle) gives 0.
+pub fn hybrid_weight(r: f64) -> f64 {
+    let t = ((r - 1.0 + HYBRID_BLEND) / (2.0 * HYBRID_BLEND)).clamp(0.0, 1.0);
+    if t.is_nan() {
+        return 0.0;
+    }
+    t * t * (3.0 - 2.0 * t)
+}
+
 /// Vertex normals that take the jet's normal ([`jet_normals`]) only where the area-weighted
 /// normal `area[v]` differs from it by more than noise explains (the `Hybrid` of
 /// [`NormalWeighting`]): with `d` the angle between the two, `s` the jet's
-/// [`JetFit::height_sd`] and `l` the RMS length of the vertex's edges, the jet where
-/// `d > HYBRID_FACTOR s / l`, the area-weighted normal elsewhere.
+/// [`JetFit::height_sd`] and `l` the RMS length of the vertex's edges, the normalised blend
+/// `(1 - w) n_area + w n_jet` with `w = hybrid_weight(d / (HYBRID_FACTOR s / l))`
+/// ([`hybrid_weight`]): the area-weighted normal well below the threshold, the jet's well
+/// above it, and between them a blend, so that the normal moves continuously with the
+/// vertices instead of jumping where the angle crosses the threshold.
 ///
 /// Why: the face weightings are first order in the spacing on irregular tessellations (the
 /// area-weighted normal of the clean mixed tessellation is off by 1.1-1.8 degrees, median)
@@ -388,10 +413,14 @@ pub fn hybrid_normals(mesh: &TriMesh, topology: &super::Topology, area: &[Vec3])
                 .sum::<f64>()
                 / ring.len() as f64;
             let angle = area[v].dot(&fit.normal).clamp(-1.0, 1.0).acos();
-            if angle > HYBRID_FACTOR * fit.height_sd / l2.sqrt() {
+            let w = hybrid_weight(angle / (HYBRID_FACTOR * fit.height_sd / l2.sqrt()));
+            let n = area[v] * (1.0 - w) + fit.normal * w;
+            if w == 0.0 || n.norm() == 0.0 {
+                area[v]
+            } else if w == 1.0 {
                 fit.normal
             } else {
-                area[v]
+                n.normalize()
             }
         })
         .collect()

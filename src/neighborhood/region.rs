@@ -118,6 +118,24 @@ impl Neighborhood {
         self.core.push(core);
     }
 
+    /// The distance to the surface's other side: the smallest `|offsets[k]|` over the points
+    /// whose normal opposes the centre's (`n_k . n_0 < 0`, more than 90 degrees) and that lie
+    /// behind the centre's tangent plane (`offsets[k] . n_0 < 0`), as the far sheet of a thin
+    /// plate or the far wall of a thin tube does; infinity where there is none (or the centre
+    /// has no normal). A region that holds such a point mixes two sheets of the surface, and
+    /// which of the points between them the pruning keeps is decided by the noise
+    /// (docs/robustness.md, "Continuity").
+    pub fn other_side_distance(&self) -> f64 {
+        let n0 = self.centre_normal();
+        if n0 == Vec3::zeros() {
+            return f64::INFINITY;
+        }
+        (1..self.len())
+            .filter(|&k| self.normals[k].dot(&n0) < 0.0 && self.offsets[k].dot(&n0) < 0.0)
+            .map(|k| self.offsets[k].norm())
+            .fold(f64::INFINITY, f64::min)
+    }
+
     /// Fills `self` with the entries `k` of `src` for which `keep(src, k)` is true (the centre,
     /// entry 0, always), in order, with `edges` renumbered (edges with a dropped end are left
     /// out) and the scalars copied: the same result as `self.clone_from(src)` followed by

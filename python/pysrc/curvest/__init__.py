@@ -106,7 +106,7 @@ class Curvature(_Fields):
       estimate (the CLI's empty CSV fields);
     * ``d1``, ``d2``: principal directions, (n, 3), NaN rows where there is no estimate;
     * ``status``: (n,) array of names: ``ok``, ``fallback``, ``non-orientable``,
-      ``non-manifold`` (estimated; README's CSV section says what each means), or why there is
+      ``non-manifold``, ``thin`` (estimated; README's CSV section says what each means), or why there is
       no estimate (``insufficient-neighbours``, ``no-normal``, ``not-finite``, ``outlier``);
     * ``derivatives``: (n, 4) ``[C111, C112, C122, C222]`` in the principal frame when asked
       for (``derivatives=True``), else None;
