@@ -718,9 +718,9 @@ mod tests {
     /// below the area-weighted normal's first-order bias, so the hybrid is the jet (8,000
     /// faces: its 90th percentile within 1.5x the jet's, and below a quarter of area
     /// weighting's, which is 10-50x the jet's there, `jet_normals_are_higher_order...`). A regular mesh with 5% noise: the angle between the two normals is
-    /// noise, so the hybrid keeps the area-weighted normal at nearly every vertex away from the
-    /// boundary (the test
-    /// exceeds its 99.7% quantile by chance at about 0.3%; asserted: 95%). The chamfered box
+    /// noise, so the hybrid keeps the area-weighted normal at most vertices away from the
+    /// boundary (the blend starts at half the test's 99.7% quantile, which noise exceeds at
+    /// 23% of the vertices at most; asserted: 72%). The chamfered box
     /// (planar faces, sharp creases), noise-free: on the faces the two normals agree, beside the
     /// creases the cubic misfits, so the hybrid is the area-weighted normal everywhere.
     #[test]
@@ -752,9 +752,13 @@ mod tests {
             // (away from the boundary, where the one-sided fans bias the area-weighted normal)
             let ex = noisy.exclusion_mask();
             let inner: Vec<usize> = (0..a.len()).filter(|&i| !ex[i]).collect();
+            // the blend gives the jet a weight only above `1 - HYBRID_BLEND` = half the
+            // threshold, `0.5 x 3.41` deviations of the angle's Rayleigh law, which noise
+            // alone exceeds with probability `exp(-1.705^2 / 2) = 0.234` at most; asserted
+            // with three binomial deviations (4% of 974 vertices) to spare: 72%
             let kept = inner.iter().filter(|&&i| a[i] == h[i]).count();
             assert!(
-                kept as f64 >= 0.95 * inner.len() as f64,
+                kept as f64 >= 0.72 * inner.len() as f64,
                 "{}: area normal kept at {kept} of {} inner vertices",
                 kind.name(),
                 inner.len()
