@@ -65,7 +65,7 @@ impl Status {
     }
 
     /// Every status, in the order of [`Status::code`].
-    pub const ALL: [Status; 8] = [
+    pub const ALL: [Status; 9] = [
         Status::Ok,
         Status::InsufficientNeighbours,
         Status::NoNormal,
@@ -73,13 +73,25 @@ impl Status {
         Status::Fallback,
         Status::NonOrientable,
         Status::NonManifold,
+        Status::Outlier,
         Status::Thin,
     ];
 
     /// A small stable number for formats without text fields (the PLY writer's `status`
-    /// property): the position in [`Status::ALL`], `ok` being 0.
+    /// property, whose header lists `code name` for every status): `ok` is 0, and
+    /// `Status::ALL[s.code()] == s` for every status.
     pub fn code(self) -> u8 {
-        Status::ALL.iter().position(|&s| s == self).unwrap_or(0) as u8
+        match self {
+            Status::Ok => 0,
+            Status::InsufficientNeighbours => 1,
+            Status::NoNormal => 2,
+            Status::NotFinite => 3,
+            Status::Fallback => 4,
+            Status::NonOrientable => 5,
+            Status::NonManifold => 6,
+            Status::Outlier => 7,
+            Status::Thin => 8,
+        }
     }
 }
 
@@ -308,5 +320,21 @@ impl CurvatureField {
             }
         }
         out
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Status;
+
+    #[test]
+    fn status_codes_index_the_list_and_names_are_distinct() {
+        for (i, s) in Status::ALL.iter().enumerate() {
+            assert_eq!(s.code() as usize, i, "{s:?}");
+        }
+        let mut names: Vec<_> = Status::ALL.iter().map(|s| s.name()).collect();
+        names.sort_unstable();
+        names.dedup();
+        assert_eq!(names.len(), Status::ALL.len());
     }
 }
