@@ -308,17 +308,24 @@ fn cloud_dependency(
             || (support.scratch(), Neighborhood::new()),
             |(s, nb), &c| {
                 support.gather(c as usize, s, nb);
-                let d_k = nb
-                    .distances
-                    .iter()
-                    .zip(&nb.core)
-                    .filter(|(_, &k)| k)
-                    .map(|(d, _)| *d)
-                    .fold(0.0, f64::max);
-                nb.radius.max(d_k)
+                gathered_reach(nb)
             },
         )
         .reduce(|| 0.0, f64::max))
+}
+
+/// How far from its centre a gathered cloud region reads: `R = max(r, d_K)`, the support
+/// radius `r` or the distance `d_K` to the farthest of the `K` nearest (the core points), the
+/// larger (module docs).
+fn gathered_reach(nb: &Neighborhood) -> f64 {
+    let d_k = nb
+        .distances
+        .iter()
+        .zip(&nb.core)
+        .filter(|(_, &k)| k)
+        .map(|(d, _)| *d)
+        .fold(0.0, f64::max);
+    nb.radius.max(d_k)
 }
 
 /// The largest dependency radius of the adaptive fit over `core` (module docs): with `R_w =
@@ -342,14 +349,7 @@ fn adaptive_cloud_dependency(
             || (support.scratch(), Neighborhood::new()),
             |(s, nb), w| {
                 support.gather(w, s, nb);
-                let d_k = nb
-                    .distances
-                    .iter()
-                    .zip(&nb.core)
-                    .filter(|(_, &k)| k)
-                    .map(|(d, _)| *d)
-                    .fold(0.0, f64::max);
-                nb.radius.max(d_k)
+                gathered_reach(nb)
             },
         )
         .collect();
