@@ -61,6 +61,17 @@ impl<'a> MeshGeometry<'a> {
         weighting: NormalWeighting,
     ) -> Self {
         let vertex_normals = normals::vertex_normals_with(mesh, &topology, weighting);
+        Self::assemble(mesh, topology, vertex_normals, weighting)
+    }
+
+    /// The per-face data of `mesh` (face normals and areas, corner areas) with the given
+    /// topology and vertex normals.
+    fn assemble(
+        mesh: &'a TriMesh,
+        topology: Topology,
+        vertex_normals: Vec<Vec3>,
+        normal_weighting: NormalWeighting,
+    ) -> Self {
         Self {
             mesh,
             topology,
@@ -68,7 +79,7 @@ impl<'a> MeshGeometry<'a> {
             face_areas: normals::face_areas(mesh),
             corner_areas: areas::mixed_voronoi_areas(mesh),
             vertex_normals,
-            normal_weighting: weighting,
+            normal_weighting,
         }
     }
 
@@ -94,15 +105,12 @@ impl<'a> MeshGeometry<'a> {
                 mesh.vertex_count()
             )));
         }
-        Ok(Self {
+        Ok(Self::assemble(
             mesh,
             topology,
-            face_normals: normals::face_normals(mesh),
-            face_areas: normals::face_areas(mesh),
-            corner_areas: areas::mixed_voronoi_areas(mesh),
             vertex_normals,
-            normal_weighting: NormalWeighting::Area,
-        })
+            NormalWeighting::Area,
+        ))
     }
 
     /// Number of vertices.
