@@ -44,7 +44,8 @@ fn rms(v: &[f64]) -> f64 {
 }
 
 /// Area-weighted (`k = 0`) or robust normals (`k = 1`; `DENOISE_RINGS` and `DENOISE_CONSTANT`
-/// set the ring and the constant model, for the variants measured in docs/denoising.md).
+/// set the ring and the constant model, `DENOISE_FACES_ONLY` turns the position jet off, for
+/// the variants measured in docs/denoising.md).
 fn normals_of(mesh: &TriMesh, k: usize) -> curvest::Result<Vec<Vec3>> {
     if k == 0 {
         return Ok(vertex_normals(mesh, NormalWeighting::Area));
@@ -54,7 +55,10 @@ fn normals_of(mesh: &TriMesh, k: usize) -> curvest::Result<Vec<Vec3>> {
         .and_then(|s| s.parse().ok())
         .unwrap_or(2);
     let constant = std::env::var("DENOISE_CONSTANT").is_ok();
+    let jet = (std::env::var("DENOISE_FACES_ONLY").is_err())
+        .then(curvest::geometry::robust_normals::mesh_jet_options);
     let fits = RobustNormals::default()
+        .with_jet(jet)?
         .with_rings(rings)?
         .with_first_order(!constant)
         .compute(mesh, &Topology::new(mesh))?;
@@ -220,15 +224,15 @@ fn curvature_table() -> curvest::Result<String> {
     let mut out = String::new();
     writeln!(
         out,
-        "| shape | noise | ring | hybrid | area | robust | robust / hybrid |"
+        "| shape | noise | ring | hybrid | area | robust | robust, face fit only | robust / hybrid |"
     )
     .unwrap();
-    writeln!(out, "|---|---|---|---|---|---|---|").unwrap();
+    writeln!(out, "|---|---|---|---|---|---|---|---|").unwrap();
     let est = registry::create("m-estimation", &MethodOptions::default())?;
     for (name, clean) in shapes()? {
         let l = clean.synthetic.mesh.median_edge_length();
         for level in [0.0, 0.01, 0.02] {
-            let mut k: [[Vec<f64>; 3]; 3] = Default::default();
+            let mut k: [[Vec<f64>; 4]; 3] = Default::default();
             for seed in 1..=if level == 0.0 { 1 } else { 2 } {
                 let m = if level == 0.0 {
                     clean.clone()
@@ -236,14 +240,29 @@ fn curvature_table() -> curvest::Result<String> {
                     clean.with_noise(&Noise::new(level, seed)?)?.0
                 };
                 for (j, w) in [
-                    NormalWeighting::Hybrid,
-                    NormalWeighting::Area,
-                    NormalWeighting::Robust,
+                    Some(NormalWeighting::Hybrid),
+                    Some(NormalWeighting::Area),
+                    Some(NormalWeighting::Robust),
+                    None,
                 ]
                 .into_iter()
                 .enumerate()
                 {
-                    let g = MeshGeometry::new(&m.synthetic.mesh, w);
+                    let mesh = &m.synthetic.mesh;
+                    let g = match w {
+                        Some(w) => MeshGeometry::new(mesh, w),
+                        // the face fit alone (RobustNormals::with_jet(None))
+                        None => {
+                            let t = Topology::new(mesh);
+                            let n = RobustNormals::default()
+                                .with_jet(None)?
+                                .compute(mesh, &t)?
+                                .into_iter()
+                                .map(|f| f.normal)
+                                .collect();
+                            MeshGeometry::with_topology_and_normals(mesh, t, n)?
+                        }
+                    };
                     let field = est.estimate(Surface::Mesh(&g))?;
                     for v in 0..m.vertex_count() {
                         let r = m.ring[v];
@@ -258,10 +277,10 @@ fn curvature_table() -> curvest::Result<String> {
                 }
             }
             for (r, k) in k.iter().enumerate() {
-                let (h, a, rb) = (rms(&k[0]), rms(&k[1]), rms(&k[2]));
+                let (h, a, rb, rf) = (rms(&k[0]), rms(&k[1]), rms(&k[2]), rms(&k[3]));
                 writeln!(
                     out,
-                    "| {name} | {:.0}% | {} | {h:.2e} | {a:.2e} | {rb:.2e} | {:.2} |",
+                    "| {name} | {:.0}% | {} | {h:.2e} | {a:.2e} | {rb:.2e} | {rf:.2e} | {:.2} |",
                     level * 100.0,
                     r + 1,
                     rb / h

@@ -18,7 +18,7 @@ use std::path::{Path, PathBuf};
 pub struct NormalsArgs {
     /// Input mesh (.obj, .ply, .off).
     input: PathBuf,
-    /// Output: .csv (columns nx,ny,nz,sigma,inlier_share,faces,iterations) or .ply (the mesh
+    /// Output: .csv (columns nx,ny,nz,sigma,inlier_share,faces,iterations,jet_k) or .ply (the mesh
     /// with the normals as nx ny nz).
     #[arg(short, long)]
     output: PathBuf,
@@ -150,16 +150,16 @@ pub fn normals(args: &NormalsArgs) -> Result<()> {
         let file = std::fs::File::create(&args.output)
             .with_context(|| format!("cannot create {}", args.output.display()))?;
         let mut w = std::io::BufWriter::new(file);
-        writeln!(w, "nx,ny,nz,sigma,inlier_share,faces,iterations")?;
+        writeln!(w, "nx,ny,nz,sigma,inlier_share,faces,iterations,jet_k")?;
         for f in &fits {
             if f.termination.is_none() {
-                writeln!(w, ",,,,,0,0")?;
+                writeln!(w, ",,,,,0,0,0")?;
             } else {
                 let n = f.normal;
                 writeln!(
                     w,
-                    "{},{},{},{},{},{},{}",
-                    n.x, n.y, n.z, f.sigma, f.inlier_share, f.faces, f.iterations
+                    "{},{},{},{},{},{},{},{}",
+                    n.x, n.y, n.z, f.sigma, f.inlier_share, f.faces, f.iterations, f.jet_k
                 )?;
             }
         }

@@ -47,7 +47,7 @@ fn normals_writes_unit_normals_and_diagnostics() {
     let mut lines = text.lines();
     assert_eq!(
         lines.next(),
-        Some("nx,ny,nz,sigma,inlier_share,faces,iterations")
+        Some("nx,ny,nz,sigma,inlier_share,faces,iterations,jet_k")
     );
     let rows: Vec<Vec<f64>> = lines
         .map(|l| l.split(',').map(|x| x.parse().unwrap()).collect())

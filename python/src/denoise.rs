@@ -97,6 +97,10 @@ pub(crate) fn normals<'py>(
         PyArray1::from_iter(py, fits.iter().map(|f| count(f, f.iterations))),
     )?;
     out.set_item(
+        "jet_k",
+        PyArray1::from_iter(py, fits.iter().map(|f| count(f, f.jet_k))),
+    )?;
+    out.set_item(
         "ok",
         PyArray1::from_iter(py, fits.iter().map(|f| f.termination.is_some())),
     )?;

@@ -43,6 +43,7 @@ def test_normals_match_the_cli(tmp_path, cli, options, cli_args):
         assert same_bits(r[name], csv[name]), name
     assert np.array_equal(r.faces, csv["faces"].astype(np.int64))
     assert np.array_equal(r.iterations, csv["iterations"].astype(np.int64))
+    assert np.array_equal(r.jet_k, csv["jet_k"].astype(np.int64))
     assert r.ok.all()
     # unit normals, on the torus's outward side (noise 0.02 against a tube radius of 1)
     assert np.allclose(np.linalg.norm(r.normals, axis=1), 1.0, atol=1e-12)

@@ -105,16 +105,16 @@
 mod jet;
 mod kdtree;
 mod normals;
-mod pca;
 
-pub use jet::{
-    jet_normals, JetDegree, JetNormal, JetOptions, BAND_FLOOR, BAND_SPARE, DEFAULT_JET_GAMMA,
+pub use crate::geometry::pca::DEGENERATE_RATIO;
+pub use crate::geometry::point_jet::{
+    JetDegree, JetNormal, JetOptions, BAND_FLOOR, BAND_SPARE, DEFAULT_JET_GAMMA,
     DEFAULT_JET_LADDER, DEFAULT_OUTLIER_THRESHOLD, DETERMINED_SHARE, ELEMENTAL_POINTS,
     FRAME_POINTS, JET_MAX_ITER, JET_TOL, MEDIAN_POINTS, OUTLIER_FLOOR, TRIM_STEPS,
 };
+pub use jet::jet_normals;
 pub use kdtree::{KdTree, KnnTable, MAX_COORDINATE};
 pub use normals::{
     estimate_normals, orient_normals, pca_normals, prepare_cloud, CloudNormalOptions,
     ComputedNormals, NormalMethod, NormalReport, NormalSource, PreparedCloud, DEFAULT_NORMAL_K,
 };
-pub use pca::DEGENERATE_RATIO;

@@ -9,10 +9,11 @@ use std::collections::BinaryHeap;
 
 use rayon::prelude::*;
 
-use super::jet::{jet_normals, JetOptions};
+use super::jet::jet_normals;
 use super::kdtree::{KdTree, KnnTable};
-use super::pca::pca_normal;
 use crate::error::{Error, Result};
+use crate::geometry::pca::pca_normal;
+use crate::geometry::point_jet::JetOptions;
 use crate::geometry::CloudGeometry;
 use crate::geometry::{Point3, PointCloud, Vec3};
 

@@ -12,6 +12,8 @@ mod frame;
 mod mesh;
 pub mod normals;
 pub mod orient;
+pub(crate) mod pca;
+pub mod point_jet;
 pub mod robust_normals;
 mod topology;
 pub mod validate;

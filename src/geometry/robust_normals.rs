@@ -28,9 +28,16 @@
 //!
 //! This is the same robust location fit as the face-normal filter of feature-preserving
 //! smoothing ([`crate::smoothing`]): both call [`fit_direction`].
+//!
+//! **The position jet.** By default ([`RobustNormals::with_jet`]) the vertex also fits the
+//! robust osculating jet of its nearest vertices' positions (the point clouds' jet normal,
+//! [`crate::geometry::point_jet`]), and takes its normal where it agrees with the face fit's
+//! within the face fit's scale and within noise; elsewhere (a jet bent across a crease, a
+//! crease vertex, a clean plane) the face fit's normal stays.
 
 use rayon::prelude::*;
 
+use super::point_jet::{self, fit_row, JetOptions};
 use super::{Frame, Point3};
 use super::{Topology, TriMesh, Vec3};
 use crate::error::{Error, Result};
@@ -228,6 +235,9 @@ fn direction_fit<L: Loss, S: ScaleEstimator>(
 pub struct RobustNormal {
     /// The unit normal (zero when the vertex has no non-degenerate face around it).
     pub normal: Vec3,
+    /// The neighbourhood size of the position jet when its normal was taken (see
+    /// [`RobustNormals::with_jet`]), 0 when the face fit's normal was kept.
+    pub jet_k: usize,
     /// The final scale of the residuals `|x - m_f|` (0 when the fit stopped on a zero scale, as
     /// on a clean plane).
     pub sigma: f64,
@@ -244,6 +254,7 @@ pub struct RobustNormal {
 impl RobustNormal {
     const NONE: Self = Self {
         normal: Vec3::new(0.0, 0.0, 0.0),
+        jet_k: 0,
         sigma: 0.0,
         inlier_share: 0.0,
         faces: 0,
@@ -268,18 +279,21 @@ pub struct RobustNormals<L = GemanMcClure, S = Mad> {
     irls: Irls<L, S>,
     rings: usize,
     first_order: bool,
+    jet: Option<JetOptions>,
 }
 
 /// The default ring of faces: the 2-ring (faces incident to the vertex's one-ring).
 pub const DEFAULT_RINGS: usize = 2;
 
 impl Default for RobustNormals {
-    /// Geman-McClure, the MAD, the thesis's IRLS settings, the 2-ring's faces.
+    /// Geman-McClure, the MAD, the thesis's IRLS settings, the 2-ring's faces, the position
+    /// jet's check ([`mesh_jet_options`]).
     fn default() -> Self {
         Self {
             irls: Irls::default(),
             rings: DEFAULT_RINGS,
             first_order: true,
+            jet: Some(mesh_jet_options()),
         }
     }
 }
@@ -291,6 +305,7 @@ impl<L: Loss, S: ScaleEstimator> RobustNormals<L, S> {
             irls: self.irls.with_loss(loss),
             rings: self.rings,
             first_order: self.first_order,
+            jet: self.jet,
         }
     }
 
@@ -304,6 +319,7 @@ impl<L: Loss, S: ScaleEstimator> RobustNormals<L, S> {
             irls,
             rings: self.rings,
             first_order: self.first_order,
+            jet: self.jet,
         })
     }
 
@@ -325,6 +341,48 @@ impl<L: Loss, S: ScaleEstimator> RobustNormals<L, S> {
     pub fn with_first_order(mut self, on: bool) -> Self {
         self.first_order = on;
         self
+    }
+
+    /// The position jet (`None`: the face fit alone). With `Some(options)`, each vertex also
+    /// fits the robust jet of the positions of its nearest vertices on the mesh
+    /// ([`crate::geometry::point_jet`], the point clouds' jet normal; the neighbours are the
+    /// `options.max_k()` vertices nearest in space among those of its graph ball, the rings
+    /// that hold them and one more) and takes the jet's normal where its angle `d` to the face
+    /// fit's normal passes two tests, `d < sigma` and `d < HYBRID_FACTOR s / l`:
+    /// - `sigma` is the face fit's robust scale of the residuals `|x - m_f|` (chords between
+    ///   unit normals, so angles for small ones): the jet must lie within the scatter of the
+    ///   faces the face fit accepted. The test is strict, so a clean planar neighbourhood
+    ///   (`sigma = 0`) keeps the face fit's exact normal.
+    /// - `s` is the jet's residual scale ([`JetNormal::scale`](point_jet::JetNormal::scale))
+    ///   and `l` the RMS length of the vertex's edges: [`HYBRID_FACTOR`](super::normals::HYBRID_FACTOR)
+    ///   `s / l` is the 99.7% quantile of the angle between two normals that differ by noise
+    ///   alone (its derivation is there). Where a crease runs through the vertex the face fit's
+    ///   `sigma` measures the turn, not the noise, and this test is the one that holds.
+    ///
+    /// Why: a jet of the positions uses every vertex of its neighbourhood, where a mean of the
+    /// face normals depends only on the neighbourhood's boundary (the faces' vector areas sum
+    /// to the area vector of the boundary loop), so under noise its normal is several times
+    /// tighter (mean angle error 0.11-0.12x the area-weighted normal's at 1-10% noise on the
+    /// flat faces of the chamfered box and the cube, against the face fit's 0.64-0.66x;
+    /// docs/denoising.md). The face fit, started on the vertex's incident faces, is on the
+    /// vertex's side of a crease, where the jet can bend across it; the tests keep the jet
+    /// where the two agree and the face fit elsewhere (measured, `d < t sigma` alone, rings 1-3
+    /// of both shapes at 10% noise: `t = 0.5` 0.31-0.34x area-weighted, `t = 1` 0.34-0.37x,
+    /// `t = 2` 0.50-0.53x; in the flat regions 0.15x, 0.11x and 0.11x; `t = 1` is the round
+    /// middle). The noise test leaves these figures as they are and cuts the default
+    /// curvature fit's error at ring 2 of a crease, where the crease vertices' own normals
+    /// enter the fit, by 4 to 6 times at 1% noise (docs/denoising.md).
+    pub fn with_jet(mut self, jet: Option<JetOptions>) -> Result<Self> {
+        if let Some(o) = &jet {
+            o.validate()?;
+        }
+        self.jet = jet;
+        Ok(self)
+    }
+
+    /// The position jet's options (`None`: the face fit alone).
+    pub fn jet(&self) -> Option<&JetOptions> {
+        self.jet.as_ref()
     }
 
     /// The ring of faces.
@@ -361,9 +419,107 @@ impl<L: Loss, S: ScaleEstimator> RobustNormals<L, S> {
             .into_par_iter()
             .map_init(
                 || Scratch::new(nv, mesh.face_count()),
-                |s, v| self.at_vertex(topology, &mesh.positions[v], &faces, v, s),
+                |s, v| {
+                    let fit = self.at_vertex(topology, &mesh.positions[v], &faces, v, s)?;
+                    Ok(match &self.jet {
+                        Some(o) if fit.normal != Vec3::zeros() => {
+                            self.checked_jet(mesh, topology, o, v, fit, s)
+                        }
+                        _ => fit,
+                    })
+                },
             )
             .collect()
+    }
+
+    /// The position jet at `v` (see [`RobustNormals::with_jet`]) in place of the face fit
+    /// `fit` where they agree.
+    fn checked_jet(
+        &self,
+        mesh: &TriMesh,
+        topology: &Topology,
+        options: &JetOptions,
+        v: usize,
+        fit: RobustNormal,
+        s: &mut Scratch,
+    ) -> RobustNormal {
+        let kmax = options.max_k();
+        // The graph ball: rings are added until it holds `kmax` vertices, then one more, so
+        // that the `kmax` nearest in space are among its vertices on any fair tessellation.
+        s.stamp += 1;
+        let stamp = s.stamp;
+        let ball = &mut s.ring;
+        ball.clear();
+        ball.push(v as u32);
+        s.vertex_mark[v] = stamp;
+        let (mut start, mut extra) = (0, 1);
+        while start < ball.len() {
+            let end = ball.len();
+            for i in start..end {
+                for &y in topology.one_ring.row(ball[i] as usize) {
+                    if s.vertex_mark[y as usize] != stamp {
+                        s.vertex_mark[y as usize] = stamp;
+                        ball.push(y);
+                    }
+                }
+            }
+            start = end;
+            if ball.len() >= kmax {
+                if extra == 0 {
+                    break;
+                }
+                extra -= 1;
+            }
+        }
+        let p = &mesh.positions;
+        let centre = p[v];
+        let jet = &mut s.jet;
+        jet.hits.clear();
+        jet.hits.extend(
+            ball.iter()
+                .map(|&u| (u, (p[u as usize] - centre).norm_squared())),
+        );
+        // The vertex first, then by distance (index on a tie: the same row for any order of
+        // the graph's traversal).
+        jet.hits[1..].sort_unstable_by(|a, b| a.1.total_cmp(&b.1).then(a.0.cmp(&b.0)));
+        jet.hits.truncate(kmax);
+        jet.row.clear();
+        jet.row.extend(jet.hits.iter().map(|h| h.0));
+        let row = std::mem::take(&mut jet.row);
+        let j = if row.len() >= kmax {
+            fit_row(p, &row, options, jet)
+        } else {
+            // A small component: the ladder's sizes it can fill.
+            let Some(o) = options.within(row.len()) else {
+                s.jet.row = row;
+                return fit;
+            };
+            fit_row(p, &row, &o, jet)
+        };
+        s.jet.row = row;
+        let n = if j.normal.dot(&fit.normal) < 0.0 {
+            -j.normal
+        } else {
+            j.normal
+        };
+        let ring = topology.one_ring.row(v);
+        let l = (ring
+            .iter()
+            .map(|&q| (p[q as usize] - centre).norm_squared())
+            .sum::<f64>()
+            / ring.len().max(1) as f64)
+            .sqrt();
+        // The two bounds of `with_jet`; strict, so that a zero scale keeps the face fit.
+        let bound = fit.sigma.min(super::normals::HYBRID_FACTOR * j.scale / l);
+        let agree = n.dot(&fit.normal).clamp(-1.0, 1.0).acos() < bound;
+        if j.normal == Vec3::zeros() || !agree {
+            return fit;
+        }
+        RobustNormal {
+            normal: n,
+            jet_k: j.k,
+            ..fit
+        }
     }
 
     fn at_vertex(
@@ -448,12 +604,26 @@ impl<L: Loss, S: ScaleEstimator> RobustNormals<L, S> {
         };
         Ok(RobustNormal {
             normal: fit.direction,
+            jet_k: 0,
             sigma: fit.sigma,
             inlier_share: fit.inlier_share,
             faces: s.samples.len(),
             iterations: fit.iterations,
             termination: Some(fit.termination),
         })
+    }
+}
+
+/// The options of [`RobustNormals`]' default position jet: the point clouds' defaults
+/// ([`JetOptions::default`]: degree 2, the ladder 20, 35, 60, 100 nearest, `Γ = 4`) without
+/// the outlier test (a mesh's vertices are its surface; with the test, 10% noise flagged 39
+/// of the 11,415 flat vertices of five noisy chamfered boxes, whose jets are then lost).
+/// Degree 3 was measured worse under noise (flat regions 0.44-0.47x area-weighted
+/// against 0.11-0.12x, docs/denoising.md).
+pub fn mesh_jet_options() -> JetOptions {
+    JetOptions {
+        outlier_threshold: f64::INFINITY,
+        ..JetOptions::default()
     }
 }
 
@@ -469,6 +639,7 @@ struct Scratch {
     faces: Vec<usize>,
     field: Vec<FieldSample>,
     ws: IrlsWorkspace,
+    jet: point_jet::Scratch,
 }
 
 /// The per-face data [`RobustNormals::compute`] reads.
@@ -491,6 +662,7 @@ impl Scratch {
             faces: Vec::new(),
             field: Vec::new(),
             ws: IrlsWorkspace::new(),
+            jet: point_jet::Scratch::default(),
         }
     }
 }
@@ -566,6 +738,8 @@ mod tests {
         let fits = RobustNormals::default()
             .with_loss(LeastSquares)
             .with_first_order(false)
+            .with_jet(None)
+            .unwrap()
             .compute(mesh, &t)
             .unwrap();
         let (fnorm, area) = (
@@ -610,27 +784,37 @@ mod tests {
         (mean(&a), mean(&r))
     }
 
-    /// On the chamfered box at 1% and 10% noise the robust normals' mean error is no larger
-    /// than the area-weighted one, beside the creases (rings 1 and 2) and inside the faces (ring
-    /// 3 and beyond): both average noise only there (a vertex off a crease has all its incident
-    /// faces in its own plane), the robust fit over the 2-ring's faces of its own side (about
-    /// four times as many faces as the incident ones, with the first-order term's six more
-    /// parameters), the area-weighted one over the incident faces, whose tilts all share the
-    /// vertex's own displacement. The far side's faces, about a third of the 2-ring beside a
-    /// crease, would tilt a non-robust 2-ring fit by degrees (a 45 or 90 degree turn times
-    /// their share); the bound holds only if they are rejected.
+    /// The goal on the chamfered box at 1%, 5% and 10% noise: the robust normals' mean
+    /// error at most half the area-weighted one near the creases (rings 1 to 3, the region of
+    /// docs/denoising.md) and inside the faces (ring 4 and beyond). Where the position jet is taken its normal is a
+    /// least-squares gradient over at least the 20 nearest vertices: on a regular grid of
+    /// spacing `l` the 18 of its 2-ring have, per axis, `sum_i x_i^2 = 24 l^2` (half of
+    /// `6 x 1 + 6 x 3 + 6 x 4 = 48` squared spacings), so a normal displacement of deviation
+    /// `sigma` tilts it by `sigma / (sqrt 24 l)` per component, against `sigma / (sqrt 3 l)`
+    /// for the area-weighted normal of the six incident faces (see
+    /// [`HYBRID_FACTOR`](super::super::normals::HYBRID_FACTOR)): a ratio of `sqrt(1 / 8) =
+    /// 0.35` in the errors' means, which the larger sizes of the ladder only lower. Where the
+    /// face fit is kept (a bent jet beside a crease) the ratio is about 0.7 (docs/denoising.md);
+    /// the far side's faces, about a third of the 2-ring, and the far side's vertices, up to
+    /// half of a jet's, would tilt either by degrees if they were not rejected.
     #[test]
-    fn no_worse_than_area_weighted_beside_creases_and_inside_faces() {
+    fn half_the_area_weighted_error_beside_creases_and_inside_faces() {
         let clean = ChamferedBox::new(16, 14, 12, 5, 1.0)
             .unwrap()
             .mesh()
             .unwrap();
-        for level in [0.01, 0.10] {
+        for level in [0.01, 0.05, 0.10] {
             let (m, _) = clean.with_noise(&Noise::new(level, 1).unwrap()).unwrap();
-            let (a, r) = errors(&m, 1..=2);
-            assert!(r <= a, "{level}: beside the creases robust {r} area {a}");
-            let (a, r) = errors(&m, 3..=usize::MAX - 1);
-            assert!(r <= a, "{level}: inside the faces robust {r} area {a}");
+            let (a, r) = errors(&m, 1..=3);
+            assert!(
+                r <= 0.5 * a,
+                "{level}: near the creases robust {r} area {a}"
+            );
+            let (a, r) = errors(&m, 4..=usize::MAX - 1);
+            assert!(
+                r <= 0.5 * a,
+                "{level}: inside the faces robust {r} area {a}"
+            );
         }
     }
 

@@ -281,6 +281,8 @@ class Normals(_Fields):
     * ``inlier_share``: the share of the fitted faces' weight the loss keeps (NaN likewise);
     * ``faces``, ``iterations``: int arrays, the faces fitted and the IRLS iterations (0 where
       there is no normal);
+    * ``jet_k``: int array, the neighbourhood size of the position jet where its normal was
+      taken, 0 where the face fit's was kept;
     * ``ok``: bool array, the vertex has a normal.
 
     These are the columns of ``curvest normals -o OUT.csv``.

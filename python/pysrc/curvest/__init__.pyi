@@ -95,6 +95,7 @@ class Normals(Mapping[str, Any]):
     inlier_share: npt.NDArray[np.float64]
     faces: npt.NDArray[np.int64]
     iterations: npt.NDArray[np.int64]
+    jet_k: npt.NDArray[np.int64]
     ok: npt.NDArray[np.bool_]
     def __getitem__(self, key: str) -> Any: ...
     def __iter__(self) -> Iterator[str]: ...

@@ -15,7 +15,7 @@ pub const DEGENERATE_RATIO: f64 = 1e-10;
 
 /// The PCA normal of a neighbourhood, `None` if degenerate. Coordinates are taken relative to
 /// the first point, so the result does not lose digits to a large translation.
-pub(super) fn pca_normal(points: &[Point3], nbrs: &[u32]) -> Option<Vec3> {
+pub(crate) fn pca_normal(points: &[Point3], nbrs: &[u32]) -> Option<Vec3> {
     let origin = points[nbrs[0] as usize];
     let inv = 1.0 / nbrs.len() as f64;
     let mean = nbrs
