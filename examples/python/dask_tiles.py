@@ -1,7 +1,8 @@
 """Curvature of a large point cloud on a local Dask cluster, tile by tile, with halos.
 
-NOT RUN IN CI: at the default 10M points this takes far longer than CI allows (hours on a
-2-core machine, docs/scaling.md). Run it by hand:
+NOT RUN IN CI: at the default 10M points it takes about 42 minutes on a 2-core machine with the
+release build, the single-machine check included, and 9 GB for that check (docs/scaling.md).
+Run it by hand:
 
     pip install ./python "dask[distributed]"
     python examples/python/dask_tiles.py --points 10000000 --workers 2 --tiles 8

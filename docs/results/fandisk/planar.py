@@ -1,6 +1,8 @@
 """Planar-patch vertices of a clean CAD mesh (fandisk): truth k = 0. Groups them by graph
 distance to the nearest crease vertex and reports mean |k1| x median edge per estimator CSV.
-Usage: planar.py clean.off [noisy_out.off level seed] | planar.py report clean.off csv...
+Usage: planar.py clean.off [noisy_out.off level seed] | planar.py report clean.off csv... |
+planar.py rms clean.off csv... (RMS of k1 and k2 x median edge over the planar vertices at
+distance 2 and 3, the planar vertices within 3 rings of a crease)
 (docs/accuracy.md, "The local check"; the CSVs from `curvest estimate`)."""
 import sys, math, random, collections
 def read_off(p):
@@ -16,7 +18,7 @@ def cross(a,b): return (a[1]*b[2]-a[2]*b[1],a[2]*b[0]-a[0]*b[2],a[0]*b[1]-a[1]*b
 def norm(a): return math.sqrt(a[0]**2+a[1]**2+a[2]**2)
 def unit(a): n=norm(a); return (a[0]/n,a[1]/n,a[2]/n)
 def dot(a,b): return a[0]*b[0]+a[1]*b[1]+a[2]*b[2]
-V,F=read_off(sys.argv[2] if sys.argv[1]=='report' else sys.argv[1])
+V,F=read_off(sys.argv[2] if sys.argv[1] in ('report','rms') else sys.argv[1])
 fn=[unit(cross(sub(V[b],V[a]),sub(V[c],V[a]))) for a,b,c in F]
 vf=collections.defaultdict(list); nb=collections.defaultdict(set)
 for k,(a,b,c) in enumerate(F):
@@ -36,7 +38,7 @@ while q:
     v=q.popleft()
     for u in nb[v]:
         if dist[u] is None: dist[u]=dist[v]+1; q.append(u)
-if sys.argv[1]!='report':
+if sys.argv[1] not in ('report','rms'):
     if len(sys.argv)>2:
         out,level,seed=sys.argv[2],float(sys.argv[3]),int(sys.argv[4]); random.seed(seed)
         vn=[unit(tuple(sum(fn[f][i]*norm(cross(sub(V[F[f][1]],V[F[f][0]]),sub(V[F[f][2]],V[F[f][0]]))) for f in vf[v]) for i in range(3))) for v in range(len(V))]
@@ -45,6 +47,12 @@ if sys.argv[1]!='report':
             o.write(f"OFF\n{len(W)} {len(F)} 0\n"); o.writelines(f"{p[0]!r} {p[1]!r} {p[2]!r}\n" for p in W); o.writelines(f"3 {a} {b} {c}\n" for a,b,c in F)
     c=collections.Counter(min(d,6) for v,d in enumerate(dist) if planar[v] and d is not None)
     print("vertices",len(V),"crease",sum(crease),"planar",sum(planar),"by distance",sorted(c.items()),"median edge",el)
+    sys.exit()
+if sys.argv[1]=='rms':
+    for p in sys.argv[3:]:
+        rows=[l.strip().split(',') for l in open(p)][1:]
+        k=[float(r[i])*el for v,r in enumerate(rows) if planar[v] and dist[v] in (2,3) and r[0] not in ('','NaN') for i in (0,1)]
+        print(f"{p:32s} vertices {len(k)//2}  RMS |k| x L {math.sqrt(sum(x*x for x in k)/len(k)):.5f}")
     sys.exit()
 for p in sys.argv[3:]:
     rows=[l.strip().split(',') for l in open(p)][1:]
