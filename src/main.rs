@@ -631,7 +631,9 @@ pub enum NormalsName {
     /// The jet where the area-weighted normal differs from it by more than noise explains,
     /// the area-weighted normal where it does not, a blend between (default).
     Hybrid,
-    /// A robust (IRLS) fit of the 2-ring's face normals that rejects the faces beyond a crease.
+    /// The robust jet of the nearest vertices' positions where it agrees with a robust (IRLS)
+    /// fit of the 2-ring's face normals that rejects the faces beyond a crease, that fit
+    /// elsewhere.
     Robust,
 }
 

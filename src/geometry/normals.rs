@@ -24,9 +24,9 @@ use super::{TriMesh, Vec3};
 /// vertex normals"): the better choice on noise-free smooth meshes, worse near creases and under
 /// noise. `Hybrid` (the default) takes the jet where the area-weighted normal differs
 /// from it by more than noise explains, and blends the two near that threshold
-/// ([`hybrid_normals`]). `Robust` is a robust location fit
-/// of the 2-ring's face normals whose weights reject the faces beyond a crease
-/// ([`super::robust_normals`]; issue 25).
+/// ([`hybrid_normals`]). `Robust` is the robust jet of the nearest vertices' positions where
+/// it agrees with a robust fit of the 2-ring's face normals whose weights reject the faces
+/// beyond a crease, and that fit elsewhere ([`super::robust_normals`]; issue 25).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
 pub enum NormalWeighting {
     /// Area weighting.
@@ -46,8 +46,10 @@ pub enum NormalWeighting {
     #[default]
     Hybrid,
     /// A first-order M-estimate (IRLS, Geman-McClure, MAD) of the normal field from the 2-ring's
-    /// face normals, started at the L1 medoid of the incident faces' normals ([`super::robust_normals::robust_normals`]): it rejects the
-    /// faces beyond a crease.
+    /// face normals, started at the L1 medoid of the incident faces' normals, which rejects the
+    /// faces beyond a crease; replaced by the normal of the robust jet of the nearest vertices'
+    /// positions where the two agree within the fit's scale and within noise
+    /// ([`super::robust_normals::robust_normals`], [`super::robust_normals::RobustNormals::with_jet`]).
     Robust,
 }
 
