@@ -423,7 +423,9 @@ fn spacing_rings(g: &MeshGeometry<'_>, c: usize, k: usize) -> usize {
 /// # Errors
 /// [`Error::InvalidParameter`] (`halo`) when a core vertex's dependency reaches an incomplete
 /// vertex (the message names it: cut the tile with more rings), (`core`, `complete`) for bad
-/// indices or lengths.
+/// indices or lengths; [`Error::Unsupported`] for the robust normals
+/// ([`NormalWeighting::Robust`](crate::geometry::NormalWeighting::Robust)), whose reach is not
+/// a fixed ring.
 pub fn estimate_mesh_tile(
     estimator: &dyn CurvatureEstimator,
     support: &TileSupport,
@@ -439,6 +441,15 @@ pub fn estimate_mesh_tile(
         });
     }
     check_core(core, n)?;
+    if geometry.normal_weighting == crate::geometry::NormalWeighting::Robust {
+        // Its position jet reads the graph ball that holds the 100 nearest vertices, a number
+        // of rings that depends on the tessellation, where the check below bounds a normal's
+        // reach by a fixed ring.
+        return Err(Error::Unsupported(
+            "mesh tiles with the robust normals: their position jet reads a neighbourhood of              100 vertices, not a fixed ring; tile with another weighting or estimate the whole              mesh"
+                .into(),
+        ));
+    }
     let dist = distance_to_incomplete(geometry, complete);
     let q = if geometry.normal_weighting.is_fitted() {
         3

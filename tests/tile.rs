@@ -110,6 +110,15 @@ fn mesh_tiles_equal_the_whole_mesh_for_every_tiled_method() {
             .unwrap_or_else(|e| panic!("{what}: {e}"));
         assert_rows_equal(&got.field, &whole, &core, &what);
 
+        // the robust normals' reach is not a fixed ring: refused, whatever the halo
+        let g = MeshGeometry::new(&tile.mesh, NormalWeighting::Robust);
+        let err =
+            estimate_mesh_tile(est.as_ref(), &support, &g, &tile.core, &tile.complete).unwrap_err();
+        assert!(
+            matches!(&err, Error::Unsupported(m) if m.contains("robust normals")),
+            "{what}: {err}"
+        );
+
         // one ring of halo is too few for any of them with fitted normals
         if weighting.is_fitted() {
             let thin = cut_mesh_tile(&m.mesh, &topo, &core, 1).unwrap();
