@@ -94,8 +94,12 @@
 //!    sizes; with noise the intervals are wide and it goes on averaging.
 //! 4. **Outliers.** `p` is an outlier when its own residual `|a0|` exceeds the outlier
 //!    threshold (default 5) times the scale, floored at a quarter spacing, in the smallest
-//!    fit (scale `sigma0`) or in the chosen one (its dof-corrected MAD): noise explains such a
-//!    distance from the surface of its neighbours for under one point in a million. Outliers
+//!    fit or in the chosen one (its dof-corrected MAD). In the smallest fit the scale is an
+//!    upper confidence bound on `sigma0`, `sigma0 (1 + 3 x 1.166 / sqrt(19))` (1.80 `sigma0`:
+//!    a MAD of 19 residuals is too uncertain for a five-scale test, which flagged 0.1% of a
+//!    Gaussian scan with `sigma0` itself). On that scan (a torus, R = 2, r = 1, noise 0.002
+//!    per axis, 100,000 points) 13 points, 1.3e-4, are still flagged, against the `5.7e-7`
+//!    of a Gaussian tail at 5 exact scales. Outliers
 //!    get a zero normal, so that the estimators leave them out of every neighbour's fit, and
 //!    [`PreparedCloud::outliers`] lists them (the CLI gives them the status `outlier`).
 //!

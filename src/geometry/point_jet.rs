@@ -347,7 +347,7 @@ fn point_jet<const P: usize>(
     // The running intersection of the confidence intervals of (a1, a2).
     let (mut lo, mut hi) = ([f64::NEG_INFINITY; 2], [f64::INFINITY; 2]);
     let mut chosen: Option<([f64; P], f64, usize)> = None;
-    let mut outlier0 = false;
+    let mut a0_start = 0.0;
 
     for &k in &options.ladder {
         let model = SampleSlice::<JetPoint, P, 1>::new(&samples[..k]);
@@ -367,7 +367,7 @@ fn point_jet<const P: usize>(
             residual_mad::<P>(&samples[..k], &xk, &mut s.weights) * dof_correction(k, P)
         };
         if k == k0 {
-            outlier0 = is_outlier(xk[0], sigma0, options);
+            a0_start = xk[0];
         }
         let Some(se) = gradient_standard_errors::<P>(&samples[..k], &xk, sigma) else {
             break;
@@ -399,7 +399,8 @@ fn point_jet<const P: usize>(
     if !(len > 0.0 && len.is_finite()) {
         return none;
     }
-    let outlier = outlier0 || is_outlier(xk[0], sigma, options);
+    let outlier = is_outlier(a0_start, sigma0 * start_scale_bound(k0 - 1), options)
+        || is_outlier(xk[0], sigma, options);
     JetNormal {
         normal: if outlier { Vec3::zeros() } else { normal / len },
         k,
@@ -413,6 +414,20 @@ fn point_jet<const P: usize>(
 /// `|a0| > max(threshold sigma, OUTLIER_FLOOR)`.
 fn is_outlier(a0: f64, sigma: f64, options: &JetOptions) -> bool {
     a0.abs() > (options.outlier_threshold * sigma).max(OUTLIER_FLOOR)
+}
+
+/// `1 + 3 x 1.166 / sqrt(n)`: an upper confidence bound, in units of the estimate, on the
+/// noise scale a MAD of `n` residuals estimates. For Gaussian data the MAD's relative standard
+/// deviation is `1.166 / sqrt(n)` (its asymptotic efficiency is 37% of the standard
+/// deviation's, whose variance is `sigma^2 / 2n`: `Var(MAD) = 1.36 sigma^2 / n`; Rousseeuw and
+/// Croux, "Alternatives to the median absolute deviation", JASA 88, 1993), so the bound is
+/// three of them above the estimate: 1.80 for the 19 others of the smallest neighbourhood.
+/// The outlier test at the smallest size divides by it: at 19 points a MAD below half the
+/// noise happens about 3% of the time, which at 5 scales would flag a Gaussian point about once
+/// per thousand (measured on a 100,000-point scan of a torus, R = 2, r = 1, noise 0.002 per axis: 104
+/// points flagged without the bound, 13 with it).
+fn start_scale_bound(n: usize) -> f64 {
+    1.0 + 3.0 * 1.166 / (n.max(1) as f64).sqrt()
 }
 
 /// `1 + 5 / (n - p)`: the finite-sample factor of the least-median scale (Rousseeuw and
