@@ -422,8 +422,8 @@ fn spacing_rings(g: &MeshGeometry<'_>, c: usize, k: usize) -> usize {
 ///
 /// # Errors
 /// [`Error::InvalidParameter`] (`halo`) when a core vertex's dependency reaches an incomplete
-/// vertex (the message names it: cut the tile with more rings), (`core`, `complete`) for bad
-/// indices or lengths; [`Error::Unsupported`] for the robust normals
+/// vertex (the message names it and the rings the tile lacks for it, a lower bound: "cut the
+/// tile with at least N more rings"), (`core`, `complete`) for bad indices or lengths; [`Error::Unsupported`] for the robust normals
 /// ([`NormalWeighting::Robust`](crate::geometry::NormalWeighting::Robust)), whose reach is not
 /// a fixed ring.
 pub fn estimate_mesh_tile(
@@ -456,11 +456,15 @@ pub fn estimate_mesh_tile(
     } else {
         1
     };
-    let short = |c: u32, what: String| Error::InvalidParameter {
+    // `more`: the rings the tile lacks for this dependency (cutting it with that many more
+    // moves every inner vertex that much farther from the incomplete ones); a wider tile can
+    // reveal a farther dependency, so it is a lower bound.
+    let short = |c: u32, what: String, more: usize| Error::InvalidParameter {
         name: "halo",
         reason: format!(
             "core vertex {c} (tile index): {what}; the halo is too narrow, cut the tile with \
-             more rings"
+             at least {more} more ring{}",
+            if more == 1 { "" } else { "s" }
         ),
     };
     match support {
@@ -475,6 +479,7 @@ pub fn estimate_mesh_tile(
                              lacks faces",
                             dist[c as usize]
                         ),
+                        need - dist[c as usize],
                     ));
                 }
             }
@@ -492,6 +497,7 @@ pub fn estimate_mesh_tile(
                              lacks faces",
                             dist[c as usize]
                         ),
+                        d + 1 - dist[c as usize],
                     ));
                 }
                 ms.gather(c as usize, &mut s, &mut nb);
@@ -503,6 +509,7 @@ pub fn estimate_mesh_tile(
                              and a vertex {} rings from it lacks faces",
                             dist[x as usize]
                         ),
+                        q - dist[x as usize],
                     ));
                 }
             }
@@ -511,7 +518,7 @@ pub fn estimate_mesh_tile(
             fit.with_mesh_support(geometry, |support, g, prep| {
                 adaptive_mesh_check(support, g, prep, fit.support.knn, core, &dist, q)
             })?
-            .map_err(|(c, what)| short(c, what))?;
+            .map_err(|(c, what, more)| short(c, what, more))?;
         }
     }
     let field = estimator.estimate(Surface::Mesh(geometry))?;
@@ -540,8 +547,9 @@ fn ball_over_edges(g: &MeshGeometry<'_>, v: usize, r: f64, out: &mut Vec<u32>) {
     }
 }
 
-/// The adaptive fit's halo check on a mesh tile (module docs): `Err((c, why))` for the first
-/// core vertex `c` whose estimate reads past the complete vertices. `dist` is the ring
+/// The adaptive fit's halo check on a mesh tile (module docs): `Err((c, why, more))` for the
+/// first core vertex `c` whose estimate reads past the complete vertices, `more` the rings the
+/// tile lacks for that dependency. `dist` is the ring
 /// distance to the nearest incomplete vertex, `q` the rings a vertex normal reads.
 fn adaptive_mesh_check(
     support: &MeshSupport<'_>,
@@ -551,7 +559,7 @@ fn adaptive_mesh_check(
     core: &[u32],
     dist: &[usize],
     q: usize,
-) -> std::result::Result<(), (u32, String)> {
+) -> std::result::Result<(), (u32, String, usize)> {
     use rayon::prelude::*;
     let n = g.vertex_count();
     // the vertices the core's pooled passes read the fits of
@@ -565,6 +573,7 @@ fn adaptive_mesh_check(
                     "its pooled pass reads its {}-ring, and a vertex {} rings away lacks faces",
                     prep.pool_rings, dist[c as usize]
                 ),
+                prep.pool_rings - dist[c as usize],
             ));
         }
         g.topology
@@ -575,27 +584,33 @@ fn adaptive_mesh_check(
         }
     }
     // the spacing search of `x` stays inside complete vertices (once per vertex)
-    let spacing_within: Vec<bool> = (0..n)
+    // (the rings the tile lacks for it, 0 when it stays inside)
+    let spacing_short: Vec<usize> = (0..n)
         .into_par_iter()
         .with_min_len(256)
-        .map(|x| dist[x] > spacing_rings(g, x, knn))
+        .map(|x| (spacing_rings(g, x, knn) + 1).saturating_sub(dist[x]))
         .collect();
-    let spacing_ok = |x: usize| spacing_within[x];
     // why the normal of `x` (the weighting's, or the noise fit's jet normal where `x` is
     // dense) may differ from the whole mesh's, if it may
-    let normal_issue = |x: usize, region: &mut Vec<u32>| -> Option<String> {
+    let normal_issue = |x: usize, region: &mut Vec<u32>| -> Option<(String, usize)> {
         if dist[x] < q {
-            return Some(format!(
-                "vertex {x}, whose normal reads its {q}-ring, lies {} rings from a vertex \
-                 lacking faces",
-                dist[x]
+            return Some((
+                format!(
+                    "vertex {x}, whose normal reads its {q}-ring, lies {} rings from a vertex \
+                     lacking faces",
+                    dist[x]
+                ),
+                q - dist[x],
             ));
         }
         let (dense, radius) = prep.noise_fits?;
-        if !spacing_ok(x) {
-            return Some(format!(
-                "vertex {x}, whose spacing decides whether its noise fit replaces its normal, \
-                 expands its spacing search to a vertex lacking faces"
+        if spacing_short[x] > 0 {
+            return Some((
+                format!(
+                    "vertex {x}, whose spacing decides whether its noise fit replaces its \
+                     normal, expands its spacing search to a vertex lacking faces"
+                ),
+                spacing_short[x],
             ));
         }
         if prep.h[x] >= dense {
@@ -603,14 +618,17 @@ fn adaptive_mesh_check(
         }
         ball_over_edges(g, x, radius, region);
         region.iter().find(|&&y| dist[y as usize] < q).map(|&y| {
-            format!(
-                "vertex {x}'s noise fit (radius {radius}) holds vertex {y}, whose normal reads \
-                 its {q}-ring, {} rings from a vertex lacking faces",
-                dist[y as usize]
+            (
+                format!(
+                    "vertex {x}'s noise fit (radius {radius}) holds vertex {y}, whose normal \
+                     reads its {q}-ring, {} rings from a vertex lacking faces",
+                    dist[y as usize]
+                ),
+                q - dist[y as usize],
             )
         })
     };
-    let issues: Vec<Option<String>> = (0..n)
+    let issues: Vec<Option<(String, usize)>> = (0..n)
         .into_par_iter()
         .with_min_len(64)
         .map_init(
@@ -619,21 +637,24 @@ fn adaptive_mesh_check(
                 if !needed[w] {
                     return None;
                 }
-                if !spacing_ok(w) {
-                    return Some(format!(
-                        "the fit at vertex {w} expands its spacing search {} rings, and a vertex \
-                         {} rings away lacks faces",
-                        spacing_rings(g, w, knn),
-                        dist[w]
+                if spacing_short[w] > 0 {
+                    return Some((
+                        format!(
+                            "the fit at vertex {w} expands its spacing search {} rings, and a \
+                             vertex {} rings away lacks faces",
+                            spacing_rings(g, w, knn),
+                            dist[w]
+                        ),
+                        spacing_short[w],
                     ));
                 }
-                if let Some(why) = normal_issue(w, region) {
-                    return Some(format!("the fit at vertex {w} reads {why}"));
+                if let Some((why, more)) = normal_issue(w, region) {
+                    return Some((format!("the fit at vertex {w} reads {why}"), more));
                 }
                 support.gather(w, s, nb);
                 nb.points.iter().find_map(|&x| {
                     normal_issue(x as usize, region)
-                        .map(|why| format!("the support of vertex {w} holds {why}"))
+                        .map(|(why, more)| (format!("the support of vertex {w} holds {why}"), more))
                 })
             },
         )
@@ -642,8 +663,8 @@ fn adaptive_mesh_check(
         g.topology
             .one_ring
             .rings_into(c, prep.pool_rings, &mut ring);
-        if let Some(why) = ring.iter().find_map(|&w| issues[w as usize].as_ref()) {
-            return Err((c, why.clone()));
+        if let Some((why, more)) = ring.iter().find_map(|&w| issues[w as usize].as_ref()) {
+            return Err((c, why.clone(), *more));
         }
     }
     Ok(())

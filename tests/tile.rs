@@ -129,6 +129,35 @@ fn mesh_tiles_equal_the_whole_mesh_for_every_tiled_method() {
                 matches!(err, Error::InvalidParameter { name: "halo", .. }),
                 "{what}: {err}"
             );
+            // the refusal names how many rings the tile lacks; widening by that many each time
+            // reaches a tile that passes (each step at least one ring, never past `rings`,
+            // which passes) and equals the whole mesh
+            let mut cut = 1;
+            loop {
+                let t = cut_mesh_tile(&m.mesh, &topo, &core, cut).unwrap();
+                let g = MeshGeometry::new(&t.mesh, weighting);
+                match estimate_mesh_tile(est.as_ref(), &support, &g, &t.core, &t.complete) {
+                    Ok(got) => {
+                        assert_rows_equal(&got.field, &whole, &core, &what);
+                        break;
+                    }
+                    Err(Error::InvalidParameter {
+                        name: "halo",
+                        reason,
+                    }) => {
+                        let more: usize = reason
+                            .rsplit("at least ")
+                            .next()
+                            .and_then(|r| r.split(' ').next())
+                            .and_then(|n| n.parse().ok())
+                            .unwrap_or_else(|| panic!("{what}: no ring count in {reason}"));
+                        assert!(more >= 1, "{what}: {reason}");
+                        cut += more;
+                        assert!(cut <= rings, "{what}: asked for {cut} rings, {rings} pass");
+                    }
+                    Err(e) => panic!("{what}: {e}"),
+                }
+            }
         }
     }
 }
