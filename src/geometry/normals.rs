@@ -409,13 +409,9 @@ pub fn hybrid_normals(mesh: &TriMesh, topology: &super::Topology, area: &[Vec3])
             if ring.is_empty() {
                 return area[v];
             }
-            let l2 = ring
-                .iter()
-                .map(|&q| (p[q as usize] - p[v]).norm_squared())
-                .sum::<f64>()
-                / ring.len() as f64;
+            let l = rms_edge_length(p, ring, v);
             let angle = area[v].dot(&fit.normal).clamp(-1.0, 1.0).acos();
-            let w = hybrid_weight(angle / (HYBRID_FACTOR * fit.height_sd / l2.sqrt()));
+            let w = hybrid_weight(angle / (HYBRID_FACTOR * fit.height_sd / l));
             let n = area[v] * (1.0 - w) + fit.normal * w;
             if w == 0.0 || n.norm() == 0.0 {
                 area[v]
@@ -426,6 +422,18 @@ pub fn hybrid_normals(mesh: &TriMesh, topology: &super::Topology, area: &[Vec3])
             }
         })
         .collect()
+}
+
+/// The RMS length `sqrt(sum_q |p_q - p_v|^2 / k)` of the edges from vertex `v` to its `k`
+/// one-ring neighbours `ring` (NaN for an empty ring): the length unit of the noise thresholds
+/// of [`hybrid_normals`] and of the robust normals' position jet.
+pub(crate) fn rms_edge_length(positions: &[super::Point3], ring: &[u32], v: usize) -> f64 {
+    (ring
+        .iter()
+        .map(|&q| (positions[q as usize] - positions[v]).norm_squared())
+        .sum::<f64>()
+        / ring.len() as f64)
+        .sqrt()
 }
 
 #[cfg(test)]

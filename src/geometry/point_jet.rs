@@ -253,7 +253,8 @@ impl<const P: usize> LinearSample<P, 1> for JetPoint {
 pub(crate) struct Scratch {
     ws: IrlsWorkspace,
     samples: Vec<JetPoint>,
-    /// The neighbour query's `(index, distance)` hits (for the caller).
+    /// The neighbour query's `(index, distance)` hits (for the caller; the mesh's robust normals
+    /// keep squared distances, only their order matters).
     pub(crate) hits: Vec<(u32, f64)>,
     /// The neighbour row (for the caller).
     pub(crate) row: Vec<u32>,

@@ -502,13 +502,7 @@ impl<L: Loss, S: ScaleEstimator> RobustNormals<L, S> {
         } else {
             j.normal
         };
-        let ring = topology.one_ring.row(v);
-        let l = (ring
-            .iter()
-            .map(|&q| (p[q as usize] - centre).norm_squared())
-            .sum::<f64>()
-            / ring.len().max(1) as f64)
-            .sqrt();
+        let l = super::normals::rms_edge_length(p, topology.one_ring.row(v), v);
         // The two bounds of `with_jet`; strict, so that a zero scale keeps the face fit.
         let bound = fit.sigma.min(super::normals::HYBRID_FACTOR * j.scale / l);
         let agree = n.dot(&fit.normal).clamp(-1.0, 1.0).acos() < bound;
