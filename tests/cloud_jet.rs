@@ -49,6 +49,93 @@ fn plane_normals_are_exact() {
     }
 }
 
+/// The least-squares degree-2 jet's normal at `points[i]` over its `k` nearest points, in
+/// the plane's frame (`z` up): `(-a1, -a2, 1)` normalised, from the 6 x 6 normal equations.
+fn least_squares_jet_normal(
+    points: &[Point3],
+    tree: &KdTree,
+    i: usize,
+    k: usize,
+) -> curvest::geometry::Vec3 {
+    let mut hits = Vec::new();
+    tree.k_nearest_into(&points[i], k, &mut hits);
+    let mut m = nalgebra::SMatrix::<f64, 6, 6>::zeros();
+    let mut b = nalgebra::SVector::<f64, 6>::zeros();
+    for &(j, _) in &hits {
+        let d = points[j as usize] - points[i];
+        let a = nalgebra::SVector::<f64, 6>::from([1.0, d.x, d.y, d.x * d.x, d.x * d.y, d.y * d.y]);
+        m += a * a.transpose();
+        b += a * d.z;
+    }
+    let x = m
+        .cholesky()
+        .expect("a jet over 100 points of a grid")
+        .solve(&b);
+    curvest::geometry::Vec3::new(-x[1], -x[2], 1.0).normalize()
+}
+
+/// The asymptotic efficiency, relative to least squares, of a Geman-McClure fit at scale
+/// `c sigma` under Gaussian noise of deviation `sigma`: `e(c) = E[psi']^2 / E[psi^2]` with
+/// `psi(t) = t / (1 + t^2)^2` and `t = x / c` (Huber 1981, §3.2), by the midpoint rule on
+/// `[-12, 12]` (0.444 at `c = 1`, 0.738 at `c = 1.8`).
+fn geman_mcclure_efficiency(c: f64) -> f64 {
+    let n = 200_000;
+    let dx = 24.0 / n as f64;
+    let (mut dpsi, mut psi2) = (0.0, 0.0);
+    for i in 0..n {
+        let x = -12.0 + (i as f64 + 0.5) * dx;
+        let phi = (-0.5 * x * x).exp() / (2.0 * std::f64::consts::PI).sqrt();
+        let t2 = (x / c).powi(2);
+        dpsi += (1.0 - 3.0 * t2) / (1.0 + t2).powi(3) / c * phi * dx;
+        psi2 += t2 / (1.0 + t2).powi(4) * phi * dx;
+    }
+    dpsi * dpsi / psi2
+}
+
+/// On a noisy plane the jet has no bias, so its normal's error is the noise's, and the robust
+/// fit's variance is that of least squares over the same points divided by the loss's
+/// efficiency at the IRLS scale ([`geman_mcclure_efficiency`]). The fit runs at 1.8 times the
+/// start's scale `sigma0`, a MAD of about 19 residuals (relative spread 27%); measured here,
+/// `sigma0 / sigma` has its 10th percentile at 0.63, so 90% of the points fit at
+/// `c >= 1.14`. The mean squared angle over the interior points must stay within
+/// `1 / e(1.1) = 2.03` of the least-squares jet's at the largest size, which the rule
+/// reaches on a plane (measured 1.61; at the start's scale alone, `c` from 0.63 to 1.29,
+/// 4.35).
+#[test]
+fn noisy_plane_normals_keep_the_least_squares_efficiency() {
+    let m = 60;
+    let h = 1.0 / m as f64;
+    let mut g = GaussianStream::new(11);
+    let pts: Vec<Point3> = jittered_square(m, 0.0, 7)
+        .into_iter()
+        .map(|p| Point3::new(p.x, p.y, 0.5 * h * g.normal()))
+        .collect();
+    let tree = KdTree::new(&pts).unwrap();
+    let jets = jet_normals(&pts, &tree, &JetOptions::default()).unwrap();
+    let up = curvest::geometry::Vec3::z();
+    let (mut robust, mut ls, mut n) = (0.0, 0.0, 0);
+    for (i, (p, j)) in pts.iter().zip(&jets).enumerate() {
+        // Interior: the 100 nearest reach about sqrt(100 / pi) h = 5.6 h.
+        if p.x.min(p.y).min(1.0 - p.x).min(1.0 - p.y) < 8.0 * h {
+            continue;
+        }
+        assert!(!j.outlier, "point {i} flagged on a Gaussian plane");
+        robust += angle_deg(&j.normal, &up).to_radians().powi(2);
+        ls += angle_deg(&least_squares_jet_normal(&pts, &tree, i, 100), &up)
+            .to_radians()
+            .powi(2);
+        n += 1;
+    }
+    assert!(n > 1500, "{n} interior points");
+    let ratio = robust / ls;
+    let bound = 1.0 / geman_mcclure_efficiency(1.1);
+    assert!((bound - 2.03).abs() < 0.01, "e(1.1) = {}", 1.0 / bound);
+    assert!(
+        ratio <= bound,
+        "mean squared angle {ratio} times the least-squares jet's, bound {bound}"
+    );
+}
+
 /// On the clean unit sphere the degree-2 jet's only error is the unmodelled quartic term
 /// `rho^4 / (8 R^3)` of `z = R - sqrt(R^2 - rho^2)`, which a lopsided neighbourhood of radius
 /// `r` can turn into a tilt of at most about `r^3 / (8 R^3)` radians. The largest

@@ -8,8 +8,9 @@ use rayon::prelude::*;
 
 use super::kdtree::{self_first, KdTree};
 use crate::error::{Error, Result};
-use crate::geometry::point_jet::{fit_row, JetNormal, JetOptions, Scratch};
-use crate::geometry::Point3;
+use crate::geometry::point_jet::{fit_row, is_outlier, JetNormal, JetOptions, Scratch};
+use crate::geometry::{Point3, Vec3};
+use crate::robust::scale::median_in_place;
 
 /// Jet normals (unoriented) and outlier flags of the points of `tree` (`points[i]` is its
 /// point `i`). Each point queries its own `options.max_k()` nearest points (no table of that
@@ -57,6 +58,31 @@ pub fn jet_normals(
             s.row = row;
             r
         })
+        .collect::<Vec<_>>();
+    if options.outlier_threshold.is_infinite() {
+        return Ok(out);
+    }
+    // The outlier test, against the median start scale of the smallest neighbourhood.
+    let k0 = options.ladder[0];
+    let flags: Vec<bool> = (0..points.len())
+        .into_par_iter()
+        .map_init(
+            || (Vec::new(), Vec::new()),
+            |(hits, scales): &mut (Vec<(u32, f64)>, Vec<f64>), i| {
+                tree.k_nearest_into(&points[i], k0, hits);
+                scales.clear();
+                scales.extend(hits.iter().map(|h| out[h.0 as usize].start_scale));
+                let pooled = median_in_place(scales).unwrap_or(0.0);
+                is_outlier(&out[i], pooled, options)
+            },
+        )
         .collect();
+    let mut out = out;
+    for (j, o) in out.iter_mut().zip(flags) {
+        if o {
+            j.outlier = true;
+            j.normal = Vec3::zeros();
+        }
+    }
     Ok(out)
 }

@@ -73,7 +73,9 @@
 //!    least-squares fit are shrunk by the fitted unknowns), `sigma0`, measured where the
 //!    point's own surface is the clearest majority. *Fit*: on each size `k` of the ladder
 //!    (default 20, 35, 60, 100) the jet is fitted by IRLS with the Geman-McClure loss at the
-//!    fixed scale `sigma0` ([`crate::robust`], thesis ch. 5), each size from the previous
+//!    fixed scale `1.80 sigma0` ([`crate::robust`], thesis ch. 5; 1.80 is the upper 3-sd
+//!    bound `1 + 3 x 1.166 / sqrt(19)` of a MAD of 19 residuals, Rousseeuw and Croux 1993: a
+//!    scale below the noise down-weights good points), each size from the previous
 //!    size's fit; `sigma0 = 0` (the start is exact on its points) keeps the start. A scale
 //!    re-estimated on a large neighbourhood would break down where half of it is on another
 //!    sheet (two sheets `2 h` apart share about 44 of the 100 nearest).
@@ -92,14 +94,19 @@
 //!    intersection empties. On clean surfaces the residual scale is the model's misfit, which
 //!    shrinks the intervals with `r` slower than the bias grows, so the rule stops at small
 //!    sizes; with noise the intervals are wide and it goes on averaging.
-//! 4. **Outliers.** `p` is an outlier when its own residual `|a0|` exceeds the outlier
-//!    threshold (default 5) times the scale, floored at a quarter spacing, in the smallest
-//!    fit or in the chosen one (its dof-corrected MAD). In the smallest fit the scale is an
-//!    upper confidence bound on `sigma0`, `sigma0 (1 + 3 x 1.166 / sqrt(19))` (1.80 `sigma0`:
-//!    a MAD of 19 residuals is too uncertain for a five-scale test, which flagged 0.1% of a
-//!    Gaussian scan with `sigma0` itself). On that scan (a torus, R = 2, r = 1, noise 0.002
-//!    per axis, 100,000 points) 13 points, 1.3e-4, are still flagged, against the `5.7e-7`
-//!    of a Gaussian tail at 5 exact scales. Outliers
+//! 4. **Outliers.** After every point's jet, `p` is an outlier when its distance to the
+//!    surface of its neighbours exceeds the outlier threshold (default 5) times their noise
+//!    scale, floored at a quarter spacing. The distance is `|a0|` of the start, which leaves
+//!    `p` out; the scale is the median of the start scales `sigma0` of `p`'s 20 nearest
+//!    points, `p` included: both are measured on smallest neighbourhoods, where the jet's
+//!    misfit is least (a larger fit's distance against this scale flagged 78 of the 37,706
+//!    vertices of CGAL's bunny00 taken as a cloud, against 2). A stray point's own neighbourhood is sparse and holds other strays, so its own
+//!    scale is inflated (5x the noise for a point 0.48 off the sphere of `tests/cloud_jet.rs`),
+//!    while its neighbours' scales are the surface's; the median of 20 scales is also steadier
+//!    than one MAD of 19 residuals. On a Gaussian scan (a torus, R = 2, r = 1, noise 0.002
+//!    per axis, 100,000 points) 8 points, 8e-5, are flagged, against the `5.7e-7` of a
+//!    Gaussian tail at 5 exact scales (a distance to a fitted surface also carries that fit's
+//!    error, and the scales are estimates). Outliers
 //!    get a zero normal, so that the estimators leave them out of every neighbour's fit, and
 //!    [`PreparedCloud::outliers`] lists them (the CLI gives them the status `outlier`).
 //!

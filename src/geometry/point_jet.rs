@@ -37,8 +37,8 @@ pub const DEFAULT_JET_LADDER: [usize; 4] = [20, 35, 60, 100];
 /// degrees at `Γ = 2`, 3.1 at `Γ = 4`; clean, 0.039 and 0.065 degrees).
 pub const DEFAULT_JET_GAMMA: f64 = 4.0;
 
-/// The default outlier threshold: a point whose distance to its own fitted jet exceeds
-/// `5.0` times the fit's robust residual scale is an outlier.
+/// The default outlier threshold: a point whose distance to the surface of its neighbours
+/// exceeds `5.0` times their noise scale is an outlier ([`is_outlier`]).
 ///
 /// Why 5: for Gaussian noise the two-sided tail beyond 5 standard deviations holds
 /// `5.7e-7` of the points (under one false alarm per million-point scan); a point of a
@@ -76,8 +76,8 @@ pub struct JetOptions {
     pub gamma: f64,
     /// Degree of the jet. Default [`JetDegree::Two`].
     pub degree: JetDegree,
-    /// Outlier threshold in units of the fit's residual scale (finite, positive; infinity
-    /// turns the test off). Default [`DEFAULT_OUTLIER_THRESHOLD`].
+    /// Outlier threshold in units of the neighbours' noise scale ([`is_outlier`]; positive,
+    /// infinity turns the test off). Default [`DEFAULT_OUTLIER_THRESHOLD`].
     pub outlier_threshold: f64,
 }
 
@@ -215,6 +215,15 @@ pub struct JetNormal {
     /// The chosen fit's robust residual scale, in the points' length unit (0 without a fit):
     /// the noise of the positions along the normal, where the jet is the surface.
     pub scale: f64,
+    /// The start's residual scale `sigma0`, in the points' length unit (0 without a fit):
+    /// the noise measured on the smallest neighbourhood, the point itself left out.
+    pub start_scale: f64,
+    /// The point's distance to the surface of its neighbours, in the points' length unit:
+    /// `|a0|` of the start, which leaves the point out (0 without a fit).
+    pub offset: f64,
+    /// The frame's length unit: the distance to the farthest point of the smallest
+    /// neighbourhood (0 without a fit).
+    pub unit: f64,
 }
 
 /// One point of a jet fit in the local frame, coordinates divided by the frame's length unit.
@@ -293,6 +302,9 @@ fn point_jet<const P: usize>(
         k: 0,
         outlier: false,
         scale: 0.0,
+        start_scale: 0.0,
+        offset: 0.0,
+        unit: 0.0,
     };
     let centre = points[row[0] as usize];
     // The frame: the robust plane of the smallest neighbourhood's other points (the point
@@ -344,11 +356,14 @@ fn point_jet<const P: usize>(
         frame = Frame::from_normal(tilted / tilted.norm());
     };
     let samples = &s.samples;
-    let irls = jet_irls(sigma0);
+    // The start leaves the point out: its value at the origin is the point's distance to
+    // the surface of its neighbours, which the outlier test reads ([`is_outlier`]).
+    let a0_start = x[0];
+    let start_bound = sigma0 * start_scale_bound(k0 - 1);
+    let irls = jet_irls(start_bound);
     // The running intersection of the confidence intervals of (a1, a2).
     let (mut lo, mut hi) = ([f64::NEG_INFINITY; 2], [f64::INFINITY; 2]);
     let mut chosen: Option<([f64; P], f64, usize)> = None;
-    let mut a0_start = 0.0;
 
     for &k in &options.ladder {
         let model = SampleSlice::<JetPoint, P, 1>::new(&samples[..k]);
@@ -367,9 +382,6 @@ fn point_jet<const P: usize>(
         } else {
             residual_mad::<P>(&samples[..k], &xk, &mut s.weights) * dof_correction(k, P)
         };
-        if k == k0 {
-            a0_start = xk[0];
-        }
         let Some(se) = gradient_standard_errors::<P>(&samples[..k], &xk, sigma) else {
             break;
         };
@@ -400,21 +412,30 @@ fn point_jet<const P: usize>(
     if !(len > 0.0 && len.is_finite()) {
         return none;
     }
-    let outlier = is_outlier(a0_start, sigma0 * start_scale_bound(k0 - 1), options)
-        || is_outlier(xk[0], sigma, options);
     JetNormal {
-        normal: if outlier { Vec3::zeros() } else { normal / len },
+        normal: normal / len,
         k,
-        outlier,
+        outlier: false,
         scale: sigma * unit,
+        start_scale: sigma0 * unit,
+        offset: a0_start.abs() * unit,
+        unit,
     }
 }
 
-/// The outlier test of a point whose own residual in a fit is `|a0|` (in the frame's length
-/// unit) at noise scale `sigma` (a robust scale corrected by [`dof_correction`]):
-/// `|a0| > max(threshold sigma, OUTLIER_FLOOR)`.
-fn is_outlier(a0: f64, sigma: f64, options: &JetOptions) -> bool {
-    a0.abs() > (options.outlier_threshold * sigma).max(OUTLIER_FLOOR)
+/// The outlier test of a point with the jet `jet`, among neighbours whose start scales
+/// ([`JetNormal::start_scale`]) have the median `pooled`: its distance to the surface of its
+/// neighbours ([`JetNormal::offset`]) exceeds `max(threshold pooled, OUTLIER_FLOOR unit)`.
+///
+/// The scale is the neighbourhood's, not the point's own: a stray point's own neighbourhood
+/// is sparse and holds other strays, so its own scale is inflated (a point 0.48 off the unit
+/// sphere of `tests/cloud_jet.rs`, noise 0.017, had its own `sigma0` 0.09, which put it at
+/// 2.8 scales), while most of its neighbours are surface points whose scales are the noise.
+/// The median of the smallest neighbourhood's 20 scales is also steadier than one MAD of 19
+/// residuals, which at five scales flagged 0.1% of a Gaussian scan.
+pub fn is_outlier(jet: &JetNormal, pooled: f64, options: &JetOptions) -> bool {
+    jet.unit > 0.0
+        && jet.offset > (options.outlier_threshold * pooled).max(OUTLIER_FLOOR * jet.unit)
 }
 
 /// `1 + 3 x 1.166 / sqrt(n)`: an upper confidence bound, in units of the estimate, on the
@@ -423,10 +444,7 @@ fn is_outlier(a0: f64, sigma: f64, options: &JetOptions) -> bool {
 /// deviation's, whose variance is `sigma^2 / 2n`: `Var(MAD) = 1.36 sigma^2 / n`; Rousseeuw and
 /// Croux, "Alternatives to the median absolute deviation", JASA 88, 1993), so the bound is
 /// three of them above the estimate: 1.80 for the 19 others of the smallest neighbourhood.
-/// The outlier test at the smallest size divides by it: at 19 points a MAD below half the
-/// noise happens about 3% of the time, which at 5 scales would flag a Gaussian point about once
-/// per thousand (measured on a 100,000-point scan of a torus, R = 2, r = 1, noise 0.002 per axis: 104
-/// points flagged without the bound, 13 with it).
+/// The jet's IRLS runs at this bound times the start's scale ([`jet_irls`]).
 fn start_scale_bound(n: usize) -> f64 {
     1.0 + 3.0 * 1.166 / (n.max(1) as f64).sqrt()
 }
@@ -458,21 +476,30 @@ pub const OUTLIER_FLOOR: f64 = 0.1;
 /// and 8 points are enough for a well-conditioned covariance.
 pub const FRAME_POINTS: usize = 8;
 
-/// The jet's IRLS: Geman-McClure at the fixed scale `sigma0` of the start's residuals
-/// ([`band_start`]), no leverage cut, at most [`JET_MAX_ITER`] solves to a relative step of
-/// [`JET_TOL`]; `None` when `sigma0` is 0 (the start is exact on its points and is kept).
+/// The jet's IRLS: Geman-McClure at the fixed scale `scale`, no leverage cut, at most
+/// [`JET_MAX_ITER`] solves to a relative step of [`JET_TOL`]; `None` when `scale` is 0 (the
+/// start is exact on its points and is kept). The scale is the start's (`sigma0`,
+/// [`band_start`]) times its upper bound [`start_scale_bound`], 1.80 `sigma0`.
 ///
 /// Why a fixed scale: the scale is measured where the point's own surface is the clearest
 /// majority, on the points of the smallest neighbourhood within the band of the robust plane.
 /// A scale re-estimated on a larger neighbourhood (the MAD of all its residuals) breaks down
 /// once half of it is on another surface: two sheets `2 h` apart hold about 44 of the 100
 /// nearest points each other's, and an edge of the sheets more.
-fn jet_irls(sigma0: f64) -> Option<Irls<GemanMcClure, FixedScale>> {
-    (sigma0 > 0.0).then(|| Irls {
+///
+/// Why the upper bound: a MAD of 19 residuals is uncertain by 27% (one standard deviation),
+/// and a Geman-McClure scale below the noise down-weights good points and leaves the normal
+/// as noisy as a fit of fewer points. CGAL's `sphere_1k.xyz` (1,050 points, radial noise
+/// 0.0038 on a unit sphere): RMS of `|H| - 1/R` 0.0151 at `sigma0`, 0.0074 at 1.80 `sigma0`
+/// (0.0073 at 2, 0.0058 at 4, 0.0054 by least squares, which a second sheet or stray points
+/// would tilt); the cloud suite's noisy conditions at or below the best plain jet go from 19
+/// to 21 of 25 (docs/clouds.md).
+fn jet_irls(scale: f64) -> Option<Irls<GemanMcClure, FixedScale>> {
+    (scale > 0.0).then(|| Irls {
         max_iter: JET_MAX_ITER,
         tol: JET_TOL,
         leverage: None,
-        ..Irls::new(GemanMcClure::DEFAULT, FixedScale(sigma0))
+        ..Irls::new(GemanMcClure::DEFAULT, FixedScale(scale))
     })
 }
 
