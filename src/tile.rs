@@ -446,7 +446,9 @@ pub fn estimate_mesh_tile(
         // of rings that depends on the tessellation, where the check below bounds a normal's
         // reach by a fixed ring.
         return Err(Error::Unsupported(
-            "mesh tiles with the robust normals: their position jet reads a neighbourhood of              100 vertices, not a fixed ring; tile with another weighting or estimate the whole              mesh"
+            "mesh tiles with the robust normals: their position jet reads a neighbourhood of \
+             100 vertices, not a fixed ring; tile with another weighting or estimate the whole \
+             mesh"
                 .into(),
         ));
     }

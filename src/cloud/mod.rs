@@ -72,7 +72,7 @@
 //!    residuals on the band's `m` points times `sqrt(m / (m - 6))` (the residuals of a
 //!    least-squares fit are shrunk by the fitted unknowns), `sigma0`, measured where the
 //!    point's own surface is the clearest majority. *Fit*: on each size `k` of the ladder
-//!    (default 20, 35, 60, 100) the jet is fitted by IRLS with the Geman-McClure loss at the
+//!    (default 20, 35, 60, 100, 170, 290) the jet is fitted by IRLS with the Geman-McClure loss at the
 //!    fixed scale `1.80 sigma0` ([`crate::robust`], thesis ch. 5; 1.80 is the upper 3-sd
 //!    bound `1 + 3 x 1.166 / sqrt(19)` of a MAD of 19 residuals, Rousseeuw and Croux 1993: a
 //!    scale below the noise down-weights good points), each size from the previous

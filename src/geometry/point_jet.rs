@@ -15,16 +15,22 @@ use crate::robust::{FixedScale, GemanMcClure, Irls, IrlsWorkspace, LinearSample,
 use nalgebra::{SMatrix, SVector};
 
 /// The default ladder of neighbourhood sizes (the point itself included) the jet is fitted
-/// on: 20, 35, 60, 100, a geometric sequence of ratio about 1.7 (the radius grows by about 1.3
-/// per step on a surface).
+/// on: 20, 35, 60, 100, 170, 290, a geometric sequence of ratio about 1.7 (the radius grows by
+/// about 1.3 per step on a surface).
 ///
 /// Why these: the smallest leaves 14 degrees of freedom over the 6 unknowns of the degree-2
 /// jet, so its robust scale and standard errors are usable; starting at 12 (6 left) the
 /// robust fit can lock onto half the points and tilt (measured on the scan-like unit sphere of
 /// 5,000 points at noise 0.25 h_dense, examples/jet_debug.rs, with the frame then taken from
-/// the smallest size: p99 angle error 3.7 degrees from 12, 3.1 from 20). The largest bounds the cost (linear in the sizes) and reaches a radius of
-/// about `5.6 h`.
-pub const DEFAULT_JET_LADDER: [usize; 4] = [20, 35, 60, 100];
+/// the smallest size: p99 angle error 3.7 degrees from 12, 3.1 from 20). The largest reaches a
+/// radius of about `sqrt(290 / pi) h = 9.6 h`; the rule stops below it wherever the bias
+/// shows, so it only sets how far noise can be averaged, and the cost (linear in the sizes).
+/// Measured at commit cf0fef4 with the ladder ending at 100, 170 and 290: on a
+/// 100,000-point torus scan (R = 2, r = 1, noise 0.07 spacings) RMS of `|H|` error 0.0286,
+/// 0.0170, 0.0111 for 10.4, 12.7, 16.7 s end to end; CGAL's sphere_20k 0.548, 0.342, 0.212;
+/// the cloud suite's noisy conditions at or below the best plain jet 21, 22, 22 of 25
+/// (docs/clouds.md).
+pub const DEFAULT_JET_LADDER: [usize; 6] = [20, 35, 60, 100, 170, 290];
 
 /// The default ICI threshold `Γ`: 4.0, the value the adaptive support of the mesh estimator
 /// measured best ([`crate::curvature::Adaptive::DEFAULT_GAMMA`]).

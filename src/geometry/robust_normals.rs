@@ -609,17 +609,25 @@ impl<L: Loss, S: ScaleEstimator> RobustNormals<L, S> {
 }
 
 /// The options of [`RobustNormals`]' default position jet: the point clouds' defaults
-/// ([`JetOptions::default`]: degree 2, the ladder 20, 35, 60, 100 nearest, `Γ = 4`) without
+/// ([`JetOptions::default`]: degree 2, `Γ = 4`) on the ladder [`MESH_JET_LADDER`], without
 /// the outlier test (a mesh's vertices are its surface; with the test, 10% noise flagged 39
 /// of the 11,415 flat vertices of five noisy chamfered boxes, whose jets are then lost).
 /// Degree 3 was measured worse under noise (flat regions 0.44-0.47x area-weighted
 /// against 0.11-0.12x, docs/denoising.md).
 pub fn mesh_jet_options() -> JetOptions {
     JetOptions {
+        ladder: MESH_JET_LADDER.to_vec(),
         outlier_threshold: f64::INFINITY,
         ..JetOptions::default()
     }
 }
+
+/// The neighbourhood sizes of the mesh's position jet: 20, 35, 60, 100 nearest vertices, the
+/// first four of the clouds' [`DEFAULT_JET_LADDER`](point_jet::DEFAULT_JET_LADDER). The
+/// robust normals' figures in docs/denoising.md are measured on it; the clouds' larger sizes
+/// were not measured on meshes, whose tiles bound a normal's reach by the graph ball of the
+/// 100 nearest.
+pub const MESH_JET_LADDER: [usize; 4] = [20, 35, 60, 100];
 
 /// Per-thread working memory of [`RobustNormals::compute`].
 struct Scratch {
