@@ -505,14 +505,23 @@ fn jet_irls(scale: f64) -> Option<Irls<GemanMcClure, FixedScale>> {
         max_iter: JET_MAX_ITER,
         tol: JET_TOL,
         leverage: None,
+        acceleration: crate::robust::Acceleration::ANDERSON,
         ..Irls::new(GemanMcClure::DEFAULT, FixedScale(scale))
     })
 }
 
-/// The IRLS cap of a jet fit: 15 solves. Each size after the first starts from the previous
-/// size's solution, so the iteration starts close to its fixed point; a normal needs the gradient to about
-/// `1e-4` rad, far looser than the curvature fit's `1e-10`.
-pub const JET_MAX_ITER: usize = 15;
+/// The IRLS cap of a jet fit: 5 solves, with Anderson acceleration of depth 3
+/// ([`Acceleration::ANDERSON`](crate::robust::Acceleration::ANDERSON)). Each size after the
+/// first starts from the previous size's solution, and the first from the least-squares start,
+/// so the iteration starts in the basin it ends in. Geman-McClure's IRLS converges linearly
+/// and slowly at a scale near the noise (where `psi'` is negative for part of the points): at
+/// a cap of 15 and a relative step of [`JET_TOL`], 81% to 98% of the fits per size stopped at
+/// the cap (plain, 20,000 points of a torus scan with noise 0.07 spacings), 50% with Anderson.
+/// Measured at commit 1a5eb55 on the 100,000-point torus scan (RMS of `|H|` error, time end
+/// to end): cap 15 plain 0.0111, 16.7 s; 15 with Anderson 0.0099, 16.2 s; 8 with Anderson
+/// 0.0105, 14.8 s; 5 with Anderson 0.0095, 10.4 s. The cloud suite is unchanged within
+/// -0.07..+0.04 of the best jet's RMS per condition, and the outlier and two-sheet tests pass.
+pub const JET_MAX_ITER: usize = 5;
 
 /// The relative step at which a jet fit's IRLS stops: `1e-6` (see [`JET_MAX_ITER`]).
 pub const JET_TOL: f64 = 1e-6;
