@@ -100,7 +100,7 @@ fn geman_mcclure_efficiency(c: f64) -> f64 {
 /// error is a 2-D Gaussian, whose angle's median scales with its deviation, so the squared
 /// ratio of the median angles is the variance ratio: it must stay within `1 / e(1.1) = 2.03`
 /// of the least-squares jet's at the largest size, which the rule reaches on a plane
-/// (measured 1.73; at the start's scale alone, 3.5). The median leaves out the few points whose
+/// (measured 1.75; at the start's scale alone, 3.5). The median leaves out the few points whose
 /// smallest fits tilt and stop the rule early (docs/clouds.md, "Known weakness").
 #[test]
 fn noisy_plane_normals_keep_the_least_squares_efficiency() {
