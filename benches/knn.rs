@@ -4,7 +4,9 @@
 //! The cloud: 1,000,000 points sampled uniformly (by area) on a torus (c = 1, a = 0.35), a
 //! surface-like distribution as a scan would give. `all_k_nearest(7)` returns each point
 //! itself plus its 6 nearest other points (the thesis's K = 6 core); `all_k_nearest(6)` is
-//! measured too, and, for information, the whole normal pipeline (`prepare_cloud`, k = 12).
+//! measured too. The normal pipeline (`prepare_cloud`: normals and their orientation) is
+//! measured on the first 100,000 of those points with PCA (k = 12) and with the default robust
+//! jet, the PCA run being the jet's baseline in the same run.
 //! Run: `cargo bench --bench knn` (uses a 2-thread rayon pool).
 
 use std::f64::consts::PI;
@@ -63,13 +65,18 @@ fn bench_knn(cr: &mut Criterion) {
     });
     g.finish();
 
-    // For information: PCA normals with the default k = 12 plus MST orientation, 1M points.
-    let cloud = curvest::geometry::PointCloud::new(pts, None).unwrap();
-    let opts = curvest::cloud::CloudNormalOptions::default();
-    let mut g = cr.benchmark_group("normals_1M_2threads");
+    // The normal pipeline on 100,000 points of the same cloud: PCA (k = 12) and the jet.
+    let cloud = curvest::geometry::PointCloud::new(pts[..100_000].to_vec(), None).unwrap();
+    let pca = curvest::cloud::CloudNormalOptions::default()
+        .with_method(curvest::cloud::NormalMethod::Pca);
+    let jet = curvest::cloud::CloudNormalOptions::default();
+    let mut g = cr.benchmark_group("normals_100k_2threads");
     g.sample_size(10);
-    g.bench_function("prepare_cloud_k12", |b| {
-        b.iter(|| pool.install(|| black_box(curvest::cloud::prepare_cloud(&cloud, &opts).unwrap())))
+    g.bench_function("prepare_cloud_pca_k12", |b| {
+        b.iter(|| pool.install(|| black_box(curvest::cloud::prepare_cloud(&cloud, &pca).unwrap())))
+    });
+    g.bench_function("prepare_cloud_jet", |b| {
+        b.iter(|| pool.install(|| black_box(curvest::cloud::prepare_cloud(&cloud, &jet).unwrap())))
     });
     g.finish();
 }
