@@ -76,7 +76,8 @@
 //!    fixed scale `1.80 sigma0` ([`crate::robust`], thesis ch. 5; 1.80 is the upper 3-sd
 //!    bound `1 + 3 x 1.166 / sqrt(19)` of a MAD of 19 residuals, Rousseeuw and Croux 1993: a
 //!    scale below the noise down-weights good points), each size from the previous
-//!    size's fit; `sigma0 = 0` (the start is exact on its points) keeps the start. A scale
+//!    size's fit, 5 solves with Anderson acceleration (the iteration converges slowly near
+//!    the noise scale; [`JET_MAX_ITER`]); `sigma0 = 0` (the start is exact on its points) keeps the start. A scale
 //!    re-estimated on a large neighbourhood would break down where half of it is on another
 //!    sheet (two sheets `2 h` apart share about 44 of the 100 nearest).
 //! 3. **Scale.** The normal of the graph at `p` is `(-a1, -a2, 1)` normalised. Its error is a

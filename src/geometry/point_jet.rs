@@ -216,7 +216,9 @@ pub struct JetNormal {
     pub normal: Vec3,
     /// The chosen neighbourhood size (0 without a fit).
     pub k: usize,
-    /// The point lies farther from its fitted surface than the outlier threshold allows.
+    /// The point lies farther from the surface of its neighbours than the outlier threshold
+    /// allows ([`is_outlier`]). The test needs the neighbours' jets, so it is set by
+    /// [`crate::cloud::jet_normals`] after all of them; a single fit leaves it `false`.
     pub outlier: bool,
     /// The chosen fit's robust residual scale, in the points' length unit (0 without a fit):
     /// the noise of the positions along the normal, where the jet is the surface.
