@@ -46,7 +46,7 @@ pub fn jet_normals(
     };
     let options = &options;
     let kmax = options.max_k();
-    let out = (0..points.len())
+    let mut out = (0..points.len())
         .into_par_iter()
         .map_init(Scratch::default, |s, i| {
             tree.k_nearest_into(&points[i], kmax, &mut s.hits);
@@ -62,7 +62,9 @@ pub fn jet_normals(
     if options.outlier_threshold.is_infinite() {
         return Ok(out);
     }
-    // The outlier test, against the median start scale of the smallest neighbourhood.
+    // The outlier test, against the median start scale of the smallest neighbourhood. It
+    // queries the 20 nearest again: keeping the first query's would hold 80 bytes a point for
+    // a query that costs about 2% of the jets.
     let k0 = options.ladder[0];
     let flags: Vec<bool> = (0..points.len())
         .into_par_iter()
@@ -77,7 +79,6 @@ pub fn jet_normals(
             },
         )
         .collect();
-    let mut out = out;
     for (j, o) in out.iter_mut().zip(flags) {
         if o {
             j.outlier = true;
