@@ -1251,10 +1251,19 @@ fn compute_estimate(
                 format!("estimating curvature ({})", estimator.name()),
             );
             let field = pool.install(|| -> Result<CurvatureField> {
-                let g = pipeline.geometry(m, oriented.as_ref(), topology.take(), None)?;
+                let split = pipeline.fans(m, &mut topology);
+                let m = split.as_ref().map_or(m, |s| &s.mesh);
+                let g = pipeline.geometry(
+                    m,
+                    oriented.as_ref(),
+                    split.as_ref(),
+                    topology.take(),
+                    None,
+                )?;
                 clock.lap(2);
                 let mut field = estimator.estimate(Surface::Mesh(&g))?;
-                let flagged = pipeline.finish(&mut field, &g, oriented.as_ref());
+                let (flagged, _) =
+                    pipeline.finish(&mut field, &g, oriented.as_ref(), split.as_ref());
                 let thin = field.status.iter().filter(|&&s| s == Status::Thin).count();
                 if thin > 0 {
                     eprintln!(
@@ -1266,8 +1275,9 @@ fn compute_estimate(
                 if flagged > 0 {
                     eprintln!(
                         "warning: {flagged} estimated vertices are non-manifold (several fans, or \
-                         on an edge of more than two faces): their estimate mixes the sheets that \
-                         meet there (status non-manifold)"
+                         on an edge of more than two faces): each is estimated on the sheet of its \
+                         largest fan, or mixes the sheets where they are joined round it (status \
+                         non-manifold)"
                     );
                 }
                 Ok(field)

@@ -1,21 +1,26 @@
 //! The estimate of a whole surface as `curvest estimate` runs it, in one place for the command
 //! line and the Python bindings, so that both give the same numbers bit for bit.
 //!
-//! **A mesh** ([`MeshPipeline`]) goes through four stages:
+//! **A mesh** ([`MeshPipeline`]) goes through five stages:
 //! 1. [`MeshPipeline::orient`]: every connected component's faces are made coherent
 //!    ([`orient`]: closed components outward, open ones by the majority of the input's
 //!    winding), unless the pipeline keeps the input's winding;
-//! 2. [`MeshPipeline::geometry`]: vertex normals by the chosen [`NormalWeighting`] (or the
+//! 2. [`MeshPipeline::fans`]: a vertex whose faces form several fans (sheets meeting at a
+//!    vertex, or on an edge of more than two faces) is split into one vertex per fan
+//!    ([`split_fans`]), so that each sheet is estimated as a surface of its own;
+//! 3. [`MeshPipeline::geometry`]: vertex normals by the chosen [`NormalWeighting`] (or the
 //!    given ones), with the vertices of a non-orientable component's seam taking their own
 //!    fan's normal ([`local_fan_normal`]);
-//! 3. the estimator on [`Surface::Mesh`];
-//! 4. [`MeshPipeline::finish`]: the statuses `non-orientable` (vertices of a non-orientable
-//!    component, whose sign follows a local orientation) and `non-manifold` (several fans, or
-//!    an edge of more than two faces: the estimate mixes the sheets that meet there), and the
-//!    derivatives by [`derivative::fit_derivatives_from_field`] when asked for and the method
-//!    gives none.
+//! 4. the estimator on [`Surface::Mesh`];
+//! 5. [`MeshPipeline::finish`]: the derivatives by [`derivative::fit_derivatives_from_field`]
+//!    when asked for and the method gives none; the split vertices' rows taken out (the
+//!    input vertex's row is its largest fan's, [`MeshRun::fans`] holds the others); and the
+//!    statuses `non-orientable` (vertices of a non-orientable component, whose sign follows a
+//!    local orientation) and `non-manifold` (several fans, or an edge of more than two faces:
+//!    the row is the estimate of its largest fan's sheet where the fans were split, and mixes
+//!    the sheets where they could not be).
 //!
-//! [`MeshPipeline::run`] does the four in a row; the command line calls them one by one to
+//! [`MeshPipeline::run`] does the five in a row; the command line calls them one by one to
 //! time each.
 //!
 //! **A point cloud** ([`CloudPipeline`]): unit normals by [`prepare_cloud`] (the given ones
@@ -27,7 +32,7 @@
 use crate::cloud::{prepare_cloud, CloudNormalOptions, NormalReport, PreparedCloud};
 use crate::curvature::{derivative, CurvatureEstimator, Surface};
 use crate::field::{Column, CurvatureField, Status};
-use crate::geometry::fans::non_manifold_vertices;
+use crate::geometry::fans::{non_manifold_vertices, split_fans, FanSplit};
 use crate::geometry::orient::{local_fan_normal, orient, Oriented};
 use crate::geometry::{MeshGeometry, NormalWeighting, PointCloud, Topology, TriMesh, Vec3};
 use crate::{Error, Result};
@@ -65,6 +70,20 @@ pub struct MeshRun<'m> {
     pub oriented: Option<Oriented<'m>>,
     /// The estimated vertices flagged `non-manifold`.
     pub non_manifold: usize,
+    /// The fans that did not keep their vertex's row, where vertices were split
+    /// ([`MeshPipeline::fans`]).
+    pub fans: Option<FanEstimates>,
+}
+
+/// The estimates of the split vertices' further fans ([`split_fans`]): the fans that did not
+/// keep their input vertex's index, each estimated on its own sheet.
+#[derive(Clone, Debug)]
+pub struct FanEstimates {
+    /// The split: the split mesh and each of its vertices' input vertex.
+    pub split: FanSplit,
+    /// Row `i` is the estimate at the split mesh's vertex `split.input_vertices() + i`, a fan
+    /// of the input vertex `split.origin[split.input_vertices() + i]`.
+    pub field: CurvatureField,
 }
 
 impl MeshPipeline {
@@ -98,24 +117,44 @@ impl MeshPipeline {
         (Some(oriented), unchanged.then_some(topology))
     }
 
-    /// Stage 2: the geometry of `mesh` (the oriented mesh when stage 1 ran; `topology` its
-    /// topology when stage 1 gave one): the given unit normals, else normals by the weighting;
-    /// seam vertices of a non-orientable component take their own fan's normal, with the sign
-    /// of the one they had.
+    /// Stage 2: the split of the vertices of several fans of `mesh` (the oriented mesh when
+    /// stage 1 ran), `None` when it has none ([`split_fans`]). `topology` is `mesh`'s when
+    /// given and is computed otherwise; it is left for stage 3 when nothing is split and
+    /// emptied when the split mesh replaces `mesh`.
+    pub fn fans(&self, mesh: &TriMesh, topology: &mut Option<Topology>) -> Option<FanSplit> {
+        let split = split_fans(mesh, topology.get_or_insert_with(|| Topology::new(mesh)));
+        if split.is_some() {
+            *topology = None;
+        }
+        split
+    }
+
+    /// Stage 3: the geometry of `mesh` (the split mesh when stage 2 split vertices, else the
+    /// oriented mesh when stage 1 ran; `topology` its topology when an earlier stage gave
+    /// one): the given unit normals (one per input vertex, copied to its fans), else normals
+    /// by the weighting; seam vertices of a non-orientable component take their own fan's
+    /// normal, with the sign of the one they had.
     pub fn geometry<'m>(
         &self,
         mesh: &'m TriMesh,
         oriented: Option<&Oriented<'_>>,
+        split: Option<&FanSplit>,
         topology: Option<Topology>,
         given: Option<Vec<Vec3>>,
     ) -> Result<MeshGeometry<'m>> {
         let topology = topology.unwrap_or_else(|| Topology::new(mesh));
+        let input = |v: usize| split.map_or(v, |s| s.origin[v] as usize);
+        let given = given.map(|n| {
+            (0..mesh.vertex_count())
+                .map(|v| n.get(input(v)).copied().unwrap_or_else(Vec3::zeros))
+                .collect::<Vec<_>>()
+        });
         let mut g = match given {
             Some(n) => MeshGeometry::with_topology_and_normals(mesh, topology, n)?,
             None => MeshGeometry::with_topology(mesh, topology, self.weighting),
         };
         if let Some(o) = oriented {
-            for (v, _) in o.seam_vertex.iter().enumerate().filter(|(_, &s)| s) {
+            for v in (0..mesh.vertex_count()).filter(|&v| o.seam_vertex[input(v)]) {
                 let n = local_fan_normal(g.mesh, &g.topology, v);
                 let old = g.vertex_normals[v];
                 g.vertex_normals[v] = if n.dot(&old) < 0.0 { -n } else { n };
@@ -124,33 +163,46 @@ impl MeshPipeline {
         Ok(g)
     }
 
-    /// Stage 4: the statuses of the orientation and of non-manifold vertices, and the
-    /// derivatives when asked for; returns the number of estimated vertices flagged
-    /// `non-manifold`.
+    /// Stage 5: the derivatives when asked for; the rows of the split vertices' further fans
+    /// taken out of `field` (which then has one row per input vertex); the statuses of the
+    /// orientation and of non-manifold vertices (the further fans' rows are all
+    /// `non-manifold` where estimated). Returns the number of estimated input vertices flagged
+    /// `non-manifold`, and the further fans' rows ([`FanEstimates::field`]).
     pub fn finish(
         &self,
         field: &mut CurvatureField,
         g: &MeshGeometry<'_>,
         oriented: Option<&Oriented<'_>>,
-    ) -> usize {
-        if let Some(o) = oriented {
-            field.flag(&o.non_orientable_vertex, Status::NonOrientable);
-        }
-        field.flag(
-            &non_manifold_vertices(g.mesh, &g.topology),
-            Status::NonManifold,
-        );
+        split: Option<&FanSplit>,
+    ) -> (usize, Option<CurvatureField>) {
         if self.derivatives && field.derivatives.is_none() {
             field.derivatives = Some(derivative::fit_derivatives_from_field(g, field));
         }
-        field
+        let (non_manifold, rest) = match split {
+            Some(split) => {
+                let mut rest = field.split_off(split.input_vertices());
+                rest.flag(&vec![true; rest.len()], Status::NonManifold);
+                (split.non_manifold.clone(), Some(rest))
+            }
+            // Without a split, a vertex is non-manifold only on an edge of more than two faces.
+            None if g.topology.edges.iter().any(|e| e.face_count > 2) => {
+                (non_manifold_vertices(g.mesh, &g.topology), None)
+            }
+            None => (Vec::new(), None),
+        };
+        if let Some(o) = oriented {
+            field.flag(&o.non_orientable_vertex, Status::NonOrientable);
+        }
+        field.flag(&non_manifold, Status::NonManifold);
+        let count = field
             .status
             .iter()
             .filter(|&&s| s == Status::NonManifold)
-            .count()
+            .count();
+        (count, rest)
     }
 
-    /// The four stages in a row, in the caller's rayon context. `given` are unit vertex
+    /// The five stages in a row, in the caller's rayon context. `given` are unit vertex
     /// normals that replace the weighting's (a zero vector: no normal).
     pub fn run<'m>(
         &self,
@@ -158,15 +210,22 @@ impl MeshPipeline {
         mesh: &'m TriMesh,
         given: Option<Vec<Vec3>>,
     ) -> Result<MeshRun<'m>> {
-        let (oriented, topology) = self.orient(mesh);
+        let (oriented, mut topology) = self.orient(mesh);
         let m = oriented.as_ref().map_or(mesh, |o| &*o.mesh);
-        let g = self.geometry(m, oriented.as_ref(), topology, given)?;
+        let split = self.fans(m, &mut topology);
+        let m = split.as_ref().map_or(m, |s| &s.mesh);
+        let g = self.geometry(m, oriented.as_ref(), split.as_ref(), topology, given)?;
         let mut field = estimator.estimate(Surface::Mesh(&g))?;
-        let non_manifold = self.finish(&mut field, &g, oriented.as_ref());
+        let (non_manifold, rest) = self.finish(&mut field, &g, oriented.as_ref(), split.as_ref());
+        drop(g);
+        let fans = split
+            .zip(rest)
+            .map(|(split, field)| FanEstimates { split, field });
         Ok(MeshRun {
             field,
             oriented,
             non_manifold,
+            fans,
         })
     }
 }

@@ -346,7 +346,8 @@ fn surface_stats<'py>(
                         .with_keep_orientation(run.keep_orientation);
                     let (oriented, topology) = pipeline.orient(mesh);
                     let m = oriented.as_ref().map_or(mesh, |o| &*o.mesh);
-                    let g = pipeline.geometry(m, oriented.as_ref(), topology, given.clone())?;
+                    let g =
+                        pipeline.geometry(m, oriented.as_ref(), None, topology, given.clone())?;
                     fit.surface_stats_mesh(&g)
                 }
                 Input::Cloud(cloud) => {

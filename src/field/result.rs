@@ -23,7 +23,10 @@ pub enum Status {
     /// global meaning (see [`crate::geometry::orient`]).
     NonOrientable,
     /// Estimated at a non-manifold vertex: its faces form several fans, or it lies on an edge
-    /// shared by more than two faces. The support mixes the sheets that meet there, so the
+    /// shared by more than two faces. Where its faces form several fans, the vertex is split
+    /// into one per fan ([`crate::geometry::fans::split_fans`]) and the value is that of its
+    /// largest fan's sheet alone; where they form one fan (the sheets of an edge of more than
+    /// two faces joined round the vertex by other edges), the support mixes the sheets and the
     /// value describes none of them alone (see docs/robustness.md, "Non-manifold input").
     NonManifold,
     /// A point of a cloud that lies farther from the surface its neighbours define than their
@@ -276,6 +279,33 @@ impl CurvatureField {
     /// Whether the field has no rows.
     pub fn is_empty(&self) -> bool {
         self.values.is_empty()
+    }
+
+    /// Splits the field at row `at`: `self` keeps rows `..at`, the returned field holds rows
+    /// `at..` (every column, derivative and standard error with its row). `at` past the end
+    /// leaves `self` whole and returns an empty field with the same columns.
+    pub fn split_off(&mut self, at: usize) -> CurvatureField {
+        let at = at.min(self.len());
+        CurvatureField {
+            values: self.values.split_off(at),
+            status: self.status.split_off(at),
+            derivatives: self
+                .derivatives
+                .as_mut()
+                .map(|d| d.split_off(at.min(d.len()))),
+            diagnostics: self
+                .diagnostics
+                .iter_mut()
+                .map(|c| Column {
+                    name: c.name.clone(),
+                    values: c.values.split_off(at.min(c.values.len())),
+                })
+                .collect(),
+            uncertainty: self
+                .uncertainty
+                .as_mut()
+                .map(|u| u.split_off(at.min(u.len()))),
+        }
     }
 
     /// Sets the status of every vertex `v` with `which[v]` that has an estimate to `status`
