@@ -71,8 +71,9 @@ enum BenchCommand {
     /// --out.
     Clouds(CloudsCliArgs),
     /// The speed bench (issue 28): the whole `estimate` process (binary PLY in, CSV out) per
-    /// method on regular tori of the given sizes, one child process per run; prints the stage
-    /// times, throughput and peak memory, and writes them to OUT/speed.md.
+    /// method on regular tori of the given sizes, clean or noisy, and on point clouds of their
+    /// vertices, one child process per run; prints the stage times, throughput and peak
+    /// memory, and writes them to OUT/speed.md.
     Speed(SpeedCliArgs),
     /// One run of the speed bench: `estimate` with the same options, then one line of stage
     /// times and peak memory on stdout.
@@ -166,9 +167,15 @@ fn bench_stability(a: &StabilityCliArgs) -> Result<()> {
 
 #[derive(Args, Debug)]
 struct SpeedCliArgs {
-    /// Comma-separated face counts (each the nearest regular torus, a `2n x n` grid).
+    /// Comma-separated sizes: face counts of the meshes (each the nearest regular torus, a
+    /// `2n x n` grid), point counts of the cloud.
     #[arg(long, default_value = "10000,100000")]
     sizes: String,
+    /// Comma-separated inputs: `torus` (clean), `noisy-torus` (Gaussian noise of 1% of the
+    /// median edge), `cloud` (the noisy torus's vertices, no normals; methods that take no
+    /// cloud are left out).
+    #[arg(long, default_value = "torus")]
+    shapes: String,
     /// Comma-separated methods (`estimate --method` names; `m-estimation+fixed` and
     /// `m-estimation+adaptive` set `--support`).
     #[arg(long, default_value = "one-ring,m-estimation+fixed,m-estimation")]
@@ -176,7 +183,7 @@ struct SpeedCliArgs {
     /// Worker threads of each run (default: all cores).
     #[arg(long, value_parser = clap::value_parser!(u32).range(1..))]
     threads: Option<u32>,
-    /// Output folder: the meshes (torus-FACES.ply, kept for other tools and profilers) and
+    /// Output folder: the inputs (INPUT-SIZE.ply, kept for other tools and profilers) and
     /// speed.md.
     #[arg(long)]
     out: PathBuf,
@@ -220,7 +227,7 @@ fn speed_method(spec: &str) -> Result<(String, Option<String>)> {
 
 /// `curvest bench speed`.
 fn bench_speed(a: &SpeedCliArgs) -> Result<()> {
-    use curvest::eval::speed::{speed_table, speed_torus, SpeedRecord, SpeedRun};
+    use curvest::eval::speed::{speed_table, SpeedRecord, SpeedRun, SpeedShape};
     let sizes: Vec<usize> = a
         .sizes
         .split(',')
@@ -232,23 +239,56 @@ fn bench_speed(a: &SpeedCliArgs) -> Result<()> {
         .split(',')
         .map(|m| Ok((m.trim().to_string(), speed_method(m.trim())?)))
         .collect::<Result<_>>()?;
+    let shapes: Vec<SpeedShape> = a
+        .shapes
+        .split(',')
+        .map(|s| SpeedShape::from_name(s.trim()))
+        .collect::<Option<_>>()
+        .ok_or_else(|| {
+            usage(format!(
+                "--shapes `{}`: not a list of torus, noisy-torus, cloud",
+                a.shapes
+            ))
+        })?;
     std::fs::create_dir_all(&a.out)
         .with_context(|| format!("cannot create {}", a.out.display()))?;
     let exe = std::env::current_exe().context("cannot find the curvest binary")?;
     let mut records = Vec::new();
-    for &size in &sizes {
-        let m = speed_torus(size)?;
-        let (faces, vertices) = (m.mesh.face_count(), m.mesh.vertex_count());
-        let ply = a.out.join(format!("torus-{faces}.ply"));
-        io::write_ply_path(
-            &ply,
-            &PlyGeometry::mesh(&m.mesh),
-            None,
-            PlyEncoding::BinaryLittleEndian,
-        )?;
-        drop(m);
+    for (shape, size) in shapes
+        .iter()
+        .flat_map(|&shape| sizes.iter().map(move |&size| (shape, size)))
+    {
+        let m = shape.build(size)?;
+        let vertices = m.mesh.vertex_count();
+        let faces = if shape.is_cloud() {
+            vertices
+        } else {
+            m.mesh.face_count()
+        };
+        let ply = a.out.join(format!("{}-{faces}.ply", shape.name()));
+        if shape.is_cloud() {
+            let cloud = curvest::geometry::PointCloud::new(m.mesh.positions, None)?;
+            io::write_ply_path(
+                &ply,
+                &PlyGeometry::cloud(&cloud),
+                None,
+                PlyEncoding::BinaryLittleEndian,
+            )?;
+        } else {
+            io::write_ply_path(
+                &ply,
+                &PlyGeometry::mesh(&m.mesh),
+                None,
+                PlyEncoding::BinaryLittleEndian,
+            )?;
+        }
         let csv = a.out.join("speed-run.csv");
         for (label, (name, support)) in &methods {
+            let takes_clouds = curvest::curvature::registry::create(name, &Default::default())
+                .is_ok_and(|e| e.supports_clouds());
+            if shape.is_cloud() && !takes_clouds {
+                continue;
+            }
             let mut cmd = std::process::Command::new(&exe);
             cmd.args(["bench", "speed-run", "-q", "--method", name])
                 .arg(&ply)
@@ -277,11 +317,13 @@ fn bench_speed(a: &SpeedCliArgs) -> Result<()> {
             };
             if !a.quiet {
                 eprintln!(
-                    "{faces} faces, {label}: {process_seconds:.3} s, peak {:.0} MB",
+                    "{} {faces}, {label}: {process_seconds:.3} s, peak {:.0} MB",
+                    shape.name(),
                     run.peak() as f64 * 1024.0 / 1e6
                 );
             }
             records.push(SpeedRecord {
+                shape,
                 method: label.clone(),
                 faces,
                 vertices,
