@@ -50,7 +50,8 @@ pub struct ValidationReport {
     /// Edges shared by more than two faces.
     pub non_manifold_edges: usize,
     /// Used vertices whose faces do not form one fan (disc or half-disc), or that lie on a
-    /// non-manifold edge.
+    /// non-manifold edge ([`super::fans::non_manifold_vertices`]: whatever the winding; the
+    /// faces' winding is counted in [`ValidationReport::inconsistent_edges`]).
     pub non_manifold_vertices: usize,
     /// Edges shared by two faces that traverse it in the same direction (neighbouring faces
     /// with inconsistent orientation).
@@ -177,8 +178,13 @@ pub fn validate_mesh(mesh: &TriMesh, topology: &Topology) -> ValidationReport {
         ..q
     });
     let unreferenced = used.iter().filter(|&&u| !u).count();
-    let non_manifold_vertices = (0..nv)
-        .filter(|&v| used[v] && !topology.is_manifold_vertex(v))
+    // The rule of `estimate` ([`super::fans`]): whatever the winding, so that an inconsistently
+    // wound manifold mesh is not reported as non-manifold (its inconsistent edges are counted
+    // below).
+    let non_manifold_vertices = super::fans::non_manifold_vertices(mesh, topology)
+        .iter()
+        .zip(&used)
+        .filter(|&(&bad, &u)| bad && u)
         .count();
 
     // Boundary loops: components of the boundary-edge graph (union-find over its vertices).
@@ -367,6 +373,37 @@ mod tests {
     fn report(positions: Vec<Point3>, triangles: Vec<[u32; 3]>) -> ValidationReport {
         let m = TriMesh::new(positions, triangles).unwrap();
         validate_mesh(&m, &Topology::new(&m))
+    }
+
+    /// A closed octahedron with one face reversed is manifold: its winding shows in the
+    /// inconsistent edges (the reversed face's three), not in the non-manifold vertices.
+    #[test]
+    fn a_reversed_face_is_an_inconsistency_not_a_non_manifold_vertex() {
+        let p = |x, y, z| Point3::new(x, y, z);
+        let v = vec![
+            p(1., 0., 0.),
+            p(-1., 0., 0.),
+            p(0., 1., 0.),
+            p(0., -1., 0.),
+            p(0., 0., 1.),
+            p(0., 0., -1.),
+        ];
+        let mut t = vec![
+            [0, 2, 4],
+            [2, 1, 4],
+            [1, 3, 4],
+            [3, 0, 4],
+            [2, 0, 5],
+            [1, 2, 5],
+            [3, 1, 5],
+            [0, 3, 5],
+        ];
+        assert_eq!(report(v.clone(), t.clone()).inconsistent_edges, 0);
+        t[0] = [0, 4, 2];
+        let r = report(v, t);
+        assert_eq!(r.inconsistent_edges, 3);
+        assert_eq!(r.non_manifold_vertices, 0);
+        assert_eq!(r.non_manifold_edges, 0);
     }
 
     /// A closed tetrahedron, outward oriented.
