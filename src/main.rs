@@ -1194,11 +1194,31 @@ fn compute_estimate(
     estimator: &dyn CurvatureEstimator,
     clock: &mut Clock,
 ) -> Result<Computed> {
-    let (loaded, _) = load_with_progress(&args.input, args.drop_non_finite, args.quiet)?;
+    let (mut loaded, _) = load_with_progress(&args.input, args.drop_non_finite, args.quiet)?;
     clock.lap(0);
     if !args.quiet {
         eprint!("{}", loaded.notes);
     }
+    // An extent near the ends of the double range is estimated in a unit of a power of two
+    // (curvest::geometry::scale); the file's positions come back before the output.
+    fn positions(shape: &mut Shape) -> &mut Vec<curvest::geometry::Point3> {
+        match shape {
+            Shape::Mesh(m) => &mut m.positions,
+            Shape::Cloud(c) => &mut c.positions,
+        }
+    }
+    let unit = curvest::geometry::scale::unit_scale(positions(&mut loaded.shape)).map(|s| {
+        let p = positions(&mut loaded.shape);
+        let original = std::mem::replace(p, curvest::geometry::scale::scaled(p, s));
+        if !args.quiet {
+            eprintln!(
+                "note: the extent of the coordinates is near the ends of the double range: \
+                 estimated in a unit 2^{} times the file's, the output is in the file's units",
+                -(s.log2().round() as i64)
+            );
+        }
+        (s, original)
+    });
     let as_cloud: Option<PointCloud> = match &loaded.shape {
         Shape::Cloud(_) => None,
         Shape::Mesh(m) if args.as_cloud => {
@@ -1330,6 +1350,9 @@ fn compute_estimate(
         (Shape::Cloud(_), None) => unreachable!("a cloud always takes the cloud path"),
     };
     let mut field = field;
+    if let Some((s, _)) = &unit {
+        field.scale_lengths(1.0 / s);
+    }
     let n = loaded.shape.vertex_count();
     anyhow::ensure!(
         field.len() == n,
@@ -1356,14 +1379,28 @@ fn compute_estimate(
     if let Some(kept) = &loaded.notes.kept_vertices {
         field.diagnostics.push(Column {
             name: "file_vertex".into(),
+            length_power: 0,
             values: kept.iter().map(|&i| Some(i as f64)).collect(),
         });
     }
     clock.lap(3);
-    let oriented = oriented.and_then(|o| match o.mesh {
+    let mut oriented = oriented.and_then(|o| match o.mesh {
         std::borrow::Cow::Owned(m) => Some(m),
         std::borrow::Cow::Borrowed(_) => None,
     });
+    let mut as_cloud = as_cloud;
+    if let Some((_, original)) = unit {
+        for p in [
+            as_cloud.as_mut().map(|c| &mut c.positions),
+            oriented.as_mut().map(|m| &mut m.positions),
+        ]
+        .into_iter()
+        .flatten()
+        {
+            p.clone_from(&original);
+        }
+        *positions(&mut loaded.shape) = original;
+    }
     Ok(Computed {
         loaded,
         as_cloud,

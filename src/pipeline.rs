@@ -34,8 +34,10 @@ use crate::curvature::{derivative, CurvatureEstimator, Surface};
 use crate::field::{Column, CurvatureField, Status};
 use crate::geometry::fans::{non_manifold_vertices, split_fans, FanSplit};
 use crate::geometry::orient::{local_fan_normal, orient, Oriented};
+use crate::geometry::scale::{self, unit_scale};
 use crate::geometry::{MeshGeometry, NormalWeighting, PointCloud, Topology, TriMesh, Vec3};
 use crate::{Error, Result};
+use std::borrow::Cow;
 
 /// The mesh path's options: `curvest estimate`'s `--normals`, `--keep-orientation` and
 /// `--derivatives`.
@@ -204,7 +206,55 @@ impl MeshPipeline {
 
     /// The five stages in a row, in the caller's rayon context. `given` are unit vertex
     /// normals that replace the weighting's (a zero vector: no normal).
+    ///
+    /// A mesh whose extent is near the ends of the double range is estimated in a unit of a
+    /// power of two and its curvature scaled back ([`crate::geometry::scale`]); the returned
+    /// meshes have the input's positions.
     pub fn run<'m>(
+        &self,
+        estimator: &dyn CurvatureEstimator,
+        mesh: &'m TriMesh,
+        given: Option<Vec<Vec3>>,
+    ) -> Result<MeshRun<'m>> {
+        let Some(s) = unit_scale(&mesh.positions) else {
+            return self.run_in_units(estimator, mesh, given);
+        };
+        let scaled = TriMesh {
+            positions: scale::scaled(&mesh.positions, s),
+            triangles: mesh.triangles.clone(),
+        };
+        let run = self.run_in_units(estimator, &scaled, given)?;
+        let mut field = run.field;
+        field.scale_lengths(1.0 / s);
+        let oriented = run.oriented.map(|o| Oriented {
+            mesh: match o.mesh {
+                Cow::Borrowed(_) => Cow::Borrowed(mesh),
+                Cow::Owned(m) => Cow::Owned(TriMesh {
+                    positions: mesh.positions.clone(),
+                    triangles: m.triangles,
+                }),
+            },
+            report: o.report,
+            non_orientable_vertex: o.non_orientable_vertex,
+            seam_vertex: o.seam_vertex,
+        });
+        let fans = run.fans.map(|mut f| {
+            f.field.scale_lengths(1.0 / s);
+            for (p, &o) in f.split.mesh.positions.iter_mut().zip(&f.split.origin) {
+                *p = mesh.positions[o as usize];
+            }
+            f
+        });
+        Ok(MeshRun {
+            field,
+            oriented,
+            non_manifold: run.non_manifold,
+            fans,
+        })
+    }
+
+    /// [`MeshPipeline::run`] in the mesh's own units.
+    fn run_in_units<'m>(
         &self,
         estimator: &dyn CurvatureEstimator,
         mesh: &'m TriMesh,
@@ -308,6 +358,7 @@ impl CloudPipeline {
         for (axis, name) in ["nx", "ny", "nz"].iter().enumerate() {
             field.diagnostics.push(Column {
                 name: (*name).into(),
+                length_power: 0,
                 values: normals
                     .iter()
                     .map(|v| (*v != Vec3::zeros()).then_some(v[axis]))
@@ -322,7 +373,26 @@ impl CloudPipeline {
     }
 
     /// The two stages in a row, in the caller's rayon context.
+    ///
+    /// A cloud whose extent is near the ends of the double range is estimated in a unit of a
+    /// power of two and its curvature scaled back ([`crate::geometry::scale`]).
     pub fn run(&self, estimator: &dyn CurvatureEstimator, cloud: &PointCloud) -> Result<CloudRun> {
+        if let Some(s) = unit_scale(&cloud.positions) {
+            let scaled =
+                PointCloud::new(scale::scaled(&cloud.positions, s), cloud.normals.clone())?;
+            let mut run = self.run_in_units(estimator, &scaled)?;
+            run.field.scale_lengths(1.0 / s);
+            return Ok(run);
+        }
+        self.run_in_units(estimator, cloud)
+    }
+
+    /// [`CloudPipeline::run`] in the cloud's own units.
+    fn run_in_units(
+        &self,
+        estimator: &dyn CurvatureEstimator,
+        cloud: &PointCloud,
+    ) -> Result<CloudRun> {
         let prepared = self.prepare(estimator, cloud)?;
         self.estimate(estimator, prepared)
     }

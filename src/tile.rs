@@ -142,6 +142,7 @@ fn rows_of(field: &CurvatureField, rows: &[u32]) -> CurvatureField {
             .iter()
             .map(|c| Column {
                 name: c.name.clone(),
+                length_power: c.length_power,
                 values: rows.iter().map(|i| c.values[pick(i)]).collect(),
             })
             .collect(),

@@ -316,10 +316,12 @@ fn sample_field(n: usize) -> CurvatureField {
     );
     f.diagnostics.push(Column {
         name: "iterations".into(),
+        length_power: 0,
         values: (0..n).map(|i| (i != 1).then_some(i as f64)).collect(),
     });
     f.diagnostics.push(Column {
         name: "bad value".into(),
+        length_power: 0,
         values: vec![Some(f64::NAN); n],
     });
     f

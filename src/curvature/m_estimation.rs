@@ -2171,8 +2171,9 @@ pub(crate) fn field_from_robust(
             *st = *s;
         }
     }
-    let col = |name: &str, f: &dyn Fn(&RobustFit) -> Option<f64>| Column {
+    let col = |name: &str, power: i32, f: &dyn Fn(&RobustFit) -> Option<f64>| Column {
         name: name.to_string(),
+        length_power: power,
         values: fits
             .iter()
             .zip(&field.values)
@@ -2181,14 +2182,14 @@ pub(crate) fn field_from_robust(
             .collect(),
     };
     field.diagnostics = vec![
-        col("iterations", &|f| f.report.map(|r| r.iterations as f64)),
-        col("termination", &|f| {
+        col("iterations", 0, &|f| f.report.map(|r| r.iterations as f64)),
+        col("termination", 0, &|f| {
             f.report.map(|r| termination_code(r.termination))
         }),
-        col("sigma", &|f| f.report.map(|r| r.sigma)),
-        col("inlier_share", &|f| f.inlier_share),
-        col("samples", &|f| Some(f.samples as f64)),
-        col("support_radius", &|f| Some(f.radius)),
+        col("sigma", 0, &|f| f.report.map(|r| r.sigma)),
+        col("inlier_share", 0, &|f| f.inlier_share),
+        col("samples", 0, &|f| Some(f.samples as f64)),
+        col("support_radius", 1, &|f| Some(f.radius)),
     ];
     if fits
         .iter()

@@ -118,6 +118,9 @@ pub struct Column {
     pub name: String,
     /// One value per vertex.
     pub values: Vec<Option<f64>>,
+    /// The power of length in the column's unit: 1 for a length (a support radius), 0 for a
+    /// count, a share or a unitless scale ([`CurvatureField::scale_lengths`] reads it).
+    pub length_power: i32,
 }
 
 /// The result of an estimator: one entry per vertex or point, in input order.
@@ -184,6 +187,25 @@ impl CurvatureUncertainty {
         "bias_mean",
         "bias_k",
     ];
+
+    /// The power of length in each column's unit, in the order of
+    /// [`CurvatureUncertainty::COLUMNS`]: -1 for the curvatures' errors and bounds, -2 for
+    /// `K`'s, 0 for the angle.
+    pub const LENGTH_POWERS: [i32; 7] = [-1, -1, -1, -2, 0, -1, -1];
+
+    /// The same standard errors for the surface scaled by `s` (curvatures divide by `s`).
+    pub fn scaled(self, s: f64) -> Self {
+        Self {
+            se_k1: self.se_k1 / s,
+            se_k2: self.se_k2 / s,
+            se_mean: self.se_mean / s,
+            se_gauss: self.se_gauss / (s * s),
+            se_angle: self.se_angle,
+            bias_mean: self.bias_mean.map(|b| b / s),
+            bias_k: self.bias_k.map(|b| b / s),
+            umbilic_bias: self.umbilic_bias / s,
+        }
+    }
 
     /// The values in the order of [`CurvatureUncertainty::COLUMNS`].
     pub fn values(&self) -> [Option<f64>; 7] {
@@ -256,6 +278,7 @@ impl CurvatureField {
             for (k, name) in CurvatureUncertainty::COLUMNS.iter().enumerate() {
                 out.push(std::borrow::Cow::Owned(Column {
                     name: (*name).to_string(),
+                    length_power: CurvatureUncertainty::LENGTH_POWERS[k],
                     values: u
                         .iter()
                         .zip(&self.values)
@@ -281,6 +304,49 @@ impl CurvatureField {
         self.values.is_empty()
     }
 
+    /// The field of the same surface scaled by `s` about the origin (`s` positive and finite):
+    /// curvatures and their standard errors divide by `s`, the Gaussian curvature, the
+    /// derivatives and their errors by `s^2`, a diagnostics column by `s^-p` for its
+    /// [`Column::length_power`] `p`; directions, statuses and unitless columns are unchanged.
+    /// With `s` a power of two every finite value is scaled exactly (unless it leaves the
+    /// range of normal doubles). A row whose value or Gaussian curvature is no longer finite
+    /// gets the status `not-finite` and no estimate; a diagnostics value or standard error
+    /// that is no longer finite is left out (the CSV writes it empty).
+    pub fn scale_lengths(&mut self, s: f64) {
+        let mut lost = vec![false; self.len()];
+        for (i, v) in self.values.iter_mut().enumerate() {
+            if let Some(p) = v {
+                p.k1 /= s;
+                p.k2 /= s;
+                lost[i] = !(p.is_finite() && p.gauss().is_finite());
+            }
+        }
+        if let Some(d) = self.derivatives.as_mut() {
+            for (i, c) in d.iter_mut().enumerate() {
+                if let Some(c) = c {
+                    for x in &mut c.c {
+                        *x /= s * s;
+                    }
+                    lost[i] |= !c.c.iter().all(|x| x.is_finite());
+                }
+            }
+        }
+        if let Some(u) = self.uncertainty.as_mut() {
+            for x in u.iter_mut() {
+                *x = x.map(|e| e.scaled(s));
+            }
+        }
+        for c in &mut self.diagnostics {
+            if c.length_power != 0 {
+                let f = s.powi(c.length_power);
+                for x in &mut c.values {
+                    *x = x.map(|y| y * f).filter(|y| y.is_finite());
+                }
+            }
+        }
+        self.mark(&lost, Status::NotFinite);
+    }
+
     /// Splits the field at row `at`: `self` keeps rows `..at`, the returned field holds rows
     /// `at..` (every column, derivative and standard error with its row). `at` past the end
     /// leaves `self` whole and returns an empty field with the same columns.
@@ -298,6 +364,7 @@ impl CurvatureField {
                 .iter_mut()
                 .map(|c| Column {
                     name: c.name.clone(),
+                    length_power: c.length_power,
                     values: c.values.split_off(at.min(c.values.len())),
                 })
                 .collect(),

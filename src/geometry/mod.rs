@@ -15,6 +15,7 @@ pub mod orient;
 pub(crate) mod pca;
 pub mod point_jet;
 pub mod robust_normals;
+pub mod scale;
 mod topology;
 pub mod validate;
 

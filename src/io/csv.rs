@@ -315,6 +315,7 @@ mod tests {
         let mut field = CurvatureField::from_results(results);
         field.diagnostics.push(Column {
             name: "iterations".into(),
+            length_power: 0,
             values: (0..rows)
                 .map(|i| (i % 7 != 0).then_some(i as f64))
                 .collect(),
