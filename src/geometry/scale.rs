@@ -27,7 +27,7 @@ pub const MAX_EXTENT_EXPONENT: i32 = 200;
 /// use curvest::geometry::{scale::unit_scale, Point3};
 /// let p = [Point3::new(0.0, 0.0, 0.0), Point3::new(3e300, 1e300, 0.0)];
 /// let s = unit_scale(&p).unwrap();
-/// assert_eq!(s, 2f64.powi(-998)); // 3e300 is 1.3 x 2^998
+/// assert_eq!(s * 2f64.powi(998), 1.0); // 3e300 is 1.3 x 2^998
 /// assert!(unit_scale(&[Point3::origin(), Point3::new(1e6, 0.0, 0.0)]).is_none());
 /// ```
 pub fn unit_scale(positions: &[Point3]) -> Option<f64> {
@@ -98,16 +98,22 @@ mod tests {
 
     #[test]
     fn exponents_and_powers_are_exact() {
-        for x in [1.0, 1.5, 2.0, 3e300, 1e-300, 5e-324, f64::MAX] {
+        // `powi` is not exact for subnormal results in every build profile: the bounds come
+        // from `power_of_two` itself, checked against exact constants below.
+        for x in [1.0, 1.5, 2.0, 3e300, 1e-300, 5e-324, 3e-320, f64::MAX] {
             let e = binary_exponent(x);
-            assert!(
-                2f64.powi(e) <= x && x < 2f64.powi(e + 1) || e == 1023,
-                "{x}"
-            );
+            assert!(power_of_two(e).unwrap() <= x, "{x}");
+            if let Some(hi) = power_of_two(e + 1) {
+                assert!(x < hi, "{x}");
+            }
         }
         assert_eq!(binary_exponent(5e-324), -1074);
+        assert_eq!(binary_exponent(1.5), 0);
+        assert_eq!(binary_exponent(f64::MAX), 1023);
+        assert_eq!(power_of_two(0), Some(1.0));
+        assert_eq!(power_of_two(-1), Some(0.5));
         assert_eq!(power_of_two(-1022), Some(f64::MIN_POSITIVE));
-        assert_eq!(power_of_two(1023), Some(2f64.powi(1023)));
+        assert_eq!(power_of_two(1023), Some(f64::MAX / (2.0 - f64::EPSILON)));
         assert_eq!(power_of_two(1024), None);
         assert_eq!(power_of_two(-1074), Some(5e-324));
         assert_eq!(power_of_two(-1075), None);
