@@ -164,11 +164,12 @@ pub fn split_fans(mesh: &TriMesh, topology: &Topology) -> Option<FanSplit> {
     };
     let mut positions = mesh.positions.clone();
     let mut origin: Vec<u32> = (0..nv as u32).collect();
-    // The new vertex of each corner whose fan does not keep its vertex's index.
-    let mut moved: Vec<(u32, u32, u32)> = Vec::new(); // (face, input vertex, new vertex)
-                                                      // Per vertex of several fans: its corners as (fan root, face), grouped by root.
+    // The corners whose fan does not keep its vertex's index: (face, input vertex, new vertex).
+    let mut moved: Vec<(u32, u32, u32)> = Vec::new();
+    // Per vertex of several fans: its corners as (fan root, face), grouped by root into
+    // (root, area, lowest face, index).
     let mut corners: Vec<(usize, u32)> = Vec::new();
-    let mut groups: Vec<(usize, f64, u32, u32)> = Vec::new(); // (root, area, lowest face, index)
+    let mut groups: Vec<(usize, f64, u32, u32)> = Vec::new();
     for v in 0..nv {
         if fans.count[v] <= 1 {
             continue;
