@@ -234,10 +234,16 @@ fn bench_speed(a: &SpeedCliArgs) -> Result<()> {
         .map(|s| s.trim().parse().ok().filter(|&n: &usize| n > 0))
         .collect::<Option<_>>()
         .ok_or_else(|| usage(format!("--sizes `{}`: not a list of face counts", a.sizes)))?;
-    let methods: Vec<(String, (String, Option<String>))> = a
+    // (label, (method, support), whether it takes point clouds)
+    let methods: Vec<(String, (String, Option<String>), bool)> = a
         .methods
         .split(',')
-        .map(|m| Ok((m.trim().to_string(), speed_method(m.trim())?)))
+        .map(|m| {
+            let (name, support) = speed_method(m.trim())?;
+            let takes_clouds = curvest::curvature::registry::create(&name, &Default::default())
+                .is_ok_and(|e| e.supports_clouds());
+            Ok((m.trim().to_string(), (name, support), takes_clouds))
+        })
         .collect::<Result<_>>()?;
     let shapes: Vec<SpeedShape> = a
         .shapes
@@ -266,26 +272,19 @@ fn bench_speed(a: &SpeedCliArgs) -> Result<()> {
             m.mesh.face_count()
         };
         let ply = a.out.join(format!("{}-{faces}.ply", shape.name()));
-        if shape.is_cloud() {
-            let cloud = curvest::geometry::PointCloud::new(m.mesh.positions, None)?;
-            io::write_ply_path(
-                &ply,
-                &PlyGeometry::cloud(&cloud),
-                None,
-                PlyEncoding::BinaryLittleEndian,
-            )?;
-        } else {
-            io::write_ply_path(
-                &ply,
-                &PlyGeometry::mesh(&m.mesh),
-                None,
-                PlyEncoding::BinaryLittleEndian,
-            )?;
+        {
+            let cloud = shape
+                .is_cloud()
+                .then(|| curvest::geometry::PointCloud::new(m.mesh.positions.clone(), None))
+                .transpose()?;
+            let geometry = cloud
+                .as_ref()
+                .map_or_else(|| PlyGeometry::mesh(&m.mesh), PlyGeometry::cloud);
+            io::write_ply_path(&ply, &geometry, None, PlyEncoding::BinaryLittleEndian)?;
         }
+        drop(m);
         let csv = a.out.join("speed-run.csv");
-        for (label, (name, support)) in &methods {
-            let takes_clouds = curvest::curvature::registry::create(name, &Default::default())
-                .is_ok_and(|e| e.supports_clouds());
+        for (label, (name, support), takes_clouds) in &methods {
             if shape.is_cloud() && !takes_clouds {
                 continue;
             }

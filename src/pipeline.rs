@@ -146,11 +146,20 @@ impl MeshPipeline {
     ) -> Result<MeshGeometry<'m>> {
         let topology = topology.unwrap_or_else(|| Topology::new(mesh));
         let input = |v: usize| split.map_or(v, |s| s.origin[v] as usize);
-        let given = given.map(|n| {
-            (0..mesh.vertex_count())
-                .map(|v| n.get(input(v)).copied().unwrap_or_else(Vec3::zeros))
-                .collect::<Vec<_>>()
-        });
+        // Given normals are the input's: a split mesh's copies take their vertex's.
+        let given = match (given, split) {
+            (Some(n), Some(s)) => {
+                if n.len() != s.input_vertices() {
+                    return Err(Error::InvalidMesh(format!(
+                        "{} normals given for {} vertices",
+                        n.len(),
+                        s.input_vertices()
+                    )));
+                }
+                Some(s.origin.iter().map(|&o| n[o as usize]).collect())
+            }
+            (given, _) => given,
+        };
         let mut g = match given {
             Some(n) => MeshGeometry::with_topology_and_normals(mesh, topology, n)?,
             None => MeshGeometry::with_topology(mesh, topology, self.weighting),

@@ -115,3 +115,57 @@ fn a_gaussian_curvature_beyond_the_doubles_is_not_finite() {
         }
     }
 }
+
+/// `estimate` on a file at `2^996` (its own rescaling, not the library's `run`): each row is
+/// the row of the same sphere at radius `1/2` times the exact factor `2^-997`, written so
+/// that it parses back to that double.
+#[test]
+fn the_command_line_rescales_as_the_library_does() {
+    let unit = icosphere(2, 1.0).unwrap().mesh;
+    let dir = std::env::temp_dir().join(format!("curvest-extreme-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let rows = |name: &str, m: &TriMesh| -> Vec<Vec<String>> {
+        let mut off = format!("OFF\n{} {} 0\n", m.vertex_count(), m.face_count());
+        for p in &m.positions {
+            off += &format!("{:e} {:e} {:e}\n", p.x, p.y, p.z);
+        }
+        for t in &m.triangles {
+            off += &format!("3 {} {} {}\n", t[0], t[1], t[2]);
+        }
+        let (input, out) = (
+            dir.join(format!("{name}.off")),
+            dir.join(format!("{name}.csv")),
+        );
+        std::fs::write(&input, off).unwrap();
+        let o = std::process::Command::new(env!("CARGO_BIN_EXE_curvest"))
+            .args([
+                "estimate",
+                input.to_str().unwrap(),
+                "-o",
+                out.to_str().unwrap(),
+                "-q",
+            ])
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        std::fs::read_to_string(&out)
+            .unwrap()
+            .lines()
+            .skip(1)
+            .map(|l| l.split(',').map(str::to_string).collect())
+            .collect()
+    };
+    // `{:e}` writes the shortest digits that parse back to the same double, so both files hold
+    // exactly the scaled positions.
+    let big = rows("big", &scaled(&unit, 2f64.powi(996)));
+    let half = rows("half", &scaled(&unit, 0.5));
+    assert_eq!(big.len(), half.len());
+    for (v, (a, b)) in big.iter().zip(&half).enumerate() {
+        for c in 0..2 {
+            let (x, y): (f64, f64) = (a[c].parse().unwrap(), b[c].parse().unwrap());
+            assert_eq!(x * 2f64.powi(997), y, "vertex {v}, column {c}");
+        }
+        assert_eq!(a[10], b[10], "vertex {v}: status");
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}

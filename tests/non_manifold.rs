@@ -267,3 +267,39 @@ fn the_pipeline_returns_the_other_fans_estimates() {
     );
     assert_eq!(fans.field.status[0], Status::NonManifold);
 }
+
+/// Given normals are one per input vertex, copied to a split vertex's fans: the right count
+/// runs, and another count is refused with the counts named (not padded or cut).
+#[test]
+fn given_normals_are_the_inputs_and_counted_against_it() {
+    use curvest::curvature::registry::{create, MethodOptions};
+    use curvest::geometry::{normals::vertex_normals, NormalWeighting, Point3, TriMesh};
+    use curvest::pipeline::MeshPipeline;
+    let (mut p, mut t) = (vec![[0.0, 0.0, 0.0]], Vec::new());
+    cone(0, 16, 1.0, &mut p, &mut t);
+    cone(0, 16, -1.0, &mut p, &mut t);
+    let m = TriMesh::new(
+        p.iter().map(|q| Point3::new(q[0], q[1], q[2])).collect(),
+        t.iter().map(|f| f.map(|i| i as u32)).collect(),
+    )
+    .unwrap();
+    let est = create("m-estimation", &MethodOptions::default()).unwrap();
+    let normals = vertex_normals(&m, NormalWeighting::Area);
+    let run = MeshPipeline::default()
+        .run(est.as_ref(), &m, Some(normals.clone()))
+        .unwrap();
+    assert_eq!(run.field.len(), m.vertex_count());
+    let short = normals[1..].to_vec();
+    let err = MeshPipeline::default()
+        .run(est.as_ref(), &m, Some(short))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains(&format!(
+            "{} normals given for {} vertices",
+            m.vertex_count() - 1,
+            m.vertex_count()
+        )),
+        "{err}"
+    );
+}

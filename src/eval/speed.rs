@@ -17,8 +17,6 @@
 //! `orient` stage (its normals are oriented where they are computed), and its `normals` stage
 //! is the jet normals with their orientation.
 
-use crate::error::Error;
-use crate::geometry::Point3;
 use crate::synthetic::{displace, regular_grid, NoiseDirection, SyntheticMesh, Torus};
 use crate::Result;
 use std::fmt::Write as _;
@@ -95,16 +93,6 @@ impl SpeedShape {
         }
         if self.is_cloud() {
             m.mesh.triangles.clear();
-        }
-        if m.mesh
-            .positions
-            .iter()
-            .any(|p: &Point3| !p.coords.iter().all(|c| c.is_finite()))
-        {
-            return Err(Error::InvalidParameter {
-                name: "size",
-                reason: format!("{size} gives non-finite positions"),
-            });
         }
         Ok(m)
     }
