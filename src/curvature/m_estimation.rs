@@ -557,7 +557,26 @@ struct PoolRecord {
     below: usize,
 }
 
-impl PoolRecord {
+/// A vertex's bias slopes, from its [`PoolRecord`], kept for every vertex with a record until
+/// the bias bounds are done: what the pooled-bias pass and the bounds read of a neighbour
+/// (with its fit's frame, whose normal signs the slope of `H`).
+#[derive(Clone, Copy)]
+struct VertexSlopes {
+    mean: Option<super::bias_pool::Slope>,
+    deviator: Option<super::bias_pool::Slope>,
+}
+
+/// A vertex whose choice the pooled-bias pass may change, waiting for the fits of its rings
+/// ([`MEstimation::fit_pooled`]): the rest of its [`PoolRecord`].
+struct Pending {
+    vertex: u32,
+    chosen: RadiusFit,
+    /// As [`PoolRecord::candidates`].
+    candidates: Box<[Candidate]>,
+    below: usize,
+}
+
+impl Pending {
     /// The candidates below the chosen fit, in order.
     fn lower(&self) -> &[Candidate] {
         &self.candidates[..self.below]
@@ -567,6 +586,20 @@ impl PoolRecord {
     fn upper(&self) -> &[Candidate] {
         &self.candidates[self.below..]
     }
+}
+
+/// How many centres [`MEstimation::fit_pooled`] fits between two rounds of the pooled-bias
+/// pass: 16,384 (31 blocks at 1M faces). The waiting candidates are those of one block and of
+/// the vertices whose rings cross its border. A block ends on a thread waiting for the last
+/// task's fits, a few dozen vertices (rayon's tasks hold at least 64), which is well below 1%
+/// of a block's time.
+const POOL_BLOCK: usize = 1 << 14;
+
+/// The blocks [`MEstimation::fit_pooled`] fits in: how many centres each, and the visiting
+/// order they cut (`None`: the index order).
+struct Blocks<'a> {
+    size: usize,
+    order: Option<&'a [u32]>,
 }
 
 /// A fit the pooled-bias pass may return instead of the chosen one, with what its
@@ -869,6 +902,7 @@ where
         floor: f64,
         mesh_noise: f64,
         neighbours: impl FnOnce() -> std::borrow::Cow<'g, crate::geometry::Csr>,
+        block: usize,
     ) -> Vec<std::result::Result<(RobustFit, Status), Status>> {
         let irls = self.irls();
         let scratch = || Scratch {
@@ -897,52 +931,127 @@ where
         let order = region
             .visit_order()
             .filter(|o| is_permutation(o, region.len()));
-        // Each vertex's result and (with the pooled-bias pass) its record, as two vectors, so
-        // that the records go once the pass is done and the results are returned as they are.
-        // Centres run in the region's locality order when it has one (each fit is independent
-        // of the others, so only the order of the work changes), and are then put back at
-        // their own index.
-        fn in_order<A: Send, B: Send, T: Send>(
-            n: usize,
-            order: Option<&[u32]>,
-            init: impl Fn() -> T + Sync + Send,
-            f: impl Fn(&mut T, usize) -> (A, B) + Sync + Send,
-        ) -> (Vec<A>, Vec<B>) {
-            match order {
-                None => (0..n)
+        let Some(pool) = self.selector.bias_pooling() else {
+            // Centres run in the region's locality order when it has one (each fit is
+            // independent of the others, so only the order of the work changes), and are then
+            // put back at their own index.
+            return match order {
+                None => (0..region.len())
                     .into_par_iter()
                     .with_min_len(64)
-                    .map_init(init, f)
-                    .unzip(),
+                    .map_init(scratch, |s, v| self.fit_one(region, initial, &irls, v, s))
+                    .collect(),
                 Some(order) => {
-                    let (mut a, mut b): (Vec<A>, Vec<B>) = order
+                    let mut fits: Vec<VertexFit> = order
                         .par_iter()
                         .with_min_len(64)
-                        .map_init(init, |s, &v| f(s, v as usize))
-                        .unzip();
-                    scatter_in_place(&mut a, order);
-                    scatter_in_place(&mut b, order);
-                    (a, b)
+                        .map_init(scratch, |s, &v| {
+                            self.fit_one(region, initial, &irls, v as usize, s)
+                        })
+                        .collect();
+                    scatter_in_place(&mut fits, order);
+                    fits
+                }
+            };
+        };
+        let graph = neighbours();
+        let blocks = Blocks { size: block, order };
+        self.fit_pooled(region, initial, &irls, blocks, scratch, &graph, pool)
+    }
+
+    /// [`MEstimation::fit_all`] with the pooled-bias pass (steps 1-9), streamed: the centres
+    /// are fitted in blocks (of [`POOL_BLOCK`] by default) in visiting order, and a vertex whose choice the
+    /// pass may change waits, with its candidate fits, only until every vertex of its rings has
+    /// been fitted (the block of the last of them); then the pass decides it and its
+    /// candidates are dropped. A decision reads only the rings' slopes and the frames of
+    /// their fits, which the pass never changes, so the result is the same in any order; what
+    /// is held at a time is the slopes of every vertex (56 bytes each) and the candidates of
+    /// one block and of the vertices waiting across its border, not every vertex's candidates
+    /// (about 700 bytes each).
+    #[allow(clippy::too_many_arguments)]
+    fn fit_pooled<R: SupportRegion>(
+        &self,
+        region: &R,
+        initial: Initial<'_>,
+        irls: &Irls<L, S>,
+        Blocks {
+            size: block_size,
+            order,
+        }: Blocks<'_>,
+        scratch: impl Fn() -> Scratch<R::Scratch> + Sync + Send,
+        graph: &crate::geometry::Csr,
+        pool: super::bias_pool::BiasPooling,
+    ) -> Vec<VertexFit> {
+        let n = region.len();
+        let correcting = pool.deviator && pool.correct_deviator;
+        // each vertex's position in the visiting order
+        let rank: Option<Vec<u32>> = order.map(|o| {
+            let mut r = vec![0u32; n];
+            for (i, &v) in o.iter().enumerate() {
+                r[v as usize] = i as u32;
+            }
+            r
+        });
+        let rank_of = |u: u32| rank.as_ref().map_or(u, |r| r[u as usize]) as usize;
+        // the fits in visiting order until the end, where they go to their vertices' indices
+        let mut out: Vec<VertexFit> = Vec::with_capacity(n);
+        out.resize_with(n, || Err(Status::NotFinite)); // every slot is filled below
+        let mut slopes: Vec<Option<VertexSlopes>> = vec![None; n];
+        let blocks = n.div_ceil(block_size);
+        let mut waiting: Vec<Vec<Pending>> = (0..blocks).map(|_| Vec::new()).collect();
+        for block in 0..blocks {
+            let range = block * block_size..n.min((block + 1) * block_size);
+            type Record = (u32, Option<(VertexSlopes, Option<(usize, Pending)>)>);
+            let records: Vec<Record> = out[range.clone()]
+                .par_iter_mut()
+                .zip(range)
+                .with_min_len(64)
+                .map_init(
+                    || (scratch(), Vec::<u32>::new()),
+                    |(s, seen), (slot, i)| {
+                        let v = order.map_or(i, |o| o[i] as usize);
+                        s.pool = None;
+                        *slot = self.fit_one(region, initial, irls, v, s);
+                        let rec = s.pool.take().map(|r| {
+                            let own = VertexSlopes {
+                                mean: r.slope,
+                                deviator: r.deviator_slope,
+                            };
+                            let decided = r.candidates.is_empty() && !correcting;
+                            let pending = r.chosen.filter(|_| !decided).map(|chosen| {
+                                // the block in which the last vertex of the rings is fitted
+                                graph.rings_into(v as u32, pool.rings, seen);
+                                let last = seen.iter().map(|&u| rank_of(u)).fold(i, usize::max);
+                                let p = Pending {
+                                    vertex: v as u32,
+                                    chosen,
+                                    candidates: r.candidates,
+                                    below: r.below,
+                                };
+                                (last / block_size, p)
+                            });
+                            (own, pending)
+                        });
+                        (v as u32, rec)
+                    },
+                )
+                .collect();
+            for (v, rec) in records {
+                if let Some((own, pending)) = rec {
+                    slopes[v as usize] = Some(own);
+                    if let Some((b, p)) = pending {
+                        waiting[b].push(p);
+                    }
                 }
             }
+            let ready = std::mem::take(&mut waiting[block]);
+            self.pool_pass(&mut out, &rank_of, &slopes, &ready, graph, pool);
         }
-        let Some(pool) = self.selector.bias_pooling() else {
-            let (fits, _): (Vec<VertexFit>, Vec<()>) =
-                in_order(region.len(), order, scratch, |s, v| {
-                    s.pool = None;
-                    (self.fit_one(region, initial, &irls, v, s), ())
-                });
-            return fits;
-        };
-        let (mut fits, records) = in_order(region.len(), order, scratch, |s, v| {
-            s.pool = None;
-            let r = self.fit_one(region, initial, &irls, v, s);
-            (r, s.pool.take())
-        });
-        let graph = neighbours();
-        self.pool_pass(&mut fits, &records, &graph, pool);
-        bias_bounds(&mut fits, &records, &graph, pool);
-        fits
+        if let Some(order) = order {
+            scatter_in_place(&mut out, order);
+        }
+        bias_bounds(&mut out, &slopes, graph, pool);
+        out
     }
 
     /// Step 9, the pooled-bias pass ([`super::bias_pool`]): at every vertex with candidates, the slopes
@@ -953,7 +1062,9 @@ where
     fn pool_pass(
         &self,
         out: &mut [VertexFit],
-        records: &[Option<PoolRecord>],
+        slot_of: &(dyn Fn(u32) -> usize + Sync),
+        records: &[Option<VertexSlopes>],
+        pending: &[Pending],
         graph: &crate::geometry::Csr,
         pool: super::bias_pool::BiasPooling,
     ) {
@@ -967,10 +1078,9 @@ where
             replacement: Option<usize>,
             shape: Option<[f64; 3]>,
         }
-        let correcting = pool.deviator && pool.correct_deviator;
         let results: &[VertexFit] = out;
-        let choices: Vec<Option<Choice>> = (0..records.len())
-            .into_par_iter()
+        let choices: Vec<Option<Choice>> = pending
+            .par_iter()
             .with_min_len(256)
             .map_init(
                 || {
@@ -981,17 +1091,14 @@ where
                         Vec::<f64>::new(),
                     )
                 },
-                |(seen, slopes, fits, values), v| {
-                    let rec = records[v].as_ref()?;
-                    // (a vertex whose fit failed has no record)
-                    let chosen = rec.chosen?;
-                    if rec.candidates.is_empty() && !correcting {
-                        return None;
-                    }
-                    let normal = frame_of(results, v)?.n;
+                |(seen, slopes, fits, values), rec| {
+                    let v = rec.vertex as usize;
+                    let chosen = rec.chosen;
+                    let normal_of = |u: u32| frame_of(results, slot_of(u)).map(|f| f.n);
+                    let normal = normal_of(v as u32)?;
                     // the vertex and its rings, breadth first (a few dozen vertices)
                     graph.rings_into(v as u32, pool.rings, seen);
-                    ring_mean_slopes(records, results, normal, seen, slopes);
+                    ring_mean_slopes(records, normal_of, normal, seen, slopes);
                     let mean = Pooled::of(slopes, values)?;
                     // the pessimistic slope of `H`, for the moves up ("Reaching up", "The
                     // mean's own radius")
@@ -1056,10 +1163,11 @@ where
                 },
             )
             .collect();
-        for ((slot, choice), rec) in out.iter_mut().zip(choices).zip(records) {
-            let (Some(choice), Some(rec)) = (choice, rec.as_ref()) else {
+        for (rec, choice) in pending.iter().zip(choices) {
+            let Some(choice) = choice else {
                 continue;
             };
+            let slot = &mut out[slot_of(rec.vertex)];
             let Ok((fit, _)) = slot.as_ref() else {
                 continue;
             };
@@ -1661,6 +1769,16 @@ where
         &self,
         geom: &crate::geometry::MeshGeometry<'_>,
     ) -> Result<Vec<std::result::Result<(RobustFit, Status), Status>>> {
+        self.fits_mesh_in_blocks(geom, POOL_BLOCK)
+    }
+
+    /// [`MEstimation::fits_mesh`] with the pooled-bias pass in blocks of `block` centres
+    /// ([`MEstimation::fit_pooled`]).
+    fn fits_mesh_in_blocks(
+        &self,
+        geom: &crate::geometry::MeshGeometry<'_>,
+        block: usize,
+    ) -> Result<Vec<VertexFit>> {
         self.sampler.check_weight(&self.weight)?;
         let edges = || std::borrow::Cow::Borrowed(&geom.topology.one_ring);
         self.with_mesh_support(geom, |support, g, prep| {
@@ -1670,6 +1788,7 @@ where
                 prep.floor,
                 prep.stats.mesh_noise,
                 edges,
+                block,
             )
         })
     }
@@ -1805,6 +1924,17 @@ where
         cloud: &crate::geometry::CloudGeometry<'_>,
         index: &I,
     ) -> Result<Vec<std::result::Result<(RobustFit, Status), Status>>> {
+        self.fits_cloud_in_blocks(cloud, index, POOL_BLOCK)
+    }
+
+    /// [`MEstimation::fits_cloud_with`] with the pooled-bias pass in blocks of `block` centres
+    /// ([`MEstimation::fit_pooled`]).
+    fn fits_cloud_in_blocks<I: crate::neighborhood::SpatialIndex>(
+        &self,
+        cloud: &crate::geometry::CloudGeometry<'_>,
+        index: &I,
+        block: usize,
+    ) -> Result<Vec<VertexFit>> {
         self.sampler.check_weight(&self.weight)?;
         if cloud.cloud.is_empty() {
             return Ok(Vec::new());
@@ -1824,14 +1954,14 @@ where
             )
             .unwrap_or(0.0);
         if floor == 0.0 {
-            return Ok(self.fit_all(&support, Initial::KNearest, 0.0, 0.0, knn));
+            return Ok(self.fit_all(&support, Initial::KNearest, 0.0, 0.0, knn, block));
         }
         let support = crate::neighborhood::CloudSupport::from_geometry(
             cloud,
             index,
             options.with_min_spacing(floor)?,
         )?;
-        Ok(self.fit_all(&support, Initial::KNearest, floor, 0.0, knn))
+        Ok(self.fit_all(&support, Initial::KNearest, floor, 0.0, knn, block))
     }
 
     /// The spacing `h` ([`SupportRegion::spacing`], the mean distance to the `K` nearest) of
@@ -1947,7 +2077,7 @@ pub(crate) fn nearest_graph<I: crate::neighborhood::SpatialIndex>(
 /// the returned fit's radius by [`super::uncertainty::bias_bound`].
 fn bias_bounds(
     out: &mut [VertexFit],
-    records: &[Option<PoolRecord>],
+    records: &[Option<VertexSlopes>],
     graph: &crate::geometry::Csr,
     pool: super::bias_pool::BiasPooling,
 ) {
@@ -1962,7 +2092,8 @@ fn bias_bounds(
                 records[v].as_ref()?;
                 let (fit, _) = fits[v].as_ref().ok()?;
                 graph.rings_into(v as u32, pool.rings, seen);
-                ring_mean_slopes(records, fits, fit.shape.frame.n, seen, slopes);
+                let normal_of = |u: u32| frame_of(fits, u as usize).map(|f| f.n);
+                ring_mean_slopes(records, normal_of, fit.shape.frame.n, seen, slopes);
                 let mean = Pooled::of(slopes, values)?;
                 ring_deviator_slopes(records, seen, slopes);
                 let dev = Pooled::of(slopes, values);
@@ -1983,21 +2114,20 @@ fn bias_bounds(
 }
 
 /// Into `out`, the slopes of `H` of the vertices `ring` (with records), each signed by the
-/// agreement of its normal (its fit's frame, [`PoolRecord`]) with `normal`, the centre's (the
+/// agreement of its normal (its fit's frame, [`VertexSlopes`]) with `normal`, the centre's (the
 /// pooled-bias pass and the bias bounds, which pool them alike; a neighbour whose normal is
 /// perpendicular is left out).
 fn ring_mean_slopes(
-    records: &[Option<PoolRecord>],
-    fits: &[VertexFit],
+    records: &[Option<VertexSlopes>],
+    normal_of: impl Fn(u32) -> Option<crate::geometry::Vec3>,
     normal: crate::geometry::Vec3,
     ring: &[u32],
     out: &mut Vec<super::bias_pool::Slope>,
 ) {
     out.clear();
     out.extend(ring.iter().filter_map(|&u| {
-        let r = records[u as usize].as_ref()?;
-        let s = r.slope?;
-        let agree = normal.dot(&frame_of(fits, u as usize)?.n);
+        let s = records[u as usize].as_ref()?.mean?;
+        let agree = normal.dot(&normal_of(u)?);
         (agree != 0.0).then(|| super::bias_pool::Slope {
             value: s.value * agree.signum(),
             variance: s.variance,
@@ -2005,7 +2135,7 @@ fn ring_mean_slopes(
     }));
 }
 
-/// The frame of vertex `v`'s fit (`None` where it failed; a vertex with a [`PoolRecord`] has
+/// The frame of vertex `v`'s fit (`None` where it failed; a vertex with [`VertexSlopes`] has
 /// a fit).
 fn frame_of(fits: &[VertexFit], v: usize) -> Option<&crate::geometry::Frame> {
     fits[v].as_ref().ok().map(|(f, _)| &f.shape.frame)
@@ -2014,14 +2144,14 @@ fn frame_of(fits: &[VertexFit], v: usize) -> Option<&crate::geometry::Frame> {
 /// Into `out`, the deviator slopes of the vertices `ring` (frame-invariant and non-negative:
 /// no sign to match).
 fn ring_deviator_slopes(
-    records: &[Option<PoolRecord>],
+    records: &[Option<VertexSlopes>],
     ring: &[u32],
     out: &mut Vec<super::bias_pool::Slope>,
 ) {
     out.clear();
     out.extend(
         ring.iter()
-            .filter_map(|&u| records[u as usize].as_ref()?.deviator_slope),
+            .filter_map(|&u| records[u as usize].as_ref()?.deviator),
     );
 }
 
@@ -2257,6 +2387,64 @@ where
 mod tests {
     use super::*;
     use crate::curvature::Adaptive;
+
+    /// The pooled-bias pass streamed in blocks ([`MEstimation::fit_pooled`]) gives the same
+    /// bits as the pass over the whole surface at once (one block): a decision reads only its
+    /// rings' slopes and frames, which are final once those vertices are fitted. On a noisy
+    /// torus (index order, blocks of 7 vertices: the rings cross block borders everywhere, and
+    /// the torus's first rows wait for its last) and a noisy scan-like cloud (the kd-tree's
+    /// locality order, blocks of 13 points), where the pass changes the choice at some
+    /// vertices (checked, so that the comparison covers the replacements).
+    #[test]
+    fn the_streamed_pooled_pass_is_the_whole_pass() {
+        let est = MEstimation::default();
+        let bits = |fits: &[VertexFit]| format!("{fits:?}");
+        let torus =
+            crate::synthetic::regular_grid(&crate::synthetic::Torus::default(), 40, 20).unwrap();
+        let torus = torus
+            .with_noise(&crate::synthetic::Noise::new(0.02, 3).unwrap())
+            .unwrap()
+            .0;
+        let geom =
+            crate::geometry::MeshGeometry::new(&torus.mesh, crate::geometry::NormalWeighting::Area);
+        let n = geom.mesh.positions.len();
+        let whole = est.fits_mesh_in_blocks(&geom, n).unwrap();
+        assert_eq!(
+            bits(&whole),
+            bits(&est.fits_mesh_in_blocks(&geom, 7).unwrap())
+        );
+        let unpooled = MEstimation::default()
+            .with_support_selector(Adaptive::default().with_bias_pooling(None))
+            .fits_mesh(&geom)
+            .unwrap();
+        let radius = |f: &VertexFit| f.as_ref().ok().map(|(r, _)| r.radius);
+        let moved = whole
+            .iter()
+            .zip(&unpooled)
+            .filter(|(a, b)| radius(a) != radius(b))
+            .count();
+        assert!(moved > 0, "the pass moved no choice");
+
+        let scan = crate::synthetic::scan_cloud(
+            &crate::synthetic::Sphere::default(),
+            &crate::synthetic::ScanOptions {
+                points: 1500,
+                noise: 0.01,
+                ..Default::default()
+            },
+        )
+        .unwrap();
+        let cloud = crate::geometry::PointCloud::new(scan.points.clone(), None).unwrap();
+        let geometry = crate::geometry::CloudGeometry {
+            cloud: &cloud,
+            normals: scan.normals.clone(),
+        };
+        let tree = crate::cloud::KdTree::new(&cloud.positions).unwrap();
+        assert!(crate::neighborhood::SpatialIndex::locality_order(&tree).is_some());
+        let whole = est.fits_cloud_in_blocks(&geometry, &tree, 1500).unwrap();
+        let blocked = est.fits_cloud_in_blocks(&geometry, &tree, 13).unwrap();
+        assert_eq!(bits(&whole), bits(&blocked));
+    }
 
     /// The sequence of radii continues past the selector's steps only where the spacing floor
     /// exceeds the vertex's spacing, until it reaches `factor(steps - 1) floor`, by at most
