@@ -88,15 +88,15 @@
 //!    not moved), and, *adaptive*, the vertex's record for step 9: its slopes and the fits
 //!    below and above the choice (none where the choice is guarded, the initial candidate, or
 //!    the local checks' own).
-//! 9. **Pooled bias**, *adaptive*, once every vertex is fitted (`pool_pass`,
-//!    [`super::bias_pool`]): the 2-ring's median slope of `H` and of `D = (k1 - k2) / 2` moves
+//! 9. **Pooled bias**, *adaptive*, once the vertex's 2-ring is fitted (`fit_pooled`,
+//!    `pooled_choice`, [`super::bias_pool`]): the 2-ring's median slope of `H` and of `D = (k1 - k2) / 2` moves
 //!    the choice to the fit of least estimated error (492c340, ce1f798, c32a08f: `AD_MID` RMS
 //!    of H geometric mean 0.881 against no pass), corrects `D`'s bias (8c741f3: RMS of `k1`
 //!    0.951), takes `H` from one radius up (6fd2bb9: RMS of H 0.993) or the whole fit one
-//!    radius up (75a68ed: 0.980) where a pessimistic bias allows; `bias_bounds` turns the
-//!    pooled slopes into bias bounds beside the standard errors.
-//! 10. **Output** (`field_from_robust`): principal curvatures and directions of
-//!     `[[a, b], [b, d]]` and the diagnostics columns ([`MEstimation`]'s docs).
+//!    radius up (75a68ed: 0.980) where a pessimistic bias allows; `pooled_bias_bound` turns
+//!    the pooled slopes into bias bounds beside the standard errors.
+//! 10. **Output** (`FieldRows`, a row as each vertex's fit is final): principal curvatures and
+//!     directions of `[[a, b], [b, d]]` and the diagnostics columns ([`MEstimation`]'s docs).
 
 use super::adaptive::{
     extrapolated_noise, fit_covariance, initial_covariance, noise_scale, Decision, RadiusFit,
@@ -517,26 +517,6 @@ struct Scratch<T> {
 /// A vertex's result: its robust fit and status, or why it has none.
 type VertexFit = std::result::Result<(RobustFit, Status), Status>;
 
-/// Moves item `k` of `items` to position `order[k]`, in place (`order` a permutation of the
-/// indices; one pass over its cycles, with a flag per item).
-fn scatter_in_place<T>(items: &mut [T], order: &[u32]) {
-    let mut done = vec![false; items.len()];
-    for i in 0..items.len() {
-        if done[i] {
-            continue;
-        }
-        // position `i` holds the item for `order[i]`: swap it there, and go on with the item
-        // that comes back, until the cycle closes at `i`
-        let mut j = order[i] as usize;
-        while j != i {
-            items.swap(i, j);
-            done[j] = true;
-            j = order[j] as usize;
-        }
-        done[i] = true;
-    }
-}
-
 /// A vertex's share of the pooled-bias pass ([`super::bias_pool`]): its bias slopes and the
 /// fits the pass may choose from: the chosen one (`None` when the choice is fixed: guarded, or
 /// the initial candidate), the IRLS fits below it, up to
@@ -557,19 +537,20 @@ struct PoolRecord {
     below: usize,
 }
 
-/// A vertex's bias slopes, from its [`PoolRecord`], kept for every vertex with a record until
-/// the bias bounds are done: what the pooled-bias pass and the bounds read of a neighbour
-/// (with its fit's frame, whose normal signs the slope of `H`).
-#[derive(Clone, Copy)]
+/// A vertex's bias slopes, from its [`PoolRecord`], and the normal of its fit's frame (which
+/// signs its slope of `H` against a neighbour's), kept for every vertex until the fitting ends:
+/// what the pooled-bias pass and the bias bounds read of a neighbour. All `None` for a vertex
+/// without a record.
+#[derive(Clone, Copy, Default)]
 struct VertexSlopes {
     mean: Option<super::bias_pool::Slope>,
     deviator: Option<super::bias_pool::Slope>,
+    normal: Option<crate::geometry::Vec3>,
 }
 
-/// A vertex whose choice the pooled-bias pass may change, waiting for the fits of its rings
-/// ([`MEstimation::fit_pooled`]): the rest of its [`PoolRecord`].
+/// The candidates of a vertex whose choice the pooled-bias pass may change: the rest of its
+/// [`PoolRecord`].
 struct Pending {
-    vertex: u32,
     chosen: RadiusFit,
     /// As [`PoolRecord::candidates`].
     candidates: Box<[Candidate]>,
@@ -588,18 +569,88 @@ impl Pending {
     }
 }
 
-/// How many centres [`MEstimation::fit_pooled`] fits between two rounds of the pooled-bias
-/// pass: 16,384 (31 blocks at 1M faces). The waiting candidates are those of one block and of
-/// the vertices whose rings cross its border. A block ends on a thread waiting for the last
-/// task's fits, a few dozen vertices (rayon's tasks hold at least 64), which is well below 1%
-/// of a block's time.
+/// A vertex with a record, waiting in [`MEstimation::fit_pooled`] for the fits of its rings:
+/// its fit and, where the pass may change the choice, the candidates.
+struct Waiting {
+    vertex: u32,
+    fit: VertexFit,
+    pending: Option<Pending>,
+}
+
+/// A vertex's outcome of the pooled-bias pass: the candidate that replaces the choice (an
+/// index into the lower candidates, the chosen fit and the upper candidates, in order), and
+/// the bias-corrected shape-operator entries `(a, b, d)` of the final fit.
+struct Choice {
+    replacement: Option<usize>,
+    shape: Option<[f64; 3]>,
+}
+
+impl Choice {
+    /// The fit in `slot` with the choice made: the replacing candidate's fit in the slot's
+    /// frame (a `thin` status kept), then the corrected entries.
+    fn apply(self, slot: &mut VertexFit, p: &Pending) {
+        let Ok((fit, _)) = slot.as_ref() else {
+            return;
+        };
+        let frame = fit.shape.frame;
+        if let Some(k) = self.replacement {
+            let c = if k < p.below {
+                &p.candidates[k]
+            } else {
+                &p.candidates[k - 1]
+            };
+            let thin = matches!(slot, Ok((_, Status::Thin)));
+            *slot = Ok(c.robust_fit(frame));
+            if let (true, Ok((_, status))) = (thin, slot.as_mut()) {
+                *status = Status::Thin;
+            }
+        }
+        if let (Some([a, b, d]), Ok((fit, _))) = (self.shape, slot.as_mut()) {
+            fit.shape = ShapeOperator::new(frame, a, b, d);
+        }
+    }
+}
+
+/// The pooled-bias pass's per-thread scratch: a vertex's rings, their slopes, the candidate
+/// fits in order, and the values [`super::bias_pool::Pooled::of`] sorts.
+struct PassScratch {
+    seen: Vec<u32>,
+    slopes: Vec<super::bias_pool::Slope>,
+    fits: Vec<RadiusFit>,
+    values: Vec<f64>,
+}
+
+/// How many centres [`MEstimation::fit_all`] fits before it hands their fits on (and, with the
+/// pooled-bias pass, decides the vertices whose rings are complete): 16,384 (31 blocks at 1M
+/// faces). What is held is the fits of one block and of the vertices whose rings cross its
+/// border. A block ends on a thread waiting for the last task's fits, a few dozen vertices
+/// (rayon's tasks hold at least 64), well below 1% of a block's time.
 const POOL_BLOCK: usize = 1 << 14;
 
-/// The blocks [`MEstimation::fit_pooled`] fits in: how many centres each, and the visiting
-/// order they cut (`None`: the index order).
+/// The blocks [`MEstimation::fit_all`] fits in: how many centres each, and the visiting order
+/// they cut (`None`: the index order).
+#[derive(Clone, Copy)]
 struct Blocks<'a> {
     size: usize,
     order: Option<&'a [u32]>,
+}
+
+impl Blocks<'_> {
+    /// The positions in visiting order of each block of `n` centres.
+    fn ranges(self, n: usize) -> impl ExactSizeIterator<Item = std::ops::Range<usize>> {
+        let size = self.size.max(1);
+        (0..n.div_ceil(size)).map(move |b| b * size..n.min((b + 1) * size))
+    }
+
+    /// The centre at position `i` of the visiting order.
+    fn vertex(self, i: usize) -> usize {
+        self.order.map_or(i, |o| o[i] as usize)
+    }
+
+    /// The block of position `i`.
+    fn of(self, i: usize) -> usize {
+        i / self.size.max(1)
+    }
 }
 
 /// A fit the pooled-bias pass may return instead of the chosen one, with what its
@@ -890,11 +941,16 @@ where
             || self.selector.noise_anchor().is_some()
     }
 
-    /// The robust fit at every vertex of a region provider, in parallel.
+    /// The robust fit at every vertex of a region provider, in parallel, each vertex's final
+    /// fit handed to `sink` (in no particular order) as soon as it is final, so that the caller
+    /// need not hold every fit: the output field's rows take them ([`FieldRows`]).
     ///
-    /// With [`SupportSelector::bias_pooling`], `neighbours` (the mesh's edges or the cloud's
-    /// `K` nearest; built by the caller only when asked: `neighbours()` is called once) give the
-    /// rings the bias slopes are pooled over ([`super::bias_pool`]).
+    /// The centres run in blocks of `block` in the region's locality order when it has one (each
+    /// fit is independent of the others, so only the order of the work changes). With
+    /// [`SupportSelector::bias_pooling`], `neighbours` (the mesh's edges or the cloud's `K`
+    /// nearest; built by the caller only when asked: `neighbours()` is called once) give the
+    /// rings the bias slopes are pooled over ([`super::bias_pool`], [`MEstimation::fit_pooled`]).
+    #[allow(clippy::too_many_arguments)]
     fn fit_all<'g, R: SupportRegion>(
         &self,
         region: &R,
@@ -903,7 +959,8 @@ where
         mesh_noise: f64,
         neighbours: impl FnOnce() -> std::borrow::Cow<'g, crate::geometry::Csr>,
         block: usize,
-    ) -> Vec<std::result::Result<(RobustFit, Status), Status>> {
+        sink: &mut dyn FnMut(usize, VertexFit),
+    ) {
         let irls = self.irls();
         let scratch = || Scratch {
             region: region.scratch(),
@@ -931,61 +988,55 @@ where
         let order = region
             .visit_order()
             .filter(|o| is_permutation(o, region.len()));
+        let blocks = Blocks { size: block, order };
         let Some(pool) = self.selector.bias_pooling() else {
-            // Centres run in the region's locality order when it has one (each fit is
-            // independent of the others, so only the order of the work changes), and are then
-            // put back at their own index.
-            return match order {
-                None => (0..region.len())
+            for range in blocks.ranges(region.len()) {
+                let fits: Vec<(u32, VertexFit)> = range
                     .into_par_iter()
                     .with_min_len(64)
-                    .map_init(scratch, |s, v| self.fit_one(region, initial, &irls, v, s))
-                    .collect(),
-                Some(order) => {
-                    let mut fits: Vec<VertexFit> = order
-                        .par_iter()
-                        .with_min_len(64)
-                        .map_init(scratch, |s, &v| {
-                            self.fit_one(region, initial, &irls, v as usize, s)
-                        })
-                        .collect();
-                    scatter_in_place(&mut fits, order);
-                    fits
+                    .map_init(scratch, |s, i| {
+                        let v = blocks.vertex(i);
+                        (v as u32, self.fit_one(region, initial, &irls, v, s))
+                    })
+                    .collect();
+                for (v, fit) in fits {
+                    sink(v as usize, fit);
                 }
-            };
+            }
+            return;
         };
         let graph = neighbours();
-        let blocks = Blocks { size: block, order };
-        self.fit_pooled(region, initial, &irls, blocks, scratch, &graph, pool)
+        self.fit_pooled(region, initial, &irls, blocks, scratch, &graph, pool, sink);
     }
 
     /// [`MEstimation::fit_all`] with the pooled-bias pass (steps 1-9), streamed: the centres
-    /// are fitted in blocks (of [`POOL_BLOCK`] by default) in visiting order, and a vertex whose choice the
-    /// pass may change waits, with its candidate fits, only until every vertex of its rings has
-    /// been fitted (the block of the last of them); then the pass decides it and its
-    /// candidates are dropped. A decision reads only the rings' slopes and the frames of
-    /// their fits, which the pass never changes, so the result is the same in any order; what
-    /// is held at a time is the slopes of every vertex (56 bytes each) and the candidates of
-    /// one block and of the vertices waiting across its border, not every vertex's candidates
-    /// (about 700 bytes each).
+    /// are fitted in blocks (of [`POOL_BLOCK`] by default) in visiting order, and a vertex with
+    /// a record waits, with its fit and the candidates the pass may move to, only until every
+    /// vertex of its rings has been fitted (the block of the last of them). Then the pass
+    /// decides it ([`MEstimation::pooled_choice`]), its bias bounds are computed
+    /// ([`pooled_bias_bound`]), and its fit goes to the sink. A decision reads only the rings'
+    /// slopes and the normals of their fits, which the pass never changes, so the result is
+    /// the same in any order and for any block size. What is held at a time is every vertex's
+    /// slopes and normal ([`VertexSlopes`], 80 bytes) and the fits and candidates of one block
+    /// and of the vertices waiting across its border, not every vertex's fit (300 bytes),
+    /// record and candidates (about 735).
     #[allow(clippy::too_many_arguments)]
     fn fit_pooled<R: SupportRegion>(
         &self,
         region: &R,
         initial: Initial<'_>,
         irls: &Irls<L, S>,
-        Blocks {
-            size: block_size,
-            order,
-        }: Blocks<'_>,
+        blocks: Blocks<'_>,
         scratch: impl Fn() -> Scratch<R::Scratch> + Sync + Send,
         graph: &crate::geometry::Csr,
         pool: super::bias_pool::BiasPooling,
-    ) -> Vec<VertexFit> {
+        sink: &mut dyn FnMut(usize, VertexFit),
+    ) {
+        use super::bias_pool::Slope;
         let n = region.len();
         let correcting = pool.deviator && pool.correct_deviator;
         // each vertex's position in the visiting order
-        let rank: Option<Vec<u32>> = order.map(|o| {
+        let rank: Option<Vec<u32>> = blocks.order.map(|o| {
             let mut r = vec![0u32; n];
             for (i, &v) in o.iter().enumerate() {
                 r[v as usize] = i as u32;
@@ -993,202 +1044,174 @@ where
             r
         });
         let rank_of = |u: u32| rank.as_ref().map_or(u, |r| r[u as usize]) as usize;
-        // the fits in visiting order until the end, where they go to their vertices' indices
-        let mut out: Vec<VertexFit> = Vec::with_capacity(n);
-        out.resize_with(n, || Err(Status::NotFinite)); // every slot is filled below
-        let mut slopes: Vec<Option<VertexSlopes>> = vec![None; n];
-        let blocks = n.div_ceil(block_size);
-        let mut waiting: Vec<Vec<Pending>> = (0..blocks).map(|_| Vec::new()).collect();
-        for block in 0..blocks {
-            let range = block * block_size..n.min((block + 1) * block_size);
-            type Record = (u32, Option<(VertexSlopes, Option<(usize, Pending)>)>);
-            let records: Vec<Record> = out[range.clone()]
-                .par_iter_mut()
-                .zip(range)
+        let mut slopes: Vec<VertexSlopes> = vec![VertexSlopes::default(); n];
+        let ranges = blocks.ranges(n);
+        let mut waiting: Vec<Vec<Waiting>> = (0..ranges.len()).map(|_| Vec::new()).collect();
+        for (block, range) in ranges.enumerate() {
+            // a vertex without a record is final at once; one with a record waits until the
+            // block in which the last vertex of its rings is fitted
+            type Fitted = (
+                u32,
+                std::result::Result<(VertexSlopes, usize, Waiting), VertexFit>,
+            );
+            let fitted: Vec<Fitted> = range
+                .into_par_iter()
                 .with_min_len(64)
                 .map_init(
                     || (scratch(), Vec::<u32>::new()),
-                    |(s, seen), (slot, i)| {
-                        let v = order.map_or(i, |o| o[i] as usize);
+                    |(s, seen), i| {
+                        let v = blocks.vertex(i);
                         s.pool = None;
-                        *slot = self.fit_one(region, initial, irls, v, s);
-                        let rec = s.pool.take().map(|r| {
-                            let own = VertexSlopes {
-                                mean: r.slope,
-                                deviator: r.deviator_slope,
-                            };
-                            let decided = r.candidates.is_empty() && !correcting;
-                            let pending = r.chosen.filter(|_| !decided).map(|chosen| {
-                                // the block in which the last vertex of the rings is fitted
-                                graph.rings_into(v as u32, pool.rings, seen);
-                                let last = seen.iter().map(|&u| rank_of(u)).fold(i, usize::max);
-                                let p = Pending {
-                                    vertex: v as u32,
-                                    chosen,
-                                    candidates: r.candidates,
-                                    below: r.below,
-                                };
-                                (last / block_size, p)
-                            });
-                            (own, pending)
+                        let fit = self.fit_one(region, initial, irls, v, s);
+                        let Some(r) = s.pool.take() else {
+                            return (v as u32, Err(fit));
+                        };
+                        let own = VertexSlopes {
+                            mean: r.slope,
+                            deviator: r.deviator_slope,
+                            normal: fit.as_ref().ok().map(|(f, _)| f.shape.frame.n),
+                        };
+                        let decided = r.candidates.is_empty() && !correcting;
+                        let pending = r.chosen.filter(|_| !decided).map(|chosen| Pending {
+                            chosen,
+                            candidates: r.candidates,
+                            below: r.below,
                         });
-                        (v as u32, rec)
+                        graph.rings_into(v as u32, pool.rings, seen);
+                        let last = seen.iter().map(|&u| rank_of(u)).fold(i, usize::max);
+                        let w = Waiting {
+                            vertex: v as u32,
+                            fit,
+                            pending,
+                        };
+                        (v as u32, Ok((own, blocks.of(last), w)))
                     },
                 )
                 .collect();
-            for (v, rec) in records {
-                if let Some((own, pending)) = rec {
-                    slopes[v as usize] = Some(own);
-                    if let Some((b, p)) = pending {
-                        waiting[b].push(p);
+            for (v, r) in fitted {
+                match r {
+                    Err(fit) => sink(v as usize, fit),
+                    Ok((own, b, w)) => {
+                        slopes[v as usize] = own;
+                        waiting[b].push(w);
                     }
                 }
             }
             let ready = std::mem::take(&mut waiting[block]);
-            self.pool_pass(&mut out, &rank_of, &slopes, &ready, graph, pool);
+            let slopes: &[VertexSlopes] = &slopes;
+            let done: Vec<(u32, VertexFit)> = ready
+                .into_par_iter()
+                .with_min_len(256)
+                .map_init(
+                    || PassScratch {
+                        seen: Vec::new(),
+                        slopes: Vec::<Slope>::new(),
+                        fits: Vec::new(),
+                        values: Vec::new(),
+                    },
+                    |ps, mut w| {
+                        let v = w.vertex;
+                        graph.rings_into(v, pool.rings, &mut ps.seen);
+                        if let Some(p) = &w.pending {
+                            if let Some(choice) = self.pooled_choice(p, v, slopes, pool, ps) {
+                                choice.apply(&mut w.fit, p);
+                            }
+                        }
+                        if let Ok((fit, _)) = w.fit.as_mut() {
+                            let n = fit.shape.frame.n;
+                            fit.bias = pooled_bias_bound(slopes, n, fit.radius, pool, ps);
+                        }
+                        (v, w.fit)
+                    },
+                )
+                .collect();
+            for (v, fit) in done {
+                sink(v as usize, fit);
+            }
         }
-        if let Some(order) = order {
-            scatter_in_place(&mut out, order);
-        }
-        bias_bounds(&mut out, &slopes, graph, pool);
-        out
     }
 
-    /// Step 9, the pooled-bias pass ([`super::bias_pool`]): at every vertex with candidates, the slopes
-    /// of the vertex and its neighbours up to `pool.rings` rings, each signed by the agreement
-    /// of its normal with the vertex's, give the squared bias slope; the candidate of least
-    /// estimated error replaces the chosen fit, and the parts [`super::BiasPooling`] corrects
-    /// have their pooled bias removed from it ([`super::bias_pool::corrected`]).
-    fn pool_pass(
+    /// Step 9, the pooled-bias pass ([`super::bias_pool`]) at vertex `v` with its pending
+    /// choice `p`: the slopes of the vertex and its neighbours up to `pool.rings` rings (in
+    /// `ps.seen`), each signed by the agreement of its normal with the vertex's, give the
+    /// squared bias slope; the candidate of least estimated error replaces the chosen fit, and
+    /// the parts [`super::BiasPooling`] corrects have their pooled bias removed from it
+    /// ([`super::bias_pool::corrected`]). `None` where the choice stays as it is.
+    fn pooled_choice(
         &self,
-        out: &mut [VertexFit],
-        slot_of: &(dyn Fn(u32) -> usize + Sync),
-        records: &[Option<VertexSlopes>],
-        pending: &[Pending],
-        graph: &crate::geometry::Csr,
+        p: &Pending,
+        v: u32,
+        records: &[VertexSlopes],
         pool: super::bias_pool::BiasPooling,
-    ) {
+        ps: &mut PassScratch,
+    ) -> Option<Choice> {
         use super::bias_pool::{
-            corrected, least_error, least_error_above, least_mean_error_above, Part, Pooled, Slope,
+            corrected, least_error, least_error_above, least_mean_error_above, Part, Pooled,
         };
-        /// A vertex's outcome of the pass: the candidate that replaces the choice (an index
-        /// into the record's lower candidates, the chosen fit and its upper candidates, in
-        /// order), and the bias-corrected shape-operator entries `(a, b, d)` of the final fit.
-        struct Choice {
-            replacement: Option<usize>,
-            shape: Option<[f64; 3]>,
-        }
-        let results: &[VertexFit] = out;
-        let choices: Vec<Option<Choice>> = pending
-            .par_iter()
-            .with_min_len(256)
-            .map_init(
-                || {
-                    (
-                        Vec::<u32>::new(),
-                        Vec::<Slope>::new(),
-                        Vec::<RadiusFit>::new(),
-                        Vec::<f64>::new(),
-                    )
-                },
-                |(seen, slopes, fits, values), rec| {
-                    let v = rec.vertex as usize;
-                    let chosen = rec.chosen;
-                    let normal_of = |u: u32| frame_of(results, slot_of(u)).map(|f| f.n);
-                    let normal = normal_of(v as u32)?;
-                    // the vertex and its rings, breadth first (a few dozen vertices)
-                    graph.rings_into(v as u32, pool.rings, seen);
-                    ring_mean_slopes(records, normal_of, normal, seen, slopes);
-                    let mean = Pooled::of(slopes, values)?;
-                    // the pessimistic slope of `H`, for the moves up ("Reaching up", "The
-                    // mean's own radius")
-                    let mean_upper = mean.squared_bias_upper(pool.shrink);
-                    let mut parts = [
-                        (Part::Mean, mean.squared_bias(pool.shrink)),
-                        (Part::Deviator, 0.0),
-                    ];
-                    let mut n_parts = 1;
-                    let mut deviator_slope = None;
-                    let mut deviator_upper = None;
-                    if pool.deviator {
-                        // the deviator is frame-invariant and non-negative: no sign to match
-                        ring_deviator_slopes(records, seen, slopes);
-                        if let Some(dev) = Pooled::of(slopes, values) {
-                            deviator_upper = Some(dev.squared_bias_upper(pool.shrink));
-                            parts[1].1 = dev.squared_bias(pool.shrink);
-                            n_parts = 2;
-                            deviator_slope = pool.correct_deviator.then(|| dev.shrunk(pool.shrink));
-                        }
-                    }
-                    fits.clear();
-                    fits.extend(rec.lower().iter().map(|c| c.fit));
-                    fits.push(chosen);
-                    let last = fits.len() - 1;
-                    let mut k =
-                        least_error(fits, last, &parts[..n_parts], pool.max_down, |a, b| {
-                            self.selector.compatible(a, b)
-                        });
-                    fits.extend(rec.upper().iter().map(|c| c.fit));
-                    if let Some(dev_up) =
-                        deviator_upper.filter(|_| k == last && fits.len() > last + 1)
-                    {
-                        // reaching up to the fitted radius that stopped the ICI rule, where even
-                        // the pessimistic bias allows it ("Reaching up")
-                        let up = [(Part::Mean, mean_upper), (Part::Deviator, dev_up)];
-                        k = least_error_above(fits, last, &up, |a, b| {
-                            self.selector.compatible(a, b)
-                        });
-                    }
-                    // `D`'s pooled bias removed (`H`'s is not: measured mixed, bias_pool docs)
-                    let mut shape = deviator_slope.map(|dev| corrected(&fits[k], 0.0, dev));
-                    if pool.mean_lift > 0 && n_parts == 2 {
-                        // `H` from a kept fit above `k` where even a pessimistic bias allows it
-                        // ("The mean's own radius"); `D` and the directions stay `k`'s
-                        // (up to the chosen fit: the upper ones are for "Reaching up" only)
-                        let below = &fits[..=last.max(k)];
-                        let j =
-                            least_mean_error_above(below, k, pool.mean_lift, mean_upper, |a, b| {
-                                self.selector.compatible(a, b)
-                            });
-                        if j != k {
-                            let [a, b, d] = shape.unwrap_or_else(|| corrected(&fits[k], 0.0, 0.0));
-                            let shift = Part::Mean.value(&fits[j]) - 0.5 * (a + d);
-                            shape = Some([a + shift, b, d + shift]);
-                        }
-                    }
-                    (k != last || shape.is_some()).then_some(Choice {
-                        replacement: (k != last).then_some(k),
-                        shape,
-                    })
-                },
-            )
-            .collect();
-        for (rec, choice) in pending.iter().zip(choices) {
-            let Some(choice) = choice else {
-                continue;
-            };
-            let slot = &mut out[slot_of(rec.vertex)];
-            let Ok((fit, _)) = slot.as_ref() else {
-                continue;
-            };
-            let frame = fit.shape.frame;
-            if let Some(k) = choice.replacement {
-                let n = rec.below;
-                let c = if k < n {
-                    &rec.candidates[k]
-                } else {
-                    &rec.candidates[k - 1]
-                };
-                let thin = matches!(slot, Ok((_, Status::Thin)));
-                *slot = Ok(c.robust_fit(frame));
-                if let (true, Ok((_, status))) = (thin, slot.as_mut()) {
-                    *status = Status::Thin;
-                }
-            }
-            if let (Some([a, b, d]), Ok((fit, _))) = (choice.shape, slot.as_mut()) {
-                fit.shape = ShapeOperator::new(frame, a, b, d);
+        let PassScratch {
+            seen,
+            slopes,
+            fits,
+            values,
+        } = ps;
+        let chosen = p.chosen;
+        let normal = records[v as usize].normal?;
+        ring_mean_slopes(records, normal, seen, slopes);
+        let mean = Pooled::of(slopes, values)?;
+        // the pessimistic slope of `H`, for the moves up ("Reaching up", "The mean's own
+        // radius")
+        let mean_upper = mean.squared_bias_upper(pool.shrink);
+        let mut parts = [
+            (Part::Mean, mean.squared_bias(pool.shrink)),
+            (Part::Deviator, 0.0),
+        ];
+        let mut n_parts = 1;
+        let mut deviator_slope = None;
+        let mut deviator_upper = None;
+        if pool.deviator {
+            // the deviator is frame-invariant and non-negative: no sign to match
+            ring_deviator_slopes(records, seen, slopes);
+            if let Some(dev) = Pooled::of(slopes, values) {
+                deviator_upper = Some(dev.squared_bias_upper(pool.shrink));
+                parts[1].1 = dev.squared_bias(pool.shrink);
+                n_parts = 2;
+                deviator_slope = pool.correct_deviator.then(|| dev.shrunk(pool.shrink));
             }
         }
+        fits.clear();
+        fits.extend(p.lower().iter().map(|c| c.fit));
+        fits.push(chosen);
+        let last = fits.len() - 1;
+        let mut k = least_error(fits, last, &parts[..n_parts], pool.max_down, |a, b| {
+            self.selector.compatible(a, b)
+        });
+        fits.extend(p.upper().iter().map(|c| c.fit));
+        if let Some(dev_up) = deviator_upper.filter(|_| k == last && fits.len() > last + 1) {
+            // reaching up to the fitted radius that stopped the ICI rule, where even the
+            // pessimistic bias allows it ("Reaching up")
+            let up = [(Part::Mean, mean_upper), (Part::Deviator, dev_up)];
+            k = least_error_above(fits, last, &up, |a, b| self.selector.compatible(a, b));
+        }
+        // `D`'s pooled bias removed (`H`'s is not: measured mixed, bias_pool docs)
+        let mut shape = deviator_slope.map(|dev| corrected(&fits[k], 0.0, dev));
+        if pool.mean_lift > 0 && n_parts == 2 {
+            // `H` from a kept fit above `k` where even a pessimistic bias allows it ("The
+            // mean's own radius"); `D` and the directions stay `k`'s (up to the chosen fit: the
+            // upper ones are for "Reaching up" only)
+            let below = &fits[..=last.max(k)];
+            let j = least_mean_error_above(below, k, pool.mean_lift, mean_upper, |a, b| {
+                self.selector.compatible(a, b)
+            });
+            if j != k {
+                let [a, b, d] = shape.unwrap_or_else(|| corrected(&fits[k], 0.0, 0.0));
+                let shift = Part::Mean.value(&fits[j]) - 0.5 * (a + d);
+                shape = Some([a + shift, b, d + shift]);
+            }
+        }
+        (k != last || shape.is_some()).then_some(Choice {
+            replacement: (k != last).then_some(k),
+            shape,
+        })
     }
 
     /// The robust fit of vertex `v`: the steps of the module docs ("The algorithm"), one
@@ -1772,13 +1795,25 @@ where
         self.fits_mesh_in_blocks(geom, POOL_BLOCK)
     }
 
-    /// [`MEstimation::fits_mesh`] with the pooled-bias pass in blocks of `block` centres
-    /// ([`MEstimation::fit_pooled`]).
+    /// [`MEstimation::fits_mesh`] in blocks of `block` centres ([`MEstimation::fit_all`]).
     fn fits_mesh_in_blocks(
         &self,
         geom: &crate::geometry::MeshGeometry<'_>,
         block: usize,
     ) -> Result<Vec<VertexFit>> {
+        let mut fits = placeholders(geom.mesh.positions.len());
+        self.mesh_fits_into(geom, block, &mut |v, fit| fits[v] = fit)?;
+        Ok(fits)
+    }
+
+    /// The robust fits on the mesh `geom`, each handed to `sink` as it is final
+    /// ([`MEstimation::fit_all`], in blocks of `block` centres).
+    fn mesh_fits_into(
+        &self,
+        geom: &crate::geometry::MeshGeometry<'_>,
+        block: usize,
+        sink: &mut dyn FnMut(usize, VertexFit),
+    ) -> Result<()> {
         self.sampler.check_weight(&self.weight)?;
         let edges = || std::borrow::Cow::Borrowed(&geom.topology.one_ring);
         self.with_mesh_support(geom, |support, g, prep| {
@@ -1789,6 +1824,7 @@ where
                 prep.stats.mesh_noise,
                 edges,
                 block,
+                sink,
             )
         })
     }
@@ -1927,17 +1963,30 @@ where
         self.fits_cloud_in_blocks(cloud, index, POOL_BLOCK)
     }
 
-    /// [`MEstimation::fits_cloud_with`] with the pooled-bias pass in blocks of `block` centres
-    /// ([`MEstimation::fit_pooled`]).
+    /// [`MEstimation::fits_cloud_with`] in blocks of `block` centres ([`MEstimation::fit_all`]).
     fn fits_cloud_in_blocks<I: crate::neighborhood::SpatialIndex>(
         &self,
         cloud: &crate::geometry::CloudGeometry<'_>,
         index: &I,
         block: usize,
     ) -> Result<Vec<VertexFit>> {
+        let mut fits = placeholders(cloud.cloud.len());
+        self.cloud_fits_into(cloud, index, block, &mut |v, fit| fits[v] = fit)?;
+        Ok(fits)
+    }
+
+    /// The robust fits on the cloud `cloud` with the spatial index `index`, each handed to
+    /// `sink` as it is final ([`MEstimation::fit_all`], in blocks of `block` centres).
+    fn cloud_fits_into<I: crate::neighborhood::SpatialIndex>(
+        &self,
+        cloud: &crate::geometry::CloudGeometry<'_>,
+        index: &I,
+        block: usize,
+        sink: &mut dyn FnMut(usize, VertexFit),
+    ) -> Result<()> {
         self.sampler.check_weight(&self.weight)?;
         if cloud.cloud.is_empty() {
-            return Ok(Vec::new());
+            return Ok(());
         }
         let options = self.gather_options()?;
         let support = crate::neighborhood::CloudSupport::from_geometry(cloud, index, options)?;
@@ -1954,14 +2003,16 @@ where
             )
             .unwrap_or(0.0);
         if floor == 0.0 {
-            return Ok(self.fit_all(&support, Initial::KNearest, 0.0, 0.0, knn, block));
+            self.fit_all(&support, Initial::KNearest, 0.0, 0.0, knn, block, sink);
+            return Ok(());
         }
         let support = crate::neighborhood::CloudSupport::from_geometry(
             cloud,
             index,
             options.with_min_spacing(floor)?,
         )?;
-        Ok(self.fit_all(&support, Initial::KNearest, floor, 0.0, knn, block))
+        self.fit_all(&support, Initial::KNearest, floor, 0.0, knn, block, sink);
+        Ok(())
     }
 
     /// The spacing `h` ([`SupportRegion::spacing`], the mean distance to the `K` nearest) of
@@ -2071,63 +2122,46 @@ pub(crate) fn nearest_graph<I: crate::neighborhood::SpatialIndex>(
     crate::geometry::Csr::from_padded(table, k, PAD)
 }
 
-/// The bias bounds of every vertex's returned fit ([`RobustFit::bias`]): the slopes of `H` and
-/// `D` of the vertex and its rings, pooled as the pooled-bias pass pools them (each neighbour's
-/// slope of `H` signed by the agreement of its normal with the vertex's), turned into bounds at
-/// the returned fit's radius by [`super::uncertainty::bias_bound`].
-fn bias_bounds(
-    out: &mut [VertexFit],
-    records: &[Option<VertexSlopes>],
-    graph: &crate::geometry::Csr,
+/// The bias bounds of a vertex's returned fit ([`RobustFit::bias`]), of normal `normal` and
+/// radius `radius`: the slopes of `H` and `D` of the vertex and its rings (in `ps.seen`),
+/// pooled as the pooled-bias pass pools them (each neighbour's slope of `H` signed by the
+/// agreement of its normal with the vertex's), turned into bounds at the radius by
+/// [`super::uncertainty::bias_bound`]; `None` without slopes of `H`.
+fn pooled_bias_bound(
+    records: &[VertexSlopes],
+    normal: crate::geometry::Vec3,
+    radius: f64,
     pool: super::bias_pool::BiasPooling,
-) {
-    use super::bias_pool::{Pooled, Slope};
-    let fits: &[VertexFit] = out;
-    let bounds: Vec<Option<[f64; 2]>> = (0..records.len())
-        .into_par_iter()
-        .with_min_len(256)
-        .map_init(
-            || (Vec::<u32>::new(), Vec::<Slope>::new(), Vec::<f64>::new()),
-            |(seen, slopes, values), v| {
-                records[v].as_ref()?;
-                let (fit, _) = fits[v].as_ref().ok()?;
-                graph.rings_into(v as u32, pool.rings, seen);
-                let normal_of = |u: u32| frame_of(fits, u as usize).map(|f| f.n);
-                ring_mean_slopes(records, normal_of, fit.shape.frame.n, seen, slopes);
-                let mean = Pooled::of(slopes, values)?;
-                ring_deviator_slopes(records, seen, slopes);
-                let dev = Pooled::of(slopes, values);
-                Some(super::uncertainty::bias_bound(
-                    &mean,
-                    dev.as_ref(),
-                    pool.shrink,
-                    fit.radius,
-                ))
-            },
-        )
-        .collect();
-    for (slot, b) in out.iter_mut().zip(bounds) {
-        if let Ok((fit, _)) = slot.as_mut() {
-            fit.bias = b;
-        }
-    }
+    ps: &mut PassScratch,
+) -> Option<[f64; 2]> {
+    use super::bias_pool::Pooled;
+    ring_mean_slopes(records, normal, &ps.seen, &mut ps.slopes);
+    let mean = Pooled::of(&ps.slopes, &mut ps.values)?;
+    ring_deviator_slopes(records, &ps.seen, &mut ps.slopes);
+    let dev = Pooled::of(&ps.slopes, &mut ps.values);
+    Some(super::uncertainty::bias_bound(
+        &mean,
+        dev.as_ref(),
+        pool.shrink,
+        radius,
+    ))
 }
 
 /// Into `out`, the slopes of `H` of the vertices `ring` (with records), each signed by the
-/// agreement of its normal (its fit's frame, [`VertexSlopes`]) with `normal`, the centre's (the
+/// agreement of its normal ([`VertexSlopes::normal`]) with `normal`, the centre's (the
 /// pooled-bias pass and the bias bounds, which pool them alike; a neighbour whose normal is
 /// perpendicular is left out).
 fn ring_mean_slopes(
-    records: &[Option<VertexSlopes>],
-    normal_of: impl Fn(u32) -> Option<crate::geometry::Vec3>,
+    records: &[VertexSlopes],
     normal: crate::geometry::Vec3,
     ring: &[u32],
     out: &mut Vec<super::bias_pool::Slope>,
 ) {
     out.clear();
     out.extend(ring.iter().filter_map(|&u| {
-        let s = records[u as usize].as_ref()?.mean?;
-        let agree = normal.dot(&normal_of(u)?);
+        let r = &records[u as usize];
+        let s = r.mean?;
+        let agree = normal.dot(&r.normal?);
         (agree != 0.0).then(|| super::bias_pool::Slope {
             value: s.value * agree.signum(),
             variance: s.variance,
@@ -2135,24 +2169,15 @@ fn ring_mean_slopes(
     }));
 }
 
-/// The frame of vertex `v`'s fit (`None` where it failed; a vertex with [`VertexSlopes`] has
-/// a fit).
-fn frame_of(fits: &[VertexFit], v: usize) -> Option<&crate::geometry::Frame> {
-    fits[v].as_ref().ok().map(|(f, _)| &f.shape.frame)
-}
-
 /// Into `out`, the deviator slopes of the vertices `ring` (frame-invariant and non-negative:
 /// no sign to match).
 fn ring_deviator_slopes(
-    records: &[Option<VertexSlopes>],
+    records: &[VertexSlopes],
     ring: &[u32],
     out: &mut Vec<super::bias_pool::Slope>,
 ) {
     out.clear();
-    out.extend(
-        ring.iter()
-            .filter_map(|&u| records[u as usize].as_ref()?.deviator),
-    );
+    out.extend(ring.iter().filter_map(|&u| records[u as usize].deviator));
 }
 
 /// The effective number of samples of a weighted fit, `(sum w)^2 / sum w^2` (Kish): `n` for
@@ -2287,61 +2312,119 @@ fn termination_code(t: Termination) -> f64 {
     }
 }
 
-/// Step 10: builds the output field and the diagnostics columns from robust fits.
-pub(crate) fn field_from_robust(
-    fits: &[std::result::Result<(RobustFit, Status), Status>],
-) -> CurvatureField {
-    let mut field = CurvatureField::from_results(
-        fits.iter()
-            .map(|r| r.map(|(f, _)| f.shape.principal()))
-            .collect(),
-    );
-    for (st, fit) in field.status.iter_mut().zip(fits) {
-        if let (Status::Ok, Ok((_, s))) = (*st, fit) {
-            *st = *s;
+/// `n` fits to be overwritten, for the sinks that collect a vector of fits.
+fn placeholders(n: usize) -> Vec<VertexFit> {
+    let mut fits = Vec::with_capacity(n);
+    fits.resize_with(n, || Err(Status::NotFinite));
+    fits
+}
+
+/// Step 10, the output field built a vertex at a time ([`FieldRows::put`]) from each vertex's
+/// final fit, so that the fits need not be held all at once: principal curvatures and
+/// directions, the status, the diagnostics columns of [`MEstimation`] and, where the fit
+/// computes statistics, the standard errors ([`super::uncertainty::propagate`], with the bias
+/// bounds).
+struct FieldRows {
+    values: Vec<Option<crate::field::PrincipalCurvatures>>,
+    status: Vec<Status>,
+    /// `iterations`, `termination`, `sigma`, `inlier_share`, `samples`, `support_radius`.
+    columns: [Vec<Option<f64>>; 6],
+    /// `None` where the selector computes no statistics.
+    uncertainty: Option<Vec<Option<crate::field::CurvatureUncertainty>>>,
+    /// Whether some fit has a covariance (the standard errors are then part of the field).
+    any_cov: bool,
+}
+
+impl FieldRows {
+    /// The diagnostics columns' names and length powers ([`Column`]).
+    const COLUMNS: [(&'static str, i32); 6] = [
+        ("iterations", 0),
+        ("termination", 0),
+        ("sigma", 0),
+        ("inlier_share", 0),
+        ("samples", 0),
+        ("support_radius", 1),
+    ];
+
+    /// Rows for `n` vertices; `statistics`: whether the fits may carry covariances
+    /// ([`SupportSelector::needs_statistics`]).
+    fn new(n: usize, statistics: bool) -> Self {
+        Self {
+            values: vec![None; n],
+            status: vec![Status::Ok; n],
+            columns: std::array::from_fn(|_| vec![None; n]),
+            uncertainty: statistics.then(|| vec![None; n]),
+            any_cov: false,
         }
     }
-    let col = |name: &str, power: i32, f: &dyn Fn(&RobustFit) -> Option<f64>| Column {
-        name: name.to_string(),
-        length_power: power,
-        values: fits
-            .iter()
-            .zip(&field.values)
-            .map(|(r, v)| v.and(r.as_ref().ok().and_then(|(x, _)| f(x))))
-            .map(|x| x.filter(|y| y.is_finite()))
-            .collect(),
-    };
-    field.diagnostics = vec![
-        col("iterations", 0, &|f| f.report.map(|r| r.iterations as f64)),
-        col("termination", 0, &|f| {
-            f.report.map(|r| termination_code(r.termination))
-        }),
-        col("sigma", 0, &|f| f.report.map(|r| r.sigma)),
-        col("inlier_share", 0, &|f| f.inlier_share),
-        col("samples", 0, &|f| Some(f.samples as f64)),
-        col("support_radius", 1, &|f| Some(f.radius)),
-    ];
-    if fits
-        .iter()
-        .any(|r| r.as_ref().is_ok_and(|(f, _)| f.cov.is_some()))
-    {
-        field.uncertainty = Some(
-            fits.iter()
-                .zip(&field.values)
-                .map(|(r, v)| {
-                    let (f, _) = r.as_ref().ok()?;
-                    v.as_ref()?;
-                    let s = &f.shape;
-                    let u = super::uncertainty::propagate([s.a, s.b, s.d], f.cov.as_ref()?)?;
-                    Some(match f.bias {
-                        Some([bh, bd]) => u.with_bias(bh, bd),
-                        None => u,
-                    })
+
+    /// Row `v` from its final fit: a value where the fit succeeded with finite principal
+    /// curvatures (else the status `not-finite`, or the fit's own status where it failed), the
+    /// diagnostics where there is a value and they are finite, and the standard errors.
+    fn put(&mut self, v: usize, fit: &VertexFit) {
+        let (f, status) = match fit {
+            Ok((f, s)) => (f, *s),
+            Err(s) => {
+                self.status[v] = *s;
+                return;
+            }
+        };
+        self.any_cov |= f.cov.is_some();
+        let p = f.shape.principal();
+        if !p.is_finite() {
+            self.status[v] = Status::NotFinite;
+            return;
+        }
+        self.values[v] = Some(p);
+        self.status[v] = status;
+        let cells = [
+            f.report.map(|r| r.iterations as f64),
+            f.report.map(|r| termination_code(r.termination)),
+            f.report.map(|r| r.sigma),
+            f.inlier_share,
+            Some(f.samples as f64),
+            Some(f.radius),
+        ];
+        for (column, x) in self.columns.iter_mut().zip(cells) {
+            column[v] = x.filter(|y| y.is_finite());
+        }
+        if let (Some(u), Some(cov)) = (self.uncertainty.as_mut(), f.cov.as_ref()) {
+            let s = &f.shape;
+            u[v] = super::uncertainty::propagate([s.a, s.b, s.d], cov).map(|e| match f.bias {
+                Some([bh, bd]) => e.with_bias(bh, bd),
+                None => e,
+            });
+        }
+    }
+
+    /// The field of the rows put.
+    fn finish(self) -> CurvatureField {
+        CurvatureField {
+            values: self.values,
+            status: self.status,
+            derivatives: None,
+            diagnostics: Self::COLUMNS
+                .iter()
+                .zip(self.columns)
+                .map(|(&(name, power), values)| Column {
+                    name: name.to_string(),
+                    length_power: power,
+                    values,
                 })
                 .collect(),
-        );
+            uncertainty: self.uncertainty.filter(|_| self.any_cov),
+        }
     }
-    field
+}
+
+/// Step 10: builds the output field and the diagnostics columns from robust fits
+/// ([`FieldRows`]).
+pub(crate) fn field_from_robust(fits: &[VertexFit], statistics: bool) -> CurvatureField {
+    let mut rows = FieldRows::new(fits.len(), statistics);
+    for (v, fit) in fits.iter().enumerate() {
+        rows.put(v, fit);
+    }
+    rows.finish()
 }
 
 impl<L, S, Sm, W, Sel> CurvatureEstimator for MEstimation<L, S, Sm, W, Sel>
@@ -2361,11 +2444,22 @@ where
     }
 
     fn estimate(&self, surface: Surface<'_>) -> Result<CurvatureField> {
-        let fits = match surface {
-            Surface::Mesh(geom) => self.fits_mesh(geom)?,
-            Surface::Cloud(cloud) => self.fits_cloud(cloud)?,
-        };
-        Ok(field_from_robust(&fits))
+        match surface {
+            Surface::Mesh(geom) => {
+                let n = geom.mesh.positions.len();
+                let mut rows = FieldRows::new(n, self.selector.needs_statistics());
+                self.mesh_fits_into(geom, POOL_BLOCK, &mut |v, fit| rows.put(v, &fit))?;
+                Ok(rows.finish())
+            }
+            Surface::Cloud(cloud) if cloud.cloud.is_empty() => Ok(field_from_robust(
+                &self.fits_cloud(cloud)?,
+                self.selector.needs_statistics(),
+            )),
+            Surface::Cloud(cloud) => {
+                let tree = crate::cloud::KdTree::new(&cloud.cloud.positions)?;
+                self.cloud_field(cloud, &tree)
+            }
+        }
     }
 
     fn estimate_cloud_with_tree(
@@ -2379,7 +2473,28 @@ where
                 reason: format!("has {} points, the cloud {}", tree.len(), cloud.cloud.len()),
             });
         }
-        Ok(field_from_robust(&self.fits_cloud_with(cloud, tree)?))
+        self.cloud_field(cloud, tree)
+    }
+}
+
+impl<L, S, Sm, W, Sel> MEstimation<L, S, Sm, W, Sel>
+where
+    L: Loss + Clone,
+    S: ScaleEstimator + Clone,
+    Sm: Sampler,
+    W: GeometricWeight,
+    Sel: SupportSelector,
+{
+    /// The field of the robust fits on the cloud `cloud` with the spatial index `index`, its
+    /// rows filled as the fits are final ([`FieldRows`]).
+    fn cloud_field<I: crate::neighborhood::SpatialIndex>(
+        &self,
+        cloud: &crate::geometry::CloudGeometry<'_>,
+        index: &I,
+    ) -> Result<CurvatureField> {
+        let mut rows = FieldRows::new(cloud.cloud.len(), self.selector.needs_statistics());
+        self.cloud_fits_into(cloud, index, POOL_BLOCK, &mut |v, fit| rows.put(v, &fit))?;
+        Ok(rows.finish())
     }
 }
 
@@ -2390,11 +2505,12 @@ mod tests {
 
     /// The pooled-bias pass streamed in blocks ([`MEstimation::fit_pooled`]) gives the same
     /// bits as the pass over the whole surface at once (one block): a decision reads only its
-    /// rings' slopes and frames, which are final once those vertices are fitted. On a noisy
+    /// rings' slopes and normals, which are final once those vertices are fitted. On a noisy
     /// torus (index order, blocks of 7 vertices: the rings cross block borders everywhere, and
     /// the torus's first rows wait for its last) and a noisy scan-like cloud (the kd-tree's
     /// locality order, blocks of 13 points), where the pass changes the choice at some
-    /// vertices (checked, so that the comparison covers the replacements).
+    /// vertices (checked, so that the comparison covers the replacements). The field that
+    /// `estimate` fills row by row from the sink is the field of the collected fits.
     #[test]
     fn the_streamed_pooled_pass_is_the_whole_pass() {
         let est = MEstimation::default();
@@ -2424,6 +2540,11 @@ mod tests {
             .filter(|(a, b)| radius(a) != radius(b))
             .count();
         assert!(moved > 0, "the pass moved no choice");
+        let field = |f: &CurvatureField| format!("{f:?}");
+        assert_eq!(
+            field(&est.estimate(Surface::Mesh(&geom)).unwrap()),
+            field(&field_from_robust(&whole, true))
+        );
 
         let scan = crate::synthetic::scan_cloud(
             &crate::synthetic::Sphere::default(),
@@ -2444,39 +2565,15 @@ mod tests {
         let whole = est.fits_cloud_in_blocks(&geometry, &tree, 1500).unwrap();
         let blocked = est.fits_cloud_in_blocks(&geometry, &tree, 13).unwrap();
         assert_eq!(bits(&whole), bits(&blocked));
+        assert_eq!(
+            field(&est.estimate_cloud_with_tree(&geometry, &tree).unwrap()),
+            field(&field_from_robust(&whole, true))
+        );
     }
 
     /// The sequence of radii continues past the selector's steps only where the spacing floor
     /// exceeds the vertex's spacing, until it reaches `factor(steps - 1) floor`, by at most
     /// `MAX_EXTRA_STEPS`; a single-radius selector never changes.
-    /// `scatter_in_place` puts item `k` at `order[k]` for every permutation tried (cycles of
-    /// every length, the identity, one long cycle), as the direct scatter into a new vector.
-    #[test]
-    fn scatter_in_place_is_the_scatter() {
-        use rand::seq::SliceRandom;
-        use rand::SeedableRng;
-        let mut rng = rand::rngs::StdRng::seed_from_u64(5);
-        for n in [0usize, 1, 2, 7, 100] {
-            let mut orders: Vec<Vec<u32>> = vec![(0..n as u32).collect()];
-            orders.push((0..n as u32).map(|k| (k + 1) % n.max(1) as u32).collect());
-            for _ in 0..5 {
-                let mut o: Vec<u32> = (0..n as u32).collect();
-                o.shuffle(&mut rng);
-                orders.push(o);
-            }
-            for order in orders {
-                let items: Vec<usize> = (0..n).map(|k| 1000 + k).collect();
-                let mut direct = vec![0usize; n];
-                for (k, &v) in order.iter().enumerate() {
-                    direct[v as usize] = items[k];
-                }
-                let mut moved = items.clone();
-                scatter_in_place(&mut moved, &order);
-                assert_eq!(moved, direct, "{order:?}");
-            }
-        }
-    }
-
     #[test]
     fn the_sequence_extends_to_the_spacing_floor() {
         let adaptive = MEstimation::default().with_support_selector(Adaptive::DEFAULT);
