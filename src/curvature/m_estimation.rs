@@ -89,8 +89,8 @@
 //!    below and above the choice (none where the choice is guarded, the initial candidate, or
 //!    the local checks' own).
 //! 9. **Pooled bias**, *adaptive*, once the vertex's 2-ring is fitted (`fit_pooled`,
-//!    `pooled_choice`, [`super::bias_pool`]): the 2-ring's median slope of `H` and of `D = (k1 - k2) / 2` moves
-//!    the choice to the fit of least estimated error (492c340, ce1f798, c32a08f: `AD_MID` RMS
+//!    `pooled_choice`, [`super::bias_pool`]): the 2-ring's median slope of `H` and of
+//!    `D = (k1 - k2) / 2` moves the choice to the fit of least estimated error (492c340, ce1f798, c32a08f: `AD_MID` RMS
 //!    of H geometric mean 0.881 against no pass), corrects `D`'s bias (8c741f3: RMS of `k1`
 //!    0.951), takes `H` from one radius up (6fd2bb9: RMS of H 0.993) or the whole fit one
 //!    radius up (75a68ed: 0.980) where a pessimistic bias allows; `pooled_bias_bound` turns
@@ -625,7 +625,7 @@ struct PassScratch {
 /// faces). What is held is the fits of one block and of the vertices whose rings cross its
 /// border. A block ends on a thread waiting for the last task's fits, a few dozen vertices
 /// (rayon's tasks hold at least 64), well below 1% of a block's time.
-const POOL_BLOCK: usize = 1 << 14;
+const FIT_BLOCK: usize = 1 << 14;
 
 /// The blocks [`MEstimation::fit_all`] fits in: how many centres each, and the visiting order
 /// they cut (`None`: the index order).
@@ -1010,7 +1010,7 @@ where
     }
 
     /// [`MEstimation::fit_all`] with the pooled-bias pass (steps 1-9), streamed: the centres
-    /// are fitted in blocks (of [`POOL_BLOCK`] by default) in visiting order, and a vertex with
+    /// are fitted in blocks (of [`FIT_BLOCK`] by default) in visiting order, and a vertex with
     /// a record waits, with its fit and the candidates the pass may move to, only until every
     /// vertex of its rings has been fitted (the block of the last of them). Then the pass
     /// decides it ([`MEstimation::pooled_choice`]), its bias bounds are computed
@@ -1792,7 +1792,7 @@ where
         &self,
         geom: &crate::geometry::MeshGeometry<'_>,
     ) -> Result<Vec<std::result::Result<(RobustFit, Status), Status>>> {
-        self.fits_mesh_in_blocks(geom, POOL_BLOCK)
+        self.fits_mesh_in_blocks(geom, FIT_BLOCK)
     }
 
     /// [`MEstimation::fits_mesh`] in blocks of `block` centres ([`MEstimation::fit_all`]).
@@ -1960,7 +1960,7 @@ where
         cloud: &crate::geometry::CloudGeometry<'_>,
         index: &I,
     ) -> Result<Vec<std::result::Result<(RobustFit, Status), Status>>> {
-        self.fits_cloud_in_blocks(cloud, index, POOL_BLOCK)
+        self.fits_cloud_in_blocks(cloud, index, FIT_BLOCK)
     }
 
     /// [`MEstimation::fits_cloud_with`] in blocks of `block` centres ([`MEstimation::fit_all`]).
@@ -2448,7 +2448,7 @@ where
             Surface::Mesh(geom) => {
                 let n = geom.mesh.positions.len();
                 let mut rows = FieldRows::new(n, self.selector.needs_statistics());
-                self.mesh_fits_into(geom, POOL_BLOCK, &mut |v, fit| rows.put(v, &fit))?;
+                self.mesh_fits_into(geom, FIT_BLOCK, &mut |v, fit| rows.put(v, &fit))?;
                 Ok(rows.finish())
             }
             Surface::Cloud(cloud) if cloud.cloud.is_empty() => Ok(field_from_robust(
@@ -2493,7 +2493,7 @@ where
         index: &I,
     ) -> Result<CurvatureField> {
         let mut rows = FieldRows::new(cloud.cloud.len(), self.selector.needs_statistics());
-        self.cloud_fits_into(cloud, index, POOL_BLOCK, &mut |v, fit| rows.put(v, &fit))?;
+        self.cloud_fits_into(cloud, index, FIT_BLOCK, &mut |v, fit| rows.put(v, &fit))?;
         Ok(rows.finish())
     }
 }
