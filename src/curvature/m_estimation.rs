@@ -1043,7 +1043,9 @@ where
             }
             r
         });
-        let rank_of = |u: u32| rank.as_ref().map_or(u, |r| r[u as usize]) as usize;
+        let rank_of = |u: u32| rank.as_ref().map_or(u, |r| r[u as usize]);
+        let latest = latest_in_rings(graph, &rank_of, n, pool.rings);
+        drop(rank);
         let mut slopes: Vec<VertexSlopes> = vec![VertexSlopes::default(); n];
         let ranges = blocks.ranges(n);
         let mut waiting: Vec<Vec<Waiting>> = (0..ranges.len()).map(|_| Vec::new()).collect();
@@ -1057,36 +1059,31 @@ where
             let fitted: Vec<Fitted> = range
                 .into_par_iter()
                 .with_min_len(64)
-                .map_init(
-                    || (scratch(), Vec::<u32>::new()),
-                    |(s, seen), i| {
-                        let v = blocks.vertex(i);
-                        s.pool = None;
-                        let fit = self.fit_one(region, initial, irls, v, s);
-                        let Some(r) = s.pool.take() else {
-                            return (v as u32, Err(fit));
-                        };
-                        let own = VertexSlopes {
-                            mean: r.slope,
-                            deviator: r.deviator_slope,
-                            normal: fit.as_ref().ok().map(|(f, _)| f.shape.frame.n),
-                        };
-                        let decided = r.candidates.is_empty() && !correcting;
-                        let pending = r.chosen.filter(|_| !decided).map(|chosen| Pending {
-                            chosen,
-                            candidates: r.candidates,
-                            below: r.below,
-                        });
-                        graph.rings_into(v as u32, pool.rings, seen);
-                        let last = seen.iter().map(|&u| rank_of(u)).fold(i, usize::max);
-                        let w = Waiting {
-                            vertex: v as u32,
-                            fit,
-                            pending,
-                        };
-                        (v as u32, Ok((own, blocks.of(last), w)))
-                    },
-                )
+                .map_init(&scratch, |s, i| {
+                    let v = blocks.vertex(i);
+                    s.pool = None;
+                    let fit = self.fit_one(region, initial, irls, v, s);
+                    let Some(r) = s.pool.take() else {
+                        return (v as u32, Err(fit));
+                    };
+                    let own = VertexSlopes {
+                        mean: r.slope,
+                        deviator: r.deviator_slope,
+                        normal: fit.as_ref().ok().map(|(f, _)| f.shape.frame.n),
+                    };
+                    let decided = r.candidates.is_empty() && !correcting;
+                    let pending = r.chosen.filter(|_| !decided).map(|chosen| Pending {
+                        chosen,
+                        candidates: r.candidates,
+                        below: r.below,
+                    });
+                    let w = Waiting {
+                        vertex: v as u32,
+                        fit,
+                        pending,
+                    };
+                    (v as u32, Ok((own, blocks.of(latest[v] as usize), w)))
+                })
                 .collect();
             for (v, r) in fitted {
                 match r {
@@ -2122,6 +2119,36 @@ pub(crate) fn nearest_graph<I: crate::neighborhood::SpatialIndex>(
     crate::geometry::Csr::from_padded(table, k, PAD)
 }
 
+/// Per vertex `v`, the latest visiting position `rank(u)` among `v` and the vertices `u` within
+/// `rings` steps of it in `graph` (the set [`crate::geometry::Csr::rings_into`] gathers): the
+/// position after which the pooled-bias pass can decide `v` ([`MEstimation::fit_pooled`]). One
+/// pass over the graph per ring: the latest within `k + 1` steps of `v` is the latest within
+/// `k` steps of `v` or of one of its neighbours.
+fn latest_in_rings(
+    graph: &crate::geometry::Csr,
+    rank: &(dyn Fn(u32) -> u32 + Sync),
+    n: usize,
+    rings: usize,
+) -> Vec<u32> {
+    let mut latest: Vec<u32> = (0..n as u32).into_par_iter().map(rank).collect();
+    let mut next = latest.clone();
+    for _ in 0..rings {
+        next.par_iter_mut().enumerate().for_each(|(v, x)| {
+            let row = if v < graph.rows() { graph.row(v) } else { &[] };
+            *x = row
+                .iter()
+                .filter_map(|&u| {
+                    latest
+                        .get(u as usize)
+                        .filter(|_| (u as usize) < graph.rows())
+                })
+                .fold(latest[v], |m, &r| m.max(r));
+        });
+        std::mem::swap(&mut latest, &mut next);
+    }
+    latest
+}
+
 /// The bias bounds of a vertex's returned fit ([`RobustFit::bias`]), of normal `normal` and
 /// radius `radius`: the slopes of `H` and `D` of the vertex and its rings (in `ps.seen`),
 /// pooled as the pooled-bias pass pools them (each neighbour's slope of `H` signed by the
@@ -2502,6 +2529,35 @@ where
 mod tests {
     use super::*;
     use crate::curvature::Adaptive;
+
+    /// `latest_in_rings` is the largest rank over the rings `Csr::rings_into` gathers, at every
+    /// vertex of a torus's one-ring graph (a shuffled rank, 0 to 3 rings) and of a directed
+    /// graph with rows that point past the last row (left out by both).
+    #[test]
+    fn latest_in_rings_is_the_rings_largest_rank() {
+        use rand::seq::SliceRandom;
+        use rand::SeedableRng;
+        let torus =
+            crate::synthetic::regular_grid(&crate::synthetic::Torus::default(), 12, 6).unwrap();
+        let topo = crate::geometry::Topology::new(&torus.mesh);
+        let directed =
+            crate::geometry::Csr::from_rows(vec![vec![1, 9], vec![2], vec![0, 3], vec![]]);
+        let mut rng = rand::rngs::StdRng::seed_from_u64(3);
+        for graph in [&topo.one_ring, &directed] {
+            let n = graph.rows();
+            let mut rank: Vec<u32> = (0..n as u32).collect();
+            rank.shuffle(&mut rng);
+            for rings in 0..4 {
+                let latest = latest_in_rings(graph, &|u| rank[u as usize], n, rings);
+                let mut seen = Vec::new();
+                for (v, &got) in latest.iter().enumerate() {
+                    graph.rings_into(v as u32, rings, &mut seen);
+                    let want = seen.iter().map(|&u| rank[u as usize]).max().unwrap();
+                    assert_eq!(got, want, "vertex {v}, {rings} rings");
+                }
+            }
+        }
+    }
 
     /// The pooled-bias pass streamed in blocks ([`MEstimation::fit_pooled`]) gives the same
     /// bits as the pass over the whole surface at once (one block): a decision reads only its
