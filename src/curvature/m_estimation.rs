@@ -1972,6 +1972,18 @@ where
         Ok(fits)
     }
 
+    /// The field of the robust fits on the cloud `cloud` with the spatial index `index`, its
+    /// rows filled as the fits are final ([`FieldRows`]).
+    fn cloud_field<I: crate::neighborhood::SpatialIndex>(
+        &self,
+        cloud: &crate::geometry::CloudGeometry<'_>,
+        index: &I,
+    ) -> Result<CurvatureField> {
+        let mut rows = FieldRows::new(cloud.cloud.len(), self.selector.needs_statistics());
+        self.cloud_fits_into(cloud, index, FIT_BLOCK, &mut |v, fit| rows.put(v, &fit))?;
+        Ok(rows.finish())
+    }
+
     /// The robust fits on the cloud `cloud` with the spatial index `index`, each handed to
     /// `sink` as it is final ([`MEstimation::fit_all`], in blocks of `block` centres).
     fn cloud_fits_into<I: crate::neighborhood::SpatialIndex>(
@@ -2444,16 +2456,6 @@ impl FieldRows {
     }
 }
 
-/// Step 10: builds the output field and the diagnostics columns from robust fits
-/// ([`FieldRows`]).
-pub(crate) fn field_from_robust(fits: &[VertexFit], statistics: bool) -> CurvatureField {
-    let mut rows = FieldRows::new(fits.len(), statistics);
-    for (v, fit) in fits.iter().enumerate() {
-        rows.put(v, fit);
-    }
-    rows.finish()
-}
-
 impl<L, S, Sm, W, Sel> CurvatureEstimator for MEstimation<L, S, Sm, W, Sel>
 where
     L: Loss + Clone,
@@ -2478,10 +2480,11 @@ where
                 self.mesh_fits_into(geom, FIT_BLOCK, &mut |v, fit| rows.put(v, &fit))?;
                 Ok(rows.finish())
             }
-            Surface::Cloud(cloud) if cloud.cloud.is_empty() => Ok(field_from_robust(
-                &self.fits_cloud(cloud)?,
-                self.selector.needs_statistics(),
-            )),
+            // no tree for no points; the checks are those of any other cloud
+            Surface::Cloud(cloud) if cloud.cloud.is_empty() => self.cloud_field(
+                cloud,
+                &crate::neighborhood::BruteForceIndex::new(&cloud.cloud.positions),
+            ),
             Surface::Cloud(cloud) => {
                 let tree = crate::cloud::KdTree::new(&cloud.cloud.positions)?;
                 self.cloud_field(cloud, &tree)
@@ -2504,31 +2507,19 @@ where
     }
 }
 
-impl<L, S, Sm, W, Sel> MEstimation<L, S, Sm, W, Sel>
-where
-    L: Loss + Clone,
-    S: ScaleEstimator + Clone,
-    Sm: Sampler,
-    W: GeometricWeight,
-    Sel: SupportSelector,
-{
-    /// The field of the robust fits on the cloud `cloud` with the spatial index `index`, its
-    /// rows filled as the fits are final ([`FieldRows`]).
-    fn cloud_field<I: crate::neighborhood::SpatialIndex>(
-        &self,
-        cloud: &crate::geometry::CloudGeometry<'_>,
-        index: &I,
-    ) -> Result<CurvatureField> {
-        let mut rows = FieldRows::new(cloud.cloud.len(), self.selector.needs_statistics());
-        self.cloud_fits_into(cloud, index, FIT_BLOCK, &mut |v, fit| rows.put(v, &fit))?;
-        Ok(rows.finish())
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::curvature::Adaptive;
+
+    /// The field of a vector of fits, a row per fit in index order ([`FieldRows`]).
+    fn field_from_robust(fits: &[VertexFit], statistics: bool) -> CurvatureField {
+        let mut rows = FieldRows::new(fits.len(), statistics);
+        for (v, fit) in fits.iter().enumerate() {
+            rows.put(v, fit);
+        }
+        rows.finish()
+    }
 
     /// `latest_in_rings` is the largest rank over the rings `Csr::rings_into` gathers, at every
     /// vertex of a torus's one-ring graph (a shuffled rank, 0 to 3 rings) and of a directed
